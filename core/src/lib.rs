@@ -1,0 +1,4 @@
+//! # phorce-core
+//!
+//! Ports, port-Hamiltonian blocks, Dirac structures, composition, integrators and energy
+//! bookkeeping. Knows nothing of robots.
