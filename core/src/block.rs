@@ -1,0 +1,348 @@
+//! Blocks: the port-Hamiltonian form, and the general passive-block interface.
+//!
+//! # Math
+//! An input-state-output port-Hamiltonian system (van der Schaft & Jeltsema, *Port-Hamiltonian
+//! Systems Theory: An Introductory Overview*, 2014, eq. (2.53)) is
+//!
+//! ```text
+//! ẋ = (J(x) − R(x)) ∂H/∂x + G(x) u,     y = G(x)ᵀ ∂H/∂x,     J = −Jᵀ,  R = Rᵀ ⪰ 0,
+//! ```
+//!
+//! with the power balance `Ḣ = yᵀu − (∂H/∂x)ᵀ R (∂H/∂x) ≤ yᵀu`. [`PortHamiltonian`] is that
+//! form. Blocks that are not in it (a damper with direct feedthrough, a controller, a
+//! composite, a sampled block) implement the general interface [`Block`]: a storage `H(x)`,
+//! dynamics, outputs and a dissipation rate `d(x, u)`, so that
+//!
+//! ```text
+//! Ḣ = yᵀu − d(x, u)
+//! ```
+//!
+//! holds for every correct block; the block is passive when `d ≥ 0` and `H` is bounded below.
+//! Every [`PortHamiltonian`] is a [`Block`] (blanket implementation).
+//!
+//! # Ports
+//! A block's inputs `u` and outputs `y` are the stacked values of its ports, in the order of
+//! [`Block::ports`]; at a port with causality [`Causality::EffortIn`] the input is the effort
+//! and the output the flow, and the reverse for [`Causality::FlowIn`]. So `yᵀu` is the total
+//! power entering the block.
+//!
+//! # Allocation
+//! Every evaluation takes a caller-owned `scratch` slice of at least [`Block::scratch_len`]
+//! values, so that no evaluation allocates.
+
+use nalgebra::{DMatrixView, DMatrixViewMut, DVectorView, DVectorViewMut};
+
+use crate::port::{Causality, PortSpec};
+
+/// How a state component behaves in a semi-implicit (symplectic) Euler step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StateKind {
+    /// A momentum-like energy variable (of an inertia): updated first.
+    Momentum,
+    /// A displacement-like energy variable (of a spring, a tank, a position): updated second,
+    /// with the new momenta.
+    Displacement,
+}
+
+/// The general interface of a block with ports, storage and dissipation.
+///
+/// See the [module documentation](self) for the power balance every block must satisfy.
+pub trait Block: Send + Sync {
+    /// The block's ports, in the order in which their values are stacked in `u` and `y`.
+    fn ports(&self) -> &[PortSpec];
+
+    /// The dimension of the state `x`.
+    fn state_dim(&self) -> usize;
+
+    /// The length of the scratch slice every evaluation needs.
+    fn scratch_len(&self) -> usize {
+        0
+    }
+
+    /// True when the output depends directly on the input (a damper, a static gain). Such
+    /// blocks may form algebraic loops, which diagrams refuse.
+    fn has_feedthrough(&self) -> bool {
+        false
+    }
+
+    /// The storage (energy) `H(x)` [J].
+    fn storage(&self, x: &[f64]) -> f64;
+
+    /// Writes the output `y` for state `x` and input `u` at time `t`.
+    fn output(&self, t: f64, x: &[f64], u: &[f64], y: &mut [f64], scratch: &mut [f64]);
+
+    /// Writes the state derivative `ẋ` for state `x` and input `u` at time `t`.
+    fn derivative(&self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64], scratch: &mut [f64]);
+
+    /// The dissipation rate `d(x, u)` [W] in the power balance `Ḣ = yᵀu − d`.
+    fn dissipation(&self, t: f64, x: &[f64], u: &[f64], scratch: &mut [f64]) -> f64;
+
+    /// The kinds of the state components, for the semi-implicit Euler integrator. The default
+    /// calls every component a momentum (which makes semi-implicit Euler explicit Euler).
+    fn state_kinds(&self, kinds: &mut [StateKind]) {
+        kinds.fill(StateKind::Momentum);
+    }
+
+    /// A discrete event at a physics-step boundary: `step` is the number of physics steps of
+    /// length `h` taken so far. Sampled blocks update their discrete state here when `step`
+    /// falls on their sampling instant. Returns the energy dissipated by the event [J]
+    /// (negative when the event generated energy). The default does nothing.
+    fn sample(
+        &self,
+        _step: u64,
+        _h: f64,
+        _x: &mut [f64],
+        _u: &[f64],
+        _scratch: &mut [f64],
+    ) -> f64 {
+        0.0
+    }
+
+    /// The sampling periods of the block's sampled parts [s] (empty for continuous blocks).
+    /// Simulations check that each is an integer multiple of the physics step.
+    fn sample_periods(&self, _periods: &mut Vec<(String, f64)>) {}
+
+    /// A label for state component `index` (for error messages).
+    fn state_label(&self, index: usize) -> String {
+        format!("x[{index}]")
+    }
+
+    /// The block's energy-ledger rows (one per leaf block; composites list their parts).
+    fn ledger_rows(&self, prefix: &str, rows: &mut Vec<crate::ledger::LedgerRowSpec>) {
+        rows.push(crate::ledger::LedgerRowSpec {
+            name: prefix.to_string(),
+            ports: self.ports().to_vec(),
+        });
+    }
+
+    /// Adds `weight ×` (per-port power, dissipation rate) at `(t, x, u)` into `rows`, starting
+    /// at row `first`, in the order of [`Block::ledger_rows`]. Integrators call it at their
+    /// quadrature points, so that the ledger integrates the supplied and dissipated energies
+    /// with the integrator's own weights. Returns the number of rows written.
+    fn observe(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        weight: f64,
+        scratch: &mut [f64],
+        rows: &mut [crate::ledger::LedgerRow],
+        first: usize,
+    ) -> usize {
+        let ny: usize = self.ports().iter().map(|p| p.dim).sum();
+        let (y, rest) = scratch.split_at_mut(ny);
+        self.output(t, x, u, y, rest);
+        let row = &mut rows[first];
+        let mut off = 0;
+        for (k, p) in self.ports().iter().enumerate() {
+            let pw: f64 = (off..off + p.dim).map(|i| y[i] * u[i]).sum();
+            row.supplied[k] += weight * pw;
+            off += p.dim;
+        }
+        row.dissipated += weight * self.dissipation(t, x, u, rest);
+        1
+    }
+}
+
+/// The number of values of all ports of a list (the length of `u` and of `y`).
+pub fn port_values_len(ports: &[PortSpec]) -> usize {
+    ports.iter().map(|p| p.dim).sum()
+}
+
+/// The scratch a block needs for [`Block::observe`] in addition to its own scratch.
+pub fn observe_scratch_len(block: &dyn Block) -> usize {
+    port_values_len(block.ports()) + block.scratch_len()
+}
+
+/// A block in input-state-output port-Hamiltonian form (see the [module docs](self)).
+///
+/// Matrices are written into caller-owned column-major views: `J` and `R` are
+/// `state_dim × state_dim`, `G` is `state_dim × input_dim`, where `input_dim` is the sum of
+/// the port dimensions.
+///
+/// # Example
+/// A harmonic oscillator with mass `m` and stiffness `k`, state `(q, p)`,
+/// `H = p²/2m + kq²/2`, driven by a force:
+///
+/// ```
+/// use nalgebra::{DMatrixViewMut, DVectorViewMut, DVectorView};
+/// use phorce_core::block::{Block, PortHamiltonian};
+/// use phorce_core::port::{Causality, PortSpec, Scalar};
+///
+/// struct Oscillator { m: f64, k: f64, ports: Vec<PortSpec> }
+/// impl PortHamiltonian for Oscillator {
+///     fn ports(&self) -> &[PortSpec] { &self.ports }
+///     fn state_dim(&self) -> usize { 2 }
+///     fn hamiltonian(&self, x: &[f64]) -> f64 { x[1] * x[1] / (2.0 * self.m) + 0.5 * self.k * x[0] * x[0] }
+///     fn gradient(&self, x: &[f64], mut dh: DVectorViewMut<'_, f64>) {
+///         dh[0] = self.k * x[0];
+///         dh[1] = x[1] / self.m;
+///     }
+///     fn structure(&self, _x: &[f64], mut j: DMatrixViewMut<'_, f64>) {
+///         j.fill(0.0); j[(0, 1)] = 1.0; j[(1, 0)] = -1.0;
+///     }
+///     fn dissipation_matrix(&self, _x: &[f64], mut r: DMatrixViewMut<'_, f64>) { r.fill(0.0); }
+///     fn input_matrix(&self, _x: &[f64], mut g: DMatrixViewMut<'_, f64>) {
+///         g.fill(0.0); g[(1, 0)] = 1.0;
+///     }
+/// }
+/// let osc = Oscillator { m: 2.0, k: 8.0, ports: vec![PortSpec::of::<Scalar>("force", 1, Causality::EffortIn)] };
+/// let mut scratch = vec![0.0; osc.scratch_len()];
+/// let mut dx = [0.0; 2];
+/// osc.derivative(0.0, &[0.5, 1.0], &[3.0], &mut dx, &mut scratch);
+/// assert_eq!(dx, [0.5, -4.0 + 3.0]);
+/// ```
+pub trait PortHamiltonian: Send + Sync {
+    /// The block's ports (see [`Block::ports`]).
+    fn ports(&self) -> &[PortSpec];
+
+    /// The dimension of the state `x`.
+    fn state_dim(&self) -> usize;
+
+    /// The Hamiltonian `H(x)` [J].
+    fn hamiltonian(&self, x: &[f64]) -> f64;
+
+    /// Writes `∂H/∂x` into `dh`.
+    fn gradient(&self, x: &[f64], dh: DVectorViewMut<'_, f64>);
+
+    /// Writes the skew-symmetric interconnection matrix `J(x)`.
+    fn structure(&self, x: &[f64], j: DMatrixViewMut<'_, f64>);
+
+    /// Writes the symmetric positive semi-definite dissipation matrix `R(x)`.
+    fn dissipation_matrix(&self, x: &[f64], r: DMatrixViewMut<'_, f64>);
+
+    /// Writes the input matrix `G(x)`.
+    fn input_matrix(&self, x: &[f64], g: DMatrixViewMut<'_, f64>);
+
+    /// The kinds of the state components (see [`Block::state_kinds`]).
+    fn state_kinds(&self, kinds: &mut [StateKind]) {
+        kinds.fill(StateKind::Momentum);
+    }
+}
+
+/// Splits a port-Hamiltonian block's scratch into `∇H`, `J`, `R`, `G`.
+fn ph_parts(nx: usize, nu: usize, scratch: &mut [f64]) -> PhParts<'_> {
+    let (dh, rest) = scratch.split_at_mut(nx);
+    let (j, rest) = rest.split_at_mut(nx * nx);
+    let (r, rest) = rest.split_at_mut(nx * nx);
+    let (g, _) = rest.split_at_mut(nx * nu);
+    PhParts { dh, j, r, g }
+}
+
+struct PhParts<'a> {
+    dh: &'a mut [f64],
+    j: &'a mut [f64],
+    r: &'a mut [f64],
+    g: &'a mut [f64],
+}
+
+fn ph_input_dim<P: PortHamiltonian + ?Sized>(p: &P) -> usize {
+    port_values_len(p.ports())
+}
+
+impl<P: PortHamiltonian> Block for P {
+    fn ports(&self) -> &[PortSpec] {
+        PortHamiltonian::ports(self)
+    }
+
+    fn state_dim(&self) -> usize {
+        PortHamiltonian::state_dim(self)
+    }
+
+    fn scratch_len(&self) -> usize {
+        let nx = PortHamiltonian::state_dim(self);
+        let nu = ph_input_dim(self);
+        nx + 2 * nx * nx + nx * nu
+    }
+
+    fn storage(&self, x: &[f64]) -> f64 {
+        self.hamiltonian(x)
+    }
+
+    fn output(&self, _t: f64, x: &[f64], _u: &[f64], y: &mut [f64], scratch: &mut [f64]) {
+        let nx = PortHamiltonian::state_dim(self);
+        let nu = ph_input_dim(self);
+        let s = ph_parts(nx, nu, scratch);
+        self.gradient(x, DVectorViewMut::from_slice(s.dh, nx));
+        self.input_matrix(x, DMatrixViewMut::from_slice(s.g, nx, nu));
+        let g = DMatrixView::from_slice(s.g, nx, nu);
+        let dh = DVectorView::from_slice(s.dh, nx);
+        let mut yv = DVectorViewMut::from_slice(y, nu);
+        // y = Gᵀ ∂H/∂x
+        yv.gemv_tr(1.0, &g, &dh, 0.0);
+    }
+
+    fn derivative(&self, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64], scratch: &mut [f64]) {
+        let nx = PortHamiltonian::state_dim(self);
+        let nu = ph_input_dim(self);
+        let s = ph_parts(nx, nu, scratch);
+        self.gradient(x, DVectorViewMut::from_slice(s.dh, nx));
+        self.structure(x, DMatrixViewMut::from_slice(s.j, nx, nx));
+        self.dissipation_matrix(x, DMatrixViewMut::from_slice(s.r, nx, nx));
+        self.input_matrix(x, DMatrixViewMut::from_slice(s.g, nx, nu));
+        // J − R, in place in the J buffer.
+        for (jv, rv) in s.j.iter_mut().zip(s.r.iter()) {
+            *jv -= *rv;
+        }
+        let a = DMatrixView::from_slice(s.j, nx, nx);
+        let g = DMatrixView::from_slice(s.g, nx, nu);
+        let dh = DVectorView::from_slice(s.dh, nx);
+        let uv = DVectorView::from_slice(u, nu);
+        let mut dxv = DVectorViewMut::from_slice(dx, nx);
+        // ẋ = (J − R) ∂H/∂x + G u
+        dxv.gemv(1.0, &a, &dh, 0.0);
+        dxv.gemv(1.0, &g, &uv, 1.0);
+    }
+
+    fn dissipation(&self, _t: f64, x: &[f64], _u: &[f64], scratch: &mut [f64]) -> f64 {
+        let nx = PortHamiltonian::state_dim(self);
+        let nu = ph_input_dim(self);
+        let s = ph_parts(nx, nu, scratch);
+        self.gradient(x, DVectorViewMut::from_slice(s.dh, nx));
+        self.dissipation_matrix(x, DMatrixViewMut::from_slice(s.r, nx, nx));
+        let r = DMatrixView::from_slice(s.r, nx, nx);
+        let dh = DVectorView::from_slice(s.dh, nx);
+        // (∂H/∂x)ᵀ R (∂H/∂x)
+        let mut acc = 0.0;
+        for jc in 0..nx {
+            let mut col = 0.0;
+            for i in 0..nx {
+                col += r[(i, jc)] * dh[i];
+            }
+            acc += dh[jc] * col;
+        }
+        acc
+    }
+
+    fn state_kinds(&self, kinds: &mut [StateKind]) {
+        PortHamiltonian::state_kinds(self, kinds);
+    }
+}
+
+/// The offsets of each port's values in the stacked `u`/`y` vectors.
+pub fn port_offsets(ports: &[PortSpec]) -> impl Iterator<Item = (usize, &PortSpec)> + '_ {
+    ports.iter().scan(0usize, |off, p| {
+        let start = *off;
+        *off += p.dim;
+        Some((start, p))
+    })
+}
+
+/// Describes a block's ports for error messages: `name (space, dim, causality)`.
+pub fn describe_ports(ports: &[PortSpec]) -> String {
+    if ports.is_empty() {
+        return "none".into();
+    }
+    ports
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let c = match p.causality {
+                Causality::EffortIn => "effort in",
+                Causality::FlowIn => "flow in",
+            };
+            format!("#{i} `{}` ({}, {}, {c})", p.name, p.space, p.dim)
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}

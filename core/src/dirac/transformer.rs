@@ -1,0 +1,82 @@
+//! The (modulated) transformer: `f_a = T f_b`, `e_b = −Tᵀ e_a`.
+
+use nalgebra::allocator::Allocator;
+use nalgebra::{DefaultAllocator, OMatrix};
+
+use crate::port::{Effort, Flow, PortSpace};
+
+/// A modulated transformer between port `a` (space `A`) and port `b` (space `B`).
+///
+/// # Math
+/// `f_a = T(x) f_b` and `e_b = −T(x)ᵀ e_a`, so `e_aᵀf_a + e_bᵀf_b = e_aᵀT f_b − e_aᵀT f_b = 0`.
+/// With `T = J(q)` the manipulator Jacobian, `a` the Cartesian port of an environment or an
+/// impedance law and `b` the robot's joint port, this is `ẋ = J(q) q̇` and `τ = −J(q)ᵀ F` (the
+/// block at `a` exerts `−F` on the robot when `F` is the wrench that enters it).
+///
+/// # Ports
+/// `a`: flow-in (receives `f_a`, returns `e_a`); `b`: effort-in (receives `e_b`, returns
+/// `f_b`).
+///
+/// # Example
+/// ```
+/// use nalgebra::{Matrix6x2, Vector2, Vector6};
+/// use phorce_core::dirac::Transformer;
+/// use phorce_core::port::{power, Cartesian, Effort, Flow, Joint};
+/// use nalgebra::Const;
+/// let jac = Matrix6x2::from_fn(|i, j| (i + 2 * j) as f64 * 0.1);
+/// let wrench = Effort::<Cartesian>::new(Vector6::repeat(1.0));
+/// let qd = Flow::<Joint<Const<2>>>::new(Vector2::new(0.3, -0.2));
+/// let (twist, tau) = Transformer::apply(&jac, &wrench, &qd);
+/// assert!((power(&wrench, &twist) + power(&tau, &qd)).abs() < 1e-15);
+/// ```
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Transformer;
+
+impl Transformer {
+    /// Given the effort returned by `a` and the flow returned by `b`: the flow `f_a = T f_b`
+    /// that `a` receives and the effort `e_b = −Tᵀ e_a` that `b` receives.
+    ///
+    /// # Allocation
+    /// None for fixed-size spaces.
+    pub fn apply<A: PortSpace, B: PortSpace>(
+        t: &OMatrix<f64, A::Dim, B::Dim>,
+        effort_a: &Effort<A>,
+        flow_b: &Flow<B>,
+    ) -> (Flow<A>, Effort<B>)
+    where
+        DefaultAllocator: Allocator<A::Dim> + Allocator<B::Dim> + Allocator<A::Dim, B::Dim>,
+    {
+        let fa = t * flow_b.as_vector();
+        let eb = -(t.tr_mul(effort_a.as_vector()));
+        (Flow::new(fa), Effort::new(eb))
+    }
+}
+
+/// Resolves `u_a = T y_b`, `u_b = −Tᵀ y_a` for a column-major `T` of size `na × nb`.
+pub(crate) fn resolve_two_port(
+    t: &[f64],
+    na: usize,
+    nb: usize,
+    member: usize,
+    y_a: &[f64],
+    y_b: &[f64],
+    u: &mut [f64],
+) {
+    if member == 0 {
+        for i in 0..na {
+            let mut acc = 0.0;
+            for j in 0..nb {
+                acc += t[j * na + i] * y_b[j];
+            }
+            u[i] = acc;
+        }
+    } else {
+        for j in 0..nb {
+            let mut acc = 0.0;
+            for i in 0..na {
+                acc += t[j * na + i] * y_a[i];
+            }
+            u[j] = -acc;
+        }
+    }
+}
