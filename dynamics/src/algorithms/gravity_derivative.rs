@@ -1,0 +1,84 @@
+//! The derivative `∂g/∂q` of the gravity torques.
+
+use super::kinematics::placements;
+use crate::data::RobotData;
+use crate::dims::JointAllocator;
+use crate::error::DynamicsError;
+use crate::model::{JointKind, RobotModel};
+use nalgebra::{DefaultAllocator, Dim, OMatrix, Storage, Vector, Vector3};
+
+/// `∂g/∂q` (the Hessian of the potential energy, symmetric), written into
+/// [`RobotData::gravity_derivative`] and returned. Needed for the flexible-joint static
+/// equivalent `∂q̄/∂θ = (I + K⁻¹∂g/∂q)⁻¹` (paper sec. III-A; Ott 2008).
+///
+/// # Math
+///
+/// With world axis `a_i` through `o_i`, subtree mass `M_i`, subtree first mass moment
+/// `s_i = Σ m_k c_k` and `d_i = s_i − M_i o_i`, gravity `γ`: `g_i = −γ·(a_i × d_i)` for a
+/// revolute joint and `−M_i γ·a_i` for a prismatic one. Rotating joint `j` rotates everything
+/// beyond it, so for `j` an ancestor of (or equal to) `i`, with `j` revolute:
+/// `∂g_i/∂q_j = −γ·(a_j × (a_i × d_i))` (revolute `i`), `−M_i γ·(a_j × a_i)` (prismatic `i`);
+/// a prismatic `j` ancestor gives 0. The lower triangle follows by symmetry; joints on
+/// different branches give 0.
+///
+/// # Errors
+///
+/// [`DynamicsError::WrongSize`] for `q`.
+///
+/// # Allocation
+///
+/// None.
+pub fn gravity_derivative<'d, D, SQ>(
+    model: &RobotModel<D>,
+    data: &'d mut RobotData<D>,
+    q: &Vector<f64, D, SQ>,
+) -> Result<&'d OMatrix<f64, D, D>, DynamicsError>
+where
+    D: Dim,
+    SQ: Storage<f64, D>,
+    DefaultAllocator: JointAllocator<D>,
+{
+    model.check("q", "nq", q.nrows())?;
+    placements(model, data, q);
+    let nb = model.bodies.len();
+    for (i, body) in model.bodies.iter().enumerate() {
+        let m = body.inertia.mass;
+        data.subtree_mass[i] = m;
+        data.subtree_moment[i] = data.o_m_i[i].transform_point(&body.inertia.com) * m;
+    }
+    for i in (0..nb).rev() {
+        if let Some(p) = model.bodies[i].parent {
+            let (m, s) = (data.subtree_mass[i], data.subtree_moment[i]);
+            data.subtree_mass[p] += m;
+            data.subtree_moment[p] += s;
+        }
+    }
+    let gamma = model.gravity;
+    data.gravity_derivative.fill(0.0);
+    for i in 0..nb {
+        let bi = &model.bodies[i];
+        let xi = &data.o_m_i[i];
+        let ai = xi.rotation * bi.joint.axis;
+        let mi = data.subtree_mass[i];
+        let di = data.subtree_moment[i] - xi.translation * mi;
+        // w: the vector whose rotation by a revolute ancestor j gives ∂g_i/∂q_j = −γ·(a_j × w).
+        let w: Vector3<f64> = match bi.joint.kind {
+            JointKind::Revolute => ai.cross(&di),
+            JointKind::Prismatic => ai * mi,
+        };
+        let ki = bi.joint.idx_v;
+        let mut j = Some(i);
+        while let Some(jj) = j {
+            let bj = &model.bodies[jj];
+            if bj.joint.kind == JointKind::Revolute {
+                let aj = data.o_m_i[jj].rotation * bj.joint.axis;
+                let h = -gamma.dot(&aj.cross(&w));
+                let kj = bj.joint.idx_v;
+                data.gravity_derivative[(ki, kj)] = h;
+                data.gravity_derivative[(kj, ki)] = h;
+            }
+            j = bj.parent;
+        }
+    }
+    Ok(&data.gravity_derivative)
+}

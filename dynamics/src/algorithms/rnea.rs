@@ -1,0 +1,185 @@
+//! Recursive Newton-Euler inverse dynamics, gravity torques and nonlinear effects.
+
+use super::kinematics::placements;
+use crate::data::RobotData;
+use crate::dims::JointAllocator;
+use crate::error::DynamicsError;
+use crate::model::RobotModel;
+use crate::spatial::Motion;
+use nalgebra::{DefaultAllocator, Dim, OVector, Storage, Vector, Vector3};
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Output {
+    Tau,
+    Nle,
+    Gravity,
+}
+
+/// Inverse dynamics `τ = M(q)q̈ + C(q, q̇)q̇ + g(q)` by the recursive Newton-Euler algorithm
+/// (Featherstone 2008, table 5.1), written into [`RobotData::tau`] and returned.
+///
+/// # Math
+///
+/// Forward: `v_i = X_iλ v_λ + S_i q̇_i`, `a_i = X_iλ a_λ + S_i q̈_i + v_i × S_i q̇_i` with the
+/// base acceleration `a_0 = −g` (gravity as a fictitious upward acceleration),
+/// `f_i = I_i a_i + v_i ×* I_i v_i`. Backward: `τ_i = S_iᵀ f_i`, `f_λ += X_λi* f_i`.
+///
+/// # Errors
+///
+/// [`DynamicsError::WrongSize`] if `q` is not `nq` long or `v`, `a` are not `nv` long.
+///
+/// # Allocation
+///
+/// None.
+pub fn rnea<'d, D, SQ, SV, SA>(
+    model: &RobotModel<D>,
+    data: &'d mut RobotData<D>,
+    q: &Vector<f64, D, SQ>,
+    v: &Vector<f64, D, SV>,
+    a: &Vector<f64, D, SA>,
+) -> Result<&'d OVector<f64, D>, DynamicsError>
+where
+    D: Dim,
+    SQ: Storage<f64, D>,
+    SV: Storage<f64, D>,
+    SA: Storage<f64, D>,
+    DefaultAllocator: JointAllocator<D>,
+{
+    model.check("q", "nq", q.nrows())?;
+    model.check("v", "nv", v.nrows())?;
+    model.check("a", "nv", a.nrows())?;
+    run(model, data, q, Some(v), Some(a), Output::Tau);
+    Ok(&data.tau)
+}
+
+/// Nonlinear effects `C(q, q̇)q̇ + g(q)` (RNEA with `q̈ = 0`), written into
+/// [`RobotData::nonlinear_effects`] and returned.
+///
+/// # Errors
+///
+/// [`DynamicsError::WrongSize`] for `q` or `v`.
+///
+/// # Allocation
+///
+/// None.
+pub fn nonlinear_effects<'d, D, SQ, SV>(
+    model: &RobotModel<D>,
+    data: &'d mut RobotData<D>,
+    q: &Vector<f64, D, SQ>,
+    v: &Vector<f64, D, SV>,
+) -> Result<&'d OVector<f64, D>, DynamicsError>
+where
+    D: Dim,
+    SQ: Storage<f64, D>,
+    SV: Storage<f64, D>,
+    DefaultAllocator: JointAllocator<D>,
+{
+    model.check("q", "nq", q.nrows())?;
+    model.check("v", "nv", v.nrows())?;
+    run(
+        model,
+        data,
+        q,
+        Some(v),
+        None::<&Vector<f64, D, SV>>,
+        Output::Nle,
+    );
+    Ok(&data.nle)
+}
+
+/// Gravity torques `g(q) = ∂V/∂q` (RNEA with `q̇ = q̈ = 0`), written into
+/// [`RobotData::gravity_torques`] and returned. The torque the motors must apply to hold the
+/// robot still (paper eq. (1)).
+///
+/// # Errors
+///
+/// [`DynamicsError::WrongSize`] for `q`.
+///
+/// # Allocation
+///
+/// None.
+pub fn gravity<'d, D, SQ>(
+    model: &RobotModel<D>,
+    data: &'d mut RobotData<D>,
+    q: &Vector<f64, D, SQ>,
+) -> Result<&'d OVector<f64, D>, DynamicsError>
+where
+    D: Dim,
+    SQ: Storage<f64, D>,
+    DefaultAllocator: JointAllocator<D>,
+{
+    model.check("q", "nq", q.nrows())?;
+    run(
+        model,
+        data,
+        q,
+        None::<&Vector<f64, D, SQ>>,
+        None::<&Vector<f64, D, SQ>>,
+        Output::Gravity,
+    );
+    Ok(&data.g)
+}
+
+fn run<D, SQ, SV, SA>(
+    model: &RobotModel<D>,
+    data: &mut RobotData<D>,
+    q: &Vector<f64, D, SQ>,
+    v: Option<&Vector<f64, D, SV>>,
+    a: Option<&Vector<f64, D, SA>>,
+    output: Output,
+) where
+    D: Dim,
+    SQ: Storage<f64, D>,
+    SV: Storage<f64, D>,
+    SA: Storage<f64, D>,
+    DefaultAllocator: JointAllocator<D>,
+{
+    placements(model, data, q);
+    let a0 = Motion::new(-model.gravity, Vector3::zeros());
+    for (i, body) in model.bodies.iter().enumerate() {
+        let s = body.joint.motion_subspace();
+        let k = body.joint.idx_v;
+        let x = &data.li_m_i[i];
+        let (v_parent, a_parent) = match body.parent {
+            Some(p) => (x.act_inv_motion(&data.v[p]), x.act_inv_motion(&data.a[p])),
+            None => (Motion::zero(), x.act_inv_motion(&a0)),
+        };
+        let inertia = &body.inertia;
+        match v {
+            Some(v) => {
+                let vj = s * v[k];
+                let vi = v_parent + vj;
+                let mut ai = a_parent + vi.cross(&vj);
+                if let Some(a) = a {
+                    ai += s * a[k];
+                }
+                data.v[i] = vi;
+                data.a[i] = ai;
+                data.f[i] = inertia.act(&ai) + vi.cross_force(&inertia.act(&vi));
+            }
+            None => {
+                let mut ai = a_parent;
+                if let Some(a) = a {
+                    ai += s * a[k];
+                }
+                data.v[i] = Motion::zero();
+                data.a[i] = ai;
+                data.f[i] = inertia.act(&ai);
+            }
+        }
+    }
+    for i in (0..model.bodies.len()).rev() {
+        let body = &model.bodies[i];
+        let tau_i = body.joint.motion_subspace().dot(&data.f[i]);
+        let k = body.joint.idx_v;
+        match output {
+            Output::Tau => data.tau[k] = tau_i,
+            Output::Nle => data.nle[k] = tau_i,
+            Output::Gravity => data.g[k] = tau_i,
+        }
+        if let Some(p) = body.parent {
+            let fp = data.li_m_i[i].act_force(&data.f[i]);
+            data.f[p] += fp;
+        }
+    }
+}

@@ -1,0 +1,148 @@
+//! Spatial inertia of a rigid body.
+
+use super::{Force, Motion, Se3, skew};
+use nalgebra::{Matrix3, Matrix6, Vector3};
+
+/// The spatial inertia of a rigid body, expressed in some frame `B`: its mass, the position
+/// of its centre of mass in `B`, and its rotational inertia about the centre of mass in `B`'s
+/// orientation (Featherstone 2008, sec. 2.13).
+///
+/// # Units
+///
+/// kg, m, kg·m².
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Inertia {
+    /// Mass `m`.
+    pub mass: f64,
+    /// Centre of mass `c` in the frame.
+    pub com: Vector3<f64>,
+    /// Rotational inertia about the centre of mass `I_c` (symmetric).
+    pub inertia_com: Matrix3<f64>,
+}
+
+impl Default for Inertia {
+    fn default() -> Self {
+        Self::zero()
+    }
+}
+
+impl Inertia {
+    /// The inertia of nothing (zero mass).
+    pub fn zero() -> Self {
+        Self {
+            mass: 0.0,
+            com: Vector3::zeros(),
+            inertia_com: Matrix3::zeros(),
+        }
+    }
+
+    /// An inertia from mass, centre of mass and rotational inertia about the centre of mass.
+    pub fn new(mass: f64, com: Vector3<f64>, inertia_com: Matrix3<f64>) -> Self {
+        Self {
+            mass,
+            com,
+            inertia_com,
+        }
+    }
+
+    /// The momentum `h = I m` of the body moving with `m`: `f = m (v − c × ω)`,
+    /// `n = I_c ω + c × f`.
+    #[inline]
+    pub fn act(&self, m: &Motion) -> Force {
+        let linear = (m.linear - self.com.cross(&m.angular)) * self.mass;
+        Force::new(
+            linear,
+            self.inertia_com * m.angular + self.com.cross(&linear),
+        )
+    }
+
+    /// The same inertia expressed in frame `A`, given the pose `X_AB` of its current frame `B`.
+    #[inline]
+    pub fn transformed(&self, x_ab: &Se3) -> Inertia {
+        let r = &x_ab.rotation;
+        Inertia {
+            mass: self.mass,
+            com: x_ab.transform_point(&self.com),
+            inertia_com: r * self.inertia_com * r.transpose(),
+        }
+    }
+
+    /// The inertia of the rigid union of two bodies expressed in the same frame
+    /// (parallel-axis theorem).
+    pub fn combined(&self, other: &Inertia) -> Inertia {
+        let mass = self.mass + other.mass;
+        if mass <= 0.0 {
+            return Inertia::new(0.0, Vector3::zeros(), self.inertia_com + other.inertia_com);
+        }
+        let com = (self.com * self.mass + other.com * other.mass) / mass;
+        let shift = |m: f64, d: Vector3<f64>| -> Matrix3<f64> {
+            (Matrix3::identity() * d.norm_squared() - d * d.transpose()) * m
+        };
+        let inertia_com = self.inertia_com
+            + other.inertia_com
+            + shift(self.mass, self.com - com)
+            + shift(other.mass, other.com - com);
+        Inertia {
+            mass,
+            com,
+            inertia_com,
+        }
+    }
+
+    /// The rotational inertia about the frame origin: `I_c + m [c]×[c]×ᵀ`.
+    pub fn inertia_origin(&self) -> Matrix3<f64> {
+        let cx = skew(&self.com);
+        self.inertia_com - cx * cx * self.mass
+    }
+
+    /// The 6×6 matrix (linear rows first): `[m 1, −m[c]×; m[c]×, I_c − m[c]×[c]×]`.
+    pub fn to_matrix(&self) -> Matrix6<f64> {
+        let mut out = Matrix6::zeros();
+        let mcx = skew(&self.com) * self.mass;
+        out.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&(Matrix3::identity() * self.mass));
+        out.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-mcx));
+        out.fixed_view_mut::<3, 3>(3, 0).copy_from(&mcx);
+        out.fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&self.inertia_origin());
+        out
+    }
+
+    /// Kinetic energy `½ mᵀ I m` of the body moving with `m`.
+    #[inline]
+    pub fn kinetic_energy(&self, m: &Motion) -> f64 {
+        0.5 * m.dot(&self.act(m))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn body() -> Inertia {
+        Inertia::new(
+            2.5,
+            Vector3::new(0.1, -0.05, 0.2),
+            Matrix3::new(0.03, 0.001, -0.002, 0.001, 0.04, 0.003, -0.002, 0.003, 0.02),
+        )
+    }
+
+    #[test]
+    fn matrix_matches_action_and_transform_is_covariant() {
+        let i = body();
+        let m = Motion::new(Vector3::new(0.4, -0.2, 1.0), Vector3::new(0.3, 0.8, -0.5));
+        assert!((i.to_matrix() * m.to_vector() - i.act(&m).to_vector()).norm() < 1e-14);
+        let x = Se3::from_xyz_rpy([0.3, 0.1, -0.4], [0.2, 0.5, -1.0]);
+        let lhs = i.transformed(&x).act(&x.act_motion(&m));
+        let rhs = x.act_force(&i.act(&m));
+        assert!((lhs.to_vector() - rhs.to_vector()).norm() < 1e-13);
+    }
+
+    #[test]
+    fn combined_matches_matrix_sum() {
+        let a = body();
+        let b = body().transformed(&Se3::from_xyz_rpy([0.5, 0.0, 0.1], [1.0, 0.0, 0.3]));
+        let sum = a.combined(&b).to_matrix();
+        assert!((sum - a.to_matrix() - b.to_matrix()).norm() < 1e-13);
+    }
+}
