@@ -1,0 +1,159 @@
+//! The tank's ledger: every joule in, out and refused, with compensated sums.
+
+/// A running sum with Neumaier's compensation, so that a ledger of 10⁶ ticks stays exact to a
+/// few ulps of its largest term instead of drifting by `n · ε`.
+///
+/// # Allocation
+///
+/// None; `Copy`.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct CompensatedSum {
+    sum: f64,
+    compensation: f64,
+}
+
+impl CompensatedSum {
+    /// The empty sum.
+    pub const ZERO: Self = Self {
+        sum: 0.0,
+        compensation: 0.0,
+    };
+
+    /// Add `x` (Neumaier's variant of Kahan summation).
+    #[inline]
+    pub fn add(&mut self, x: f64) {
+        let t = self.sum + x;
+        if self.sum.abs() >= x.abs() {
+            self.compensation += (self.sum - t) + x;
+        } else {
+            self.compensation += (x - t) + self.sum;
+        }
+        self.sum = t;
+    }
+
+    /// The compensated value of the sum.
+    #[inline]
+    pub fn value(&self) -> f64 {
+        self.sum + self.compensation
+    }
+}
+
+/// Where the tank's energy came from and went, accumulated over a run.
+///
+/// # Math
+///
+/// The ledger identity, checked by the tests after every tick,
+///
+/// ```text
+/// T_k = T_0 + total_in − total_out − refused_at_upper
+/// total_in  = from_dissipation + returned_by_force_part
+/// total_out = to_force_part + charged_on_fault
+/// ```
+///
+/// holds to round-off because the tank updates `T` with exactly the amounts it books here.
+/// The remaining entries are informational (they are not energy that entered or left the
+/// tank): `withheld_at_lower` is the energy the force part *asked* for but was not released at
+/// the lower limit (eq. (15) and the reservation of the sampled tank), `injected_by_dissipation`
+/// the energy that a held (zero-order-hold) dissipative effort put *into* the robot over an
+/// interval (a negative dissipation, recorded but not charged to the tank, see
+/// [`SampledTank`](crate::SampledTank)), and `overdraft` the part of the force part's
+/// delivery that exceeded the reservation because the caller's displacement bound was violated.
+///
+/// # Units
+///
+/// Joules; counters are tick counts.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Ledger {
+    /// Energy offered by the dissipative terms (β channel of eq. (12)), before refusal.
+    pub from_dissipation: CompensatedSum,
+    /// Energy the force part absorbed from the robot and returned to the tank, before refusal.
+    pub returned_by_force_part: CompensatedSum,
+    /// Energy delivered to the robot by the force part (the `u_t` channel of eq. (12)).
+    pub to_force_part: CompensatedSum,
+    /// Worst-case energy charged for intervals whose exchange could not be measured (a
+    /// non-finite or mis-sized displacement): the tank never over-states what it holds.
+    pub charged_on_fault: CompensatedSum,
+    /// Inflow refused at the upper limit `T^u` (eq. (13), `β = 0`).
+    pub refused_at_upper: CompensatedSum,
+    /// Energy requested by the force part but withheld at the lower limit (informational).
+    pub withheld_at_lower: CompensatedSum,
+    /// Energy injected into the robot by held dissipative efforts (informational).
+    pub injected_by_dissipation: CompensatedSum,
+    /// Delivery in excess of the reservation, booked when the displacement bound was violated
+    /// (already included in `to_force_part`; informational).
+    pub overdraft: CompensatedSum,
+    /// Ticks run.
+    pub ticks: u64,
+    /// Ticks on which the force part was disabled (`α = 0`).
+    pub depleted_ticks: u64,
+    /// Ticks on which the output was scaled down by the reservation (`0 < s < 1`).
+    pub limited_ticks: u64,
+    /// Ticks on which inflow was refused at `T^u`.
+    pub full_ticks: u64,
+    /// Intervals whose displacement exceeded the caller's bound.
+    pub bound_violations: u64,
+    /// Ticks whose input was non-finite or mis-sized (handled by the safe path).
+    pub faults: u64,
+}
+
+impl Ledger {
+    /// Total energy booked in: `from_dissipation + returned_by_force_part` [J].
+    pub fn total_in(&self) -> f64 {
+        self.from_dissipation.value() + self.returned_by_force_part.value()
+    }
+
+    /// Total energy booked out: `to_force_part + charged_on_fault` [J].
+    pub fn total_out(&self) -> f64 {
+        self.to_force_part.value() + self.charged_on_fault.value()
+    }
+
+    /// Total inflow refused at `T^u` [J].
+    pub fn total_refused(&self) -> f64 {
+        self.refused_at_upper.value()
+    }
+
+    /// The energy the ledger says the tank holds: `T_0 + in − out − refused` [J].
+    pub fn balance(&self, initial_energy: f64) -> f64 {
+        initial_energy + self.total_in() - self.total_out() - self.total_refused()
+    }
+
+    /// The scale of the booked amounts, `T_0 + in + out + refused` [J], against which the
+    /// round-off of the identity is measured.
+    pub fn magnitude(&self, initial_energy: f64) -> f64 {
+        initial_energy.abs() + self.total_in().abs() + self.total_out().abs() + self.total_refused()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn compensated_sum_beats_naive_summation() {
+        let mut c = CompensatedSum::ZERO;
+        let mut naive = 0.0_f64;
+        c.add(1.0);
+        naive += 1.0;
+        for _ in 0..1_000_000 {
+            c.add(1e-16);
+            naive += 1e-16;
+        }
+        // Naive summation loses every 1e-16 against 1.0; the compensated sum keeps them.
+        assert_eq!(naive, 1.0);
+        assert!((c.value() - (1.0 + 1e-10)).abs() < 1e-20);
+    }
+
+    #[test]
+    fn balance_is_the_identity() {
+        let mut l = Ledger::default();
+        l.from_dissipation.add(2.0);
+        l.returned_by_force_part.add(0.5);
+        l.to_force_part.add(1.0);
+        l.charged_on_fault.add(0.25);
+        l.refused_at_upper.add(0.125);
+        assert_eq!(l.total_in(), 2.5);
+        assert_eq!(l.total_out(), 1.25);
+        assert_eq!(l.balance(1.0), 1.0 + 2.5 - 1.25 - 0.125);
+        assert_eq!(l.magnitude(1.0), 1.0 + 2.5 + 1.25 + 0.125);
+    }
+}

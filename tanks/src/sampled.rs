@@ -1,0 +1,700 @@
+//! The sampled energy tank: stores `T` directly and books, at each tick, the energy actually
+//! exchanged at the port over the interval that just ended, so that a zero-order-hold
+//! controller is passive exactly, not only as the period goes to zero.
+//!
+//! # Math
+//!
+//! **Exchanges under zero-order hold.** The controller runs at period `h`. At tick `k`
+//! (time `t_k`) it commits the force part's effort `w_k` (a wrench, or a joint torque), held
+//! constant over `[t_k, t_{k+1})`. The power entering the robot at the port is `w_kᵀ ẋ(t)`, so
+//! the energy the force part delivers over the interval is, exactly,
+//!
+//! ```text
+//! E_k = ∫_{t_k}^{t_{k+1}} w_kᵀ ẋ(t) dt = w_kᵀ (x_{k+1} − x_k) = w_kᵀ Δx_k,
+//! ```
+//!
+//! held effort times the displacement of the conjugate flow; it is known at tick `k + 1`. The
+//! same holds for the dissipative terms of eq. (12) (`D_x ẋ`, and `K_d(Ḟ_d − Ḟ_ext)` when
+//! `γ = 1`, eq. (16)): held at `d_k`, they absorb `Q_k = −d_kᵀ Δx_k` (with `d_k` the effort they
+//! apply to the robot), which under zero-order hold can be negative.
+//!
+//! **Booking.** The tank stores `T` itself (no `x_t`, no `1/x_t`). At tick `k + 1`:
+//!
+//! ```text
+//! inflow_k  = max(Q_k, 0) + max(−E_k, 0)          (dissipation, energy returned by the force part)
+//! out_k     = max(E_k, 0)                         (energy delivered by the force part)
+//! T'        = T_k + inflow_k − out_k
+//! refused_k = max(T' − T^u, 0)                    (∈ [0, inflow_k]; eq. (13), β = 0)
+//! T_{k+1}   = T' − refused_k
+//! ```
+//!
+//! and books each term in the [`Ledger`]. By construction `T_k = T_0 + Σ in − Σ out − Σ refused`
+//! (to round-off; the ledger uses compensated sums). A negative `Q_k` (the held damping effort
+//! *injected* energy over the interval) is recorded as `Ledger::injected_by_dissipation` and
+//! not charged to the tank: the dissipative efforts are not gated by the tank, so charging them
+//! would make `T_l` unenforceable; their zero-order-hold balance belongs to the impedance
+//! block, like the held spring's `½ Δxᵀ K_x Δx`, and is audited there. It is never hidden.
+//!
+//! **Why a reservation.** `E_k` is known only at the end of the interval, so an α gate on
+//! `T_k` alone (eq. (15)) lets the last interval before depletion overdraw the tank by one
+//! interval's delivery. To make the guarantee exact, the caller provides a bound on the
+//! displacement per interval, `|Δxᵢ| ≤ δᵢ` (e.g. `δᵢ = ẋ_max,ᵢ · h` from velocity limits, see
+//! [`DisplacementBound::from_flow_limits`]). Then for any admissible motion
+//!
+//! ```text
+//! E_k = w_kᵀ Δx_k ≤ Σᵢ |w_k,ᵢ| δᵢ =: R(w_k),
+//! ```
+//!
+//! a worst case known *before* `w_k` is released. At tick `k`, with the available energy
+//! `A_k = T_k − T_l` and the force part's request `w_req`, the tank releases
+//!
+//! ```text
+//! w_k = s_k w_req,   s_k = 0                         if A_k ≤ 0       (Depleted, α = 0)
+//!                    s_k = 1                         if κ R(w_req) ≤ A_k   (Nominal)
+//!                    s_k = A_k / (κ R(w_req))        otherwise        (Limited)
+//! ```
+//!
+//! with the reserve factor `κ ≥ 1`, and reserves `R(w_k) = s_k R(w_req) ≤ A_k / κ`. The scale is
+//! continuous (Lipschitz) in `T` and in `w_req`, so the output goes smoothly to zero as `T`
+//! approaches `T_l`, with no switching; with `κ > 1` the worst case approaches `T_l`
+//! geometrically (`A_{k+1} ≥ (1 − 1/κ) A_k`) instead of reaching it in one interval.
+//!
+//! **The guarantee.** If every displacement respects the bound, then `out_k ≤ R(w_k) ≤ A_k`,
+//! and since inflow minus refusal is non-negative, `T_{k+1} ≥ T_k − A_k = T_l`. By induction
+//! (`T_0 ≥ T_l` is validated) `T_k ≥ T_l` for all `k` (to round-off), hence
+//!
+//! ```text
+//! Σ_{j<k} out_j = T_0 + Σ in − Σ refused − T_k ≤ T_0 − T_l + Σ in  <  T_0 + Σ in,
+//! ```
+//!
+//! exactly, at every tick, for any period: the force part never delivers more than the tank
+//! was given. A displacement that violates the bound is detected (`|Δxᵢ| > δᵢ`), its actual
+//! exchange is booked anyway (the ledger stays exact; `T` may then fall below `T_l`, which
+//! detaches the force part at the next tick), the excess over the reservation is recorded as
+//! `Ledger::overdraft`, and the tick reports [`TankStatus::Overdrawn`]: never a silent clamp.
+//!
+//! **Upper limit.** Eq. (13) gates only the dissipative inflow, and lets `T` exceed `T^u`
+//! through `u_t`. The sampled tank refuses any inflow beyond `T^u` (dissipation and energy
+//! returned by the force part alike), storing exactly up to `T^u`: refusing energy never harms
+//! passivity, and `T ≤ T^u` becomes an invariant.
+//!
+//! **Safe path.** A non-finite or mis-sized displacement means the interval's exchange is
+//! unknown: the tank charges the worst case it had reserved (`Ledger::charged_on_fault`; by the
+//! argument above this is an upper bound when the bound held) and credits nothing. A non-finite
+//! dissipation credits nothing. A non-finite or mis-sized request releases zero. In every case
+//! the fault is counted, the force part is disabled for the next interval and the tick reports
+//! [`TankStatus::Fault`]; `T` is never poisoned.
+//!
+//! # Ports
+//!
+//! One port, the force part's (space of dimension `D`: 6 for a Cartesian wrench/twist, `n` for
+//! joint torque/velocity), seen from the robot: effort `w` (applied to the robot), flow `ẋ`.
+//! Positive `wᵀẋ` is power the tank delivers to the robot.
+//!
+//! # Allocation
+//!
+//! [`SampledTank::initial_state`] allocates the held efforts once (for `Dyn`); a tick never
+//! allocates and never panics.
+
+use nalgebra::{DefaultAllocator, Dim, OVector, U1, allocator::Allocator};
+
+use crate::config::{TankConfig, finite, non_negative};
+use crate::error::TankError;
+use crate::ledger::Ledger;
+use crate::status::{TankStatus, TickReport};
+
+/// The energy a held effort exchanges over a displacement, `eᵀ Δx` [J].
+///
+/// Under zero-order hold this is the exact integral of the port power over the interval
+/// (effort held, flow integrated). Use it to compute the dissipated energy passed to
+/// [`SampledTank::tick`]: `dissipated = −held_work(&d_k, &Δx)` for a dissipative effort `d_k`
+/// applied to the robot.
+pub fn held_work<D: Dim>(effort: &OVector<f64, D>, displacement: &OVector<f64, D>) -> f64
+where
+    DefaultAllocator: Allocator<D>,
+{
+    effort.dot(displacement)
+}
+
+/// A bound on the port displacement over one interval, `|Δxᵢ| ≤ δᵢ` per axis.
+///
+/// # Math
+///
+/// `|wᵀΔx| ≤ Σᵢ |wᵢ| δᵢ` for every admissible `Δx`: the worst-case energy a held effort `w` can
+/// deliver over one interval ([`DisplacementBound::worst_case_energy`]).
+///
+/// # Units
+///
+/// Those of the port's displacement: m and rad for a Cartesian port (linear part first), rad
+/// for a joint port.
+///
+/// # Errors
+///
+/// A component that is non-finite or negative (field `"tank.displacement_bound"`,
+/// `"tank.max_flow"`, `"tank.period"`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DisplacementBound<D: Dim>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    per_axis: OVector<f64, D>,
+}
+
+impl<D: Dim> DisplacementBound<D>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    /// A bound from per-axis maxima `δᵢ ≥ 0`.
+    ///
+    /// # Errors
+    ///
+    /// See the type's `# Errors`.
+    pub fn try_new(per_axis: OVector<f64, D>) -> Result<Self, TankError> {
+        for &d in per_axis.iter() {
+            non_negative("tank.displacement_bound", d)?;
+        }
+        Ok(Self { per_axis })
+    }
+
+    /// A bound from flow limits over one period: `δᵢ = |ẋ_max,ᵢ| · h`.
+    ///
+    /// # Errors
+    ///
+    /// `period` non-finite or `<= 0`; a flow limit non-finite or negative.
+    pub fn from_flow_limits(max_flow: OVector<f64, D>, period: f64) -> Result<Self, TankError> {
+        let h = crate::config::positive("tank.period", period)?;
+        for &v in max_flow.iter() {
+            non_negative("tank.max_flow", v)?;
+        }
+        Ok(Self {
+            per_axis: max_flow * h,
+        })
+    }
+
+    /// The per-axis maxima `δ`.
+    pub fn per_axis(&self) -> &OVector<f64, D> {
+        &self.per_axis
+    }
+
+    /// `Σᵢ |wᵢ| δᵢ`: the most energy `w`, held over one interval, can deliver [J].
+    pub fn worst_case_energy(&self, effort: &OVector<f64, D>) -> f64 {
+        effort
+            .iter()
+            .zip(self.per_axis.iter())
+            .map(|(w, d)| w.abs() * d)
+            .sum()
+    }
+
+    /// Whether `|Δxᵢ| ≤ δᵢ` for every axis.
+    pub fn admits(&self, displacement: &OVector<f64, D>) -> bool {
+        displacement
+            .iter()
+            .zip(self.per_axis.iter())
+            .all(|(x, d)| x.abs() <= *d)
+    }
+}
+
+/// The sampled energy tank law (see the module docs for the argument).
+///
+/// An immutable description: limits, the displacement bound and the reserve factor `κ`. The
+/// state lives in [`SampledTankState`].
+///
+/// # Ports
+///
+/// See the module docs.
+///
+/// # Errors
+///
+/// [`SampledTank::try_new`]: `tank.reserve_factor` non-finite or `< 1`.
+///
+/// # Example
+///
+/// ```
+/// use nalgebra::{Vector1, U1};
+/// use phorce_tanks::{DisplacementBound, SampledInput, SampledTank, TankConfig, TankStatus};
+///
+/// let cfg = TankConfig::try_new(1e-3, 20.0, 1.0).unwrap();
+/// // 1 kHz, |ẋ| <= 0.5 m/s: |Δx| <= 0.5 mm per interval.
+/// let bound = DisplacementBound::from_flow_limits(Vector1::new(0.5), 1e-3).unwrap();
+/// let tank = SampledTank::<U1>::try_new(cfg, bound, 2.0).unwrap();
+/// let mut state = tank.initial_state();
+/// let report = tank.tick(
+///     &mut state,
+///     &SampledInput { displacement: &Vector1::zeros(), dissipated: 0.0, request: &Vector1::new(10.0) },
+/// );
+/// assert_eq!(report.status, TankStatus::Nominal);
+/// assert_eq!(state.output()[0], 10.0);
+/// // Over the next interval the robot moves 0.4 mm along the force: 4 mJ delivered.
+/// let report = tank.tick(
+///     &mut state,
+///     &SampledInput { displacement: &Vector1::new(4e-4), dissipated: 0.0, request: &Vector1::new(10.0) },
+/// );
+/// assert!((report.delivered - 4e-3).abs() < 1e-15);
+/// assert!((state.energy() - (1.0 - 4e-3)).abs() < 1e-15);
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct SampledTank<D: Dim>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    config: TankConfig,
+    bound: DisplacementBound<D>,
+    reserve_factor: f64,
+}
+
+/// One tick's input to [`SampledTank::tick`].
+#[derive(Debug, Clone, Copy)]
+pub struct SampledInput<'a, D: Dim>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    /// `Δx = x_k − x_{k−1}`: the port displacement over the interval that just ended (zeros on
+    /// the first tick).
+    pub displacement: &'a OVector<f64, D>,
+    /// Energy absorbed by the dissipative terms over the interval that just ended [J]
+    /// (e.g. `−held_work(&d_{k−1}, &Δx)`); may be negative under zero-order hold.
+    pub dissipated: f64,
+    /// The force part's unscaled output for the next interval, `w_req` (for the paper's
+    /// controller, `ω x_t` of eq. (14) with `α = 1`), as an effort applied to the robot.
+    pub request: &'a OVector<f64, D>,
+}
+
+/// The state of a [`SampledTank`]: the energy, the effort held over the current interval, the
+/// reservation, and the ledger.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SampledTankState<D: Dim>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    energy: f64,
+    released: OVector<f64, D>,
+    requested: OVector<f64, D>,
+    reserved: f64,
+    ledger: Ledger,
+    last: TickReport,
+}
+
+impl<D: Dim> SampledTankState<D>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    /// The tank energy `T` [J].
+    pub fn energy(&self) -> f64 {
+        self.energy
+    }
+
+    /// The tank state of the continuous form, `x_t = √(2T)` (`0` if `T ≤ 0` after an overdraw).
+    pub fn x_t(&self) -> f64 {
+        (2.0 * self.energy.max(0.0)).sqrt()
+    }
+
+    /// The force part's effort released for the current interval, `w_k = s_k w_req`.
+    pub fn output(&self) -> &OVector<f64, D> {
+        &self.released
+    }
+
+    /// The force part's request for the current interval, before scaling.
+    pub fn request(&self) -> &OVector<f64, D> {
+        &self.requested
+    }
+
+    /// The worst-case energy reserved for the current interval [J].
+    pub fn reserved(&self) -> f64 {
+        self.reserved
+    }
+
+    /// Everything booked so far.
+    pub fn ledger(&self) -> &Ledger {
+        &self.ledger
+    }
+
+    /// The report of the last tick (default before the first).
+    pub fn last_report(&self) -> &TickReport {
+        &self.last
+    }
+}
+
+impl<D: Dim> SampledTank<D>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    /// A sampled tank with limits `config`, displacement bound `bound` and reserve factor
+    /// `κ = reserve_factor ≥ 1` (2 is a good default: the worst case can use at most half of
+    /// what is left above `T_l` per interval).
+    ///
+    /// # Errors
+    ///
+    /// `tank.reserve_factor` non-finite or `< 1`.
+    pub fn try_new(
+        config: TankConfig,
+        bound: DisplacementBound<D>,
+        reserve_factor: f64,
+    ) -> Result<Self, TankError> {
+        let k = finite("tank.reserve_factor", reserve_factor)?;
+        if k < 1.0 {
+            return Err(TankError::BelowMinimum {
+                field: "tank.reserve_factor",
+                min: 1.0,
+                value: k,
+            });
+        }
+        Ok(Self {
+            config,
+            bound,
+            reserve_factor: k,
+        })
+    }
+
+    /// The limits and initial energy.
+    pub fn config(&self) -> &TankConfig {
+        &self.config
+    }
+
+    /// The displacement bound.
+    pub fn bound(&self) -> &DisplacementBound<D> {
+        &self.bound
+    }
+
+    /// The reserve factor `κ`.
+    pub fn reserve_factor(&self) -> f64 {
+        self.reserve_factor
+    }
+
+    /// The dimension of the force part's port.
+    pub fn dim(&self) -> usize {
+        self.bound.per_axis.len()
+    }
+
+    /// A fresh state: `T = T_0`, nothing held, an empty ledger.
+    ///
+    /// # Allocation
+    ///
+    /// The held efforts (heap for `Dyn`), once.
+    pub fn initial_state(&self) -> SampledTankState<D> {
+        let (rows, _) = self.bound.per_axis.shape_generic();
+        SampledTankState {
+            energy: self.config.initial_energy(),
+            released: OVector::zeros_generic(rows, U1),
+            requested: OVector::zeros_generic(rows, U1),
+            reserved: 0.0,
+            ledger: Ledger::default(),
+            last: TickReport {
+                energy: self.config.initial_energy(),
+                ..TickReport::default()
+            },
+        }
+    }
+
+    /// One controller tick: book the interval that just ended, then release the force part's
+    /// output for the next one (read it with [`SampledTankState::output`]).
+    ///
+    /// # Math
+    ///
+    /// See the module docs: booking, reservation, scale `s_k`, the guarantee and the safe path.
+    ///
+    /// # Allocation
+    ///
+    /// None. Never panics; mis-sized or non-finite inputs take the safe path.
+    pub fn tick(&self, state: &mut SampledTankState<D>, input: &SampledInput<'_, D>) -> TickReport {
+        let t_u = self.config.upper_limit();
+        let t_l = self.config.lower_limit();
+        let n = self.dim();
+        let mut fault = false;
+        let mut report = TickReport::default();
+
+        // --- 1. Book the interval that just ended. -----------------------------------------
+        let dx = input.displacement;
+        let dx_ok = dx.len() == n && dx.iter().all(|v| v.is_finite());
+        let (out, returned, charge) = if dx_ok {
+            let e = state.released.dot(dx);
+            report.delivered = e;
+            if !self.bound.admits(dx) {
+                report.bound_violated = true;
+                state.ledger.bound_violations += 1;
+                state.ledger.overdraft.add((e - state.reserved).max(0.0));
+            }
+            let wanted = state.requested.dot(dx);
+            if state.requested != state.released {
+                state.ledger.withheld_at_lower.add(wanted - e);
+            }
+            (e.max(0.0), (-e).max(0.0), 0.0)
+        } else {
+            fault = true;
+            (0.0, 0.0, state.reserved)
+        };
+        let q = input.dissipated;
+        let dissipation_in = if q.is_finite() {
+            if q < 0.0 {
+                state.ledger.injected_by_dissipation.add(-q);
+            }
+            q.max(0.0)
+        } else {
+            fault = true;
+            0.0
+        };
+        let inflow = dissipation_in + returned;
+        let t_raw = state.energy + inflow - out - charge;
+        let refused = (t_raw - t_u).max(0.0).min(inflow);
+        state.energy = t_raw - refused;
+        state.ledger.from_dissipation.add(dissipation_in);
+        state.ledger.returned_by_force_part.add(returned);
+        state.ledger.to_force_part.add(out);
+        state.ledger.charged_on_fault.add(charge);
+        state.ledger.refused_at_upper.add(refused);
+        report.stored = inflow - refused;
+        report.refused = refused;
+        report.charged_on_fault = charge;
+        report.full = refused > 0.0 || state.energy >= t_u;
+
+        // --- 2. Release the output for the next interval. ----------------------------------
+        let req = input.request;
+        let req_ok = req.len() == n && req.iter().all(|v| v.is_finite());
+        fault |= !req_ok;
+        let available = state.energy - t_l;
+        let scale = if fault || available.is_nan() || available <= 0.0 {
+            0.0
+        } else {
+            let worst = self.bound.worst_case_energy(req);
+            let needed = self.reserve_factor * worst;
+            if needed <= available {
+                1.0
+            } else {
+                available / needed
+            }
+        };
+        if req_ok {
+            state.requested.copy_from(req);
+            state.released.copy_from(req);
+            state.released *= scale;
+        } else {
+            state.requested.fill(0.0);
+            state.released.fill(0.0);
+        }
+        state.reserved = self.bound.worst_case_energy(&state.released);
+
+        // --- 3. Report. ---------------------------------------------------------------------
+        let ledger = &mut state.ledger;
+        ledger.ticks += 1;
+        if fault {
+            ledger.faults += 1;
+        }
+        let depleted = scale == 0.0 && !fault;
+        let limited = scale > 0.0 && scale < 1.0;
+        if depleted {
+            ledger.depleted_ticks += 1;
+        }
+        if limited {
+            ledger.limited_ticks += 1;
+        }
+        if report.full {
+            ledger.full_ticks += 1;
+        }
+        report.status = if fault {
+            TankStatus::Fault
+        } else if report.bound_violated {
+            TankStatus::Overdrawn
+        } else if depleted {
+            TankStatus::Depleted
+        } else if limited {
+            TankStatus::Limited
+        } else if report.full {
+            TankStatus::Full
+        } else {
+            TankStatus::Nominal
+        };
+        report.energy = state.energy;
+        report.scale = scale;
+        report.reserved = state.reserved;
+        state.last = report;
+        report
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{DVector, Dyn, U1, U6, Vector1, Vector6};
+
+    fn tank1(t0: f64, delta: f64, kappa: f64) -> SampledTank<U1> {
+        let cfg = TankConfig::try_new(0.1, 2.0, t0).unwrap();
+        let bound = DisplacementBound::try_new(Vector1::new(delta)).unwrap();
+        SampledTank::try_new(cfg, bound, kappa).unwrap()
+    }
+
+    fn tick1(
+        tank: &SampledTank<U1>,
+        s: &mut SampledTankState<U1>,
+        dx: f64,
+        q: f64,
+        w: f64,
+    ) -> TickReport {
+        tank.tick(
+            s,
+            &SampledInput {
+                displacement: &Vector1::new(dx),
+                dissipated: q,
+                request: &Vector1::new(w),
+            },
+        )
+    }
+
+    #[test]
+    fn books_held_effort_times_displacement() {
+        let tank = tank1(1.0, 0.01, 1.0);
+        let mut s = tank.initial_state();
+        tick1(&tank, &mut s, 0.0, 0.0, 5.0);
+        let r = tick1(&tank, &mut s, 0.01, 0.0, 5.0);
+        assert_eq!(r.delivered, 0.05);
+        assert!((s.energy() - 0.95).abs() < 1e-15);
+        // Moving against the held force returns energy to the tank.
+        let r = tick1(&tank, &mut s, -0.01, 0.0, 5.0);
+        assert_eq!(r.delivered, -0.05);
+        assert!((s.energy() - 1.0).abs() < 1e-15);
+        assert_eq!(s.ledger().returned_by_force_part.value(), 0.05);
+    }
+
+    #[test]
+    fn scale_shrinks_to_fit_the_reservation() {
+        // T − T_l = 0.9 J, worst case 100 N · 0.01 m = 1 J, κ = 2 → s = 0.9 / 2 = 0.45.
+        let tank = tank1(1.0, 0.01, 2.0);
+        let mut s = tank.initial_state();
+        let r = tick1(&tank, &mut s, 0.0, 0.0, 100.0);
+        assert_eq!(r.status, TankStatus::Limited);
+        assert!((r.scale - 0.45).abs() < 1e-15);
+        assert!((s.output()[0] - 45.0).abs() < 1e-12);
+        assert!((r.reserved - 0.45).abs() < 1e-15);
+        assert_eq!(s.request()[0], 100.0);
+    }
+
+    #[test]
+    fn depleted_is_a_status_with_zero_output() {
+        let tank = tank1(0.1, 0.01, 1.0);
+        let mut s = tank.initial_state();
+        let r = tick1(&tank, &mut s, 0.0, 0.0, 100.0);
+        assert_eq!(r.status, TankStatus::Depleted);
+        assert_eq!(s.output()[0], 0.0);
+        assert_eq!(r.scale, 0.0);
+        // Refilling by dissipation re-enables the force part.
+        let r = tick1(&tank, &mut s, 0.01, 0.5, 10.0);
+        assert_eq!(r.status, TankStatus::Nominal);
+        assert_eq!(s.output()[0], 10.0);
+        assert_eq!(s.ledger().depleted_ticks, 1);
+    }
+
+    #[test]
+    fn inflow_beyond_upper_limit_is_refused_and_booked() {
+        let tank = tank1(1.9, 0.01, 1.0);
+        let mut s = tank.initial_state();
+        tick1(&tank, &mut s, 0.0, 0.0, 0.0);
+        let r = tick1(&tank, &mut s, 0.0, 0.25, 0.0);
+        assert_eq!(r.status, TankStatus::Full);
+        assert_eq!(s.energy(), 2.0);
+        assert!((r.refused - 0.15).abs() < 1e-15);
+        assert!((s.ledger().balance(1.9) - 2.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn negative_dissipation_is_recorded_not_charged() {
+        let tank = tank1(1.0, 0.01, 1.0);
+        let mut s = tank.initial_state();
+        tick1(&tank, &mut s, 0.0, -0.2, 0.0);
+        assert_eq!(s.energy(), 1.0);
+        assert_eq!(s.ledger().injected_by_dissipation.value(), 0.2);
+    }
+
+    #[test]
+    fn violation_is_booked_and_reported() {
+        let tank = tank1(1.0, 0.01, 1.0);
+        let mut s = tank.initial_state();
+        tick1(&tank, &mut s, 0.0, 0.0, 10.0);
+        // Moved 10 cm instead of at most 1 cm: 1 J delivered, 0.1 J reserved.
+        let r = tick1(&tank, &mut s, 0.1, 0.0, 10.0);
+        assert_eq!(r.status, TankStatus::Overdrawn);
+        assert!(r.bound_violated);
+        assert!((s.energy() - 0.0).abs() < 1e-15);
+        assert!((s.ledger().overdraft.value() - 0.9).abs() < 1e-15);
+        assert_eq!(s.ledger().bound_violations, 1);
+        // Below T_l now: the next tick releases nothing.
+        let r = tick1(&tank, &mut s, 0.0, 0.0, 10.0);
+        assert_eq!(r.status, TankStatus::Depleted);
+    }
+
+    #[test]
+    fn non_finite_inputs_take_the_safe_path() {
+        let tank = tank1(1.0, 0.01, 1.0);
+        let mut s = tank.initial_state();
+        tick1(&tank, &mut s, 0.0, 0.0, 10.0);
+        let reserved = s.reserved();
+        assert!((reserved - 0.1).abs() < 1e-15);
+        let r = tick1(&tank, &mut s, f64::NAN, 0.0, 10.0);
+        assert_eq!(r.status, TankStatus::Fault);
+        assert_eq!(r.charged_on_fault, reserved);
+        assert!((s.energy() - 0.9).abs() < 1e-15);
+        assert_eq!(s.output()[0], 0.0);
+        let r = tick1(&tank, &mut s, 0.0, f64::INFINITY, 10.0);
+        assert_eq!(r.status, TankStatus::Fault);
+        assert!((s.energy() - 0.9).abs() < 1e-15);
+        let r = tick1(&tank, &mut s, 0.0, 0.0, f64::NAN);
+        assert_eq!(r.status, TankStatus::Fault);
+        assert_eq!(s.output()[0], 0.0);
+        assert!(s.energy().is_finite());
+        assert_eq!(s.ledger().faults, 3);
+        let r = tick1(&tank, &mut s, 0.0, 0.0, 10.0);
+        assert_eq!(r.status, TankStatus::Nominal);
+    }
+
+    #[test]
+    fn mis_sized_dyn_input_is_a_fault_not_a_panic() {
+        let cfg = TankConfig::try_new(0.1, 2.0, 1.0).unwrap();
+        let bound = DisplacementBound::<Dyn>::try_new(DVector::from_element(3, 0.01)).unwrap();
+        let tank = SampledTank::try_new(cfg, bound, 2.0).unwrap();
+        let mut s = tank.initial_state();
+        let r = tank.tick(
+            &mut s,
+            &SampledInput {
+                displacement: &DVector::zeros(2),
+                dissipated: 0.0,
+                request: &DVector::from_element(3, 1.0),
+            },
+        );
+        assert_eq!(r.status, TankStatus::Fault);
+        let r = tank.tick(
+            &mut s,
+            &SampledInput {
+                displacement: &DVector::zeros(3),
+                dissipated: 0.0,
+                request: &DVector::from_element(4, 1.0),
+            },
+        );
+        assert_eq!(r.status, TankStatus::Fault);
+        assert_eq!(s.output().len(), 3);
+        assert!(s.output().iter().all(|v| *v == 0.0));
+    }
+
+    #[test]
+    fn configuration_errors_name_the_field() {
+        let cfg = TankConfig::try_new(0.1, 2.0, 1.0).unwrap();
+        let b = DisplacementBound::<U6>::try_new(Vector6::repeat(1e-3)).unwrap();
+        assert_eq!(
+            SampledTank::try_new(cfg, b.clone(), 0.5)
+                .unwrap_err()
+                .to_string(),
+            "tank.reserve_factor must be >= 1, got 0.5"
+        );
+        assert!(SampledTank::try_new(cfg, b, f64::NAN).is_err());
+        let mut d = Vector6::repeat(1e-3);
+        d[2] = -1.0;
+        assert_eq!(
+            DisplacementBound::<U6>::try_new(d).unwrap_err().to_string(),
+            "tank.displacement_bound must be >= 0, got -1"
+        );
+        assert_eq!(
+            DisplacementBound::<U6>::from_flow_limits(Vector6::repeat(1.0), 0.0)
+                .unwrap_err()
+                .to_string(),
+            "tank.period must be > 0, got 0"
+        );
+        let b = DisplacementBound::<U6>::from_flow_limits(Vector6::repeat(2.0), 1e-3).unwrap();
+        assert_eq!(b.per_axis()[0], 2e-3);
+    }
+}
