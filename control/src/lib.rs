@@ -1,7 +1,47 @@
 //! # phorce-control
 //!
-//! Cartesian impedance (rigid and flexible joint), damping design, PID force tracking, the
-//! unified force/impedance law of Schindlbeck & Haddadin (ICRA 2015) and its contact-loss
-//! shaping function.
+//! The control laws of Schindlbeck & Haddadin, *Unified Passivity-Based Cartesian
+//! Force/Impedance Control for Rigid and Flexible Joint Robots via Task-Energy Tanks*
+//! (ICRA 2015), as pure, composable pieces working on kinematic quantities handed in by the
+//! caller (pose, twist, Jacobian, mass matrix):
 //!
-//! This crate is being filled by the control issue; see `../shared/DESIGN.md`.
+//! | paper | here |
+//! |---|---|
+//! | eqs. (5)-(7) Cartesian impedance | [`CartesianImpedance`] (SO(3) quaternion potential) |
+//! | damping design of `D_x` (Sec. III-A, [14]) | [`ConstantDamping`], [`CriticalDamping`] |
+//! | eq. (8) PID force tracking | [`ForcePid`] + [`ForcePidState`] |
+//! | eqs. (21)-(23) shaping function `ρ` | [`ContactShaping`] |
+//!
+//! The unified controller (eq. (9) with (17), (23)) and the tank coupling are composed from
+//! these pieces elsewhere; this crate does not depend on the dynamics or tanks crates.
+//!
+//! # Conventions
+//!
+//! - Wrench `F = (f, m)` and twist `ẋ = (v, ω)` in the base frame, linear part first; power
+//!   is `Fᵀẋ` [W]. `v` is the velocity of the end-effector origin, `ω` the angular velocity
+//!   expressed in the base frame.
+//! - A pose is an `Isometry3<f64>` (`p`, unit quaternion `k` of the rotation base ← end
+//!   effector).
+//! - `F_ext` is the wrench the environment exerts **on the robot** (`τ_ext = Jᵀ F_ext`,
+//!   eq. (1)) and `F_d` is the desired value of `F_ext` (eq. (8); Fig. 7 regulates
+//!   `f_ext,z − f_d,z` to zero with `f_d,z = +5 N` while pushing down on a wall).
+//! - Configuration is validated once (`try_new` → [`ControlError`]); the control path never
+//!   returns an error, never panics on data and never allocates (see [`faults`]).
+#![deny(missing_docs)]
+
+pub mod damping;
+pub mod error;
+pub mod faults;
+pub mod impedance;
+mod validate;
+
+pub use damping::{
+    ConstantDamping, CriticalDamping, CriticalDampingParams, DampingAllocator, DampingScratch,
+    DampingStatus,
+};
+pub use error::ControlError;
+pub use faults::{Fault, FaultCounters};
+pub use impedance::{
+    CartesianImpedance, CartesianImpedanceParams, ImpedanceWrench, PoseError,
+    jacobian_transpose_into,
+};
