@@ -32,6 +32,7 @@
 pub mod damping;
 pub mod error;
 pub mod faults;
+pub mod force_pid;
 pub mod impedance;
 mod validate;
 
@@ -41,6 +42,7 @@ pub use damping::{
 };
 pub use error::ControlError;
 pub use faults::{Fault, FaultCounters};
+pub use force_pid::{ForcePid, ForcePidParams, ForcePidState, ForcePidTerms};
 pub use impedance::{
     CartesianImpedance, CartesianImpedanceParams, ImpedanceWrench, PoseError,
     jacobian_transpose_into,

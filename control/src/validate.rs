@@ -78,7 +78,6 @@ pub(crate) fn psd<const N: usize>(
 }
 
 /// Checks that every component is finite and non-negative (a diagonal PSD gain).
-#[allow(dead_code)] // TEMP: used by force_pid (next commit)
 pub(crate) fn non_negative<const N: usize>(
     field: &'static str,
     v: &SVector<f64, N>,
@@ -95,7 +94,6 @@ pub(crate) fn non_negative<const N: usize>(
 }
 
 /// Checks `lo < x <= hi` (NaN is refused).
-#[allow(dead_code)] // TEMP: used by shaping (next commit)
 pub(crate) fn in_half_open(
     field: &'static str,
     x: f64,
