@@ -34,6 +34,7 @@ pub mod error;
 pub mod faults;
 pub mod force_pid;
 pub mod impedance;
+pub mod shaping;
 mod validate;
 
 pub use damping::{
@@ -47,3 +48,4 @@ pub use impedance::{
     CartesianImpedance, CartesianImpedanceParams, ImpedanceWrench, PoseError,
     jacobian_transpose_into,
 };
+pub use shaping::{ContactShaping, ContactShapingParams, Shaping, fade};
