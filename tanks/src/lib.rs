@@ -19,6 +19,9 @@
 //! - [`TaskEnergy`] (`task_energy`): the paper's eq. (25) (4.232 J on Table I) and the
 //!   quasi-static work of the force part (10.31 J on Table I); [`TankConfig::from_task_energy`]
 //!   initialises a tank from either.
+//! - [`TankCoupling`] (`coupling`): the force part's port and the tank's scalar port joined by
+//!   `phorce_core`'s modulated gyrator with `Ω = ω` (eq. (18)); power-conserving, and the
+//!   force part's only source of energy.
 //! - [`TankError`]: configuration refused once, at construction, naming the field.
 //!
 //! The crate knows nothing of robots: the force part's port is any nalgebra dimension `D`
@@ -26,6 +29,7 @@
 
 mod config;
 mod continuous;
+mod coupling;
 mod error;
 mod ledger;
 mod sampled;
@@ -37,6 +41,7 @@ pub use continuous::{
     ContinuousEval, ContinuousInput, ContinuousTank, ContinuousTankState, energy_of_state, gamma,
     state_of_energy,
 };
+pub use coupling::TankCoupling;
 pub use error::TankError;
 pub use ledger::{CompensatedSum, Ledger};
 pub use sampled::{DisplacementBound, SampledInput, SampledTank, SampledTankState, held_work};

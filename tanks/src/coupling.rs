@@ -1,0 +1,177 @@
+//! The tank coupling of eq. (18): the force part's port and the tank's scalar port, joined by
+//! the modulated gyrator of `phorce-core` with modulus `Ω = ω` (eq. (14)).
+//!
+//! # Math
+//!
+//! ```text
+//! ( u_fi )   [ 0    ω ] ( y_fi )        u_fi = ω x_t    (the force part's effort, eq. (17))
+//! ( u_t  ) = [ −ωᵀ  0 ] ( y_t  ),       u_t  = −ωᵀ ẋ    (the tank's input, eq. (12))       (18)
+//! ```
+//!
+//! with `y_fi = ẋ` (the force part's port flow) and `y_t = x_t` (the tank's). The structure is
+//! skew-symmetric, so `u_fiᵀ y_fi + u_t y_t = x_t ωᵀẋ − x_t ωᵀẋ = 0`: every joule the force
+//! part delivers leaves the tank, and the force part has no other source of energy.
+//!
+//! **Sampled form.** Over a zero-order-hold interval the [`SampledTank`](crate::SampledTank)
+//! holds its output `w_k` and its state (`x_t,k = √(2T_k)`); the modulus of the interval is
+//! `ω_k = w_k / x_t,k`, so that `u_fi = ω_k x_t,k = w_k` exactly. With `ω_k`, `x_t,k` held,
+//! the energies through the two ports over the interval are
+//! `E_fi = (ω_k x_t,k)ᵀ Δx = w_kᵀΔx` and `E_t = −(ω_kᵀ Δx) x_t,k = −w_kᵀΔx`: the tank's
+//! booking of the force part (module `sampled`) is the gyrator's, exactly.
+//!
+//! # Ports
+//!
+//! - `a`, the force part's (space `S`: [`Cartesian`] by default, linear part first; or
+//!   `Joint<D>`), effort-in: receives `u_fi`, returns `y_fi = ẋ`. Power `u_fiᵀẋ` enters the
+//!   force part (which applies it to the robot).
+//! - `b`, the tank's ([`Scalar`]), effort-in: receives `u_t`, returns `y_t = x_t`. Power
+//!   `u_t x_t = Ṫ` (of the `u_t` channel) enters the tank.
+//!
+//! A port of the wrong space does not compile:
+//!
+//! ```compile_fail
+//! use nalgebra::{U7, Vector6};
+//! use phorce_core::port::{Flow, Joint};
+//! use phorce_tanks::TankCoupling;
+//! let c = TankCoupling::<phorce_core::port::Cartesian>::new();
+//! // A joint-space flow cannot be wired to the Cartesian force port.
+//! let _ = c.efforts(&Vector6::zeros(), &Flow::<Joint<U7>>::zeros(), 1.0);
+//! ```
+//!
+//! # Allocation
+//!
+//! None for fixed-size spaces (`Cartesian`, `Joint<Const<N>>`); the efforts of a `Dyn` space
+//! are new vectors (core's [`Gyrator::efforts`] returns owned efforts).
+
+use core::marker::PhantomData;
+
+use nalgebra::{DefaultAllocator, OVector, allocator::Allocator};
+use phorce_core::dirac::Gyrator;
+use phorce_core::port::{Cartesian, Effort, Flow, PortSpace, Scalar};
+
+use crate::sampled::SampledTankState;
+
+/// The power-preserving coupling (18) between the force part's port (space `S`) and the tank.
+///
+/// A zero-sized, immutable description; the modulus `ω` is computed from the tank (continuous:
+/// [`ContinuousTank::evaluate_into`](crate::ContinuousTank::evaluate_into); sampled:
+/// [`TankCoupling::sampled_modulus_into`]) and passed in.
+///
+/// # Example
+///
+/// ```
+/// use nalgebra::Vector6;
+/// use phorce_core::port::{power, Cartesian, Flow};
+/// use phorce_tanks::TankCoupling;
+///
+/// let coupling = TankCoupling::<Cartesian>::new();
+/// let omega = Vector6::new(0.0, 0.0, 1.5, 0.0, 0.0, 0.0);
+/// let twist = Flow::<Cartesian>::new(Vector6::new(0.0, 0.0, -0.01, 0.0, 0.0, 0.0));
+/// let (u_fi, u_t) = coupling.efforts(&omega, &twist, 2.0);
+/// assert_eq!(u_fi.as_vector()[2], 3.0); // ω x_t
+/// let tank_flow = TankCoupling::<Cartesian>::tank_flow(2.0);
+/// assert!((power(&u_fi, &twist) + power(&u_t, &tank_flow)).abs() < 1e-15);
+/// ```
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct TankCoupling<S: PortSpace = Cartesian>(PhantomData<S>);
+
+impl<S: PortSpace> TankCoupling<S>
+where
+    DefaultAllocator: Allocator<S::Dim>,
+{
+    /// The coupling for port space `S`.
+    pub fn new() -> Self {
+        Self(PhantomData)
+    }
+
+    /// The tank's port flow `y_t = x_t`.
+    pub fn tank_flow(x_t: f64) -> Flow<Scalar> {
+        Flow::<Scalar>::scalar(x_t)
+    }
+
+    /// The efforts of eq. (18) through core's gyrator: `(u_fi, u_t) = (ω x_t, −ωᵀẋ)`.
+    ///
+    /// `force_flow` is `y_fi = ẋ` (a twist for `Cartesian`), `x_t` the tank state.
+    pub fn efforts(
+        &self,
+        omega: &OVector<f64, S::Dim>,
+        force_flow: &Flow<S>,
+        x_t: f64,
+    ) -> (Effort<S>, Effort<Scalar>) {
+        Gyrator::efforts::<S, Scalar>(omega, force_flow, &Self::tank_flow(x_t))
+    }
+
+    /// The modulus of the current interval of a sampled tank, `ω_k = w_k / x_t,k` with
+    /// `x_t,k = √(2T_k)`, so that the gyrator gives back the tank's released output:
+    /// `ω_k x_t,k = w_k`.
+    ///
+    /// When `x_t,k = 0` the tank has released nothing (it releases only while `T > T_l > 0`)
+    /// and the modulus is zero.
+    ///
+    /// # Allocation
+    ///
+    /// None.
+    pub fn sampled_modulus_into(
+        &self,
+        state: &SampledTankState<S::Dim>,
+        omega: &mut OVector<f64, S::Dim>,
+    ) {
+        let x_t = state.x_t();
+        omega.copy_from(state.output());
+        if x_t > 0.0 {
+            *omega /= x_t;
+        } else {
+            omega.fill(0.0);
+        }
+    }
+
+    /// The energies through the two ports over a zero-order-hold interval on which `ω` and
+    /// `x_t` are held and the force part's port moves by `Δx`: `(E_fi, E_t) =
+    /// ((ω x_t)ᵀΔx, −(ωᵀΔx) x_t)`. Their sum is zero up to round-off.
+    pub fn interval_energies(
+        &self,
+        omega: &OVector<f64, S::Dim>,
+        displacement: &OVector<f64, S::Dim>,
+        x_t: f64,
+    ) -> (f64, f64) {
+        let e_fi = (omega * x_t).dot(displacement);
+        let e_t = -omega.dot(displacement) * x_t;
+        (e_fi, e_t)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use nalgebra::{Dyn, U7, Vector6};
+    use phorce_core::port::{Joint, power};
+
+    #[test]
+    fn gyrator_efforts_are_eq_18() {
+        let c = TankCoupling::<Cartesian>::new();
+        let omega = Vector6::new(0.3, -1.2, 2.0, 0.1, 0.0, -0.4);
+        let v = Vector6::new(0.01, 0.02, -0.03, 0.1, -0.2, 0.3);
+        let x_t = 1.7;
+        let (u_fi, u_t) = c.efforts(&omega, &Flow::new(v), x_t);
+        assert_relative_eq!(*u_fi.as_vector(), omega * x_t, epsilon = 1e-15);
+        assert_relative_eq!(u_t.value(), -omega.dot(&v), epsilon = 1e-15);
+    }
+
+    #[test]
+    fn joint_space_coupling_works_for_const_and_dyn() {
+        let c = TankCoupling::<Joint<U7>>::new();
+        let omega = nalgebra::SVector::<f64, 7>::repeat(0.5);
+        let v = Flow::<Joint<U7>>::new(nalgebra::SVector::<f64, 7>::repeat(0.1));
+        let (u_fi, u_t) = c.efforts(&omega, &v, 2.0);
+        let y_t = TankCoupling::<Joint<U7>>::tank_flow(2.0);
+        assert!((power(&u_fi, &v) + power(&u_t, &y_t)).abs() < 1e-15);
+
+        let c = TankCoupling::<Joint<Dyn>>::new();
+        let omega = nalgebra::DVector::from_element(3, -0.5);
+        let v = Flow::<Joint<Dyn>>::new(nalgebra::DVector::from_element(3, 0.2));
+        let (u_fi, u_t) = c.efforts(&omega, &v, 3.0);
+        let y_t = TankCoupling::<Joint<Dyn>>::tank_flow(3.0);
+        assert!((power(&u_fi, &v) + power(&u_t, &y_t)).abs() < 1e-15);
+    }
+}
