@@ -85,18 +85,11 @@ pub trait Block: Send + Sync {
 
     /// A discrete event at a physics-step boundary: `step` is the number of physics steps of
     /// length `h` taken so far. Sampled blocks update their discrete state here when `step`
-    /// falls on their sampling instant. Returns the energy dissipated by the event [J]
-    /// (negative when the event generated energy). The default does nothing.
-    fn sample(
-        &self,
-        _step: u64,
-        _h: f64,
-        _x: &mut [f64],
-        _u: &[f64],
-        _scratch: &mut [f64],
-    ) -> f64 {
-        0.0
-    }
+    /// falls on their sampling instant. An event takes no time, so no energy enters through
+    /// the ports during it: whatever storage it removes is dissipated (and whatever it adds
+    /// is generated), which is how [`crate::simulation::Simulation`] books it. The default
+    /// does nothing.
+    fn sample(&self, _step: u64, _h: f64, _x: &mut [f64], _u: &[f64], _scratch: &mut [f64]) {}
 
     /// The sampling periods of the block's sampled parts [s] (empty for continuous blocks).
     /// Simulations check that each is an integer multiple of the physics step.
@@ -113,6 +106,13 @@ pub trait Block: Send + Sync {
             name: prefix.to_string(),
             ports: self.ports().to_vec(),
         });
+    }
+
+    /// Writes the storage of each ledger row (see [`Block::ledger_rows`]) into `out`, starting
+    /// at `out[0]`; returns the number of rows written.
+    fn storages(&self, x: &[f64], out: &mut [f64]) -> usize {
+        out[0] = self.storage(x);
+        1
     }
 
     /// Adds `weight ×` (per-port power, dissipation rate) at `(t, x, u)` into `rows`, starting

@@ -14,7 +14,9 @@ pub enum CoreError {
         name: String,
     },
     /// A block port is wired to nothing (no Dirac structure and no export).
-    #[error("port `{block}.{port}` is not wired: connect it or export it (unwired ports of the diagram: {all})")]
+    #[error(
+        "port `{block}.{port}` is not wired: connect it or export it (unwired ports of the diagram: {all})"
+    )]
     UnwiredPort {
         /// The block.
         block: String,
@@ -82,7 +84,9 @@ pub enum CoreError {
         found: Causality,
     },
     /// The diagram contains an algebraic loop through blocks with direct feedthrough.
-    #[error("algebraic loop through {cycle}: break it with a block that has state, or sample one of them")]
+    #[error(
+        "algebraic loop through {cycle}: break it with a block that has state, or sample one of them"
+    )]
     AlgebraicLoop {
         /// The ports on the loop, `block.port -> ...`.
         cycle: String,
@@ -128,7 +132,9 @@ pub enum CoreError {
         value: f64,
     },
     /// The implicit integrator's Newton iteration did not converge.
-    #[error("implicit midpoint did not converge at t = {time} s after {iterations} iterations (residual {residual:e}); reduce the step")]
+    #[error(
+        "implicit midpoint did not converge at t = {time} s after {iterations} iterations (residual {residual:e}); reduce the step"
+    )]
     NoConvergence {
         /// The time of the step.
         time: f64,
@@ -146,7 +152,9 @@ pub enum CoreError {
         pivot: usize,
     },
     /// A sampled block's period is not an integer multiple of the physics step.
-    #[error("sample period {period} s of `{block}` is not an integer multiple of the step {step} s")]
+    #[error(
+        "sample period {period} s of `{block}` is not an integer multiple of the step {step} s"
+    )]
     SamplePeriodMismatch {
         /// The sampled block.
         block: String,

@@ -33,9 +33,14 @@
 #![deny(missing_docs)]
 
 pub mod block;
+pub mod diagram;
 pub mod dirac;
 pub mod error;
+pub mod integrators;
 pub mod ledger;
 pub mod port;
+pub mod primitives;
+pub mod sampled;
+pub mod simulation;
 
 pub use error::CoreError;

@@ -371,7 +371,12 @@ pub struct PortSpec {
 
 impl PortSpec {
     /// A port description.
-    pub fn new(name: impl Into<String>, space: SpaceKind, dim: usize, causality: Causality) -> Self {
+    pub fn new(
+        name: impl Into<String>,
+        space: SpaceKind,
+        dim: usize,
+        causality: Causality,
+    ) -> Self {
         Self {
             name: name.into(),
             space,

@@ -34,6 +34,7 @@ pub use feedback::Feedback;
 pub use gyrator::Gyrator;
 pub use junction::{OneJunction, ZeroJunction};
 pub use transformer::Transformer;
+pub(crate) use transformer::resolve_two_port;
 
 /// The orientation of a port on a junction.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

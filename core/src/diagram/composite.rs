@@ -1,0 +1,442 @@
+//! The built diagram: a block made of blocks.
+
+use crate::block::{Block, StateKind, port_values_len};
+use crate::error::CoreError;
+use crate::ledger::{LedgerRow, LedgerRowSpec};
+use crate::port::{Causality, PortSpec};
+
+use super::builder::test_values;
+use super::schedule::{Schedule, Step};
+use super::{Handle, Modulation, ModulationContext};
+
+/// A block inside a diagram, with its place in the diagram's state and port-value vectors.
+pub(crate) struct Part {
+    pub name: String,
+    pub block: Box<dyn Block>,
+    pub x_off: usize,
+    pub nx: usize,
+    pub v_off: usize,
+    pub nv: usize,
+}
+
+/// A port of a part that a Dirac element connects.
+#[derive(Clone, Debug)]
+pub(crate) struct Member {
+    pub part: usize,
+    pub port: usize,
+    /// Offset of the port's values in the diagram's stacked port values.
+    pub off: usize,
+    pub dim: usize,
+    pub causality: Causality,
+}
+
+/// The explicit relation of an element (see [`crate::dirac`]).
+#[derive(Clone, Debug)]
+pub(crate) enum ElementKind {
+    /// Negative feedback; `effort_in` is the member that receives an effort.
+    Feedback { effort_in: usize },
+    /// A 0- or 1-junction with its determining member and signs.
+    Junction { determining: usize, signs: Vec<f64> },
+    /// A transformer or gyrator with an `na × nb` modulus stored at `mod_off`.
+    TwoPort {
+        na: usize,
+        nb: usize,
+        mod_off: usize,
+    },
+}
+
+pub(crate) struct Element {
+    pub name: String,
+    pub kind: ElementKind,
+    pub members: Vec<Member>,
+    pub modulation: Option<Modulation>,
+}
+
+/// An exported port.
+pub(crate) struct Export {
+    pub spec: PortSpec,
+    pub part: usize,
+    pub off: usize,
+}
+
+/// Blocks composed through Dirac structures; a [`Block`] itself (composition is closed).
+///
+/// Built by [`super::DiagramBuilder`]. Its state is the concatenation of its blocks' states
+/// in the order they were added; its ports are the exported ports in the order they were
+/// exported; its storage and dissipation are the sums of its blocks'.
+///
+/// # Allocation
+/// None per evaluation: all buffers live in the caller's scratch of
+/// [`Block::scratch_len`] values.
+pub struct Diagram {
+    parts: Vec<Part>,
+    elements: Vec<Element>,
+    exports: Vec<Export>,
+    ports: Vec<PortSpec>,
+    steps: Vec<Step>,
+    feedthrough: bool,
+    nx: usize,
+    nv: usize,
+    mod_len: usize,
+    child_len: usize,
+    offsets: Vec<(usize, usize)>,
+}
+
+struct Buffers<'a> {
+    u: &'a mut [f64],
+    y: &'a mut [f64],
+    mods: &'a mut [f64],
+    child: &'a mut [f64],
+}
+
+impl Diagram {
+    pub(crate) fn assemble(
+        parts: Vec<Part>,
+        elements: Vec<Element>,
+        exports: Vec<Export>,
+        schedule: Schedule,
+        mod_len: usize,
+    ) -> Self {
+        let nx = parts.iter().map(|p| p.nx).sum();
+        let nv = parts.iter().map(|p| p.nv).sum();
+        let child_len = parts
+            .iter()
+            .map(|p| port_values_len(p.block.ports()) + p.block.scratch_len())
+            .max()
+            .unwrap_or(0);
+        let offsets = parts.iter().map(|p| (p.x_off, p.nx)).collect();
+        let ports = exports.iter().map(|e| e.spec.clone()).collect();
+        Self {
+            parts,
+            elements,
+            exports,
+            ports,
+            steps: schedule.steps,
+            feedthrough: schedule.feedthrough,
+            nx,
+            nv,
+            mod_len,
+            child_len,
+            offsets,
+        }
+    }
+
+    /// The names of the blocks, in the order they were added.
+    pub fn block_names(&self) -> impl Iterator<Item = &str> {
+        self.parts.iter().map(|p| p.name.as_str())
+    }
+
+    /// The block behind `handle`.
+    pub fn block<B>(&self, handle: Handle<B>) -> &dyn Block {
+        self.parts[handle.index].block.as_ref()
+    }
+
+    /// The range of the diagram state that holds the state of the block behind `handle`.
+    pub fn state_range<B>(&self, handle: Handle<B>) -> core::ops::Range<usize> {
+        let p = &self.parts[handle.index];
+        p.x_off..p.x_off + p.nx
+    }
+
+    fn buffers<'a>(&self, scratch: &'a mut [f64]) -> Buffers<'a> {
+        let (u, rest) = scratch.split_at_mut(self.nv);
+        let (y, rest) = rest.split_at_mut(self.nv);
+        let (mods, rest) = rest.split_at_mut(self.mod_len);
+        let child = &mut rest[..self.child_len];
+        Buffers { u, y, mods, child }
+    }
+
+    /// Computes every block input and output for `(t, x, u_e)`.
+    fn evaluate(&self, t: f64, x: &[f64], u_e: &[f64], b: &mut Buffers<'_>) {
+        let mut ext = 0;
+        for e in &self.exports {
+            let n = e.spec.dim;
+            b.u[e.off..e.off + n].copy_from_slice(&u_e[ext..ext + n]);
+            ext += n;
+        }
+        let ctx = ModulationContext {
+            t,
+            x,
+            offsets: &self.offsets,
+        };
+        for el in &self.elements {
+            if let (ElementKind::TwoPort { na, nb, mod_off }, Some(m)) = (&el.kind, &el.modulation)
+            {
+                let dst = &mut b.mods[*mod_off..*mod_off + na * nb];
+                match m {
+                    Modulation::Constant(v) => dst.copy_from_slice(v),
+                    Modulation::Modulated(f) => {
+                        f(&ctx, nalgebra::DMatrixViewMut::from_slice(dst, *na, *nb))
+                    }
+                }
+            }
+        }
+        for step in &self.steps {
+            match *step {
+                Step::Output(pi) => {
+                    let p = &self.parts[pi];
+                    p.block.output(
+                        t,
+                        &x[p.x_off..p.x_off + p.nx],
+                        &b.u[p.v_off..p.v_off + p.nv],
+                        &mut b.y[p.v_off..p.v_off + p.nv],
+                        b.child,
+                    );
+                }
+                Step::Resolve { element, member } => {
+                    resolve(&self.elements[element], member, b.y, b.u, b.mods);
+                }
+            }
+        }
+    }
+
+    /// Checks each element's power conservation on pseudo-random port values and moduli.
+    pub(crate) fn check_power_conservation(&self) -> Result<(), CoreError> {
+        let mut y = vec![0.0; self.nv];
+        let mut u = vec![0.0; self.nv];
+        let mut mods = vec![0.0; self.mod_len];
+        for (ei, el) in self.elements.iter().enumerate() {
+            for trial in 0..4u64 {
+                test_values(1000 * ei as u64 + trial, &mut y);
+                test_values(7 + 1000 * ei as u64 + trial, &mut mods);
+                u.fill(0.0);
+                for m in 0..el.members.len() {
+                    resolve(el, m, &y, &mut u, &mods);
+                }
+                let (mut p, mut scale) = (0.0, 0.0);
+                for mem in &el.members {
+                    for k in mem.off..mem.off + mem.dim {
+                        p += u[k] * y[k];
+                        scale += (u[k] * y[k]).abs();
+                    }
+                }
+                if p.abs() > 1e-12 * scale.max(1.0) {
+                    return Err(CoreError::NotPowerConserving {
+                        element: format!("`{}`", el.name),
+                        residual: p,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The power the interconnection creates at `(t, x, u_e)`: the power entering all the
+    /// blocks minus the power entering the diagram through its exported ports [W]. Zero up to
+    /// round-off for a correct diagram; `scratch` as for [`Block::output`].
+    pub fn interconnection_power(
+        &self,
+        t: f64,
+        x: &[f64],
+        u_e: &[f64],
+        scratch: &mut [f64],
+    ) -> f64 {
+        let mut b = self.buffers(scratch);
+        self.evaluate(t, x, u_e, &mut b);
+        let internal: f64 = b.u.iter().zip(b.y.iter()).map(|(a, c)| a * c).sum();
+        let mut external = 0.0;
+        for e in &self.exports {
+            for k in e.off..e.off + e.spec.dim {
+                external += b.u[k] * b.y[k];
+            }
+        }
+        internal - external
+    }
+}
+
+/// Resolves the input of member `m` of `el` from the outputs `y`.
+fn resolve(el: &Element, m: usize, y: &[f64], u: &mut [f64], mods: &[f64]) {
+    let mem = &el.members[m];
+    match &el.kind {
+        ElementKind::Feedback { effort_in } => {
+            let other = &el.members[1 - m];
+            let sign = if m == *effort_in { -1.0 } else { 1.0 };
+            for k in 0..mem.dim {
+                u[mem.off + k] = sign * y[other.off + k];
+            }
+        }
+        ElementKind::Junction { determining, signs } => {
+            let d = *determining;
+            let md = &el.members[d];
+            if m == d {
+                for k in 0..mem.dim {
+                    let mut acc = 0.0;
+                    for (i, oi) in el.members.iter().enumerate() {
+                        if i != d {
+                            acc += signs[i] * y[oi.off + k];
+                        }
+                    }
+                    u[mem.off + k] = -signs[d] * acc;
+                }
+            } else {
+                let s = signs[m] * signs[d];
+                for k in 0..mem.dim {
+                    u[mem.off + k] = s * y[md.off + k];
+                }
+            }
+        }
+        ElementKind::TwoPort { na, nb, mod_off } => {
+            let (a, bm) = (&el.members[0], &el.members[1]);
+            let t = &mods[*mod_off..*mod_off + na * nb];
+            crate::dirac::resolve_two_port(
+                t,
+                *na,
+                *nb,
+                m,
+                &y[a.off..a.off + na],
+                &y[bm.off..bm.off + nb],
+                &mut u[mem.off..mem.off + mem.dim],
+            );
+        }
+    }
+}
+
+impl Block for Diagram {
+    fn ports(&self) -> &[PortSpec] {
+        &self.ports
+    }
+
+    fn state_dim(&self) -> usize {
+        self.nx
+    }
+
+    fn scratch_len(&self) -> usize {
+        2 * self.nv + self.mod_len + self.child_len
+    }
+
+    fn has_feedthrough(&self) -> bool {
+        self.feedthrough
+    }
+
+    fn storage(&self, x: &[f64]) -> f64 {
+        self.parts
+            .iter()
+            .map(|p| p.block.storage(&x[p.x_off..p.x_off + p.nx]))
+            .sum()
+    }
+
+    fn output(&self, t: f64, x: &[f64], u: &[f64], y: &mut [f64], scratch: &mut [f64]) {
+        let mut b = self.buffers(scratch);
+        self.evaluate(t, x, u, &mut b);
+        let mut ext = 0;
+        for e in &self.exports {
+            let n = e.spec.dim;
+            y[ext..ext + n].copy_from_slice(&b.y[e.off..e.off + n]);
+            ext += n;
+        }
+    }
+
+    fn derivative(&self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64], scratch: &mut [f64]) {
+        let mut b = self.buffers(scratch);
+        self.evaluate(t, x, u, &mut b);
+        for p in &self.parts {
+            p.block.derivative(
+                t,
+                &x[p.x_off..p.x_off + p.nx],
+                &b.u[p.v_off..p.v_off + p.nv],
+                &mut dx[p.x_off..p.x_off + p.nx],
+                b.child,
+            );
+        }
+    }
+
+    fn dissipation(&self, t: f64, x: &[f64], u: &[f64], scratch: &mut [f64]) -> f64 {
+        let mut b = self.buffers(scratch);
+        self.evaluate(t, x, u, &mut b);
+        let mut d = 0.0;
+        for p in &self.parts {
+            d += p.block.dissipation(
+                t,
+                &x[p.x_off..p.x_off + p.nx],
+                &b.u[p.v_off..p.v_off + p.nv],
+                b.child,
+            );
+        }
+        d
+    }
+
+    fn state_kinds(&self, kinds: &mut [StateKind]) {
+        for p in &self.parts {
+            p.block.state_kinds(&mut kinds[p.x_off..p.x_off + p.nx]);
+        }
+    }
+
+    fn sample(&self, step: u64, h: f64, x: &mut [f64], u: &[f64], scratch: &mut [f64]) {
+        let mut b = self.buffers(scratch);
+        let t = step as f64 * h;
+        self.evaluate(t, x, u, &mut b);
+        for p in &self.parts {
+            p.block.sample(
+                step,
+                h,
+                &mut x[p.x_off..p.x_off + p.nx],
+                &b.u[p.v_off..p.v_off + p.nv],
+                b.child,
+            );
+        }
+    }
+
+    fn storages(&self, x: &[f64], out: &mut [f64]) -> usize {
+        let mut n = 0;
+        for p in &self.parts {
+            n += p.block.storages(&x[p.x_off..p.x_off + p.nx], &mut out[n..]);
+        }
+        n
+    }
+
+    fn sample_periods(&self, periods: &mut Vec<(String, f64)>) {
+        for p in &self.parts {
+            let start = periods.len();
+            p.block.sample_periods(periods);
+            for (name, _) in &mut periods[start..] {
+                *name = format!("{}/{}", p.name, name);
+            }
+        }
+    }
+
+    fn state_label(&self, index: usize) -> String {
+        for p in &self.parts {
+            if (p.x_off..p.x_off + p.nx).contains(&index) {
+                return format!("{}.{}", p.name, p.block.state_label(index - p.x_off));
+            }
+        }
+        format!("x[{index}]")
+    }
+
+    fn ledger_rows(&self, prefix: &str, rows: &mut Vec<LedgerRowSpec>) {
+        for p in &self.parts {
+            let name = if prefix.is_empty() {
+                p.name.clone()
+            } else {
+                format!("{prefix}/{}", p.name)
+            };
+            p.block.ledger_rows(&name, rows);
+        }
+    }
+
+    fn observe(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        weight: f64,
+        scratch: &mut [f64],
+        rows: &mut [LedgerRow],
+        first: usize,
+    ) -> usize {
+        let mut b = self.buffers(scratch);
+        self.evaluate(t, x, u, &mut b);
+        let mut count = 0;
+        for p in &self.parts {
+            count += p.block.observe(
+                t,
+                &x[p.x_off..p.x_off + p.nx],
+                &b.u[p.v_off..p.v_off + p.nv],
+                weight,
+                b.child,
+                rows,
+                first + count,
+            );
+        }
+        count
+    }
+}
