@@ -165,17 +165,17 @@ impl TankConfig {
         }
     }
 
-    /// `T_l` [J], the lower limit of eq. (15).
+    /// `T_l` \[J\], the lower limit of eq. (15).
     pub fn lower_limit(&self) -> f64 {
         self.lower_limit
     }
 
-    /// `T^u` [J], the upper limit of eq. (13).
+    /// `T^u` \[J\], the upper limit of eq. (13).
     pub fn upper_limit(&self) -> f64 {
         self.upper_limit
     }
 
-    /// `T_0` [J], the initial tank energy.
+    /// `T_0` \[J\], the initial tank energy.
     pub fn initial_energy(&self) -> f64 {
         self.initial_energy
     }

@@ -40,7 +40,7 @@ use nalgebra::{DefaultAllocator, Dim, OVector, allocator::Allocator};
 
 use crate::config::TankConfig;
 
-/// `T = ½ x_t²` [J].
+/// `T = ½ x_t²` \[J\].
 pub fn energy_of_state(x_t: f64) -> f64 {
     0.5 * x_t * x_t
 }
@@ -52,7 +52,7 @@ pub fn state_of_energy(energy: f64) -> f64 {
 
 /// Eq. (16): `γ = 1` if `ẋᵀ K_d (Ḟ_d − Ḟ_ext) ≥ 0`, else `0`.
 ///
-/// `kd_power` is `ẋᵀ K_d (Ḟ_d − Ḟ_ext)` [W]. A NaN gives `0` (the force part then carries the
+/// `kd_power` is `ẋᵀ K_d (Ḟ_d − Ḟ_ext)` \[W\]. A NaN gives `0` (the force part then carries the
 /// term, through the tank).
 pub fn gamma(kd_power: f64) -> f64 {
     if kd_power >= 0.0 { 1.0 } else { 0.0 }
@@ -78,12 +78,12 @@ pub struct ContinuousTank {
 /// The state of a [`ContinuousTank`]: `x_t`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContinuousTankState {
-    /// The tank state `x_t` [√J]; `T = ½ x_t²`.
+    /// The tank state `x_t` \[√J\]; `T = ½ x_t²`.
     pub x_t: f64,
 }
 
 impl ContinuousTankState {
-    /// `T = ½ x_t²` [J].
+    /// `T = ½ x_t²` \[J\].
     pub fn energy(&self) -> f64 {
         energy_of_state(self.x_t)
     }
@@ -95,15 +95,15 @@ pub struct ContinuousInput<'a, D: Dim>
 where
     DefaultAllocator: Allocator<D>,
 {
-    /// The port flow `ẋ` (twist) [m/s, rad/s].
+    /// The port flow `ẋ` (twist) \[m/s, rad/s\].
     pub velocity: &'a OVector<f64, D>,
-    /// `ẋᵀ D_x ẋ` [W], the damping power (≥ 0 for `D_x ⪰ 0`).
+    /// `ẋᵀ D_x ẋ` \[W\], the damping power (≥ 0 for `D_x ⪰ 0`).
     pub damping_power: f64,
-    /// `K_p (F_ext − F_d)` [N, Nm].
+    /// `K_p (F_ext − F_d)` \[N, Nm\].
     pub proportional: &'a OVector<f64, D>,
-    /// `K_d (Ḟ_d − Ḟ_ext)` [N, Nm].
+    /// `K_d (Ḟ_d − Ḟ_ext)` \[N, Nm\].
     pub derivative: &'a OVector<f64, D>,
-    /// `K_i h_i` with `h_i = ∫(F_d − F_ext)` [N, Nm].
+    /// `K_i h_i` with `h_i = ∫(F_d − F_ext)` \[N, Nm\].
     pub integral: &'a OVector<f64, D>,
 }
 
@@ -116,13 +116,13 @@ pub struct ContinuousEval {
     pub beta: f64,
     /// `γ` of eq. (16).
     pub gamma: f64,
-    /// The power the dissipative terms offer the tank, `ẋᵀD_xẋ + γ ẋᵀK_d(Ḟ_d − Ḟ_ext)` [W].
+    /// The power the dissipative terms offer the tank, `ẋᵀD_xẋ + γ ẋᵀK_d(Ḟ_d − Ḟ_ext)` \[W\].
     pub dissipation_power: f64,
     /// The tank input `u_t = −ωᵀẋ` of eq. (12).
     pub u_t: f64,
     /// `ẋ_t` of eq. (12).
     pub x_t_dot: f64,
-    /// `Ṫ = x_t ẋ_t = β · dissipation_power + x_t u_t` [W].
+    /// `Ṫ = x_t ẋ_t = β · dissipation_power + x_t u_t` \[W\].
     pub energy_rate: f64,
     /// Whether `x_t > 0` and finite (inside the form's domain); if not, everything above is
     /// the safe path (`α = 0`, rates zero).

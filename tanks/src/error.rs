@@ -53,9 +53,9 @@ pub enum TankError {
         "tank.upper_limit must be > tank.lower_limit, got upper_limit = {upper} <= lower_limit = {lower}"
     )]
     LimitsNotOrdered {
-        /// `T_l` [J].
+        /// `T_l` \[J\].
         lower: f64,
-        /// `T^u` [J].
+        /// `T^u` \[J\].
         upper: f64,
     },
     /// The initial tank energy is outside `[T_l, T^u]`.
@@ -65,11 +65,11 @@ pub enum TankError {
     InitialEnergyOutOfRange {
         /// The configuration field (`"tank.initial_energy"`, or the task-energy initialisation).
         field: &'static str,
-        /// The initial energy asked for [J].
+        /// The initial energy asked for \[J\].
         value: f64,
-        /// `T_l` [J].
+        /// `T_l` \[J\].
         lower: f64,
-        /// `T^u` [J].
+        /// `T^u` \[J\].
         upper: f64,
     },
     /// A matrix that must be symmetric positive definite (or semidefinite) is not.
@@ -106,7 +106,7 @@ pub enum TankError {
         "task_energy: the impedance-only equilibrium is not in contact (normal contact force = {normal_force} N <= 0)"
     )]
     NoImpedanceContact {
-        /// The normal contact force at the impedance-only equilibrium [N].
+        /// The normal contact force at the impedance-only equilibrium \[N\].
         normal_force: f64,
     },
 }

@@ -97,27 +97,27 @@ pub struct Ledger {
 }
 
 impl Ledger {
-    /// Total energy booked in: `from_dissipation + returned_by_force_part` [J].
+    /// Total energy booked in: `from_dissipation + returned_by_force_part` \[J\].
     pub fn total_in(&self) -> f64 {
         self.from_dissipation.value() + self.returned_by_force_part.value()
     }
 
-    /// Total energy booked out: `to_force_part + charged_on_fault` [J].
+    /// Total energy booked out: `to_force_part + charged_on_fault` \[J\].
     pub fn total_out(&self) -> f64 {
         self.to_force_part.value() + self.charged_on_fault.value()
     }
 
-    /// Total inflow refused at `T^u` [J].
+    /// Total inflow refused at `T^u` \[J\].
     pub fn total_refused(&self) -> f64 {
         self.refused_at_upper.value()
     }
 
-    /// The energy the ledger says the tank holds: `T_0 + in − out − refused` [J].
+    /// The energy the ledger says the tank holds: `T_0 + in − out − refused` \[J\].
     pub fn balance(&self, initial_energy: f64) -> f64 {
         initial_energy + self.total_in() - self.total_out() - self.total_refused()
     }
 
-    /// The scale of the booked amounts, `T_0 + in + out + refused` [J], against which the
+    /// The scale of the booked amounts, `T_0 + in + out + refused` \[J\], against which the
     /// round-off of the identity is measured.
     pub fn magnitude(&self, initial_energy: f64) -> f64 {
         initial_energy.abs() + self.total_in().abs() + self.total_out().abs() + self.total_refused()

@@ -103,7 +103,7 @@ use crate::error::TankError;
 use crate::ledger::Ledger;
 use crate::status::{TankStatus, TickReport};
 
-/// The energy a held effort exchanges over a displacement, `eᵀ Δx` [J].
+/// The energy a held effort exchanges over a displacement, `eᵀ Δx` \[J\].
 ///
 /// Under zero-order hold this is the exact integral of the port power over the interval
 /// (effort held, flow integrated). Use it to compute the dissipated energy passed to
@@ -176,7 +176,7 @@ where
         &self.per_axis
     }
 
-    /// `Σᵢ |wᵢ| δᵢ`: the most energy `w`, held over one interval, can deliver [J].
+    /// `Σᵢ |wᵢ| δᵢ`: the most energy `w`, held over one interval, can deliver \[J\].
     pub fn worst_case_energy(&self, effort: &OVector<f64, D>) -> f64 {
         effort
             .iter()
@@ -251,7 +251,7 @@ where
     /// `Δx = x_k − x_{k−1}`: the port displacement over the interval that just ended (zeros on
     /// the first tick).
     pub displacement: &'a OVector<f64, D>,
-    /// Energy absorbed by the dissipative terms over the interval that just ended [J]
+    /// Energy absorbed by the dissipative terms over the interval that just ended \[J\]
     /// (e.g. `−held_work(&d_{k−1}, &Δx)`); may be negative under zero-order hold.
     pub dissipated: f64,
     /// The force part's unscaled output for the next interval, `w_req` (for the paper's
@@ -278,7 +278,7 @@ impl<D: Dim> SampledTankState<D>
 where
     DefaultAllocator: Allocator<D>,
 {
-    /// The tank energy `T` [J].
+    /// The tank energy `T` \[J\].
     pub fn energy(&self) -> f64 {
         self.energy
     }
@@ -298,7 +298,7 @@ where
         &self.requested
     }
 
-    /// The worst-case energy reserved for the current interval [J].
+    /// The worst-case energy reserved for the current interval \[J\].
     pub fn reserved(&self) -> f64 {
         self.reserved
     }

@@ -59,7 +59,7 @@ pub enum TaskEnergyMethod {
     QuasiStaticWork,
 }
 
-/// A task-energy estimate `E_T` [J] and the equilibria it was computed from.
+/// A task-energy estimate `E_T` \[J\] and the equilibria it was computed from.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TaskEnergy {
     energy: f64,
@@ -133,39 +133,39 @@ impl ContactStatics {
         })
     }
 
-    /// `K_I` (`K_x,t` in the paper) [N/m].
+    /// `K_I` (`K_x,t` in the paper) \[N/m\].
     pub fn impedance_stiffness(&self) -> &Matrix3<f64> {
         &self.impedance_stiffness
     }
 
-    /// `K_W` (`K_w,t` in the paper) [N/m].
+    /// `K_W` (`K_w,t` in the paper) \[N/m\].
     pub fn environment_stiffness(&self) -> &Matrix3<f64> {
         &self.environment_stiffness
     }
 
-    /// The impedance set-point `p_s` [m].
+    /// The impedance set-point `p_s` \[m\].
     pub fn setpoint(&self) -> &Vector3<f64> {
         &self.setpoint
     }
 
-    /// The environment's rest position `p_w0` [m].
+    /// The environment's rest position `p_w0` \[m\].
     pub fn environment_rest(&self) -> &Vector3<f64> {
         &self.environment_rest
     }
 
-    /// The force on the robot from the environment at `p`, `f_ext = K_W (p_w0 − p)` [N].
+    /// The force on the robot from the environment at `p`, `f_ext = K_W (p_w0 − p)` \[N\].
     pub fn contact_force(&self, p: &Vector3<f64>) -> Vector3<f64> {
         self.environment_stiffness * (self.environment_rest - p)
     }
 
     /// The force the force part must apply to hold the robot still at `p`:
-    /// `f_F = K_I (p − p_s) + K_W (p − p_w0)` [N].
+    /// `f_F = K_I (p − p_s) + K_W (p − p_w0)` \[N\].
     pub fn holding_force(&self, p: &Vector3<f64>) -> Vector3<f64> {
         self.impedance_stiffness * (p - self.setpoint)
             + self.environment_stiffness * (p - self.environment_rest)
     }
 
-    /// The impedance-only equilibrium `p_0 = K⁻¹ (K_I p_s + K_W p_w0)`, `K = K_I + K_W` [m].
+    /// The impedance-only equilibrium `p_0 = K⁻¹ (K_I p_s + K_W p_w0)`, `K = K_I + K_W` \[m\].
     pub fn impedance_equilibrium(&self) -> Vector3<f64> {
         let k = self.impedance_stiffness + self.environment_stiffness;
         let rhs = self.impedance_stiffness * self.setpoint
@@ -341,7 +341,7 @@ impl TaskEnergy {
         })
     }
 
-    /// `E_T` [J].
+    /// `E_T` \[J\].
     pub fn energy(&self) -> f64 {
         self.energy
     }
@@ -352,12 +352,12 @@ impl TaskEnergy {
     }
 
     /// Where the estimate starts: the impedance-only equilibrium `p_0` (quasi-static work), or
-    /// the wall rest position `p_w0` (eq. (25)) [m].
+    /// the wall rest position `p_w0` (eq. (25)) \[m\].
     pub fn start_position(&self) -> &Vector3<f64> {
         &self.start
     }
 
-    /// The regulated position: `p*` (quasi-static work) or `p_w` of eq. (24) [m].
+    /// The regulated position: `p*` (quasi-static work) or `p_w` of eq. (24) \[m\].
     pub fn regulated_position(&self) -> &Vector3<f64> {
         &self.regulated
     }
