@@ -115,6 +115,7 @@ fn sampled_converges_to_continuous_at_first_order() {
         .iter()
         .map(|&h| (sampled_energy(t_end, h) - reference).abs())
         .collect();
+    eprintln!("|T_sampled - T_continuous| at h = 1e-2, 1e-3, 1e-4: {errors:?}");
     assert!(
         errors[0] > 1e-4,
         "the ZOH error should be visible at 100 Hz: {errors:?}"
