@@ -1,5 +1,5 @@
 //! Damping designs for the Cartesian impedance: constant, or critical damping designed each
-//! tick from the Cartesian inertia (Sec. III-A, ref. [14] of the paper).
+//! tick from the Cartesian inertia (Sec. III-A, ref. \[14\] of the paper).
 //!
 //! # Math (double diagonalisation)
 //!
@@ -33,6 +33,15 @@
 //! eigenvalues of the Cartesian inertia at `1/s_min`, leaves `Λ` exact where `J` is well
 //! conditioned, is continuous in `A`, and keeps `D_x` finite at (and beyond) singularities.
 //! The status reports when the floor was active.
+//!
+//! # Why not the factorisation design
+//!
+//! The same paper also proposes `D_x = Λ^½ D_ζ K^½ + K^½ D_ζ Λ^½`. For `Λ^½` and `K^½` that
+//! do not commute this symmetrised product need not be positive semi-definite (e.g.
+//! `A = [[1, 0], [0, 0]]`, `B = [[1, 1], [1, 1]]` give `AB + BA = [[2, 1], [1, 0]]`, with a
+//! negative eigenvalue, and small PD perturbations keep it so), and an indefinite `D_x` would
+//! generate energy. Double diagonalisation is PSD by construction, so it is the only
+//! configuration-dependent design offered.
 
 use nalgebra::{
     Cholesky, DefaultAllocator, Dim, Matrix6, OMatrix, SymmetricEigen, U6, Vector6,

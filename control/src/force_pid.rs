@@ -45,7 +45,7 @@ use crate::validate;
 ///
 /// # Default
 ///
-/// Table I (simulation): `K_p = 10 I`, `K_d = 1 I` [s], `K_i = 40 I` [1/s], at `h = 1 ms`;
+/// Table I (simulation): `K_p = 10 I`, `K_d = 1 I` \[s\], `K_i = 40 I` [1/s], at `h = 1 ms`;
 /// `f_c = 50 Hz`; `h_max = 10` [N·s, N·m·s] (the simulation's steady state needs
 /// `|h_i,z| = 190 N / 40 s⁻¹ = 4.75 N·s`: the impedance pulls with 1500 N/m · 0.13 m = 195 N
 /// when the wall (250 N/m at z = 0.65 m) is pushed with 5 N).
@@ -53,16 +53,16 @@ use crate::validate;
 pub struct ForcePidParams {
     /// Diagonal of `K_p ⪰ 0` [-].
     pub proportional: Vector6<f64>,
-    /// Diagonal of `K_d ⪰ 0` [s].
+    /// Diagonal of `K_d ⪰ 0` \[s\].
     pub derivative: Vector6<f64>,
     /// Diagonal of `K_i ⪰ 0` [1/s].
     pub integral: Vector6<f64>,
     /// Anti-windup limit `h_max > 0` on `|h_i|`, per component [N·s, N·m·s]; `+inf` disables
     /// anti-windup for that component.
     pub integral_limit: Vector6<f64>,
-    /// Cut-off frequency `f_c > 0` of the derivative filter [Hz]; `+inf` for none.
+    /// Cut-off frequency `f_c > 0` of the derivative filter \[Hz\]; `+inf` for none.
     pub derivative_cutoff_hz: f64,
-    /// Controller period `h > 0` [s].
+    /// Controller period `h > 0` \[s\].
     pub period: f64,
 }
 
@@ -119,7 +119,7 @@ impl ForcePidTerms {
         -self.sum()
     }
 
-    /// `ẋᵀ d = ẋᵀ K_d (Ḟ_d − Ḟ_ext)` [W]: γ = 1 in eq. (16) iff this is `≥ 0`.
+    /// `ẋᵀ d = ẋᵀ K_d (Ḟ_d − Ḟ_ext)` \[W\]: γ = 1 in eq. (16) iff this is `≥ 0`.
     #[must_use]
     pub fn derivative_power(&self, twist: &Vector6<f64>) -> f64 {
         twist.dot(&self.derivative)
@@ -287,7 +287,7 @@ impl ForcePid {
         })
     }
 
-    /// The controller period `h` [s].
+    /// The controller period `h` \[s\].
     #[must_use]
     pub fn period(&self) -> f64 {
         self.period

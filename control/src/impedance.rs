@@ -49,7 +49,7 @@ impl Default for CartesianImpedanceParams {
 /// The pose error `x̃ = x − x_s` of eq. (6), on `R³ × SO(3)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PoseError {
-    /// `p̃ = p − p_s` [m], base frame.
+    /// `p̃ = p − p_s` \[m\], base frame.
     pub position: Vector3<f64>,
     /// `k_e = k ⊗ k_s⁻¹`: the rotation that takes the set-point orientation to the current one,
     /// expressed in the base frame (`R_e = R_WE R_WSᵀ`). Its sign (double cover) is irrelevant
@@ -196,7 +196,7 @@ impl CartesianImpedance {
         }
     }
 
-    /// The impedance storage `S_I(x̃) ≥ 0` [J] (see the type's `# Math`).
+    /// The impedance storage `S_I(x̃) ≥ 0` \[J\] (see the type's `# Math`).
     ///
     /// Returns NaN only if an input is NaN (this is a report, not a control output).
     #[must_use]
@@ -226,7 +226,7 @@ impl CartesianImpedance {
         -(damping * twist)
     }
 
-    /// The power dissipated by the damper, `ẋᵀ D_x ẋ ≥ 0` [W] (the first term fed to the tank
+    /// The power dissipated by the damper, `ẋᵀ D_x ẋ ≥ 0` \[W\] (the first term fed to the tank
     /// in eq. (12)).
     #[must_use]
     pub fn dissipation(damping: &Matrix6<f64>, twist: &Vector6<f64>) -> f64 {

@@ -8,7 +8,7 @@
 //! | paper | here |
 //! |---|---|
 //! | eqs. (5)-(7) Cartesian impedance | [`CartesianImpedance`] (SO(3) quaternion potential) |
-//! | damping design of `D_x` (Sec. III-A, [14]) | [`ConstantDamping`], [`CriticalDamping`] |
+//! | damping design of `D_x` (Sec. III-A, \[14\]) | [`ConstantDamping`], [`CriticalDamping`] |
 //! | eq. (8) PID force tracking | [`ForcePid`] + [`ForcePidState`] |
 //! | eqs. (21)-(23) shaping function `ρ` | [`ContactShaping`] |
 //!
@@ -18,7 +18,7 @@
 //! # Conventions
 //!
 //! - Wrench `F = (f, m)` and twist `ẋ = (v, ω)` in the base frame, linear part first; power
-//!   is `Fᵀẋ` [W]. `v` is the velocity of the end-effector origin, `ω` the angular velocity
+//!   is `Fᵀẋ` \[W\]. `v` is the velocity of the end-effector origin, `ω` the angular velocity
 //!   expressed in the base frame.
 //! - A pose is an `Isometry3<f64>` (`p`, unit quaternion `k` of the rotation base ← end
 //!   effector).

@@ -63,12 +63,12 @@ use crate::validate;
 /// `ε_f = 1e-3 N`, `ε_m = 1e-4 N·m`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContactShapingParams {
-    /// Translational robustness region `d_max > 0` [m] (eq. (21)).
+    /// Translational robustness region `d_max > 0` \[m\] (eq. (21)).
     pub d_max: f64,
-    /// Rotational robustness region `φ_max ∈ (0, π]` [rad] (eq. (22));
+    /// Rotational robustness region `φ_max ∈ (0, π]` \[rad\] (eq. (22));
     /// `φ_max = 2 arccos(k₀,max)`.
     pub phi_max: f64,
-    /// Regularisation `ε_f ≥ 0` of the force direction [N] (module docs).
+    /// Regularisation `ε_f ≥ 0` of the force direction \[N\] (module docs).
     pub force_epsilon: f64,
     /// Regularisation `ε_m ≥ 0` of the moment direction [N·m].
     pub moment_epsilon: f64,
@@ -92,9 +92,9 @@ pub struct Shaping {
     pub translational: f64,
     /// `ρ_r ∈ [0, 1]` (eq. (22)).
     pub rotational: f64,
-    /// `s_t = ψ − ‖Δp‖` [m]: distance past the set-point along the push direction.
+    /// `s_t = ψ − ‖Δp‖` \[m\]: distance past the set-point along the push direction.
     pub translational_overshoot: f64,
-    /// `s_r = ψ − Δφ` [rad]: rotation past the set-point about the push direction.
+    /// `s_r = ψ − Δφ` \[rad\]: rotation past the set-point about the push direction.
     pub rotational_overshoot: f64,
     /// `Some` when an input was not finite; the affected part is then 0 (force part off).
     pub fault: Option<Fault>,
@@ -187,26 +187,26 @@ impl ContactShaping {
         })
     }
 
-    /// `d_max` [m].
+    /// `d_max` \[m\].
     #[must_use]
     pub fn d_max(&self) -> f64 {
         self.d_max
     }
 
-    /// `φ_max` [rad].
+    /// `φ_max` \[rad\].
     #[must_use]
     pub fn phi_max(&self) -> f64 {
         self.phi_max
     }
 
-    /// `s_t = f_dᵀΔp / √(‖f_d‖² + ε_f²)` [m] with `Δp = p_s − p` and `f_d` the desired
+    /// `s_t = f_dᵀΔp / √(‖f_d‖² + ε_f²)` \[m\] with `Δp = p_s − p` and `f_d` the desired
     /// `F_ext` force (0 when `f_d = 0`).
     #[must_use]
     pub fn translational_overshoot(&self, delta_p: &Vector3<f64>, f_d: &Vector3<f64>) -> f64 {
         directional(delta_p, f_d, self.eps_f)
     }
 
-    /// `s_r = m_dᵀ r / √(‖m_d‖² + ε_m²)` [rad], `r` the rotation vector of the shorter rotation
+    /// `s_r = m_dᵀ r / √(‖m_d‖² + ε_m²)` \[rad\], `r` the rotation vector of the shorter rotation
     /// `k_s ⊗ k⁻¹` (base frame); 0 at the cut locus `Δφ = π` (module docs).
     #[must_use]
     pub fn rotational_overshoot(
