@@ -27,6 +27,7 @@
 //! The crate knows nothing of robots: the force part's port is any nalgebra dimension `D`
 //! (`U6` for a Cartesian wrench/twist, `Const<N>` or `Dyn` for joints).
 
+mod bound;
 mod config;
 mod continuous;
 mod coupling;
@@ -36,6 +37,7 @@ mod sampled;
 mod status;
 mod task_energy;
 
+pub use bound::{DisplacementBound, held_work};
 pub use config::TankConfig;
 pub use continuous::{
     ContinuousEval, ContinuousInput, ContinuousTank, ContinuousTankState, energy_of_state, gamma,
@@ -44,6 +46,6 @@ pub use continuous::{
 pub use coupling::TankCoupling;
 pub use error::TankError;
 pub use ledger::{CompensatedSum, Ledger};
-pub use sampled::{DisplacementBound, SampledInput, SampledTank, SampledTankState, held_work};
+pub use sampled::{SampledInput, SampledTank, SampledTankState};
 pub use status::{TankStatus, TickReport};
 pub use task_energy::{ContactStatics, TaskEnergy, TaskEnergyMethod};

@@ -39,7 +39,7 @@
 //! `T_k` alone (eq. (15)) lets the last interval before depletion overdraw the tank by one
 //! interval's delivery. To make the guarantee exact, the caller provides a bound on the
 //! displacement per interval, `|Δxᵢ| ≤ δᵢ` (e.g. `δᵢ = ẋ_max,ᵢ · h` from velocity limits, see
-//! [`DisplacementBound::from_flow_limits`]). Then for any admissible motion
+//! [`DisplacementBound::from_flow_limits`](crate::DisplacementBound::from_flow_limits)). Then for any admissible motion
 //!
 //! ```text
 //! E_k = w_kᵀ Δx_k ≤ Σᵢ |w_k,ᵢ| δᵢ =: R(w_k),
@@ -98,101 +98,11 @@
 
 use nalgebra::{DefaultAllocator, Dim, OVector, U1, allocator::Allocator};
 
-use crate::config::{TankConfig, finite, non_negative};
+use crate::bound::DisplacementBound;
+use crate::config::{TankConfig, finite};
 use crate::error::TankError;
 use crate::ledger::Ledger;
 use crate::status::{TankStatus, TickReport};
-
-/// The energy a held effort exchanges over a displacement, `eᵀ Δx` \[J\].
-///
-/// Under zero-order hold this is the exact integral of the port power over the interval
-/// (effort held, flow integrated). Use it to compute the dissipated energy passed to
-/// [`SampledTank::tick`]: `dissipated = −held_work(&d_k, &Δx)` for a dissipative effort `d_k`
-/// applied to the robot.
-pub fn held_work<D: Dim>(effort: &OVector<f64, D>, displacement: &OVector<f64, D>) -> f64
-where
-    DefaultAllocator: Allocator<D>,
-{
-    effort.dot(displacement)
-}
-
-/// A bound on the port displacement over one interval, `|Δxᵢ| ≤ δᵢ` per axis.
-///
-/// # Math
-///
-/// `|wᵀΔx| ≤ Σᵢ |wᵢ| δᵢ` for every admissible `Δx`: the worst-case energy a held effort `w` can
-/// deliver over one interval ([`DisplacementBound::worst_case_energy`]).
-///
-/// # Units
-///
-/// Those of the port's displacement: m and rad for a Cartesian port (linear part first), rad
-/// for a joint port.
-///
-/// # Errors
-///
-/// A component that is non-finite or negative (field `"tank.displacement_bound"`,
-/// `"tank.max_flow"`, `"tank.period"`).
-#[derive(Debug, Clone, PartialEq)]
-pub struct DisplacementBound<D: Dim>
-where
-    DefaultAllocator: Allocator<D>,
-{
-    per_axis: OVector<f64, D>,
-}
-
-impl<D: Dim> DisplacementBound<D>
-where
-    DefaultAllocator: Allocator<D>,
-{
-    /// A bound from per-axis maxima `δᵢ ≥ 0`.
-    ///
-    /// # Errors
-    ///
-    /// See the type's `# Errors`.
-    pub fn try_new(per_axis: OVector<f64, D>) -> Result<Self, TankError> {
-        for &d in per_axis.iter() {
-            non_negative("tank.displacement_bound", d)?;
-        }
-        Ok(Self { per_axis })
-    }
-
-    /// A bound from flow limits over one period: `δᵢ = |ẋ_max,ᵢ| · h`.
-    ///
-    /// # Errors
-    ///
-    /// `period` non-finite or `<= 0`; a flow limit non-finite or negative.
-    pub fn from_flow_limits(max_flow: OVector<f64, D>, period: f64) -> Result<Self, TankError> {
-        let h = crate::config::positive("tank.period", period)?;
-        for &v in max_flow.iter() {
-            non_negative("tank.max_flow", v)?;
-        }
-        Ok(Self {
-            per_axis: max_flow * h,
-        })
-    }
-
-    /// The per-axis maxima `δ`.
-    pub fn per_axis(&self) -> &OVector<f64, D> {
-        &self.per_axis
-    }
-
-    /// `Σᵢ |wᵢ| δᵢ`: the most energy `w`, held over one interval, can deliver \[J\].
-    pub fn worst_case_energy(&self, effort: &OVector<f64, D>) -> f64 {
-        effort
-            .iter()
-            .zip(self.per_axis.iter())
-            .map(|(w, d)| w.abs() * d)
-            .sum()
-    }
-
-    /// Whether `|Δxᵢ| ≤ δᵢ` for every axis.
-    pub fn admits(&self, displacement: &OVector<f64, D>) -> bool {
-        displacement
-            .iter()
-            .zip(self.per_axis.iter())
-            .all(|(x, d)| x.abs() <= *d)
-    }
-}
 
 /// The sampled energy tank law (see the module docs for the argument).
 ///
@@ -362,7 +272,7 @@ where
 
     /// The dimension of the force part's port.
     pub fn dim(&self) -> usize {
-        self.bound.per_axis.len()
+        self.bound.per_axis().len()
     }
 
     /// A fresh state: `T = T_0`, nothing held, an empty ledger.
@@ -371,7 +281,7 @@ where
     ///
     /// The held efforts (heap for `Dyn`), once.
     pub fn initial_state(&self) -> SampledTankState<D> {
-        let (rows, _) = self.bound.per_axis.shape_generic();
+        let (rows, _) = self.bound.per_axis().shape_generic();
         SampledTankState {
             energy: self.config.initial_energy(),
             released: OVector::zeros_generic(rows, U1),
@@ -682,19 +592,5 @@ mod tests {
             "tank.reserve_factor must be >= 1, got 0.5"
         );
         assert!(SampledTank::try_new(cfg, b, f64::NAN).is_err());
-        let mut d = Vector6::repeat(1e-3);
-        d[2] = -1.0;
-        assert_eq!(
-            DisplacementBound::<U6>::try_new(d).unwrap_err().to_string(),
-            "tank.displacement_bound must be >= 0, got -1"
-        );
-        assert_eq!(
-            DisplacementBound::<U6>::from_flow_limits(Vector6::repeat(1.0), 0.0)
-                .unwrap_err()
-                .to_string(),
-            "tank.period must be > 0, got 0"
-        );
-        let b = DisplacementBound::<U6>::from_flow_limits(Vector6::repeat(2.0), 1e-3).unwrap();
-        assert_eq!(b.per_axis()[0], 2e-3);
     }
 }
