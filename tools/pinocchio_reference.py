@@ -86,7 +86,7 @@ ROBOTS = [
         name="lwr3",
         src=os.path.join(REPO, "models", "lwr3.urdf"),
         file="lwr3.urdf",
-        frame="lwr3_tool",  # the end-effector frame named in models/README.md
+        frame="lwr3_ee",  # the end-effector frame named in models/README.md (wrist centre)
         seed=1004,
         tau_max=20.0,
     ),
