@@ -314,11 +314,11 @@ impl DiagramBuilder {
                 }
                 Ok(())
             };
-            let want = |k: usize, c: Causality| -> Result<(), CoreError> {
+            let want = |element: &str, k: usize, c: Causality| -> Result<(), CoreError> {
                 let found = spec(e.members[k]).causality;
                 if found != c {
                     return Err(CoreError::WrongCausality {
-                        element: element.clone(),
+                        element: element.to_string(),
                         port: self.port_name(e.members[k]),
                         expected: c,
                         found,
@@ -390,11 +390,11 @@ impl DiagramBuilder {
                     let label = if gyrator { "gyrator" } else { "transformer" };
                     let element_named = format!("{label} {element}");
                     if gyrator {
-                        want(0, Causality::EffortIn)?;
+                        want(&element_named, 0, Causality::EffortIn)?;
                     } else {
-                        want(0, Causality::FlowIn)?;
+                        want(&element_named, 0, Causality::FlowIn)?;
                     }
-                    want(1, Causality::EffortIn)?;
+                    want(&element_named, 1, Causality::EffortIn)?;
                     let (na, nb) = (members[0].dim, members[1].dim);
                     if let Modulation::Constant(v) = m
                         && v.len() != na * nb

@@ -388,7 +388,11 @@ impl Block for Diagram {
             let start = periods.len();
             p.block.sample_periods(periods);
             for (name, _) in &mut periods[start..] {
-                *name = format!("{}/{}", p.name, name);
+                *name = if name.is_empty() {
+                    p.name.clone()
+                } else {
+                    format!("{}/{}", p.name, name)
+                };
             }
         }
     }
