@@ -199,6 +199,18 @@ fn malformed_or_unsupported_urdf_fails_cleanly() {
     let broken = temp_file("broken.urdf", "<robot name=\"x\"><link name=\"a\"></robot>");
     let out = phorce(&["model", s(&broken)]);
     assert_clean_failure(&out, 2, "cannot read URDF");
+    assert_clean_failure(&out, 2, "does not close <link name=\"a\">");
+    let no_parent = temp_file(
+        "no-parent.urdf",
+        "<robot name=\"x\"><link name=\"a\"/><link name=\"b\"/>\n<joint name=\"j1\" type=\"fixed\"><child link=\"b\"/></joint></robot>",
+    );
+    let out = phorce(&["model", s(&no_parent)]);
+    assert_clean_failure(
+        &out,
+        2,
+        "line 2: <joint name=\"j1\"> has no <parent link=...>",
+    );
+    let _ = std::fs::remove_file(no_parent);
     let floating = temp_file(
         "floating.urdf",
         r#"<robot name="f"><link name="a"/><link name="b"/>

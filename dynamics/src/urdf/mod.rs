@@ -9,6 +9,8 @@
 //! `<link>`, `<joint>` and `<material>` (e.g. `<ros2_control>`, `<transmission>`, `<gazebo>`,
 //! which may contain their own `<joint>` tags) are skipped.
 
+mod diagnose;
+
 use crate::builder::{JointSpec, JointType, ModelBuilder};
 use crate::error::DynamicsError;
 use crate::model::RobotModel;
@@ -39,7 +41,10 @@ pub fn load_file<D: Dim>(path: impl AsRef<Path>) -> Result<RobotModel<D>, Dynami
 pub fn parse_str<D: Dim>(xml: &str, source_name: &str) -> Result<RobotModel<D>, DynamicsError> {
     let robot = urdf_rs::read_from_string(xml).map_err(|e| DynamicsError::Urdf {
         source_name: source_name.to_owned(),
-        message: e.to_string(),
+        message: match diagnose::diagnose(xml) {
+            Some(why) => format!("{why} (parser: {e})"),
+            None => e.to_string(),
+        },
     })?;
     builder_from_robot(&robot)?.build()
 }
