@@ -482,12 +482,22 @@ mod tests {
         /// |S'''| ≲ 8·‖K‖·(|v|+|ω|)³·(1+|p̃|) ≈ 8·2e3·8·2 ≈ 3e5 here → ≲ 5e-6 W; round-off
         /// ≈ 1e-16·S/h with S ≲ 2e3 J → ≲ 2e-8 W. Tolerance 1e-5 W absolute plus 1e-7
         /// relative to the power scale ‖F_K‖·‖ẋ‖.
+        ///
+        /// The rotational stiffness is a random SPD matrix (‖K_r‖ ≲ 2e3), to show the identity
+        /// holds for any K_r, not only isotropic or diagonal ones.
         #[test]
         fn storage_rate_is_minus_elastic_power(
             p in vec3(0.5), r in vec3(3.0), ps in vec3(0.5), rs in vec3(3.0),
             v in vec3(1.0), w in vec3(1.0),
+            lr in proptest::collection::vec(-1.0f64..1.0, 9), dr in vec3(300.0),
         ) {
-            let law = law();
+            let l = Matrix3::from_column_slice(&lr);
+            let k_r = l * l.transpose() * 200.0 + Matrix3::from_diagonal(&dr.map(|x| x.abs() + 1.0));
+            let law = CartesianImpedance::try_new(CartesianImpedanceParams {
+                translational_stiffness: law().k_t,
+                rotational_stiffness: k_r,
+            })
+            .unwrap();
             let x = pose(p, r);
             let s = pose(ps, rs);
             let h = 1e-5;
