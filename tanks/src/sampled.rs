@@ -54,13 +54,15 @@
 //!                    s_k = A_k / (κ R(w_req))        otherwise        (Limited)
 //! ```
 //!
-//! with the reserve factor `κ ≥ 1`, and reserves `R(w_k) = s_k R(w_req) ≤ A_k / κ`. The scale is
+//! with the reserve factor `κ ≥ 1`, and reserves `R(w_k) = s_k R(w_req) ≤ A_k / κ`. (Eq. (15)
+//! keeps `α = 1` at `T = T_l` exactly; there `A_k = 0` admits no output anyway.) The scale is
 //! continuous (Lipschitz) in `T` and in `w_req`, so the output goes smoothly to zero as `T`
 //! approaches `T_l`, with no switching; with `κ > 1` the worst case approaches `T_l`
 //! geometrically (`A_{k+1} ≥ (1 − 1/κ) A_k`) instead of reaching it in one interval.
 //!
 //! **The guarantee.** If every displacement respects the bound, then `out_k ≤ R(w_k) ≤ A_k`,
-//! and since inflow minus refusal is non-negative, `T_{k+1} ≥ T_k − A_k = T_l`. By induction
+//! and since inflow minus refusal is non-negative, `T_{k+1} ≥ T_k − A_k = T_l` (a fault
+//! charges the reservation `R(w_k) ≤ A_k`, so the same holds). By induction
 //! (`T_0 ≥ T_l` is validated) `T_k ≥ T_l` for all `k` (to round-off), hence
 //!
 //! ```text
