@@ -68,7 +68,10 @@ fn main() -> Result<(), phorce::core::CoreError> {
 
     // 4. Simulate with the energy-consistent integrator (implicit midpoint), 1 ms steps.
     let mut sim = Simulation::new(system, ImplicitMidpoint::default(), 1e-3, &[0.0, 0.0])?;
-    println!("{:>6} {:>10} {:>10} {:>12}", "t [s]", "x [m]", "v [m/s]", "stored [J]");
+    println!(
+        "{:>6} {:>10} {:>10} {:>12}",
+        "t [s]", "x [m]", "v [m/s]", "stored [J]"
+    );
     for _ in 0..12 {
         sim.run_for(0.5)?;
         let x = sim.state();
@@ -85,7 +88,10 @@ fn main() -> Result<(), phorce::core::CoreError> {
     // 5. The energy balance, from the ledger: per block, what entered through its port,
     //    what it dissipated, what it stores.
     let ledger = sim.ledger();
-    println!("\n{:<8} {:>12} {:>12} {:>12}", "block", "supplied [J]", "dissipated", "stored now");
+    println!(
+        "\n{:<8} {:>12} {:>12} {:>12}",
+        "block", "supplied [J]", "dissipated", "stored now"
+    );
     for row in ledger.rows() {
         println!(
             "{:<8} {:>12.6} {:>12.6} {:>12.6}",
@@ -96,10 +102,19 @@ fn main() -> Result<(), phorce::core::CoreError> {
         );
     }
     // The source's port takes in minus what it delivers.
-    let supplied = -ledger.row("force").map(|r| r.supplied_total()).unwrap_or(0.0);
+    let supplied = -ledger
+        .row("force")
+        .map(|r| r.supplied_total())
+        .unwrap_or(0.0);
     let dissipated = ledger.row("damper").map(|r| r.dissipated).unwrap_or(0.0);
-    let stored = ledger.row("mass").map(|r| r.storage - r.storage_initial).unwrap_or(0.0)
-        + ledger.row("spring").map(|r| r.storage - r.storage_initial).unwrap_or(0.0);
+    let stored = ledger
+        .row("mass")
+        .map(|r| r.storage - r.storage_initial)
+        .unwrap_or(0.0)
+        + ledger
+            .row("spring")
+            .map(|r| r.storage - r.storage_initial)
+            .unwrap_or(0.0);
     println!(
         "\nthe force supplied {supplied:.6} J; the damper dissipated {dissipated:.6} J; \
          mass and spring store {stored:.6} J"

@@ -1,15 +1,18 @@
-//! Primitive blocks for tests and teaching: masses and inertias, springs, dampers, sources.
+//! Primitive blocks for tests and teaching: masses and inertias, springs, dampers, sources,
+//! and the bond that joins two junctions.
 //!
 //! Each is generic over its port space `S`, with its dimension fixed by the space (`new`) or
 //! given at run time for `Dyn` spaces (`with_dim`). Parameters are checked at construction
 //! (`try_*` constructors return [`crate::CoreError::InvalidParameter`]; the others panic with
 //! the same message, for literals in examples and tests).
 
+mod bond;
 mod damper;
 mod mass;
 mod source;
 mod spring;
 
+pub use bond::Bond;
 pub use damper::Damper;
 pub use mass::{Inertia, Mass};
 pub use source::{EffortSource, FlowSource};
