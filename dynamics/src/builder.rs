@@ -293,13 +293,15 @@ impl ModelBuilder {
                     } else {
                         JointKind::Prismatic
                     };
+                    let axis = spec.axis.normalize();
                     bodies.push(Body {
                         link: child_name.clone(),
                         parent: body,
                         joint: Joint {
                             name: spec.name.clone(),
                             kind,
-                            axis: spec.axis.normalize(),
+                            axis,
+                            aligned: Joint::aligned_axis(&axis),
                             placement: x,
                             lower: spec.lower,
                             upper: spec.upper,

@@ -2,7 +2,7 @@
 
 use crate::dims::JointAllocator;
 use crate::model::{FrameId, RobotModel};
-use crate::spatial::{Force, Inertia, Motion, Se3};
+use crate::spatial::{Force, Motion, OriginInertia, Se3};
 use nalgebra::{DefaultAllocator, Dim, Matrix6, OMatrix, OVector, U1, U6, Vector3, Vector6};
 
 /// The mutable workspace of the algorithms for one [`RobotModel`]: every intermediate and
@@ -38,7 +38,7 @@ where
     pub(crate) gravity_derivative: OMatrix<f64, D, D>,
     pub(crate) jacobian: OMatrix<f64, U6, D>,
     pub(crate) scratch: OMatrix<f64, D, D>,
-    pub(crate) ycrb: Vec<Inertia>,
+    pub(crate) ycrb: Vec<OriginInertia>,
     pub(crate) ia: Vec<Matrix6<f64>>,
     pub(crate) pa: Vec<Force>,
     pub(crate) u_vec: Vec<Vector6<f64>>,
@@ -77,7 +77,7 @@ where
             gravity_derivative: OMatrix::zeros_generic(dim, dim),
             jacobian: OMatrix::zeros_generic(U6, dim),
             scratch: OMatrix::zeros_generic(dim, dim),
-            ycrb: vec![Inertia::zero(); nb],
+            ycrb: vec![OriginInertia::default(); nb],
             ia: vec![Matrix6::zeros(); nb],
             pa: vec![Force::zero(); nb],
             u_vec: vec![Vector6::zeros(); nb],

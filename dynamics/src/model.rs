@@ -41,6 +41,8 @@ pub struct Joint {
     pub idx_q: usize,
     /// Index of the joint's coordinate in `v`.
     pub idx_v: usize,
+    /// `Some((k, sign))` if `axis = sign · e_k` (a coordinate axis): a faster joint transform.
+    pub(crate) aligned: Option<(usize, f64)>,
 }
 
 impl Joint {
@@ -51,6 +53,44 @@ impl Joint {
         match self.kind {
             JointKind::Revolute => Motion::new(Vector3::zeros(), self.axis),
             JointKind::Prismatic => Motion::new(self.axis, Vector3::zeros()),
+        }
+    }
+
+    /// `Some((k, ±1))` if the unit axis is `±e_k` exactly.
+    pub(crate) fn aligned_axis(axis: &Vector3<f64>) -> Option<(usize, f64)> {
+        (0..3).find_map(|k| {
+            let others_zero = (0..3).all(|i| i == k || axis[i] == 0.0);
+            (others_zero && axis[k].abs() == 1.0).then_some((k, axis[k]))
+        })
+    }
+
+    /// `X_λi(q) = placement · X_JC(q)`: pose of the child body frame in the parent body frame
+    /// (Featherstone 2008, sec. 4.1), computed without a general 4×4 product.
+    #[inline]
+    pub fn parent_to_child(&self, q: f64) -> Se3 {
+        let p = &self.placement;
+        match self.kind {
+            JointKind::Prismatic => {
+                Se3::new(p.rotation, p.translation + p.rotation * (self.axis * q))
+            }
+            JointKind::Revolute => match self.aligned {
+                Some((k, sign)) => {
+                    let (s, c) = (sign * q).sin_cos();
+                    let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+                    let mut r = p.rotation;
+                    let (ci, cj) = (
+                        p.rotation.column(i).into_owned(),
+                        p.rotation.column(j).into_owned(),
+                    );
+                    r.set_column(i, &(ci * c + cj * s));
+                    r.set_column(j, &(cj * c - ci * s));
+                    Se3::new(r, p.translation)
+                }
+                None => Se3::new(
+                    p.rotation * Se3::rotation_about(&self.axis, q),
+                    p.translation,
+                ),
+            },
         }
     }
 
@@ -139,6 +179,10 @@ pub struct RobotModel<D: Dim> {
     pub(crate) frames: Vec<Frame>,
     pub(crate) subtree_end: Vec<usize>,
     pub(crate) gravity: Vector3<f64>,
+    /// Whether frame `k`'s placement in its body is exactly the identity.
+    pub(crate) frame_is_body: Vec<bool>,
+    /// Whether the bodies form one serial chain (body `i`'s parent is `i − 1`).
+    pub(crate) is_chain: bool,
 }
 
 impl<D: Dim> RobotModel<D> {
@@ -162,7 +206,17 @@ impl<D: Dim> RobotModel<D> {
                 subtree_end[p] = subtree_end[p].max(subtree_end[i]);
             }
         }
+        let frame_is_body = frames
+            .iter()
+            .map(|f| f.placement == Se3::identity())
+            .collect();
+        let is_chain = bodies
+            .iter()
+            .enumerate()
+            .all(|(i, b)| b.parent == i.checked_sub(1));
         Ok(Self {
+            frame_is_body,
+            is_chain,
             name,
             dim: D::from_usize(n),
             nq: n,
@@ -281,6 +335,8 @@ impl<D: Dim> RobotModel<D> {
             frames: self.frames.clone(),
             subtree_end: self.subtree_end.clone(),
             gravity: self.gravity,
+            frame_is_body: self.frame_is_body.clone(),
+            is_chain: self.is_chain,
         }
     }
 

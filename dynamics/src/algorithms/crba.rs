@@ -5,6 +5,7 @@ use crate::data::RobotData;
 use crate::dims::JointAllocator;
 use crate::error::DynamicsError;
 use crate::model::RobotModel;
+use crate::spatial::OriginInertia;
 use nalgebra::{DefaultAllocator, Dim, OMatrix, Storage, Vector};
 
 /// The joint-space mass matrix `M(q)` by the composite-rigid-body algorithm (Featherstone
@@ -12,8 +13,11 @@ use nalgebra::{DefaultAllocator, Dim, OMatrix, Storage, Vector};
 ///
 /// # Math
 ///
-/// Composite inertias `I^c_λ += X_λi* I^c_i X_iλ` from the leaves to the root; for each body
-/// `F = I^c_i S_i`, `M_ii = S_iᵀF`, then `F ← X_λj* F` up the chain, `M_ij = M_ji = S_jᵀF`.
+/// Composite inertias `I^c_i = Σ_{k ∈ subtree(i)} I_k` accumulated from the leaves to the
+/// root, then `M_ij = S_jᵀ I^c_i S_i` for `j` an ancestor of (or equal to) `i`, zero for joints
+/// on different branches. Everything is expressed in the world frame (as in Pinocchio's
+/// world-frame CRBA), where the composite sums need no transforms, with inertias in origin form
+/// (mass, first moment, inertia about the origin) so that the sums are plain additions.
 ///
 /// # Errors
 ///
@@ -34,38 +38,32 @@ where
 {
     model.check("q", "nq", q.nrows())?;
     placements(model, data, q);
+    let nb = model.bodies.len();
     for (i, body) in model.bodies.iter().enumerate() {
-        data.ycrb[i] = body.inertia;
+        let x = &data.o_m_i[i];
+        data.ycrb[i] = OriginInertia::from_inertia(&body.inertia, x);
+        data.o_s[i] = x.act_motion(&body.joint.motion_subspace());
     }
-    for i in (0..model.bodies.len()).rev() {
-        let body = &model.bodies[i];
-        let s = body.joint.motion_subspace();
-        let mut f = data.ycrb[i].act(&s);
-        let ki = body.joint.idx_v;
-        data.mass[(ki, ki)] = s.dot(&f);
-        let mut j = i;
-        while let Some(p) = model.bodies[j].parent {
-            f = data.li_m_i[j].act_force(&f);
-            j = p;
+    for i in (0..nb).rev() {
+        if let Some(p) = model.bodies[i].parent {
+            let child = data.ycrb[i];
+            data.ycrb[p].add(&child);
+        }
+    }
+    if !model.is_chain {
+        data.mass.fill(0.0);
+    }
+    for i in 0..nb {
+        let f = data.ycrb[i].act(&data.o_s[i]);
+        let ki = model.bodies[i].joint.idx_v;
+        data.mass[(ki, ki)] = data.o_s[i].dot(&f);
+        let mut a = model.bodies[i].parent;
+        while let Some(j) = a {
             let kj = model.bodies[j].joint.idx_v;
-            let mij = model.bodies[j].joint.motion_subspace().dot(&f);
+            let mij = data.o_s[j].dot(&f);
             data.mass[(ki, kj)] = mij;
             data.mass[(kj, ki)] = mij;
-        }
-        if let Some(p) = body.parent {
-            let child = data.ycrb[i].transformed(&data.li_m_i[i]);
-            data.ycrb[p] = data.ycrb[p].combined(&child);
-        }
-    }
-    // Entries of joints on different branches are zero.
-    let nb = model.bodies.len();
-    for i in 0..nb {
-        for j in (i + 1)..nb {
-            if !model.is_ancestor_or_self(i, j) {
-                let (ki, kj) = (model.bodies[i].joint.idx_v, model.bodies[j].joint.idx_v);
-                data.mass[(ki, kj)] = 0.0;
-                data.mass[(kj, ki)] = 0.0;
-            }
+            a = model.bodies[j].parent;
         }
     }
     Ok(&data.mass)

@@ -1,6 +1,6 @@
 //! Frame Jacobians and their time variation.
 
-use super::kinematics::{frame_placements, placements, velocities};
+use super::kinematics::{frame_placement, placements, velocities};
 use crate::data::RobotData;
 use crate::dims::JointAllocator;
 use crate::error::DynamicsError;
@@ -20,7 +20,8 @@ pub enum ReferenceFrame {
 }
 
 /// The 6×n Jacobian of a frame (linear rows first) at configuration `q`, written into
-/// [`RobotData::jacobian`] and returned. Runs forward kinematics first.
+/// [`RobotData::jacobian`] and returned. Updates the body placements and the placement of
+/// this frame (not of the other frames) first.
 ///
 /// # Math
 ///
@@ -50,7 +51,7 @@ where
     model.check("q", "nq", q.nrows())?;
     model.frame(frame)?;
     placements(model, data, q);
-    frame_placements(model, data);
+    frame_placement(model, data, frame.0);
     fill_jacobian(
         model,
         &data.o_m_i,
@@ -170,7 +171,7 @@ where
     let f = model.frame(frame)?;
     placements(model, data, q);
     velocities(model, data, v);
-    frame_placements(model, data);
+    frame_placement(model, data, frame.0);
     for (i, body) in model.bodies.iter().enumerate() {
         let vj = body.joint.motion_subspace() * v[body.joint.idx_v];
         let bias = data.v[i].cross(&vj);

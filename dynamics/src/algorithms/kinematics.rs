@@ -77,7 +77,7 @@ pub(crate) fn placements<D, S>(
 {
     for (i, body) in model.bodies.iter().enumerate() {
         let j = &body.joint;
-        let x = j.placement * j.joint_transform(q[j.idx_q]);
+        let x = j.parent_to_child(q[j.idx_q]);
         data.li_m_i[i] = x;
         data.o_m_i[i] = match body.parent {
             Some(p) => data.o_m_i[p] * x,
@@ -114,8 +114,23 @@ where
 {
     for (k, frame) in model.frames.iter().enumerate() {
         data.o_m_f[k] = match frame.body {
+            Some(b) if model.frame_is_body[k] => data.o_m_i[b],
             Some(b) => data.o_m_i[b] * frame.placement,
             None => frame.placement,
         };
     }
+}
+
+/// The placement of one frame from body placements.
+#[inline]
+pub(crate) fn frame_placement<D: Dim>(model: &RobotModel<D>, data: &mut RobotData<D>, k: usize)
+where
+    DefaultAllocator: JointAllocator<D>,
+{
+    let frame = &model.frames[k];
+    data.o_m_f[k] = match frame.body {
+        Some(b) if model.frame_is_body[k] => data.o_m_i[b],
+        Some(b) => data.o_m_i[b] * frame.placement,
+        None => frame.placement,
+    };
 }

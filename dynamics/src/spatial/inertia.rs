@@ -115,6 +115,48 @@ impl Inertia {
     }
 }
 
+/// A spatial inertia in "origin form": mass, first mass moment `h = m c` and rotational inertia
+/// about the frame origin. Addition is linear in this form, which makes it the cheap
+/// representation for composite inertias expressed in one common frame.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub(crate) struct OriginInertia {
+    pub(crate) mass: f64,
+    pub(crate) first_moment: Vector3<f64>,
+    pub(crate) inertia_origin: Matrix3<f64>,
+}
+
+impl OriginInertia {
+    /// The inertia `i`, given in frame `B`, in the coordinates of frame `A` (pose `X_AB`).
+    #[inline]
+    pub(crate) fn from_inertia(i: &Inertia, x_ab: &Se3) -> Self {
+        let r = &x_ab.rotation;
+        let c = x_ab.transform_point(&i.com);
+        let cx = skew(&c);
+        OriginInertia {
+            mass: i.mass,
+            first_moment: c * i.mass,
+            inertia_origin: r * i.inertia_com * r.transpose() - cx * cx * i.mass,
+        }
+    }
+
+    /// Adds another inertia expressed in the same frame.
+    #[inline]
+    pub(crate) fn add(&mut self, o: &OriginInertia) {
+        self.mass += o.mass;
+        self.first_moment += o.first_moment;
+        self.inertia_origin += o.inertia_origin;
+    }
+
+    /// The momentum `(m v − h × ω, I_o ω + h × v)`.
+    #[inline]
+    pub(crate) fn act(&self, m: &Motion) -> Force {
+        Force::new(
+            m.linear * self.mass - self.first_moment.cross(&m.angular),
+            self.inertia_origin * m.angular + self.first_moment.cross(&m.linear),
+        )
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -136,6 +178,16 @@ mod tests {
         let lhs = i.transformed(&x).act(&x.act_motion(&m));
         let rhs = x.act_force(&i.act(&m));
         assert!((lhs.to_vector() - rhs.to_vector()).norm() < 1e-13);
+    }
+
+    #[test]
+    fn origin_form_matches() {
+        let i = body();
+        let x = Se3::from_xyz_rpy([0.3, 0.1, -0.4], [0.2, 0.5, -1.0]);
+        let o = OriginInertia::from_inertia(&i, &x);
+        let m = Motion::new(Vector3::new(0.4, -0.2, 1.0), Vector3::new(0.3, 0.8, -0.5));
+        let want = i.transformed(&x).act(&m);
+        assert!((o.act(&m).to_vector() - want.to_vector()).norm() < 1e-13);
     }
 
     #[test]

@@ -19,5 +19,6 @@ mod transform;
 
 pub use force::Force;
 pub use inertia::Inertia;
+pub(crate) use inertia::OriginInertia;
 pub use motion::Motion;
 pub use transform::{Se3, skew};

@@ -73,8 +73,20 @@ impl Se3 {
     #[inline]
     pub fn rotation_about(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
         let (s, c) = angle.sin_cos();
-        let k = skew(axis);
-        Matrix3::identity() + k * s + k * k * (1.0 - c)
+        // R = c 1 + s [a]× + (1 − c) a aᵀ
+        let (x, y, z) = (axis.x, axis.y, axis.z);
+        let t = 1.0 - c;
+        Matrix3::new(
+            c + t * x * x,
+            t * x * y - s * z,
+            t * x * z + s * y,
+            t * x * y + s * z,
+            c + t * y * y,
+            t * y * z - s * x,
+            t * x * z - s * y,
+            t * y * z + s * x,
+            c + t * z * z,
+        )
     }
 
     /// The inverse transform `X_BA`.
