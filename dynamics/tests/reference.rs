@@ -82,9 +82,14 @@ struct Checker<'a> {
     worst: f64,
 }
 
+/// Error relative to the value's magnitude, or absolute for values below 1.
+fn scaled_error(got: f64, want: f64) -> f64 {
+    (got - want).abs() / want.abs().max(1.0)
+}
+
 impl Checker<'_> {
     fn close(&mut self, what: &str, got: f64, want: f64) {
-        let err = (got - want).abs() / want.abs().max(1.0);
+        let err = scaled_error(got, want);
         self.worst = self.worst.max(err);
         assert!(
             err <= TOL,
@@ -227,16 +232,25 @@ fn all_fixtures_agree_with_pinocchio_dyn_and_const() {
 
 #[test]
 fn a_wrong_answer_is_detected() {
-    // The comparison must be able to fail: perturb one mass-matrix entry.
-    let (name, fixture) = fixtures().into_iter().next().unwrap();
-    let mut ck = Checker {
-        name: &name,
-        sample: 0,
-        worst: 0.0,
-    };
+    // The comparison must be able to fail: a 1e-7 relative error in M[0][0], or an absolute
+    // 2e-9 error on a small value, is over the tolerance.
+    let (_, fixture) = fixtures().into_iter().next().unwrap();
     let want = fixture.samples[0].expected.M[0][0];
-    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        ck.close("M[0][0]", want * (1.0 + 1e-7), want);
-    }));
-    assert!(result.is_err());
+    assert!(scaled_error(want * (1.0 + 1e-7), want) > TOL);
+    assert!(scaled_error(1e-3 + 2e-9, 1e-3) > TOL);
+    assert!(scaled_error(1e-3 + 5e-10, 1e-3) <= TOL);
+}
+
+#[test]
+fn the_lwr3_fixture_was_generated_from_the_shipped_model() {
+    let fixture = fixtures_dir().join("urdf/lwr3.urdf");
+    if !fixture.exists() {
+        return;
+    }
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/lwr3.urdf");
+    assert_eq!(
+        std::fs::read_to_string(shipped).unwrap(),
+        std::fs::read_to_string(fixture).unwrap(),
+        "models/lwr3.urdf changed: regenerate the fixture (tools/pinocchio_reference.py lwr3)"
+    );
 }
