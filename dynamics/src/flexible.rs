@@ -140,8 +140,8 @@ where
     ///
     /// # Errors
     ///
-    /// [`DynamicsError::InvalidParameter`] for bad values, [`DynamicsError::Urdf`]-style
-    /// parse errors are reported as [`DynamicsError::FlexibleParameters`].
+    /// [`DynamicsError::FlexibleParameters`] if the JSON is malformed, a joint is missing or
+    /// unknown; [`DynamicsError::InvalidParameter`] for a non-positive or non-finite value.
     pub fn from_json_str(rigid: RobotModel<D>, json: &str) -> Result<Self, DynamicsError> {
         #[derive(serde::Deserialize)]
         struct Entry {
