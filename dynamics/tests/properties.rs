@@ -347,3 +347,52 @@ fn const_and_dyn_give_identical_results() {
         .clone();
     assert_eq!(cc.as_slice(), cd.as_slice());
 }
+
+#[test]
+fn unactuated_robot_conserves_energy() {
+    // RK4 on q̈ = ABA(q, q̇, 0): T + V must stay constant (no damping, no input).
+    let model = &*PANDA;
+    let mut data = RobotData::new(model);
+    let mut q = vec_of(model, &[0.3, -0.5, 0.8, -1.9, 0.2, 1.4, -0.6]);
+    let mut v = vec_of(model, &[0.5, -0.3, 0.2, 0.4, -0.6, 0.3, 0.8]);
+    let zero = vec_of(model, &[0.0; 7]);
+    let energy = |q: &OVector<f64, Const<7>>,
+                  v: &OVector<f64, Const<7>>,
+                  d: &mut RobotData<Const<7>>| {
+        alg::kinetic_energy(model, d, q, v).unwrap() + alg::potential_energy(model, d, q).unwrap()
+    };
+    let e0 = energy(&q, &v, &mut data);
+    let dt = 2.5e-4;
+    for _ in 0..2000 {
+        let mut acc = |q: &OVector<f64, Const<7>>, v: &OVector<f64, Const<7>>| {
+            *alg::aba(model, &mut data, q, v, &zero).unwrap()
+        };
+        let (k1q, k1v) = (v, acc(&q, &v));
+        let (k2q, k2v) = (
+            v + k1v * (dt / 2.0),
+            acc(&(q + k1q * (dt / 2.0)), &(v + k1v * (dt / 2.0))),
+        );
+        let (k3q, k3v) = (
+            v + k2v * (dt / 2.0),
+            acc(&(q + k2q * (dt / 2.0)), &(v + k2v * (dt / 2.0))),
+        );
+        let (k4q, k4v) = (v + k3v * dt, acc(&(q + k3q * dt), &(v + k3v * dt)));
+        q += (k1q + k2q * 2.0 + k3q * 2.0 + k4q) * (dt / 6.0);
+        v += (k1v + k2v * 2.0 + k3v * 2.0 + k4v) * (dt / 6.0);
+    }
+    let e1 = energy(&q, &v, &mut data);
+    assert!(
+        (e1 - e0).abs() < 1e-8 * e0.abs().max(1.0),
+        "energy drift {e0} -> {e1}"
+    );
+}
+
+#[test]
+fn models_and_data_are_send_sync_clone() {
+    fn check<T: Send + Sync + Clone>() {}
+    check::<RobotModel<Const<7>>>();
+    check::<RobotModel<Dyn>>();
+    check::<RobotData<Const<7>>>();
+    check::<RobotData<Dyn>>();
+    check::<phorce_dynamics::FlexibleJointModel<Dyn>>();
+}
