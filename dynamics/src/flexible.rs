@@ -43,6 +43,8 @@ pub struct FixedPointOptions {
     pub tolerance: f64,
     /// Iteration budget.
     pub max_iterations: usize,
+    /// Start from the content of `q_bar` (e.g. the previous tick's `q̄`) instead of `θ`.
+    pub warm_start: bool,
 }
 
 impl Default for FixedPointOptions {
@@ -50,6 +52,7 @@ impl Default for FixedPointOptions {
         Self {
             tolerance: 1e-14,
             max_iterations: 200,
+            warm_start: false,
         }
     }
 }
@@ -313,8 +316,9 @@ where
 
     /// The static equivalent `q̄(θ) = ζ⁻¹(θ)`: the link position at which the joint springs
     /// balance gravity, `K(θ − q̄) = g(q̄)`, by the contraction mapping
-    /// `q_{k+1} = θ − K⁻¹g(q_k)` from `q_0 = θ` (paper sec. III-A; Ott 2008, sec. 7.2). The
-    /// result is written into `q_bar`.
+    /// `q_{k+1} = θ − K⁻¹g(q_k)` from `q_0 = θ`, or from the given `q_bar` with
+    /// [`FixedPointOptions::warm_start`] (paper sec. III-A; Ott 2008). The result is written
+    /// into `q_bar`.
     ///
     /// The map contracts when `‖K⁻¹ ∂g/∂q‖ < 1`, i.e. when the joints are stiff compared
     /// with the gravity load; the convergence test is `|q_{k+1} − q_k|∞ ≤ tolerance`.
@@ -341,7 +345,9 @@ where
     {
         self.rigid.check("theta", "nq", theta.nrows())?;
         self.rigid.check("q_bar", "nq", q_bar.nrows())?;
-        q_bar.copy_from(theta);
+        if !options.warm_start || !q_bar.iter().all(|x| x.is_finite()) {
+            q_bar.copy_from(theta);
+        }
         let mut last_step = f64::INFINITY;
         let mut growing = 0usize;
         let mut ratio = 0.0;

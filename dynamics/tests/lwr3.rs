@@ -195,6 +195,33 @@ fn too_soft_joints_give_a_typed_error() {
 }
 
 #[test]
+fn warm_start_needs_fewer_iterations() {
+    let flex = flexible::<Const<7>>();
+    let mut data = RobotData::new(flex.rigid());
+    let theta = q0();
+    let mut q_bar = SVector::<f64, 7>::zeros();
+    let cold = flex
+        .static_equivalent(&mut data, &theta, &mut q_bar, FixedPointOptions::default())
+        .unwrap();
+    let theta2 = theta + SVector::<f64, 7>::from_element(1e-4);
+    let warm_options = FixedPointOptions {
+        warm_start: true,
+        ..FixedPointOptions::default()
+    };
+    let warm = flex
+        .static_equivalent(&mut data, &theta2, &mut q_bar, warm_options)
+        .unwrap();
+    assert!(
+        warm.iterations < cold.iterations,
+        "warm {warm:?} cold {cold:?}"
+    );
+    let mut check = SVector::<f64, 7>::zeros();
+    flex.static_equivalent(&mut data, &theta2, &mut check, FixedPointOptions::default())
+        .unwrap();
+    assert!((check - q_bar).abs().max() < 1e-13);
+}
+
+#[test]
 fn spring_and_motor_energy() {
     let flex = flexible::<Const<7>>();
     let q = SVector::<f64, 7>::zeros();
