@@ -1,5 +1,5 @@
 //! A small XML scanner used only to explain why a URDF failed to parse: it names the element
-//! and line at fault ("line 4: <joint name="j1"> has no <parent link=...>"), where the
+//! and line at fault (`line 4: <joint name="j1"> has no <parent link=...>`), where the
 //! underlying parser's messages ("missing field `parent`") do not.
 
 /// An XML element with its attributes, children and line.
