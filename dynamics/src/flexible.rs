@@ -231,7 +231,12 @@ where
         S2: Storage<f64, D>,
         S3: StorageMut<f64, D>,
     {
-        for i in 0..self.stiffness.nrows() {
+        let n = self.stiffness.nrows();
+        debug_assert!(
+            q.nrows() == n && theta.nrows() == n && out.nrows() == n,
+            "joint_torque_into: sizes"
+        );
+        for i in 0..n {
             out[i] = self.stiffness[i] * (theta[i] - q[i]);
         }
     }
