@@ -89,4 +89,11 @@ pub enum ControlError {
         /// The offending value.
         value: f64,
     },
+    /// The robot model refused something (e.g. an unknown frame; the message lists the valid
+    /// ones).
+    #[error("robot: {0}")]
+    Robot(#[from] phorce_dynamics::DynamicsError),
+    /// The tank's configuration is invalid.
+    #[error("tank: {0}")]
+    Tank(#[from] phorce_tanks::TankError),
 }

@@ -11,9 +11,11 @@
 //! | damping design of `D_x` (Sec. III-A, \[14\]) | [`ConstantDamping`], [`CriticalDamping`] |
 //! | eq. (8) PID force tracking | [`ForcePid`] + [`ForcePidState`] |
 //! | eqs. (21)-(23) shaping function `ρ` | [`ContactShaping`] |
+//! | eq. (9) with (17), (23): the unified controller | [`UnifiedController`] (rigid and flexible joint, sampled and continuous forms, all the variants of Table II) |
 //!
-//! The unified controller (eq. (9) with (17), (23)) and the tank coupling are composed from
-//! these pieces elsewhere; this crate does not depend on the dynamics or tanks crates.
+//! The laws above work on kinematic quantities handed in by the caller; the unified
+//! controller composes them with the robot model of `phorce-dynamics` and the tank of
+//! `phorce-tanks` (module [`unified`]).
 //!
 //! # Conventions
 //!
@@ -35,6 +37,7 @@ pub mod faults;
 pub mod force_pid;
 pub mod impedance;
 pub mod shaping;
+pub mod unified;
 mod validate;
 
 pub use damping::{
@@ -49,3 +52,7 @@ pub use impedance::{
     jacobian_transpose_into,
 };
 pub use shaping::{ContactShaping, ContactShapingParams, Shaping, fade};
+pub use unified::{
+    ContinuousInput, ContinuousOutput, ControlledRobot, DampingParams, Measurement, Reference,
+    TankParams, TickReport, UnifiedController, UnifiedParams, UnifiedState, Variant, VelocityMode,
+};

@@ -101,6 +101,19 @@ where
         Gyrator::efforts::<S, Scalar>(omega, force_flow, &Self::tank_flow(x_t))
     }
 
+    /// As [`TankCoupling::efforts`], writing into caller-owned efforts (no allocation, also
+    /// for `Dyn` joint spaces).
+    pub fn efforts_into(
+        &self,
+        omega: &OVector<f64, S::Dim>,
+        force_flow: &Flow<S>,
+        x_t: f64,
+        u_fi: &mut Effort<S>,
+        u_t: &mut Effort<Scalar>,
+    ) {
+        Gyrator::efforts_into::<S, Scalar>(omega, force_flow, &Self::tank_flow(x_t), u_fi, u_t);
+    }
+
     /// The modulus of the current interval of a sampled tank, `ω_k = w_k / x_t,k` with
     /// `x_t,k = √(2T_k)`, so that the gyrator gives back the tank's released output:
     /// `ω_k x_t,k = w_k`.

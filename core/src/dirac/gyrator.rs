@@ -50,4 +50,44 @@ impl Gyrator {
         let eb = -(omega.tr_mul(flow_a.as_vector()));
         (Effort::new(ea), Effort::new(eb))
     }
+
+    /// As [`Gyrator::efforts`], writing into caller-owned efforts.
+    ///
+    /// # Allocation
+    /// None, also for `Dyn` spaces.
+    ///
+    /// # Panics
+    /// For `Dyn` spaces, when the sizes of `omega` and the ports disagree.
+    pub fn efforts_into<A: PortSpace, B: PortSpace>(
+        omega: &OMatrix<f64, A::Dim, B::Dim>,
+        flow_a: &Flow<A>,
+        flow_b: &Flow<B>,
+        effort_a: &mut Effort<A>,
+        effort_b: &mut Effort<B>,
+    ) where
+        DefaultAllocator: Allocator<A::Dim> + Allocator<B::Dim> + Allocator<A::Dim, B::Dim>,
+    {
+        omega.mul_to(flow_b.as_vector(), effort_a.as_vector_mut());
+        omega.tr_mul_to(flow_a.as_vector(), effort_b.as_vector_mut());
+        effort_b.as_vector_mut().neg_mut();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::port::{Cartesian, Scalar};
+    use nalgebra::Vector6;
+
+    #[test]
+    fn efforts_into_agrees_with_efforts() {
+        let omega = Vector6::new(0.1, -0.2, 1.5, 0.0, 0.3, -0.7);
+        let fa = Flow::<Cartesian>::new(Vector6::new(0.3, 0.1, -0.2, 0.05, -0.4, 0.2));
+        let fb = Flow::<Scalar>::scalar(1.3);
+        let (ea, eb) = Gyrator::efforts(&omega, &fa, &fb);
+        let (mut ea2, mut eb2) = (Effort::<Cartesian>::zeros(), Effort::<Scalar>::zeros());
+        Gyrator::efforts_into(&omega, &fa, &fb, &mut ea2, &mut eb2);
+        assert_eq!(ea, ea2);
+        assert_eq!(eb, eb2);
+    }
 }

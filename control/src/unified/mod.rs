@@ -1,0 +1,370 @@
+//! The unified force/impedance controller with energy tank (Schindlbeck & Haddadin, ICRA 2015,
+//! eq. (9) with (17) and (23)), for rigid and flexible-joint robots, composed from the laws of
+//! this crate, the robot model of `phorce-dynamics` and the tank of `phorce-tanks`.
+//!
+//! # Math
+//!
+//! With the task pose `x`, its twist `ẋ = J_θ θ̇` and the Jacobian `J_θ` of the pose with
+//! respect to the controlled coordinates (see below), the motor torque is
+//!
+//! ```text
+//! τ_m = g(q̄) + J_θᵀ [ F_K − D_x ẋ − γ K_d(Ḟ_d − Ḟ_ext) + ρ ⊙ ω x_t ]            (17), (23)
+//! ω x_t = −α ( K_p(F_d − F_ext) + (1 − γ) K_d(Ḟ_d − Ḟ_ext) + K_i h_i )          (14)
+//! ```
+//!
+//! where `F_K = −∂S_I/∂x` is the elastic wrench of the impedance (eq. (5); translational spring
+//! and a quaternion potential on SO(3), see [`crate::CartesianImpedance`]), `D_x` the damping
+//! (constant or critical, [`crate::CriticalDamping`]), the PID terms those of eq. (8)
+//! ([`crate::ForcePid`], with `h_i = ∫(F_d − F_ext)`), `γ` the switch of eq. (16) and `ρ` the
+//! shaping function of eqs. (21)-(23) ([`crate::ContactShaping`]). The signs follow eq. (9);
+//! eq. (14) as printed has `+(1 − γ)K_d(…)`, which does not reduce (17) to (9) for `γ = 0`:
+//! the minus sign here does (a test checks it). With `α = 1`, `γ` either way and `ρ = 1` the
+//! law is eq. (9).
+//!
+//! **Controlled coordinates.** For a rigid robot, `θ ≡ q`, `J_θ = J(q)` and the gravity
+//! compensation is `g(q)`. For a flexible-joint robot (eqs. (2)-(4)) the position feedback
+//! uses only the motor positions `θ`, through the static equivalent `q̄(θ)` (Sec. III-A):
+//! `x = f(q̄(θ))`, gravity compensation `g(q̄(θ))`. With [`VelocityMode::Exact`] (the default)
+//! `J_θ = J(q̄) ∂q̄/∂θ` with `∂q̄/∂θ = (I + K⁻¹ ∂g/∂q)⁻¹` at `q̄`, so that `ẋ = J_θ θ̇` is the
+//! exact rate of `x(θ)` and `J_θᵀ F_K` the exact `θ`-gradient of the impedance potential: the
+//! storage argument of Sec. III-E then holds exactly. [`VelocityMode::PaperApproximation`]
+//! uses `J_θ = J(q̄)` (the paper's `ẋ ≈ J(q̄)θ̇`, eq. (7)). `g(q̄(θ))` is the `θ`-gradient of
+//! `U(θ) = V_g(q̄) + ½(θ − q̄)ᵀK(θ − q̄)` (Ott 2008), which combines with the plant's gravity
+//! and joint-spring potentials into a storage bounded below.
+//!
+//! **Energy tank.** The sampled controller (period `h`, zero-order hold) runs the sampled
+//! tank of `phorce-tanks` in joint space: the tank-routed torque `J_θᵀ(ρ ⊙ ω x_t)` is the
+//! tank's released output, read back through the modulated gyrator of eq. (18)
+//! ([`phorce_tanks::TankCoupling`] over [`phorce_core::dirac::Gyrator`]) — the force part has
+//! no other source of energy. Each tick books, for the interval that just ended, the energy
+//! the force part delivered (`τ_fᵀΔθ`, exact under zero-order hold) and the energy absorbed by
+//! the held dissipative terms (`D_x ẋ` and `γ K_d(Ḟ_d − Ḟ_ext)`), see
+//! [`phorce_tanks::SampledTank`]. The continuous form of the same law, with the tank state
+//! `x_t` (eq. (12)), is [`UnifiedController::evaluate_continuous`], for analysis and the
+//! passivity property tests.
+//!
+//! # Variants
+//! [`Variant`] selects what the paper compares (Table II): impedance only, force control only
+//! (the hybrid baseline: gravity compensation, damping and the PID, no stiffness, no tank),
+//! unified without tank (eq. (9)), unified with tank (eq. (17)); [`UnifiedParams::shaping`]
+//! switches `ρ` on or off.
+//!
+//! # Bad data
+//! A NaN or Inf in the measured wrench disables the force part for that tick (impedance-only
+//! output); in the measured position or velocity, the controller holds its last
+//! impedance-only torque (zero torque before its first good tick) and the tank books no
+//! credit; a static equivalent that does not converge is replaced by the previous one. Every
+//! such tick is counted in [`UnifiedState::faults`], and the output is always finite.
+
+mod continuous;
+mod state;
+mod tick;
+
+pub use continuous::{ContinuousInput, ContinuousOutput};
+pub use state::{Measurement, Reference, TickReport, UnifiedState};
+
+use nalgebra::{DefaultAllocator, Dim, Matrix6, OVector};
+use phorce_dynamics::{FixedPointOptions, FlexibleJointModel, FrameId, JointAllocator, RobotModel};
+use phorce_tanks::{DisplacementBound, SampledTank, TankConfig};
+
+use crate::damping::DampingAllocator;
+use crate::error::ControlError;
+use crate::{
+    CartesianImpedance, CartesianImpedanceParams, ConstantDamping, ContactShaping,
+    ContactShapingParams, CriticalDamping, CriticalDampingParams, ForcePid, ForcePidParams,
+};
+
+/// The bounds the unified controller needs on the joint dimension `D`.
+pub trait UnifiedAllocator<D: Dim>: JointAllocator<D> + DampingAllocator<D> {}
+
+impl<D: Dim> UnifiedAllocator<D> for DefaultAllocator where
+    DefaultAllocator: JointAllocator<D> + DampingAllocator<D>
+{
+}
+
+/// Which controller of the paper's comparison (Table II) to run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Variant {
+    /// Cartesian impedance with gravity compensation only (eqs. (5)-(7)).
+    ImpedanceOnly,
+    /// Force control only: gravity compensation, Cartesian damping and the PID of eq. (8), no
+    /// stiffness and no tank (the hybrid/direct force control baseline).
+    ForceOnly,
+    /// Impedance plus force control, eq. (9): not passive in general (Sec. III-C).
+    UnifiedWithoutTank,
+    /// Impedance plus force control through the energy tank, eq. (17): passive.
+    #[default]
+    UnifiedWithTank,
+}
+
+impl Variant {
+    /// Whether the variant has the impedance spring.
+    pub fn has_stiffness(self) -> bool {
+        !matches!(self, Variant::ForceOnly)
+    }
+
+    /// Whether the variant has the force part.
+    pub fn has_force(self) -> bool {
+        !matches!(self, Variant::ImpedanceOnly)
+    }
+
+    /// Whether the force part goes through the tank.
+    pub fn has_tank(self) -> bool {
+        matches!(self, Variant::UnifiedWithTank)
+    }
+
+    /// A short name for reports (`impedance`, `force`, `unified-no-tank`, `unified`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Variant::ImpedanceOnly => "impedance",
+            Variant::ForceOnly => "force",
+            Variant::UnifiedWithoutTank => "unified-no-tank",
+            Variant::UnifiedWithTank => "unified",
+        }
+    }
+}
+
+/// How the task velocity of a flexible-joint robot is computed from `θ̇`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum VelocityMode {
+    /// `ẋ = J(q̄) ∂q̄/∂θ θ̇`: the exact rate of `x(q̄(θ))`; the storage argument holds exactly.
+    #[default]
+    Exact,
+    /// `ẋ ≈ J(q̄) θ̇`, the paper's simplification below eq. (7): cheaper (no `∂g/∂q`), exact
+    /// only as `K → ∞`.
+    PaperApproximation,
+}
+
+/// The damping design of `D_x`.
+// A plain `Copy` parameter: a 6×6 matrix inline is cheaper than a box.
+#[allow(clippy::large_enum_variant)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum DampingParams {
+    /// A constant symmetric positive semi-definite `D_x`.
+    Constant(Matrix6<f64>),
+    /// Critical damping designed each tick from the Cartesian inertia (double
+    /// diagonalisation).
+    Critical(CriticalDampingParams),
+}
+
+impl Default for DampingParams {
+    fn default() -> Self {
+        DampingParams::Critical(CriticalDampingParams::default())
+    }
+}
+
+/// The energy tank's parameters (eqs. (12)-(16); Table I's `T_l`, `T^u`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TankParams {
+    /// Lower limit `T_l` [J] (`> 0`).
+    pub lower_limit: f64,
+    /// Upper limit `T^u` [J].
+    pub upper_limit: f64,
+    /// Initial energy `T(0)` [J], in `[T_l, T^u]`.
+    pub initial_energy: f64,
+    /// Reserve factor `κ ≥ 1` of the sampled tank's worst-case reservation.
+    pub reserve_factor: f64,
+    /// A bound on every motor (joint) speed [rad/s] used for the worst-case reservation of
+    /// the sampled tank: `|Δθᵢ| ≤ max_joint_speed · h`. A faster motion is detected and
+    /// reported (`Overdrawn`), never hidden.
+    pub max_joint_speed: f64,
+}
+
+impl Default for TankParams {
+    /// Table I's simulation values `T_l = 10⁻³ J`, `T^u = 20 J`, starting at 1 J, `κ = 2`, and
+    /// 3 rad/s (above the LWR-III's joint speed limits of about 2 rad/s).
+    fn default() -> Self {
+        Self {
+            lower_limit: 1e-3,
+            upper_limit: 20.0,
+            initial_energy: 1.0,
+            reserve_factor: 2.0,
+            max_joint_speed: 3.0,
+        }
+    }
+}
+
+/// Everything that configures a [`UnifiedController`]. `Default` is Table I's simulation
+/// column with critical damping and `ρ` on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UnifiedParams {
+    /// Which controller.
+    pub variant: Variant,
+    /// Stiffness of the impedance (eq. (5)).
+    pub impedance: CartesianImpedanceParams,
+    /// `D_x`.
+    pub damping: DampingParams,
+    /// The force PID (eq. (8)); its `period` is the controller period.
+    pub force: ForcePidParams,
+    /// The shaping function `ρ` (eqs. (21)-(23)), or `None` for `ρ ≡ 1`.
+    pub shaping: Option<ContactShapingParams>,
+    /// The tank (used by [`Variant::UnifiedWithTank`]).
+    pub tank: TankParams,
+    /// How `ẋ` is computed for a flexible-joint robot.
+    pub velocity: VelocityMode,
+    /// The fixed-point iteration of `q̄(θ)`.
+    pub static_equivalent: FixedPointOptions,
+}
+
+impl Default for UnifiedParams {
+    fn default() -> Self {
+        Self {
+            variant: Variant::default(),
+            impedance: CartesianImpedanceParams::default(),
+            damping: DampingParams::default(),
+            force: ForcePidParams::default(),
+            shaping: Some(ContactShapingParams::default()),
+            tank: TankParams::default(),
+            velocity: VelocityMode::default(),
+            static_equivalent: FixedPointOptions::default(),
+        }
+    }
+}
+
+/// The robot the controller drives.
+#[derive(Clone, Debug)]
+pub enum ControlledRobot<D: Dim>
+where
+    DefaultAllocator: JointAllocator<D>,
+{
+    /// A rigid robot (eq. (1)): the controller measures `q`, `q̇`.
+    Rigid(RobotModel<D>),
+    /// A flexible-joint robot (eqs. (2)-(4)): the controller measures `θ`, `θ̇`.
+    Flexible(FlexibleJointModel<D>),
+}
+
+impl<D: Dim> ControlledRobot<D>
+where
+    DefaultAllocator: JointAllocator<D>,
+{
+    /// The rigid-body model (of the links).
+    pub fn rigid(&self) -> &RobotModel<D> {
+        match self {
+            ControlledRobot::Rigid(m) => m,
+            ControlledRobot::Flexible(f) => f.rigid(),
+        }
+    }
+}
+
+#[allow(clippy::large_enum_variant)]
+pub(crate) enum Damping {
+    Constant(ConstantDamping),
+    Critical(CriticalDamping),
+}
+
+/// The unified force/impedance controller (see the [module docs](self)): an immutable law;
+/// its state lives in a [`UnifiedState`].
+///
+/// # Ports
+/// Joint port toward the motors: it receives the measured motor positions and velocities
+/// (`θ`, `θ̇`; `q`, `q̇` for a rigid robot) and returns the motor torque `τ_m`; the power it
+/// delivers is `τ_mᵀθ̇`. It also reads the measured wrench `F_ext` (the wrench the environment
+/// exerts on the robot).
+///
+/// # Allocation
+/// [`UnifiedState::new`] allocates once; [`UnifiedController::tick`] allocates nothing (for
+/// `Const<N>` and for `Dyn`).
+pub struct UnifiedController<D: Dim>
+where
+    DefaultAllocator: UnifiedAllocator<D>,
+{
+    pub(crate) robot: ControlledRobot<D>,
+    pub(crate) frame: FrameId,
+    pub(crate) params: UnifiedParams,
+    pub(crate) impedance: CartesianImpedance,
+    pub(crate) damping: Damping,
+    pub(crate) pid: ForcePid,
+    pub(crate) shaping: Option<ContactShaping>,
+    pub(crate) tank: Option<SampledTank<D>>,
+    pub(crate) tank_config: TankConfig,
+}
+
+impl<D: Dim> UnifiedController<D>
+where
+    DefaultAllocator: UnifiedAllocator<D>,
+{
+    /// A controller for `robot`, regulating the pose of `frame`, with `params`.
+    ///
+    /// # Errors
+    /// [`ControlError::Robot`] for an unknown frame (the message lists the valid ones), and
+    /// the laws' and the tank's validation errors (stiffness and damping positive
+    /// (semi-)definite, gains, `0 < T_l < T^u`, `d_max > 0`, `φ_max ∈ (0, π]`, ...).
+    pub fn try_new(
+        robot: ControlledRobot<D>,
+        frame: &str,
+        params: UnifiedParams,
+    ) -> Result<Self, ControlError> {
+        let frame = robot.rigid().frame_id(frame)?;
+        let impedance = CartesianImpedance::try_new(params.impedance)?;
+        let damping = match params.damping {
+            DampingParams::Constant(d) => Damping::Constant(ConstantDamping::try_new(d)?),
+            DampingParams::Critical(c) => Damping::Critical(CriticalDamping::try_new(c)?),
+        };
+        let pid = ForcePid::try_new(params.force)?;
+        let shaping = params.shaping.map(ContactShaping::try_new).transpose()?;
+        let t = params.tank;
+        let tank_config = TankConfig::try_new(t.lower_limit, t.upper_limit, t.initial_energy)?;
+        let tank = if params.variant.has_tank() {
+            if !(t.max_joint_speed.is_finite() && t.max_joint_speed > 0.0) {
+                return Err(ControlError::OutOfRange {
+                    field: "tank.max_joint_speed",
+                    expected: "(0, inf)",
+                    value: t.max_joint_speed,
+                });
+            }
+            let n = robot.rigid().dim();
+            let speeds =
+                OVector::<f64, D>::from_element_generic(n, nalgebra::U1, t.max_joint_speed);
+            let bound = DisplacementBound::from_flow_limits(speeds, pid.period())?;
+            Some(SampledTank::try_new(tank_config, bound, t.reserve_factor)?)
+        } else {
+            None
+        };
+        Ok(Self {
+            robot,
+            frame,
+            params,
+            impedance,
+            damping,
+            pid,
+            shaping,
+            tank,
+            tank_config,
+        })
+    }
+
+    /// The controlled robot.
+    pub fn robot(&self) -> &ControlledRobot<D> {
+        &self.robot
+    }
+
+    /// The regulated frame.
+    pub fn frame(&self) -> FrameId {
+        self.frame
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &UnifiedParams {
+        &self.params
+    }
+
+    /// The variant.
+    pub fn variant(&self) -> Variant {
+        self.params.variant
+    }
+
+    /// The controller period `h` [s] (the force PID's period).
+    pub fn period(&self) -> f64 {
+        self.pid.period()
+    }
+
+    /// The impedance law.
+    pub fn impedance(&self) -> &CartesianImpedance {
+        &self.impedance
+    }
+
+    /// The tank's validated limits and initial energy.
+    pub fn tank_config(&self) -> &TankConfig {
+        &self.tank_config
+    }
+}

@@ -1,0 +1,225 @@
+//! The unified controller's state, its inputs and its per-tick report.
+
+use nalgebra::{DefaultAllocator, Dim, Isometry3, Matrix6, OMatrix, OVector, U6, Vector6};
+use phorce_core::port::{Effort, Flow, Joint, Scalar};
+use phorce_dynamics::RobotData;
+use phorce_tanks::{SampledTankState, TankStatus};
+
+use super::{UnifiedAllocator, UnifiedController};
+use crate::{DampingScratch, DampingStatus, Fault, FaultCounters, ForcePidState};
+
+/// One tick's measurement.
+#[derive(Clone, Copy, Debug)]
+pub struct Measurement<'a, D: Dim>
+where
+    DefaultAllocator: UnifiedAllocator<D>,
+{
+    /// Motor positions `θ` (flexible joints) or joint positions `q` (rigid) [rad].
+    pub position: &'a OVector<f64, D>,
+    /// Their velocities [rad/s].
+    pub velocity: &'a OVector<f64, D>,
+    /// The measured wrench `F_ext` the environment exerts on the robot at the regulated
+    /// frame's origin, base frame, linear part first [N, N·m].
+    pub wrench: &'a Vector6<f64>,
+}
+
+/// One tick's reference.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reference {
+    /// The impedance set-point `x_s` (eq. (6)).
+    pub setpoint: Isometry3<f64>,
+    /// The desired wrench `F_d` (the desired value of `F_ext`, eq. (8)).
+    pub wrench: Vector6<f64>,
+    /// Its rate `Ḟ_d`.
+    pub wrench_rate: Vector6<f64>,
+}
+
+impl Reference {
+    /// A constant reference: set-point `setpoint`, desired wrench `wrench`, `Ḟ_d = 0`.
+    pub fn constant(setpoint: Isometry3<f64>, wrench: Vector6<f64>) -> Self {
+        Self {
+            setpoint,
+            wrench,
+            wrench_rate: Vector6::zeros(),
+        }
+    }
+}
+
+/// What one tick did, for recording and plotting.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TickReport {
+    /// The pose of the regulated frame, `x(θ)`.
+    pub pose: Isometry3<f64>,
+    /// Its twist `ẋ = J_θ θ̇`.
+    pub twist: Vector6<f64>,
+    /// `F_ext − F_d` (the paper's force error).
+    pub force_error: Vector6<f64>,
+    /// The impedance storage `S_I` [J].
+    pub impedance_storage: f64,
+    /// The tank energy `T` [J] after the tick (`NaN` without a tank).
+    pub tank_energy: f64,
+    /// The tank's status (`None` without a tank).
+    pub tank_status: Option<TankStatus>,
+    /// The scale the tank applied to the force part's request (1 without a tank).
+    pub tank_scale: f64,
+    /// `ρ_t`, `ρ_r` (1 when shaping is off).
+    pub rho: (f64, f64),
+    /// `α` of eq. (15): whether the tank allows the force part (1 without a tank).
+    pub alpha: f64,
+    /// `β` of eq. (13): whether the tank accepts dissipated energy.
+    pub beta: f64,
+    /// `γ` of eq. (16).
+    pub gamma: f64,
+    /// How `D_x` was obtained this tick.
+    pub damping: DampingStatus,
+    /// Iterations of the static-equivalent fixed point (0 for a rigid robot).
+    pub static_equivalent_iterations: usize,
+    /// The fault handled this tick, if any.
+    pub fault: Option<Fault>,
+}
+
+impl Default for TickReport {
+    fn default() -> Self {
+        Self {
+            pose: Isometry3::identity(),
+            twist: Vector6::zeros(),
+            force_error: Vector6::zeros(),
+            impedance_storage: 0.0,
+            tank_energy: f64::NAN,
+            tank_status: None,
+            tank_scale: 1.0,
+            rho: (1.0, 1.0),
+            alpha: 1.0,
+            beta: 1.0,
+            gamma: 0.0,
+            damping: DampingStatus::Exact,
+            static_equivalent_iterations: 0,
+            fault: None,
+        }
+    }
+}
+
+/// The state and workspace of a [`UnifiedController`]: the PID's integral and filter, the
+/// tank, the held outputs of the last interval, and preallocated buffers for the dynamics.
+pub struct UnifiedState<D: Dim>
+where
+    DefaultAllocator: UnifiedAllocator<D>,
+{
+    pub(crate) data: RobotData<D>,
+    pub(crate) damping_scratch: DampingScratch<D>,
+    pub(crate) pid: ForcePidState,
+    pub(crate) tank: Option<SampledTankState<D>>,
+    pub(crate) q_bar: OVector<f64, D>,
+    pub(crate) q_bar_prev: OVector<f64, D>,
+    pub(crate) jac_link: OMatrix<f64, U6, D>,
+    pub(crate) dqbar: OMatrix<f64, D, D>,
+    pub(crate) jacobian: OMatrix<f64, U6, D>,
+    pub(crate) mass: OMatrix<f64, D, D>,
+    pub(crate) d_x: Matrix6<f64>,
+    pub(crate) prev_position: OVector<f64, D>,
+    pub(crate) displacement: OVector<f64, D>,
+    pub(crate) held_dissipative: OVector<f64, D>,
+    pub(crate) tau_request: OVector<f64, D>,
+    pub(crate) tau_work: OVector<f64, D>,
+    pub(crate) last_safe: OVector<f64, D>,
+    pub(crate) omega: OVector<f64, D>,
+    pub(crate) flow: Flow<Joint<D>>,
+    pub(crate) u_fi: Effort<Joint<D>>,
+    pub(crate) u_t: Effort<Scalar>,
+    pub(crate) primed: bool,
+    pub(crate) skip_booking: bool,
+    pub(crate) faults: FaultCounters,
+    pub(crate) ticks: u64,
+    pub(crate) report: TickReport,
+}
+
+impl<D: Dim> UnifiedState<D>
+where
+    DefaultAllocator: UnifiedAllocator<D>,
+{
+    /// The state of `controller` before its first tick (allocates its buffers once).
+    pub fn new(controller: &UnifiedController<D>) -> Self {
+        let model = controller.robot.rigid();
+        let n = model.dim();
+        let zeros = || OVector::<f64, D>::zeros_generic(n, nalgebra::U1);
+        let mut d_x = Matrix6::zeros();
+        if let super::Damping::Constant(c) = &controller.damping {
+            d_x = *c.matrix();
+        }
+        Self {
+            data: RobotData::new(model),
+            damping_scratch: DampingScratch::new(n),
+            pid: ForcePidState::new(),
+            tank: controller.tank.as_ref().map(|t| t.initial_state()),
+            q_bar: zeros(),
+            q_bar_prev: zeros(),
+            jac_link: OMatrix::<f64, U6, D>::zeros_generic(U6, n),
+            dqbar: OMatrix::<f64, D, D>::identity_generic(n, n),
+            jacobian: OMatrix::<f64, U6, D>::zeros_generic(U6, n),
+            mass: OMatrix::<f64, D, D>::identity_generic(n, n),
+            d_x,
+            prev_position: zeros(),
+            displacement: zeros(),
+            held_dissipative: zeros(),
+            tau_request: zeros(),
+            tau_work: zeros(),
+            last_safe: zeros(),
+            omega: zeros(),
+            flow: Flow::new(zeros()),
+            u_fi: Effort::new(zeros()),
+            u_t: Effort::<Scalar>::scalar(0.0),
+            primed: false,
+            skip_booking: false,
+            faults: FaultCounters::default(),
+            ticks: 0,
+            report: TickReport::default(),
+        }
+    }
+}
+
+impl<D: Dim> UnifiedState<D>
+where
+    DefaultAllocator: UnifiedAllocator<D>,
+{
+    /// The bad-data events handled so far (the PID's own counts included).
+    pub fn faults(&self) -> FaultCounters {
+        let mut f = self.faults;
+        let p = self.pid.faults();
+        f.measurement += p.measurement;
+        f.reference += p.reference;
+        f.state += p.state;
+        f.kinematics += p.kinematics;
+        f.output += p.output;
+        f
+    }
+
+    /// The PID's state (integral `h_i`, filtered derivative).
+    pub fn pid(&self) -> &ForcePidState {
+        &self.pid
+    }
+
+    /// The sampled tank's state, with its ledger (`None` without a tank).
+    pub fn tank(&self) -> Option<&SampledTankState<D>> {
+        self.tank.as_ref()
+    }
+
+    /// The static equivalent `q̄(θ)` of the last tick (the measured `q` for a rigid robot).
+    pub fn static_equivalent(&self) -> &OVector<f64, D> {
+        &self.q_bar
+    }
+
+    /// The damping `D_x` of the last tick.
+    pub fn damping(&self) -> &Matrix6<f64> {
+        &self.d_x
+    }
+
+    /// The number of ticks so far.
+    pub fn ticks(&self) -> u64 {
+        self.ticks
+    }
+
+    /// The last tick's report.
+    pub fn last_report(&self) -> &TickReport {
+        &self.report
+    }
+}

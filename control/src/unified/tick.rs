@@ -1,0 +1,310 @@
+//! One sampled tick of the unified controller (zero-order hold at the controller period).
+
+use nalgebra::{DefaultAllocator, Dim, Isometry3, OVector, Rotation3, UnitQuaternion, Vector6};
+use phorce_dynamics::algorithms::{ReferenceFrame, crba, frame_jacobian, gravity};
+use phorce_tanks::{SampledInput, TankCoupling, TankStatus};
+
+use super::state::{Measurement, Reference, TickReport, UnifiedState};
+use super::{ControlledRobot, Damping, UnifiedAllocator, UnifiedController, VelocityMode};
+use crate::faults::all_finite;
+use crate::{DampingStatus, Fault, jacobian_transpose_into};
+
+/// The kinematic quantities of one evaluation.
+pub(crate) struct Kinematics {
+    pub pose: Isometry3<f64>,
+    pub twist: Vector6<f64>,
+    pub iterations: usize,
+}
+
+impl<D: Dim> UnifiedController<D>
+where
+    DefaultAllocator: UnifiedAllocator<D>,
+{
+    /// Computes `q̄(θ)`, the pose, `J_θ` (into `s.jacobian`), the twist `J_θ θ̇` and the
+    /// gravity compensation (into `s.tau_work`).
+    pub(crate) fn kinematics(
+        &self,
+        s: &mut UnifiedState<D>,
+        position: &OVector<f64, D>,
+        velocity: &OVector<f64, D>,
+    ) -> Result<Kinematics, Fault> {
+        let model = self.robot.rigid();
+        let mut iterations = 0;
+        match &self.robot {
+            ControlledRobot::Rigid(_) => s.q_bar.copy_from(position),
+            ControlledRobot::Flexible(f) => {
+                s.q_bar_prev.copy_from(&s.q_bar);
+                match f.static_equivalent(
+                    &mut s.data,
+                    position,
+                    &mut s.q_bar,
+                    self.params.static_equivalent,
+                ) {
+                    Ok(r) => iterations = r.iterations,
+                    Err(_) if s.primed => {
+                        // Keep the previous static equivalent (documented safe path).
+                        s.q_bar.copy_from(&s.q_bar_prev);
+                        s.faults.record(Fault::NonFiniteKinematics);
+                    }
+                    Err(_) => return Err(Fault::NonFiniteKinematics),
+                }
+            }
+        }
+        let jac = frame_jacobian(
+            model,
+            &mut s.data,
+            &s.q_bar,
+            self.frame,
+            ReferenceFrame::WorldAligned,
+        )
+        .map_err(|_| Fault::NonFiniteKinematics)?;
+        s.jac_link.copy_from(jac);
+        let x_we = *s.data.frame_placement(self.frame);
+        match &self.robot {
+            ControlledRobot::Flexible(f) if self.params.velocity == VelocityMode::Exact => {
+                // J_θ = J(q̄) ∂q̄/∂θ.
+                f.static_equivalent_jacobian_into(&mut s.data, &s.q_bar, &mut s.dqbar)
+                    .map_err(|_| Fault::NonFiniteKinematics)?;
+                s.jac_link.mul_to(&s.dqbar, &mut s.jacobian);
+            }
+            _ => s.jacobian.copy_from(&s.jac_link),
+        }
+        let twist = &s.jacobian * velocity;
+        let g = gravity(model, &mut s.data, &s.q_bar).map_err(|_| Fault::NonFiniteKinematics)?;
+        s.tau_work.copy_from(g);
+        let rotation =
+            UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(x_we.rotation));
+        let pose = Isometry3::from_parts(x_we.translation.into(), rotation);
+        if !(all_finite(twist.as_slice()) && all_finite(s.tau_work.as_slice())) {
+            return Err(Fault::NonFiniteKinematics);
+        }
+        Ok(Kinematics {
+            pose,
+            twist,
+            iterations,
+        })
+    }
+
+    /// Designs `D_x` for this tick into `s.d_x`.
+    pub(crate) fn design_damping(&self, s: &mut UnifiedState<D>) -> DampingStatus {
+        match &self.damping {
+            Damping::Constant(c) => {
+                s.d_x = *c.matrix();
+                DampingStatus::Exact
+            }
+            Damping::Critical(c) => {
+                let model = self.robot.rigid();
+                let Ok(m) = crba(model, &mut s.data, &s.q_bar) else {
+                    return DampingStatus::Kept(Fault::NonFiniteKinematics);
+                };
+                s.mass.copy_from(m);
+                // For a flexible-joint robot the motor-side controller moves link and rotor
+                // inertia together at low frequency: design for M(q̄) + B.
+                if let ControlledRobot::Flexible(f) = &self.robot {
+                    for (i, b) in f.motor_inertia().iter().enumerate() {
+                        s.mass[(i, i)] += b;
+                    }
+                }
+                let k = self.impedance.stiffness();
+                c.design_into(&k, &s.jacobian, &s.mass, &mut s.damping_scratch, &mut s.d_x)
+            }
+        }
+    }
+
+    /// One controller tick: reads the measurement and the reference, writes the motor torque
+    /// `τ_m` into `tau` (held by the caller for one period), and returns the tick's report.
+    ///
+    /// # Panics
+    /// When the sizes of the measurement or `tau` differ from the robot's (a programmer
+    /// error, possible only for `Dyn`).
+    ///
+    /// # Allocation
+    /// None.
+    pub fn tick(
+        &self,
+        s: &mut UnifiedState<D>,
+        m: &Measurement<'_, D>,
+        r: &Reference,
+        tau: &mut OVector<f64, D>,
+    ) -> TickReport {
+        let n = self.robot.rigid().nv();
+        assert!(
+            m.position.len() == n && m.velocity.len() == n && tau.len() == n,
+            "wrong size for the measurement or the torque: expected nv = {n}, got position {}, velocity {}, tau {}",
+            m.position.len(),
+            m.velocity.len(),
+            tau.len()
+        );
+        s.ticks += 1;
+        let state_ok = all_finite(m.position.as_slice()) && all_finite(m.velocity.as_slice());
+        let kin = if state_ok {
+            self.kinematics(s, m.position, m.velocity)
+        } else {
+            Err(Fault::NonFiniteState)
+        };
+        let kin = match kin {
+            Ok(k) => k,
+            Err(fault) => return self.hold_safe(s, fault, tau),
+        };
+
+        // Book the interval that just ended (the tank needs Δθ and the held dissipation).
+        if s.primed && !s.skip_booking {
+            s.displacement.copy_from(m.position);
+            s.displacement -= &s.prev_position;
+        } else {
+            s.displacement.fill(0.0);
+        }
+        let dissipated = -s.held_dissipative.dot(&s.displacement);
+        s.skip_booking = false;
+
+        let damping = self.design_damping(s);
+        let iw = self
+            .impedance
+            .wrench(&kin.pose, &r.setpoint, &kin.twist, &s.d_x);
+        let elastic = if self.params.variant.has_stiffness() {
+            iw.elastic
+        } else {
+            Vector6::zeros()
+        };
+        // Faults of the impedance and shaping laws are counted here; the PID counts its own.
+        let mut own_fault = iw.fault;
+        let mut fault = iw.fault;
+
+        // The force part (eq. (8)), shaped (eq. (23)) and split by γ (eqs. (14), (16)).
+        let mut gamma = 0.0;
+        let mut rho = (1.0, 1.0);
+        let mut dissipative = iw.damping;
+        let mut routed = Vector6::zeros();
+        if self.params.variant.has_force() {
+            let terms = self
+                .pid
+                .update(&mut s.pid, m.wrench, &r.wrench, &r.wrench_rate);
+            fault = fault.or(terms.fault);
+            if let Some(shaping) = &self.shaping {
+                let sh = shaping.shaping(&kin.pose, &r.setpoint, &r.wrench);
+                fault = fault.or(sh.fault);
+                own_fault = own_fault.or(sh.fault);
+                rho = (sh.translational, sh.rotational);
+            }
+            let rho_v = Vector6::new(rho.0, rho.0, rho.0, rho.1, rho.1, rho.1);
+            if self.params.variant.has_tank() {
+                gamma = phorce_tanks::gamma(terms.derivative_power(&kin.twist));
+                dissipative -= terms.derivative * gamma;
+                routed = -(terms.proportional + terms.derivative * (1.0 - gamma) + terms.integral)
+                    .component_mul(&rho_v);
+            } else {
+                routed = -terms.sum().component_mul(&rho_v);
+            }
+        }
+
+        // Joint torques: request of the force part, held dissipative part, impedance + gravity.
+        jacobian_transpose_into(&s.jacobian, &routed, &mut s.tau_request);
+        let mut report = TickReport {
+            pose: kin.pose,
+            twist: kin.twist,
+            force_error: m.wrench - r.wrench,
+            impedance_storage: self.impedance.storage(&kin.pose, &r.setpoint),
+            rho,
+            gamma,
+            damping,
+            static_equivalent_iterations: kin.iterations,
+            fault,
+            ..TickReport::default()
+        };
+        if let (Some(tank), Some(ts)) = (&self.tank, s.tank.as_mut()) {
+            let tr = tank.tick(
+                ts,
+                &SampledInput {
+                    displacement: &s.displacement,
+                    dissipated,
+                    request: &s.tau_request,
+                },
+            );
+            // The force part receives its effort only through the gyrator of eq. (18):
+            // u_fi = ω_k x_t,k with the tank's modulus ω_k.
+            let coupling = TankCoupling::<phorce_core::port::Joint<D>>::new();
+            coupling.sampled_modulus_into(ts, &mut s.omega);
+            s.flow.as_vector_mut().copy_from(m.velocity);
+            coupling.efforts_into(&s.omega, &s.flow, ts.x_t(), &mut s.u_fi, &mut s.u_t);
+            s.tau_request.copy_from(s.u_fi.as_vector());
+            report.tank_energy = tr.energy;
+            report.tank_status = Some(tr.status);
+            report.tank_scale = tr.scale;
+            report.alpha = if tr.status == TankStatus::Depleted {
+                0.0
+            } else {
+                1.0
+            };
+            report.beta = if tr.full { 0.0 } else { 1.0 };
+        }
+
+        // τ_m = g(q̄) + J_θᵀ F_K + J_θᵀ(−D_x ẋ − γ K_d(Ḟ_d − Ḟ_ext)) + τ_f.
+        jacobian_transpose_into(&s.jacobian, &dissipative, &mut s.held_dissipative);
+        jacobian_transpose_into(&s.jacobian, &elastic, tau);
+        *tau += &s.tau_work;
+        *tau += &s.held_dissipative;
+        s.last_safe.copy_from(tau);
+        *tau += &s.tau_request;
+        if !all_finite(tau.as_slice()) {
+            // Drop the force part; if even the impedance part is not finite, hold the last
+            // safe output.
+            report.fault = Some(Fault::NonFiniteOutput);
+            s.faults.record(Fault::NonFiniteOutput);
+            if all_finite(s.last_safe.as_slice()) {
+                tau.copy_from(&s.last_safe);
+            } else {
+                tau.fill(0.0);
+                s.last_safe.fill(0.0);
+                s.held_dissipative.fill(0.0);
+            }
+        } else if let Some(f) = own_fault {
+            s.faults.record(f);
+        }
+        s.prev_position.copy_from(m.position);
+        s.primed = true;
+        s.report = report;
+        report
+    }
+
+    /// The safe path for a tick without usable kinematics: hold the last impedance-only
+    /// torque, release nothing from the tank, book no credit.
+    fn hold_safe(
+        &self,
+        s: &mut UnifiedState<D>,
+        fault: Fault,
+        tau: &mut OVector<f64, D>,
+    ) -> TickReport {
+        s.faults.record(fault);
+        if let (Some(tank), Some(ts)) = (&self.tank, s.tank.as_mut()) {
+            // A non-finite displacement takes the tank's own safe path: it charges the
+            // reservation, credits nothing and releases nothing for the next interval.
+            s.displacement.fill(f64::NAN);
+            s.tau_request.fill(0.0);
+            tank.tick(
+                ts,
+                &SampledInput {
+                    displacement: &s.displacement,
+                    dissipated: 0.0,
+                    request: &s.tau_request,
+                },
+            );
+        }
+        if s.primed {
+            tau.copy_from(&s.last_safe);
+        } else {
+            tau.fill(0.0);
+        }
+        s.skip_booking = true;
+        s.held_dissipative.fill(0.0);
+        let report = TickReport {
+            fault: Some(fault),
+            tank_energy: s.tank.as_ref().map_or(f64::NAN, |t| t.energy()),
+            tank_status: s.tank.as_ref().map(|t| t.last_report().status),
+            tank_scale: 0.0,
+            alpha: 0.0,
+            ..s.report
+        };
+        s.report = report;
+        report
+    }
+}
