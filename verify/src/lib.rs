@@ -1,5 +1,50 @@
 //! # phorce-verify
 //!
-//! Passivity audits: instantaneous (proptest), trajectory and LTI.
+//! Passivity audits for phorce blocks — ours and yours. Every audit works on any
+//! [`phorce_core::block::Block`] (a leaf, a composite [`phorce_core::diagram::Diagram`], a
+//! sampled block) or on the matrices a block exposes, and returns a **report** with a
+//! [`Verdict`]: a failed audit is an outcome, never an `Err` and never a panic. Errors
+//! ([`VerifyError`]) are for wrong inputs only (sizes, parameters).
 //!
-//! This crate is being filled by the verification issue; see `../shared/DESIGN.md`.
+//! | module | checks | math |
+//! |---|---|---|
+//! | [`instantaneous`] | `Ḣ(x, u) ≤ yᵀu` (and `Ḣ = yᵀu − d`, `d ≥ 0`) on random states and inputs, shrunk counterexample | Willems 1972 dissipation inequality |
+//! | [`trajectory`] | `H(t) − H(0) ≤ ∫ yᵀu dt` along a recorded run, per block and per group; the discrete ZOH balance `S_{k+1} − S_k ≤ E_k` | integral form of the same |
+//! | [`recorder`] | records the energy ledger of a [`phorce_core::simulation::Simulation`] at every step (preallocated) | |
+//! | [`lti`] | linearisation by finite differences; positive-realness of `(A, B, C, D)` by a shifted Hamiltonian level-set test with faer; input-feedforward passivity index; a KYP certificate check | Boyd–Balakrishnan–Kabamba 1989, positive-real lemma |
+//! | [`structural`] | `M(q) ≻ 0`, `Ṁ − 2C` skew, `J = −Jᵀ`, `R ⪰ 0` | |
+//! | [`strategies`] | proptest strategies: SPD/PSD/skew matrices, unit quaternions, wrenches and twists, joint states within limits, passive environments, gains | |
+//! | [`rate`] | `Ḣ = ∇H·ẋ` by finite differences of the storage, with an error bound | Fornberg 1988, Richardson |
+//!
+//! # Example: audit a block you wrote
+//! See `examples/audit_your_controller.rs` in the repository: a PD-like controller block with
+//! a sign error fails the instantaneous audit with a counterexample; the fixed one passes.
+//!
+//! ```
+//! use phorce_core::primitives::Spring;
+//! use phorce_verify::instantaneous::InstantaneousAudit;
+//! use proptest::prelude::*;
+//!
+//! let spring = Spring::scalar(100.0);
+//! let report = InstantaneousAudit::for_port_hamiltonian(&spring)
+//!     .with_balance(true)
+//!     .run((prop::collection::vec(-1.0..1.0, 1), prop::collection::vec(-1.0..1.0, 1)))
+//!     .unwrap();
+//! assert!(report.verdict.is_pass(), "{report}");
+//! ```
+
+#![deny(missing_docs)]
+
+mod dense;
+mod error;
+pub mod instantaneous;
+pub mod lti;
+pub mod rate;
+pub mod recorder;
+pub mod strategies;
+pub mod structural;
+pub mod trajectory;
+mod verdict;
+
+pub use error::VerifyError;
+pub use verdict::{Tolerance, Verdict};

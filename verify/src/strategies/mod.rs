@@ -1,0 +1,57 @@
+//! Reusable proptest strategies for audits.
+//!
+//! Every strategy is an ordinary [`proptest::strategy::Strategy`], so it composes with
+//! proptest's combinators and shrinks towards simple values (identity rotations, smallest
+//! magnitudes), which keeps counterexamples readable.
+//!
+//! | strategy | values |
+//! |---|---|
+//! | [`spd_matrix`], [`psd_matrix`], [`skew_matrix`], [`vector`] | dense matrices and vectors |
+//! | [`unit_quaternion`], [`wrench`], [`twist`] | rigid-body quantities |
+//! | [`joint_state`] with [`JointLimits`] | `(q, q̇)` within the limits of a robot model |
+//! | [`passive_environment`] with [`EnvironmentRanges`] | mass-spring-damper environments built from core primitives |
+//! | [`impedance_gains`] with [`GainRanges`] | Cartesian stiffness and damping ratio within validated ranges |
+
+mod environment;
+mod gains;
+mod matrices;
+mod rigid;
+mod robot;
+
+pub use environment::{EnvironmentParams, EnvironmentRanges, passive_environment};
+pub use gains::{GainRanges, ImpedanceGains, impedance_gains};
+pub use matrices::{psd_matrix, skew_matrix, spd_matrix, vector};
+pub use rigid::{twist, unit_quaternion, wrench};
+pub use robot::{JointLimits, JointState, joint_state};
+
+use crate::error::VerifyError;
+
+/// Checks `0 < lo ≤ hi < ∞` (or `0 ≤ lo` when `allow_zero`).
+pub(crate) fn check_range(
+    name: &str,
+    lo: f64,
+    hi: f64,
+    allow_zero: bool,
+) -> Result<(), VerifyError> {
+    let ok_lo = if allow_zero { lo >= 0.0 } else { lo > 0.0 };
+    if !(lo.is_finite() && hi.is_finite() && ok_lo && lo <= hi) {
+        return Err(VerifyError::InvalidParameter {
+            name: name.into(),
+            requirement: format!(
+                "needs finite {} lo <= hi (hi = {hi})",
+                if allow_zero { "0 <=" } else { "0 <" }
+            ),
+            value: lo,
+        });
+    }
+    Ok(())
+}
+
+/// A value log-uniform in `[lo, hi]` from `s ∈ [0, 1]` (`lo > 0`).
+pub(crate) fn log_uniform(lo: f64, hi: f64, s: f64) -> f64 {
+    if lo == hi {
+        lo
+    } else {
+        (lo.ln() + s * (hi.ln() - lo.ln())).exp()
+    }
+}
