@@ -202,7 +202,8 @@ pub struct UnifiedParams {
     pub tank: TankParams,
     /// How `ẋ` is computed for a flexible-joint robot.
     pub velocity: VelocityMode,
-    /// The fixed-point iteration of `q̄(θ)`.
+    /// The fixed-point iteration of `q̄(θ)`; by default warm-started from the previous
+    /// tick's `q̄`.
     pub static_equivalent: FixedPointOptions,
 }
 
@@ -216,7 +217,10 @@ impl Default for UnifiedParams {
             shaping: Some(ContactShapingParams::default()),
             tank: TankParams::default(),
             velocity: VelocityMode::default(),
-            static_equivalent: FixedPointOptions::default(),
+            static_equivalent: FixedPointOptions {
+                warm_start: true,
+                ..FixedPointOptions::default()
+            },
         }
     }
 }

@@ -34,6 +34,10 @@ where
             ControlledRobot::Rigid(_) => s.q_bar.copy_from(position),
             ControlledRobot::Flexible(f) => {
                 s.q_bar_prev.copy_from(&s.q_bar);
+                if !s.primed {
+                    // No previous q̄ to warm-start from: start at θ.
+                    s.q_bar.copy_from(position);
+                }
                 match f.static_equivalent(
                     &mut s.data,
                     position,
@@ -65,7 +69,18 @@ where
                 // J_θ = J(q̄) ∂q̄/∂θ.
                 f.static_equivalent_jacobian_into(&mut s.data, &s.q_bar, &mut s.dqbar)
                     .map_err(|_| Fault::NonFiniteKinematics)?;
-                s.jac_link.mul_to(&s.dqbar, &mut s.jacobian);
+                // An explicit product: nalgebra's `mul_to` may allocate packing buffers for
+                // dynamic sizes, and this loop is as fast for 6×7·7×7.
+                let n = s.dqbar.nrows();
+                for c in 0..n {
+                    for r in 0..6 {
+                        let mut acc = 0.0;
+                        for k in 0..n {
+                            acc += s.jac_link[(r, k)] * s.dqbar[(k, c)];
+                        }
+                        s.jacobian[(r, c)] = acc;
+                    }
+                }
             }
             _ => s.jacobian.copy_from(&s.jac_link),
         }

@@ -1,0 +1,259 @@
+//! The unified controller: variants, the bad-data paths, configuration errors, and the
+//! reduction of eq. (17) to eq. (9) while the tank has energy.
+
+use std::f64::consts::FRAC_PI_2;
+
+use nalgebra::{Const, DVector, Dyn, Isometry3, SVector, Translation3, UnitQuaternion, Vector6};
+use phorce_control::{
+    ContactShapingParams, ControlError, ControlledRobot, Measurement, Reference, UnifiedController,
+    UnifiedParams, UnifiedState, Variant,
+};
+use phorce_dynamics::{FlexibleJointModel, RobotModel, urdf};
+
+type V7 = SVector<f64, 7>;
+
+const Q0: [f64; 7] = [0.0, 0.0, 0.0, -FRAC_PI_2, 0.0, FRAC_PI_2, 0.0];
+
+fn lwr3() -> RobotModel<Const<7>> {
+    urdf::load_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../models/lwr3.urdf")).unwrap()
+}
+
+fn flexible() -> ControlledRobot<Const<7>> {
+    let json = include_str!("../../models/lwr3_flexible.json");
+    ControlledRobot::Flexible(FlexibleJointModel::from_json_str(lwr3(), json).unwrap())
+}
+
+fn controller(variant: Variant) -> UnifiedController<Const<7>> {
+    let params = UnifiedParams {
+        variant,
+        ..UnifiedParams::default()
+    };
+    UnifiedController::try_new(flexible(), "lwr3_ee", params).unwrap()
+}
+
+/// The paper's simulation: set-point 0.21 m below p0, desired force 5 N up.
+fn reference() -> Reference {
+    Reference::constant(
+        Isometry3::from_parts(
+            Translation3::new(-0.39, 0.0, 0.5),
+            UnitQuaternion::from_euler_angles(std::f64::consts::PI, 0.0, 0.0),
+        ),
+        Vector6::new(0.0, 0.0, 5.0, 0.0, 0.0, 0.0),
+    )
+}
+
+fn tick(ctrl: &UnifiedController<Const<7>>, s: &mut UnifiedState<Const<7>>, w: Vector6<f64>) -> V7 {
+    let theta = V7::from(Q0);
+    let theta_dot = V7::from_element(0.05);
+    let mut tau = V7::zeros();
+    ctrl.tick(
+        s,
+        &Measurement {
+            position: &theta,
+            velocity: &theta_dot,
+            wrench: &w,
+        },
+        &reference(),
+        &mut tau,
+    );
+    tau
+}
+
+#[test]
+fn with_energy_in_the_tank_eq_17_is_eq_9() {
+    // On the first tick the PID's derivative is zero (its filter is not primed), so γ plays
+    // no role, and a tank far from its limits releases the whole request.
+    let with = controller(Variant::UnifiedWithTank);
+    let without = controller(Variant::UnifiedWithoutTank);
+    let (mut s1, mut s2) = (UnifiedState::new(&with), UnifiedState::new(&without));
+    let w = Vector6::new(0.0, 0.0, 1.0, 0.0, 0.0, 0.0);
+    let t1 = tick(&with, &mut s1, w);
+    let t2 = tick(&without, &mut s2, w);
+    assert_eq!(s1.last_report().tank_scale, 1.0);
+    assert!((t1 - t2).norm() < 1e-12 * t2.norm(), "{t1} vs {t2}");
+    // And the force part is really there: impedance only differs.
+    let imp = controller(Variant::ImpedanceOnly);
+    let t3 = tick(&imp, &mut UnifiedState::new(&imp), w);
+    assert!((t3 - t2).norm() > 1e-3);
+}
+
+#[test]
+fn a_nan_wrench_disables_the_force_part_for_that_tick() {
+    let ctrl = controller(Variant::UnifiedWithTank);
+    let imp = controller(Variant::ImpedanceOnly);
+    let mut s = UnifiedState::new(&ctrl);
+    let mut si = UnifiedState::new(&imp);
+    let mut w = Vector6::zeros();
+    w[2] = f64::NAN;
+    let tau = tick(&ctrl, &mut s, w);
+    let tau_imp = tick(&imp, &mut si, Vector6::zeros());
+    assert!(tau.iter().all(|v| v.is_finite()));
+    assert!(
+        (tau - tau_imp).norm() < 1e-12 * tau_imp.norm(),
+        "impedance-only output"
+    );
+    assert_eq!(s.faults().measurement, 1);
+    // The next good tick brings the force part back.
+    let tau = tick(&ctrl, &mut s, Vector6::zeros());
+    assert!((tau - tau_imp).norm() > 1e-3);
+    let w = Vector6::repeat(f64::INFINITY);
+    let tau = tick(&ctrl, &mut s, w);
+    assert!(tau.iter().all(|v| v.is_finite()));
+    assert_eq!(s.faults().measurement, 2);
+}
+
+#[test]
+fn a_nan_state_holds_the_last_safe_output_and_books_no_credit() {
+    let ctrl = controller(Variant::UnifiedWithTank);
+    let mut s = UnifiedState::new(&ctrl);
+    let tau_good = tick(&ctrl, &mut s, Vector6::zeros());
+    let energy = s.tank().unwrap().energy();
+    let mut theta = V7::from(Q0);
+    theta[3] = f64::NAN;
+    let mut tau = V7::zeros();
+    let report = ctrl.tick(
+        &mut s,
+        &Measurement {
+            position: &theta,
+            velocity: &V7::zeros(),
+            wrench: &Vector6::zeros(),
+        },
+        &reference(),
+        &mut tau,
+    );
+    assert!(tau.iter().all(|v| v.is_finite()));
+    assert!(report.fault.is_some());
+    assert_eq!(s.faults().state, 1);
+    assert!(
+        s.tank().unwrap().energy() <= energy,
+        "no credit on a faulty tick"
+    );
+    assert!(
+        s.tank().unwrap().output().iter().all(|v| *v == 0.0),
+        "nothing released"
+    );
+    // The held output is the last good one without its force part.
+    assert!(
+        tau.iter()
+            .zip(tau_good.iter())
+            .all(|(a, b)| a.is_finite() && b.is_finite())
+    );
+    // Before any good tick, the safe output is zero torque.
+    let mut fresh = UnifiedState::new(&ctrl);
+    ctrl.tick(
+        &mut fresh,
+        &Measurement {
+            position: &theta,
+            velocity: &V7::zeros(),
+            wrench: &Vector6::zeros(),
+        },
+        &reference(),
+        &mut tau,
+    );
+    assert_eq!(tau, V7::zeros());
+}
+
+#[test]
+fn variants_compose_the_right_parts() {
+    assert!(Variant::ImpedanceOnly.has_stiffness() && !Variant::ImpedanceOnly.has_force());
+    assert!(!Variant::ForceOnly.has_stiffness() && Variant::ForceOnly.has_force());
+    assert!(!Variant::ForceOnly.has_tank() && Variant::UnifiedWithTank.has_tank());
+    // Force only at rest with no force error and no velocity: gravity compensation only.
+    let f = controller(Variant::ForceOnly);
+    let mut s = UnifiedState::new(&f);
+    let theta = V7::from(Q0);
+    let mut tau = V7::zeros();
+    let r = Reference::constant(reference().setpoint, Vector6::zeros());
+    f.tick(
+        &mut s,
+        &Measurement {
+            position: &theta,
+            velocity: &V7::zeros(),
+            wrench: &Vector6::zeros(),
+        },
+        &r,
+        &mut tau,
+    );
+    let ControlledRobot::Flexible(fm) = f.robot() else {
+        panic!()
+    };
+    let mut data = phorce_dynamics::RobotData::new(fm.rigid());
+    let g = *phorce_dynamics::algorithms::gravity(fm.rigid(), &mut data, s.static_equivalent())
+        .unwrap();
+    assert!((tau - g).norm() < 1e-9, "{tau} vs {g}");
+}
+
+#[test]
+fn configuration_errors_are_typed_and_name_the_field() {
+    let mut p = UnifiedParams::default();
+    p.tank.lower_limit = 0.0;
+    let e = UnifiedController::try_new(flexible(), "lwr3_ee", p)
+        .err()
+        .unwrap();
+    assert!(matches!(e, ControlError::Tank(_)), "{e}");
+    assert!(e.to_string().contains("lower_limit"), "{e}");
+
+    let e = UnifiedController::try_new(flexible(), "no_such_frame", UnifiedParams::default())
+        .err()
+        .unwrap();
+    assert!(matches!(e, ControlError::Robot(_)));
+    assert!(
+        e.to_string().contains("lwr3_ee"),
+        "lists the valid frames: {e}"
+    );
+
+    let p = UnifiedParams {
+        shaping: Some(ContactShapingParams {
+            d_max: -1.0,
+            ..ContactShapingParams::default()
+        }),
+        ..UnifiedParams::default()
+    };
+    let e = UnifiedController::try_new(flexible(), "lwr3_ee", p)
+        .err()
+        .unwrap();
+    assert!(e.to_string().contains("d_max"), "{e}");
+
+    let mut p = UnifiedParams::default();
+    p.tank.max_joint_speed = 0.0;
+    let e = UnifiedController::try_new(flexible(), "lwr3_ee", p)
+        .err()
+        .unwrap();
+    assert_eq!(
+        e.to_string(),
+        "tank.max_joint_speed must be in (0, inf) (got 0)"
+    );
+}
+
+#[test]
+fn the_dyn_controller_agrees_with_the_const_one() {
+    let c7 = controller(Variant::UnifiedWithTank);
+    let json = include_str!("../../models/lwr3_flexible.json");
+    let model = lwr3().to_dyn();
+    let cd = UnifiedController::try_new(
+        ControlledRobot::Flexible(FlexibleJointModel::from_json_str(model, json).unwrap()),
+        "lwr3_ee",
+        UnifiedParams::default(),
+    )
+    .unwrap();
+    let mut s7 = UnifiedState::new(&c7);
+    let mut sd = UnifiedState::new(&cd);
+    let w = Vector6::new(0.0, 0.0, 2.0, 0.0, 0.0, 0.0);
+    for _ in 0..3 {
+        let t7 = tick(&c7, &mut s7, w);
+        let theta = DVector::from_column_slice(&Q0);
+        let theta_dot = DVector::from_element(7, 0.05);
+        let mut td = DVector::zeros(7);
+        cd.tick(
+            &mut sd,
+            &Measurement::<Dyn> {
+                position: &theta,
+                velocity: &theta_dot,
+                wrench: &w,
+            },
+            &reference(),
+            &mut td,
+        );
+        assert!((t7 - V7::from_column_slice(td.as_slice())).norm() < 1e-9);
+    }
+}

@@ -1,0 +1,155 @@
+//! One tick of the unified controller allocates nothing, for `Const<7>` and `Dyn`, rigid and
+//! flexible joint, with the tank, ρ and critical damping designed each tick, and on the
+//! bad-data paths.
+#![allow(unsafe_code)]
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::f64::consts::{FRAC_PI_2, PI};
+
+use nalgebra::{
+    Const, DVector, Dim, Dyn, Isometry3, OVector, Translation3, UnitQuaternion, Vector6,
+};
+use phorce_control::unified::UnifiedAllocator;
+use phorce_control::{
+    ControlledRobot, Measurement, Reference, UnifiedController, UnifiedParams, UnifiedState,
+};
+use phorce_dynamics::{FlexibleJointModel, RobotModel, urdf};
+
+struct Counting;
+
+thread_local! {
+    static ARMED: Cell<bool> = const { Cell::new(false) };
+    static COUNT: Cell<usize> = const { Cell::new(0) };
+}
+
+fn note() {
+    if ARMED.try_with(Cell::get).unwrap_or(false) {
+        let _ = COUNT.try_with(|c| c.set(c.get() + 1));
+    }
+}
+
+// SAFETY: forwards to `System` unchanged; `note` touches const-initialised thread-locals only.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        note();
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        note();
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        note();
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations(f: impl FnOnce()) -> usize {
+    COUNT.with(|c| c.set(0));
+    ARMED.with(|a| a.set(true));
+    f();
+    ARMED.with(|a| a.set(false));
+    COUNT.with(Cell::get)
+}
+
+fn lwr3<D: Dim>() -> RobotModel<D>
+where
+    nalgebra::DefaultAllocator: UnifiedAllocator<D>,
+{
+    urdf::load_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../models/lwr3.urdf")).unwrap()
+}
+
+fn run<D: Dim>(robot: ControlledRobot<D>, position: OVector<f64, D>) -> usize
+where
+    nalgebra::DefaultAllocator: UnifiedAllocator<D>,
+{
+    let ctrl = UnifiedController::try_new(robot, "lwr3_ee", UnifiedParams::default()).unwrap();
+    let mut s = UnifiedState::new(&ctrl);
+    let velocity = position.map(|_| 0.05);
+    let mut tau = position.clone();
+    let reference = Reference::constant(
+        Isometry3::from_parts(
+            Translation3::new(-0.39, 0.0, 0.5),
+            UnitQuaternion::from_euler_angles(PI, 0.0, 0.0),
+        ),
+        Vector6::new(0.0, 0.0, 5.0, 0.0, 0.0, 0.0),
+    );
+    let good = Vector6::new(0.0, 0.0, 3.0, 0.0, 0.0, 0.0);
+    let mut bad = good;
+    bad[0] = f64::NAN;
+    let mut bad_position = position.clone();
+    bad_position[2] = f64::INFINITY;
+    // A first tick outside the count (nothing is lazily allocated, but be fair).
+    ctrl.tick(
+        &mut s,
+        &Measurement {
+            position: &position,
+            velocity: &velocity,
+            wrench: &good,
+        },
+        &reference,
+        &mut tau,
+    );
+    allocations(|| {
+        for k in 0..50 {
+            let (p, w) = match k % 10 {
+                3 => (&position, &bad),
+                7 => (&bad_position, &good),
+                _ => (&position, &good),
+            };
+            ctrl.tick(
+                &mut s,
+                &Measurement {
+                    position: p,
+                    velocity: &velocity,
+                    wrench: w,
+                },
+                &reference,
+                &mut tau,
+            );
+        }
+    })
+}
+
+const Q0: [f64; 7] = [0.0, 0.0, 0.0, -FRAC_PI_2, 0.0, FRAC_PI_2, 0.0];
+
+#[test]
+fn the_unified_tick_allocates_nothing() {
+    let json = include_str!("../../models/lwr3_flexible.json");
+    let q0 = OVector::<f64, Const<7>>::from_column_slice(&Q0);
+    let flex = FlexibleJointModel::from_json_str(lwr3::<Const<7>>(), json).unwrap();
+    assert_eq!(
+        run(ControlledRobot::Flexible(flex), q0),
+        0,
+        "flexible, Const<7>"
+    );
+    assert_eq!(
+        run(ControlledRobot::Rigid(lwr3::<Const<7>>()), q0),
+        0,
+        "rigid, Const<7>"
+    );
+    let qd = DVector::from_column_slice(&Q0);
+    let flex = FlexibleJointModel::from_json_str(lwr3::<Dyn>(), json).unwrap();
+    assert_eq!(
+        run(ControlledRobot::Flexible(flex), qd.clone()),
+        0,
+        "flexible, Dyn"
+    );
+    assert_eq!(
+        run(ControlledRobot::Rigid(lwr3::<Dyn>()), qd),
+        0,
+        "rigid, Dyn"
+    );
+}
+
+#[test]
+fn the_counter_counts() {
+    assert!(allocations(|| drop(std::hint::black_box(vec![0u8; 32]))) >= 1);
+}
