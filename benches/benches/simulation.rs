@@ -1,0 +1,212 @@
+//! Benchmarks of the closed loop's pieces (phorce has no scenario runner yet, so the plants and
+//! the loop are the benches' own, built from `phorce-dynamics` and `phorce-control`):
+//!
+//! - `simulation/flexible_plant_step/<robot>/<const|dyn>`: one RK4 step (four ABA) of the
+//!   flexible-joint plant, eqs. (2)-(4);
+//! - `simulation/rigid_plant_step/<robot>/<const|dyn>`: one RK4 step of the rigid plant, eq. (1);
+//! - `simulation/impedance_period_<flexible|rigid>/<robot>/<const|dyn>`: one 1 ms controller
+//!   period of the closed loop: one impedance tick (critical damping designed, gravity
+//!   compensated; for the flexible robot at `q̄(θ)`), then the plant steps of the period with
+//!   the torque held (zero-order hold);
+//! - `simulation/impedance_second_<flexible|rigid>/<robot>/<const|dyn>`: one simulated second
+//!   of that loop (1000 periods) from rest, 5 cm from the set-point.
+//!
+//! Physics steps: the flexible LWR III needs RK4 steps of 50 µs (20 per period): its last link
+//! has 8.7e-5 kg·m² about its axis, so the joint damping of `models/lwr3_flexible.json`
+//! (4 N·m·s/rad) gives an eigenvalue near −4/8.7e-5 ≈ −4.6e4 1/s, and explicit RK4 is stable
+//! only for `h < 2.8/4.6e4 ≈ 60 µs`. The Panda runs at one step per period. The rigid LWR III
+//! is not run in closed loop: with that wrist inertia, critical damping sampled at 1 kHz is
+//! unstable (velocity feedback `d` on an inertia `m` under zero-order hold needs
+//! `d h / m < 2`); see `benches/README.md`.
+//!
+//! The unified controller (force part and tank) is not in these loops yet: it does not exist
+//! in `phorce-control` at the time of writing.
+
+mod common;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use nalgebra::{Const, DefaultAllocator, Dim, Dyn, OVector, U1};
+use phorce_benches::plant::{FlexiblePlant, FlexibleState, RigidPlant};
+use phorce_benches::tick::{ImpedanceController, TickAllocator};
+use phorce_benches::{Cycle, Inputs, Robot, SEED};
+use phorce_dynamics::{RobotData, algorithms};
+use std::hint::black_box;
+use std::time::Duration;
+
+/// Controller period [s].
+const H: f64 = 1e-3;
+
+/// Plant steps per controller period of the flexible-joint loop (see the module docs).
+fn flexible_substeps(robot: Robot) -> usize {
+    match robot {
+        Robot::Lwr3 => 20,
+        Robot::Panda => 1,
+    }
+}
+
+fn robot_benches<D: Dim>(c: &mut Criterion, robot: Robot, tag: &str)
+where
+    DefaultAllocator: TickAllocator<D>,
+{
+    let flexible = robot.flexible_model::<D>();
+    let model = flexible.rigid().clone();
+    let n = model.dim();
+    let inputs = Inputs::new(&model, SEED);
+    let frame = model.frame_id(robot.ee_frame()).expect("fixture frame");
+    let name = |what: &str| format!("simulation/{what}/{}/{tag}", robot.name());
+    let mut k = Cycle::default();
+
+    // Plant steps from 64 seeded states near static equilibrium (motors holding the links).
+    let mut data = RobotData::new(&model);
+    let starts: Vec<(FlexibleState<D>, OVector<f64, D>)> = (0..64)
+        .map(|i| {
+            let q = inputs.q[i].clone();
+            let g = algorithms::gravity(&model, &mut data, &q)
+                .unwrap()
+                .clone_owned();
+            let mut x = FlexibleState::zeros(n);
+            x.theta = &q + g.component_div(flexible.stiffness());
+            x.q = q;
+            x.qd = inputs.v[i].clone() * 0.1;
+            x.theta_d = inputs.v[i].clone() * 0.1;
+            (x, g)
+        })
+        .collect();
+    let substeps = flexible_substeps(robot);
+    let h_flex = H / substeps as f64;
+    let mut plant = FlexiblePlant::new(flexible.clone());
+    let mut x = starts[0].0.clone();
+    c.bench_function(&name("flexible_plant_step"), |b| {
+        b.iter(|| {
+            let (x0, tau) = &starts[k.next_index() & 63];
+            x.clone_from(x0);
+            plant.step_rk4(&mut x, black_box(tau), h_flex).unwrap();
+            black_box(x.qd[0])
+        })
+    });
+    let mut rigid = RigidPlant::new(model.clone());
+    let (mut q, mut qd) = (inputs.q[0].clone(), inputs.v[0].clone());
+    c.bench_function(&name("rigid_plant_step"), |b| {
+        b.iter(|| {
+            let (x0, tau) = &starts[k.next_index() & 63];
+            q.copy_from(&x0.q);
+            qd.copy_from(&x0.qd);
+            rigid.step_rk4(&mut q, &mut qd, black_box(tau), H).unwrap();
+            black_box(qd[0])
+        })
+    });
+
+    // Closed loops, from rest; the set-point 5 cm below (and 0.1 rad from) the pose at rest.
+    let controller = ImpedanceController::new(&model, frame, &starts[0].0.q);
+    let mut ws = controller.workspace(&model);
+    let rest = FlexibleState {
+        qd: OVector::zeros_generic(n, U1),
+        theta_d: OVector::zeros_generic(n, U1),
+        ..starts[0].0.clone()
+    };
+    let mut tau = OVector::<f64, D>::zeros_generic(n, U1);
+    let mut flexible_period = |x: &mut FlexibleState<D>| {
+        controller
+            .flexible_tick(&flexible, &mut ws, &x.theta, &x.theta_d)
+            .unwrap();
+        tau.copy_from(ws.tau());
+        for _ in 0..substeps {
+            plant.step_rk4(x, &tau, h_flex).unwrap();
+        }
+    };
+    let mut x = rest.clone();
+    for _ in 0..1000 {
+        flexible_period(&mut x);
+    }
+    assert_settles("flexible", robot, &x.qd);
+    x.clone_from(&rest);
+    c.bench_function(&name("impedance_period_flexible"), |b| {
+        b.iter(|| {
+            flexible_period(&mut x);
+            black_box(x.q[0])
+        })
+    });
+    let mut slow = c.benchmark_group("simulation");
+    slow.sample_size(10)
+        .warm_up_time(Duration::from_millis(500));
+    slow.bench_function(
+        format!("impedance_second_flexible/{}/{tag}", robot.name()),
+        |b| {
+            b.iter(|| {
+                x.clone_from(&rest);
+                for _ in 0..1000 {
+                    flexible_period(&mut x);
+                }
+                black_box(x.q[0])
+            })
+        },
+    );
+    slow.finish();
+
+    if robot == Robot::Lwr3 {
+        return;
+    }
+    let mut ws = controller.workspace(&model);
+    let mut rigid_period = |q: &mut OVector<f64, D>, qd: &mut OVector<f64, D>| {
+        controller.rigid_tick(&model, &mut ws, q, qd).unwrap();
+        tau.copy_from(ws.tau());
+        rigid.step_rk4(q, qd, &tau, H).unwrap();
+    };
+    q.copy_from(&rest.q);
+    qd.fill(0.0);
+    for _ in 0..1000 {
+        rigid_period(&mut q, &mut qd);
+    }
+    assert_settles("rigid", robot, &qd);
+    c.bench_function(&name("impedance_period_rigid"), |b| {
+        b.iter(|| {
+            rigid_period(&mut q, &mut qd);
+            black_box(q[0])
+        })
+    });
+    let mut slow = c.benchmark_group("simulation");
+    slow.sample_size(10)
+        .warm_up_time(Duration::from_millis(500));
+    slow.bench_function(
+        format!("impedance_second_rigid/{}/{tag}", robot.name()),
+        |b| {
+            b.iter(|| {
+                q.copy_from(&rest.q);
+                qd.fill(0.0);
+                for _ in 0..1000 {
+                    rigid_period(&mut q, &mut qd);
+                }
+                black_box(q[0])
+            })
+        },
+    );
+    slow.finish();
+}
+
+/// The loop must be well behaved for its timing to mean anything: finite, and settled after
+/// one second (joint speeds below 0.2 rad/s).
+fn assert_settles<D: Dim>(kind: &str, robot: Robot, qd: &OVector<f64, D>)
+where
+    DefaultAllocator: TickAllocator<D>,
+{
+    assert!(
+        qd.iter().all(|v| v.is_finite() && v.abs() < 0.2),
+        "{kind} closed loop of {} does not settle: qd = {:?}",
+        robot.name(),
+        qd.as_slice()
+    );
+}
+
+fn simulation(c: &mut Criterion) {
+    for robot in Robot::ALL {
+        robot_benches::<Const<7>>(c, robot, "const");
+        robot_benches::<Dyn>(c, robot, "dyn");
+    }
+}
+
+criterion_group! {
+    name = benches;
+    config = common::config();
+    targets = simulation
+}
+criterion_main!(benches);
