@@ -21,6 +21,10 @@
 //! The flexible-joint robot of the paper's eqs. (2)-(4) is its own model,
 //! [`FlexibleJointModel`], with the static equivalent `q̄(θ)` and `∂q̄/∂θ`.
 //!
+//! Passive environments with a Cartesian port (a one-sided wall, a table with a rounded edge,
+//! smooth tangential friction, a general spring-damper) are in [`environment`], with an
+//! adapter that makes any of them a `phorce_core` block.
+//!
 //! # Conventions
 //!
 //! - Spatial vectors linear part first ([`spatial`]); Jacobians `6×n` with linear rows first.
@@ -57,6 +61,7 @@ pub mod algorithms;
 mod builder;
 mod data;
 mod dims;
+pub mod environment;
 mod error;
 mod flexible;
 mod linalg;
