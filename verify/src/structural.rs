@@ -358,6 +358,111 @@ pub fn port_hamiltonian_structure(
     })
 }
 
+/// The outcome of a structural audit over many random states.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepReport<T> {
+    /// Pass when every state passes.
+    pub verdict: Verdict,
+    /// The number of random states audited (up to the first failure).
+    pub cases: u32,
+    /// The shrunk state on which the audit failed, and its report.
+    pub counterexample: Option<(T, MatrixReport)>,
+}
+
+impl<T: fmt::Debug> fmt::Display for SweepReport<T> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "structural sweep: {} ({} states)",
+            self.verdict, self.cases
+        )?;
+        if let Some((x, r)) = &self.counterexample {
+            write!(f, "; counterexample (shrunk) {x:?}: {r}")?;
+        }
+        Ok(())
+    }
+}
+
+/// Runs a structural `audit` on `cases` random states from `strategy` (proptest, fixed
+/// `seed`, ChaCha generator) and shrinks a failing state.
+///
+/// # Errors
+/// The first error `audit` returns; [`VerifyError::Aborted`] when the strategy rejects too
+/// many states.
+///
+/// # Example
+/// ```
+/// use phorce_verify::{strategies, structural};
+/// let spd = strategies::spd_matrix(4, 0.1, 10.0).unwrap();
+/// let r = structural::sweep(spd, 32, 1, |m| structural::symmetric_positive_definite("K", m)).unwrap();
+/// assert!(r.verdict.is_pass(), "{r}");
+/// ```
+pub fn sweep<S, F>(
+    strategy: S,
+    cases: u32,
+    seed: u64,
+    audit: F,
+) -> Result<SweepReport<S::Value>, VerifyError>
+where
+    S: proptest::strategy::Strategy,
+    F: Fn(&S::Value) -> Result<MatrixReport, VerifyError>,
+{
+    use core::cell::{Cell, RefCell};
+    use proptest::test_runner::{
+        Config, RngAlgorithm, RngSeed, TestCaseError, TestError, TestRunner,
+    };
+    let mut runner = TestRunner::new(Config {
+        cases,
+        rng_seed: RngSeed::Fixed(seed),
+        rng_algorithm: RngAlgorithm::ChaCha,
+        failure_persistence: None,
+        ..Config::default()
+    });
+    let error = RefCell::new(None);
+    let evaluated = Cell::new(0u32);
+    let failed_at = Cell::new(None::<u32>);
+    let result = runner.run(&strategy, |x| {
+        if failed_at.get().is_none() {
+            evaluated.set(evaluated.get() + 1);
+        }
+        match audit(&x) {
+            Ok(r) if r.verdict.is_pass() => Ok(()),
+            Ok(_) => {
+                if failed_at.get().is_none() {
+                    failed_at.set(Some(evaluated.get()));
+                }
+                Err(TestCaseError::fail("structural violation"))
+            }
+            Err(e) => {
+                *error.borrow_mut() = Some(e);
+                Err(TestCaseError::fail("audit error"))
+            }
+        }
+    });
+    if let Some(e) = error.into_inner() {
+        return Err(e);
+    }
+    let cases = failed_at.get().unwrap_or(evaluated.get());
+    match result {
+        Ok(()) => Ok(SweepReport {
+            verdict: Verdict::Pass,
+            cases,
+            counterexample: None,
+        }),
+        Err(TestError::Abort(reason)) => Err(VerifyError::Aborted {
+            reason: reason.to_string(),
+        }),
+        Err(TestError::Fail(_, x)) => {
+            let r = audit(&x)?;
+            Ok(SweepReport {
+                verdict: Verdict::Violation,
+                cases,
+                counterexample: Some((x, r)),
+            })
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
