@@ -7,7 +7,12 @@
 //! - `control/critical_damping/<robot>/<const|dyn>`: the damping design alone, from `J`, `M`;
 //! - `control/impedance_wrench/6d/const`, `control/force_pid/6d/const`,
 //!   `control/contact_shaping/6d/const` (ρ): the 6-D laws (fixed-size by construction);
-//! - `tanks/sampled_tick/6d/<const|dyn>`: one tick of the sampled tank on a wrench port.
+//! - `tanks/sampled_tick/6d/<const|dyn>`: one tick of the sampled tank on a wrench port;
+//! - `control/unified_tick_<rigid|flexible>/<robot>/<const|dyn>`: one tick of
+//!   `phorce-control`'s unified controller (eq. (17): impedance, PID force part through the
+//!   sampled tank, `ρ`, critical damping designed each tick; for the flexible robot `q̄(θ)`
+//!   warm-started and the exact `J(q̄) ∂q̄/∂θ`), with its default parameters (Table I), along
+//!   a smooth 1 kHz trajectory with a measured wrench near the desired 5 N.
 //!
 //! `6d` in the robot slot marks a Cartesian-only piece that does not depend on the robot.
 
@@ -19,7 +24,10 @@ use nalgebra::{
     UnitQuaternion, Vector3, Vector6,
 };
 use phorce_benches::tick::{ImpedanceController, TickAllocator};
-use phorce_benches::{Cycle, Inputs, Robot, SEED, SplitMix64};
+use phorce_benches::{Cycle, Inputs, Robot, SEED, SplitMix64, Trajectory};
+use phorce_control::unified::{
+    ControlledRobot, Measurement, Reference, UnifiedController, UnifiedParams, UnifiedState,
+};
 use phorce_control::{
     CartesianImpedance, CartesianImpedanceParams, ContactShaping, ContactShapingParams,
     CriticalDamping, CriticalDampingParams, DampingScratch, ForcePid, ForcePidParams,
@@ -109,6 +117,50 @@ where
     });
 }
 
+fn unified_benches<D: Dim>(c: &mut Criterion, robot: Robot, tag: &str)
+where
+    DefaultAllocator: TickAllocator<D>,
+{
+    let flexible = robot.flexible_model::<D>();
+    let model = flexible.rigid().clone();
+    let trajectory = Trajectory::new(&model, SEED ^ 0x7e4a);
+    let mut rng = SplitMix64::new(SEED ^ 0xf0ce);
+    let wrenches: Vec<Vector6<f64>> = (0..SMALL)
+        .map(|_| Vector6::new(0.0, 0.0, 5.0, 0.0, 0.0, 0.0) + vec6(&mut rng, 2.0))
+        .collect();
+    // Set-point 5 cm below the start pose: the impedance pushes, the force part regulates.
+    let mut data = RobotData::new(&model);
+    let frame = model.frame_id(robot.ee_frame()).expect("fixture frame");
+    algorithms::forward_kinematics(&model, &mut data, &trajectory.position[0]).unwrap();
+    let mut setpoint = phorce_benches::tick::isometry(data.frame_placement(frame));
+    setpoint.translation.vector.z -= 0.05;
+    let reference = Reference::constant(setpoint, Vector6::new(0.0, 0.0, 5.0, 0.0, 0.0, 0.0));
+    let robots = [
+        ("unified_tick_rigid", ControlledRobot::Rigid(model.clone())),
+        ("unified_tick_flexible", ControlledRobot::Flexible(flexible)),
+    ];
+    for (what, controlled) in robots {
+        let ctrl =
+            UnifiedController::try_new(controlled, robot.ee_frame(), UnifiedParams::default())
+                .expect("default unified parameters are valid");
+        let mut state = UnifiedState::new(&ctrl);
+        let mut tau = trajectory.position[0].clone();
+        let mut k = Cycle::default();
+        c.bench_function(&format!("control/{what}/{}/{tag}", robot.name()), |b| {
+            b.iter(|| {
+                let i = k.next_index();
+                let m = Measurement {
+                    position: black_box(&trajectory.position[i]),
+                    velocity: &trajectory.velocity[i],
+                    wrench: &wrenches[i & (SMALL - 1)],
+                };
+                let report = ctrl.tick(&mut state, &m, &reference, &mut tau);
+                black_box((tau[0], report.tank_energy))
+            })
+        });
+    }
+}
+
 fn cartesian_benches(c: &mut Criterion) {
     let mut rng = SplitMix64::new(SEED ^ 0xca57);
     let mut k = Cycle::default();
@@ -193,6 +245,8 @@ fn control(c: &mut Criterion) {
     for robot in Robot::ALL {
         robot_benches::<Const<7>>(c, robot, "const");
         robot_benches::<Dyn>(c, robot, "dyn");
+        unified_benches::<Const<7>>(c, robot, "const");
+        unified_benches::<Dyn>(c, robot, "dyn");
     }
     cartesian_benches(c);
     tank_bench(c, U6, "const");

@@ -19,16 +19,23 @@
 //! unstable (velocity feedback `d` on an inertia `m` under zero-order hold needs
 //! `d h / m < 2`); see `benches/README.md`.
 //!
-//! The unified controller (force part and tank) is not in these loops yet: it does not exist
-//! in `phorce-control` at the time of writing.
+//! - `simulation/unified_period_<flexible|rigid>/<robot>/<const|dyn>` and
+//!   `simulation/unified_second_<flexible|rigid>/<robot>/<const|dyn>`: the same with
+//!   `phorce-control`'s unified controller (eq. (17), tank, `ρ`, critical damping; default
+//!   parameters), in free space (`F_ext = 0`, `F_d = 5 N`: the force part pushes until `ρ` or
+//!   the tank stops it).
 
 mod common;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use nalgebra::Vector6;
 use nalgebra::{Const, DefaultAllocator, Dim, Dyn, OVector, U1};
 use phorce_benches::plant::{FlexiblePlant, FlexibleState, RigidPlant};
 use phorce_benches::tick::{ImpedanceController, TickAllocator};
 use phorce_benches::{Cycle, Inputs, Robot, SEED};
+use phorce_control::unified::{
+    ControlledRobot, Measurement, Reference, UnifiedController, UnifiedParams, UnifiedState,
+};
 use phorce_dynamics::{RobotData, algorithms};
 use std::hint::black_box;
 use std::time::Duration;
@@ -143,6 +150,60 @@ where
     );
     slow.finish();
 
+    // The unified controller in the same loop.
+    let reference = Reference::constant(
+        *controller.setpoint(),
+        Vector6::new(0.0, 0.0, 5.0, 0.0, 0.0, 0.0),
+    );
+    let no_wrench = Vector6::zeros();
+    let unified = UnifiedController::try_new(
+        ControlledRobot::Flexible(flexible.clone()),
+        robot.ee_frame(),
+        UnifiedParams::default(),
+    )
+    .expect("default unified parameters are valid");
+    let mut state = UnifiedState::new(&unified);
+    let mut unified_period = |x: &mut FlexibleState<D>, state: &mut UnifiedState<D>| {
+        let m = Measurement {
+            position: &x.theta,
+            velocity: &x.theta_d,
+            wrench: &no_wrench,
+        };
+        unified.tick(state, &m, &reference, &mut tau);
+        for _ in 0..substeps {
+            plant.step_rk4(x, &tau, h_flex).unwrap();
+        }
+    };
+    x.clone_from(&rest);
+    for _ in 0..1000 {
+        unified_period(&mut x, &mut state);
+    }
+    assert_settles("unified flexible", robot, &x.qd);
+    c.bench_function(&name("unified_period_flexible"), |b| {
+        b.iter(|| {
+            unified_period(&mut x, &mut state);
+            black_box(x.q[0])
+        })
+    });
+    let mut slow = c.benchmark_group("simulation");
+    slow.sample_size(10)
+        .warm_up_time(Duration::from_millis(500));
+    slow.bench_function(
+        format!("unified_second_flexible/{}/{tag}", robot.name()),
+        |b| {
+            b.iter(|| {
+                x.clone_from(&rest);
+                // A fresh state per simulated second (allocates once for `Dyn`, outside the ticks).
+                state = UnifiedState::new(&unified);
+                for _ in 0..1000 {
+                    unified_period(&mut x, &mut state);
+                }
+                black_box(x.q[0])
+            })
+        },
+    );
+    slow.finish();
+
     if robot == Robot::Lwr3 {
         return;
     }
@@ -181,17 +242,67 @@ where
         },
     );
     slow.finish();
+
+    let unified = UnifiedController::try_new(
+        ControlledRobot::Rigid(model.clone()),
+        robot.ee_frame(),
+        UnifiedParams::default(),
+    )
+    .expect("default unified parameters are valid");
+    let mut state = UnifiedState::new(&unified);
+    let mut unified_period =
+        |q: &mut OVector<f64, D>, qd: &mut OVector<f64, D>, state: &mut UnifiedState<D>| {
+            let m = Measurement {
+                position: q,
+                velocity: qd,
+                wrench: &no_wrench,
+            };
+            unified.tick(state, &m, &reference, &mut tau);
+            rigid.step_rk4(q, qd, &tau, H).unwrap();
+        };
+    q.copy_from(&rest.q);
+    qd.fill(0.0);
+    for _ in 0..1000 {
+        unified_period(&mut q, &mut qd, &mut state);
+    }
+    assert_settles("unified rigid", robot, &qd);
+    c.bench_function(&name("unified_period_rigid"), |b| {
+        b.iter(|| {
+            unified_period(&mut q, &mut qd, &mut state);
+            black_box(q[0])
+        })
+    });
+    let mut slow = c.benchmark_group("simulation");
+    slow.sample_size(10)
+        .warm_up_time(Duration::from_millis(500));
+    slow.bench_function(
+        format!("unified_second_rigid/{}/{tag}", robot.name()),
+        |b| {
+            b.iter(|| {
+                q.copy_from(&rest.q);
+                qd.fill(0.0);
+                // A fresh state per simulated second (allocates once for `Dyn`, outside the ticks).
+                state = UnifiedState::new(&unified);
+                for _ in 0..1000 {
+                    unified_period(&mut q, &mut qd, &mut state);
+                }
+                black_box(q[0])
+            })
+        },
+    );
+    slow.finish();
 }
 
-/// The loop must be well behaved for its timing to mean anything: finite, and settled after
-/// one second (joint speeds below 0.2 rad/s).
+/// The loop must be well behaved for its timing to mean anything: after one second, finite
+/// and slow (joint speeds below 1 rad/s; the impedance loops settle, the unified ones in free
+/// space still move a little while the force part pushes).
 fn assert_settles<D: Dim>(kind: &str, robot: Robot, qd: &OVector<f64, D>)
 where
     DefaultAllocator: TickAllocator<D>,
 {
     assert!(
-        qd.iter().all(|v| v.is_finite() && v.abs() < 0.2),
-        "{kind} closed loop of {} does not settle: qd = {:?}",
+        qd.iter().all(|v| v.is_finite() && v.abs() < 1.0),
+        "{kind} closed loop of {} misbehaves: qd = {:?}",
         robot.name(),
         qd.as_slice()
     );

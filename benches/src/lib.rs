@@ -242,6 +242,68 @@ where
     }
 }
 
+/// A smooth, closed, seeded joint trajectory of [`INPUTS`] samples at 1 kHz, the kind of
+/// measurement stream a controller sees tick after tick (warm starts and the tank's booking
+/// depend on it; random jumps would not be representative):
+/// `θᵢ(t) = cᵢ + 0.1 sin(2π t / T + φᵢ)` rad with `T = 1.024 s` (one period over the samples),
+/// `cᵢ` the middle of the joint range (0 if unlimited) and seeded phases `φᵢ`.
+#[derive(Debug, Clone)]
+pub struct Trajectory<D: Dim>
+where
+    DefaultAllocator: JointAllocator<D>,
+{
+    /// Positions.
+    pub position: Vec<OVector<f64, D>>,
+    /// Velocities (the exact derivative, at most 0.62 rad/s).
+    pub velocity: Vec<OVector<f64, D>>,
+}
+
+impl<D: Dim> Trajectory<D>
+where
+    DefaultAllocator: JointAllocator<D>,
+{
+    /// The trajectory for `model`, phases from `seed`.
+    pub fn new(model: &RobotModel<D>, seed: u64) -> Self {
+        let mut rng = SplitMix64::new(seed);
+        let centre: Vec<f64> = model
+            .bodies()
+            .iter()
+            .map(|b| {
+                let (lo, hi) = (b.joint.lower, b.joint.upper);
+                if lo.is_finite() && hi.is_finite() {
+                    0.5 * (lo + hi)
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let phase: Vec<f64> = centre
+            .iter()
+            .map(|_| rng.uniform(0.0, std::f64::consts::TAU))
+            .collect();
+        let w = std::f64::consts::TAU / (INPUTS as f64 * 1e-3);
+        let dim = model.dim();
+        let at = |k: usize, derivative: bool| {
+            let t = k as f64 * 1e-3;
+            OVector::from_iterator_generic(
+                dim,
+                U1,
+                centre.iter().zip(&phase).map(|(c, p)| {
+                    if derivative {
+                        0.1 * w * (w * t + p).cos()
+                    } else {
+                        c + 0.1 * (w * t + p).sin()
+                    }
+                }),
+            )
+        };
+        Self {
+            position: (0..INPUTS).map(|k| at(k, false)).collect(),
+            velocity: (0..INPUTS).map(|k| at(k, true)).collect(),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

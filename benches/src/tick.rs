@@ -4,8 +4,8 @@
 //!
 //! Every function here writes into caller-owned workspaces allocated once ([`TickWorkspace`],
 //! [`ImpedanceController::workspace`]) and allocates nothing per call for `Const<N>` and `Dyn`
-//! (the counting-allocator tests of the crates cover the pieces; `tests::no_allocation` here
-//! covers the compositions).
+//! (the counting-allocator tests of the crates cover the pieces; `benches/tests/no_alloc.rs`
+//! covers these compositions).
 
 use nalgebra::{
     Cholesky, DefaultAllocator, Dim, Isometry3, Matrix6, OMatrix, OVector, Rotation3, Translation3,
@@ -17,7 +17,7 @@ use phorce_control::{
 };
 use phorce_dynamics::{
     DynamicsError, FixedPointOptions, FlexibleJointModel, FrameId, JointAllocator, RobotData,
-    RobotModel, algorithms, cholesky_in_place, cholesky_solve_in_place, spatial::Se3,
+    RobotModel, algorithms, cholesky_in_place, spatial::Se3,
 };
 
 /// The bound every composition needs: the dynamics' and the damping design's allocators.
@@ -35,7 +35,7 @@ where
     pub jacobian: OMatrix<f64, U6, D>,
     /// Cholesky factor `L` of `M = L Lᵀ`.
     pub factor: OMatrix<f64, D, D>,
-    /// `M⁻¹ Jᵀ` (n×6).
+    /// `L⁻¹ Jᵀ` (n×6), whose Gram matrix is `J M⁻¹ Jᵀ`.
     pub minv_jt: OMatrix<f64, D, U6>,
     /// The Cartesian inertia `Λ = (J M⁻¹ Jᵀ)⁻¹`.
     pub lambda: Matrix6<f64>,
@@ -63,7 +63,8 @@ where
 
 /// The "impedance tick" of the Pinocchio benchmark, in the same composition: forward
 /// kinematics (all frames), the world-aligned frame Jacobian from those placements, CRBA,
-/// Cholesky of `M`, `Λ = (J M⁻¹ Jᵀ)⁻¹` (a 6×6 Cholesky inverse) and gravity. Returns
+/// Cholesky of `M`, `Λ = (J M⁻¹ Jᵀ)⁻¹` (`J M⁻¹ Jᵀ = YᵀY` with `Y = L⁻¹Jᵀ`, then a 6×6
+/// Cholesky inverse) and gravity. Returns
 /// `Λ₀₀ + g₀ + p_x` (the same checksum as `bench.cpp`) and leaves `Λ` in `ws`.
 ///
 /// # Errors
@@ -86,12 +87,31 @@ where
     let mass = algorithms::crba(model, data, q)?;
     ws.factor.copy_from(mass);
     cholesky_in_place(&mut ws.factor)?;
+    // A = J M⁻¹ Jᵀ as the Gram matrix YᵀY of Y = L⁻¹Jᵀ: one triangular solve instead of two,
+    // and symmetric by construction (explicit loops: nalgebra's dynamic-size products may
+    // allocate packing buffers).
     ws.jacobian.transpose_to(&mut ws.minv_jt);
+    let n = ws.factor.nrows();
     for c in 0..6 {
-        cholesky_solve_in_place(&ws.factor, &mut ws.minv_jt.column_mut(c));
+        for i in 0..n {
+            let mut acc = ws.minv_jt[(i, c)];
+            for k in 0..i {
+                acc -= ws.factor[(i, k)] * ws.minv_jt[(k, c)];
+            }
+            ws.minv_jt[(i, c)] = acc / ws.factor[(i, i)];
+        }
     }
     let mut a = Matrix6::zeros();
-    ws.jacobian.mul_to(&ws.minv_jt, &mut a);
+    for r in 0..6 {
+        for c in r..6 {
+            let mut acc = 0.0;
+            for k in 0..n {
+                acc += ws.minv_jt[(k, r)] * ws.minv_jt[(k, c)];
+            }
+            a[(r, c)] = acc;
+            a[(c, r)] = acc;
+        }
+    }
     if let Some(chol) = Cholesky::<f64, U6>::new(a) {
         ws.lambda = chol.inverse();
     }
@@ -193,6 +213,11 @@ impl ImpedanceController {
             frame,
             fixed_point: FixedPointOptions::default(),
         }
+    }
+
+    /// The impedance set-point.
+    pub fn setpoint(&self) -> &Isometry3<f64> {
+        &self.setpoint
     }
 
     /// A workspace for `model` (allocates once for `Dyn`).

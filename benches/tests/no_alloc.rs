@@ -1,0 +1,153 @@
+//! The compositions the benches time allocate nothing per call, `Const<7>` and `Dyn`: the
+//! Pinocchio-comparable impedance tick, the rigid and flexible impedance controller ticks, the
+//! plant RK4 steps, and a closed-loop period with the unified controller. (The pieces have
+//! their own counting-allocator tests in `dynamics/tests/allocation.rs`,
+//! `control/tests/no_alloc.rs`, `control/tests/unified_no_alloc.rs`,
+//! `tanks/tests/no_alloc.rs` and `core/tests/allocation.rs`.)
+#![allow(unsafe_code)]
+
+use nalgebra::{Const, DefaultAllocator, Dim, Dyn, OVector, U1, Vector6};
+use phorce_benches::plant::{FlexiblePlant, FlexibleState, RigidPlant};
+use phorce_benches::tick::{ImpedanceController, TickAllocator, TickWorkspace, impedance_tick};
+use phorce_benches::{Inputs, Robot, SEED, Trajectory};
+use phorce_control::unified::{
+    ControlledRobot, Measurement, Reference, UnifiedController, UnifiedParams, UnifiedState,
+};
+use phorce_dynamics::RobotData;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+/// Counts this thread's allocations while switched on.
+struct Counting;
+
+thread_local! {
+    static ON: Cell<bool> = const { Cell::new(false) };
+    static COUNT: Cell<usize> = const { Cell::new(0) };
+}
+
+fn bump() {
+    if ON.with(Cell::get) {
+        COUNT.with(|c| c.set(c.get() + 1));
+    }
+}
+
+// SAFETY: every call forwards to the system allocator; the counters are const-initialised
+// thread-local `Cell`s, which never allocate.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        bump();
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        bump();
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, size: usize) -> *mut u8 {
+        bump();
+        unsafe { System.realloc(ptr, layout, size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+fn allocations(f: impl FnOnce()) -> usize {
+    COUNT.with(|c| c.set(0));
+    ON.with(|c| c.set(true));
+    f();
+    ON.with(|c| c.set(false));
+    COUNT.with(Cell::get)
+}
+
+fn check<D: Dim>(robot: Robot, tag: &str)
+where
+    DefaultAllocator: TickAllocator<D>,
+{
+    let flexible = robot.flexible_model::<D>();
+    let model = flexible.rigid().clone();
+    let frame = model.frame_id(robot.ee_frame()).unwrap();
+    let inputs = Inputs::new(&model, SEED);
+    let mut data = RobotData::new(&model);
+    let mut ws = TickWorkspace::<D>::new(&model);
+    let controller = ImpedanceController::new(&model, frame, &inputs.q[0]);
+    let mut cws = controller.workspace(&model);
+    let mut plant = FlexiblePlant::new(flexible.clone());
+    let mut rigid = RigidPlant::new(model.clone());
+    let mut x = FlexibleState::zeros(model.dim());
+    x.q.copy_from(&inputs.q[0]);
+    x.theta.copy_from(&inputs.q[0]);
+    let (mut q, mut qd) = (inputs.q[0].clone(), inputs.v[0].clone() * 0.1);
+    let tau = OVector::<f64, D>::zeros_generic(model.dim(), U1);
+    let n = allocations(|| {
+        for i in 0..20 {
+            impedance_tick(&model, &mut data, frame, &inputs.q[i], &mut ws).unwrap();
+            controller
+                .rigid_tick(&model, &mut cws, &inputs.q[i], &inputs.v[i])
+                .unwrap();
+            controller
+                .flexible_tick(&flexible, &mut cws, &inputs.q[i], &inputs.v[i])
+                .unwrap();
+            plant.step_rk4(&mut x, &tau, 5e-5).unwrap();
+            rigid.step_rk4(&mut q, &mut qd, &tau, 1e-4).unwrap();
+        }
+    });
+    assert_eq!(
+        n,
+        0,
+        "{} {tag}: the benches' compositions allocated {n} times",
+        robot.name()
+    );
+
+    // A closed-loop period with the unified controller.
+    let unified = UnifiedController::try_new(
+        ControlledRobot::Flexible(flexible),
+        robot.ee_frame(),
+        UnifiedParams::default(),
+    )
+    .unwrap();
+    let mut state = UnifiedState::new(&unified);
+    let trajectory = Trajectory::new(&model, SEED);
+    let reference = Reference::constant(
+        *controller.setpoint(),
+        Vector6::new(0.0, 0.0, 5.0, 0.0, 0.0, 0.0),
+    );
+    let wrench = Vector6::new(0.0, 0.0, 4.0, 0.0, 0.0, 0.0);
+    let mut tau = tau;
+    let mut tick = |k: usize, tau: &mut OVector<f64, D>| {
+        let m = Measurement {
+            position: &trajectory.position[k],
+            velocity: &trajectory.velocity[k],
+            wrench: &wrench,
+        };
+        unified.tick(&mut state, &m, &reference, tau);
+    };
+    tick(0, &mut tau);
+    let n = allocations(|| {
+        for k in 1..50 {
+            tick(k, &mut tau);
+            plant.step_rk4(&mut x, &tau, 5e-5).unwrap();
+        }
+    });
+    assert_eq!(
+        n,
+        0,
+        "{} {tag}: the unified closed loop allocated {n} times",
+        robot.name()
+    );
+}
+
+#[test]
+fn benched_compositions_allocate_nothing() {
+    for robot in Robot::ALL {
+        check::<Const<7>>(robot, "const");
+        check::<Dyn>(robot, "dyn");
+    }
+}
+
+#[test]
+fn the_counter_counts() {
+    assert_eq!(allocations(|| drop(std::hint::black_box(vec![1u8; 8]))), 1);
+}
