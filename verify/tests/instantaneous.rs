@@ -1,0 +1,130 @@
+//! The instantaneous audit on core blocks: exact and finite-difference `Ḣ` agree, audits are
+//! reproducible, composites and sampled blocks pass, bad inputs are errors.
+
+mod common;
+
+use common::{HandDamper, environment, environment_cases};
+use phorce_core::block::Block;
+use phorce_core::port::{Causality, PortSpec, Scalar};
+use phorce_core::primitives::{Mass, Spring};
+use phorce_core::sampled::{DiscreteBlock, Sampled};
+use phorce_verify::instantaneous::InstantaneousAudit;
+use phorce_verify::{Tolerance, Verdict, VerifyError};
+use proptest::prelude::*;
+
+#[test]
+fn exact_and_finite_difference_rates_agree() {
+    let k = Spring::<phorce_core::port::Cartesian>::new(300.0);
+    let exact = InstantaneousAudit::for_port_hamiltonian(&k);
+    let fd = InstantaneousAudit::new(&k);
+    let (x, u) = (
+        [0.1, -0.2, 0.05, 0.3, 0.0, -0.1],
+        [1.0, 2.0, -3.0, 0.5, 0.1, -0.7],
+    );
+    let a = exact.evaluate(&x, &u).unwrap();
+    let b = fd.evaluate(&x, &u).unwrap();
+    assert_eq!(a.hdot_error, 0.0);
+    assert!((a.hdot - b.hdot).abs() <= b.hdot_error, "{a:?} vs {b:?}");
+    // A spring stores all it receives: Ḣ = yᵀu exactly.
+    assert!((a.hdot - a.supplied).abs() < 1e-12 * a.supplied.abs());
+}
+
+#[test]
+fn audits_are_reproducible_and_count_their_cases() {
+    let env = environment(1.5, 200.0, HandDamper::correct(-2.0));
+    let run = |seed| {
+        InstantaneousAudit::new(&env)
+            .with_seed(seed)
+            .run(environment_cases())
+            .unwrap()
+    };
+    assert_eq!(run(3), run(3));
+    let good = environment(1.5, 200.0, HandDamper::correct(2.0));
+    let r = InstantaneousAudit::new(&good)
+        .with_cases(100)
+        .with_balance(true)
+        .run(environment_cases())
+        .unwrap();
+    assert_eq!((r.verdict, r.cases), (Verdict::Pass, 100));
+    // Dissipation 2v² ≥ 0 makes the margin non-negative; it is 0 when the mass is at rest.
+    assert!(r.min_margin >= -1e-9, "{r}");
+    assert!(r.max_balance_residual < 1e-6, "{r}");
+}
+
+#[test]
+fn wrong_sizes_are_errors_not_verdicts() {
+    let m = Mass::scalar(1.0);
+    let bad = (
+        prop::collection::vec(-1.0..1.0f64, 2),
+        prop::collection::vec(-1.0..1.0f64, 1),
+    );
+    let e = InstantaneousAudit::new(&m).run(bad).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "wrong size for the state x: expected 1, got 2"
+    );
+    assert!(matches!(
+        InstantaneousAudit::new(&m).evaluate(&[1.0], &[]),
+        Err(VerifyError::WrongSize {
+            expected: 1,
+            found: 0,
+            ..
+        })
+    ));
+    let tol = InstantaneousAudit::new(&m).with_tolerance(Tolerance::new(-1.0, 0.0));
+    assert!(matches!(
+        tol.run((
+            prop::collection::vec(-1.0..1.0f64, 1),
+            prop::collection::vec(-1.0..1.0f64, 1)
+        )),
+        Err(VerifyError::InvalidParameter { .. })
+    ));
+}
+
+/// A sampled law that books the exchanged energy into its storage and returns a damping
+/// force `−b u` held over the period; `leak` adds energy at every update (broken for > 0).
+struct Accumulator {
+    b: f64,
+    leak: f64,
+    ports: Vec<PortSpec>,
+}
+
+impl DiscreteBlock for Accumulator {
+    fn ports(&self) -> &[PortSpec] {
+        &self.ports
+    }
+    fn state_dim(&self) -> usize {
+        1
+    }
+    fn storage(&self, x: &[f64]) -> f64 {
+        x[0]
+    }
+    fn update(&self, _t: f64, x: &mut [f64], u: &[f64], exchanged: f64, y: &mut [f64]) {
+        x[0] += exchanged + self.leak;
+        y[0] = self.b * u[0];
+    }
+}
+
+pub fn accumulator(leak: f64) -> Sampled<Accumulator> {
+    let law = Accumulator {
+        b: 0.5,
+        leak,
+        ports: vec![PortSpec::of::<Scalar>("v", 1, Causality::FlowIn)],
+    };
+    Sampled::try_new(law, 1e-2).unwrap()
+}
+
+#[test]
+fn a_sampled_block_passes_between_samples() {
+    // Between samples the hold stores exactly what enters: Ḣ = yᵀu, d = 0.
+    let s = accumulator(0.0);
+    assert_eq!(s.state_dim(), 3);
+    let r = InstantaneousAudit::new(&s)
+        .with_balance(true)
+        .run((
+            prop::collection::vec(-2.0..2.0f64, 3),
+            prop::collection::vec(-2.0..2.0f64, 1),
+        ))
+        .unwrap();
+    assert!(r.verdict.is_pass(), "{r}");
+}
