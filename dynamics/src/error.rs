@@ -162,4 +162,7 @@ pub enum DynamicsError {
         /// What is wrong.
         message: String,
     },
+    /// The core diagram builder or simulation refused something.
+    #[error("diagram: {0}")]
+    Diagram(#[from] phorce_core::CoreError),
 }

@@ -23,7 +23,9 @@
 //!
 //! Passive environments with a Cartesian port (a one-sided wall, a table with a rounded edge,
 //! smooth tangential friction, a general spring-damper) are in [`environment`], with an
-//! adapter that makes any of them a `phorce_core` block.
+//! adapter that makes any of them a `phorce_core` block. The robot itself (links, motors, joint
+//! springs) as `phorce_core` blocks, and the flexible-joint robot composed from them, are in
+//! [`blocks`].
 //!
 //! # Conventions
 //!
@@ -58,6 +60,7 @@
 //! ```
 
 pub mod algorithms;
+pub mod blocks;
 mod builder;
 mod data;
 mod dims;

@@ -1,0 +1,139 @@
+//! Wiring an environment to a robot: the frame Jacobian as a modulated transformer.
+
+use std::sync::Mutex;
+
+use super::rigid_body::{RigidBodyBlock, RobotWork, lock};
+use crate::algorithms::{ReferenceFrame, forward_kinematics, frame_jacobian};
+use crate::data::RobotData;
+use crate::dims::JointAllocator;
+use crate::environment::{Environment, EnvironmentBlock};
+use crate::error::DynamicsError;
+use crate::model::{FrameId, RobotModel};
+use nalgebra::{
+    DefaultAllocator, Dim, Isometry3, OMatrix, OVector, Rotation3, Storage, Translation3, U6,
+    UnitQuaternion, Vector,
+};
+use phorce_core::diagram::{DiagramBuilder, Handle, Modulation};
+use phorce_core::port::{Joint, PortDef};
+
+/// The world-aligned Jacobian `J(q)` of `frame` (`ẋ = J(q)q̇` with `ẋ` the frame origin's
+/// velocity and the angular velocity, base frame, linear first) as the modulus of a
+/// transformer, reading `q` from the first `nq` state values of the block `robot`.
+///
+/// # Math
+/// With the transformer's `a` port on an environment (flow-in, Cartesian) and `b` on the
+/// robot (effort-in, joint): `ẋ = J(q)q̇` reaches the environment and `τ = −J(q)ᵀy_env` the
+/// robot, where `y_env` is the wrench the robot exerts on the environment, so `τ = J(q)ᵀw`
+/// with `w` the wrench on the robot (the paper's `τ_ext = Jᵀ F_ext`). Power-conserving for
+/// every `q` ([`phorce_core::dirac::Transformer`]).
+///
+/// # Errors
+/// [`DynamicsError::InvalidFrameId`] when `frame` is not a frame of `model`.
+///
+/// # Allocation
+/// The closure owns a copy of the model and its own [`RobotData`] (in a mutex); evaluating it
+/// allocates nothing. A failure inside (impossible after the checks here) writes NaN.
+pub fn frame_jacobian_modulation<D>(
+    model: &RobotModel<D>,
+    frame: FrameId,
+    robot: Handle<RigidBodyBlock<D>>,
+) -> Result<Modulation, DynamicsError>
+where
+    D: Dim + Send + Sync + 'static,
+    DefaultAllocator: JointAllocator<D>,
+    OVector<f64, D>: Send + Sync,
+    OMatrix<f64, D, D>: Send + Sync,
+    OMatrix<f64, U6, D>: Send + Sync,
+{
+    model.frame(frame)?;
+    let model = model.clone();
+    let work = Mutex::new(RobotWork::new(&model));
+    Ok(Modulation::modulated(move |ctx, mut out| {
+        let nq = model.nq();
+        let mut guard = lock(&work);
+        let w = &mut *guard;
+        w.q.as_mut_slice().copy_from_slice(&ctx.state(robot)[..nq]);
+        match frame_jacobian(
+            &model,
+            &mut w.data,
+            &w.q,
+            frame,
+            ReferenceFrame::WorldAligned,
+        ) {
+            Ok(j) => {
+                for c in 0..j.ncols() {
+                    for r in 0..6 {
+                        out[(r, c)] = j[(r, c)];
+                    }
+                }
+            }
+            Err(_) => out.fill(f64::NAN),
+        }
+    }))
+}
+
+/// The pose of `frame` at `q` (world frame), for the initial state of an
+/// [`EnvironmentBlock`] ([`EnvironmentBlock::state_from_pose`]).
+///
+/// # Errors
+/// [`DynamicsError::WrongSize`] for `q`, [`DynamicsError::InvalidFrameId`] for `frame`.
+pub fn frame_pose<D, S>(
+    model: &RobotModel<D>,
+    data: &mut RobotData<D>,
+    q: &Vector<f64, D, S>,
+    frame: FrameId,
+) -> Result<Isometry3<f64>, DynamicsError>
+where
+    D: Dim,
+    S: Storage<f64, D>,
+    DefaultAllocator: JointAllocator<D>,
+{
+    model.frame(frame)?;
+    forward_kinematics(model, data, q)?;
+    let x = data.frame_placement(frame);
+    let rot = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(x.rotation));
+    Ok(Isometry3::from_parts(
+        Translation3::from(x.translation),
+        rot,
+    ))
+}
+
+/// Adds `env` to the builder under `name` and wires it to the port `robot_port` of the robot
+/// block `robot` through the modulated transformer `J(q)` of `frame`
+/// ([`frame_jacobian_modulation`]), named `"{name}-jacobian"`. Returns the environment's
+/// handle.
+///
+/// The environment's state (the contact frame's pose) is integrated from the twist; start it
+/// at [`frame_pose`] of the robot's initial `q`. Use the robot's `external` port
+/// ([`RigidBodyBlock::with_external_port`]) when its `joint` port is taken (e.g. by the joint
+/// spring of a flexible-joint robot).
+///
+/// # Errors
+/// [`DynamicsError::InvalidFrameId`] when `frame` is not a frame of `model`.
+pub fn wire_environment<D, E>(
+    b: &mut DiagramBuilder,
+    name: &str,
+    env: EnvironmentBlock<E>,
+    robot: Handle<RigidBodyBlock<D>>,
+    robot_port: PortDef<RigidBodyBlock<D>, Joint<D>>,
+    model: &RobotModel<D>,
+    frame: FrameId,
+) -> Result<Handle<EnvironmentBlock<E>>, DynamicsError>
+where
+    D: Dim + Send + Sync + 'static,
+    E: Environment + 'static,
+    DefaultAllocator: JointAllocator<D>,
+    OVector<f64, D>: Send + Sync,
+    OMatrix<f64, D, D>: Send + Sync,
+    OMatrix<f64, U6, D>: Send + Sync,
+{
+    let modulus = frame_jacobian_modulation(model, frame, robot)?;
+    let h = b.add(name, env);
+    b.transformer(
+        format!("{name}-jacobian"),
+        h.port(EnvironmentBlock::<E>::PORT),
+        robot.port(robot_port),
+        modulus,
+    );
+    Ok(h)
+}

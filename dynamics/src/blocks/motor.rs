@@ -1,0 +1,123 @@
+//! The motor inertias of the flexible-joint robot as a block.
+
+use crate::error::DynamicsError;
+use core::marker::PhantomData;
+use nalgebra::Dim;
+use phorce_core::block::{Block, StateKind};
+use phorce_core::port::{Causality, Joint, PortDef, PortSpec};
+
+/// The motor side `Bθ̈ = τ_m − τ_J` of the flexible-joint robot (the paper's eq. (3)) as a
+/// block: `n` independent rotor inertias (diagonal `B`, reflected through the gears).
+///
+/// # Math
+/// State `x = (θ, θ̇)` (`2n` values), storage `H = ½ θ̇ᵀBθ̇` (the motor position `θ` stores
+/// nothing; it is carried for controllers that read it), dynamics `θ̇ = θ̇`,
+/// `θ̈ = B⁻¹(u_drive + u_spring)`, outputs `y_drive = y_spring = θ̇`, no dissipation:
+/// `Ḣ = θ̇ᵀ(u_drive + u_spring)` exactly.
+///
+/// # Ports
+/// - `drive` (#0, [`Joint<D>`]): effort-in — receives the motor torque `τ_m` [N·m], returns
+///   `θ̇` [rad/s].
+/// - `spring` (#1): effort-in — receives the torque the joint spring exerts on the rotors,
+///   `−τ_J` [N·m], returns `θ̇`. Wired by negative feedback to
+///   [`super::JointSpringBlock::MOTOR`].
+///
+/// # Allocation
+/// None; no scratch.
+#[derive(Clone, Debug)]
+pub struct MotorBlock<D: Dim> {
+    inertia: Vec<f64>,
+    ports: Vec<PortSpec>,
+    _dim: PhantomData<D>,
+}
+
+impl<D: Dim + Send + Sync + 'static> MotorBlock<D> {
+    /// The motor-torque port.
+    pub const DRIVE: PortDef<MotorBlock<D>, Joint<D>> = PortDef::new(0);
+    /// The port towards the joint spring.
+    pub const SPRING: PortDef<MotorBlock<D>, Joint<D>> = PortDef::new(1);
+
+    /// Motors with the diagonal inertia `b` [kg·m²].
+    ///
+    /// # Errors
+    /// [`DynamicsError::InvalidParameter`] naming `motor.inertia` when an entry is not finite
+    /// and positive.
+    pub fn try_new(b: &[f64]) -> Result<Self, DynamicsError> {
+        for (index, &value) in b.iter().enumerate() {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(DynamicsError::InvalidParameter {
+                    name: "motor.inertia",
+                    index,
+                    value,
+                    reason: "must be finite and positive",
+                });
+            }
+        }
+        let n = b.len();
+        Ok(Self {
+            inertia: b.to_vec(),
+            ports: vec![
+                PortSpec::of::<Joint<D>>("drive", n, Causality::EffortIn),
+                PortSpec::of::<Joint<D>>("spring", n, Causality::EffortIn),
+            ],
+            _dim: PhantomData,
+        })
+    }
+
+    /// The diagonal of `B` [kg·m²].
+    pub fn inertia(&self) -> &[f64] {
+        &self.inertia
+    }
+}
+
+impl<D: Dim + Send + Sync + 'static> Block for MotorBlock<D> {
+    fn ports(&self) -> &[PortSpec] {
+        &self.ports
+    }
+
+    fn state_dim(&self) -> usize {
+        2 * self.inertia.len()
+    }
+
+    fn storage(&self, x: &[f64]) -> f64 {
+        let n = self.inertia.len();
+        x[n..]
+            .iter()
+            .zip(&self.inertia)
+            .map(|(w, b)| 0.5 * b * w * w)
+            .sum()
+    }
+
+    fn output(&self, _t: f64, x: &[f64], _u: &[f64], y: &mut [f64], _scratch: &mut [f64]) {
+        let n = self.inertia.len();
+        y[..n].copy_from_slice(&x[n..]);
+        y[n..2 * n].copy_from_slice(&x[n..]);
+    }
+
+    fn derivative(&self, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64], _scratch: &mut [f64]) {
+        let n = self.inertia.len();
+        dx[..n].copy_from_slice(&x[n..]);
+        for i in 0..n {
+            dx[n + i] = (u[i] + u[n + i]) / self.inertia[i];
+        }
+    }
+
+    fn dissipation(&self, _t: f64, _x: &[f64], _u: &[f64], _scratch: &mut [f64]) -> f64 {
+        0.0
+    }
+
+    fn state_kinds(&self, kinds: &mut [StateKind]) {
+        let n = self.inertia.len();
+        kinds[..n].fill(StateKind::Displacement);
+        kinds[n..].fill(StateKind::Momentum);
+    }
+
+    fn state_label(&self, index: usize) -> String {
+        let n = self.inertia.len();
+        if index < n {
+            format!("theta[{index}]")
+        } else {
+            format!("theta_d[{}]", index - n)
+        }
+    }
+}

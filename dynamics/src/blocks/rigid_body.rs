@@ -1,0 +1,231 @@
+//! The rigid robot (links) as a block with effort-in joint ports.
+
+use std::sync::{Mutex, MutexGuard};
+
+use crate::algorithms::{aba, kinetic_energy, potential_energy};
+use crate::data::RobotData;
+use crate::dims::JointAllocator;
+use crate::model::RobotModel;
+use nalgebra::{DefaultAllocator, Dim, OMatrix, OVector, U1, U6};
+use phorce_core::block::{Block, StateKind};
+use phorce_core::port::{Causality, Joint, PortDef, PortSpec};
+
+/// The preallocated workspace of a robot block: the algorithms' data and the joint vectors
+/// the block copies its slices into.
+#[derive(Debug)]
+pub(crate) struct RobotWork<D: Dim>
+where
+    DefaultAllocator: JointAllocator<D>,
+{
+    pub(crate) data: RobotData<D>,
+    pub(crate) q: OVector<f64, D>,
+    pub(crate) v: OVector<f64, D>,
+    pub(crate) tau: OVector<f64, D>,
+}
+
+impl<D: Dim> RobotWork<D>
+where
+    DefaultAllocator: JointAllocator<D>,
+{
+    pub(crate) fn new(model: &RobotModel<D>) -> Self {
+        let d = model.dim();
+        Self {
+            data: RobotData::new(model),
+            q: OVector::<f64, D>::zeros_generic(d, U1),
+            v: OVector::<f64, D>::zeros_generic(d, U1),
+            tau: OVector::<f64, D>::zeros_generic(d, U1),
+        }
+    }
+}
+
+/// Locks a workspace; a poisoned lock (a panic in another thread while it held the lock) is
+/// taken over, since the workspace holds no invariant across calls.
+pub(crate) fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// The rigid robot `M(q)q̈ + C(q, q̇)q̇ + g(q) = τ` (the paper's eq. (1); the link side (2) of
+/// the flexible-joint robot) as a block.
+///
+/// # Math
+/// State `x = (q, q̇)` (`nq + nv` values). Storage, the robot's total energy,
+///
+/// ```text
+/// H(q, q̇) = ½ q̇ᵀM(q)q̇ + V_g(q),
+/// ```
+///
+/// dynamics `q̇ = q̇`, `q̈ = M⁻¹(τ − Cq̇ − g)` by the articulated-body algorithm with `τ` the
+/// sum of the port inputs, outputs `y_k = q̇` at every port, no dissipation. With
+/// `g = ∂V_g/∂q` and `Ṁ − 2C` skew, `Ḣ = q̇ᵀτ = Σ_k y_kᵀu_k` exactly (Spong, Hutchinson &
+/// Vidyasagar, *Robot Modeling and Control*, 2006, sec. 6.5). The block is not written in
+/// explicit port-Hamiltonian form (its co-energy variables are `(∂H/∂q, q̇)`, not the
+/// canonical momentum), but it satisfies the balance of [`Block`] with `d = 0`.
+///
+/// # Ports
+/// - `joint` (#0, [`Joint<D>`]): effort-in — receives a joint torque [N·m], returns `q̇`
+///   [rad/s].
+/// - `external` (#1, only with [`RigidBodyBlock::with_external_port`]): effort-in — receives
+///   a second torque acting on the same links (e.g. `J(q)ᵀF` from an environment through a
+///   [`phorce_core::dirac::Transformer`]), returns `q̇`. Both ports share the flow `q̇`: the
+///   block is an inertia with a built-in 1-junction.
+///
+/// # Allocation
+/// None after construction: the [`RobotData`] and the joint vectors live in a
+/// [`std::sync::Mutex`] inside the block (blocks are evaluated through `&self`); an
+/// uncontended lock does not allocate. Evaluating one block from several threads at once
+/// serialises them; clone the block for parallel simulations (a clone has its own workspace).
+#[derive(Debug)]
+pub struct RigidBodyBlock<D: Dim>
+where
+    DefaultAllocator: JointAllocator<D>,
+{
+    model: RobotModel<D>,
+    ports: Vec<PortSpec>,
+    work: Mutex<RobotWork<D>>,
+}
+
+impl<D: Dim> Clone for RigidBodyBlock<D>
+where
+    DefaultAllocator: JointAllocator<D>,
+{
+    fn clone(&self) -> Self {
+        Self {
+            model: self.model.clone(),
+            ports: self.ports.clone(),
+            work: Mutex::new(RobotWork::new(&self.model)),
+        }
+    }
+}
+
+impl<D: Dim + Send + Sync + 'static> RigidBodyBlock<D>
+where
+    DefaultAllocator: JointAllocator<D>,
+{
+    /// The joint-torque port.
+    pub const JOINT: PortDef<RigidBodyBlock<D>, Joint<D>> = PortDef::new(0);
+    /// The external-torque port (see [`RigidBodyBlock::with_external_port`]).
+    pub const EXTERNAL: PortDef<RigidBodyBlock<D>, Joint<D>> = PortDef::new(1);
+
+    /// The robot `model` as a block with the `joint` port.
+    pub fn new(model: RobotModel<D>) -> Self {
+        let nv = model.nv();
+        Self {
+            work: Mutex::new(RobotWork::new(&model)),
+            model,
+            ports: vec![PortSpec::of::<Joint<D>>("joint", nv, Causality::EffortIn)],
+        }
+    }
+
+    /// Adds the `external` port (#1).
+    pub fn with_external_port(mut self) -> Self {
+        if self.ports.len() == 1 {
+            let nv = self.model.nv();
+            self.ports.push(PortSpec::of::<Joint<D>>(
+                "external",
+                nv,
+                Causality::EffortIn,
+            ));
+        }
+        self
+    }
+
+    /// The robot model.
+    pub fn model(&self) -> &RobotModel<D> {
+        &self.model
+    }
+
+    /// The state `(q, q̇)` written into `x` from the slices `q` and `qd`.
+    ///
+    /// # Panics
+    /// When the lengths do not match the model (`x`: `nq + nv`).
+    pub fn state_into(&self, q: &[f64], qd: &[f64], x: &mut [f64]) {
+        let (nq, nv) = (self.model.nq(), self.model.nv());
+        assert!(
+            q.len() == nq && qd.len() == nv && x.len() == nq + nv,
+            "wrong sizes for the rigid-body state: q {} (nq = {nq}), qd {} (nv = {nv}), x {} (expected {})",
+            q.len(),
+            qd.len(),
+            x.len(),
+            nq + nv
+        );
+        x[..nq].copy_from_slice(q);
+        x[nq..].copy_from_slice(qd);
+    }
+}
+
+impl<D: Dim + Send + Sync + 'static> Block for RigidBodyBlock<D>
+where
+    DefaultAllocator: JointAllocator<D>,
+    OVector<f64, D>: Send + Sync,
+    OMatrix<f64, D, D>: Send + Sync,
+    OMatrix<f64, U6, D>: Send + Sync,
+{
+    fn ports(&self) -> &[PortSpec] {
+        &self.ports
+    }
+
+    fn state_dim(&self) -> usize {
+        self.model.nq() + self.model.nv()
+    }
+
+    fn storage(&self, x: &[f64]) -> f64 {
+        let nq = self.model.nq();
+        let mut guard = lock(&self.work);
+        let w = &mut *guard;
+        w.q.as_mut_slice().copy_from_slice(&x[..nq]);
+        w.v.as_mut_slice().copy_from_slice(&x[nq..]);
+        // Sizes match by construction; a failure would be a bug, reported as NaN, not a panic.
+        let t = kinetic_energy(&self.model, &mut w.data, &w.q, &w.v).unwrap_or(f64::NAN);
+        let v = potential_energy(&self.model, &mut w.data, &w.q).unwrap_or(f64::NAN);
+        t + v
+    }
+
+    fn output(&self, _t: f64, x: &[f64], _u: &[f64], y: &mut [f64], _scratch: &mut [f64]) {
+        let (nq, nv) = (self.model.nq(), self.model.nv());
+        for chunk in y.chunks_exact_mut(nv) {
+            chunk.copy_from_slice(&x[nq..nq + nv]);
+        }
+    }
+
+    fn derivative(&self, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64], _scratch: &mut [f64]) {
+        let (nq, nv) = (self.model.nq(), self.model.nv());
+        let mut guard = lock(&self.work);
+        let w = &mut *guard;
+        w.q.as_mut_slice().copy_from_slice(&x[..nq]);
+        w.v.as_mut_slice().copy_from_slice(&x[nq..]);
+        w.tau.fill(0.0);
+        for chunk in u.chunks_exact(nv) {
+            for (t, c) in w.tau.iter_mut().zip(chunk) {
+                *t += c;
+            }
+        }
+        dx[..nq].copy_from_slice(&x[nq..]);
+        match aba(&self.model, &mut w.data, &w.q, &w.v, &w.tau) {
+            Ok(ddq) => dx[nq..].copy_from_slice(ddq.as_slice()),
+            Err(_) => dx[nq..].fill(f64::NAN),
+        }
+    }
+
+    fn dissipation(&self, _t: f64, _x: &[f64], _u: &[f64], _scratch: &mut [f64]) -> f64 {
+        0.0
+    }
+
+    fn state_kinds(&self, kinds: &mut [StateKind]) {
+        let nq = self.model.nq();
+        kinds[..nq].fill(StateKind::Displacement);
+        kinds[nq..].fill(StateKind::Momentum);
+    }
+
+    fn state_label(&self, index: usize) -> String {
+        let nq = self.model.nq();
+        let (what, i) = if index < nq {
+            ("q", index)
+        } else {
+            ("qd", index - nq)
+        };
+        match self.model.joint_names().nth(i) {
+            Some(name) => format!("{what}[{name}]"),
+            None => format!("x[{index}]"),
+        }
+    }
+}

@@ -1,0 +1,332 @@
+//! The robot blocks and their compositions: energy conservation of the rigid robot under the
+//! core integrators, the power balance of the flexible-joint diagram, and an environment wired
+//! to the robot through the frame Jacobian.
+
+use nalgebra::{Const, DVector, Dyn, Isometry3, SVector, Vector3};
+use phorce_core::block::{Block, observe_scratch_len};
+use phorce_core::diagram::DiagramBuilder;
+use phorce_core::integrators::{ImplicitMidpoint, Integrator, Rk4};
+use phorce_core::simulation::Simulation;
+use phorce_dynamics::blocks::{
+    FlexibleJointDiagram, RigidBodyBlock, add_flexible_joint_robot, frame_pose, wire_environment,
+};
+use phorce_dynamics::environment::{
+    EnvironmentBlock, EnvironmentSum, SpringDamper, TangentialFriction, Wall,
+};
+use phorce_dynamics::{FlexibleJointModel, RobotData, RobotModel, urdf};
+use proptest::prelude::*;
+use proptest::test_runner::{Config, RngSeed};
+
+fn models_dir() -> String {
+    format!("{}/../models", env!("CARGO_MANIFEST_DIR"))
+}
+
+fn lwr3<D: nalgebra::Dim>() -> RobotModel<D> {
+    urdf::load_file(format!("{}/lwr3.urdf", models_dir())).unwrap()
+}
+
+fn flexible() -> FlexibleJointModel<Dyn> {
+    let json = std::fs::read_to_string(format!("{}/lwr3_flexible.json", models_dir())).unwrap();
+    FlexibleJointModel::from_json_str(lwr3(), &json).unwrap()
+}
+
+/// The paper's initial configuration (Table I) [rad].
+fn q0() -> [f64; 7] {
+    [0.0, 0.0, 0.0, -90.0, 0.0, 90.0, 0.0].map(f64::to_radians)
+}
+
+const QD0: [f64; 7] = [0.4, -0.3, 0.5, 0.6, -0.8, 0.7, 1.0];
+
+/// max |H(t) − H(0)| of the unactuated, undamped rigid robot over `duration` with step `h`.
+fn max_energy_error<I: Integrator>(integrator: I, h: f64, duration: f64) -> (f64, f64) {
+    let robot = RigidBodyBlock::new(lwr3::<Dyn>());
+    let mut x = vec![0.0; 14];
+    robot.state_into(&q0(), &QD0, &mut x);
+    let h0 = robot.storage(&x);
+    let mut sim = Simulation::new(robot, integrator, h, &x).unwrap();
+    let mut worst = 0.0_f64;
+    for _ in 0..(duration / h).round() as usize {
+        sim.step().unwrap();
+        let e = sim.system().storage(sim.state());
+        worst = worst.max((e - h0).abs());
+        // The ledger books nothing in (no input, no dissipation): its residual is the drift.
+        assert!((sim.ledger().residual() - (e - h0)).abs() <= 1e-12 * (1.0 + h0.abs()));
+    }
+    (worst, h0)
+}
+
+/// The unactuated, undamped robot conserves `½q̇ᵀMq̇ + V_g` up to the integrator's error.
+///
+/// The implicit midpoint rule is symmetric and of order 2; for this non-quadratic storage it
+/// does not conserve `H` exactly, and over a fixed interval the energy error is `C·h²`. The
+/// test asserts the order (halving `h` divides the worst error by `≈ 4`: asserted in
+/// [3, 5]) and a bound `|ΔH| ≤ 4·10⁻⁴·H(0)·(h/1 ms)²` over 1 s, with `C` measured on this
+/// motion (the robot falls from the paper's pose with `|q̇| ≈ 1.6 rad/s`, measured
+/// `3.0·10⁻⁴·H(0)` at 1 ms) and 30 % margin: a first-order integrator, a wrong `q̈`, or an
+/// inconsistent storage (all of which give `O(h)` or `O(1)` drift) fail it. RK4 is of order
+/// 4: halving `h` divides the error by `≈ 16` (asserted in [10, 24]), bound
+/// `3·10⁻⁵·H(0)` at 2 ms (measured `2.1·10⁻⁵·H(0)`).
+#[test]
+fn unactuated_rigid_robot_conserves_energy() {
+    let duration = 1.0;
+    let (e1, h0) = max_energy_error(ImplicitMidpoint::default(), 2e-3, duration);
+    let (e2, _) = max_energy_error(ImplicitMidpoint::default(), 1e-3, duration);
+    let ratio = e1 / e2;
+    eprintln!(
+        "midpoint: H0 = {h0:.6} J, max|ΔH| = {e1:.3e} (h = 2 ms), {e2:.3e} (h = 1 ms), ratio {ratio:.2}"
+    );
+    assert!(
+        (3.0..=5.0).contains(&ratio),
+        "midpoint energy error ratio {ratio}"
+    );
+    assert!(
+        e2 <= 4e-4 * h0,
+        "midpoint energy error {e2:e} J at h = 1 ms"
+    );
+
+    let (r1, _) = max_energy_error(Rk4::default(), 4e-3, duration);
+    let (r2, _) = max_energy_error(Rk4::default(), 2e-3, duration);
+    let ratio = r1 / r2;
+    eprintln!("rk4: max|ΔH| = {r1:.3e} (h = 4 ms), {r2:.3e} (h = 2 ms), ratio {ratio:.2}");
+    assert!(
+        (10.0..=24.0).contains(&ratio),
+        "RK4 energy error ratio {ratio}"
+    );
+    // Measured 2.1·10⁻⁵·H(0) at 2 ms; bound with 40 % margin.
+    assert!(r2 <= 3e-5 * h0, "RK4 energy error {r2:e} J at h = 2 ms");
+}
+
+/// `Const<7>` and `Dyn` blocks agree.
+#[test]
+fn const_and_dyn_rigid_blocks_agree() {
+    let d = RigidBodyBlock::new(lwr3::<Dyn>());
+    let c = RigidBodyBlock::new(lwr3::<Const<7>>());
+    let mut x = vec![0.0; 14];
+    d.state_into(&q0(), &QD0, &mut x);
+    let tau = [1.0, -2.0, 0.5, 0.3, -0.1, 0.2, 0.05];
+    let (mut dx_d, mut dx_c) = (vec![0.0; 14], vec![0.0; 14]);
+    d.derivative(0.0, &x, &tau, &mut dx_d, &mut []);
+    c.derivative(0.0, &x, &tau, &mut dx_c, &mut []);
+    assert_eq!(dx_d, dx_c);
+    assert_eq!(d.storage(&x), c.storage(&x));
+    assert_eq!(d.state_label(9), "qd[lwr3_joint_3]");
+}
+
+/// `Ḣ` by central differences along `ẋ = f(x, u)` against `yᵀu − d`, with a tolerance of
+/// `|Ḧ|·ε_fd` estimated from the same differences plus rounding.
+fn check_balance(block: &dyn Block, x: &[f64], u: &[f64]) -> Result<(), TestCaseError> {
+    let n = x.len();
+    let mut scratch = vec![0.0; observe_scratch_len(block)];
+    let mut dx = vec![0.0; n];
+    block.derivative(0.0, x, u, &mut dx, &mut scratch);
+    let mut y = vec![0.0; u.len()];
+    block.output(0.0, x, u, &mut y, &mut scratch);
+    let supplied: f64 = y.iter().zip(u).map(|(a, b)| a * b).sum();
+    let d = block.dissipation(0.0, x, u, &mut scratch);
+    let along = |eps: f64| -> f64 {
+        let xp: Vec<f64> = x.iter().zip(&dx).map(|(a, b)| a + eps * b).collect();
+        let xm: Vec<f64> = x.iter().zip(&dx).map(|(a, b)| a - eps * b).collect();
+        (block.storage(&xp) - block.storage(&xm)) / (2.0 * eps)
+    };
+    let (eps, fd, fd2) = (1e-6, along(1e-6), along(2e-6));
+    // Central differences err by ≈ c·eps², so |fd − fd2| ≈ 3c·eps² estimates the error; the
+    // storage rounds at ~ε|H|, amplified by 1/eps.
+    let tol = 2.0 * (fd - fd2).abs()
+        + 1e3 * f64::EPSILON * (1.0 + block.storage(x).abs()) / eps
+        + 1e-9 * (supplied.abs() + d.abs());
+    prop_assert!(d >= 0.0);
+    prop_assert!(
+        (fd - (supplied - d)).abs() <= tol,
+        "Ḣ = {fd:e}, yᵀu − d = {:e} (yᵀu = {supplied:e}, d = {d:e}), tolerance {tol:e}",
+        supplied - d
+    );
+    Ok(())
+}
+
+fn random_joint(range: f64) -> impl Strategy<Value = Vec<f64>> {
+    prop::collection::vec(-range..range, 7)
+}
+
+proptest! {
+    #![proptest_config(Config { cases: 64, rng_seed: RngSeed::Fixed(0xf1e7), ..Config::default() })]
+
+    /// The flexible-joint diagram (damped): `Ḣ = θ̇ᵀτ_m − φ̇ᵀDφ̇` on random states and motor
+    /// torques; each block alone satisfies its own balance too.
+    #[test]
+    fn flexible_joint_diagram_power_balance(
+        q in random_joint(2.5), qd in random_joint(2.0), defl in random_joint(0.01),
+        thd in random_joint(2.0), tau in random_joint(50.0),
+    ) {
+        let fj = FlexibleJointDiagram::try_new(&flexible()).unwrap();
+        let theta: Vec<f64> = q.iter().zip(&defl).map(|(a, b)| a + b).collect();
+        let mut x = vec![0.0; 35];
+        fj.state_into(&q, &qd, &theta, &thd, &mut x);
+        check_balance(&fj.diagram, &x, &tau)?;
+        // Rigid block alone, with a random torque.
+        let rigid = RigidBodyBlock::new(lwr3::<Dyn>());
+        check_balance(&rigid, &x[..14], &tau)?;
+    }
+}
+
+/// A short run of the damped flexible-joint robot under a constant motor torque: the ledger
+/// closes per block. Spring and motor have quadratic storage, so the implicit midpoint rule
+/// books them to round-off; the links' storage is not quadratic, so their residual is the
+/// integration error, `O(h²)` over the run (asserted for `h` and `h/2`).
+#[test]
+fn flexible_joint_ledger_closes() {
+    let residuals: Vec<(f64, f64, f64)> = [2e-4, 1e-4]
+        .iter()
+        .map(|&h| {
+            let fj = FlexibleJointDiagram::try_new(&flexible()).unwrap();
+            let mut x = vec![0.0; 35];
+            let theta: Vec<f64> = q0().iter().map(|q| q + 0.002).collect();
+            fj.state_into(&q0(), &QD0, &theta, &[0.0; 7], &mut x);
+            let mut sim = Simulation::new(fj.diagram, ImplicitMidpoint::default(), h, &x).unwrap();
+            sim.set_input(&[5.0, -3.0, 2.0, 1.0, -0.5, 0.3, 0.2])
+                .unwrap();
+            sim.run_for(0.05).unwrap();
+            let l = sim.ledger();
+            let row = |name: &str| l.row(name).unwrap().residual().abs();
+            let supplied_outside = l.row("motor").unwrap().supplied[0];
+            // Internal bonds cancel: total supplied = what the motor torque put in.
+            assert!(
+                (l.supplied() - supplied_outside).abs() <= 1e-12 * (1.0 + supplied_outside.abs())
+            );
+            assert!(l.dissipated() > 0.0);
+            assert!(row("spring") <= 1e-9 && row("motor") <= 1e-9, "{l:?}");
+            // φ − (θ − q) is a linear invariant: preserved to round-off.
+            let s = sim.state();
+            for i in 0..7 {
+                assert!((s[14 + i] - (s[21 + i] - s[i])).abs() < 1e-12);
+            }
+            (row("link"), l.residual().abs(), l.storage_initial())
+        })
+        .collect();
+    let (l1, t1, h0) = residuals[0];
+    let (l2, t2, _) = residuals[1];
+    eprintln!(
+        "flexible ledger: link residual {l1:.3e} → {l2:.3e}, total {t1:.3e} → {t2:.3e}, H0 = {h0:.3}"
+    );
+    assert!(t2 <= 1e-6 * (1.0 + h0.abs()), "total residual {t2:e}");
+    assert!(
+        l1 / l2 >= 3.0,
+        "link residual must shrink at second order: {l1:e} → {l2:e}"
+    );
+}
+
+/// An environment wired to the rigid robot through the modulated transformer `J(q)`: the
+/// interconnection conserves power (the energies supplied through all ports sum to zero at
+/// every quadrature point, so the ledger's total supply is round-off), the closed system's
+/// energy decreases exactly by what the environment dissipates, and the environment's pose
+/// (integrated from the twist) tracks the forward kinematics.
+#[test]
+fn environment_through_the_jacobian_conserves_power() {
+    let model = lwr3::<Dyn>();
+    let ee = model.frame_id("lwr3_ee").unwrap();
+    let mut data = RobotData::new(&model);
+    let q = DVector::from_row_slice(&q0());
+    let pose0 = frame_pose(&model, &mut data, &q, ee).unwrap();
+    let p0 = pose0.translation.vector;
+    // A damped spring to a point 2 cm below, a floor 1 cm below with friction.
+    let spring = SpringDamper::isotropic(
+        Isometry3::from_parts((p0 - Vector3::new(0.0, 0.0, 0.02)).into(), pose0.rotation),
+        300.0,
+        5.0,
+        5.0,
+        0.2,
+    )
+    .unwrap();
+    let floor = Wall::try_new(p0 - Vector3::new(0.0, 0.0, 0.01), Vector3::z(), 2e3, 10.0).unwrap();
+    let env = EnvironmentSum::new()
+        .with(spring)
+        .with(TangentialFriction::try_new(floor, 0.3, 1e-3, 0.5).unwrap());
+
+    let mut b = DiagramBuilder::new();
+    let robot = b.add("robot", RigidBodyBlock::new(model.clone()));
+    let envh = wire_environment(
+        &mut b,
+        "env",
+        EnvironmentBlock::new(env),
+        robot,
+        RigidBodyBlock::JOINT,
+        &model,
+        ee,
+    )
+    .unwrap();
+    let diagram = b.build().unwrap();
+    assert_eq!(diagram.ports().len(), 0);
+    let mut x = vec![0.0; 21];
+    x[..7].copy_from_slice(&q0());
+    x[7..14].copy_from_slice(&[0.1, -0.2, 0.1, 0.3, 0.0, -0.2, 0.1]);
+    EnvironmentBlock::<Wall>::state_from_pose(&pose0, &mut x[14..]);
+    let _ = envh;
+
+    // Instantaneous: Ḣ = −d for the closed system on the initial state.
+    check_balance(&diagram, &x, &[]).unwrap();
+
+    let mut sim = Simulation::new(diagram, ImplicitMidpoint::default(), 5e-4, &x).unwrap();
+    sim.run_for(0.5).unwrap();
+    let l = sim.ledger();
+    let robot_in = l.row("robot").unwrap().supplied_total();
+    let env_in = l.row("env").unwrap().supplied_total();
+    eprintln!(
+        "robot ← {robot_in:.6} J, env ← {env_in:.6} J, dissipated {:.6} J, residual {:.3e}",
+        l.dissipated(),
+        l.residual()
+    );
+    assert!(
+        robot_in.abs() > 1e-3,
+        "the environment must act on the robot"
+    );
+    assert!(
+        (robot_in + env_in).abs() <= 1e-12 * (1.0 + robot_in.abs()),
+        "transformer not power-conserving"
+    );
+    assert!(l.dissipated() > 0.0);
+    assert!(l.residual().abs() <= 1e-5 * (1.0 + l.storage_initial().abs()));
+    // The environment's integrated pose tracks FK(q) to integration accuracy.
+    let s = sim.state();
+    let q_end = DVector::from_row_slice(&s[..7]);
+    let fk = frame_pose(&model, &mut data, &q_end, ee).unwrap();
+    let integrated = EnvironmentBlock::<Wall>::pose_from_state(&s[14..]);
+    let dp = (fk.translation.vector - integrated.translation.vector).norm();
+    let dr = fk.rotation.angle_to(&integrated.rotation);
+    assert!(dp < 1e-5 && dr < 1e-5, "pose drift {dp:e} m, {dr:e} rad");
+}
+
+/// The flexible-joint robot with an environment on the links' `external` port.
+#[test]
+fn flexible_robot_with_environment_composes() {
+    let fjm = flexible();
+    let model = fjm.rigid().clone();
+    let ee = model.frame_id("lwr3_ee").unwrap();
+    let mut data = RobotData::new(&model);
+    let pose0 = frame_pose(&model, &mut data, &DVector::from_row_slice(&q0()), ee).unwrap();
+    let mut b = DiagramBuilder::new();
+    let h = add_flexible_joint_robot(&mut b, "robot/", &fjm, true).unwrap();
+    b.export(
+        "tau_m",
+        h.motor.port(phorce_dynamics::blocks::MotorBlock::DRIVE),
+    );
+    let floor = Wall::try_new(pose0.translation.vector, Vector3::z(), 5e3, 20.0).unwrap();
+    wire_environment(
+        &mut b,
+        "floor",
+        EnvironmentBlock::new(floor),
+        h.link,
+        RigidBodyBlock::EXTERNAL,
+        &model,
+        ee,
+    )
+    .unwrap();
+    let d = b.build().unwrap();
+    assert_eq!(d.state_dim(), 35 + 7);
+    let mut x = vec![0.0; 42];
+    x[..7].copy_from_slice(&q0());
+    x[7..14].copy_from_slice(&QD0);
+    x[21..28].copy_from_slice(&q0());
+    EnvironmentBlock::<Wall>::state_from_pose(&pose0, &mut x[35..]);
+    let tau: Vec<f64> = (0..7).map(|i| i as f64 - 3.0).collect();
+    check_balance(&d, &x, &tau).unwrap();
+    let _ = SVector::<f64, 3>::zeros();
+}
