@@ -93,19 +93,19 @@ impl fmt::Display for ViolationKind {
 /// The numbers of one audited case.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CaseEvaluation {
-    /// `Ḣ = ∇H·ẋ` [W].
+    /// `Ḣ = ∇H·ẋ` \[W\].
     pub hdot: f64,
-    /// The supplied power `yᵀu` [W].
+    /// The supplied power `yᵀu` \[W\].
     pub supplied: f64,
-    /// The declared dissipation `d` [W].
+    /// The declared dissipation `d` \[W\].
     pub dissipation: f64,
-    /// `yᵀu − Ḣ` [W]; negative beyond the tolerance is a violation.
+    /// `yᵀu − Ḣ` \[W\]; negative beyond the tolerance is a violation.
     pub margin: f64,
-    /// `Ḣ − (yᵀu − d)` [W], the balance residual.
+    /// `Ḣ − (yᵀu − d)` \[W\], the balance residual.
     pub balance_residual: f64,
-    /// The tolerance of this case [W] (see the [module docs](self)).
+    /// The tolerance of this case \[W\] (see the [module docs](self)).
     pub tolerance: f64,
-    /// The part of the tolerance that bounds the finite-difference error of `Ḣ` [W].
+    /// The part of the tolerance that bounds the finite-difference error of `Ḣ` \[W\].
     pub hdot_error: f64,
 }
 
@@ -120,17 +120,17 @@ pub struct Counterexample {
     pub state_labels: Vec<String>,
     /// Which inequality fails.
     pub kind: ViolationKind,
-    /// `Ḣ` [W].
+    /// `Ḣ` \[W\].
     pub hdot: f64,
-    /// `yᵀu` [W].
+    /// `yᵀu` \[W\].
     pub supplied: f64,
-    /// `d` [W].
+    /// `d` \[W\].
     pub dissipation: f64,
-    /// `yᵀu − Ḣ` [W].
+    /// `yᵀu − Ḣ` \[W\].
     pub margin: f64,
-    /// `Ḣ − (yᵀu − d)` [W].
+    /// `Ḣ − (yᵀu − d)` \[W\].
     pub balance_residual: f64,
-    /// The tolerance of the case [W].
+    /// The tolerance of the case \[W\].
     pub tolerance: f64,
 }
 
@@ -147,9 +147,9 @@ pub struct InstantaneousReport {
     pub seed: u64,
     /// Whether the balance `Ḣ = yᵀu − d` was checked too.
     pub balance_checked: bool,
-    /// The smallest margin `yᵀu − Ḣ` among all evaluated cases (shrinking included) [W].
+    /// The smallest margin `yᵀu − Ḣ` among all evaluated cases (shrinking included) \[W\].
     pub min_margin: f64,
-    /// The largest `|Ḣ − (yᵀu − d)|` among all evaluated cases [W].
+    /// The largest `|Ḣ − (yᵀu − d)|` among all evaluated cases \[W\].
     pub max_balance_residual: f64,
     /// The shrunk counterexample, for a violation.
     pub counterexample: Option<Counterexample>,
@@ -159,10 +159,11 @@ impl fmt::Display for InstantaneousReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(
             f,
-            "instantaneous audit of `{}`: {} ({} cases, seed {:#x}{})",
+            "instantaneous audit of `{}`: {} ({} case{}, seed {:#x}{})",
             self.name,
             self.verdict,
             self.cases,
+            if self.cases == 1 { "" } else { "s" },
             self.seed,
             if self.balance_checked {
                 ", balance checked"

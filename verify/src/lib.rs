@@ -47,4 +47,7 @@ pub mod trajectory;
 mod verdict;
 
 pub use error::VerifyError;
+/// The proptest version the audits and [`strategies`] are built on, re-exported so that a
+/// crate writing its own strategies needs no separate (and possibly different) proptest.
+pub use proptest;
 pub use verdict::{Tolerance, Verdict};

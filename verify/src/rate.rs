@@ -43,9 +43,9 @@ pub const STORAGE_ULPS: f64 = 64.0;
 /// A rate with its error bound.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Rate {
-    /// The estimated value [W].
+    /// The estimated value \[W\].
     pub value: f64,
-    /// A bound on its numerical error [W].
+    /// A bound on its numerical error \[W\].
     pub error: f64,
 }
 

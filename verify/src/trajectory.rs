@@ -32,13 +32,13 @@ use crate::verdict::{Tolerance, Verdict};
 /// One sample of a block's energy account.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EnergySample {
-    /// Time [s].
+    /// Time \[s\].
     pub t: f64,
-    /// Storage `H(t)` [J].
+    /// Storage `H(t)` \[J\].
     pub storage: f64,
-    /// Cumulative energy supplied through the ports, `∫ yᵀu` [J].
+    /// Cumulative energy supplied through the ports, `∫ yᵀu` \[J\].
     pub supplied: f64,
-    /// Cumulative dissipated energy `∫ d` [J] (only for the report: the audit needs none).
+    /// Cumulative dissipated energy `∫ d` \[J\] (only for the report: the audit needs none).
     pub dissipated: f64,
 }
 
@@ -107,11 +107,11 @@ impl EnergySeries {
 /// The worst violation of an audit.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WorstViolation {
-    /// Time of the sample (or the start of the sample interval) [s].
+    /// Time of the sample (or the start of the sample interval) \[s\].
     pub t: f64,
-    /// By how much the inequality fails beyond its tolerance [J] (positive).
+    /// By how much the inequality fails beyond its tolerance \[J\] (positive).
     pub amount: f64,
-    /// The margin there [J] (negative).
+    /// The margin there \[J\] (negative).
     pub margin: f64,
 }
 
@@ -124,9 +124,9 @@ pub struct TrajectoryReport {
     pub verdict: Verdict,
     /// The number of samples (or sample intervals, for the discrete audit) checked.
     pub samples: usize,
-    /// The smallest margin [J] and when.
+    /// The smallest margin \[J\] and when.
     pub min_margin: (f64, f64),
-    /// The margin at the last sample [J] (for the discrete audit: of the summed balance).
+    /// The margin at the last sample \[J\] (for the discrete audit: of the summed balance).
     pub final_margin: f64,
     /// The largest violation beyond the tolerance, if any.
     pub worst: Option<WorstViolation>,
@@ -247,11 +247,11 @@ pub fn audit_series(
 /// One sample interval of a sampled (ZOH) block.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DiscreteSample {
-    /// The sampling instant `t_k` [s].
+    /// The sampling instant `t_k` \[s\].
     pub t: f64,
-    /// The storage `S_k` at `t_k` [J].
+    /// The storage `S_k` at `t_k` \[J\].
     pub storage: f64,
-    /// The energy `E_k` that entered through the ports over `[t_k, t_{k+1})` [J].
+    /// The energy `E_k` that entered through the ports over `[t_k, t_{k+1})` \[J\].
     pub exchanged: f64,
 }
 

@@ -105,7 +105,7 @@ impl DiscreteBlock for Accumulator {
     }
 }
 
-pub fn accumulator(leak: f64) -> Sampled<Accumulator> {
+fn accumulator(leak: f64) -> Sampled<Accumulator> {
     let law = Accumulator {
         b: 0.5,
         leak,

@@ -1,66 +1,5 @@
-//! Positive-realness and the input-feedforward passivity index by Hamiltonian level sets.
-//!
-//! # Method
-//! Let `Φ(ω) = G(σ + jω) + G(σ + jω)*` on a line `Re s = σ ≥ 0` and
-//! `ν(ω) = ½ λ_min(Φ(ω))`; the index is `ν* = inf_ω ν(ω)` (`ω ≥ 0` suffices: for a real system
-//! `Φ(−ω)` is the conjugate of `Φ(ω)`). For a level `ν < ν_∞ := ½ λ_min(D + Dᵀ)` put
-//! `R = D + Dᵀ − 2νI ≻ 0`, `A_σ = A − σI` and
-//!
-//! ```text
-//! M(ν) = [ A_σ − B R⁻¹ C        −B R⁻¹ Bᵀ          ]
-//!        [ Cᵀ R⁻¹ C            −(A_σ − B R⁻¹ C)ᵀ   ].
-//! ```
-//!
-//! `det Φ_ν(s) = det R · det(sI − M(ν)) / det(sI − A_Φ)` for the realisation
-//! `A_Φ = diag(A_σ, −A_σᵀ)` of `Φ_ν = G_σ(s) + G_σ(−s)ᵀ − 2νI`, so when `A_σ` is Hurwitz
-//! (no eigenvalue of `A_Φ` on the imaginary axis) `Φ(ω) − 2νI` is singular exactly at the
-//! frequencies `ω` with `jω` an eigenvalue of `M(ν)` (Boyd, Balakrishnan & Kabamba, "A
-//! bisection method for computing the H∞ norm of a transfer matrix and related problems",
-//! Math. Control Signals Systems 2, 1989; for passivity: Grivet-Talocia, "Passivity
-//! enforcement via perturbation of Hamiltonian matrices", IEEE TCAS-I 51, 2004). Since
-//! `Φ(∞) = D + Dᵀ ≻ 2νI`, continuity gives: **no imaginary eigenvalue of `M(ν)` ⇔
-//! `Φ(ω) ≻ 2νI` for all `ω`**, i.e. `ν* ≥ ν` is certified.
-//!
-//! The algorithm (the level-set iteration of Boyd–Balakrishnan for a minimum instead of a
-//! maximum): start from `ν̄ = min(ν_∞, min over a frequency grid of ν(ω))`, which is an upper
-//! bound attained at a witness frequency. Test the level `ν̄ − tol`: without imaginary
-//! eigenvalues, `ν* ∈ [ν̄ − tol, ν̄]` is certified; otherwise the imaginary eigenvalues
-//! `jωᵢ` are the crossings of the level, the midpoints of consecutive crossings hold values
-//! below it, and `ν̄` decreases to the smallest value found there. The iteration converges
-//! quadratically (as the BBK/Bruinsma–Steinbuch H∞ algorithms).
-//!
-//! Verdicts: **Violation** when `ν̄ < −tol` (a witness: at `s = σ + jω_w` with `σ ≥ 0`,
-//! `Re G(s) ⪰ 0` fails, so `G` is not positive real) or when `A` has an eigenvalue with
-//! `Re λ > σ₀/2` (unstable); **Pass** when the level `ν̄ − tol ≥ −2 tol` is certified;
-//! **Inconclusive** otherwise (the iteration did not settle within `max_iterations`).
-//!
-//! # Marginally stable systems: the shift
-//! Lossless elements (a mass, an undamped spring–mass) put eigenvalues of `A` on the
-//! imaginary axis, where the Hamiltonian test does not apply. If `A` has an eigenvalue with
-//! `Re λ ≥ −σ₀`, `σ₀ = shift · ω_ref`, the test runs on the line `σ = σ₀` (so `A_σ` is
-//! Hurwitz); otherwise on the imaginary axis (`σ = 0`). `G` positive real implies
-//! `Re G(s) ⪰ 0` on `Re s = σ₀`, so a violation found there is a violation of `G`. The
-//! converse holds on `Re s ≥ σ₀` (minimum principle for the harmonic `Re xᴴG(s)x` of a
-//! proper `G`), and a violation of `G` on the imaginary axis of depth `δ` persists on the line
-//! up to `O(σ₀ |dΦ/dσ|)`: the shifted test misses only violations confined to the strip
-//! `0 < Re s < σ₀`, which for the default `shift = 1e-4` means behaviour on time scales
-//! `10⁴` times slower than `1/ω_ref`. At a simple pole `jω₀` with residue `K` the shifted
-//! Hermitian part is `≈ 2σ₀ Kₕ/(σ₀² + (ω − ω₀)²)`: positive for the Hermitian `K ⪰ 0` of a
-//! passive system, and `≈ 2λ_min(Kₕ)/σ₀`, hugely negative, for a non-passive residue.
-//!
-//! # Assumptions and limits
-//! - The realisation is tested as given: an unstable mode that is uncontrollable or
-//!   unobservable is still reported as a violation (conservative; reduce the realisation).
-//! - Square systems only (`p = m`): passivity pairs each output with an input.
-//! - Eigenvalues count as imaginary when `|Re λ| ≤ 10⁻⁷ · max(|λ|, ω_ref)`; tangential
-//!   crossings within that band may cost iterations (then Inconclusive), never a false Pass.
-//! - For `D + Dᵀ` singular (strictly proper `G`, the common case of linearised mechanical
-//!   blocks) the first level is `−tol`, i.e. the test is the Hamiltonian test of the
-//!   regularised `G + tol·I`: `R = 2 tol I` makes `M` of size `‖B‖‖C‖/tol`, which costs
-//!   `log₁₀(scale/tol)` digits of eigenvalue accuracy (6 with the defaults).
-//! - `tol = relative · (‖D‖_F + ‖B‖_F ‖C‖_F / ω_ref) + absolute`: the size of `G` away from
-//!   resonances, with `ω_ref = max(ρ(A), reference_frequency)`.
-
+//! Positive-realness and the input-feedforward passivity index by Hamiltonian level sets
+//! (documented on [`positive_real`]).
 use core::fmt;
 
 use faer::Mat;
@@ -76,10 +15,10 @@ use crate::verdict::{Tolerance, Verdict};
 pub struct PositiveRealOptions {
     /// The shift `σ₀ = shift · ω_ref` for marginally stable systems (default `1e-4`).
     pub shift: f64,
-    /// The tolerance on `ν` (relative to the size of `G`, see the module docs; default
+    /// The tolerance on `ν` (relative to the size of `G`, see [`positive_real`]; default
     /// `1e-6` relative, `1e-12` absolute).
     pub tolerance: Tolerance,
-    /// The smallest reference frequency [rad/s] (default 1).
+    /// The smallest reference frequency \[rad/s\] (default 1).
     pub reference_frequency: f64,
     /// The number of log-spaced frequencies of the initial grid (default 64), over
     /// `[10⁻⁴, 10⁴] · ω_ref`, with the moduli of the eigenvalues of `A` added.
@@ -105,14 +44,14 @@ impl Default for PositiveRealOptions {
 pub enum LtiViolation {
     /// `A` has an eigenvalue with `Re λ > σ₀/2`.
     UnstableMode {
-        /// Its real part [1/s].
+        /// Its real part \[1/s\].
         re: f64,
-        /// Its imaginary part [rad/s].
+        /// Its imaginary part \[rad/s\].
         im: f64,
     },
     /// `½λ_min(G(σ + jω) + G(σ + jω)*) < −tol` at this frequency.
     NegativeHermitianPart {
-        /// The witness frequency `ω` [rad/s] (`∞` for `D + Dᵀ` indefinite).
+        /// The witness frequency `ω` \[rad/s\] (`∞` for `D + Dᵀ` indefinite).
         frequency: f64,
         /// `½λ_min` there.
         value: f64,
@@ -130,7 +69,7 @@ pub struct PositiveRealReport {
     pub index: f64,
     /// A certified lower bound on `ν*`, when the last level set had no crossing.
     pub certified_lower_bound: Option<f64>,
-    /// The frequency of the smallest value [rad/s] (`∞` when it is `D + Dᵀ`'s).
+    /// The frequency of the smallest value \[rad/s\] (`∞` when it is `D + Dᵀ`'s).
     pub worst_frequency: f64,
     /// `max Re λ(A)`.
     pub spectral_abscissa: f64,
@@ -164,10 +103,16 @@ impl fmt::Display for PositiveRealReport {
                 LtiViolation::UnstableMode { re, im } => {
                     write!(f, "; unstable mode λ = {re:.6e} + {im:.6e} j")?
                 }
-                LtiViolation::NegativeHermitianPart { frequency, value } => write!(
-                    f,
-                    "; ½λ_min(G + G*) = {value:.6e} < 0 at s = σ + j{frequency:.6e}"
-                )?,
+                LtiViolation::NegativeHermitianPart { frequency, value } => {
+                    if frequency.is_infinite() {
+                        write!(f, "; ½λ_min(D + Dᵀ) = {value:.6e} < 0 (as ω → ∞)")?
+                    } else {
+                        write!(
+                            f,
+                            "; ½λ_min(G + G*) = {value:.6e} < 0 at s = σ + j{frequency:.6e}"
+                        )?
+                    }
+                }
             }
         }
         Ok(())
@@ -251,8 +196,69 @@ fn crossings(
 }
 
 /// Tests whether the square linear system `sys` is positive real and computes its
-/// input-feedforward passivity index (see the [module docs](self) for the method, its
-/// assumptions and its limits).
+/// input-feedforward passivity index.
+///
+///
+/// # Method
+/// Let `Φ(ω) = G(σ + jω) + G(σ + jω)*` on a line `Re s = σ ≥ 0` and
+/// `ν(ω) = ½ λ_min(Φ(ω))`; the index is `ν* = inf_ω ν(ω)` (`ω ≥ 0` suffices: for a real system
+/// `Φ(−ω)` is the conjugate of `Φ(ω)`). For a level `ν < ν_∞ := ½ λ_min(D + Dᵀ)` put
+/// `R = D + Dᵀ − 2νI ≻ 0`, `A_σ = A − σI` and
+///
+/// ```text
+/// M(ν) = [ A_σ − B R⁻¹ C        −B R⁻¹ Bᵀ          ]
+///        [ Cᵀ R⁻¹ C            −(A_σ − B R⁻¹ C)ᵀ   ].
+/// ```
+///
+/// `det Φ_ν(s) = det R · det(sI − M(ν)) / det(sI − A_Φ)` for the realisation
+/// `A_Φ = diag(A_σ, −A_σᵀ)` of `Φ_ν = G_σ(s) + G_σ(−s)ᵀ − 2νI`, so when `A_σ` is Hurwitz
+/// (no eigenvalue of `A_Φ` on the imaginary axis) `Φ(ω) − 2νI` is singular exactly at the
+/// frequencies `ω` with `jω` an eigenvalue of `M(ν)` (Boyd, Balakrishnan & Kabamba, "A
+/// bisection method for computing the H∞ norm of a transfer matrix and related problems",
+/// Math. Control Signals Systems 2, 1989; for passivity: Grivet-Talocia, "Passivity
+/// enforcement via perturbation of Hamiltonian matrices", IEEE TCAS-I 51, 2004). Since
+/// `Φ(∞) = D + Dᵀ ≻ 2νI`, continuity gives: **no imaginary eigenvalue of `M(ν)` ⇔
+/// `Φ(ω) ≻ 2νI` for all `ω`**, i.e. `ν* ≥ ν` is certified.
+///
+/// The algorithm (the level-set iteration of Boyd–Balakrishnan for a minimum instead of a
+/// maximum): start from `ν̄ = min(ν_∞, min over a frequency grid of ν(ω))`, which is an upper
+/// bound attained at a witness frequency. Test the level `ν̄ − tol`: without imaginary
+/// eigenvalues, `ν* ∈ [ν̄ − tol, ν̄]` is certified; otherwise the imaginary eigenvalues
+/// `jωᵢ` are the crossings of the level, the midpoints of consecutive crossings hold values
+/// below it, and `ν̄` decreases to the smallest value found there. The iteration converges
+/// quadratically (as the BBK/Bruinsma–Steinbuch H∞ algorithms).
+///
+/// Verdicts: **Violation** when `ν̄ < −tol` (a witness: at `s = σ + jω_w` with `σ ≥ 0`,
+/// `Re G(s) ⪰ 0` fails, so `G` is not positive real) or when `A` has an eigenvalue with
+/// `Re λ > σ₀/2` (unstable); **Pass** when the level `ν̄ − tol ≥ −2 tol` is certified;
+/// **Inconclusive** otherwise (the iteration did not settle within `max_iterations`).
+///
+/// # Marginally stable systems: the shift
+/// Lossless elements (a mass, an undamped spring–mass) put eigenvalues of `A` on the
+/// imaginary axis, where the Hamiltonian test does not apply. If `A` has an eigenvalue with
+/// `Re λ ≥ −σ₀`, `σ₀ = shift · ω_ref`, the test runs on the line `σ = σ₀` (so `A_σ` is
+/// Hurwitz); otherwise on the imaginary axis (`σ = 0`). `G` positive real implies
+/// `Re G(s) ⪰ 0` on `Re s = σ₀`, so a violation found there is a violation of `G`. The
+/// converse holds on `Re s ≥ σ₀` (minimum principle for the harmonic `Re xᴴG(s)x` of a
+/// proper `G`), and a violation of `G` on the imaginary axis of depth `δ` persists on the line
+/// up to `O(σ₀ |dΦ/dσ|)`: the shifted test misses only violations confined to the strip
+/// `0 < Re s < σ₀`, which for the default `shift = 1e-4` means behaviour on time scales
+/// `10⁴` times slower than `1/ω_ref`. At a simple pole `jω₀` with residue `K` the shifted
+/// Hermitian part is `≈ 2σ₀ Kₕ/(σ₀² + (ω − ω₀)²)`: positive for the Hermitian `K ⪰ 0` of a
+/// passive system, and `≈ 2λ_min(Kₕ)/σ₀`, hugely negative, for a non-passive residue.
+///
+/// # Assumptions and limits
+/// - The realisation is tested as given: an unstable mode that is uncontrollable or
+///   unobservable is still reported as a violation (conservative; reduce the realisation).
+/// - Square systems only (`p = m`): passivity pairs each output with an input.
+/// - Eigenvalues count as imaginary when `|Re λ| ≤ 10⁻⁷ · max(|λ|, ω_ref)`; tangential
+///   crossings within that band may cost iterations (then Inconclusive), never a false Pass.
+/// - For `D + Dᵀ` singular (strictly proper `G`, the common case of linearised mechanical
+///   blocks) the first level is `−tol`, i.e. the test is the Hamiltonian test of the
+///   regularised `G + tol·I`: `R = 2 tol I` makes `M` of size `‖B‖‖C‖/tol`, which costs
+///   `log₁₀(scale/tol)` digits of eigenvalue accuracy (6 with the defaults).
+/// - `tol = relative · (‖D‖_F + ‖B‖_F ‖C‖_F / ω_ref) + absolute`: the size of `G` away from
+///   resonances, with `ω_ref = max(ρ(A), reference_frequency)`.
 ///
 /// # Errors
 /// [`VerifyError::WrongSize`] for a non-square system, [`VerifyError::InvalidParameter`] for

@@ -11,11 +11,11 @@ use crate::error::VerifyError;
 /// The parameters of a mass-spring-damper environment.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EnvironmentParams {
-    /// The moving mass [kg].
+    /// The moving mass \[kg\].
     pub mass: f64,
-    /// The stiffness towards its rest position [N/m].
+    /// The stiffness towards its rest position \[N/m\].
     pub stiffness: f64,
-    /// The viscous damping [N·s/m].
+    /// The viscous damping \[N·s/m\].
     pub damping: f64,
 }
 
@@ -30,8 +30,8 @@ impl EnvironmentParams {
     /// passive for `m, k > 0`, `c ≥ 0`.
     ///
     /// # Ports
-    /// `contact` (#0): effort-in — receives the force the robot applies [N], returns the
-    /// velocity of the environment [m/s].
+    /// `contact` (#0): effort-in — receives the force the robot applies \[N\], returns the
+    /// velocity of the environment \[m/s\].
     ///
     /// # Errors
     /// [`phorce_core::CoreError::InvalidParameter`] (wrapped) for a non-positive mass or
@@ -62,11 +62,11 @@ impl EnvironmentParams {
 /// Ranges of the environment parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EnvironmentRanges {
-    /// Mass range [kg] (log-uniform).
+    /// Mass range \[kg\] (log-uniform).
     pub mass: (f64, f64),
-    /// Stiffness range [N/m] (log-uniform).
+    /// Stiffness range \[N/m\] (log-uniform).
     pub stiffness: (f64, f64),
-    /// Damping range [N·s/m] (uniform; the lower end may be 0).
+    /// Damping range \[N·s/m\] (uniform; the lower end may be 0).
     pub damping: (f64, f64),
 }
 

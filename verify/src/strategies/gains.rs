@@ -9,9 +9,9 @@ use crate::error::VerifyError;
 /// Cartesian impedance gains.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ImpedanceGains {
-    /// Translational stiffness, symmetric positive definite [N/m].
+    /// Translational stiffness, symmetric positive definite \[N/m\].
     pub translational: Matrix3<f64>,
-    /// Rotational stiffness, symmetric positive definite [N·m/rad].
+    /// Rotational stiffness, symmetric positive definite \[N·m/rad\].
     pub rotational: Matrix3<f64>,
     /// The damping ratio of the damping design (1 = critical).
     pub damping_ratio: f64,
@@ -20,9 +20,9 @@ pub struct ImpedanceGains {
 /// The ranges of [`impedance_gains`]: the eigenvalues of each stiffness and the damping ratio.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GainRanges {
-    /// Eigenvalue range of the translational stiffness [N/m].
+    /// Eigenvalue range of the translational stiffness \[N/m\].
     pub translational: (f64, f64),
-    /// Eigenvalue range of the rotational stiffness [N·m/rad].
+    /// Eigenvalue range of the rotational stiffness \[N·m/rad\].
     pub rotational: (f64, f64),
     /// Damping ratio range.
     pub damping_ratio: (f64, f64),

@@ -34,8 +34,8 @@ fn six(linear: f64, angular: f64) -> impl Strategy<Value = Vector6<f64>> + Clone
         .prop_map(|(l, a)| Vector6::new(l[0], l[1], l[2], a[0], a[1], a[2]))
 }
 
-/// Wrenches `(f, m)` (base frame, force first) with components uniform in `±force` [N] and
-/// `±moment` [N·m].
+/// Wrenches `(f, m)` (base frame, force first) with components uniform in `±force` \[N\] and
+/// `±moment` \[N·m\].
 ///
 /// # Errors
 /// [`VerifyError::InvalidParameter`] unless both scales are finite and `≥ 0`.
@@ -48,8 +48,8 @@ pub fn wrench(
     Ok(six(force, moment).prop_map(Effort::new))
 }
 
-/// Twists `(v, ω)` (base frame, linear first) with components uniform in `±linear` [m/s] and
-/// `±angular` [rad/s].
+/// Twists `(v, ω)` (base frame, linear first) with components uniform in `±linear` \[m/s\] and
+/// `±angular` \[rad/s\].
 ///
 /// # Errors
 /// [`VerifyError::InvalidParameter`] unless both scales are finite and `≥ 0`.

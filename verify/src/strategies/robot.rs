@@ -10,11 +10,11 @@ use crate::error::{VerifyError, check_len};
 /// Position and velocity limits of a robot, one entry per joint.
 #[derive(Clone, Debug, PartialEq)]
 pub struct JointLimits {
-    /// Lower position limits [rad or m].
+    /// Lower position limits \[rad or m\].
     pub lower: Vec<f64>,
-    /// Upper position limits [rad or m].
+    /// Upper position limits \[rad or m\].
     pub upper: Vec<f64>,
-    /// Velocity bounds `|q̇ᵢ| ≤ velocityᵢ` [rad/s or m/s].
+    /// Velocity bounds `|q̇ᵢ| ≤ velocityᵢ` \[rad/s or m/s\].
     pub velocity: Vec<f64>,
 }
 
