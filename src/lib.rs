@@ -22,3 +22,7 @@ pub use phorce_verify as verify;
 
 #[doc(hidden)]
 pub mod cli;
+
+pub mod report;
+pub mod runner;
+pub mod scenario;

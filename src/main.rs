@@ -5,8 +5,8 @@ use phorce::cli::{self, CliError};
 
 /// phorce: passivity-based robot interaction control as typed port-Hamiltonian blocks.
 ///
-/// Without a subcommand, runs the main job into `out/` (until the paper's scenarios exist:
-/// the core demo, a mechanical system composed from port-Hamiltonian blocks).
+/// Without a subcommand, reproduces every scenario of Schindlbeck & Haddadin (ICRA 2015)
+/// into `out/` (same as `phorce reproduce`): time series, plots, and `out/summary.json`.
 #[derive(Debug, Parser)]
 #[command(name = "phorce", version, about, long_about)]
 struct Cli {
@@ -16,6 +16,12 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Reproduce the paper's scenarios (all, or those named) into DIR.
+    Reproduce(cli::reproduce::ReproduceArgs),
+    /// Run one scenario file (TOML) into DIR/<name>/.
+    Run(cli::run::RunArgs),
+    /// List the paper scenarios that `reproduce` knows.
+    List,
     /// Run the core demo: two masses, springs, a damper and a force, and their energy ledger.
     Demo {
         /// The output directory (the demo writes DIR/demo/).
@@ -29,7 +35,10 @@ enum Command {
 fn main() {
     let cli = Cli::parse();
     let result: Result<(), CliError> = match &cli.command {
-        None => cli::demo::run(std::path::Path::new("out")),
+        None => cli::reproduce::run(&cli::reproduce::ReproduceArgs::default()),
+        Some(Command::Reproduce(args)) => cli::reproduce::run(args),
+        Some(Command::Run(args)) => cli::run::run(args),
+        Some(Command::List) => cli::list::run(),
         Some(Command::Demo { out }) => cli::demo::run(out),
         Some(Command::Model(args)) => cli::model::run(args),
     };

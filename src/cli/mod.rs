@@ -1,7 +1,12 @@
 //! The `phorce` command line: each subcommand lives in its own module.
 
 pub mod demo;
+pub mod execute;
+pub mod list;
 pub mod model;
+pub mod reproduce;
+pub mod run;
+pub mod scenarios;
 
 /// An error of the command line, with the process exit code it maps to.
 #[derive(Debug, thiserror::Error)]

@@ -1,0 +1,113 @@
+//! Running scenarios with progress bars and writing their outputs (shared by `run` and
+//! `reproduce`).
+
+use std::path::Path;
+use std::time::Instant;
+
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
+use serde_json::Value;
+
+use super::CliError;
+use crate::report;
+use crate::runner::suite;
+use crate::scenario::ScenarioFile;
+
+/// Runs every run of every scenario in `scenarios` (in parallel on std threads), writes
+/// `out/<name>/` for each, and returns `(name, summary)` per scenario and the wall time.
+///
+/// # Errors
+/// [`CliError::BadInput`] for an unwritable `out`; [`CliError::Failed`] when a run cannot
+/// be set up or an output cannot be written.
+pub fn execute(
+    scenarios: &[ScenarioFile],
+    out: &Path,
+    plots: bool,
+) -> Result<(Vec<(String, Value)>, f64), CliError> {
+    report::ensure_writable(out).map_err(CliError::BadInput)?;
+    let start = Instant::now();
+    let specs: Vec<_> = scenarios.iter().flat_map(suite::specs).collect();
+    let multi = MultiProgress::new();
+    let style = ProgressStyle::with_template("{prefix:>36} [{bar:30}] {percent:>3}%")
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> ");
+    let bars: Vec<ProgressBar> = specs
+        .iter()
+        .map(|s| {
+            let b = multi.add(ProgressBar::new(1000));
+            b.set_style(style.clone());
+            b.set_prefix(s.name.clone());
+            b
+        })
+        .collect();
+    let threads = std::thread::available_parallelism().map_or(2, |n| n.get());
+    let outputs = suite::run_all(&specs, threads, &|i, f| {
+        bars[i].set_position((f * 1000.0) as u64);
+    })
+    .map_err(|e| CliError::Failed(e.to_string()))?;
+    for b in &bars {
+        b.finish();
+    }
+    let mut summaries = Vec::new();
+    let mut rest = outputs.as_slice();
+    for s in scenarios {
+        let n = suite::specs(s).len();
+        let (mine, tail) = rest.split_at(n.min(rest.len()));
+        rest = tail;
+        let v = report::scenario::write(out, s, mine, plots).map_err(CliError::Failed)?;
+        summaries.push((s.name.clone(), v));
+    }
+    Ok((summaries, start.elapsed().as_secs_f64()))
+}
+
+fn cell(v: Option<&Value>) -> String {
+    match v {
+        Some(Value::Number(n)) => n.as_f64().map_or_else(String::new, |x| format!("{x:.4}")),
+        Some(Value::Bool(b)) => if *b { "yes" } else { "no" }.into(),
+        Some(Value::Null) | None => "-".into(),
+        Some(other) => other.to_string(),
+    }
+}
+
+/// A plain-text table of the scenario summaries.
+pub fn table(summaries: &[(String, Value)]) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{:<14} {:>9} {:>16} {:>12}  notes",
+        "scenario", "regulated", "final error [N]", "min T [J]"
+    );
+    for (name, v) in summaries {
+        let mut notes = Vec::new();
+        if let Some(te) = v.get("task_energy_J") {
+            notes.push(format!(
+                "E_T eq25 {} / physical {} / drain {} J",
+                cell(te.get("paper_eq25")),
+                cell(te.get("physical_estimate")),
+                cell(te.get("measured_drain"))
+            ));
+        }
+        if let Some(d) = v.get("max_drop_below_table_m") {
+            notes.push(format!(
+                "drop {} m (without rho {} m)",
+                cell(Some(d)),
+                cell(v.get("max_drop_below_table_without_rho_m"))
+            ));
+        }
+        if let Some(Value::Object(p)) = v.get("properties") {
+            for (prop, row) in p {
+                notes.push(format!("{prop}: {}", row));
+            }
+        }
+        let _ = writeln!(
+            s,
+            "{:<14} {:>9} {:>16} {:>12}  {}",
+            name,
+            cell(v.get("regulated")),
+            cell(v.get("final_force_error_N")),
+            cell(v.get("min_tank_energy_J")),
+            notes.join("; ")
+        );
+    }
+    s
+}

@@ -1,0 +1,133 @@
+//! The outputs of one scenario: every run's `timeseries.csv`, plots and `summary.json` under
+//! `out/<scenario>/` (sub-runs in sub-directories), and the scenario's summary object.
+
+use std::path::Path;
+
+use serde_json::{Map, Value, json};
+
+use super::{Staging, csv, plot, summary, table_ii};
+use crate::runner::RunOutput;
+use crate::scenario::ScenarioFile;
+
+/// The directory of a run relative to `out/<scenario>/`: `""` for the main run,
+/// `"no-rho"` for `<scenario>/no-rho`.
+fn sub_dir<'a>(scenario: &str, run: &'a str) -> &'a str {
+    run.strip_prefix(scenario)
+        .map_or(run, |r| r.trim_start_matches('/'))
+}
+
+/// Writes all outputs of scenario `s` (runs `runs`) into `out/<name>/` (staged, then moved
+/// into place) and returns its summary object.
+///
+/// # Errors
+/// A message naming the file or directory that could not be written.
+pub fn write(
+    out: &Path,
+    s: &ScenarioFile,
+    runs: &[RunOutput],
+    plots: bool,
+) -> Result<Value, String> {
+    let staging = Staging::new(out, &s.name)?;
+    for r in runs {
+        let dir = staging.dir().join(sub_dir(&s.name, &r.name));
+        std::fs::create_dir_all(&dir)
+            .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+        csv::write(&dir.join("timeseries.csv"), &r.recording)?;
+        if plots {
+            plot::write_run(&dir, r, s)?;
+        }
+        summary::write_json(&dir.join("summary.json"), &r.metrics)?;
+    }
+    let value = scenario_summary(s, runs);
+    if s.matrix.is_none() {
+        // The main run's summary.json is the run's; add the scenario's comparison keys.
+        summary::write_json(&staging.dir().join("scenario.json"), &value)?;
+    } else {
+        summary::write_json(&staging.dir().join("summary.json"), &value)?;
+        if plots {
+            plot::write_matrix(staging.dir(), s, runs)?;
+        }
+    }
+    staging.commit()?;
+    Ok(value)
+}
+
+fn num(v: f64) -> Value {
+    serde_json::Number::from_f64(v).map_or(Value::Null, Value::Number)
+}
+
+/// The summary object of a scenario (the entry `scenarios.<name>` of `out/summary.json`).
+pub fn scenario_summary(s: &ScenarioFile, runs: &[RunOutput]) -> Value {
+    let mut m = Map::new();
+    m.insert("description".into(), json!(s.description));
+    if s.matrix.is_some() {
+        let t = table_ii::table(s, runs);
+        m.extend(t);
+        return Value::Object(m);
+    }
+    let Some(main) = runs.first() else {
+        return Value::Object(m);
+    };
+    let mm = &main.metrics;
+    m.insert("regulated".into(), json!(mm.regulated));
+    m.insert("final_force_error_N".into(), num(mm.final_force_error_n));
+    m.insert(
+        "min_tank_energy_J".into(),
+        mm.min_tank_energy_j.map_or(Value::Null, num),
+    );
+    m.insert("p0_m".into(), json!(mm.p0_m));
+    m.insert("physics_step_s".into(), num(mm.physics_step_s));
+    m.insert("diverged_at_s".into(), json!(mm.diverged_at_s));
+    if let (Some([paper, physical]), Some(tank)) = (mm.task_energy_j, &mm.tank) {
+        m.insert(
+            "task_energy_J".into(),
+            json!({
+                "paper_eq25": num(paper),
+                "physical_estimate": num(physical),
+                "measured_drain": num(tank.net_drain_by_force_part_j),
+                "tank_initial": num(tank.initial_j),
+                "tank_from_dissipation": num(tank.from_dissipation_j),
+            }),
+        );
+    }
+    let mut phases = Map::new();
+    for p in &mm.phases {
+        phases.insert(p.name.clone(), num(p.rms_force_error_n));
+    }
+    m.insert("rms_force_error_by_phase_N".into(), Value::Object(phases));
+    if s.environment.kind == "table" {
+        m.insert(
+            "max_drop_below_table_m".into(),
+            mm.max_drop_below_surface_m.map_or(Value::Null, num),
+        );
+        for r in &runs[1..] {
+            if !r.metrics.shaping {
+                m.insert(
+                    "max_drop_below_table_without_rho_m".into(),
+                    r.metrics.max_drop_below_surface_m.map_or(Value::Null, num),
+                );
+            }
+        }
+        if let Some(sh) = &s.controller.shaping {
+            m.insert("d_max_m".into(), num(sh.d_max));
+        }
+    }
+    m.insert(
+        "passivity_ledger".into(),
+        json!({
+            "controller_residual_J": num(mm.books.controller_residual_j),
+            "controller_passive": mm.books.controller_passive,
+            "plant_residual_J": num(mm.books.plant_residual_j),
+            "tank_ledger_residual_J": mm.tank.as_ref().map_or(Value::Null, |t| num(t.ledger_residual_j)),
+        }),
+    );
+    let mut runs_v = Map::new();
+    for r in runs {
+        runs_v.insert(
+            r.name.clone(),
+            serde_json::to_value(&r.metrics).unwrap_or(Value::Null),
+        );
+    }
+    m.insert("runs".into(), Value::Object(runs_v));
+    Value::Object(m)
+}

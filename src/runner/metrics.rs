@@ -1,0 +1,307 @@
+//! The measured numbers of a run: regulation, tank, phases, contact, and the energy books.
+
+use nalgebra::Vector3;
+use phorce_tanks::{Ledger, TaskEnergy};
+use serde::Serialize;
+
+use super::RunSpec;
+use super::record::{Recording, col};
+use super::schedule::Schedule;
+
+/// The regulation band: `|F_ext,z − F_d,z| ≤ 2 % |f_d|` over the final second of force
+/// control.
+pub const REGULATION_BAND: f64 = 0.02;
+
+/// Inputs of the energy books that are not in the recording.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Books {
+    pub plant_initial: f64,
+    pub controller_initial: f64,
+    pub tank_initial: f64,
+    pub tank_ledger: Option<Ledger>,
+    pub faults: u64,
+}
+
+/// One phase's numbers.
+#[derive(Clone, Debug, Serialize)]
+pub struct PhaseMetrics {
+    /// Its name.
+    pub name: String,
+    /// Start [s].
+    pub start_s: f64,
+    /// End [s].
+    pub end_s: f64,
+    /// Whether the force loop was closed.
+    pub force: bool,
+    /// RMS of the measured normal force error `F_z − F_d,z` (task `f_d` while the loop is
+    /// open) [N].
+    pub rms_force_error_n: f64,
+    /// Its mean [N].
+    pub mean_force_error_n: f64,
+    /// Minimum end-effector height [m].
+    pub min_z_m: f64,
+}
+
+/// The tank's books.
+#[derive(Clone, Debug, Serialize)]
+pub struct TankMetrics {
+    /// `T(0)` [J].
+    pub initial_j: f64,
+    /// Final `T` [J].
+    pub final_j: f64,
+    /// Minimum `T` over the run [J].
+    pub min_j: f64,
+    /// Energy fed in by the dissipative terms (β channel) [J].
+    pub from_dissipation_j: f64,
+    /// Energy delivered to the robot by the force part [J].
+    pub to_force_part_j: f64,
+    /// Energy the force part returned [J].
+    pub returned_by_force_part_j: f64,
+    /// Inflow refused at `T^u` [J].
+    pub refused_at_upper_j: f64,
+    /// Energy requested but withheld at `T_l` [J].
+    pub withheld_at_lower_j: f64,
+    /// The measured drain: `to_force_part − returned_by_force_part` [J].
+    pub net_drain_by_force_part_j: f64,
+    /// Ticks with `α = 0`.
+    pub depleted_ticks: u64,
+    /// `T_final − (T_0 + in − out − refused)` [J] (round-off).
+    pub ledger_residual_j: f64,
+}
+
+/// The energy books of a run.
+#[derive(Clone, Debug, Serialize)]
+pub struct BooksMetrics {
+    /// Plant: `ΔH − (W_motor + W_push − E_joint − E_env)` [J] (integration error).
+    pub plant_residual_j: f64,
+    /// The scale of the plant's books (`Σ|terms|`) [J].
+    pub plant_scale_j: f64,
+    /// Motor work `Σ τ_mᵀΔθ` [J].
+    pub motor_work_j: f64,
+    /// Dissipated in the joints [J].
+    pub joint_dissipation_j: f64,
+    /// Dissipated in the environment [J].
+    pub environment_dissipation_j: f64,
+    /// Controller side: `Δ(S_I + T)` [J].
+    pub controller_storage_change_j: f64,
+    /// Controller side: work delivered at the port besides gravity compensation, `W_c` [J].
+    pub controller_port_work_j: f64,
+    /// `Δ(S_I + T) + W_c` [J]: passivity asks `≤ 0` (up to the ZOH error).
+    pub controller_residual_j: f64,
+    /// Whether the controller side closed its books passively (`residual ≤ 10⁻³ scale`).
+    pub controller_passive: bool,
+}
+
+/// Everything measured in one run.
+#[derive(Clone, Debug, Serialize)]
+pub struct RunMetrics {
+    /// The run.
+    pub name: String,
+    /// The controller.
+    pub controller: String,
+    /// Whether `ρ` was on.
+    pub shaping: bool,
+    /// The physics step [s].
+    pub physics_step_s: f64,
+    /// Simulated time [s].
+    pub duration_s: f64,
+    /// When the run stopped because the state diverged or left the workspace [s].
+    pub diverged_at_s: Option<f64>,
+    /// End-effector position at `t = 0` [m].
+    pub p0_m: [f64; 3],
+    /// Force error within 2 % of `|f_d|` over the final second of force control (`None`
+    /// without force control).
+    pub regulated: Option<bool>,
+    /// The normal force error at the end of the last force phase [N].
+    pub final_force_error_n: f64,
+    /// Max `|F_z − F_d,z|` over that final second [N].
+    pub max_force_error_final_second_n: f64,
+    /// The minimum tank energy [J] (`None` without a tank).
+    pub min_tank_energy_j: Option<f64>,
+    /// The tank's books.
+    pub tank: Option<TankMetrics>,
+    /// Task energy estimates for this contact, `paper_eq25` and `physical_estimate` [J].
+    pub task_energy_j: Option<[f64; 2]>,
+    /// Per phase.
+    pub phases: Vec<PhaseMetrics>,
+    /// Max depth of the end effector below the surface height [m] (`None` in free space).
+    pub max_drop_below_surface_m: Option<f64>,
+    /// Max distance from the set-point [m].
+    pub max_setpoint_deviation_m: f64,
+    /// Max end-effector speed [m/s].
+    pub max_speed_m_s: f64,
+    /// Speed over the last recorded interval [m/s].
+    pub final_speed_m_s: f64,
+    /// First contact [s].
+    pub first_contact_s: Option<f64>,
+    /// Contact losses after the first contact.
+    pub contact_losses: u32,
+    /// Peak normal contact force [N].
+    pub peak_contact_force_n: f64,
+    /// Energy books.
+    pub books: BooksMetrics,
+    /// Bad-data ticks handled by the controller.
+    pub controller_faults: u64,
+}
+
+fn pos(r: &[f64; super::record::NCOL]) -> Vector3<f64> {
+    Vector3::new(r[col::X], r[col::X + 1], r[col::X + 2])
+}
+
+#[allow(clippy::too_many_lines)]
+pub(crate) fn compute(
+    rec: &Recording,
+    schedule: &Schedule,
+    spec: &RunSpec<'_>,
+    p0: Vector3<f64>,
+    energies: Option<(TaskEnergy, TaskEnergy)>,
+    books: &Books,
+    diverged_at: Option<f64>,
+    h: f64,
+) -> RunMetrics {
+    let rows = rec.rows();
+    let last = rows.last().copied().unwrap_or([0.0; super::record::NCOL]);
+    let t_end = last[col::T];
+    let f_d = schedule.desired()[2];
+    // The final second of force control.
+    let force_end = (0..schedule.len())
+        .rev()
+        .map(|i| schedule.span(i))
+        .find(|s| s.2)
+        .map(|s| s.1.min(t_end));
+    let (regulated, final_err, max_err) = match force_end {
+        Some(end) => {
+            let window: Vec<f64> = rows
+                .iter()
+                .filter(|r| r[col::T] >= end - 1.0 - 1e-9 && r[col::T] <= end + 1e-9)
+                .map(|r| r[col::F_ERR + 2])
+                .collect();
+            let max = window.iter().fold(0.0_f64, |m, e| m.max(e.abs()));
+            let fin = window.last().copied().unwrap_or(f64::NAN);
+            let ok = diverged_at.is_none() && max.is_finite() && max <= REGULATION_BAND * f_d.abs();
+            (Some(ok), fin, max)
+        }
+        None => (None, last[col::F_ERR + 2], f64::NAN),
+    };
+    let has_tank = spec.variant.has_tank();
+    let min_tank = rows
+        .iter()
+        .map(|r| r[col::TANK])
+        .fold(f64::INFINITY, f64::min);
+    let tank = books.tank_ledger.map(|l| TankMetrics {
+        initial_j: books.tank_initial,
+        final_j: last[col::TANK],
+        min_j: min_tank,
+        from_dissipation_j: l.from_dissipation.value(),
+        to_force_part_j: l.to_force_part.value(),
+        returned_by_force_part_j: l.returned_by_force_part.value(),
+        refused_at_upper_j: l.refused_at_upper.value(),
+        withheld_at_lower_j: l.withheld_at_lower.value(),
+        net_drain_by_force_part_j: l.to_force_part.value() - l.returned_by_force_part.value(),
+        depleted_ticks: l.depleted_ticks,
+        ledger_residual_j: last[col::TANK] - l.balance(books.tank_initial),
+    });
+    let phases = (0..schedule.len())
+        .map(|i| {
+            let (start, end, force) = schedule.span(i);
+            let e: Vec<f64> = rows
+                .iter()
+                .filter(|r| r[col::PHASE] as usize == i)
+                .map(|r| r[col::F_ERR + 2])
+                .collect();
+            let n = e.len().max(1) as f64;
+            let min_z = rows
+                .iter()
+                .filter(|r| r[col::PHASE] as usize == i)
+                .map(|r| r[col::X + 2])
+                .fold(f64::INFINITY, f64::min);
+            PhaseMetrics {
+                name: schedule.names().nth(i).unwrap_or("").to_owned(),
+                start_s: start,
+                end_s: end,
+                force,
+                rms_force_error_n: (e.iter().map(|x| x * x).sum::<f64>() / n).sqrt(),
+                mean_force_error_n: e.iter().sum::<f64>() / n,
+                min_z_m: min_z,
+            }
+        })
+        .collect();
+    let surface = spec.environment.kind != "free";
+    let height = spec.environment.height;
+    let max_drop = surface.then(|| {
+        rows.iter()
+            .map(|r| height - r[col::X + 2])
+            .fold(f64::NEG_INFINITY, f64::max)
+    });
+    let max_dev = rows
+        .iter()
+        .map(|r| {
+            (pos(r) - Vector3::new(r[col::SETPOINT], r[col::SETPOINT + 1], r[col::SETPOINT + 2]))
+                .norm()
+        })
+        .fold(0.0, f64::max);
+    let speeds: Vec<f64> = rows
+        .windows(2)
+        .map(|w| (pos(&w[1]) - pos(&w[0])).norm() / (w[1][col::T] - w[0][col::T]).max(1e-12))
+        .collect();
+    let max_speed = speeds.iter().copied().fold(0.0, f64::max);
+    let final_speed = speeds.last().copied().unwrap_or(0.0);
+    let first_contact = rows
+        .iter()
+        .find(|r| r[col::CONTACT] > 0.5)
+        .map(|r| r[col::T]);
+    let contact_losses = rows
+        .windows(2)
+        .filter(|w| w[0][col::CONTACT] > 0.5 && w[1][col::CONTACT] < 0.5)
+        .count() as u32;
+    let peak = rows.iter().map(|r| r[col::F_EXT + 2]).fold(0.0, f64::max);
+
+    let storage_end: f64 = (0..5).map(|i| last[col::STORAGE + i]).sum();
+    let w_m = last[col::MOTOR_WORK];
+    let w_p = last[col::PUSH_WORK];
+    let e_j = last[col::JOINT_DISS];
+    let e_e = last[col::ENV_DISS];
+    let plant_residual = (storage_end - books.plant_initial) - (w_m + w_p - e_j - e_e);
+    let plant_scale =
+        books.plant_initial.abs() + storage_end.abs() + w_m.abs() + w_p.abs() + e_j + e_e;
+    let ctrl_end = last[col::S_I] + if has_tank { last[col::TANK] } else { 0.0 };
+    let d_ctrl = ctrl_end - books.controller_initial;
+    let w_c = last[col::PORT_WORK];
+    let residual = d_ctrl + w_c;
+    let scale = books.controller_initial.abs() + ctrl_end.abs() + w_c.abs();
+    RunMetrics {
+        name: spec.name.clone(),
+        controller: spec.variant.name().to_owned(),
+        shaping: !spec.without_shaping && spec.scenario.controller.shaping.is_some(),
+        physics_step_s: h,
+        duration_s: t_end,
+        diverged_at_s: diverged_at,
+        p0_m: [p0.x, p0.y, p0.z],
+        regulated,
+        final_force_error_n: final_err,
+        max_force_error_final_second_n: max_err,
+        min_tank_energy_j: has_tank.then_some(min_tank),
+        tank,
+        task_energy_j: energies.map(|(a, b)| [a.energy(), b.energy()]),
+        phases,
+        max_drop_below_surface_m: max_drop,
+        max_setpoint_deviation_m: max_dev,
+        max_speed_m_s: max_speed,
+        final_speed_m_s: final_speed,
+        first_contact_s: first_contact,
+        contact_losses,
+        peak_contact_force_n: peak,
+        books: BooksMetrics {
+            plant_residual_j: plant_residual,
+            plant_scale_j: plant_scale,
+            motor_work_j: w_m,
+            joint_dissipation_j: e_j,
+            environment_dissipation_j: e_e,
+            controller_storage_change_j: d_ctrl,
+            controller_port_work_j: w_c,
+            controller_residual_j: residual,
+            controller_passive: residual <= 1e-3 * scale.max(1.0),
+        },
+        controller_faults: books.faults,
+    }
+}

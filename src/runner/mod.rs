@@ -1,0 +1,339 @@
+//! The scenario runner: the plant integrated by RK4 at a fixed physics step, the unified
+//! controller sampled at its rate with zero-order hold, the phase schedule, the `F_ext`
+//! sensor (ideal or a first-order low-pass as the paper's observer), and a recording of every
+//! signal and every block's energy.
+//!
+//! # Math
+//! Per controller period `h_c` (the plant takes `h_c / h` RK4 steps of `h` meanwhile):
+//! read `θ, θ̇` and the sensed wrench, tick the controller, hold `τ_m`, integrate. The
+//! sensor is `y_k = y_{k−1} + (1 − e^{−2π f_c h_c})(F_k − y_{k−1})` (exact discretisation of a
+//! first-order low-pass for a sample-held input). While a phase leaves the force loop open,
+//! the controller sees `F_ext = F_d = 0` (its PID is idle; the impedance acts alone).
+//!
+//! Books: the plant's storage change against the motor work `Σ τ_mᵀΔθ` (exact under ZOH),
+//! the pushes' work and the dissipations; the controller side's `S_I + T` against the work it
+//! delivers at its port besides gravity compensation,
+//! `W_c = Σ (τ_m − g(q̄_k))ᵀΔθ` with `g(q̄_k) = K(θ_k − q̄_k)` (Sec. III-A), the
+//! sampled counterpart of eq. (20): passivity asks `Δ(S_I + T) + W_c ≤ 0` up to the
+//! zero-order-hold error of the sampled impedance.
+//!
+//! # Allocation
+//! Setup allocates (models, controller state, the recording's capacity); the per-step loop
+//! allocates nothing.
+
+pub mod metrics;
+pub mod plant;
+pub mod record;
+pub mod schedule;
+pub mod setup;
+pub mod suite;
+pub mod world;
+
+use nalgebra::{Isometry3, Vector3, Vector6};
+use phorce_control::{
+    ControlledRobot, Measurement, Reference, UnifiedController, UnifiedState, Variant,
+};
+use phorce_dynamics::RobotData;
+use phorce_dynamics::algorithms::gravity;
+
+pub use metrics::RunMetrics;
+use plant::{Plant, V7};
+use record::{NCOL, Recording, Row};
+use schedule::Schedule;
+use world::Surface;
+
+use crate::scenario::schema::{DisturbanceSpec, EnvironmentSpec, PhaseSpec, ScenarioFile};
+
+/// Why a run could not be set up (a diverging simulation is an outcome, not an error).
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RunError {
+    /// The robot model could not be built.
+    #[error("robot model: {0}")]
+    Model(String),
+    /// The controller refused its parameters.
+    #[error("controller: {0}")]
+    Controller(String),
+    /// The tank's initial energy could not be derived.
+    #[error("{0}")]
+    Tank(String),
+}
+
+/// One run of a scenario: which controller, environment, phases and pushes.
+#[derive(Clone, Debug)]
+pub struct RunSpec<'a> {
+    /// The run's name (`paper-sim-a`, `contact-loss/no-rho`, `table-ii/free-motion/force`).
+    pub name: String,
+    /// The scenario (robot, gains, tank, sensor, simulation).
+    pub scenario: &'a ScenarioFile,
+    /// The controller variant.
+    pub variant: Variant,
+    /// Switch `ρ` off.
+    pub without_shaping: bool,
+    /// The environment.
+    pub environment: &'a EnvironmentSpec,
+    /// The phases.
+    pub phases: &'a [PhaseSpec],
+    /// The pushes.
+    pub disturbances: &'a [DisturbanceSpec],
+    /// Override of the physics step [s] (for the step-halving accuracy check).
+    pub physics_step: Option<f64>,
+}
+
+impl<'a> RunSpec<'a> {
+    /// The main run of a scenario.
+    pub fn main(s: &'a ScenarioFile) -> Self {
+        Self {
+            name: s.name.clone(),
+            scenario: s,
+            variant: setup::variant(&s.controller.variant),
+            without_shaping: false,
+            environment: &s.environment,
+            phases: &s.phases,
+            disturbances: &s.disturbances,
+            physics_step: None,
+        }
+    }
+
+    /// The total simulated time [s].
+    pub fn duration(&self) -> f64 {
+        self.phases.iter().map(|p| p.duration).sum()
+    }
+}
+
+/// The outcome of a run.
+#[derive(Clone, Debug)]
+pub struct RunOutput {
+    /// The run's name.
+    pub name: String,
+    /// The recording.
+    pub recording: Recording,
+    /// The metrics.
+    pub metrics: RunMetrics,
+    /// Phase names.
+    pub phase_names: Vec<String>,
+}
+
+fn push_at(ds: &[DisturbanceSpec], t: f64) -> Vector3<f64> {
+    let mut f = Vector3::zeros();
+    for d in ds {
+        if t >= d.start && t < d.start + d.duration {
+            f += Vector3::from(d.force);
+        }
+    }
+    f
+}
+
+/// Runs `spec`, calling `progress(fraction)` now and then.
+///
+/// # Errors
+/// [`RunError`] when the models or the controller cannot be built; a simulation that
+/// diverges stops early and says so in [`RunMetrics::diverged_at_s`].
+pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutput, RunError> {
+    let s = spec.scenario;
+    let (rigid, flexible) = setup::lwr3()?;
+    let is_flexible = s.robot.kind == "flexible";
+    let mut x = setup::initial_state(s, &flexible)?;
+    let pose0 = setup::pose_at(&rigid, &s.robot.frame, &x.q)?;
+    let p0 = pose0.translation.vector;
+    let setpoint0 = s.task.initial_setpoint.map_or(p0, Vector3::from);
+    let energies = setup::task_energies(s, spec.environment, &setpoint0);
+    let initial_energy = match (
+        s.tank.initial_energy,
+        s.tank.initial_from_task_energy.as_deref(),
+    ) {
+        (Some(e), _) => e,
+        (None, Some(m)) => {
+            let (paper, physical) = energies.ok_or_else(|| {
+                RunError::Tank("tank.initial_from_task_energy needs a contact environment".into())
+            })?;
+            let e = if m == "paper-eq25" { paper } else { physical };
+            s.tank.lower_limit + e.energy()
+        }
+        (None, None) => s.tank.lower_limit,
+    };
+    let params = setup::params(s, spec.variant, spec.without_shaping, initial_energy);
+    let robot = if is_flexible {
+        ControlledRobot::Flexible(flexible.clone())
+    } else {
+        ControlledRobot::Rigid(rigid.clone())
+    };
+    let ctrl = UnifiedController::try_new(robot, &s.robot.frame, params)
+        .map_err(|e| RunError::Controller(e.to_string()))?;
+    let mut state = UnifiedState::new(&ctrl);
+    let frame = rigid
+        .frame_id(&s.robot.frame)
+        .map_err(|e| RunError::Model(e.to_string()))?;
+    let surface = Surface::from_spec(spec.environment);
+    let stiffness = *flexible.stiffness();
+    let mut plant = Plant::new(
+        rigid.clone(),
+        is_flexible.then(|| flexible.clone()),
+        frame,
+        surface,
+    );
+    let mut gdata = RobotData::new(&rigid);
+
+    let schedule = Schedule::new(
+        spec.phases,
+        setpoint0,
+        Vector3::from(s.task.desired_force),
+        s.task.force_ramp,
+    );
+    let rate = s.controller.rate_hz;
+    let period = 1.0 / rate;
+    let h = spec.physics_step.unwrap_or(s.simulation.physics_step);
+    let substeps = (period / h).round().max(1.0) as usize;
+    let h = period / substeps as f64;
+    let ticks = (schedule.duration() / period).round() as usize;
+    let every = (rate / s.simulation.record_rate_hz).round().max(1.0) as usize;
+    let mut rec = Recording::with_capacity(ticks / every + 2);
+    let filter_gain = s
+        .sensor
+        .lowpass_hz
+        .map_or(1.0, |f| 1.0 - (-std::f64::consts::TAU * f * period).exp());
+
+    let mut tau = V7::zeros();
+    let mut filtered = Vector6::<f64>::zeros();
+    let mut motor_work = 0.0;
+    let mut port_work = 0.0;
+    let mut diverged_at = None;
+    let mut e_plant0 = None;
+    let mut storage0 = 0.0;
+    let report_every = (ticks / 50).max(1);
+    let orientation = pose0.rotation;
+
+    for k in 0..=ticks {
+        let t = k as f64 * period;
+        let view = plant.view(&x);
+        let push = push_at(spec.disturbances, t);
+        let mut sensed = view.contact.wrench;
+        sensed[0] += push.x;
+        sensed[1] += push.y;
+        sensed[2] += push.z;
+        filtered += (sensed - filtered) * filter_gain;
+        let r = schedule.at(t);
+        let reference = Reference {
+            setpoint: Isometry3::from_parts(r.setpoint.into(), orientation),
+            wrench: r.wrench,
+            wrench_rate: r.wrench_rate,
+        };
+        let seen = if r.force { filtered } else { Vector6::zeros() };
+        let rep = ctrl.tick(
+            &mut state,
+            &Measurement {
+                position: &x.theta,
+                velocity: &x.theta_d,
+                wrench: &seen,
+            },
+            &reference,
+            &mut tau,
+        );
+        // Gravity compensation held over the interval: g(q̄_k) = K(θ_k − q̄_k) (flexible).
+        let g_held: V7 = if is_flexible {
+            stiffness.component_mul(&(x.theta - state.static_equivalent()))
+        } else {
+            gravity(&rigid, &mut gdata, &x.q).map_or_else(|_| V7::zeros(), |g| *g)
+        };
+        let s_i = if spec.variant.has_stiffness() {
+            rep.impedance_storage
+        } else {
+            0.0
+        };
+        let tank_energy = rep.tank_energy;
+        let (tank_in, tank_out) = state.tank().map_or((0.0, 0.0), |tk| {
+            (tk.ledger().total_in(), tk.ledger().total_out())
+        });
+        if k % every == 0 || k == ticks {
+            let en = plant.energy(&x, view.contact.storage);
+            if e_plant0.is_none() {
+                e_plant0 = Some(en.total());
+                storage0 = s_i
+                    + if tank_energy.is_finite() {
+                        tank_energy
+                    } else {
+                        0.0
+                    };
+            }
+            let fd_row = if r.force {
+                r.wrench
+            } else {
+                schedule.desired()
+            };
+            let mut row: Row = [0.0; NCOL];
+            row[0] = t;
+            row[1] = r.phase as f64;
+            for i in 0..7 {
+                row[2 + i] = x.q[i];
+                row[9 + i] = x.theta[i];
+            }
+            for i in 0..3 {
+                row[16 + i] = view.position[i];
+                row[19 + i] = r.setpoint[i];
+                row[22 + i] = sensed[i];
+                row[25 + i] = filtered[i];
+                row[28 + i] = fd_row[i];
+                row[31 + i] = filtered[i] - fd_row[i];
+            }
+            row[34] = tank_energy;
+            row[35] = rep.rho.0;
+            row[36] = rep.alpha;
+            row[37] = rep.beta;
+            row[38] = rep.gamma;
+            row[39] = s_i;
+            row[40] = en.link_kinetic;
+            row[41] = en.gravity;
+            row[42] = en.joint_spring;
+            row[43] = en.motor_kinetic;
+            row[44] = en.environment;
+            row[45] = x.joint_dissipation;
+            row[46] = x.environment_dissipation;
+            row[47] = motor_work;
+            row[48] = port_work;
+            row[49] = x.push_work;
+            row[50] = tank_in;
+            row[51] = tank_out;
+            row[52] = if view.contact.in_contact { 1.0 } else { 0.0 };
+            rec.push(row);
+        }
+        if k == ticks {
+            break;
+        }
+        if k % report_every == 0 {
+            progress(k as f64 / ticks as f64);
+        }
+        let theta_before = x.theta;
+        for j in 0..substeps {
+            let push = push_at(spec.disturbances, t + j as f64 * h);
+            plant.step(&mut x, &tau, &push, h);
+        }
+        let dtheta = x.theta - theta_before;
+        motor_work += tau.dot(&dtheta);
+        port_work += (tau - g_held).dot(&dtheta);
+        let far = (view.position - p0).norm() > 1.5;
+        if !x.is_finite() || far {
+            diverged_at = Some(t);
+            break;
+        }
+    }
+    progress(1.0);
+    let tank_ledger = state.tank().map(|t| *t.ledger());
+    let books = metrics::Books {
+        plant_initial: e_plant0.unwrap_or(0.0),
+        controller_initial: storage0,
+        tank_initial: initial_energy,
+        tank_ledger,
+        faults: state.faults().measurement
+            + state.faults().state
+            + state.faults().kinematics
+            + state.faults().output
+            + state.faults().reference,
+    };
+    let metrics = metrics::compute(&rec, &schedule, spec, p0, energies, &books, diverged_at, h);
+    Ok(RunOutput {
+        name: spec.name.clone(),
+        recording: rec,
+        metrics,
+        phase_names: schedule.names().map(str::to_owned).collect(),
+    })
+}

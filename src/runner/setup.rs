@@ -1,0 +1,156 @@
+//! From a validated scenario to the objects of a run: models, controller parameters, the
+//! initial state, the task-energy estimates.
+
+use nalgebra::{Isometry3, Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
+use phorce_control::{
+    CartesianImpedanceParams, ContactShapingParams, CriticalDampingParams, DampingParams,
+    ForcePidParams, TankParams, UnifiedParams, Variant, VelocityMode,
+};
+use phorce_dynamics::algorithms::forward_kinematics;
+use phorce_dynamics::{FixedPointOptions, FlexibleJointModel, RobotData, RobotModel, urdf};
+use phorce_tanks::{ContactStatics, TaskEnergy};
+
+use super::RunError;
+use super::plant::{Dof, PlantState, V7};
+use crate::scenario::schema::{EnvironmentSpec, ScenarioFile};
+
+/// The shipped LWR-III description (`models/lwr3.urdf`).
+const LWR3_URDF: &str = include_str!("../../models/lwr3.urdf");
+/// Its joint elasticity (`models/lwr3_flexible.json`).
+const LWR3_FLEXIBLE: &str = include_str!("../../models/lwr3_flexible.json");
+
+/// The rigid and flexible LWR-III models.
+pub fn lwr3() -> Result<(RobotModel<Dof>, FlexibleJointModel<Dof>), RunError> {
+    let rigid = urdf::parse_str::<Dof>(LWR3_URDF, "models/lwr3.urdf")
+        .map_err(|e| RunError::Model(e.to_string()))?;
+    let flexible = FlexibleJointModel::from_json_str(rigid.clone(), LWR3_FLEXIBLE)
+        .map_err(|e| RunError::Model(e.to_string()))?;
+    Ok((rigid, flexible))
+}
+
+/// The controller variant named in a scenario.
+pub fn variant(name: &str) -> Variant {
+    match name {
+        "impedance" => Variant::ImpedanceOnly,
+        "force" => Variant::ForceOnly,
+        "unified-no-tank" => Variant::UnifiedWithoutTank,
+        _ => Variant::UnifiedWithTank,
+    }
+}
+
+/// The initial plant state at rest at `q0`: motors at `θ = ζ(q0) = q0 + K⁻¹g(q0)` (joint
+/// springs holding the links against gravity, Sec. III-A).
+pub fn initial_state(
+    s: &ScenarioFile,
+    flexible: &FlexibleJointModel<Dof>,
+) -> Result<PlantState, RunError> {
+    let q0 = V7::from_iterator(s.robot.q0_deg.iter().map(|d| d.to_radians()));
+    let mut theta = q0;
+    if s.robot.kind == "flexible" {
+        let mut data = RobotData::new(flexible.rigid());
+        flexible
+            .zeta_into(&mut data, &q0, &mut theta)
+            .map_err(|e| RunError::Model(e.to_string()))?;
+    }
+    Ok(PlantState {
+        q: q0,
+        theta,
+        ..PlantState::default()
+    })
+}
+
+/// The pose of `frame` at `q`.
+pub fn pose_at(rigid: &RobotModel<Dof>, frame: &str, q: &V7) -> Result<Isometry3<f64>, RunError> {
+    let id = rigid
+        .frame_id(frame)
+        .map_err(|e| RunError::Model(e.to_string()))?;
+    let mut data = RobotData::new(rigid);
+    forward_kinematics(rigid, &mut data, q).map_err(|e| RunError::Model(e.to_string()))?;
+    let x = data.frame_placement(id);
+    let r = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(x.rotation));
+    Ok(Isometry3::from_parts(x.translation.into(), r))
+}
+
+/// The two task-energy estimates of Sec. III-G for a contact with `env` (a horizontal
+/// surface, `K_W = k n nᵀ`, `n = z`) and the set-point `setpoint`, if they exist.
+pub fn task_energies(
+    s: &ScenarioFile,
+    env: &EnvironmentSpec,
+    setpoint: &Vector3<f64>,
+) -> Option<(TaskEnergy, TaskEnergy)> {
+    if env.kind == "free" {
+        return None;
+    }
+    let kt = &s.controller.translational_stiffness;
+    let statics = ContactStatics::try_new(
+        Matrix3::from_diagonal(&Vector3::new(kt[0], kt[1], kt[2])),
+        Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, env.stiffness),
+        *setpoint,
+        Vector3::new(0.0, 0.0, env.height),
+    )
+    .ok()?;
+    let f = Vector3::from(s.task.desired_force);
+    let paper = TaskEnergy::paper_eq25(&statics, &f).ok()?;
+    let physical = TaskEnergy::physical_estimate(&statics, &f).ok()?;
+    Some((paper, physical))
+}
+
+/// The controller parameters of a scenario for `variant` (shaping on unless
+/// `without_shaping`), with the initial tank energy `initial_energy`.
+pub fn params(
+    s: &ScenarioFile,
+    variant: Variant,
+    without_shaping: bool,
+    initial_energy: f64,
+) -> UnifiedParams {
+    let c = &s.controller;
+    let kt = c.translational_stiffness;
+    let kr = c.rotational_stiffness;
+    let damping = match (&c.damping_diagonal, c.damping.as_str()) {
+        (Some(d), "constant") => {
+            DampingParams::Constant(Matrix6::from_diagonal(&Vector6::from(*d)))
+        }
+        _ => DampingParams::Critical(CriticalDampingParams {
+            damping_ratio: c.damping_ratio,
+            ..CriticalDampingParams::default()
+        }),
+    };
+    UnifiedParams {
+        variant,
+        impedance: CartesianImpedanceParams {
+            translational_stiffness: Matrix3::from_diagonal(&Vector3::from(kt)),
+            rotational_stiffness: Matrix3::from_diagonal(&Vector3::from(kr)),
+        },
+        damping,
+        force: ForcePidParams {
+            proportional: Vector6::repeat(c.force.kp),
+            derivative: Vector6::repeat(c.force.kd),
+            integral: Vector6::repeat(c.force.ki),
+            integral_limit: Vector6::repeat(c.force.integral_limit),
+            derivative_cutoff_hz: c.force.derivative_cutoff_hz,
+            period: 1.0 / c.rate_hz,
+        },
+        shaping: if without_shaping {
+            None
+        } else {
+            c.shaping.as_ref().map(|sh| ContactShapingParams {
+                d_max: sh.d_max,
+                phi_max: sh.phi_max,
+                ..ContactShapingParams::default()
+            })
+        },
+        tank: TankParams {
+            lower_limit: s.tank.lower_limit,
+            upper_limit: s.tank.upper_limit,
+            initial_energy,
+            reserve_factor: 2.0,
+            max_joint_speed: s.tank.max_joint_speed,
+        },
+        velocity: VelocityMode::Exact,
+        static_equivalent: FixedPointOptions {
+            tolerance: 1e-12,
+            max_iterations: 200,
+            warm_start: true,
+        },
+    }
+}

@@ -1,0 +1,307 @@
+//! The TOML schema of a scenario file (serde), one struct per table.
+//!
+//! Every table refuses unknown keys, so a misspelt key is reported with its line and column.
+//! Units are SI; angles in degrees only where a key ends in `_deg`. The semantic checks are
+//! in [`super::validate`].
+
+use serde::{Deserialize, Serialize};
+
+/// A whole scenario file.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// The scenario's name (also its output directory `out/<name>/`).
+    pub name: String,
+    /// One paragraph: what the scenario reproduces, and the judgement calls it makes.
+    #[serde(default)]
+    pub description: String,
+    /// The robot.
+    pub robot: RobotSpec,
+    /// The controller.
+    pub controller: ControllerSpec,
+    /// The energy tank.
+    pub tank: TankSpec,
+    /// The environment.
+    pub environment: EnvironmentSpec,
+    /// How the controller sees `F_ext`.
+    #[serde(default)]
+    pub sensor: SensorSpec,
+    /// The task: desired force, and the statics for the task-energy estimates.
+    pub task: TaskSpec,
+    /// Physics step, recording rate.
+    pub simulation: SimulationSpec,
+    /// The phase schedule, in order.
+    pub phases: Vec<PhaseSpec>,
+    /// External pushes applied at the end effector (e.g. to measure compliance).
+    #[serde(default)]
+    pub disturbances: Vec<DisturbanceSpec>,
+    /// Extra runs of the same scenario with some settings changed (e.g. without `ρ`).
+    #[serde(default)]
+    pub variants: Vec<VariantSpec>,
+    /// A comparison matrix (Table II): controllers × situations.
+    #[serde(default)]
+    pub matrix: Option<MatrixSpec>,
+}
+
+/// The robot.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotSpec {
+    /// The robot model; `lwr3` (the shipped `models/lwr3.urdf` + `models/lwr3_flexible.json`).
+    pub model: String,
+    /// `flexible` (eqs. (2)-(4)) or `rigid` (eq. (1)).
+    pub kind: String,
+    /// The controlled frame.
+    #[serde(default = "default_frame")]
+    pub frame: String,
+    /// Initial joint positions [deg] (the plant starts at rest, motors at the static
+    /// equilibrium `θ = q + K⁻¹g(q)`).
+    pub q0_deg: Vec<f64>,
+}
+
+fn default_frame() -> String {
+    "lwr3_ee".into()
+}
+
+/// The controller (Table I's gains).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerSpec {
+    /// `impedance`, `force`, `unified-no-tank` or `unified`.
+    pub variant: String,
+    /// Controller rate [Hz] (zero-order hold).
+    pub rate_hz: f64,
+    /// Diagonal of the translational stiffness [N/m].
+    pub translational_stiffness: [f64; 3],
+    /// Diagonal of the rotational stiffness [N·m/rad].
+    pub rotational_stiffness: [f64; 3],
+    /// `D_x`: `critical` (damping design) or a constant diagonal in `damping_diagonal`.
+    #[serde(default = "default_damping")]
+    pub damping: String,
+    /// Damping ratio of the critical design.
+    #[serde(default = "one")]
+    pub damping_ratio: f64,
+    /// Constant `D_x` diagonal [N·s/m, N·m·s/rad] when `damping = "constant"`.
+    #[serde(default)]
+    pub damping_diagonal: Option<[f64; 6]>,
+    /// The force PID.
+    pub force: ForceSpec,
+    /// The shaping function `ρ`; absent for `ρ ≡ 1`.
+    #[serde(default)]
+    pub shaping: Option<ShapingSpec>,
+}
+
+fn default_damping() -> String {
+    "critical".into()
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// The force PID of eq. (8), diagonal gains applied to all six components.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ForceSpec {
+    /// `K_p` [-].
+    pub kp: f64,
+    /// `K_d` [s] (Table I's `K'_d`).
+    pub kd: f64,
+    /// `K_i` [1/s].
+    pub ki: f64,
+    /// Anti-windup limit on `|h_i|` [N·s].
+    pub integral_limit: f64,
+    /// Cut-off of the derivative filter [Hz].
+    pub derivative_cutoff_hz: f64,
+}
+
+/// The shaping function of eqs. (21)-(23).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShapingSpec {
+    /// `d_max` [m].
+    pub d_max: f64,
+    /// `φ_max` [rad].
+    pub phi_max: f64,
+}
+
+/// The tank (eqs. (12)-(16)).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct TankSpec {
+    /// `T_l` [J].
+    pub lower_limit: f64,
+    /// `T^u` [J].
+    pub upper_limit: f64,
+    /// `T(0)` [J], or absent when `initial_from_task_energy` is set.
+    #[serde(default)]
+    pub initial_energy: Option<f64>,
+    /// Initialise `T(0) = T_l + E_T` with the task energy `paper-eq25` or `physical`.
+    #[serde(default)]
+    pub initial_from_task_energy: Option<String>,
+    /// Worst-case speed bound of the sampled tank's reservation [rad/s].
+    #[serde(default = "default_speed")]
+    pub max_joint_speed: f64,
+}
+
+fn default_speed() -> f64 {
+    3.0
+}
+
+/// The environment: a horizontal surface (wall or table) or free space.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvironmentSpec {
+    /// `wall` (infinite plane, normal +z), `table` (top with an edge at `edge_x`) or `free`.
+    pub kind: String,
+    /// Height of the surface [m].
+    #[serde(default)]
+    pub height: f64,
+    /// Normal stiffness [N/m].
+    #[serde(default)]
+    pub stiffness: f64,
+    /// Normal damping [N·s/m].
+    #[serde(default)]
+    pub damping: f64,
+    /// Table only: the edge, the table top is `x ≤ edge_x` [m].
+    #[serde(default)]
+    pub edge_x: Option<f64>,
+    /// Table only: radius of the rounded edge [m].
+    #[serde(default)]
+    pub edge_radius: Option<f64>,
+    /// Coulomb friction coefficient `μ` (smoothed), 0 for none.
+    #[serde(default)]
+    pub friction_coulomb: f64,
+    /// Viscous tangential friction [N·s/m], 0 for none.
+    #[serde(default)]
+    pub friction_viscous: f64,
+    /// Velocity scale of the Coulomb smoothing `tanh(v/v_s)` [m/s].
+    #[serde(default = "default_vs")]
+    pub friction_smoothing: f64,
+}
+
+fn default_vs() -> f64 {
+    1e-3
+}
+
+/// How the controller sees `F_ext`.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorSpec {
+    /// First-order low-pass cut-off [Hz] (the paper's observer, 10 Hz); absent: ideal.
+    #[serde(default)]
+    pub lowpass_hz: Option<f64>,
+}
+
+/// The task.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct TaskSpec {
+    /// The desired contact force `f_d` (the desired `F_ext`, on the robot) [N].
+    pub desired_force: [f64; 3],
+    /// Time over which `F_d` ramps up when a phase switches the force loop on [s].
+    #[serde(default)]
+    pub force_ramp: f64,
+    /// The impedance set-point position at `t = 0` [m]; absent: the end effector's position
+    /// at `q0`. The orientation set-point is always the end effector's orientation at `q0`.
+    #[serde(default)]
+    pub initial_setpoint: Option<[f64; 3]>,
+}
+
+/// The simulation.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationSpec {
+    /// The plant's fixed integration step [s] (RK4); must divide the controller period.
+    pub physics_step: f64,
+    /// Recording rate [Hz] (a divisor of the controller rate).
+    #[serde(default = "default_record")]
+    pub record_rate_hz: f64,
+}
+
+fn default_record() -> f64 {
+    200.0
+}
+
+/// One phase of the schedule.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PhaseSpec {
+    /// The phase's name (`1`, `2`, `3`, `4a`, ...).
+    pub name: String,
+    /// Its duration [s].
+    pub duration: f64,
+    /// Whether the force loop is closed (otherwise the controller sees `F_ext = F_d = 0`).
+    #[serde(default)]
+    pub force: bool,
+    /// Move the set-point to this position over the phase (cosine blend) [m].
+    #[serde(default)]
+    pub setpoint_to: Option<[f64; 3]>,
+    /// Move the set-point at this constant velocity [m/s].
+    #[serde(default)]
+    pub setpoint_velocity: Option<[f64; 3]>,
+    /// Move the set-point on a circle in the x-y plane starting where it is.
+    #[serde(default)]
+    pub circle: Option<CircleSpec>,
+}
+
+/// Circular set-point motion in the x-y plane.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct CircleSpec {
+    /// Radius [m].
+    pub radius: f64,
+    /// Period of one revolution [s].
+    pub period: f64,
+}
+
+/// A push on the end effector.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct DisturbanceSpec {
+    /// Start [s].
+    pub start: f64,
+    /// Duration [s].
+    pub duration: f64,
+    /// Force on the robot [N].
+    pub force: [f64; 3],
+}
+
+/// An extra run with some settings changed.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct VariantSpec {
+    /// Suffix of the run's name (`<scenario>/<name>`).
+    pub name: String,
+    /// Switch the shaping function off (`ρ ≡ 1`).
+    #[serde(default)]
+    pub without_shaping: bool,
+}
+
+/// Table II: the same situations under several controllers.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct MatrixSpec {
+    /// Controller variants (as `controller.variant`).
+    pub controllers: Vec<String>,
+    /// The situations.
+    pub situations: Vec<SituationSpec>,
+}
+
+/// One situation of the comparison: its own environment, phases and pushes.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SituationSpec {
+    /// Its name.
+    pub name: String,
+    /// What it tests.
+    #[serde(default)]
+    pub description: String,
+    /// The environment.
+    pub environment: EnvironmentSpec,
+    /// The phases.
+    pub phases: Vec<PhaseSpec>,
+    /// Pushes.
+    #[serde(default)]
+    pub disturbances: Vec<DisturbanceSpec>,
+}

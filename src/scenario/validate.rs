@@ -1,0 +1,295 @@
+//! Semantic checks of a scenario file: every refusal names the field by its path.
+
+use super::schema::{EnvironmentSpec, PhaseSpec, ScenarioFile};
+
+/// A semantic error: the field's path and what is wrong.
+pub(crate) type Refusal = (String, String);
+
+fn finite(field: &str, v: f64) -> Result<f64, Refusal> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err((field.into(), format!("must be finite (got {v})")))
+    }
+}
+
+fn positive(field: &str, v: f64) -> Result<f64, Refusal> {
+    finite(field, v)?;
+    if v > 0.0 {
+        Ok(v)
+    } else {
+        Err((field.into(), format!("must be > 0 (got {v})")))
+    }
+}
+
+fn non_negative(field: &str, v: f64) -> Result<f64, Refusal> {
+    finite(field, v)?;
+    if v >= 0.0 {
+        Ok(v)
+    } else {
+        Err((field.into(), format!("must be >= 0 (got {v})")))
+    }
+}
+
+fn all(
+    field: &str,
+    vs: &[f64],
+    check: fn(&str, f64) -> Result<f64, Refusal>,
+) -> Result<(), Refusal> {
+    for (i, &v) in vs.iter().enumerate() {
+        check(&format!("{field}[{i}]"), v)?;
+    }
+    Ok(())
+}
+
+fn one_of(field: &str, v: &str, allowed: &[&str]) -> Result<(), Refusal> {
+    if allowed.contains(&v) {
+        Ok(())
+    } else {
+        Err((
+            field.into(),
+            format!("must be one of {} (got \"{v}\")", allowed.join(", ")),
+        ))
+    }
+}
+
+/// The controller variants a scenario may name.
+pub const VARIANTS: &[&str] = &["impedance", "force", "unified-no-tank", "unified"];
+
+fn environment(prefix: &str, e: &EnvironmentSpec) -> Result<(), Refusal> {
+    one_of(
+        &format!("{prefix}.kind"),
+        &e.kind,
+        &["wall", "table", "free"],
+    )?;
+    finite(&format!("{prefix}.height"), e.height)?;
+    if e.kind != "free" {
+        positive(&format!("{prefix}.stiffness"), e.stiffness)?;
+    }
+    non_negative(&format!("{prefix}.damping"), e.damping)?;
+    non_negative(&format!("{prefix}.friction_coulomb"), e.friction_coulomb)?;
+    non_negative(&format!("{prefix}.friction_viscous"), e.friction_viscous)?;
+    positive(
+        &format!("{prefix}.friction_smoothing"),
+        e.friction_smoothing,
+    )?;
+    match (e.kind.as_str(), e.edge_x, e.edge_radius) {
+        ("table", Some(x), r) => {
+            finite(&format!("{prefix}.edge_x"), x)?;
+            positive(&format!("{prefix}.edge_radius"), r.unwrap_or(0.01))?;
+        }
+        ("table", None, _) => {
+            return Err((format!("{prefix}.edge_x"), "is required for a table".into()));
+        }
+        (_, Some(_), _) => {
+            return Err((format!("{prefix}.edge_x"), "is only for a table".into()));
+        }
+        _ => {}
+    }
+    Ok(())
+}
+
+fn phases(prefix: &str, ps: &[PhaseSpec]) -> Result<(), Refusal> {
+    if ps.is_empty() {
+        return Err((prefix.into(), "must list at least one phase".into()));
+    }
+    for (i, p) in ps.iter().enumerate() {
+        let f = format!("{prefix}[{i}]");
+        positive(&format!("{f}.duration"), p.duration)?;
+        let motions = [
+            p.setpoint_to.is_some(),
+            p.setpoint_velocity.is_some(),
+            p.circle.is_some(),
+        ];
+        if motions.iter().filter(|m| **m).count() > 1 {
+            return Err((
+                f,
+                "may set only one of setpoint_to, setpoint_velocity, circle".into(),
+            ));
+        }
+        if let Some(t) = &p.setpoint_to {
+            all(&format!("{f}.setpoint_to"), t, finite)?;
+        }
+        if let Some(v) = &p.setpoint_velocity {
+            all(&format!("{f}.setpoint_velocity"), v, finite)?;
+        }
+        if let Some(c) = &p.circle {
+            positive(&format!("{f}.circle.radius"), c.radius)?;
+            positive(&format!("{f}.circle.period"), c.period)?;
+        }
+    }
+    Ok(())
+}
+
+/// Checks every field of `s`.
+pub(crate) fn scenario(s: &ScenarioFile) -> Result<(), Refusal> {
+    if s.name.is_empty()
+        || !s
+            .name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+    {
+        return Err((
+            "name".into(),
+            format!(
+                "must be non-empty, letters, digits, '-' or '_' (got \"{}\")",
+                s.name
+            ),
+        ));
+    }
+    one_of("robot.model", &s.robot.model, &["lwr3"])?;
+    one_of("robot.kind", &s.robot.kind, &["flexible", "rigid"])?;
+    if s.robot.q0_deg.len() != 7 {
+        return Err((
+            "robot.q0_deg".into(),
+            format!(
+                "must have 7 entries for lwr3 (got {})",
+                s.robot.q0_deg.len()
+            ),
+        ));
+    }
+    all("robot.q0_deg", &s.robot.q0_deg, finite)?;
+
+    let c = &s.controller;
+    one_of("controller.variant", &c.variant, VARIANTS)?;
+    let rate = positive("controller.rate_hz", c.rate_hz)?;
+    all(
+        "controller.translational_stiffness",
+        &c.translational_stiffness,
+        positive,
+    )?;
+    all(
+        "controller.rotational_stiffness",
+        &c.rotational_stiffness,
+        positive,
+    )?;
+    one_of("controller.damping", &c.damping, &["critical", "constant"])?;
+    non_negative("controller.damping_ratio", c.damping_ratio)?;
+    match (c.damping.as_str(), &c.damping_diagonal) {
+        ("constant", Some(d)) => all("controller.damping_diagonal", d, non_negative)?,
+        ("constant", None) => {
+            return Err((
+                "controller.damping_diagonal".into(),
+                "is required when controller.damping = \"constant\"".into(),
+            ));
+        }
+        _ => {}
+    }
+    non_negative("controller.force.kp", c.force.kp)?;
+    non_negative("controller.force.kd", c.force.kd)?;
+    non_negative("controller.force.ki", c.force.ki)?;
+    positive("controller.force.integral_limit", c.force.integral_limit)?;
+    positive(
+        "controller.force.derivative_cutoff_hz",
+        c.force.derivative_cutoff_hz,
+    )?;
+    if let Some(sh) = &c.shaping {
+        positive("controller.shaping.d_max", sh.d_max)?;
+        positive("controller.shaping.phi_max", sh.phi_max)?;
+        if sh.phi_max > std::f64::consts::PI {
+            return Err((
+                "controller.shaping.phi_max".into(),
+                format!("must be <= pi (got {})", sh.phi_max),
+            ));
+        }
+    }
+
+    let t = &s.tank;
+    let lower = positive("tank.lower_limit", t.lower_limit)?;
+    let upper = positive("tank.upper_limit", t.upper_limit)?;
+    if upper <= lower {
+        return Err((
+            "tank.upper_limit".into(),
+            format!("must be > tank.lower_limit = {lower} (got {upper})"),
+        ));
+    }
+    positive("tank.max_joint_speed", t.max_joint_speed)?;
+    match (t.initial_energy, &t.initial_from_task_energy) {
+        (Some(_), Some(_)) => {
+            return Err((
+                "tank.initial_energy".into(),
+                "and tank.initial_from_task_energy are exclusive".into(),
+            ));
+        }
+        (Some(e), None) => {
+            finite("tank.initial_energy", e)?;
+            if !(lower..=upper).contains(&e) {
+                return Err((
+                    "tank.initial_energy".into(),
+                    format!(
+                        "must be in [tank.lower_limit, tank.upper_limit] = [{lower}, {upper}] (got {e})"
+                    ),
+                ));
+            }
+        }
+        (None, Some(m)) => one_of(
+            "tank.initial_from_task_energy",
+            m,
+            &["paper-eq25", "physical"],
+        )?,
+        (None, None) => {
+            return Err((
+                "tank.initial_energy".into(),
+                "is required (or tank.initial_from_task_energy)".into(),
+            ));
+        }
+    }
+
+    environment("environment", &s.environment)?;
+    if let Some(f) = s.sensor.lowpass_hz {
+        positive("sensor.lowpass_hz", f)?;
+    }
+    all("task.desired_force", &s.task.desired_force, finite)?;
+    non_negative("task.force_ramp", s.task.force_ramp)?;
+    if let Some(p) = &s.task.initial_setpoint {
+        all("task.initial_setpoint", p, finite)?;
+    }
+
+    let h = positive("simulation.physics_step", s.simulation.physics_step)?;
+    let period = 1.0 / rate;
+    let ratio = period / h;
+    if (ratio - ratio.round()).abs() > 1e-9 * ratio || ratio.round() < 1.0 {
+        return Err((
+            "simulation.physics_step".into(),
+            format!(
+                "must divide the controller period 1/controller.rate_hz = {period} s (got {h})"
+            ),
+        ));
+    }
+    let rec = positive("simulation.record_rate_hz", s.simulation.record_rate_hz)?;
+    let every = rate / rec;
+    if (every - every.round()).abs() > 1e-9 * every || every.round() < 1.0 {
+        return Err((
+            "simulation.record_rate_hz".into(),
+            format!("must divide controller.rate_hz = {rate} (got {rec})"),
+        ));
+    }
+    phases("phases", &s.phases)?;
+    for (i, d) in s.disturbances.iter().enumerate() {
+        non_negative(&format!("disturbances[{i}].start"), d.start)?;
+        positive(&format!("disturbances[{i}].duration"), d.duration)?;
+        all(&format!("disturbances[{i}].force"), &d.force, finite)?;
+    }
+    for (i, v) in s.variants.iter().enumerate() {
+        if v.name.is_empty() || v.name.contains('/') {
+            return Err((
+                format!("variants[{i}].name"),
+                "must be non-empty without '/'".into(),
+            ));
+        }
+    }
+    if let Some(m) = &s.matrix {
+        if m.controllers.is_empty() {
+            return Err(("matrix.controllers".into(), "must not be empty".into()));
+        }
+        for (i, v) in m.controllers.iter().enumerate() {
+            one_of(&format!("matrix.controllers[{i}]"), v, VARIANTS)?;
+        }
+        for (i, sit) in m.situations.iter().enumerate() {
+            let f = format!("matrix.situations[{i}]");
+            environment(&format!("{f}.environment"), &sit.environment)?;
+            phases(&format!("{f}.phases"), &sit.phases)?;
+        }
+    }
+    Ok(())
+}
