@@ -10,6 +10,7 @@
 //! |---|---|---|
 //! | [`instantaneous`] | `Ḣ(x, u) ≤ yᵀu` (and `Ḣ = yᵀu − d`, `d ≥ 0`) on random states and inputs, shrunk counterexample | Willems 1972 dissipation inequality |
 //! | [`trajectory`] | `H(t) − H(0) ≤ ∫ yᵀu dt` along a recorded run, per block and per group; the discrete ZOH balance `S_{k+1} − S_k ≤ E_k` | integral form of the same |
+//! | [`discrete`] | `S(x⁺) − S(x) ≤ E_k` for a sampled law's update, on random states, inputs and exchanged energies | exact ZOH supply |
 //! | [`recorder`] | records the energy ledger of a [`phorce_core::simulation::Simulation`] at every step (preallocated) | |
 //! | [`lti`] | linearisation by finite differences; positive-realness of `(A, B, C, D)` by a shifted Hamiltonian level-set test with faer; input-feedforward passivity index; a KYP certificate check | Boyd–Balakrishnan–Kabamba 1989, positive-real lemma |
 //! | [`structural`] | `M(q) ≻ 0`, `Ṁ − 2C` skew, `J = −Jᵀ`, `R ⪰ 0` | |
@@ -36,6 +37,7 @@
 #![deny(missing_docs)]
 
 mod dense;
+pub mod discrete;
 mod error;
 pub mod instantaneous;
 pub mod lti;

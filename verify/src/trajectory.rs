@@ -42,6 +42,19 @@ pub struct EnergySample {
     pub dissipated: f64,
 }
 
+impl EnergySample {
+    /// A sample from a ledger row of [`phorce_core::ledger::EnergyLedger`] at time `t` (a
+    /// snapshot of a run; the [`crate::recorder::Recorder`] takes them at every step).
+    pub fn from_row(t: f64, row: &phorce_core::ledger::LedgerRow) -> Self {
+        Self {
+            t,
+            storage: row.storage,
+            supplied: row.supplied_total(),
+            dissipated: row.dissipated,
+        }
+    }
+}
+
 /// The energy account of one block or group along a run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct EnergySeries {

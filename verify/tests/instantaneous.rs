@@ -128,3 +128,28 @@ fn a_sampled_block_passes_between_samples() {
         .unwrap();
     assert!(r.verdict.is_pass(), "{r}");
 }
+
+#[test]
+fn a_cartesian_environment_from_the_strategy_passes() {
+    use phorce_verify::strategies::EnvironmentParams;
+    let p = EnvironmentParams {
+        mass: 3.0,
+        stiffness: 2e4,
+        damping: 40.0,
+    };
+    let env = p.build::<phorce_core::port::Cartesian>(6).unwrap();
+    assert_eq!(env.state_dim(), 12);
+    let r = InstantaneousAudit::new(&env)
+        .with_cases(64)
+        .with_balance(true)
+        .run((
+            prop::collection::vec(-1.0..1.0f64, 12),
+            prop::collection::vec(-100.0..100.0f64, 6),
+        ))
+        .unwrap();
+    assert!(r.verdict.is_pass(), "{r}");
+    // A negative damping is refused when the environment is built (it is not a passive
+    // environment at all); broken environments need a custom block (see broken_environment.rs).
+    let bad = EnvironmentParams { damping: -1.0, ..p };
+    assert!(bad.build::<phorce_core::port::Scalar>(1).is_err());
+}

@@ -67,3 +67,35 @@ pub fn impedance_gains(
             damping_ratio: zeta,
         }))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::test_runner::{Config, RngSeed, TestRunner};
+
+    #[test]
+    fn gains_stay_in_their_ranges() {
+        let ranges = GainRanges::default();
+        let mut r = TestRunner::new(Config {
+            cases: 64,
+            rng_seed: RngSeed::Fixed(4),
+            failure_persistence: None,
+            ..Config::default()
+        });
+        r.run(&impedance_gains(ranges).unwrap(), |g| {
+            let e = g.translational.symmetric_eigenvalues();
+            // Rotation round-off: a few ulps of the largest eigenvalue.
+            prop_assert!(e.min() >= 50.0 - 1e-9 && e.max() <= 5000.0 * (1.0 + 1e-12));
+            let e = g.rotational.symmetric_eigenvalues();
+            prop_assert!(e.min() >= 5.0 - 1e-10 && e.max() <= 300.0 * (1.0 + 1e-12));
+            prop_assert!((0.3..=1.5).contains(&g.damping_ratio));
+            Ok(())
+        })
+        .unwrap();
+        let bad = GainRanges {
+            damping_ratio: (0.0, 1.0),
+            ..ranges
+        };
+        assert!(impedance_gains(bad).is_err());
+    }
+}
