@@ -96,6 +96,21 @@ fn unactuated_rigid_robot_conserves_energy() {
     assert!(r2 <= 3e-5 * h0, "RK4 energy error {r2:e} J at h = 2 ms");
 }
 
+/// No secular drift: over 10 s the worst energy error of the implicit midpoint rule stays
+/// within 3× the worst of the first second (measured: 2.1×; a drift linear in time would give
+/// ≈ 10×). The scheme is not symplectic in `(q, q̇)`, but it is symmetric, and for this
+/// reversible system the energy error stays bounded.
+#[test]
+fn midpoint_energy_error_does_not_grow() {
+    let (first, _) = max_energy_error(ImplicitMidpoint::default(), 2e-3, 1.0);
+    let (all, _) = max_energy_error(ImplicitMidpoint::default(), 2e-3, 10.0);
+    eprintln!("midpoint drift: 1 s {first:.3e}, 10 s {all:.3e}");
+    assert!(
+        all <= 3.0 * first,
+        "energy error grows: {first:e} over 1 s, {all:e} over 10 s"
+    );
+}
+
 /// `Const<7>` and `Dyn` blocks agree.
 #[test]
 fn const_and_dyn_rigid_blocks_agree() {

@@ -175,3 +175,58 @@ impl<D: Dim + Send + Sync + 'static> Block for JointSpringBlock<D> {
         format!("phi[{index}]")
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Dyn;
+
+    #[test]
+    fn balance_with_damping() {
+        let k = JointSpringBlock::<Dyn>::try_new(&[100.0, 50.0])
+            .unwrap()
+            .with_damping(&[2.0, 0.0])
+            .unwrap();
+        assert!(k.has_feedthrough());
+        let x = [0.01, -0.02];
+        let u = [1.0, 0.5, 0.2, 0.7]; // θ̇ then q̇
+        let mut y = [0.0; 4];
+        k.output(0.0, &x, &u, &mut y, &mut []);
+        assert_eq!(
+            y,
+            [100.0 * 0.01 + 2.0 * 0.8, 50.0 * -0.02, -(1.0 + 1.6), 1.0]
+        );
+        let mut dx = [0.0; 2];
+        k.derivative(0.0, &x, &u, &mut dx, &mut []);
+        let h_dot = 100.0 * 0.01 * dx[0] + 50.0 * -0.02 * dx[1];
+        let yu: f64 = y.iter().zip(&u).map(|(a, b)| a * b).sum();
+        let d = k.dissipation(0.0, &x, &u, &mut []);
+        assert!((d - 2.0 * 0.64).abs() < 1e-15);
+        assert!((h_dot - (yu - d)).abs() < 1e-14);
+    }
+
+    #[test]
+    fn bad_parameters_are_named() {
+        let e = JointSpringBlock::<Dyn>::try_new(&[1.0, f64::NAN]).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "invalid joint_spring.stiffness[1] = NaN: must be finite and positive"
+        );
+        let e = JointSpringBlock::<Dyn>::try_new(&[1.0])
+            .unwrap()
+            .with_damping(&[1.0, 2.0])
+            .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "wrong size for joint_spring.damping: expected n = 1, got 2"
+        );
+        let e = JointSpringBlock::<Dyn>::try_new(&[1.0])
+            .unwrap()
+            .with_damping(&[-1.0])
+            .unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("invalid joint_spring.damping[0] = -1")
+        );
+    }
+}

@@ -23,6 +23,65 @@
 //! no evaluation allocates after construction. The alternative — passing the data through
 //! core's `scratch` slice — would need `RobotData` to be a flat `[f64]`, which it is not.
 
+//! # Example
+//! A pendulum pressed against a floor: the environment reaches the robot through `J(q)`.
+//!
+//! ```
+//! use nalgebra::{DVector, Dyn, Matrix3, Vector3};
+//! use phorce_core::{block::Block, diagram::DiagramBuilder};
+//! use phorce_core::{integrators::ImplicitMidpoint, simulation::Simulation};
+//! use phorce_dynamics::blocks::{RigidBodyBlock, frame_pose, wire_environment};
+//! use phorce_dynamics::environment::{EnvironmentBlock, Wall};
+//! use phorce_dynamics::{ModelBuilder, RobotData, spatial::{Inertia, Se3}};
+//!
+//! let rod = Inertia::new(1.0, Vector3::new(0.0, 0.0, -0.25), Matrix3::identity() * 0.01);
+//! let model = ModelBuilder::new("pendulum")
+//!     .link("base", Inertia::zero())
+//!     .link("rod", rod)
+//!     .revolute("hinge", "base", "rod", Se3::identity(), Vector3::y())
+//!     .link("tip", Inertia::zero())
+//!     .fixed("tip_joint", "rod", "tip", Se3::new(Matrix3::identity(), Vector3::new(0.0, 0.0, -0.5)))
+//!     .build::<Dyn>()
+//!     .unwrap();
+//! let tip = model.frame_id("tip").unwrap();
+//! let mut b = DiagramBuilder::new();
+//! let robot = b.add("pendulum", RigidBodyBlock::new(model.clone()));
+//! // A wall at x = 0.1 m facing −x: the swinging tip hits it.
+//! let wall = Wall::try_new(Vector3::new(0.1, 0.0, 0.0), -Vector3::x(), 1e4, 5.0).unwrap();
+//! wire_environment(&mut b, "wall", EnvironmentBlock::new(wall), robot,
+//!     RigidBodyBlock::JOINT, &model, tip).unwrap();
+//! let diagram = b.build().unwrap();
+//!
+//! // State: (q, q̇) of the pendulum, then the tip pose of the wall block.
+//! let mut x = vec![0.0; 2 + 7];
+//! x[1] = -2.0; // swinging towards +x
+//! let pose = frame_pose(&model, &mut RobotData::new(&model), &DVector::from_element(1, 0.0), tip).unwrap();
+//! EnvironmentBlock::<Wall>::state_from_pose(&pose, &mut x[2..]);
+//! let mut sim = Simulation::new(diagram, ImplicitMidpoint::default(), 1e-4, &x).unwrap();
+//! sim.run_for(0.3).unwrap();
+//! let ledger = sim.ledger();
+//! // The wall dissipated energy, and the transformer added none.
+//! assert!(ledger.dissipated() > 0.0);
+//! // The books close to the integration error (≈ 2e-6 J here: the contact force has kinks
+//! // at impact and release, where the midpoint rule is only locally second order).
+//! assert!(ledger.residual().abs() < 1e-5);
+//! assert!(ledger.supplied().abs() < 1e-12);
+//! ```
+//!
+//! A joint port cannot be wired to a Cartesian one without a transformer:
+//!
+//! ```compile_fail
+//! use nalgebra::Dyn;
+//! use phorce_core::diagram::DiagramBuilder;
+//! use phorce_dynamics::blocks::RigidBodyBlock;
+//! use phorce_dynamics::environment::{EnvironmentBlock, FreeSpace};
+//! # let model: phorce_dynamics::RobotModel<Dyn> = unimplemented!();
+//! let mut b = DiagramBuilder::new();
+//! let robot = b.add("robot", RigidBodyBlock::new(model));
+//! let env = b.add("env", EnvironmentBlock::new(FreeSpace));
+//! b.feedback("bad", robot.port(RigidBodyBlock::JOINT), env.port(EnvironmentBlock::<FreeSpace>::PORT));
+//! ```
+
 mod contact;
 mod flexible_robot;
 mod joint_spring;

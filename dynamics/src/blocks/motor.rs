@@ -121,3 +121,37 @@ impl<D: Dim + Send + Sync + 'static> Block for MotorBlock<D> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Dyn;
+
+    #[test]
+    fn balance_and_ports() {
+        let m = MotorBlock::<Dyn>::try_new(&[0.5, 2.0]).unwrap();
+        let x = [0.1, 0.2, 3.0, -1.0];
+        let u = [1.0, 2.0, -0.5, 4.0];
+        let mut dx = [0.0; 4];
+        m.derivative(0.0, &x, &u, &mut dx, &mut []);
+        assert_eq!(dx, [3.0, -1.0, 1.0, 3.0]);
+        let mut y = [0.0; 4];
+        m.output(0.0, &x, &u, &mut y, &mut []);
+        // Ḣ = θ̇ᵀBθ̈ = yᵀu.
+        let h_dot = 0.5 * 3.0 * 1.0 - 2.0 * 3.0;
+        let yu: f64 = y.iter().zip(&u).map(|(a, b)| a * b).sum();
+        assert!((h_dot - yu).abs() < 1e-15);
+        assert_eq!(m.storage(&x), 0.5 * 0.5 * 9.0 + 0.5 * 2.0 * 1.0);
+        assert_eq!(m.ports()[1].name, "spring");
+        assert_eq!(m.state_label(3), "theta_d[1]");
+    }
+
+    #[test]
+    fn bad_inertia_is_named() {
+        let e = MotorBlock::<Dyn>::try_new(&[0.5, 0.0]).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "invalid motor.inertia[1] = 0: must be finite and positive"
+        );
+    }
+}
