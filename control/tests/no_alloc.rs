@@ -2,12 +2,8 @@
 //! one tick of every law (damping design with `J: 6×7` as `Const<7>`, impedance, PID, ρ), for
 //! good data and for the bad-data safe paths.
 //!
-//! `unsafe_code` is denied workspace-wide; a `GlobalAlloc` implementation needs `unsafe`, so it
-//! is allowed in this test file only.
-#![allow(unsafe_code)]
+//! The counting allocator is phorce-core's (`phorce_core::testing`).
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::hint::black_box;
 
 use nalgebra::{
@@ -19,57 +15,16 @@ use phorce_control::{
     CriticalDamping, CriticalDampingParams, DampingScratch, ForcePid, ForcePidParams,
     ForcePidState, jacobian_transpose_into,
 };
-
-/// Counts allocations made by the current thread while its flag is armed.
-struct Counting;
-
-thread_local! {
-    static ARMED: Cell<bool> = const { Cell::new(false) };
-    static COUNT: Cell<usize> = const { Cell::new(0) };
-}
-
-fn note() {
-    // `try_with`: the allocator may be called while thread-locals are being torn down.
-    let armed = ARMED.try_with(Cell::get).unwrap_or(false);
-    if armed {
-        let _ = COUNT.try_with(|c| c.set(c.get() + 1));
-    }
-}
-
-// SAFETY: every method forwards to `System` with the caller's arguments unchanged; `note`
-// only touches const-initialised thread-locals (no allocation, no re-entrancy).
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        note();
-        // SAFETY: forwarded contract.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        note();
-        // SAFETY: forwarded contract.
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        note();
-        // SAFETY: forwarded contract.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: forwarded contract.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
+use phorce_core::testing::CountingAllocator;
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 /// Runs `f` with counting armed on this thread; returns its result and the allocation count.
 fn allocations<R>(f: impl FnOnce() -> R) -> (R, usize) {
-    COUNT.with(|c| c.set(0));
-    ARMED.with(|a| a.set(true));
-    let r = f();
-    ARMED.with(|a| a.set(false));
-    (r, COUNT.with(Cell::get))
+    let mut out = None;
+    let n = phorce_core::testing::allocations(|| out = Some(f()));
+    (out.expect("the closure ran"), n)
 }
 
 #[test]

@@ -42,5 +42,6 @@ pub mod port;
 pub mod primitives;
 pub mod sampled;
 pub mod simulation;
+pub mod testing;
 
 pub use error::CoreError;

@@ -1,8 +1,4 @@
 //! Evaluating and stepping a composite allocates nothing after construction.
-#![allow(unsafe_code)]
-
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 
 use nalgebra::DMatrix;
 use phorce_core::block::Block;
@@ -11,45 +7,10 @@ use phorce_core::integrators::{ImplicitMidpoint, Integrator, Rk4, SemiImplicitEu
 use phorce_core::port::{Cartesian, Joint};
 use phorce_core::primitives::{Damper, EffortSource, Inertia, Mass, Spring};
 use phorce_core::simulation::Simulation;
-
-/// Counts the allocations of the current thread while counting is switched on.
-struct Counting;
-
-thread_local! {
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-    static COUNT: Cell<usize> = const { Cell::new(0) };
-}
-
-// SAFETY: forwards to the system allocator; the thread-locals are const-initialised Cells,
-// which do not allocate.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.with(|c| c.get()) {
-            COUNT.with(|c| c.set(c.get() + 1));
-        }
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if COUNTING.with(|c| c.get()) {
-            COUNT.with(|c| c.set(c.get() + 1));
-        }
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+use phorce_core::testing::{CountingAllocator, allocations};
 
 #[global_allocator]
-static ALLOC: Counting = Counting;
-
-fn allocations(f: impl FnOnce()) -> usize {
-    COUNT.with(|c| c.set(0));
-    COUNTING.with(|c| c.set(true));
-    f();
-    COUNTING.with(|c| c.set(false));
-    COUNT.with(|c| c.get())
-}
+static ALLOC: CountingAllocator = CountingAllocator;
 
 /// A composite with a junction, a feedthrough damper, a source, a modulated transformer
 /// between spaces, and a nested diagram.
