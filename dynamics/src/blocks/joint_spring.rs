@@ -20,9 +20,9 @@ use phorce_core::port::{Causality, Joint, PortDef, PortSpec};
 /// equal to `θ − q` up to round-off when the three start consistent.
 ///
 /// # Ports
-/// - `motor` (#0, [`Joint<D>`]): flow-in — receives `θ̇` [rad/s], returns `τ_J` [N·m] (the
+/// - `motor` (#0, [`Joint<D>`]): flow-in — receives `θ̇` \[rad/s\], returns `τ_J` \[N·m\] (the
 ///   spring pulls the rotors with `−τ_J`, which the negative feedback delivers).
-/// - `link` (#1): flow-in — receives `q̇` [rad/s], returns `−τ_J` (so the link receives `τ_J`
+/// - `link` (#1): flow-in — receives `q̇` \[rad/s\], returns `−τ_J` (so the link receives `τ_J`
 ///   through negative feedback).
 ///
 /// With damping, the outputs depend on the inputs (direct feedthrough); the motor and link
@@ -62,7 +62,7 @@ impl<D: Dim + Send + Sync + 'static> JointSpringBlock<D> {
     /// The port towards the links.
     pub const LINK: PortDef<JointSpringBlock<D>, Joint<D>> = PortDef::new(1);
 
-    /// Springs with the diagonal stiffness `k` [N·m/rad], no damping.
+    /// Springs with the diagonal stiffness `k` \[N·m/rad\], no damping.
     ///
     /// # Errors
     /// [`DynamicsError::InvalidParameter`] naming `joint_spring.stiffness` when an entry is
@@ -81,7 +81,7 @@ impl<D: Dim + Send + Sync + 'static> JointSpringBlock<D> {
         })
     }
 
-    /// Adds the diagonal joint damping `d` [N·m·s/rad].
+    /// Adds the diagonal joint damping `d` \[N·m·s/rad\].
     ///
     /// # Errors
     /// [`DynamicsError::InvalidParameter`] naming `joint_spring.damping` when an entry is not

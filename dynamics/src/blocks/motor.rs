@@ -16,10 +16,10 @@ use phorce_core::port::{Causality, Joint, PortDef, PortSpec};
 /// `Ḣ = θ̇ᵀ(u_drive + u_spring)` exactly.
 ///
 /// # Ports
-/// - `drive` (#0, [`Joint<D>`]): effort-in — receives the motor torque `τ_m` [N·m], returns
-///   `θ̇` [rad/s].
+/// - `drive` (#0, [`Joint<D>`]): effort-in — receives the motor torque `τ_m` \[N·m\], returns
+///   `θ̇` \[rad/s\].
 /// - `spring` (#1): effort-in — receives the torque the joint spring exerts on the rotors,
-///   `−τ_J` [N·m], returns `θ̇`. Wired by negative feedback to
+///   `−τ_J` \[N·m\], returns `θ̇`. Wired by negative feedback to
 ///   [`super::JointSpringBlock::MOTOR`].
 ///
 /// # Allocation
@@ -37,7 +37,7 @@ impl<D: Dim + Send + Sync + 'static> MotorBlock<D> {
     /// The port towards the joint spring.
     pub const SPRING: PortDef<MotorBlock<D>, Joint<D>> = PortDef::new(1);
 
-    /// Motors with the diagonal inertia `b` [kg·m²].
+    /// Motors with the diagonal inertia `b` \[kg·m²\].
     ///
     /// # Errors
     /// [`DynamicsError::InvalidParameter`] naming `motor.inertia` when an entry is not finite
@@ -64,7 +64,7 @@ impl<D: Dim + Send + Sync + 'static> MotorBlock<D> {
         })
     }
 
-    /// The diagonal of `B` [kg·m²].
+    /// The diagonal of `B` \[kg·m²\].
     pub fn inertia(&self) -> &[f64] {
         &self.inertia
     }

@@ -62,8 +62,8 @@ pub(crate) fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
 /// canonical momentum), but it satisfies the balance of [`Block`] with `d = 0`.
 ///
 /// # Ports
-/// - `joint` (#0, [`Joint<D>`]): effort-in — receives a joint torque [N·m], returns `q̇`
-///   [rad/s].
+/// - `joint` (#0, [`Joint<D>`]): effort-in — receives a joint torque \[N·m\], returns `q̇`
+///   \[rad/s\].
 /// - `external` (#1, only with [`RigidBodyBlock::with_external_port`]): effort-in — receives
 ///   a second torque acting on the same links (e.g. `J(q)ᵀF` from an environment through a
 ///   [`phorce_core::dirac::Transformer`]), returns `q̇`. Both ports share the flow `q̇`: the

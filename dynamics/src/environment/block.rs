@@ -25,8 +25,8 @@ use phorce_core::port::{Cartesian, Causality, PortDef, PortSpec};
 /// `|Q| = 1`).
 ///
 /// # Ports
-/// `contact` (#0, [`Cartesian`]): flow-in — receives the contact frame's twist `(v, ω)` [m/s,
-/// rad/s], returns the wrench `(f, m)` the robot exerts on the environment [N, N·m], base frame.
+/// `contact` (#0, [`Cartesian`]): flow-in — receives the contact frame's twist `(v, ω)` \[m/s,
+/// rad/s\], returns the wrench `(f, m)` the robot exerts on the environment \[N, N·m\], base frame.
 ///
 /// The output depends on the input through damping and friction, so the block reports direct
 /// feedthrough. Wire it to the robot through a transformer with the frame Jacobian: the robot

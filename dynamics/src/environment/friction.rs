@@ -76,12 +76,12 @@ impl<E: Environment> TangentialFriction<E> {
         self.coulomb
     }
 
-    /// The slip velocity `v_s` [m/s].
+    /// The slip velocity `v_s` \[m/s\].
     pub fn slip_velocity(&self) -> f64 {
         self.slip_velocity
     }
 
-    /// The viscous coefficient `c_v` [N·s/m].
+    /// The viscous coefficient `c_v` \[N·s/m\].
     pub fn viscous(&self) -> f64 {
         self.viscous
     }

@@ -59,11 +59,11 @@ use nalgebra::{Isometry3, Vector3, Vector6};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Contact {
     /// Wrench the environment exerts ON the robot, base frame, at the contact frame's origin,
-    /// linear part first [N, N·m].
+    /// linear part first \[N, N·m\].
     pub wrench: Vector6<f64>,
-    /// Energy stored in the environment [J] (e.g. ½ k δ²).
+    /// Energy stored in the environment \[J\] (e.g. ½ k δ²).
     pub storage: f64,
-    /// Power the environment dissipates [W], ≥ 0.
+    /// Power the environment dissipates \[W\], ≥ 0.
     pub dissipation: f64,
     /// Whether the robot touches the environment.
     pub in_contact: bool,
@@ -78,17 +78,17 @@ impl Contact {
         in_contact: false,
     };
 
-    /// The force part of the wrench [N].
+    /// The force part of the wrench \[N\].
     pub fn force(&self) -> Vector3<f64> {
         self.wrench.fixed_rows::<3>(0).into_owned()
     }
 
-    /// The moment part of the wrench [N·m].
+    /// The moment part of the wrench \[N·m\].
     pub fn moment(&self) -> Vector3<f64> {
         self.wrench.fixed_rows::<3>(3).into_owned()
     }
 
-    /// The power entering the environment, `−wrenchᵀ·twist` [W].
+    /// The power entering the environment, `−wrenchᵀ·twist` \[W\].
     pub fn power_in(&self, twist: &Vector6<f64>) -> f64 {
         -self.wrench.dot(twist)
     }

@@ -109,12 +109,12 @@ impl SpringDamper {
         &self.anchor
     }
 
-    /// `K_t` (anchor frame) [N/m].
+    /// `K_t` (anchor frame) \[N/m\].
     pub fn translational_stiffness(&self) -> &Matrix3<f64> {
         &self.translational
     }
 
-    /// `K_r` (anchor frame) [N·m/rad].
+    /// `K_r` (anchor frame) \[N·m/rad\].
     pub fn rotational_stiffness(&self) -> &Matrix3<f64> {
         &self.rotational
     }

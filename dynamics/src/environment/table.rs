@@ -9,18 +9,18 @@ use nalgebra::{Isometry3, Vector2, Vector3, Vector6};
 /// The parameters of a [`Table`] (a plain `Copy` struct; [`Table::try_new`] validates it).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TableParams {
-    /// Height `z_t` of the table top [m] (the top's normal is the base frame's `+z`).
+    /// Height `z_t` of the table top \[m\] (the top's normal is the base frame's `+z`).
     pub height: f64,
-    /// A point `(x, y)` of the edge line [m].
+    /// A point `(x, y)` of the edge line \[m\].
     pub edge_point: Vector2<f64>,
     /// The horizontal direction from the edge into the table (normalised by
     /// [`Table::try_new`]); the table covers `uᵀ((x, y) − e) ≥ 0`.
     pub inward: Vector2<f64>,
-    /// Normal stiffness `k` [N/m].
+    /// Normal stiffness `k` \[N/m\].
     pub stiffness: f64,
-    /// Normal damping `d` [N·s/m].
+    /// Normal damping `d` \[N·s/m\].
     pub damping: f64,
-    /// Radius `r > 0` of the rounded edge [m].
+    /// Radius `r > 0` of the rounded edge \[m\].
     pub edge_radius: f64,
 }
 
@@ -142,7 +142,7 @@ impl Table {
         (sigma, Vector3::z() * ga - self.inward * gb)
     }
 
-    /// The penetration `δ = max(0, r − σ)` of the point `p` into the rounded table [m].
+    /// The penetration `δ = max(0, r − σ)` of the point `p` into the rounded table \[m\].
     pub fn penetration(&self, p: &Vector3<f64>) -> f64 {
         (self.params.edge_radius - self.distance(p).0).max(0.0)
     }

@@ -5,7 +5,7 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3, Vector6};
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
 
-/// Finite-difference step [s] of [`check_balance`].
+/// Finite-difference step \[s\] of [`check_balance`].
 pub(crate) const H: f64 = 1e-7;
 
 /// A random pose within `spread` (per axis) of `center`, any orientation, and a random twist

@@ -62,7 +62,7 @@ impl Wall {
         })
     }
 
-    /// A point on the surface [m].
+    /// A point on the surface \[m\].
     pub fn point(&self) -> Vector3<f64> {
         self.point
     }
@@ -72,17 +72,17 @@ impl Wall {
         self.normal
     }
 
-    /// The stiffness [N/m].
+    /// The stiffness \[N/m\].
     pub fn stiffness(&self) -> f64 {
         self.stiffness
     }
 
-    /// The damping [N·s/m].
+    /// The damping \[N·s/m\].
     pub fn damping(&self) -> f64 {
         self.damping
     }
 
-    /// The penetration `δ = max(0, −nᵀ(p − p_w))` of the point `p` [m].
+    /// The penetration `δ = max(0, −nᵀ(p − p_w))` of the point `p` \[m\].
     pub fn penetration(&self, p: &Vector3<f64>) -> f64 {
         (-self.normal.dot(&(p - self.point))).max(0.0)
     }
