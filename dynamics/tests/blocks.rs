@@ -345,3 +345,39 @@ fn flexible_robot_with_environment_composes() {
     check_balance(&d, &x, &tau).unwrap();
     let _ = SVector::<f64, 3>::zeros();
 }
+
+/// The flexible-joint diagram is generic: `Const<7>` and `Dyn` give the same dynamics.
+#[test]
+fn const_and_dyn_flexible_diagrams_agree() {
+    let json = std::fs::read_to_string(format!("{}/lwr3_flexible.json", models_dir())).unwrap();
+    let fc = FlexibleJointModel::<Const<7>>::from_json_str(lwr3(), &json).unwrap();
+    let c = FlexibleJointDiagram::try_new(&fc).unwrap();
+    let d = FlexibleJointDiagram::try_new(&flexible()).unwrap();
+    let mut x = vec![0.0; 35];
+    d.state_into(&q0(), &QD0, &q0().map(|q| q + 0.01), &[0.1; 7], &mut x);
+    let tau = [3.0, -2.0, 1.0, 0.0, 0.5, -0.5, 0.1];
+    let (mut dc, mut dd) = (vec![0.0; 35], vec![0.0; 35]);
+    let mut scratch =
+        vec![0.0; observe_scratch_len(&d.diagram).max(observe_scratch_len(&c.diagram))];
+    c.diagram.derivative(0.0, &x, &tau, &mut dc, &mut scratch);
+    d.diagram.derivative(0.0, &x, &tau, &mut dd, &mut scratch);
+    assert_eq!(dc, dd);
+    assert_eq!(c.joints(), 7);
+}
+
+/// The core builder's checks apply: a flexible robot whose `external` port is left unwired is
+/// refused with a message naming the port.
+#[test]
+fn unwired_external_port_is_refused() {
+    let mut b = DiagramBuilder::new();
+    let h = add_flexible_joint_robot(&mut b, "arm/", &flexible(), true).unwrap();
+    b.export(
+        "tau_m",
+        h.motor.port(phorce_dynamics::blocks::MotorBlock::DRIVE),
+    );
+    let Err(e) = b.build() else {
+        panic!("an unwired port must be refused")
+    };
+    let e = e.to_string();
+    assert!(e.contains("arm/link") && e.contains("external"), "{e}");
+}

@@ -135,7 +135,11 @@ fn check(doc: &str) -> Result<(), TestCaseError> {
         }
     }
     // A hang guard, not a performance claim: parsing a 20 kB file takes milliseconds.
-    prop_assert!(start.elapsed() < Duration::from_secs(10), "parse took {:?}", start.elapsed());
+    prop_assert!(
+        start.elapsed() < Duration::from_secs(10),
+        "parse took {:?}",
+        start.elapsed()
+    );
     Ok(())
 }
 
