@@ -381,3 +381,43 @@ fn unwired_external_port_is_refused() {
     let e = e.to_string();
     assert!(e.contains("arm/link") && e.contains("external"), "{e}");
 }
+
+proptest! {
+    #![proptest_config(Config { cases: 48, rng_seed: RngSeed::Fixed(0x7a5f), ..Config::default() })]
+
+    /// At random robot states (environment pose consistent with `FK(q)`, a floor just below
+    /// and a spring-damper): the powers entering the robot and the environment through the
+    /// transformer cancel to round-off, and the closed system's `Ḣ = −d`.
+    #[test]
+    fn jacobian_transformer_conserves_power_instantaneously(
+        q in random_joint(2.5), qd in random_joint(2.0), depth in 0.0..0.005_f64,
+    ) {
+        use phorce_core::ledger::EnergyLedger;
+        let model = lwr3::<Dyn>();
+        let ee = model.frame_id("lwr3_ee").unwrap();
+        let mut data = RobotData::new(&model);
+        let pose = frame_pose(&model, &mut data, &DVector::from_row_slice(&q), ee).unwrap();
+        let p = pose.translation.vector;
+        let floor = Wall::try_new(p + Vector3::new(0.0, 0.0, depth), Vector3::z(), 5e3, 30.0).unwrap();
+        let spring = SpringDamper::isotropic(Isometry3::identity(), 50.0, 2.0, 3.0, 0.1).unwrap();
+        let env = EnvironmentSum::new().with(TangentialFriction::try_new(floor, 0.4, 1e-3, 1.0).unwrap()).with(spring);
+        let mut b = DiagramBuilder::new();
+        let robot = b.add("robot", RigidBodyBlock::new(model.clone()));
+        wire_environment(&mut b, "env", EnvironmentBlock::new(env), robot, RigidBodyBlock::JOINT, &model, ee).unwrap();
+        let d = b.build().unwrap();
+        let mut x = vec![0.0; 21];
+        x[..7].copy_from_slice(&q);
+        x[7..14].copy_from_slice(&qd);
+        EnvironmentBlock::<Wall>::state_from_pose(&pose, &mut x[14..]);
+        let mut specs = Vec::new();
+        d.ledger_rows("", &mut specs);
+        let mut ledger = EnergyLedger::new(&specs);
+        let mut scratch = vec![0.0; observe_scratch_len(&d)];
+        d.observe(0.0, &x, &[], 1.0, &mut scratch, ledger.rows_mut(), 0);
+        let robot_in = ledger.row("robot").unwrap().supplied_total();
+        let env_in = ledger.row("env").unwrap().supplied_total();
+        prop_assert!((robot_in + env_in).abs() <= 1e-12 * (1.0 + robot_in.abs()), "robot ← {robot_in}, env ← {env_in}");
+        prop_assert!(ledger.dissipated() >= 0.0);
+        check_balance(&d, &x, &[])?;
+    }
+}
