@@ -312,19 +312,12 @@ impl<'a> InstantaneousAudit<'a> {
     fn work(&self) -> Work {
         let nx = self.block.state_dim();
         let nu = port_values_len(self.block.ports());
-        let ph_scratch = match self.gradient {
-            Gradient::PortHamiltonian(p) => {
-                let nx = p.state_dim();
-                nx + 2 * nx * nx + nx * nu
-            }
-            _ => 0,
-        };
         Work {
             y: vec![0.0; nu],
             dx: vec![0.0; nx],
             grad: vec![0.0; nx],
             probe: vec![0.0; nx],
-            scratch: vec![0.0; self.block.scratch_len().max(ph_scratch)],
+            scratch: vec![0.0; self.block.scratch_len()],
         }
     }
 

@@ -153,3 +153,38 @@ fn a_cartesian_environment_from_the_strategy_passes() {
     let bad = EnvironmentParams { damping: -1.0, ..p };
     assert!(bad.build::<phorce_core::port::Scalar>(1).is_err());
 }
+
+/// A rough throughput figure (run in release: `cargo test -p phorce-verify --release --test
+/// instantaneous -- --ignored --nocapture throughput`); the criterion bench on the 7-DOF
+/// flexible-joint closed loop belongs to the issue that adds that controller.
+#[test]
+#[ignore = "timing; run in release by hand"]
+fn throughput_on_a_cartesian_environment() {
+    use phorce_verify::strategies::EnvironmentParams;
+    let env = EnvironmentParams {
+        mass: 3.0,
+        stiffness: 2e4,
+        damping: 40.0,
+    }
+    .build::<phorce_core::port::Cartesian>(6)
+    .unwrap();
+    let cases = (
+        prop::collection::vec(-1.0..1.0f64, 12),
+        prop::collection::vec(-100.0..100.0f64, 6),
+    );
+    for (label, balance) in [("inequality", false), ("with balance", true)] {
+        let n = 20_000;
+        let t0 = std::time::Instant::now();
+        let r = InstantaneousAudit::new(&env)
+            .with_cases(n)
+            .with_balance(balance)
+            .run(cases.clone())
+            .unwrap();
+        let dt = t0.elapsed().as_secs_f64();
+        assert!(r.verdict.is_pass());
+        println!(
+            "{label}: {n} cases in {dt:.3} s = {:.0} cases/s (12 states, 6 inputs, finite-difference Ḣ)",
+            n as f64 / dt
+        );
+    }
+}
