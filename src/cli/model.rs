@@ -55,18 +55,38 @@ pub fn run(args: &ModelArgs) -> Result<(), CliError> {
             let text = std::fs::read_to_string(path).map_err(|e| {
                 CliError::BadInput(format!("cannot read samples {}: {e}", path.display()))
             })?;
-            let samples: Vec<SampleIn> = serde_json::from_str(&text).map_err(|e| {
-                CliError::BadInput(format!(
-                    "{}: expected a JSON array of {{\"q\", \"qd\", \"qdd\", \"tau\"}} objects: {e}",
-                    path.display()
-                ))
-            })?;
-            let out = evaluate(&model, frame, &samples)?;
-            let json =
-                serde_json::to_string_pretty(&out).map_err(|e| CliError::Failed(e.to_string()))?;
+            let json = samples_json(&model, frame, &text)
+                .map_err(|e| prefix(e, &path.display().to_string()))?;
             println!("{json}");
             Ok(())
         }
+    }
+}
+
+/// Evaluates the samples of `text` (a JSON array of `{"q", "qd", "qdd", "tau"}` objects) on
+/// `model` at `frame` and returns the pretty-printed JSON output of `phorce model --samples`.
+///
+/// # Errors
+/// [`CliError::BadInput`] for malformed JSON (with line and column) or wrong sample sizes
+/// (naming the sample and the field, with expected and found sizes).
+pub fn samples_json(
+    model: &RobotModel<Dyn>,
+    frame: FrameId,
+    text: &str,
+) -> Result<String, CliError> {
+    let samples: Vec<SampleIn> = serde_json::from_str(text).map_err(|e| {
+        CliError::BadInput(format!(
+            "expected a JSON array of {{\"q\", \"qd\", \"qdd\", \"tau\"}} objects: {e}"
+        ))
+    })?;
+    let out = evaluate(model, frame, &samples)?;
+    serde_json::to_string_pretty(&out).map_err(|e| CliError::Failed(e.to_string()))
+}
+
+fn prefix(e: CliError, what: &str) -> CliError {
+    match e {
+        CliError::BadInput(m) => CliError::BadInput(format!("{what}: {m}")),
+        CliError::Failed(m) => CliError::Failed(format!("{what}: {m}")),
     }
 }
 

@@ -33,7 +33,7 @@ pub fn write(
         std::fs::create_dir_all(&dir)
             .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
         csv::write(&dir.join("timeseries.csv"), &r.recording)?;
-        if plots {
+        if plots && s.matrix.is_none() {
             plot::write_run(&dir, r, s)?;
         }
         summary::write_json(&dir.join("summary.json"), &r.metrics)?;
