@@ -11,6 +11,7 @@
 //! | [`joint_state`] with [`JointLimits`] | `(q, q̇)` within the limits of a robot model |
 //! | [`passive_environment`] with [`EnvironmentRanges`] | mass-spring-damper environments built from core primitives |
 //! | [`impedance_gains`] with [`GainRanges`] | Cartesian stiffness and damping ratio within validated ranges |
+//! | [`stack`] | one state (or input) vector from the parts of a composite, in diagram order |
 
 mod environment;
 mod gains;
@@ -24,7 +25,31 @@ pub use matrices::{psd_matrix, skew_matrix, spd_matrix, vector};
 pub use rigid::{twist, unit_quaternion, wrench};
 pub use robot::{JointLimits, JointState, joint_state};
 
+use proptest::strategy::{BoxedStrategy, Strategy};
+
 use crate::error::VerifyError;
+
+/// Stacks the vectors of several strategies into one, in order: the state of a composite is
+/// its parts' states in the order they were added to the diagram, and its input the exported
+/// ports' values in export order.
+///
+/// # Example
+/// ```
+/// use phorce_verify::proptest::prelude::*;
+/// use phorce_verify::proptest::strategy::ValueTree;
+/// use phorce_verify::proptest::test_runner::TestRunner;
+/// use phorce_verify::strategies::stack;
+/// // A robot's (q, v) within ±1 and a tank level in [0.1, 5].
+/// let x = stack(vec![
+///     prop::collection::vec(-1.0..1.0f64, 14).boxed(),
+///     prop::collection::vec(0.1..5.0f64, 1).boxed(),
+/// ]);
+/// let v = x.new_tree(&mut TestRunner::deterministic()).unwrap().current();
+/// assert_eq!(v.len(), 15);
+/// ```
+pub fn stack(parts: Vec<BoxedStrategy<Vec<f64>>>) -> impl Strategy<Value = Vec<f64>> + Clone {
+    parts.prop_map(|vs: Vec<Vec<f64>>| vs.concat())
+}
 
 /// Checks `0 < lo ≤ hi < ∞` (or `0 ≤ lo` when `allow_zero`).
 pub(crate) fn check_range(

@@ -110,6 +110,13 @@ pub struct JointState {
     pub v: DVector<f64>,
 }
 
+impl JointState {
+    /// `(q, q̇)` stacked into one vector, positions first.
+    pub fn stacked(&self) -> Vec<f64> {
+        self.q.iter().chain(self.v.iter()).copied().collect()
+    }
+}
+
 /// Joint states uniform within `limits`, positions shrinking towards the middle of each range
 /// and velocities towards zero.
 pub fn joint_state(limits: &JointLimits) -> impl Strategy<Value = JointState> + Clone {
