@@ -124,3 +124,16 @@ fn negative_damping_fails_the_lti_audit() {
     let r = positive_real(&lin.system, &opts).unwrap();
     assert_eq!(r.verdict, Verdict::Pass, "{r}");
 }
+
+#[test]
+fn a_barely_negative_damping_is_still_caught() {
+    // −1e-5 N·s/m next to a 200 N/m spring: the energy created, 1e-5 v², is ~10⁻⁷ of the
+    // power flowing through the spring, far above the audit's 1e-9 relative tolerance.
+    let env = environment(1.5, 200.0, HandDamper::correct(-1e-5));
+    let r = InstantaneousAudit::new(&env)
+        .run(environment_cases())
+        .unwrap();
+    assert_eq!(r.verdict, Verdict::Violation, "{r}");
+    let c = r.counterexample.unwrap();
+    assert!(-c.margin > c.tolerance, "{c:?}");
+}
