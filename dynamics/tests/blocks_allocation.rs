@@ -1,9 +1,8 @@
 //! No heap allocation when evaluating the robot blocks, the environments and their
 //! compositions, or when stepping a simulation of them, after construction.
 //!
-//! A counting global allocator counts allocations of the current thread only while a
-//! thread-local flag is set, so tests running in parallel do not disturb each other.
-#![allow(unsafe_code)]
+//! phorce-core's counting allocator counts allocations of the current thread only while
+//! `allocations` runs, so tests running in parallel do not disturb each other.
 
 use nalgebra::{Const, DVector, Dyn, Isometry3, Vector3, Vector6};
 use phorce_core::block::{Block, observe_scratch_len};
@@ -19,58 +18,10 @@ use phorce_dynamics::environment::{
     TangentialFriction, Wall,
 };
 use phorce_dynamics::{FlexibleJointModel, RobotData, RobotModel, urdf};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
-struct Counting;
-
-thread_local! {
-    static ACTIVE: Cell<bool> = const { Cell::new(false) };
-    static COUNT: Cell<usize> = const { Cell::new(0) };
-}
-
-fn note() {
-    let active = ACTIVE.try_with(Cell::get).unwrap_or(false);
-    if active {
-        let _ = COUNT.try_with(|c| c.set(c.get() + 1));
-    }
-}
-
-// SAFETY: every method forwards to the system allocator unchanged; the bookkeeping only touches
-// const-initialised thread-locals, which never allocate.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        note();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        note();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        note();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
+use phorce_core::testing::{CountingAllocator, allocations};
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
-
-/// Number of heap allocations made by `f` on this thread.
-fn allocations(f: impl FnOnce()) -> usize {
-    COUNT.with(|c| c.set(0));
-    ACTIVE.with(|a| a.set(true));
-    f();
-    ACTIVE.with(|a| a.set(false));
-    COUNT.with(Cell::get)
-}
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 fn models_dir() -> String {
     format!("{}/../models", env!("CARGO_MANIFEST_DIR"))
