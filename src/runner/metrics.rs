@@ -86,7 +86,9 @@ pub struct BooksMetrics {
     pub controller_storage_change_j: f64,
     /// Controller side: work delivered at the port besides gravity compensation, `W_c` [J].
     pub controller_port_work_j: f64,
-    /// `Δ(S_I + T) + W_c` [J]: passivity asks `≤ 0` (up to the ZOH error).
+    /// Work of the moving set-point on the impedance spring, `W_s` [J] (an external source).
+    pub setpoint_work_j: f64,
+    /// `Δ(S_I + T) + W_c − W_s` [J]: passivity asks `≤ 0` (up to the ZOH error).
     pub controller_residual_j: f64,
     /// Whether the controller side closed its books passively (`residual ≤ 10⁻³ scale`).
     pub controller_passive: bool,
@@ -267,8 +269,9 @@ pub(crate) fn compute(
     let ctrl_end = last[col::S_I] + if has_tank { last[col::TANK] } else { 0.0 };
     let d_ctrl = ctrl_end - books.controller_initial;
     let w_c = last[col::PORT_WORK];
-    let residual = d_ctrl + w_c;
-    let scale = books.controller_initial.abs() + ctrl_end.abs() + w_c.abs();
+    let w_s = last[col::SETPOINT_WORK];
+    let residual = d_ctrl + w_c - w_s;
+    let scale = books.controller_initial.abs() + ctrl_end.abs() + w_c.abs() + w_s.abs();
     RunMetrics {
         name: spec.name.clone(),
         controller: spec.variant.name().to_owned(),
@@ -299,6 +302,7 @@ pub(crate) fn compute(
             environment_dissipation_j: e_e,
             controller_storage_change_j: d_ctrl,
             controller_port_work_j: w_c,
+            setpoint_work_j: w_s,
             controller_residual_j: residual,
             controller_passive: residual <= 1e-3 * scale.max(1.0),
         },

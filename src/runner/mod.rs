@@ -197,6 +197,7 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
     let mut filtered = Vector6::<f64>::zeros();
     let mut motor_work = 0.0;
     let mut port_work = 0.0;
+    let mut setpoint_work = 0.0;
     let mut diverged_at = None;
     let mut e_plant0 = None;
     let mut storage0 = 0.0;
@@ -294,6 +295,7 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
             row[50] = tank_in;
             row[51] = tank_out;
             row[52] = if view.contact.in_contact { 1.0 } else { 0.0 };
+            row[53] = setpoint_work;
             rec.push(row);
         }
         if k == ticks {
@@ -301,6 +303,13 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
         }
         if k % report_every == 0 {
             progress(k as f64 / ticks as f64);
+        }
+        if spec.variant.has_stiffness() {
+            // Storage the moving set-point puts into the spring at the held pose.
+            let next = schedule.at(t + period).setpoint;
+            let next = Isometry3::from_parts(next.into(), orientation);
+            setpoint_work += ctrl.impedance().storage(&rep.pose, &next)
+                - ctrl.impedance().storage(&rep.pose, &reference.setpoint);
         }
         let theta_before = x.theta;
         for j in 0..substeps {

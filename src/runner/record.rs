@@ -56,10 +56,11 @@ pub const COLUMNS: [&str; NCOL] = [
     "tank_in",
     "tank_out",
     "in_contact",
+    "setpoint_work",
 ];
 
 /// The number of columns.
-pub const NCOL: usize = 53;
+pub const NCOL: usize = 54;
 
 /// Column indices used by the metrics and the plots.
 pub mod col {
@@ -113,6 +114,8 @@ pub mod col {
     pub const TANK_OUT: usize = 51;
     /// In contact (0/1).
     pub const CONTACT: usize = 52;
+    /// Work of the moving set-point on the impedance spring.
+    pub const SETPOINT_WORK: usize = 53;
 }
 
 /// One row.
