@@ -9,6 +9,7 @@ use phorce_core::block::{Block, observe_scratch_len};
 use phorce_core::diagram::DiagramBuilder;
 use phorce_core::integrators::{ImplicitMidpoint, Rk4};
 use phorce_core::simulation::Simulation;
+use phorce_core::testing::{CountingAllocator, allocations};
 use phorce_dynamics::blocks::{
     FlexibleJointDiagram, JointSpringBlock, MotorBlock, RigidBodyBlock, add_flexible_joint_robot,
     frame_pose, wire_environment,
@@ -18,7 +19,6 @@ use phorce_dynamics::environment::{
     TangentialFriction, Wall,
 };
 use phorce_dynamics::{FlexibleJointModel, RobotData, RobotModel, urdf};
-use phorce_core::testing::{CountingAllocator, allocations};
 
 #[global_allocator]
 static GLOBAL: CountingAllocator = CountingAllocator;
