@@ -93,6 +93,12 @@ pub enum ControlError {
     /// ones).
     #[error("robot: {0}")]
     Robot(#[from] phorce_dynamics::DynamicsError),
+    /// Something that needs a flexible-joint robot was asked of a controller of a rigid one.
+    #[error("{what} needs a flexible-joint robot (the controller drives a rigid one)")]
+    NotFlexible {
+        /// What was asked.
+        what: &'static str,
+    },
     /// The tank's configuration is invalid.
     #[error("tank: {0}")]
     Tank(#[from] phorce_tanks::TankError),

@@ -77,6 +77,8 @@ mod continuous;
 mod coupling;
 mod error;
 mod ledger;
+#[doc(hidden)]
+pub mod mutation;
 mod sampled;
 mod status;
 mod task_energy;
@@ -90,6 +92,8 @@ pub use continuous::{
 pub use coupling::TankCoupling;
 pub use error::TankError;
 pub use ledger::{CompensatedSum, Ledger};
+#[doc(hidden)]
+pub use mutation::TankMutation;
 pub use sampled::{SampledInput, SampledTank, SampledTankState};
 pub use status::{TankStatus, TickReport};
 pub use task_energy::{ContactStatics, TaskEnergy, TaskEnergyMethod};

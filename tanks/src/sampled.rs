@@ -104,6 +104,7 @@ use crate::bound::DisplacementBound;
 use crate::config::{TankConfig, finite};
 use crate::error::TankError;
 use crate::ledger::Ledger;
+use crate::mutation::TankMutation;
 use crate::status::{TankStatus, TickReport};
 
 /// The sampled energy tank law (see the module docs for the argument).
@@ -152,6 +153,7 @@ where
     config: TankConfig,
     bound: DisplacementBound<D>,
     reserve_factor: f64,
+    mutation: TankMutation,
 }
 
 /// One tick's input to [`SampledTank::tick`].
@@ -184,6 +186,8 @@ where
     reserved: f64,
     ledger: Ledger,
     last: TickReport,
+    /// The delivery of the previous interval (read only by `TankMutation::LateReversedBooking`).
+    late: f64,
 }
 
 impl<D: Dim> SampledTankState<D>
@@ -254,7 +258,23 @@ where
             config,
             bound,
             reserve_factor: k,
+            mutation: TankMutation::None,
         })
+    }
+
+    /// The tank with a deliberate defect, for the audits (feature `mutants`, see
+    /// [`crate::mutation`]).
+    #[cfg(feature = "mutants")]
+    #[doc(hidden)]
+    pub fn with_mutation(mut self, mutation: TankMutation) -> Self {
+        self.mutation = mutation;
+        self
+    }
+
+    /// The deliberate defect (always [`TankMutation::None`] without the feature `mutants`).
+    #[doc(hidden)]
+    pub fn mutation(&self) -> TankMutation {
+        self.mutation
     }
 
     /// The limits and initial energy.
@@ -294,6 +314,7 @@ where
                 energy: self.config.initial_energy(),
                 ..TickReport::default()
             },
+            late: 0.0,
         }
     }
 
@@ -319,6 +340,10 @@ where
         let dx_ok = dx.len() == n && dx.iter().all(|v| v.is_finite());
         let (out, returned, charge) = if dx_ok {
             let e = state.released.dot(dx);
+            let e = match self.mutation {
+                TankMutation::None => e,
+                TankMutation::LateReversedBooking => -core::mem::replace(&mut state.late, e),
+            };
             report.delivered = e;
             if !self.bound.admits(dx) {
                 report.bound_violated = true;

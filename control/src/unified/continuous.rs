@@ -104,7 +104,7 @@ where
             .wrench(&kin.pose, &r.setpoint, &kin.twist, &s.d_x);
         out.damping_power = kin.twist.dot(&(s.d_x * kin.twist));
         let variant = self.params.variant;
-        let mut w = iw.damping;
+        let mut w = self.damping_wrench(iw.damping);
         if variant.has_stiffness() {
             w += iw.elastic;
             out.impedance_storage = self.impedance.storage(&kin.pose, &r.setpoint);
@@ -131,7 +131,7 @@ where
                     0.0
                 };
                 let beta = tank.beta(energy);
-                let gamma = phorce_tanks::gamma(kin.twist.dot(&d));
+                let gamma = self.gamma_of(kin.twist.dot(&d));
                 out.gates = (alpha, beta, gamma);
                 // ω_ρ (eqs. (14), (23)), then the gyrator of eq. (18).
                 let omega = if alpha > 0.0 {

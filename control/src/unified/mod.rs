@@ -56,9 +56,15 @@
 //! credit; a static equivalent that does not converge is replaced by the previous one. Every
 //! such tick is counted in [`UnifiedState::faults`], and the output is always finite.
 
+mod block;
 mod continuous;
+mod mutation;
 mod state;
 mod tick;
+
+pub use block::{ControllerBlock, MotorSide};
+#[doc(hidden)]
+pub use mutation::Mutation;
 
 pub use continuous::{ContinuousInput, ContinuousOutput};
 pub use state::{Measurement, Reference, TickReport, UnifiedState};
@@ -251,6 +257,7 @@ where
 }
 
 #[allow(clippy::large_enum_variant)]
+#[derive(Clone)]
 pub(crate) enum Damping {
     Constant(ConstantDamping),
     Critical(CriticalDamping),
@@ -268,6 +275,7 @@ pub(crate) enum Damping {
 /// # Allocation
 /// [`UnifiedState::new`] allocates once; [`UnifiedController::tick`] allocates nothing (for
 /// `Const<N>` and for `Dyn`).
+#[derive(Clone)]
 pub struct UnifiedController<D: Dim>
 where
     DefaultAllocator: UnifiedAllocator<D>,
@@ -281,6 +289,7 @@ where
     pub(crate) shaping: Option<ContactShaping>,
     pub(crate) tank: Option<SampledTank<D>>,
     pub(crate) tank_config: TankConfig,
+    pub(crate) mutation: Mutation,
 }
 
 impl<D: Dim> UnifiedController<D>
@@ -334,7 +343,46 @@ where
             shaping,
             tank,
             tank_config,
+            mutation: Mutation::None,
         })
+    }
+
+    /// The controller with a deliberate defect, for the audits (feature `mutants`, see
+    /// [`Mutation`]).
+    #[cfg(feature = "mutants")]
+    #[doc(hidden)]
+    pub fn with_mutation(mut self, mutation: Mutation) -> Self {
+        self.mutation = mutation;
+        let tank_mutation = match mutation {
+            Mutation::LateReversedBooking => phorce_tanks::TankMutation::LateReversedBooking,
+            _ => phorce_tanks::TankMutation::None,
+        };
+        self.tank = self.tank.map(|t| t.with_mutation(tank_mutation));
+        self
+    }
+
+    /// The deliberate defect ([`Mutation::None`] unless built with the feature `mutants`).
+    #[doc(hidden)]
+    pub fn mutation(&self) -> Mutation {
+        self.mutation
+    }
+
+    /// `D_x`'s wrench `−D_x ẋ`, or its mutated sign.
+    #[inline]
+    pub(crate) fn damping_wrench(&self, w: nalgebra::Vector6<f64>) -> nalgebra::Vector6<f64> {
+        match self.mutation {
+            Mutation::DampingSignFlipped => -w,
+            _ => w,
+        }
+    }
+
+    /// `γ` of eq. (16) for the derivative power `ẋᵀK_d(Ḟ_d − Ḟ_ext)`, or its mutation.
+    #[inline]
+    pub(crate) fn gamma_of(&self, derivative_power: f64) -> f64 {
+        match self.mutation {
+            Mutation::GammaAlwaysOne => 1.0,
+            _ => phorce_tanks::gamma(derivative_power),
+        }
     }
 
     /// The controlled robot.

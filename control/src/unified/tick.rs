@@ -188,7 +188,7 @@ where
         // The force part (eq. (8)), shaped (eq. (23)) and split by γ (eqs. (14), (16)).
         let mut gamma = 0.0;
         let mut rho = (1.0, 1.0);
-        let mut dissipative = iw.damping;
+        let mut dissipative = self.damping_wrench(iw.damping);
         let mut routed = Vector6::zeros();
         if self.params.variant.has_force() {
             let terms = self
@@ -203,7 +203,7 @@ where
             }
             let rho_v = Vector6::new(rho.0, rho.0, rho.0, rho.1, rho.1, rho.1);
             if self.params.variant.has_tank() {
-                gamma = phorce_tanks::gamma(terms.derivative_power(&kin.twist));
+                gamma = self.gamma_of(terms.derivative_power(&kin.twist));
                 dissipative -= terms.derivative * gamma;
                 routed = -(terms.proportional + terms.derivative * (1.0 - gamma) + terms.integral)
                     .component_mul(&rho_v);

@@ -1,0 +1,520 @@
+//! The continuous form of the unified controller as a `phorce_core` block: the controller side
+//! of the paper's passivity argument (block IV of Fig. 4, Sec. III-E), audited like any other
+//! block.
+
+use std::sync::{Mutex, MutexGuard};
+
+use nalgebra::{DefaultAllocator, Dim, OVector, Vector6};
+use phorce_core::block::{Block, StateKind};
+use phorce_core::port::{Cartesian, Causality, Joint, PortDef, PortSpec};
+use phorce_dynamics::algorithms::potential_energy;
+use phorce_dynamics::blocks::frame_pose;
+
+use super::continuous::ContinuousInput;
+use super::state::{Reference, UnifiedState};
+use super::{ControlledRobot, UnifiedAllocator, UnifiedController};
+use crate::ControlError;
+
+/// Where the motor inertia `B` sits relative to the [`ControllerBlock`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum MotorSide {
+    /// The block is the controller and the tank only; the motors are a separate block
+    /// (`phorce_dynamics::blocks::MotorBlock`, wired to [`ControllerBlock::JOINT`] by a
+    /// feedback bond). The joint port is flow-in: it receives `θ̇` and returns `−τ_m`.
+    /// For a rigid robot this is the only form (`θ ≡ q`).
+    #[default]
+    External,
+    /// The block is the paper's block IV exactly: motor dynamics `Bθ̈ = τ_m − τ_J` (eq. (3))
+    /// plus controller plus tank. The joint port is effort-in: it receives the torque the
+    /// joint springs exert on the rotors, `−τ_J`, and returns `θ̇` (like
+    /// `phorce_dynamics::blocks::MotorBlock::SPRING`). Flexible-joint robots only.
+    Included,
+}
+
+/// The workspace of one evaluation (behind a mutex: blocks are evaluated through `&self`).
+struct Work<D: Dim>
+where
+    DefaultAllocator: UnifiedAllocator<D>,
+{
+    state: UnifiedState<D>,
+    theta: OVector<f64, D>,
+    theta_dot: OVector<f64, D>,
+    tau: OVector<f64, D>,
+    q_bar: OVector<f64, D>,
+}
+
+/// What one evaluation gives the [`Block`] methods.
+struct Evaluation {
+    /// `ẋ_t` (eq. (12)).
+    tank_rate: f64,
+    /// The dissipation `d = −θ̇ᵀ(τ_m − g(q̄)) + ẋᵀF_K − x_t ẋ_t` [W].
+    dissipation: f64,
+}
+
+/// The continuous form of a [`UnifiedController`]
+/// ([`UnifiedController::evaluate_continuous`]) as a [`Block`], for the passivity audits
+/// and closed-loop diagrams.
+///
+/// # Math
+/// With a constant [`Reference`] and the state `(θ, [θ̇,] h_i, x_t)`:
+///
+/// ```text
+/// θ̇ = u_joint (External) | θ̈ = B⁻¹(τ_m + u_joint) (Included)       (eq. (3))
+/// ḣ_i = F_d − F_ext                                                 (eq. (8))
+/// ẋ_t = β/x_t (ẋᵀD_xẋ + γ ẋᵀK_d(Ḟ_d − Ḟ_ext)) − ω_ρᵀẋ               (eqs. (12), (14), (23))
+/// S = [½θ̇ᵀBθ̇] + S_I(x(q̄(θ))) + ½x_t² − U(θ)                       (eq. (19))
+/// U(θ) = V_g(q̄) + ½(θ − q̄)ᵀK(θ − q̄)   (rigid: U = V_g(q), q̄ = q)
+/// ```
+///
+/// `S` is eq. (19) plus the potential `−U` of the gravity compensation: since `q̄` is the
+/// stationary point of `V_g(q) + ½(θ − q)ᵀK(θ − q)` (`g(q̄) = K(θ − q̄)`, the definition of
+/// the static equivalent, Sec. III-A), the envelope theorem gives `∇_θ U = K(θ − q̄) = g(q̄)`,
+/// the compensation torque (Ott, *Cartesian Impedance Control of Redundant and Flexible-Joint
+/// Robots*, Springer 2008, sec. 4.2; a unit test checks it by finite differences). `−U` is
+/// bounded below on a bounded workspace and cancels against the plant's gravity and spring
+/// potentials in the closed loop. Along the block, with `ẋ = J_θθ̇` exact
+/// ([`super::VelocityMode::Exact`]),
+///
+/// ```text
+/// Ṡ = y_jointᵀu_joint − d,    d = (1 − β)(ẋᵀD_xẋ + γ ẋᵀK_d(Ḟ_d − Ḟ_ext)) ≥ 0     (eq. (20))
+/// ```
+///
+/// for the controller with tank: `Ṡ ≤ −θ̇ᵀτ_m` (External) or `Ṡ ≤ −θ̇ᵀτ_J` (Included, the
+/// paper's statement). [`Block::dissipation`] returns `d = yᵀu − Ṡ` computed from the law's
+/// own terms (`−θ̇ᵀ(τ_m − g) + ẋᵀF_K − x_t ẋ_t`), which is not sign-definite for the variants
+/// without tank: that is the point of Sec. III-C.
+///
+/// # Ports
+/// - `joint` (#0, [`Joint<D>`], `n`): External: flow-in, `θ̇` → `−τ_m`; Included: effort-in,
+///   `−τ_J` → `θ̇` (see [`MotorSide`]).
+/// - `wrench` (#1, [`Cartesian`], 6): effort-in, the measured `F_ext` (the wrench the
+///   environment exerts on the robot) → a zero flow.
+/// - `wrench_rate` (#2, [`Cartesian`], 6): effort-in, `Ḟ_ext` → a zero flow.
+///
+/// **How `F_ext` is treated.** The paper's argument treats `F_ext` and `Ḟ_ext` as *signals*
+/// (measurements), not as power ports: block IV is passive for **every** signal `F_ext(t)`.
+/// Core blocks have only power ports, so the signals enter through ports whose conjugate
+/// output is identically zero: they carry no power, `yᵀu` counts the joint port only, and the
+/// instantaneous audit checks exactly `Ṡ ≤ y_jointᵀu_joint` for arbitrary (random) `F_ext`,
+/// `Ḟ_ext`. In a diagram, export them and feed the measurement with
+/// `phorce_core::simulation::Simulation::set_input`; the environment's power reaches the
+/// robot through its own port (`phorce_dynamics::blocks::wire_environment`).
+///
+/// # Frames
+/// State layout: `θ` (`n`), `θ̇` (`n`, Included only), `h_i` (6, base frame, linear first),
+/// `x_t` (1); see [`ControllerBlock::state_into`].
+///
+/// # Units
+/// rad, rad/s, N·s and N·m·s (`h_i`), √J (`x_t`); the storage in J.
+///
+/// # Allocation
+/// [`ControllerBlock::try_new`] allocates the workspace once; evaluations allocate nothing
+/// (the workspace sits behind an uncontended [`Mutex`], like the robot blocks of
+/// `phorce-dynamics`).
+pub struct ControllerBlock<D: Dim>
+where
+    DefaultAllocator: UnifiedAllocator<D>,
+{
+    controller: UnifiedController<D>,
+    reference: Reference,
+    motor: Option<OVector<f64, D>>,
+    ports: Vec<PortSpec>,
+    n: usize,
+    work: Mutex<Work<D>>,
+}
+
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+impl<D: Dim + Send + Sync + 'static> ControllerBlock<D>
+where
+    DefaultAllocator: UnifiedAllocator<D>,
+{
+    /// The joint port.
+    pub const JOINT: PortDef<ControllerBlock<D>, Joint<D>> = PortDef::new(0);
+    /// The measured-wrench signal port (`F_ext`; no power).
+    pub const WRENCH: PortDef<ControllerBlock<D>, Cartesian> = PortDef::new(1);
+    /// The measured-wrench-rate signal port (`Ḟ_ext`; no power).
+    pub const WRENCH_RATE: PortDef<ControllerBlock<D>, Cartesian> = PortDef::new(2);
+
+    /// The block of `controller` tracking the constant `reference`, with the motors on
+    /// `motor` side.
+    ///
+    /// # Errors
+    /// [`ControlError::NotFlexible`] for [`MotorSide::Included`] with a rigid robot.
+    pub fn try_new(
+        controller: UnifiedController<D>,
+        reference: Reference,
+        motor: MotorSide,
+    ) -> Result<Self, ControlError> {
+        let motor = match (motor, controller.robot()) {
+            (MotorSide::External, _) => None,
+            (MotorSide::Included, ControlledRobot::Flexible(f)) => Some(f.motor_inertia().clone()),
+            (MotorSide::Included, ControlledRobot::Rigid(_)) => {
+                return Err(ControlError::NotFlexible {
+                    what: "a controller block with the motor inertia included",
+                });
+            }
+        };
+        let n = controller.robot().rigid().nv();
+        let causality = if motor.is_some() {
+            Causality::EffortIn
+        } else {
+            Causality::FlowIn
+        };
+        let ports = vec![
+            PortSpec::of::<Joint<D>>("joint", n, causality),
+            PortSpec::of::<Cartesian>("wrench", 6, Causality::EffortIn),
+            PortSpec::of::<Cartesian>("wrench_rate", 6, Causality::EffortIn),
+        ];
+        let model = controller.robot().rigid();
+        let zeros = || OVector::<f64, D>::zeros_generic(model.dim(), nalgebra::U1);
+        let work = Mutex::new(Work {
+            state: UnifiedState::new(&controller),
+            theta: zeros(),
+            theta_dot: zeros(),
+            tau: zeros(),
+            q_bar: zeros(),
+        });
+        Ok(Self {
+            controller,
+            reference,
+            motor,
+            ports,
+            n,
+            work,
+        })
+    }
+
+    /// The controller.
+    pub fn controller(&self) -> &UnifiedController<D> {
+        &self.controller
+    }
+
+    /// The reference.
+    pub fn reference(&self) -> &Reference {
+        &self.reference
+    }
+
+    /// Whether the motor inertia is part of the block ([`MotorSide::Included`]).
+    pub fn motor_side(&self) -> MotorSide {
+        if self.motor.is_some() {
+            MotorSide::Included
+        } else {
+            MotorSide::External
+        }
+    }
+
+    /// Where `θ̇` sits in the state (`None` for [`MotorSide::External`]).
+    fn velocity_offset(&self) -> Option<usize> {
+        self.motor.as_ref().map(|_| self.n)
+    }
+
+    fn integral_offset(&self) -> usize {
+        if self.motor.is_some() {
+            2 * self.n
+        } else {
+            self.n
+        }
+    }
+
+    /// Writes the block state for `θ`, `θ̇` (ignored for [`MotorSide::External`]), `h_i` and
+    /// `x_t` into `x`.
+    ///
+    /// # Panics
+    /// When a length does not fit (`x` must have [`Block::state_dim`] values).
+    pub fn state_into(
+        &self,
+        theta: &[f64],
+        theta_dot: &[f64],
+        integral: &Vector6<f64>,
+        x_t: f64,
+        x: &mut [f64],
+    ) {
+        let n = self.n;
+        assert!(
+            theta.len() == n && x.len() == self.integral_offset() + 7,
+            "wrong sizes for the controller block's state: n = {n}, x must have {} values, got θ {} and x {}",
+            self.integral_offset() + 7,
+            theta.len(),
+            x.len()
+        );
+        x[..n].copy_from_slice(theta);
+        if let Some(v) = self.velocity_offset() {
+            x[v..v + n].copy_from_slice(theta_dot);
+        }
+        let i = self.integral_offset();
+        x[i..i + 6].copy_from_slice(integral.as_slice());
+        x[i + 6] = x_t;
+    }
+
+    /// The gravity-compensation potential `U(θ) = V_g(q̄) + ½(θ − q̄)ᵀK(θ − q̄)` (rigid:
+    /// `V_g(q)`) and the impedance storage `S_I(x(q̄(θ)))` (see the [type docs](Self)), or NaN
+    /// where the static equivalent or the kinematics fail.
+    ///
+    /// # Panics
+    /// When `theta` has the wrong size.
+    ///
+    /// # Allocation
+    /// None.
+    pub fn potential_and_impedance_storage(&self, theta: &[f64]) -> (f64, f64) {
+        let mut guard = lock(&self.work);
+        let w = &mut *guard;
+        w.theta.as_mut_slice().copy_from_slice(theta);
+        self.potentials_in(w)
+    }
+
+    fn potentials_in(&self, w: &mut Work<D>) -> (f64, f64) {
+        let c = &self.controller;
+        let model = c.robot().rigid();
+        let data = &mut w.state.data;
+        let spring = match c.robot() {
+            ControlledRobot::Rigid(_) => {
+                w.q_bar.copy_from(&w.theta);
+                0.0
+            }
+            ControlledRobot::Flexible(f) => {
+                if f.static_equivalent(data, &w.theta, &mut w.q_bar, c.params().static_equivalent)
+                    .is_err()
+                {
+                    return (f64::NAN, f64::NAN);
+                }
+                let k = f.stiffness();
+                (0..self.n)
+                    .map(|i| {
+                        let phi = w.theta[i] - w.q_bar[i];
+                        0.5 * k[i] * phi * phi
+                    })
+                    .sum()
+            }
+        };
+        let Ok(pose) = frame_pose(model, data, &w.q_bar, c.frame()) else {
+            return (f64::NAN, f64::NAN);
+        };
+        let Ok(v_g) = potential_energy(model, data, &w.q_bar) else {
+            return (f64::NAN, f64::NAN);
+        };
+        let s_i = if c.variant().has_stiffness() {
+            c.impedance().storage(&pose, &self.reference.setpoint)
+        } else {
+            0.0
+        };
+        (v_g + spring, s_i)
+    }
+
+    /// Evaluates the law at `(x, u)`: `τ_m` into `w.tau`, `θ̇` into `w.theta_dot`.
+    fn evaluate_in(&self, x: &[f64], u: &[f64], w: &mut Work<D>) -> Evaluation {
+        let n = self.n;
+        w.theta.as_mut_slice().copy_from_slice(&x[..n]);
+        match self.velocity_offset() {
+            Some(v) => w.theta_dot.as_mut_slice().copy_from_slice(&x[v..v + n]),
+            None => w.theta_dot.as_mut_slice().copy_from_slice(&u[..n]),
+        }
+        let i = self.integral_offset();
+        let x_t = x[i + 6];
+        let wrench = Vector6::from_column_slice(&u[n..n + 6]);
+        let wrench_rate = Vector6::from_column_slice(&u[n + 6..n + 12]);
+        let input = ContinuousInput {
+            position: &w.theta,
+            velocity: &w.theta_dot,
+            wrench,
+            wrench_rate,
+            integral: Vector6::from_column_slice(&x[i..i + 6]),
+            tank_state: x_t,
+            reference: self.reference,
+        };
+        let c = &self.controller;
+        let out = c.evaluate_continuous(&mut w.state, &input, &mut w.tau);
+        if out.fault.is_some() {
+            return Evaluation {
+                tank_rate: f64::NAN,
+                dissipation: f64::NAN,
+            };
+        }
+        // ẋᵀF_K = −dS_I/dt, with F_K the elastic wrench at the same pose.
+        let elastic_power = if c.variant().has_stiffness() {
+            let iw = c.impedance().wrench(
+                &out.pose,
+                &self.reference.setpoint,
+                &out.twist,
+                &w.state.d_x,
+            );
+            out.twist.dot(&iw.elastic)
+        } else {
+            0.0
+        };
+        // τ_m − g(q̄) = J_θᵀ w, with g(q̄) left in the workspace by the kinematics.
+        let mut motor_power = 0.0;
+        for k in 0..n {
+            motor_power += w.theta_dot[k] * (w.tau[k] - w.state.tau_work[k]);
+        }
+        Evaluation {
+            tank_rate: out.tank_rate,
+            dissipation: -motor_power + elastic_power - x_t * out.tank_rate,
+        }
+    }
+}
+
+impl<D: Dim + Send + Sync + 'static> Block for ControllerBlock<D>
+where
+    DefaultAllocator: UnifiedAllocator<D>,
+    UnifiedController<D>: Send + Sync,
+    UnifiedState<D>: Send,
+    OVector<f64, D>: Send + Sync,
+{
+    fn ports(&self) -> &[PortSpec] {
+        &self.ports
+    }
+
+    fn state_dim(&self) -> usize {
+        self.integral_offset() + 7
+    }
+
+    fn storage(&self, x: &[f64]) -> f64 {
+        let n = self.n;
+        let mut guard = lock(&self.work);
+        let w = &mut *guard;
+        w.theta.as_mut_slice().copy_from_slice(&x[..n]);
+        let (u, s_i) = self.potentials_in(w);
+        let x_t = x[self.integral_offset() + 6];
+        let kinetic = match (&self.motor, self.velocity_offset()) {
+            (Some(b), Some(v)) => (0..n).map(|k| 0.5 * b[k] * x[v + k] * x[v + k]).sum(),
+            _ => 0.0,
+        };
+        kinetic + s_i + 0.5 * x_t * x_t - u
+    }
+
+    fn output(&self, _t: f64, x: &[f64], u: &[f64], y: &mut [f64], _scratch: &mut [f64]) {
+        let n = self.n;
+        y[n..n + 12].fill(0.0);
+        match self.velocity_offset() {
+            Some(v) => y[..n].copy_from_slice(&x[v..v + n]),
+            None => {
+                let mut guard = lock(&self.work);
+                let w = &mut *guard;
+                self.evaluate_in(x, u, w);
+                for k in 0..n {
+                    y[k] = -w.tau[k];
+                }
+            }
+        }
+    }
+
+    fn derivative(&self, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64], _scratch: &mut [f64]) {
+        let n = self.n;
+        let mut guard = lock(&self.work);
+        let w = &mut *guard;
+        let e = self.evaluate_in(x, u, w);
+        dx[..n].copy_from_slice(w.theta_dot.as_slice());
+        if let (Some(b), Some(v)) = (&self.motor, self.velocity_offset()) {
+            for k in 0..n {
+                dx[v + k] = (w.tau[k] + u[k]) / b[k];
+            }
+        }
+        let i = self.integral_offset();
+        for k in 0..6 {
+            dx[i + k] = self.reference.wrench[k] - u[n + k];
+        }
+        dx[i + 6] = e.tank_rate;
+    }
+
+    fn dissipation(&self, _t: f64, x: &[f64], u: &[f64], _scratch: &mut [f64]) -> f64 {
+        let mut guard = lock(&self.work);
+        self.evaluate_in(x, u, &mut guard).dissipation
+    }
+
+    fn state_kinds(&self, kinds: &mut [StateKind]) {
+        kinds.fill(StateKind::Displacement);
+        if let Some(v) = self.velocity_offset() {
+            kinds[v..v + self.n].fill(StateKind::Momentum);
+        }
+    }
+
+    fn state_label(&self, index: usize) -> String {
+        let n = self.n;
+        let i = self.integral_offset();
+        match (index, self.velocity_offset()) {
+            (k, _) if k < n => format!("theta[{k}]"),
+            (k, Some(v)) if k < v + n => format!("theta_dot[{}]", k - v),
+            (k, _) if k < i + 6 => format!("h_i[{}]", k - i),
+            _ => "x_t".into(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{UnifiedParams, Variant};
+    use nalgebra::{Const, Isometry3, SVector};
+    use phorce_dynamics::{FlexibleJointModel, RobotData, algorithms::gravity, urdf};
+
+    fn flexible() -> FlexibleJointModel<Const<7>> {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/lwr3.urdf");
+        let rigid = urdf::load_file::<Const<7>>(path).unwrap();
+        let json = include_str!("../../../models/lwr3_flexible.json");
+        FlexibleJointModel::from_json_str(rigid, json).unwrap()
+    }
+
+    #[test]
+    fn the_gradient_of_the_compensation_potential_is_the_gravity_at_the_static_equivalent() {
+        let f = flexible();
+        let ctrl = UnifiedController::try_new(
+            ControlledRobot::Flexible(f.clone()),
+            "lwr3_ee",
+            UnifiedParams {
+                variant: Variant::ImpedanceOnly,
+                ..UnifiedParams::default()
+            },
+        )
+        .unwrap();
+        let reference = Reference::constant(Isometry3::identity(), Vector6::zeros());
+        let block = ControllerBlock::try_new(ctrl, reference, MotorSide::External).unwrap();
+        let theta = SVector::<f64, 7>::from([0.3, -0.4, 0.2, -1.5, 0.1, 1.2, -0.3]);
+        let mut data = RobotData::new(f.rigid());
+        let mut q_bar = theta;
+        f.static_equivalent(&mut data, &theta, &mut q_bar, Default::default())
+            .unwrap();
+        let g = *gravity(f.rigid(), &mut data, &q_bar).unwrap();
+        // Central differences of U, step 1e-5 rad: truncation ≈ h²|∂³U|/6 < 1e-9 N·m,
+        // round-off ≈ ε|U|/h < 1e-9 N·m for |U| < 50 J.
+        let h = 1e-5;
+        for i in 0..7 {
+            let (mut p, mut m) = (theta, theta);
+            p[i] += h;
+            m[i] -= h;
+            let du = (block.potential_and_impedance_storage(p.as_slice()).0
+                - block.potential_and_impedance_storage(m.as_slice()).0)
+                / (2.0 * h);
+            assert!(
+                (du - g[i]).abs() < 1e-6 * (1.0 + g[i].abs()),
+                "{i}: ∂U = {du}, g = {}",
+                g[i]
+            );
+        }
+        let mut x = vec![0.0; block.state_dim()];
+        block.state_into(theta.as_slice(), &[], &Vector6::zeros(), 1.0, &mut x);
+        assert_eq!(block.state_label(7), "h_i[0]");
+        assert_eq!(block.state_label(13), "x_t");
+    }
+
+    #[test]
+    fn the_motor_can_only_be_included_for_a_flexible_robot() {
+        let f = flexible();
+        let ctrl = UnifiedController::try_new(
+            ControlledRobot::Rigid(f.rigid().clone()),
+            "lwr3_ee",
+            UnifiedParams::default(),
+        )
+        .unwrap();
+        let reference = Reference::constant(Isometry3::identity(), Vector6::zeros());
+        let err = ControllerBlock::try_new(ctrl, reference, MotorSide::Included).err();
+        assert!(
+            err.unwrap()
+                .to_string()
+                .contains("needs a flexible-joint robot"),
+            "wrong error"
+        );
+    }
+}
