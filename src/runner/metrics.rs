@@ -17,6 +17,7 @@ pub const REGULATION_BAND: f64 = 0.02;
 pub(crate) struct Books {
     pub plant_initial: f64,
     pub controller_initial: f64,
+    pub zoh_error: f64,
     pub tank_initial: f64,
     pub tank_ledger: Option<Ledger>,
     pub faults: u64,
@@ -65,6 +66,12 @@ pub struct TankMetrics {
     pub net_drain_by_force_part_j: f64,
     /// Ticks with `α = 0`.
     pub depleted_ticks: u64,
+    /// Energy injected into the robot by held dissipative efforts (informational) [J].
+    pub injected_by_dissipation_j: f64,
+    /// Delivery beyond the reservation when the speed bound was violated [J].
+    pub overdraft_j: f64,
+    /// Intervals whose joint displacement exceeded `tank.max_joint_speed · h`.
+    pub bound_violations: u64,
     /// `T_final − (T_0 + in − out − refused)` [J] (round-off).
     pub ledger_residual_j: f64,
 }
@@ -90,7 +97,12 @@ pub struct BooksMetrics {
     pub setpoint_work_j: f64,
     /// `Δ(S_I + T) + W_c − W_s` [J]: passivity asks `≤ 0` (up to the ZOH error).
     pub controller_residual_j: f64,
-    /// Whether the controller side closed its books passively (`residual ≤ 10⁻³ scale`).
+    /// The sampled controller's known excess over the continuous balance: the second-order
+    /// zero-order-hold error of the held spring `Σ ½ΔxᵀK_xΔx` plus the energy held
+    /// dissipative efforts injected (the tank's `injected_by_dissipation`) [J].
+    pub sampling_allowance_j: f64,
+    /// Whether the controller side closed its books passively:
+    /// `residual ≤ sampling_allowance + 1 mJ + 10⁻⁴ scale`.
     pub controller_passive: bool,
 }
 
@@ -201,6 +213,9 @@ pub(crate) fn compute(
         withheld_at_lower_j: l.withheld_at_lower.value(),
         net_drain_by_force_part_j: l.to_force_part.value() - l.returned_by_force_part.value(),
         depleted_ticks: l.depleted_ticks,
+        injected_by_dissipation_j: l.injected_by_dissipation.value(),
+        overdraft_j: l.overdraft.value(),
+        bound_violations: l.bound_violations,
         ledger_residual_j: last[col::TANK] - l.balance(books.tank_initial),
     });
     let phases = (0..schedule.len())
@@ -272,6 +287,10 @@ pub(crate) fn compute(
     let w_s = last[col::SETPOINT_WORK];
     let residual = d_ctrl + w_c - w_s;
     let scale = books.controller_initial.abs() + ctrl_end.abs() + w_c.abs() + w_s.abs();
+    let allowance = books.zoh_error
+        + books
+            .tank_ledger
+            .map_or(0.0, |l| l.injected_by_dissipation.value());
     RunMetrics {
         name: spec.name.clone(),
         controller: spec.variant.name().to_owned(),
@@ -304,7 +323,8 @@ pub(crate) fn compute(
             controller_port_work_j: w_c,
             setpoint_work_j: w_s,
             controller_residual_j: residual,
-            controller_passive: residual <= 1e-3 * scale.max(1.0),
+            sampling_allowance_j: allowance,
+            controller_passive: residual <= allowance + 1e-3 + 1e-4 * scale,
         },
         controller_faults: books.faults,
     }

@@ -78,6 +78,8 @@ pub struct RunSpec<'a> {
     pub disturbances: &'a [DisturbanceSpec],
     /// Override of the physics step [s] (for the step-halving accuracy check).
     pub physics_step: Option<f64>,
+    /// Override of the initial set-point [m].
+    pub initial_setpoint: Option<[f64; 3]>,
 }
 
 impl<'a> RunSpec<'a> {
@@ -92,6 +94,7 @@ impl<'a> RunSpec<'a> {
             phases: &s.phases,
             disturbances: &s.disturbances,
             physics_step: None,
+            initial_setpoint: None,
         }
     }
 
@@ -136,7 +139,10 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
     let mut x = setup::initial_state(s, &flexible)?;
     let pose0 = setup::pose_at(&rigid, &s.robot.frame, &x.q)?;
     let p0 = pose0.translation.vector;
-    let setpoint0 = s.task.initial_setpoint.map_or(p0, Vector3::from);
+    let setpoint0 = spec
+        .initial_setpoint
+        .or(s.task.initial_setpoint)
+        .map_or(p0, Vector3::from);
     let energies = setup::task_energies(s, spec.environment, &setpoint0);
     let initial_energy = match (
         s.tank.initial_energy,
@@ -198,6 +204,11 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
     let mut motor_work = 0.0;
     let mut port_work = 0.0;
     let mut setpoint_work = 0.0;
+    // Second-order zero-order-hold error of the held impedance spring, Σ ½ Δxᵀ K_x Δx.
+    let mut zoh_error = 0.0;
+    let mut prev_pose: Option<Isometry3<f64>> = None;
+    let k_t = s.controller.translational_stiffness;
+    let k_r = s.controller.rotational_stiffness;
     let mut diverged_at = None;
     let mut e_plant0 = None;
     let mut storage0 = 0.0;
@@ -311,6 +322,14 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
             setpoint_work += ctrl.impedance().storage(&rep.pose, &next)
                 - ctrl.impedance().storage(&rep.pose, &reference.setpoint);
         }
+        if let (Some(pp), true) = (prev_pose, spec.variant.has_stiffness()) {
+            let dp = rep.pose.translation.vector - pp.translation.vector;
+            let dr = (rep.pose.rotation * pp.rotation.inverse()).scaled_axis();
+            for i in 0..3 {
+                zoh_error += 0.5 * (k_t[i] * dp[i] * dp[i] + k_r[i] * dr[i] * dr[i]);
+            }
+        }
+        prev_pose = Some(rep.pose);
         let theta_before = x.theta;
         for j in 0..substeps {
             let push = push_at(spec.disturbances, t + j as f64 * h);
@@ -330,6 +349,7 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
     let books = metrics::Books {
         plant_initial: e_plant0.unwrap_or(0.0),
         controller_initial: storage0,
+        zoh_error,
         tank_initial: initial_energy,
         tank_ledger,
         faults: state.faults().measurement

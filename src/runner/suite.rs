@@ -16,11 +16,13 @@ pub fn specs(s: &ScenarioFile) -> Vec<RunSpec<'_>> {
                     name: format!("{}/{}/{}", s.name, sit.name, c),
                     scenario: s,
                     variant: setup::variant(c),
-                    without_shaping: false,
+                    // The force-control baseline of Table II is plain force control: no ρ.
+                    without_shaping: c == "force",
                     environment: &sit.environment,
                     phases: &sit.phases,
                     disturbances: &sit.disturbances,
                     physics_step: None,
+                    initial_setpoint: sit.initial_setpoint,
                 });
             }
         }

@@ -304,4 +304,7 @@ pub struct SituationSpec {
     /// Pushes.
     #[serde(default)]
     pub disturbances: Vec<DisturbanceSpec>,
+    /// Override of `task.initial_setpoint` for this situation [m].
+    #[serde(default)]
+    pub initial_setpoint: Option<[f64; 3]>,
 }

@@ -289,6 +289,9 @@ pub(crate) fn scenario(s: &ScenarioFile) -> Result<(), Refusal> {
             let f = format!("matrix.situations[{i}]");
             environment(&format!("{f}.environment"), &sit.environment)?;
             phases(&format!("{f}.phases"), &sit.phases)?;
+            if let Some(p) = &sit.initial_setpoint {
+                all(&format!("{f}.initial_setpoint"), p, finite)?;
+            }
         }
     }
     Ok(())

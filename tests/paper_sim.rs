@@ -1,0 +1,37 @@
+//! A shortened `paper-sim-a` (Fig. 7(a)): the force is regulated and the energy books close.
+
+use phorce::runner::{RunSpec, run};
+use phorce::scenario::ScenarioFile;
+
+#[test]
+fn shortened_paper_sim_a_regulates_and_closes_the_passivity_ledger() {
+    let text = include_str!("../scenarios/paper-sim-a.toml");
+    let mut s = ScenarioFile::from_toml_str(text, "paper-sim-a.toml").unwrap();
+    // 3 s instead of 5 s: the error is inside the 2 % band from about 2 s on (Fig. 7(a)).
+    s.phases[0].duration = 3.0;
+    let out = run(&RunSpec::main(&s), &mut |_| {}).unwrap();
+    let m = &out.metrics;
+    assert_eq!(m.diverged_at_s, None);
+    assert_eq!(m.regulated, Some(true), "final error {} N", m.final_force_error_n);
+    assert!(m.final_force_error_n.abs() < 0.1, "{}", m.final_force_error_n);
+    // p0 is the paper's start position.
+    let p0 = m.p0_m;
+    assert!((p0[0] + 0.39).abs() < 1e-9 && p0[1].abs() < 1e-9 && (p0[2] - 0.71).abs() < 1e-9);
+
+    // The tank: filled by the movement, drained by the force part, its ledger closes.
+    let tank = m.tank.as_ref().unwrap();
+    assert!(tank.from_dissipation_j > 10.0, "{}", tank.from_dissipation_j);
+    assert!(tank.net_drain_by_force_part_j > 4.0, "{}", tank.net_drain_by_force_part_j);
+    assert!(tank.ledger_residual_j.abs() < 1e-9, "{}", tank.ledger_residual_j);
+    assert!(tank.min_j >= s.tank.lower_limit - 1e-12);
+
+    // The passivity ledger of the controller side: Δ(S_I + T) + W_c ≤ sampling allowance.
+    let b = &m.books;
+    assert!(b.controller_passive, "{b:?}");
+    assert!(
+        b.controller_residual_j <= b.sampling_allowance_j + 1e-3,
+        "{b:?}"
+    );
+    // The plant's books close to the integrator's accuracy.
+    assert!(b.plant_residual_j.abs() < 1e-6 * b.plant_scale_j, "{b:?}");
+}
