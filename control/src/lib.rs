@@ -53,6 +53,7 @@ pub use impedance::{
 };
 pub use shaping::{ContactShaping, ContactShapingParams, Shaping, fade};
 pub use unified::{
-    ContinuousInput, ContinuousOutput, ControlledRobot, DampingParams, Measurement, Reference,
-    TankParams, TickReport, UnifiedController, UnifiedParams, UnifiedState, Variant, VelocityMode,
+    ContinuousInput, ContinuousOutput, ControlledRobot, ControllerBlock, DampingParams,
+    Measurement, MotorSide, Reference, TankParams, TickReport, UnifiedController, UnifiedParams,
+    UnifiedState, Variant, VelocityMode,
 };

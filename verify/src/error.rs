@@ -78,6 +78,9 @@ pub enum VerifyError {
     /// An error of the robot dynamics (phorce-dynamics).
     #[error(transparent)]
     Dynamics(#[from] phorce_dynamics::DynamicsError),
+    /// An error of a controller's configuration (phorce-control).
+    #[error(transparent)]
+    Control(#[from] phorce_control::ControlError),
 }
 
 /// Checks a length.

@@ -13,6 +13,7 @@
 //! | [`discrete`] | `S(x⁺) − S(x) ≤ E_k` for a sampled law's update, on random states, inputs and exchanged energies | exact ZOH supply |
 //! | [`recorder`] | records the energy ledger of a [`phorce_core::simulation::Simulation`] at every step (preallocated) | |
 //! | [`lti`] | linearisation by finite differences; positive-realness of `(A, B, C, D)` by a shifted Hamiltonian level-set test with faer; input-feedforward passivity index; a KYP certificate check | Boyd–Balakrishnan–Kabamba 1989, positive-real lemma |
+//! | [`controller`] | the unified controller of `phorce-control` as a block (block IV), its sampled tank's per-tick balance, the closed loop robot + springs + motors + controller + environment | paper Sec. III-E, eq. (20) |
 //! | [`structural`] | `M(q) ≻ 0`, `Ṁ − 2C` skew, `J = −Jᵀ`, `R ⪰ 0` | |
 //! | [`strategies`] | proptest strategies: SPD/PSD/skew matrices, unit quaternions, wrenches and twists, joint states within limits, passive environments, gains | |
 //! | [`rate`] | `Ḣ = ∇H·ẋ` by finite differences of the storage, with an error bound | Fornberg 1988, Richardson |
@@ -36,6 +37,7 @@
 
 #![deny(missing_docs)]
 
+pub mod controller;
 mod dense;
 pub mod discrete;
 mod error;

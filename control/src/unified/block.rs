@@ -275,7 +275,13 @@ where
                 0.0
             }
             ControlledRobot::Flexible(f) => {
-                if f.static_equivalent(data, &w.theta, &mut w.q_bar, c.params().static_equivalent)
+                // A cold start from θ: the storage must be a function of θ alone, not of the
+                // previous evaluation (a warm start changes q̄ by up to the tolerance).
+                let options = phorce_dynamics::FixedPointOptions {
+                    warm_start: false,
+                    ..c.params().static_equivalent
+                };
+                if f.static_equivalent(data, &w.theta, &mut w.q_bar, options)
                     .is_err()
                 {
                     return (f64::NAN, f64::NAN);
@@ -369,6 +375,12 @@ where
 
     fn state_dim(&self) -> usize {
         self.integral_offset() + 7
+    }
+
+    /// With the motors external the output `−τ_m` depends on the input `θ̇` (damping) and on
+    /// the signals; with the motor included it is the state `θ̇`.
+    fn has_feedthrough(&self) -> bool {
+        self.motor.is_none()
     }
 
     fn storage(&self, x: &[f64]) -> f64 {

@@ -222,4 +222,17 @@ where
     pub fn last_report(&self) -> &TickReport {
         &self.report
     }
+
+    /// The force part's joint torque held over the current interval (`τ_f = J_θᵀ(ρ ⊙ ω x_t)`
+    /// as released by the tank through the gyrator of eq. (18); without tank the force part's
+    /// torque of eq. (9)). Part of the tick's output `τ_m` unless the tick took a safe path.
+    pub fn held_force_torque(&self) -> &OVector<f64, D> {
+        &self.tau_request
+    }
+
+    /// The dissipative joint torque held over the current interval,
+    /// `J_θᵀ(−D_x ẋ − γ K_d(Ḟ_d − Ḟ_ext))`, whose work the tank books as dissipated.
+    pub fn held_dissipative_torque(&self) -> &OVector<f64, D> {
+        &self.held_dissipative
+    }
 }
