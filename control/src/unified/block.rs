@@ -41,9 +41,14 @@ where
     theta_dot: OVector<f64, D>,
     tau: OVector<f64, D>,
     q_bar: OVector<f64, D>,
+    /// The `(x, u)` of the last evaluation and its result: a diagram asks for the output, the
+    /// derivative and the dissipation at the same point, and the law is evaluated once.
+    key: Vec<f64>,
+    last: Option<Evaluation>,
 }
 
 /// What one evaluation gives the [`Block`] methods.
+#[derive(Clone, Copy)]
 struct Evaluation {
     /// `ẋ_t` (eq. (12)).
     tank_rate: f64,
@@ -176,6 +181,8 @@ where
             theta_dot: zeros(),
             tau: zeros(),
             q_bar: zeros(),
+            key: vec![f64::NAN; 3 * n + 19],
+            last: None,
         });
         Ok(Self {
             controller,
@@ -311,6 +318,21 @@ where
 
     /// Evaluates the law at `(x, u)`: `τ_m` into `w.tau`, `θ̇` into `w.theta_dot`.
     fn evaluate_in(&self, x: &[f64], u: &[f64], w: &mut Work<D>) -> Evaluation {
+        let (nx, nu) = (x.len(), u.len());
+        if let Some(e) = w.last
+            && w.key[..nx] == *x
+            && w.key[nx..nx + nu] == *u
+        {
+            return e;
+        }
+        let e = self.evaluate_uncached(x, u, w);
+        w.key[..nx].copy_from_slice(x);
+        w.key[nx..nx + nu].copy_from_slice(u);
+        w.last = Some(e);
+        e
+    }
+
+    fn evaluate_uncached(&self, x: &[f64], u: &[f64], w: &mut Work<D>) -> Evaluation {
         let n = self.n;
         w.theta.as_mut_slice().copy_from_slice(&x[..n]);
         match self.velocity_offset() {
