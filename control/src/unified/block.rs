@@ -52,7 +52,7 @@ where
 struct Evaluation {
     /// `ẋ_t` (eq. (12)).
     tank_rate: f64,
-    /// The dissipation `d = −θ̇ᵀ(τ_m − g(q̄)) + ẋᵀF_K − x_t ẋ_t` [W].
+    /// The dissipation `d = −θ̇ᵀ(τ_m − g(q̄)) + ẋᵀF_K − x_t ẋ_t` \[W\].
     dissipation: f64,
 }
 
