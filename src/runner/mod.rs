@@ -80,6 +80,10 @@ pub struct RunSpec<'a> {
     pub physics_step: Option<f64>,
     /// Override of the initial set-point [m].
     pub initial_setpoint: Option<[f64; 3]>,
+    /// Start at rest where impedance control alone settles after this long [s].
+    pub settle_with_impedance: Option<f64>,
+    /// Override of `tank.initial_from_task_energy`.
+    pub initial_from_task_energy: Option<String>,
 }
 
 impl<'a> RunSpec<'a> {
@@ -95,6 +99,8 @@ impl<'a> RunSpec<'a> {
             disturbances: &s.disturbances,
             physics_step: None,
             initial_setpoint: None,
+            settle_with_impedance: None,
+            initial_from_task_energy: None,
         }
     }
 
@@ -115,6 +121,8 @@ pub struct RunOutput {
     pub metrics: RunMetrics,
     /// Phase names.
     pub phase_names: Vec<String>,
+    /// The plant's state at the end.
+    pub final_state: plant::PlantState,
 }
 
 fn push_at(ds: &[DisturbanceSpec], t: f64) -> Vector3<f64> {
@@ -137,6 +145,32 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
     let (rigid, flexible) = setup::lwr3()?;
     let is_flexible = s.robot.kind == "flexible";
     let mut x = setup::initial_state(s, &flexible)?;
+    if let Some(settle) = spec.settle_with_impedance {
+        // Settle with impedance control alone (force loop open) and start from there, at rest.
+        let hold = [PhaseSpec {
+            name: "settle".into(),
+            duration: settle,
+            force: false,
+            setpoint_to: None,
+            setpoint_velocity: None,
+            circle: None,
+        }];
+        let pre = RunSpec {
+            name: format!("{}/settle", spec.name),
+            variant: Variant::ImpedanceOnly,
+            phases: &hold,
+            disturbances: &[],
+            settle_with_impedance: None,
+            ..spec.clone()
+        };
+        let settled = run(&pre, &mut |_| {})?;
+        x = settled.final_state;
+        x.qd = V7::zeros();
+        x.theta_d = V7::zeros();
+        x.joint_dissipation = 0.0;
+        x.environment_dissipation = 0.0;
+        x.push_work = 0.0;
+    }
     let pose0 = setup::pose_at(&rigid, &s.robot.frame, &x.q)?;
     let p0 = pose0.translation.vector;
     let setpoint0 = spec
@@ -144,18 +178,20 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
         .or(s.task.initial_setpoint)
         .map_or(p0, Vector3::from);
     let energies = setup::task_energies(s, spec.environment, &setpoint0);
-    let initial_energy = match (
-        s.tank.initial_energy,
-        s.tank.initial_from_task_energy.as_deref(),
-    ) {
-        (Some(e), _) => e,
-        (None, Some(m)) => {
+    let from_task = spec
+        .initial_from_task_energy
+        .as_deref()
+        .or(s.tank.initial_from_task_energy.as_deref());
+    let initial_energy = match (s.tank.initial_energy, from_task) {
+        (Some(e), _) if spec.initial_from_task_energy.is_none() => e,
+        (_, Some(m)) => {
             let (paper, physical) = energies.ok_or_else(|| {
                 RunError::Tank("tank.initial_from_task_energy needs a contact environment".into())
             })?;
             let e = if m == "paper-eq25" { paper } else { physical };
             s.tank.lower_limit + e.energy()
         }
+        (Some(e), None) => e,
         (None, None) => s.tank.lower_limit,
     };
     let params = setup::params(s, spec.variant, spec.without_shaping, initial_energy);
@@ -364,5 +400,6 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
         recording: rec,
         metrics,
         phase_names: schedule.names().map(str::to_owned).collect(),
+        final_state: x,
     })
 }

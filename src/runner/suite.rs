@@ -23,6 +23,8 @@ pub fn specs(s: &ScenarioFile) -> Vec<RunSpec<'_>> {
                     disturbances: &sit.disturbances,
                     physics_step: None,
                     initial_setpoint: sit.initial_setpoint,
+                    settle_with_impedance: None,
+                    initial_from_task_energy: None,
                 });
             }
         }
@@ -33,6 +35,8 @@ pub fn specs(s: &ScenarioFile) -> Vec<RunSpec<'_>> {
         let mut r = RunSpec::main(s);
         r.name = format!("{}/{}", s.name, v.name);
         r.without_shaping = v.without_shaping;
+        r.settle_with_impedance = v.settle_with_impedance;
+        r.initial_from_task_energy = v.initial_from_task_energy.clone();
         out.push(r);
     }
     out

@@ -276,6 +276,13 @@ pub struct VariantSpec {
     /// Switch the shaping function off (`ρ ≡ 1`).
     #[serde(default)]
     pub without_shaping: bool,
+    /// Start at rest where impedance control alone settles: simulate this long [s] with
+    /// the impedance controller first (not recorded, no tank), then start the run there.
+    #[serde(default)]
+    pub settle_with_impedance: Option<f64>,
+    /// Override of `tank.initial_from_task_energy` (`paper-eq25` or `physical`).
+    #[serde(default)]
+    pub initial_from_task_energy: Option<String>,
 }
 
 /// Table II: the same situations under several controllers.

@@ -277,6 +277,16 @@ pub(crate) fn scenario(s: &ScenarioFile) -> Result<(), Refusal> {
                 "must be non-empty without '/'".into(),
             ));
         }
+        if let Some(t) = v.settle_with_impedance {
+            positive(&format!("variants[{i}].settle_with_impedance"), t)?;
+        }
+        if let Some(m) = &v.initial_from_task_energy {
+            one_of(
+                &format!("variants[{i}].initial_from_task_energy"),
+                m,
+                &["paper-eq25", "physical"],
+            )?;
+        }
     }
     if let Some(m) = &s.matrix {
         if m.controllers.is_empty() {
