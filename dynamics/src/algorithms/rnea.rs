@@ -4,7 +4,7 @@ use super::kinematics::placements;
 use crate::data::RobotData;
 use crate::dims::JointAllocator;
 use crate::error::DynamicsError;
-use crate::model::RobotModel;
+use crate::model::{JointKind, RobotModel};
 use crate::spatial::Motion;
 use nalgebra::{DefaultAllocator, Dim, OVector, Storage, Vector, Vector3};
 
@@ -12,7 +12,6 @@ use nalgebra::{DefaultAllocator, Dim, OVector, Storage, Vector, Vector3};
 enum Output {
     Tau,
     Nle,
-    Gravity,
 }
 
 /// Inverse dynamics `τ = M(q)q̈ + C(q, q̇)q̇ + g(q)` by the recursive Newton-Euler algorithm
@@ -87,7 +86,8 @@ where
     Ok(&data.nle)
 }
 
-/// Gravity torques `g(q) = ∂V/∂q` (RNEA with `q̇ = q̈ = 0`), written into
+/// Gravity torques `g(q) = ∂V/∂q` (the RNEA torques at `q̇ = q̈ = 0`, computed from subtree
+/// mass moments, see `gravity_from_placements`), written into
 /// [`RobotData::gravity_torques`] and returned. The torque the motors must apply to hold the
 /// robot still (paper eq. (1)).
 ///
@@ -109,15 +109,47 @@ where
     DefaultAllocator: JointAllocator<D>,
 {
     model.check("q", "nq", q.nrows())?;
-    run(
-        model,
-        data,
-        q,
-        None::<&Vector<f64, D, SQ>>,
-        None::<&Vector<f64, D, SQ>>,
-        Output::Gravity,
-    );
+    placements(model, data, q);
+    gravity_from_placements(model, data);
     Ok(&data.g)
+}
+
+/// `g(q)` from the body placements, by subtree mass moments instead of a Newton-Euler pass:
+/// with world axis `a_i` through `o_i`, subtree mass `M_i`, subtree first mass moment
+/// `s_i = Σ m_k c_k` and `d_i = s_i − M_i o_i`, `g_i = −γ·(a_i × d_i)` (revolute) and
+/// `−M_i γ·a_i` (prismatic), since `∂c_k/∂q_i = a_i × (c_k − o_i)` (resp. `a_i`) for every body
+/// `k` beyond joint `i` and `V = −Σ m_k γ·c_k`. The same quantities as
+/// [`super::gravity_derivative`]; about a third of the arithmetic of RNEA with `q̇ = q̈ = 0`.
+fn gravity_from_placements<D: Dim>(model: &RobotModel<D>, data: &mut RobotData<D>)
+where
+    DefaultAllocator: JointAllocator<D>,
+{
+    let nb = model.bodies.len();
+    for (i, body) in model.bodies.iter().enumerate() {
+        let m = body.inertia.mass;
+        data.subtree_mass[i] = m;
+        data.subtree_moment[i] = data.o_m_i[i].transform_point(&body.inertia.com) * m;
+    }
+    for i in (0..nb).rev() {
+        if let Some(p) = model.bodies[i].parent {
+            let (m, s) = (data.subtree_mass[i], data.subtree_moment[i]);
+            data.subtree_mass[p] += m;
+            data.subtree_moment[p] += s;
+        }
+    }
+    let gamma = model.gravity;
+    for (i, body) in model.bodies.iter().enumerate() {
+        let x = &data.o_m_i[i];
+        let a = x.rotation * body.joint.axis;
+        let mi = data.subtree_mass[i];
+        data.g[body.joint.idx_v] = match body.joint.kind {
+            JointKind::Revolute => {
+                let d = data.subtree_moment[i] - x.translation * mi;
+                -gamma.dot(&a.cross(&d))
+            }
+            JointKind::Prismatic => -mi * gamma.dot(&a),
+        };
+    }
 }
 
 fn run<D, SQ, SV, SA>(
@@ -175,7 +207,6 @@ fn run<D, SQ, SV, SA>(
         match output {
             Output::Tau => data.tau[k] = tau_i,
             Output::Nle => data.nle[k] = tau_i,
-            Output::Gravity => data.g[k] = tau_i,
         }
         if let Some(p) = body.parent {
             let fp = data.li_m_i[i].act_force(&data.f[i]);
