@@ -53,7 +53,7 @@ where
     for (i, body) in model.bodies.iter().enumerate() {
         let x = &data.o_m_i[i];
         let ov = x.act_motion(&data.v[i]);
-        let os = x.act_motion(&body.joint.motion_subspace());
+        let os = super::crba::world_motion_subspace(&body.joint, x);
         data.o_s[i] = os;
         data.o_ds[i] = ov.cross(&os);
         let y = body.inertia.transformed(x).to_matrix();

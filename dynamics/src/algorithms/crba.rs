@@ -4,8 +4,8 @@ use super::kinematics::placements;
 use crate::data::RobotData;
 use crate::dims::JointAllocator;
 use crate::error::DynamicsError;
-use crate::model::RobotModel;
-use crate::spatial::OriginInertia;
+use crate::model::{Joint, JointKind, RobotModel};
+use crate::spatial::{Motion, OriginInertia, Se3};
 use nalgebra::{DefaultAllocator, Dim, OMatrix, Storage, Vector};
 
 /// The joint-space mass matrix `M(q)` by the composite-rigid-body algorithm (Featherstone
@@ -42,7 +42,7 @@ where
     for (i, body) in model.bodies.iter().enumerate() {
         let x = &data.o_m_i[i];
         data.ycrb[i] = OriginInertia::from_inertia(&body.inertia, x);
-        data.o_s[i] = x.act_motion(&body.joint.motion_subspace());
+        data.o_s[i] = world_motion_subspace(&body.joint, x);
     }
     for i in (0..nb).rev() {
         if let Some(p) = model.bodies[i].parent {
@@ -67,4 +67,16 @@ where
         }
     }
     Ok(&data.mass)
+}
+
+/// `X_0i S_i`: the joint's motion subspace in world coordinates, `(o × a, a)` for a revolute
+/// joint with world axis `a = R a_i` through `o`, `(a, 0)` for a prismatic one. The same value
+/// as `x.act_motion(&joint.motion_subspace())` without multiplying the zero half.
+#[inline]
+pub(crate) fn world_motion_subspace(joint: &Joint, x: &Se3) -> Motion {
+    let a = x.rotation * joint.axis;
+    match joint.kind {
+        JointKind::Revolute => Motion::new(x.translation.cross(&a), a),
+        JointKind::Prismatic => Motion::new(a, nalgebra::Vector3::zeros()),
+    }
 }

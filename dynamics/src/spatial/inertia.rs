@@ -131,11 +131,29 @@ impl OriginInertia {
     pub(crate) fn from_inertia(i: &Inertia, x_ab: &Se3) -> Self {
         let r = &x_ab.rotation;
         let c = x_ab.transform_point(&i.com);
-        let cx = skew(&c);
+        let m = i.mass;
+        // I_o = R I_c Rᵀ − m [c]×[c]× with [c]×[c]× = c cᵀ − |c|² 1: only the six entries of
+        // the symmetric result are computed (the sandwich as (R I_c) Rᵀ, upper triangle).
+        let ri = r * i.inertia_com;
+        let cc = c.norm_squared();
+        let mut io = Matrix3::zeros();
+        for a in 0..3 {
+            for b in a..3 {
+                let rot = ri[(a, 0)] * r[(b, 0)] + ri[(a, 1)] * r[(b, 1)] + ri[(a, 2)] * r[(b, 2)];
+                let shift = if a == b {
+                    cc - c[a] * c[b]
+                } else {
+                    -c[a] * c[b]
+                };
+                let v = rot + m * shift;
+                io[(a, b)] = v;
+                io[(b, a)] = v;
+            }
+        }
         OriginInertia {
-            mass: i.mass,
-            first_moment: c * i.mass,
-            inertia_origin: r * i.inertia_com * r.transpose() - cx * cx * i.mass,
+            mass: m,
+            first_moment: c * m,
+            inertia_origin: io,
         }
     }
 
