@@ -181,6 +181,9 @@ pub struct RobotModel<D: Dim> {
     pub(crate) gravity: Vector3<f64>,
     /// Whether frame `k`'s placement in its body is exactly the identity.
     pub(crate) frame_is_body: Vec<bool>,
+    /// `Some(j)` if frame `k` has exactly the body and placement of an earlier frame `j`
+    /// (a fixed joint's frame and its child link's frame): its pose is copied, not recomputed.
+    pub(crate) frame_alias: Vec<Option<usize>>,
     /// Whether the bodies form one serial chain (body `i`'s parent is `i − 1`).
     pub(crate) is_chain: bool,
 }
@@ -210,12 +213,22 @@ impl<D: Dim> RobotModel<D> {
             .iter()
             .map(|f| f.placement == Se3::identity())
             .collect();
+        let frame_alias = frames
+            .iter()
+            .enumerate()
+            .map(|(k, f)| {
+                frames[..k]
+                    .iter()
+                    .position(|e| e.body == f.body && e.placement == f.placement)
+            })
+            .collect();
         let is_chain = bodies
             .iter()
             .enumerate()
             .all(|(i, b)| b.parent == i.checked_sub(1));
         Ok(Self {
             frame_is_body,
+            frame_alias,
             is_chain,
             name,
             dim: D::from_usize(n),
@@ -336,6 +349,7 @@ impl<D: Dim> RobotModel<D> {
             subtree_end: self.subtree_end.clone(),
             gravity: self.gravity,
             frame_is_body: self.frame_is_body.clone(),
+            frame_alias: self.frame_alias.clone(),
             is_chain: self.is_chain,
         }
     }

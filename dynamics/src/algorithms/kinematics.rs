@@ -113,10 +113,12 @@ where
     DefaultAllocator: JointAllocator<D>,
 {
     for (k, frame) in model.frames.iter().enumerate() {
-        data.o_m_f[k] = match frame.body {
-            Some(b) if model.frame_is_body[k] => data.o_m_i[b],
-            Some(b) => data.o_m_i[b] * frame.placement,
-            None => frame.placement,
+        data.o_m_f[k] = match (frame.body, model.frame_alias[k]) {
+            (Some(b), _) if model.frame_is_body[k] => data.o_m_i[b],
+            // The same body and placement as the earlier frame j (already updated).
+            (Some(_), Some(j)) => data.o_m_f[j],
+            (Some(b), None) => data.o_m_i[b] * frame.placement,
+            (None, _) => frame.placement,
         };
     }
 }
