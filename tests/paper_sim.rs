@@ -1,5 +1,6 @@
 //! A shortened `paper-sim-a` (Fig. 7(a)): the force is regulated and the energy books close.
 
+use phorce::runner::record::col;
 use phorce::runner::{RunSpec, run};
 use phorce::scenario::ScenarioFile;
 
@@ -7,13 +8,24 @@ use phorce::scenario::ScenarioFile;
 fn shortened_paper_sim_a_regulates_and_closes_the_passivity_ledger() {
     let text = include_str!("../scenarios/paper-sim-a.toml");
     let mut s = ScenarioFile::from_toml_str(text, "paper-sim-a.toml").unwrap();
-    // 3 s instead of 5 s: the error is inside the 2 % band from about 2 s on (Fig. 7(a)).
-    s.phases[0].duration = 3.0;
+    // 2.5 s instead of 4 s (the test must be fast in debug): the error enters the 2 % band
+    // (0.1 N) at about 1.9 s (Fig. 7(a)); check it over the last 0.5 s.
+    s.phases[0].duration = 2.5;
     let out = run(&RunSpec::main(&s), &mut |_| {}).unwrap();
     let m = &out.metrics;
     assert_eq!(m.diverged_at_s, None);
-    assert_eq!(m.regulated, Some(true), "final error {} N", m.final_force_error_n);
-    assert!(m.final_force_error_n.abs() < 0.1, "{}", m.final_force_error_n);
+    let band = 0.02 * 5.0;
+    let worst = out
+        .recording
+        .rows()
+        .iter()
+        .filter(|r| r[col::T] >= 2.0)
+        .map(|r| r[col::F_ERR + 2].abs())
+        .fold(0.0, f64::max);
+    assert!(worst < band, "max |f_z - f_d,z| over [2, 2.5] s = {worst} N");
+    assert!(m.final_force_error_n.abs() < 0.05, "{}", m.final_force_error_n);
+    // Before regulation the error was large (the run does regulate, it does not start there).
+    assert!(m.phases[0].rms_force_error_n > 1.0);
     // p0 is the paper's start position.
     let p0 = m.p0_m;
     assert!((p0[0] + 0.39).abs() < 1e-9 && p0[1].abs() < 1e-9 && (p0[2] - 0.71).abs() < 1e-9);
