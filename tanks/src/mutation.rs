@@ -22,3 +22,23 @@ pub enum TankMutation {
     /// drains the tank fills it instead.
     LateReversedBooking,
 }
+
+impl<D: nalgebra::Dim> crate::SampledTank<D>
+where
+    nalgebra::DefaultAllocator: nalgebra::allocator::Allocator<D>,
+{
+    /// The tank with a deliberate defect, for the audits (feature `mutants`, see the
+    /// [module docs](self)).
+    #[cfg(feature = "mutants")]
+    #[doc(hidden)]
+    pub fn with_mutation(mut self, mutation: TankMutation) -> Self {
+        self.mutation = mutation;
+        self
+    }
+
+    /// The deliberate defect (always [`TankMutation::None`] without the feature `mutants`).
+    #[doc(hidden)]
+    pub fn mutation(&self) -> TankMutation {
+        self.mutation
+    }
+}

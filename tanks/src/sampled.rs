@@ -153,7 +153,7 @@ where
     config: TankConfig,
     bound: DisplacementBound<D>,
     reserve_factor: f64,
-    mutation: TankMutation,
+    pub(crate) mutation: TankMutation,
 }
 
 /// One tick's input to [`SampledTank::tick`].
@@ -260,21 +260,6 @@ where
             reserve_factor: k,
             mutation: TankMutation::None,
         })
-    }
-
-    /// The tank with a deliberate defect, for the audits (feature `mutants`, see
-    /// [`crate::mutation`]).
-    #[cfg(feature = "mutants")]
-    #[doc(hidden)]
-    pub fn with_mutation(mut self, mutation: TankMutation) -> Self {
-        self.mutation = mutation;
-        self
-    }
-
-    /// The deliberate defect (always [`TankMutation::None`] without the feature `mutants`).
-    #[doc(hidden)]
-    pub fn mutation(&self) -> TankMutation {
-        self.mutation
     }
 
     /// The limits and initial energy.

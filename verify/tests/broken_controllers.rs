@@ -205,7 +205,6 @@ fn sampled_run(
     }
     let c = c.with_mutation(mutation);
     let reference = reference(&c);
-    let flexible = matches!(c.robot(), ControlledRobot::Flexible(_));
     let mut s = UnifiedState::new(&c);
     let mut rec = TankTickRecorder::<Const<7>>::new(7, ticks);
     let h = c.period() / 20.0;
@@ -243,7 +242,6 @@ fn sampled_run(
             sim.step().unwrap();
         }
     }
-    let _ = flexible;
     let r = audit_tank_ticks("sampled tank", rec.samples()).unwrap();
     println!("{r}");
     r
