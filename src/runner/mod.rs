@@ -40,7 +40,6 @@ pub use metrics::RunMetrics;
 use plant::{Plant, V7};
 use record::{NCOL, Recording, Row};
 use schedule::Schedule;
-use world::Surface;
 
 use crate::scenario::schema::{DisturbanceSpec, EnvironmentSpec, PhaseSpec, ScenarioFile};
 
@@ -206,7 +205,7 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
     let frame = rigid
         .frame_id(&s.robot.frame)
         .map_err(|e| RunError::Model(e.to_string()))?;
-    let surface = Surface::from_spec(spec.environment);
+    let surface = world::build(spec.environment).map_err(RunError::Model)?;
     let stiffness = *flexible.stiffness();
     let mut plant = Plant::new(
         rigid.clone(),

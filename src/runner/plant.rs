@@ -1,5 +1,5 @@
 //! The closed-loop plant: the LWR-III as a flexible-joint robot (eqs. (2)-(4), with joint
-//! damping) or a rigid robot (eq. (1)), in contact with a [`Surface`], integrated by classical
+//! damping) or a rigid robot (eq. (1)), in contact with an [`Environment`], integrated by classical
 //! RK4 at a fixed physics step, with its energy books.
 //!
 //! # Math
@@ -30,7 +30,7 @@ use phorce_dynamics::algorithms::{
 };
 use phorce_dynamics::{FlexibleJointModel, FrameId, RobotData, RobotModel};
 
-use super::world::{Contact, Surface};
+use phorce_dynamics::environment::{Contact, Environment};
 
 /// The robot's dimension (the LWR-III has seven joints).
 pub type Dof = Const<7>;
@@ -124,19 +124,19 @@ pub struct Plant {
     inertia: V7,
     damping: V7,
     frame: FrameId,
-    surface: Surface,
+    environment: Box<dyn Environment>,
     data: RobotData<Dof>,
     k: [PlantState; 4],
     tmp: PlantState,
 }
 
 impl Plant {
-    /// A plant for `rigid` (with `flexible` joints if given) touching `surface` at `frame`.
+    /// A plant for `rigid` (with `flexible` joints if given) touching `environment` at `frame`.
     pub fn new(
         rigid: RobotModel<Dof>,
         flexible: Option<FlexibleJointModel<Dof>>,
         frame: FrameId,
-        surface: Surface,
+        environment: Box<dyn Environment>,
     ) -> Self {
         let (stiffness, inertia, damping) = match &flexible {
             Some(f) => (
@@ -154,7 +154,7 @@ impl Plant {
             inertia,
             damping,
             frame,
-            surface,
+            environment,
             data,
             k: [PlantState::default(); 4],
             tmp: PlantState::default(),
@@ -164,11 +164,6 @@ impl Plant {
     /// Whether the joints are flexible.
     pub fn is_flexible(&self) -> bool {
         self.flexible.is_some()
-    }
-
-    /// The surface.
-    pub fn surface(&self) -> &Surface {
-        &self.surface
     }
 
     /// The contact frame's position, twist and contact at `x` (no allocation).
@@ -189,7 +184,7 @@ impl Plant {
         ContactView {
             position,
             twist,
-            contact: self.surface.contact(&pose, &twist),
+            contact: self.environment.contact(&pose, &twist),
         }
     }
 
@@ -214,7 +209,7 @@ impl Plant {
         let position = self.data.frame_placement(self.frame).translation;
         let twist: Vector6<f64> = jac * x.qd;
         let pose = Isometry3::translation(position.x, position.y, position.z);
-        let contact = self.surface.contact(&pose, &twist);
+        let contact = self.environment.contact(&pose, &twist);
         let mut wrench = contact.wrench;
         wrench[0] += push.x;
         wrench[1] += push.y;
