@@ -20,7 +20,10 @@ fn help_is_available_for_every_subcommand() {
     ] {
         let out = phorce().args(&args).output().unwrap();
         assert!(out.status.success(), "{args:?}");
-        assert!(String::from_utf8_lossy(&out.stdout).contains("Usage"), "{args:?}");
+        assert!(
+            String::from_utf8_lossy(&out.stdout).contains("Usage"),
+            "{args:?}"
+        );
     }
 }
 
@@ -29,7 +32,14 @@ fn list_names_the_paper_scenarios() {
     let out = phorce().arg("list").output().unwrap();
     assert!(out.status.success());
     let s = String::from_utf8_lossy(&out.stdout);
-    for n in ["paper-sim-a", "paper-sim-b", "paper-sim-c", "polishing", "contact-loss", "table-ii"] {
+    for n in [
+        "paper-sim-a",
+        "paper-sim-b",
+        "paper-sim-c",
+        "polishing",
+        "contact-loss",
+        "table-ii",
+    ] {
         assert!(s.contains(n), "{s}");
     }
 }

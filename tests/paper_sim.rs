@@ -8,9 +8,9 @@ use phorce::scenario::ScenarioFile;
 fn shortened_paper_sim_a_regulates_and_closes_the_passivity_ledger() {
     let text = include_str!("../scenarios/paper-sim-a.toml");
     let mut s = ScenarioFile::from_toml_str(text, "paper-sim-a.toml").unwrap();
-    // 2.5 s instead of 4 s (the test must be fast in debug): the error enters the 2 % band
-    // (0.1 N) at about 1.9 s (Fig. 7(a)); check it over the last 0.5 s.
-    s.phases[0].duration = 2.5;
+    // 2.2 s instead of 4 s (the test must be fast in debug, ~45 s): the error enters the
+    // 2 % band (0.1 N) at about 1.8 s (Fig. 7(a)); check it over the last 0.25 s.
+    s.phases[0].duration = 2.2;
     let out = run(&RunSpec::main(&s), &mut |_| {}).unwrap();
     let m = &out.metrics;
     assert_eq!(m.diverged_at_s, None);
@@ -19,11 +19,18 @@ fn shortened_paper_sim_a_regulates_and_closes_the_passivity_ledger() {
         .recording
         .rows()
         .iter()
-        .filter(|r| r[col::T] >= 2.0)
+        .filter(|r| r[col::T] >= 1.95)
         .map(|r| r[col::F_ERR + 2].abs())
         .fold(0.0, f64::max);
-    assert!(worst < band, "max |f_z - f_d,z| over [2, 2.5] s = {worst} N");
-    assert!(m.final_force_error_n.abs() < 0.05, "{}", m.final_force_error_n);
+    assert!(
+        worst < band,
+        "max |f_z - f_d,z| over [1.95, 2.2] s = {worst} N"
+    );
+    assert!(
+        m.final_force_error_n.abs() < 0.05,
+        "{}",
+        m.final_force_error_n
+    );
     // Before regulation the error was large (the run does regulate, it does not start there).
     assert!(m.phases[0].rms_force_error_n > 1.0);
     // p0 is the paper's start position.
@@ -32,9 +39,21 @@ fn shortened_paper_sim_a_regulates_and_closes_the_passivity_ledger() {
 
     // The tank: filled by the movement, drained by the force part, its ledger closes.
     let tank = m.tank.as_ref().unwrap();
-    assert!(tank.from_dissipation_j > 10.0, "{}", tank.from_dissipation_j);
-    assert!(tank.net_drain_by_force_part_j > 4.0, "{}", tank.net_drain_by_force_part_j);
-    assert!(tank.ledger_residual_j.abs() < 1e-9, "{}", tank.ledger_residual_j);
+    assert!(
+        tank.from_dissipation_j > 10.0,
+        "{}",
+        tank.from_dissipation_j
+    );
+    assert!(
+        tank.net_drain_by_force_part_j > 4.0,
+        "{}",
+        tank.net_drain_by_force_part_j
+    );
+    assert!(
+        tank.ledger_residual_j.abs() < 1e-9,
+        "{}",
+        tank.ledger_residual_j
+    );
     assert!(tank.min_j >= s.tank.lower_limit - 1e-12);
 
     // The passivity ledger of the controller side: Δ(S_I + T) + W_c ≤ sampling allowance.

@@ -3,11 +3,23 @@
 
 /// `(name, TOML text)` of every paper scenario, in reproduction order.
 pub const PAPER: &[(&str, &str)] = &[
-    ("paper-sim-a", include_str!("../../scenarios/paper-sim-a.toml")),
-    ("paper-sim-b", include_str!("../../scenarios/paper-sim-b.toml")),
-    ("paper-sim-c", include_str!("../../scenarios/paper-sim-c.toml")),
+    (
+        "paper-sim-a",
+        include_str!("../../scenarios/paper-sim-a.toml"),
+    ),
+    (
+        "paper-sim-b",
+        include_str!("../../scenarios/paper-sim-b.toml"),
+    ),
+    (
+        "paper-sim-c",
+        include_str!("../../scenarios/paper-sim-c.toml"),
+    ),
     ("polishing", include_str!("../../scenarios/polishing.toml")),
-    ("contact-loss", include_str!("../../scenarios/contact-loss.toml")),
+    (
+        "contact-loss",
+        include_str!("../../scenarios/contact-loss.toml"),
+    ),
     ("table-ii", include_str!("../../scenarios/table-ii.toml")),
 ];
 

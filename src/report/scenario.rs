@@ -60,7 +60,27 @@ fn num(v: f64) -> Value {
 pub fn scenario_summary(s: &ScenarioFile, runs: &[RunOutput]) -> Value {
     let mut m = Map::new();
     m.insert("description".into(), json!(s.description));
-    if s.matrix.is_some() {
+    if let Some(mx) = &s.matrix {
+        // The headline keys come from the unified controller on the first contact situation.
+        let headline = mx
+            .situations
+            .iter()
+            .find(|x| x.environment.kind != "free")
+            .and_then(|x| {
+                let name = format!("{}/{}/unified", s.name, x.name);
+                runs.iter().find(|r| r.name == name)
+            });
+        if let Some(h) = headline {
+            let hm = &h.metrics;
+            m.insert("headline_run".into(), json!(h.name));
+            m.insert("regulated".into(), json!(hm.regulated));
+            m.insert("final_force_error_N".into(), num(hm.final_force_error_n));
+            m.insert(
+                "min_tank_energy_J".into(),
+                hm.min_tank_energy_j.map_or(Value::Null, num),
+            );
+            m.insert("p0_m".into(), json!(hm.p0_m));
+        }
         let t = table_ii::table(s, runs);
         m.extend(t);
         return Value::Object(m);

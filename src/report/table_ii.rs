@@ -38,13 +38,20 @@ struct Row {
 fn row(r: &RunOutput, s: &ScenarioFile, situation: &str) -> Row {
     let m = &r.metrics;
     let rows = r.recording.rows();
-    let last = rows.last().copied().unwrap_or([0.0; crate::runner::record::NCOL]);
+    let last = rows
+        .last()
+        .copied()
+        .unwrap_or([0.0; crate::runner::record::NCOL]);
     let mut out = Row {
         diverged: m.diverged_at_s.is_some(),
         regulated: m.regulated == Some(true),
         final_error: m.final_force_error_n,
         max_deviation: m.max_setpoint_deviation_m,
-        final_speed: if m.diverged_at_s.is_some() { f64::INFINITY } else { m.final_speed_m_s },
+        final_speed: if m.diverged_at_s.is_some() {
+            f64::INFINITY
+        } else {
+            m.final_speed_m_s
+        },
         in_contact_at_end: last[col::CONTACT] > 0.5,
         first_contact: m.first_contact_s.is_some(),
         contact_losses: m.contact_losses,
@@ -53,9 +60,13 @@ fn row(r: &RunOutput, s: &ScenarioFile, situation: &str) -> Row {
         deflection_after_release: f64::NAN,
         passive: m.books.controller_passive,
     };
-    let sit = s.matrix.as_ref().and_then(|mx| mx.situations.iter().find(|x| x.name == situation));
+    let sit = s
+        .matrix
+        .as_ref()
+        .and_then(|mx| mx.situations.iter().find(|x| x.name == situation));
     if let Some(d) = sit.and_then(|x| x.disturbances.first()) {
-        let dx = |row: &[f64; crate::runner::record::NCOL]| (row[col::X] - row[col::SETPOINT]).abs();
+        let dx =
+            |row: &[f64; crate::runner::record::NCOL]| (row[col::X] - row[col::SETPOINT]).abs();
         out.push_deflection = rows
             .iter()
             .filter(|row| row[col::T] >= d.start && row[col::T] <= d.start + d.duration)
@@ -110,7 +121,12 @@ pub fn table(s: &ScenarioFile, runs: &[RunOutput]) -> Map<String, Value> {
     out.insert("table".into(), Value::Array(rows));
     let mut props = Map::new();
     for (ci, c) in ["impedance", "force", "unified"].iter().enumerate() {
-        let r = |sit: &str| get(sit, c).unwrap_or(Row { diverged: true, ..Row::default() });
+        let r = |sit: &str| {
+            get(sit, c).unwrap_or(Row {
+                diverged: true,
+                ..Row::default()
+            })
+        };
         let free = r("free-motion");
         let nominal = r("wall-nominal");
         let stiffer = r("wall-stiffer");
