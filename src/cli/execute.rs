@@ -88,16 +88,45 @@ pub fn table(summaries: &[(String, Value)]) -> String {
             ));
         }
         if let Some(d) = v.get("max_drop_below_table_m") {
-            notes.push(format!(
-                "drop {} m (without rho {} m)",
-                cell(Some(d)),
-                cell(v.get("max_drop_below_table_without_rho_m"))
-            ));
+            let mut note = format!("max drop below table {} m", cell(Some(d)));
+            if let Some(w) = v.get("max_drop_below_table_without_rho_m") {
+                note.push_str(&format!(" (without rho {} m)", cell(Some(w))));
+            }
+            notes.push(note);
+        }
+        if let Some(Value::Object(ph)) = v.get("rms_force_error_by_phase_N") {
+            if ph.len() > 1 {
+                let list: Vec<String> = ph
+                    .iter()
+                    .map(|(k, x)| format!("{k} {}", cell(Some(x))))
+                    .collect();
+                notes.push(format!("RMS error by phase [N]: {}", list.join(", ")));
+            }
         }
         if let Some(Value::Object(p)) = v.get("properties") {
+            let mut total = 0;
+            let mut differ = Vec::new();
             for (prop, row) in p {
-                notes.push(format!("{prop}: {}", row));
+                if let (Some(Value::Object(meas)), Some(paper)) =
+                    (row.get("measured"), row.get("paper"))
+                {
+                    for (c, t) in meas {
+                        total += 1;
+                        if paper.get(c) != Some(t) {
+                            differ.push(format!("{prop}/{c}"));
+                        }
+                    }
+                }
             }
+            notes.push(format!(
+                "Table II: {}/{total} entries as the paper{}",
+                total - differ.len(),
+                if differ.is_empty() {
+                    String::new()
+                } else {
+                    format!(" (differs: {})", differ.join(", "))
+                }
+            ));
         }
         let _ = writeln!(
             s,
