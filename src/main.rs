@@ -22,6 +22,8 @@ enum Command {
     Run(cli::run::RunArgs),
     /// List the paper scenarios that `reproduce` knows.
     List,
+    /// Audit a scenario's controller and run for passivity (exit 0 passive, 1 violation).
+    Audit(cli::audit::AuditArgs),
     /// Run the core demo: two masses, springs, a damper and a force, and their energy ledger.
     Demo {
         /// The output directory (the demo writes DIR/demo/).
@@ -41,6 +43,12 @@ fn main() {
         Some(Command::List) => cli::list::run(),
         Some(Command::Demo { out }) => cli::demo::run(out),
         Some(Command::Model(args)) => cli::model::run(args),
+        Some(Command::Audit(args)) => match cli::audit::run(args) {
+            Ok(true) => Ok(()),
+            // A failed audit is an outcome, reported above: exit 1 without an error line.
+            Ok(false) => std::process::exit(1),
+            Err(e) => Err(e),
+        },
     };
     if let Err(e) = result {
         eprintln!("error: {e}");

@@ -94,14 +94,14 @@ pub fn table(summaries: &[(String, Value)]) -> String {
             }
             notes.push(note);
         }
-        if let Some(Value::Object(ph)) = v.get("rms_force_error_by_phase_N") {
-            if ph.len() > 1 {
-                let list: Vec<String> = ph
-                    .iter()
-                    .map(|(k, x)| format!("{k} {}", cell(Some(x))))
-                    .collect();
-                notes.push(format!("RMS error by phase [N]: {}", list.join(", ")));
-            }
+        if let Some(Value::Object(ph)) = v.get("rms_force_error_by_phase_N")
+            && ph.len() > 1
+        {
+            let list: Vec<String> = ph
+                .iter()
+                .map(|(k, x)| format!("{k} {}", cell(Some(x))))
+                .collect();
+            notes.push(format!("RMS error by phase [N]: {}", list.join(", ")));
         }
         if let Some(Value::Object(p)) = v.get("properties") {
             let mut total = 0;

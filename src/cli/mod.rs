@@ -1,5 +1,6 @@
 //! The `phorce` command line: each subcommand lives in its own module.
 
+pub mod audit;
 pub mod demo;
 pub mod execute;
 pub mod list;

@@ -23,7 +23,17 @@ pub const PAPER: &[(&str, &str)] = &[
     ("table-ii", include_str!("../../scenarios/table-ii.toml")),
 ];
 
-/// The embedded scenario `name`.
+/// Further embedded scenarios, not part of the reproduction (e.g. for `phorce audit`).
+pub const EXTRA: &[(&str, &str)] = &[(
+    "unified-no-tank",
+    include_str!("../../scenarios/unified-no-tank.toml"),
+)];
+
+/// The embedded scenario `name` (a paper scenario or an extra one).
 pub fn find(name: &str) -> Option<&'static str> {
-    PAPER.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
+    PAPER
+        .iter()
+        .chain(EXTRA)
+        .find(|(n, _)| *n == name)
+        .map(|(_, t)| *t)
 }

@@ -1,0 +1,224 @@
+//! `phorce audit FILE.toml | NAME`: audit a scenario's controller and run for passivity.
+//!
+//! Three audits, each an outcome (a report), never an error:
+//!
+//! 1. **instantaneous** — the scenario's controller in its continuous form, as a
+//!    port-Hamiltonian block ("block IV" without the motor, Sec. III-E), on random states,
+//!    measured wrenches, PID integrals and tank energies around the scenario's start
+//!    (phorce-verify's `audit_controller`): `Ṡ ≤ yᵀu` at its joint port;
+//! 2. **structural** — the robot's `M(q)` symmetric positive definite and `Ṁ − 2C` skew at
+//!    the start configuration;
+//! 3. **trajectory** — the scenario's main run: the plant's energy books, the tank's ledger,
+//!    and the controller side's books `Δ(S_I + T) + W_c − W_s ≤ 0` (up to the known
+//!    zero-order-hold allowance; see the runner).
+//!
+//! Exit code 0 when every audit passes, 1 when one finds a violation, 2 on bad input.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use nalgebra::{SVector, Vector3, Vector6};
+use phorce_control::{ControlledRobot, UnifiedController};
+use phorce_dynamics::RobotData;
+use phorce_verify::controller::{ControllerCaseRanges, audit_controller, reference_near};
+use phorce_verify::structural::{coriolis_skew, mass_matrix};
+use serde_json::json;
+
+use super::{CliError, scenarios};
+use crate::runner::{self, RunSpec, setup};
+use crate::scenario::ScenarioFile;
+
+/// Arguments of `phorce audit`.
+#[derive(Debug, clap::Args)]
+pub struct AuditArgs {
+    /// A scenario file (TOML), or the name of an embedded scenario (see `phorce list`).
+    pub scenario: String,
+    /// The output directory (the audit writes DIR/<scenario name>/audit.json).
+    #[arg(long, default_value = "out")]
+    pub out: PathBuf,
+    /// Random cases of the instantaneous audit.
+    #[arg(long, default_value_t = 256)]
+    pub cases: u32,
+    /// Seed of the random cases.
+    #[arg(long, default_value_t = 0x5eed)]
+    pub seed: u64,
+}
+
+fn load(what: &str) -> Result<ScenarioFile, CliError> {
+    let path = std::path::Path::new(what);
+    if path.exists() {
+        return ScenarioFile::load(path).map_err(|e| CliError::BadInput(e.to_string()));
+    }
+    match scenarios::find(what) {
+        Some(text) => ScenarioFile::from_toml_str(text, &format!("{what}.toml"))
+            .map_err(|e| CliError::BadInput(e.to_string())),
+        None => {
+            let names: Vec<&str> = scenarios::PAPER
+                .iter()
+                .chain(scenarios::EXTRA)
+                .map(|(n, _)| *n)
+                .collect();
+            Err(CliError::BadInput(format!(
+                "`{what}` is neither a scenario file nor a known scenario (known: {})",
+                names.join(", ")
+            )))
+        }
+    }
+}
+
+/// One line of the audit table.
+struct Line {
+    audit: &'static str,
+    pass: bool,
+    detail: String,
+}
+
+/// Runs `phorce audit`; returns whether every audit passed.
+///
+/// # Errors
+/// [`CliError::BadInput`] for an unknown scenario, an invalid file or an unwritable `--out`;
+/// [`CliError::Failed`] when the scenario cannot be set up.
+pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
+    let s = load(&args.scenario)?;
+    let failed = |e: &dyn std::fmt::Display| CliError::Failed(format!("{}: {e}", s.name));
+    let (rigid, flexible) = setup::lwr3().map_err(|e| failed(&e))?;
+    let variant = setup::variant(&s.controller.variant);
+    let params = setup::params(&s, variant, false, s.tank.lower_limit);
+    let robot = if s.robot.kind == "flexible" {
+        ControlledRobot::Flexible(flexible.clone())
+    } else {
+        ControlledRobot::Rigid(rigid.clone())
+    };
+    let controller = UnifiedController::try_new(robot, &s.robot.frame, params)
+        .map_err(|e| CliError::BadInput(format!("{}: controller: {e}", s.name)))?;
+    let q0: SVector<f64, 7> = SVector::from_iterator(s.robot.q0_deg.iter().map(|d| d.to_radians()));
+    let desired = Vector3::from(s.task.desired_force);
+    let wrench = Vector6::new(desired.x, desired.y, desired.z, 0.0, 0.0, 0.0);
+    let mut lines = Vec::new();
+
+    // 1. Instantaneous.
+    let reference = reference_near(&controller, &q0, Vector3::new(0.0, 0.0, -0.05), wrench)
+        .map_err(|e| failed(&e))?;
+    let ranges = ControllerCaseRanges::around(q0.as_slice(), &controller);
+    let inst = audit_controller(&controller, &reference, &ranges, args.cases, args.seed)
+        .map_err(|e| failed(&e))?;
+    let inst_detail = match &inst.counterexample {
+        Some(c) => format!(
+            "counterexample after {} cases: Ḣ = {:.4e} W > yᵀu = {:.4e} W (margin {:.3e} W)",
+            inst.cases, c.hdot, c.supplied, c.margin
+        ),
+        None => format!(
+            "{} cases, smallest margin {:.3e} W",
+            inst.cases, inst.min_margin
+        ),
+    };
+    lines.push(Line {
+        audit: "instantaneous (controller block)",
+        pass: inst.verdict.is_pass(),
+        detail: inst_detail,
+    });
+
+    // 2. Structural.
+    let mut data = RobotData::new(&rigid);
+    let m = mass_matrix(&rigid, &mut data, &q0).map_err(|e| failed(&e))?;
+    let v = SVector::<f64, 7>::from_element(0.3);
+    let c = coriolis_skew(&rigid, &mut data, &q0, &v).map_err(|e| failed(&e))?;
+    lines.push(Line {
+        audit: "structural M(q0) SPD",
+        pass: m.verdict.is_pass(),
+        detail: format!(
+            "eigenvalues in [{:.3e}, {:.3e}]",
+            m.min_eigenvalue, m.max_eigenvalue
+        ),
+    });
+    lines.push(Line {
+        audit: "structural Ṁ − 2C skew",
+        pass: c.verdict.is_pass(),
+        detail: format!(
+            "max |A + Aᵀ| = {:.3e} (tolerance {:.1e})",
+            c.asymmetry, c.tolerance
+        ),
+    });
+
+    // 3. Trajectory: the main run's books.
+    let out = runner::run(&RunSpec::main(&s), &mut |_| {}).map_err(|e| failed(&e))?;
+    let b = &out.metrics.books;
+    lines.push(Line {
+        audit: "trajectory (controller side)",
+        pass: b.controller_passive,
+        detail: format!(
+            "Δ(S_I+T) + W_c − W_s = {:.4e} J (allowance {:.2e} J)",
+            b.controller_residual_j, b.sampling_allowance_j
+        ),
+    });
+    let plant_ok = b.plant_residual_j.abs() <= 1e-6 * b.plant_scale_j.max(1.0);
+    lines.push(Line {
+        audit: "trajectory (plant books)",
+        pass: plant_ok,
+        detail: format!(
+            "residual {:.3e} J of {:.3e} J",
+            b.plant_residual_j, b.plant_scale_j
+        ),
+    });
+    if let Some(t) = &out.metrics.tank {
+        lines.push(Line {
+            audit: "trajectory (tank ledger)",
+            pass: t.ledger_residual_j.abs() <= 1e-9 * (1.0 + t.from_dissipation_j.abs())
+                && t.overdraft_j == 0.0,
+            detail: format!(
+                "residual {:.2e} J, overdraft {:.2e} J, {} bound violations",
+                t.ledger_residual_j, t.overdraft_j, t.bound_violations
+            ),
+        });
+    }
+
+    // Report.
+    let passive = lines.iter().all(|l| l.pass);
+    let mut table = format!("audit of `{}` (controller `{}`)\n", s.name, variant.name());
+    for l in &lines {
+        let _ = writeln!(
+            table,
+            "  {:<34} {:<9} {}",
+            l.audit,
+            if l.pass { "pass" } else { "VIOLATION" },
+            l.detail
+        );
+    }
+    let _ = writeln!(
+        table,
+        "verdict: {}",
+        if passive { "passive" } else { "NOT passive" }
+    );
+    print!("{table}");
+    if inst.counterexample.is_some() {
+        println!("\n{inst}");
+    }
+    let json = json!({
+        "scenario": s.name,
+        "controller": variant.name(),
+        "passive": passive,
+        "audits": lines.iter().map(|l| json!({
+            "audit": l.audit, "pass": l.pass, "detail": l.detail
+        })).collect::<Vec<_>>(),
+        "instantaneous": {
+            "verdict": inst.verdict.to_string(),
+            "cases": inst.cases,
+            "seed": inst.seed,
+            "min_margin_W": inst.min_margin,
+            "counterexample": inst.counterexample.as_ref().map(|c| json!({
+                "x": c.x, "u": c.u, "hdot_W": c.hdot, "supplied_W": c.supplied,
+                "dissipation_W": c.dissipation, "margin_W": c.margin,
+            })),
+        },
+        "books": b,
+    });
+    let dir = args.out.join(&s.name);
+    std::fs::create_dir_all(&dir)
+        .map_err(|e| CliError::BadInput(format!("cannot create {}: {e}", dir.display())))?;
+    let path = dir.join("audit.json");
+    let text = serde_json::to_string_pretty(&json).map_err(|e| failed(&e))?;
+    std::fs::write(&path, text)
+        .map_err(|e| CliError::BadInput(format!("cannot write {}: {e}", path.display())))?;
+    println!("wrote {}", path.display());
+    Ok(passive)
+}
