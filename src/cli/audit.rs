@@ -8,7 +8,10 @@
 //!    (phorce-verify's `audit_controller`): `Ṡ ≤ yᵀu` at its joint port;
 //! 2. **structural** — the robot's `M(q)` symmetric positive definite and `Ṁ − 2C` skew at
 //!    the start configuration;
-//! 3. **trajectory** — the scenario's main run: the plant's energy books, the tank's ledger,
+//! 3. **the plant's blocks** — the robot (links, joint springs and motors as composed by
+//!    phorce-dynamics) on random states within the joint limits, and the scenario's
+//!    environment on random poses and twists near the contact (instantaneous audits);
+//! 4. **trajectory** — the scenario's main run: the plant's energy books, the tank's ledger,
 //!    and the controller side's books `Δ(S_I + T) + W_c − W_s ≤ 0` (up to the known
 //!    zero-order-hold allowance; see the runner).
 //!
@@ -17,10 +20,15 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use nalgebra::{SVector, Vector3, Vector6};
+use nalgebra::{Isometry3, SVector, Translation3, Vector3, Vector6};
 use phorce_control::{ControlledRobot, UnifiedController};
 use phorce_dynamics::RobotData;
+use phorce_dynamics::blocks::{FlexibleJointDiagram, RigidBodyBlock};
+use phorce_dynamics::environment::{ENVIRONMENT_STATE_DIM, EnvironmentBlock};
 use phorce_verify::controller::{ControllerCaseRanges, audit_controller, reference_near};
+use phorce_verify::instantaneous::{InstantaneousAudit, InstantaneousReport};
+use phorce_verify::proptest::prelude::*;
+use phorce_verify::strategies::{JointLimits, JointState, joint_state, unit_quaternion};
 use phorce_verify::structural::{coriolis_skew, mass_matrix};
 use serde_json::json;
 
@@ -63,6 +71,17 @@ fn load(what: &str) -> Result<ScenarioFile, CliError> {
                 names.join(", ")
             )))
         }
+    }
+}
+
+/// One line of the table for an instantaneous report.
+fn summary(r: &InstantaneousReport) -> String {
+    match &r.counterexample {
+        Some(c) => format!(
+            "counterexample after {} cases: Ḣ = {:.4e} W > yᵀu = {:.4e} W (margin {:.3e} W)",
+            r.cases, c.hdot, c.supplied, c.margin
+        ),
+        None => format!("{} cases, smallest margin {:.3e} W", r.cases, r.min_margin),
     }
 }
 
@@ -140,7 +159,103 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
         ),
     });
 
-    // 3. Trajectory: the main run's books.
+    // 3. The plant's blocks: the robot (links, joint springs, motors) and the environment.
+    let fail = |e: phorce_verify::VerifyError| failed(&e);
+    let plant_cases = (args.cases / 4).max(16);
+    let robot_report = if s.robot.kind == "flexible" {
+        let fj = FlexibleJointDiagram::try_new(&flexible).map_err(|e| failed(&e))?;
+        let n = fj.joints();
+        let limits = JointLimits::from_model(&rigid, std::f64::consts::PI, 2.0).map_err(fail)?;
+        let layout = FlexibleJointDiagram::try_new(&flexible).map_err(|e| failed(&e))?;
+        let cases = (
+            joint_state(&limits),
+            prop::collection::vec(-0.02..0.02f64, n),
+            prop::collection::vec(-2.0..2.0f64, n),
+            prop::collection::vec(-100.0..100.0f64, n),
+        )
+            .prop_map(
+                move |(st, phi, thd, tau): (JointState, Vec<f64>, Vec<f64>, Vec<f64>)| {
+                    let theta: Vec<f64> = st.q.iter().zip(&phi).map(|(q, p)| q + p).collect();
+                    let mut x = vec![0.0; 5 * n];
+                    layout.state_into(st.q.as_slice(), st.v.as_slice(), &theta, &thd, &mut x);
+                    (x, tau)
+                },
+            );
+        InstantaneousAudit::new(&fj.diagram)
+            .with_name("flexible-joint robot")
+            .with_cases(plant_cases)
+            .with_seed(args.seed)
+            .with_balance(true)
+            .run(cases)
+            .map_err(fail)?
+    } else {
+        let robot = RigidBodyBlock::new(rigid.clone());
+        let limits = JointLimits::from_model(&rigid, std::f64::consts::PI, 2.0).map_err(fail)?;
+        let cases = (
+            joint_state(&limits),
+            prop::collection::vec(-100.0..100.0f64, 7),
+        )
+            .prop_map(|(st, tau)| (st.stacked(), tau));
+        InstantaneousAudit::new(&robot)
+            .with_name("rigid robot")
+            .with_cases(plant_cases)
+            .with_seed(args.seed)
+            .with_balance(true)
+            .run(cases)
+            .map_err(fail)?
+    };
+    lines.push(Line {
+        audit: "instantaneous (robot plant)",
+        pass: robot_report.verdict.is_pass(),
+        detail: summary(&robot_report),
+    });
+    let env = crate::runner::world::build(&s.environment)
+        .map_err(|e| CliError::BadInput(format!("{}: environment: {e}", s.name)))?;
+    let env_block = EnvironmentBlock::new(env);
+    let p0 = reference.setpoint.translation.vector;
+    let env_cases = (
+        prop::array::uniform3(-0.1..0.1f64),
+        unit_quaternion(),
+        prop::collection::vec(-1.0..1.0f64, 6),
+    )
+        .prop_map(move |(dp, rot, twist)| {
+            let pose = Isometry3::from_parts(Translation3::from(p0 + Vector3::from(dp)), rot);
+            let mut x = vec![0.0; ENVIRONMENT_STATE_DIM];
+            EnvironmentBlock::<Box<dyn phorce_dynamics::environment::Environment>>::state_from_pose(
+                &pose, &mut x,
+            );
+            (x, twist)
+        });
+    // The exact storage gradient instead of finite differences: the one-sided contact's
+    // storage is C¹ but not C² at the surface and on the rounded edge, where a
+    // finite-difference rate has no valid error bound. The scenario environments (wall, table,
+    // friction) store energy as a function of the contact point's position only, and
+    // ∂H/∂p = −f (the elastic force on the robot, the contact at zero twist).
+    let grad_env = crate::runner::world::build(&s.environment)
+        .map_err(|e| CliError::BadInput(format!("{}: environment: {e}", s.name)))?;
+    let gradient = move |x: &[f64], g: &mut [f64]| {
+        type Env = EnvironmentBlock<Box<dyn phorce_dynamics::environment::Environment>>;
+        let c = grad_env.contact(&Env::pose_from_state(x), &Vector6::zeros());
+        g.fill(0.0);
+        for i in 0..3 {
+            g[i] = -c.wrench[i];
+        }
+    };
+    let env_report = InstantaneousAudit::new(&env_block)
+        .with_name("environment")
+        .with_gradient(&gradient)
+        .with_cases(plant_cases)
+        .with_seed(args.seed)
+        .with_balance(true)
+        .run(env_cases)
+        .map_err(fail)?;
+    lines.push(Line {
+        audit: "instantaneous (environment)",
+        pass: env_report.verdict.is_pass(),
+        detail: summary(&env_report),
+    });
+
+    // 4. Trajectory: the main run's books.
     let out = runner::run(&RunSpec::main(&s), &mut |_| {}).map_err(|e| failed(&e))?;
     let b = &out.metrics.books;
     lines.push(Line {
@@ -190,8 +305,10 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
         if passive { "passive" } else { "NOT passive" }
     );
     print!("{table}");
-    if inst.counterexample.is_some() {
-        println!("\n{inst}");
+    for r in [&inst, &robot_report, &env_report] {
+        if r.counterexample.is_some() {
+            println!("\n{r}");
+        }
     }
     let json = json!({
         "scenario": s.name,
