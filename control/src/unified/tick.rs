@@ -30,6 +30,8 @@ where
     ) -> Result<Kinematics, Fault> {
         let model = self.robot.rigid();
         let mut iterations = 0;
+        // Whether the gravity compensation can be read off the converged fixed point.
+        let mut from_fixed_point = false;
         match &self.robot {
             ControlledRobot::Rigid(_) => s.q_bar.copy_from(position),
             ControlledRobot::Flexible(f) => {
@@ -44,7 +46,10 @@ where
                     &mut s.q_bar,
                     self.params.static_equivalent,
                 ) {
-                    Ok(r) => iterations = r.iterations,
+                    Ok(r) => {
+                        iterations = r.iterations;
+                        from_fixed_point = true;
+                    }
                     Err(_) if s.primed => {
                         // Keep the previous static equivalent (documented safe path).
                         s.q_bar.copy_from(&s.q_bar_prev);
@@ -85,8 +90,21 @@ where
             _ => s.jacobian.copy_from(&s.jac_link),
         }
         let twist = &s.jacobian * velocity;
-        let g = gravity(model, &mut s.data, &s.q_bar).map_err(|_| Fault::NonFiniteKinematics)?;
-        s.tau_work.copy_from(g);
+        match &self.robot {
+            ControlledRobot::Flexible(f) if from_fixed_point => {
+                // At the fixed point q̄ = θ − K⁻¹g(q̄) (Sec. III-A), so g(q̄) = K(θ − q̄):
+                // exactly the gravity the iteration evaluated last (its step is below the
+                // tolerance), without another gravity pass.
+                s.tau_work.copy_from(position);
+                s.tau_work -= &s.q_bar;
+                s.tau_work.component_mul_assign(f.stiffness());
+            }
+            _ => {
+                let g = gravity(model, &mut s.data, &s.q_bar)
+                    .map_err(|_| Fault::NonFiniteKinematics)?;
+                s.tau_work.copy_from(g);
+            }
+        }
         let rotation =
             UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(x_we.rotation));
         let pose = Isometry3::from_parts(x_we.translation.into(), rotation);
