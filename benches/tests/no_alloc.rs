@@ -3,8 +3,8 @@
 //! plant RK4 steps, and a closed-loop period with the unified controller. (The pieces have
 //! their own counting-allocator tests in `dynamics/tests/allocation.rs`,
 //! `control/tests/no_alloc.rs`, `control/tests/unified_no_alloc.rs`,
-//! `tanks/tests/no_alloc.rs` and `core/tests/allocation.rs`.)
-#![allow(unsafe_code)]
+//! `tanks/tests/no_alloc.rs` and `core/tests/allocation.rs`; the counting allocator is
+//! `phorce_core::testing`'s.)
 
 use nalgebra::{Const, DefaultAllocator, Dim, Dyn, OVector, U1, Vector6};
 use phorce_benches::plant::{FlexiblePlant, FlexibleState, RigidPlant};
@@ -13,54 +13,11 @@ use phorce_benches::{Inputs, Robot, SEED, Trajectory};
 use phorce_control::unified::{
     ControlledRobot, Measurement, Reference, UnifiedController, UnifiedParams, UnifiedState,
 };
+use phorce_core::testing::{CountingAllocator, allocations};
 use phorce_dynamics::RobotData;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
-/// Counts this thread's allocations while switched on.
-struct Counting;
-
-thread_local! {
-    static ON: Cell<bool> = const { Cell::new(false) };
-    static COUNT: Cell<usize> = const { Cell::new(0) };
-}
-
-fn bump() {
-    if ON.with(Cell::get) {
-        COUNT.with(|c| c.set(c.get() + 1));
-    }
-}
-
-// SAFETY: every call forwards to the system allocator; the counters are const-initialised
-// thread-local `Cell`s, which never allocate.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        bump();
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        bump();
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, size: usize) -> *mut u8 {
-        bump();
-        unsafe { System.realloc(ptr, layout, size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
 
 #[global_allocator]
-static ALLOCATOR: Counting = Counting;
-
-fn allocations(f: impl FnOnce()) -> usize {
-    COUNT.with(|c| c.set(0));
-    ON.with(|c| c.set(true));
-    f();
-    ON.with(|c| c.set(false));
-    COUNT.with(Cell::get)
-}
+static ALLOCATOR: CountingAllocator = CountingAllocator;
 
 fn check<D: Dim>(robot: Robot, tag: &str)
 where

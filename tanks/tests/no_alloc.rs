@@ -1,44 +1,15 @@
 //! The per-tick path allocates nothing: a counting global allocator around `SampledTank::tick`
 //! and `ContinuousTank::evaluate_into`, for fixed (`U6`) and dynamic (`Dyn`) ports.
-// A global allocator needs `unsafe impl GlobalAlloc`; this test binary is the only place in
-// the crate that does so, and it only forwards to the system allocator.
-#![allow(unsafe_code)]
-
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
+// The counting allocator is phorce-core's (`phorce_core::testing`).
 
 use nalgebra::{DVector, Dyn, U6, Vector6};
+use phorce_core::testing::{CountingAllocator, allocations as allocations_in};
 use phorce_tanks::{
     ContinuousInput, ContinuousTank, DisplacementBound, SampledInput, SampledTank, TankConfig,
 };
 
-thread_local! {
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-struct Counting;
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.alloc(layout) }
-    }
-
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn allocations_in(f: impl FnOnce()) -> usize {
-    let before = ALLOCATIONS.with(|c| c.get());
-    f();
-    ALLOCATIONS.with(|c| c.get()) - before
-}
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 #[test]
 fn ticks_do_not_allocate() {
