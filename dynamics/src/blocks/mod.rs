@@ -75,11 +75,12 @@
 //! use phorce_core::diagram::DiagramBuilder;
 //! use phorce_dynamics::blocks::RigidBodyBlock;
 //! use phorce_dynamics::environment::{EnvironmentBlock, FreeSpace};
-//! # let model: phorce_dynamics::RobotModel<Dyn> = unimplemented!();
-//! let mut b = DiagramBuilder::new();
-//! let robot = b.add("robot", RigidBodyBlock::new(model));
-//! let env = b.add("env", EnvironmentBlock::new(FreeSpace));
-//! b.feedback("bad", robot.port(RigidBodyBlock::JOINT), env.port(EnvironmentBlock::<FreeSpace>::PORT));
+//! fn wire(model: phorce_dynamics::RobotModel<Dyn>) {
+//!     let mut b = DiagramBuilder::new();
+//!     let robot = b.add("robot", RigidBodyBlock::new(model));
+//!     let env = b.add("env", EnvironmentBlock::new(FreeSpace));
+//!     b.feedback("bad", robot.port(RigidBodyBlock::JOINT), env.port(EnvironmentBlock::<FreeSpace>::PORT));
+//! }
 //! ```
 
 mod contact;
