@@ -8,7 +8,7 @@ use crate::block::{PortHamiltonian, StateKind};
 use crate::error::CoreError;
 use crate::port::{Causality, PortDef, PortSpace, PortSpec};
 
-use super::{check_spd, positive};
+use super::{check_spd, positive, quadratic_gradient, quadratic_storage};
 
 /// A point mass `m` in an `n`-dimensional port space.
 ///
@@ -173,20 +173,10 @@ impl<S: PortSpace> PortHamiltonian for Inertia<S> {
         self.inv.nrows()
     }
     fn hamiltonian(&self, x: &[f64]) -> f64 {
-        let n = self.inv.nrows();
-        let mut h = 0.0;
-        for i in 0..n {
-            for j in 0..n {
-                h += x[i] * self.inv[(i, j)] * x[j];
-            }
-        }
-        0.5 * h
+        quadratic_storage(&self.inv, x)
     }
-    fn gradient(&self, x: &[f64], mut dh: DVectorViewMut<'_, f64>) {
-        let n = self.inv.nrows();
-        for i in 0..n {
-            dh[i] = (0..n).map(|j| self.inv[(i, j)] * x[j]).sum();
-        }
+    fn gradient(&self, x: &[f64], dh: DVectorViewMut<'_, f64>) {
+        quadratic_gradient(&self.inv, x, dh);
     }
     fn structure(&self, _x: &[f64], mut j: DMatrixViewMut<'_, f64>) {
         j.fill(0.0);

@@ -80,3 +80,28 @@ pub(crate) fn check_spd(
     }
     Ok(())
 }
+
+/// `½ xᵀQx` for a symmetric `Q` (the storage of an inertia with `Q = M⁻¹`, of a spring with
+/// `Q = K`).
+pub(crate) fn quadratic_storage(q: &nalgebra::DMatrix<f64>, x: &[f64]) -> f64 {
+    let n = q.nrows();
+    let mut h = 0.0;
+    for i in 0..n {
+        for j in 0..n {
+            h += x[i] * q[(i, j)] * x[j];
+        }
+    }
+    0.5 * h
+}
+
+/// `∂(½ xᵀQx)/∂x = Qx` into `dh`.
+pub(crate) fn quadratic_gradient(
+    q: &nalgebra::DMatrix<f64>,
+    x: &[f64],
+    mut dh: nalgebra::DVectorViewMut<'_, f64>,
+) {
+    let n = q.nrows();
+    for i in 0..n {
+        dh[i] = (0..n).map(|j| q[(i, j)] * x[j]).sum();
+    }
+}

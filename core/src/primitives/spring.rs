@@ -8,7 +8,7 @@ use crate::block::{PortHamiltonian, StateKind};
 use crate::error::CoreError;
 use crate::port::{Causality, PortDef, PortSpace, PortSpec};
 
-use super::{check_spd, positive};
+use super::{check_spd, positive, quadratic_gradient, quadratic_storage};
 
 /// A linear spring with stiffness matrix `K` (symmetric positive definite).
 ///
@@ -96,20 +96,10 @@ impl<S: PortSpace> PortHamiltonian for Spring<S> {
         self.k.nrows()
     }
     fn hamiltonian(&self, x: &[f64]) -> f64 {
-        let n = self.k.nrows();
-        let mut h = 0.0;
-        for i in 0..n {
-            for j in 0..n {
-                h += x[i] * self.k[(i, j)] * x[j];
-            }
-        }
-        0.5 * h
+        quadratic_storage(&self.k, x)
     }
-    fn gradient(&self, x: &[f64], mut dh: DVectorViewMut<'_, f64>) {
-        let n = self.k.nrows();
-        for i in 0..n {
-            dh[i] = (0..n).map(|j| self.k[(i, j)] * x[j]).sum();
-        }
+    fn gradient(&self, x: &[f64], dh: DVectorViewMut<'_, f64>) {
+        quadratic_gradient(&self.k, x, dh);
     }
     fn structure(&self, _x: &[f64], mut j: DMatrixViewMut<'_, f64>) {
         j.fill(0.0);
