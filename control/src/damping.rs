@@ -23,7 +23,25 @@
 //! ```
 //!
 //! (the matrix form of the scalar `d = 2ζ√(kλ)`). `D_x` is symmetric positive semi-definite
-//! by construction (and definite when `K_x ≻ 0`).
+//! by construction (and definite when `K_x ≻ 0`); for `A ≻ 0` it is the unique PSD solution
+//! of `D_x A D_x = 4ζ² K_x`.
+//!
+//! # One eigendecomposition (the design computed)
+//!
+//! The generalised eigenproblem needs only one symmetric eigendecomposition if `Q` is built
+//! from a Cholesky factor instead of `Λ^½` (Golub & Van Loan, *Matrix Computations*, 4th ed.,
+//! sec. 8.7.2): with `A = L Lᵀ`, `Λ = L⁻ᵀ L⁻¹`, and `C = Lᵀ K_x L = V K₀ Vᵀ`, take
+//! `Q = Vᵀ L⁻¹`. Then `Λ = QᵀQ`, `K_x = Qᵀ K₀ Q` and
+//!
+//! ```text
+//! D_x = 2ζ Qᵀ K₀^½ Q = 2ζ P Pᵀ,    P = L⁻ᵀ V K₀^¼.
+//! ```
+//!
+//! This is the same matrix as the `Λ^½` form: `L = A^½ W` with `W` orthogonal (polar
+//! decomposition), so `C = Wᵀ (A^½ K_x A^½) W` has the same modal stiffnesses `k₀ᵢ`, and
+//! `L⁻ᵀ C^½ L⁻¹ = Λ^½ (A^½ K_x A^½)^½ Λ^½`, also when negative modal stiffnesses (an
+//! indefinite `K_x`, or round-off) are set to zero. It costs two 6×6 Cholesky factorisations,
+//! triangular solves and one eigendecomposition instead of two eigendecompositions.
 //!
 //! # Regularisation near singular configurations
 //!
@@ -32,7 +50,10 @@
 //! ([`CriticalDampingParams::min_inverse_inertia`]): `s̄ᵢ = max(sᵢ, s_min)`. This caps the
 //! eigenvalues of the Cartesian inertia at `1/s_min`, leaves `Λ` exact where `J` is well
 //! conditioned, is continuous in `A`, and keeps `D_x` finite at (and beyond) singularities.
-//! The status reports when the floor was active.
+//! The status reports when the floor was active. Whether it is active is decided without an
+//! eigendecomposition: every `sᵢ > s_min` exactly when the Cholesky factorisation of
+//! `A − s_min I` succeeds; only then is the one-eigendecomposition design used, otherwise `Ā`
+//! is built from the eigendecomposition of `A` and `D_x` by the `Λ^½` form above.
 //!
 //! # Why not the factorisation design
 //!
@@ -354,7 +375,8 @@ impl CriticalDamping {
         self.design_core(stiffness, &a, out)
     }
 
-    /// `D = 2ζ Λ^½ (A^½ K A^½)^½ Λ^½` with the floored eigenvalues of `A` (module docs).
+    /// `D_x` from `K_x` and `A = Λ⁻¹` (module docs): the one-eigendecomposition design when no
+    /// eigenvalue of `A` is below the floor, the floored double diagonalisation otherwise.
     fn design_core(
         &self,
         stiffness: &Matrix6<f64>,
@@ -364,6 +386,101 @@ impl CriticalDamping {
         if !all_finite(stiffness.as_slice()) {
             return keep(out, DampingStatus::Kept(Fault::NonFiniteReference));
         }
+        // A − s_min I ≻ 0 (its Cholesky succeeds) ⇔ every eigenvalue of A is above the floor,
+        // so the floor is inactive and Λ = A⁻¹ is exact.
+        let mut shifted = *a;
+        for i in 0..6 {
+            shifted[(i, i)] -= self.floor;
+        }
+        if cholesky_lower_in_place(&mut shifted).is_ok() {
+            let mut l = *a;
+            if cholesky_lower_in_place(&mut l).is_ok() {
+                return self.design_exact(stiffness, &l, out);
+            }
+        }
+        self.design_regularised(stiffness, a, out)
+    }
+
+    /// `D = 2ζ L⁻ᵀ (Lᵀ K L)^½ L⁻¹` with `A = L Lᵀ` (module docs, "one eigendecomposition");
+    /// `l` holds `L` in its lower triangle (the strict upper triangle is ignored).
+    fn design_exact(
+        &self,
+        stiffness: &Matrix6<f64>,
+        l: &Matrix6<f64>,
+        out: &mut Matrix6<f64>,
+    ) -> DampingStatus {
+        let k = (stiffness + stiffness.transpose()) * 0.5;
+        // T = K L (L lower triangular: column j of L is zero above row j).
+        let mut t = Matrix6::zeros();
+        for j in 0..6 {
+            for r in 0..6 {
+                let mut acc = 0.0;
+                for m in j..6 {
+                    acc += k[(r, m)] * l[(m, j)];
+                }
+                t[(r, j)] = acc;
+            }
+        }
+        // C = Lᵀ T, lower triangle, mirrored (exactly symmetric).
+        let mut c = Matrix6::zeros();
+        for j in 0..6 {
+            for i in j..6 {
+                let mut acc = 0.0;
+                for m in i..6 {
+                    acc += l[(m, i)] * t[(m, j)];
+                }
+                c[(i, j)] = acc;
+                c[(j, i)] = acc;
+            }
+        }
+        let Some(eig) = symmetric_eigen(&c) else {
+            return keep(out, DampingStatus::Kept(Fault::NonFiniteOutput));
+        };
+        // P = L⁻ᵀ V by back substitution with the upper-triangular Lᵀ, each column scaled by
+        // k₀ⱼ^¼ (a PSD K_x gives C ⪰ 0; round-off or an indefinite K_x can give slightly
+        // negative modal stiffnesses, which get no damping rather than a NaN root).
+        let mut p = eig.eigenvectors;
+        for j in 0..6 {
+            let scale = eig.eigenvalues[j].max(0.0).sqrt().sqrt();
+            for i in (0..6).rev() {
+                let mut acc = p[(i, j)];
+                for m in i + 1..6 {
+                    acc -= l[(m, i)] * p[(m, j)];
+                }
+                p[(i, j)] = acc / l[(i, i)];
+            }
+            for i in 0..6 {
+                p[(i, j)] *= scale;
+            }
+        }
+        // D = 2ζ P Pᵀ: symmetric PSD by construction, mirrored from the lower triangle.
+        let two_zeta = 2.0 * self.zeta;
+        let mut d = Matrix6::zeros();
+        for j in 0..6 {
+            for i in j..6 {
+                let mut acc = 0.0;
+                for m in 0..6 {
+                    acc += p[(i, m)] * p[(j, m)];
+                }
+                d[(i, j)] = two_zeta * acc;
+                d[(j, i)] = two_zeta * acc;
+            }
+        }
+        if !all_finite(d.as_slice()) {
+            return keep(out, DampingStatus::Kept(Fault::NonFiniteOutput));
+        }
+        *out = d;
+        DampingStatus::Exact
+    }
+
+    /// `D = 2ζ Λ^½ (A^½ K A^½)^½ Λ^½` with the floored eigenvalues of `A` (module docs): two
+    /// eigendecompositions, used only when the floor is active (near singularities).
+    fn design_regularised(
+        &self,
+        stiffness: &Matrix6<f64>,
+        a: &Matrix6<f64>,
+        out: &mut Matrix6<f64>,
+    ) -> DampingStatus {
         let Some(eig_a) = symmetric_eigen(a) else {
             return keep(out, DampingStatus::Kept(Fault::NonFiniteOutput));
         };

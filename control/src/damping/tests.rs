@@ -225,3 +225,104 @@ proptest! {
         }
     }
 }
+
+/// The two-eigendecomposition reference `D = 2ζ Λ^½ (A^½ K A^½)^½ Λ^½` (Albu-Schäffer et al.
+/// 2003), computed directly from `A = J M⁻¹ Jᵀ` with nalgebra's dense inverse and eigen-solver,
+/// independently of the design under test (for unregularised `A` only).
+fn double_diagonalisation_reference(
+    k: &Matrix6<f64>,
+    j: &SMatrix<f64, 6, 7>,
+    m: &Matrix7,
+    zeta: f64,
+) -> Matrix6<f64> {
+    let a = j * m.try_inverse().unwrap() * j.transpose();
+    let a = (a + a.transpose()) * 0.5;
+    let ea = a.symmetric_eigen();
+    let u = &ea.eigenvectors;
+    let sqrt_a = u * Matrix6::from_diagonal(&ea.eigenvalues.map(f64::sqrt)) * u.transpose();
+    let sqrt_lambda =
+        u * Matrix6::from_diagonal(&ea.eigenvalues.map(|s| 1.0 / s.sqrt())) * u.transpose();
+    let b = sqrt_a * k * sqrt_a;
+    let eb = ((b + b.transpose()) * 0.5).symmetric_eigen();
+    let v = &eb.eigenvectors;
+    let sqrt_b =
+        v * Matrix6::from_diagonal(&eb.eigenvalues.map(|x| x.max(0.0).sqrt())) * v.transpose();
+    sqrt_lambda * sqrt_b * sqrt_lambda * (2.0 * zeta)
+}
+
+/// Regression test of the one-eigendecomposition design (Cholesky of `A`, eigendecomposition
+/// of `LᵀKL`) against the two-eigendecomposition formula it replaced, on the lwr3-like
+/// diagonal stiffness and on random SPD stiffnesses, at random well-conditioned `(J, M)`.
+///
+/// Tolerance: 1e-10 of `‖D‖max`; both sides are backward stable with `cond(A) ≤ 1e3` here, so
+/// they agree to ~1e-13.
+#[test]
+fn one_eigendecomposition_design_matches_double_diagonalisation() {
+    let mut seed = 0x5eed_0007_u64;
+    let mut uniform = move || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    let mut checked = 0;
+    for case in 0..400 {
+        let j = SMatrix::<f64, 6, 7>::from_fn(|_, _| uniform());
+        let l = Matrix7::from_fn(|_, _| uniform());
+        let m = l * l.transpose() + Matrix7::identity() * 0.5;
+        let k = if case % 2 == 0 {
+            Matrix6::from_diagonal(&Vector6::new(1500.0, 1500.0, 1500.0, 200.0, 200.0, 200.0))
+        } else {
+            let r = Matrix6::from_fn(|_, _| uniform());
+            Matrix6::from_diagonal(&Vector6::from_fn(|_, _| 100.0 + 900.0 * (1.0 + uniform())))
+                + r * r.transpose() * 100.0
+        };
+        let a = j * m.try_inverse().unwrap() * j.transpose();
+        let s = a.symmetric_eigenvalues();
+        if s.max() / s.min() > 1e3 || s.min() < 1e-3 {
+            continue;
+        }
+        let zeta = 0.5 + 0.5 * (1.0 + uniform());
+        let mut d = Matrix6::zeros();
+        let status = design(zeta).design_into(&k, &j, &m, &mut DampingScratch::new(U7), &mut d);
+        assert_eq!(status, DampingStatus::Exact);
+        let reference = double_diagonalisation_reference(&k, &j, &m, zeta);
+        let err = (d - reference).amax();
+        assert!(
+            err <= 1e-10 * reference.amax(),
+            "case {case}: |D − D_ref| = {err:e}, |D_ref| = {:e}",
+            reference.amax()
+        );
+        checked += 1;
+    }
+    assert!(checked >= 100, "only {checked} well-conditioned cases");
+}
+
+/// Near the floor the two paths meet continuously: an `A` with its smallest eigenvalue just
+/// above `s_min` (one-eigendecomposition path) and just below it (floored path) give designs
+/// that differ only by the tiny change of `A`.
+#[test]
+fn design_is_continuous_across_the_floor() {
+    let dd = design(1.0);
+    let k = Matrix6::from_diagonal(&Vector6::new(1500.0, 1500.0, 1500.0, 200.0, 200.0, 200.0));
+    let q = Matrix6::from_fn(|r, c| ((r * 6 + c) as f64 * 0.71).sin())
+        .qr()
+        .q();
+    let floor = dd.min_inverse_inertia();
+    let mut designs = Vec::new();
+    for s_min in [floor * (1.0 + 1e-9), floor * (1.0 - 1e-9)] {
+        let s = Vector6::new(s_min, 0.3, 0.7, 2.0, 5.0, 9.0);
+        let a = q * Matrix6::from_diagonal(&s) * q.transpose();
+        let mut d = Matrix6::zeros();
+        let status = dd.design_from_inverse_inertia_into(&k, &a, &mut d);
+        designs.push((status, d));
+    }
+    assert_eq!(designs[0].0, DampingStatus::Exact);
+    assert!(
+        matches!(designs[1].0, DampingStatus::Regularised { count: 1, .. }),
+        "{:?}",
+        designs[1].0
+    );
+    let err = (designs[0].1 - designs[1].1).amax();
+    assert!(err <= 1e-6 * designs[0].1.amax(), "jump {err:e}");
+}
