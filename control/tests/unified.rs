@@ -257,3 +257,71 @@ fn the_dyn_controller_agrees_with_the_const_one() {
         assert!((t7 - V7::from_column_slice(td.as_slice())).norm() < 1e-9);
     }
 }
+
+/// The tick solves `q̄(θ)` by Newton's method from a first-order predictor: along a smooth
+/// 1 kHz motion it must equal the plain contraction mapping's `q̄` from a cold start to the
+/// solver tolerance, need at most two gravity passes once warm, and give the same `J_θ θ̇`
+/// as `J(q̄) ∂q̄/∂θ` with `∂q̄/∂θ` computed separately at the contraction's `q̄`.
+///
+/// Tolerances: both solutions satisfy `|ζ(q̄) − θ|∞ ≤ 1e-14` and `‖∂q̄/∂θ‖ ≈ 1.1` here, so
+/// they differ by at most ~2e-14; 1e-13 leaves room for round-off.
+#[test]
+fn the_newton_started_static_equivalent_equals_the_fixed_point() {
+    use phorce_dynamics::algorithms::{ReferenceFrame, frame_jacobian};
+    use phorce_dynamics::{FixedPointOptions, RobotData};
+    let ctrl = controller(Variant::UnifiedWithTank);
+    let ControlledRobot::Flexible(f) = flexible() else {
+        unreachable!()
+    };
+    let frame = f.rigid().frame_id("lwr3_ee").unwrap();
+    let mut s = UnifiedState::new(&ctrl);
+    let mut data = RobotData::new(f.rigid());
+    let w = Vector6::new(0.0, 0.0, 4.0, 0.0, 0.0, 0.0);
+    let mut tau = V7::zeros();
+    let mut most_passes = 0;
+    for k in 0..400 {
+        let t = k as f64 * 1e-3;
+        let theta = V7::from_fn(|i, _| Q0[i] + 0.4 * (2.0 * t + i as f64).sin());
+        let theta_dot = V7::from_fn(|i, _| 0.8 * (2.0 * t + i as f64).cos());
+        let report = ctrl.tick(
+            &mut s,
+            &Measurement {
+                position: &theta,
+                velocity: &theta_dot,
+                wrench: &w,
+            },
+            &reference(),
+            &mut tau,
+        );
+        assert!(report.fault.is_none(), "tick {k}: {report:?}");
+        let mut q_fp = theta;
+        f.static_equivalent(&mut data, &theta, &mut q_fp, FixedPointOptions::default())
+            .unwrap();
+        let diff = (s.static_equivalent() - q_fp).amax();
+        assert!(diff <= 1e-13, "tick {k}: |q̄_newton − q̄_fp| = {diff:e}");
+        let mut dq = nalgebra::SMatrix::<f64, 7, 7>::zeros();
+        f.static_equivalent_jacobian_into(&mut data, &q_fp, &mut dq)
+            .unwrap();
+        let j = *frame_jacobian(
+            f.rigid(),
+            &mut data,
+            &q_fp,
+            frame,
+            ReferenceFrame::WorldAligned,
+        )
+        .unwrap();
+        let twist = j * dq * theta_dot;
+        assert!(
+            (report.twist - twist).amax() <= 1e-12,
+            "tick {k}: twist {} vs {twist}",
+            report.twist
+        );
+        if k >= 2 {
+            most_passes = most_passes.max(report.static_equivalent_iterations);
+        }
+    }
+    assert!(
+        (1..=2).contains(&most_passes),
+        "gravity passes per warm tick: {most_passes}"
+    );
+}

@@ -402,6 +402,143 @@ where
         })
     }
 
+    /// The static equivalent `q̄(θ)` by Newton's method on `ζ(q) = θ`, with the contraction
+    /// mapping of [`Self::static_equivalent`] as the fallback; writes `q̄` into `q_bar` and
+    /// `∂q̄/∂θ` at `q̄` into `jacobian`.
+    ///
+    /// # Math
+    ///
+    /// `ζ(q) = q + K⁻¹g(q)` has the derivative `I + K⁻¹∂g/∂q`, whose inverse is `∂q̄/∂θ`
+    /// (Ott 2008, sec. 3.2; DESIGN.md), so Newton's step from `q_k` is
+    ///
+    /// ```text
+    /// r_k = ζ(q_k) − θ,    q_{k+1} = q_k − (K + ∂g/∂q(q_k))⁻¹ K r_k,
+    /// ```
+    ///
+    /// with `g` and `∂g/∂q` from one pass over the tree ([`gravity_derivative`]) and one
+    /// Cholesky factorisation of `K + ∂g/∂q` per iterate. It converges quadratically: from the
+    /// previous tick's `q̄`, extrapolated with its `∂q̄/∂θ` (a first-order predictor), one or
+    /// two gravity passes suffice at 1 kHz where the contraction needs five or six (its rate
+    /// is `‖K⁻¹∂g/∂q‖`, about 0.1 on a light-weight arm).
+    ///
+    /// The convergence test is that of [`Self::static_equivalent`], `|ζ(q) − θ|∞ ≤ tolerance`,
+    /// here evaluated at the returned `q̄` itself, so that `∂g/∂q`, `g(q̄)`
+    /// ([`RobotData::gravity_torques`]) and the body placements in `data` all belong to the
+    /// returned `q̄`. [`FixedPointReport::iterations`] counts gravity passes (both methods),
+    /// [`FixedPointReport::step`] is the final residual and [`FixedPointReport::contraction`]
+    /// the ratio of the last two residuals.
+    ///
+    /// # Fallback
+    ///
+    /// If an iterate is not finite, `K + ∂g/∂q` is not positive definite, the residual does not
+    /// shrink, or 8 Newton steps (at most `max_iterations`) do not converge, the contraction
+    /// mapping restarts from `θ` with the rest of the budget, and `∂q̄/∂θ` is computed at its
+    /// result as in [`Self::static_equivalent_jacobian_into`].
+    ///
+    /// # Errors
+    ///
+    /// As [`Self::static_equivalent`] (from the fallback) and
+    /// [`Self::static_equivalent_jacobian_into`]; [`DynamicsError::WrongSize`] for `jacobian`.
+    ///
+    /// # Allocation
+    ///
+    /// None (the Newton step uses the first column of `jacobian` as workspace).
+    pub fn static_equivalent_newton<S1, S2>(
+        &self,
+        data: &mut RobotData<D>,
+        theta: &Vector<f64, D, S1>,
+        q_bar: &mut Vector<f64, D, S2>,
+        jacobian: &mut OMatrix<f64, D, D>,
+        options: FixedPointOptions,
+    ) -> Result<FixedPointReport, DynamicsError>
+    where
+        S1: Storage<f64, D>,
+        S2: StorageMut<f64, D>,
+    {
+        /// Newton steps before the contraction takes over.
+        const NEWTON_BUDGET: usize = 8;
+        self.rigid.check("theta", "nq", theta.nrows())?;
+        self.rigid.check("q_bar", "nq", q_bar.nrows())?;
+        self.rigid.check("jacobian rows", "nv", jacobian.nrows())?;
+        self.rigid
+            .check("jacobian columns", "nv", jacobian.ncols())?;
+        if !options.warm_start || !q_bar.iter().all(|x| x.is_finite()) {
+            q_bar.copy_from(theta);
+        }
+        let n = self.stiffness.nrows();
+        let mut last = f64::INFINITY;
+        let mut passes = 0;
+        while passes < NEWTON_BUDGET.min(options.max_iterations) {
+            passes += 1;
+            gravity_derivative(&self.rigid, data, q_bar)?;
+            let mut residual: f64 = 0.0;
+            for i in 0..n {
+                let r = q_bar[i] + self.stiffness_inv[i] * data.g[i] - theta[i];
+                residual = residual.max(r.abs());
+            }
+            if !residual.is_finite() || (residual >= last && residual > 100.0 * options.tolerance) {
+                break;
+            }
+            data.scratch.copy_from(&data.gravity_derivative);
+            for i in 0..n {
+                data.scratch[(i, i)] += self.stiffness[i];
+            }
+            if cholesky_in_place(&mut data.scratch).is_err() {
+                break;
+            }
+            let ratio = if last.is_finite() && last > 0.0 {
+                residual / last
+            } else {
+                0.0
+            };
+            if residual <= options.tolerance {
+                self.solve_static_equivalent_jacobian(data, jacobian);
+                return Ok(FixedPointReport {
+                    iterations: passes,
+                    step: residual,
+                    contraction: ratio,
+                });
+            }
+            // K r = K(q − θ) + g(q), solved with the factor of K + ∂g/∂q.
+            let mut step = jacobian.column_mut(0);
+            for i in 0..n {
+                step[i] = self.stiffness[i] * (q_bar[i] - theta[i]) + data.g[i];
+            }
+            cholesky_solve_in_place(&data.scratch, &mut step);
+            for i in 0..n {
+                q_bar[i] -= step[i];
+            }
+            last = residual;
+        }
+        let report = self.static_equivalent(
+            data,
+            theta,
+            q_bar,
+            FixedPointOptions {
+                warm_start: false,
+                max_iterations: options.max_iterations.saturating_sub(passes).max(1),
+                ..options
+            },
+        )?;
+        self.static_equivalent_jacobian_into(data, q_bar, jacobian)?;
+        Ok(FixedPointReport {
+            iterations: passes + report.iterations,
+            ..report
+        })
+    }
+
+    /// `∂q̄/∂θ = (K + ∂g/∂q)⁻¹ K` into `out` from the Cholesky factor of `K + ∂g/∂q` in
+    /// `data.scratch`.
+    fn solve_static_equivalent_jacobian(&self, data: &RobotData<D>, out: &mut OMatrix<f64, D, D>) {
+        let n = self.stiffness.nrows();
+        out.fill(0.0);
+        for j in 0..n {
+            out[(j, j)] = self.stiffness[j];
+            let mut col = out.column_mut(j);
+            cholesky_solve_in_place(&data.scratch, &mut col);
+        }
+    }
+
     /// `∂q̄/∂θ = (I + K⁻¹ ∂g/∂q)⁻¹ = (K + ∂g/∂q)⁻¹ K` evaluated at `q_bar` (the static
     /// equivalent), written into `out`. Used for the exact `θ`-gradient of a potential
     /// evaluated at `q̄(θ)`: `∇_θ V(q̄(θ)) = (∂q̄/∂θ)ᵀ ∇_q V` (DESIGN.md, Ott 2008).
@@ -433,12 +570,143 @@ where
             data.scratch[(i, i)] += self.stiffness[i];
         }
         cholesky_in_place(&mut data.scratch)?;
-        out.fill(0.0);
-        for j in 0..n {
-            out[(j, j)] = self.stiffness[j];
-            let mut col = out.column_mut(j);
-            cholesky_solve_in_place(&data.scratch, &mut col);
-        }
+        self.solve_static_equivalent_jacobian(data, out);
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::urdf;
+    use nalgebra::{Const, DVector, Dyn, SMatrix, SVector};
+
+    type V7 = SVector<f64, 7>;
+
+    fn flexible<D: Dim>() -> FlexibleJointModel<D>
+    where
+        DefaultAllocator: JointAllocator<D>,
+    {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../models");
+        let rigid = urdf::load_file(format!("{dir}/lwr3.urdf")).unwrap();
+        let json = std::fs::read_to_string(format!("{dir}/lwr3_flexible.json")).unwrap();
+        FlexibleJointModel::from_json_str(rigid, &json).unwrap()
+    }
+
+    /// Newton from `θ` (cold) and from a predictor (warm) reaches the contraction mapping's
+    /// `q̄` to the tolerance, in fewer gravity passes, with the same `∂q̄/∂θ`, and leaves
+    /// `g(q̄)` in the data. Tolerance: both satisfy `|ζ(q̄) − θ|∞ ≤ 1e-14` with
+    /// `‖∂q̄/∂θ‖ ≈ 1.1`, so they differ by ~2e-14.
+    #[test]
+    fn newton_equals_the_contraction_mapping() {
+        let f = flexible::<Const<7>>();
+        let mut data = RobotData::new(f.rigid());
+        let options = FixedPointOptions::default();
+        for k in 0..50 {
+            let theta = V7::from_fn(|i, _| 1.3 * ((k * 7 + i) as f64 * 0.61).sin());
+            let mut q_fp = theta;
+            let fp = f
+                .static_equivalent(&mut data, &theta, &mut q_fp, options)
+                .unwrap();
+            let mut dq_fp = SMatrix::<f64, 7, 7>::zeros();
+            f.static_equivalent_jacobian_into(&mut data, &q_fp, &mut dq_fp)
+                .unwrap();
+            let mut q = V7::zeros();
+            let mut dq = SMatrix::<f64, 7, 7>::zeros();
+            let cold = f
+                .static_equivalent_newton(&mut data, &theta, &mut q, &mut dq, options)
+                .unwrap();
+            assert!((q - q_fp).amax() <= 1e-13, "{k}: {:e}", (q - q_fp).amax());
+            assert!((dq - dq_fp).amax() <= 1e-12);
+            assert!(cold.step <= options.tolerance);
+            assert!(cold.iterations < fp.iterations, "{cold:?} vs {fp:?}");
+            let g = crate::algorithms::gravity(f.rigid(), &mut RobotData::new(f.rigid()), &q)
+                .unwrap()
+                .clone_owned();
+            assert!((data.gravity_torques() - g).amax() <= 1e-12);
+            // Warm: a 1 ms step at 1 rad/s from the solved point, with the predictor.
+            let theta2 = theta.add_scalar(1e-3);
+            let mut q2 = q + dq * V7::from_element(1e-3);
+            let warm = f
+                .static_equivalent_newton(
+                    &mut data,
+                    &theta2,
+                    &mut q2,
+                    &mut dq,
+                    FixedPointOptions {
+                        warm_start: true,
+                        ..options
+                    },
+                )
+                .unwrap();
+            let mut q2_fp = theta2;
+            f.static_equivalent(&mut data, &theta2, &mut q2_fp, options)
+                .unwrap();
+            assert!((q2 - q2_fp).amax() <= 1e-13);
+            assert!(warm.iterations <= 2, "{warm:?}");
+        }
+    }
+
+    /// `Dyn` agrees with `Const`, and joints too soft to hold the arm give the contraction's
+    /// typed error through the fallback (Newton alone could find a solution that is not a
+    /// contraction's fixed point; the documented behaviour is kept).
+    #[test]
+    fn newton_dyn_agrees_and_soft_joints_keep_the_typed_error() {
+        let f7 = flexible::<Const<7>>();
+        let fd = flexible::<Dyn>();
+        let theta = V7::from_fn(|i, _| 0.3 * i as f64 - 0.9);
+        let (mut q7, mut dq7) = (V7::zeros(), SMatrix::<f64, 7, 7>::zeros());
+        f7.static_equivalent_newton(
+            &mut RobotData::new(f7.rigid()),
+            &theta,
+            &mut q7,
+            &mut dq7,
+            FixedPointOptions::default(),
+        )
+        .unwrap();
+        let thetad = DVector::from_column_slice(theta.as_slice());
+        let (mut qd, mut dqd) = (DVector::zeros(7), nalgebra::DMatrix::zeros(7, 7));
+        fd.static_equivalent_newton(
+            &mut RobotData::new(fd.rigid()),
+            &thetad,
+            &mut qd,
+            &mut dqd,
+            FixedPointOptions::default(),
+        )
+        .unwrap();
+        assert!((qd - DVector::from_column_slice(q7.as_slice())).amax() <= 1e-15);
+
+        let soft = FlexibleJointModel::try_new(
+            fd.rigid().clone(),
+            DVector::from_element(7, 1.0),
+            DVector::from_element(7, 0.3),
+        )
+        .unwrap();
+        let theta = thetad.add_scalar(0.3);
+        let err = soft
+            .static_equivalent_newton(
+                &mut RobotData::new(soft.rigid()),
+                &theta,
+                &mut DVector::zeros(7),
+                &mut nalgebra::DMatrix::zeros(7, 7),
+                FixedPointOptions::default(),
+            )
+            .unwrap_err();
+        let expected = soft
+            .static_equivalent(
+                &mut RobotData::new(soft.rigid()),
+                &theta,
+                &mut DVector::zeros(7),
+                FixedPointOptions::default(),
+            )
+            .unwrap_err();
+        assert!(
+            matches!(err, DynamicsError::NotContracting { .. }),
+            "{err:?}"
+        );
+        assert_eq!(
+            std::mem::discriminant(&err),
+            std::mem::discriminant(&expected)
+        );
     }
 }

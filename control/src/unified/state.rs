@@ -111,6 +111,10 @@ where
     pub(crate) tank: Option<SampledTankState<D>>,
     pub(crate) q_bar: OVector<f64, D>,
     pub(crate) q_bar_prev: OVector<f64, D>,
+    /// The `θ` at which `q_bar` was solved (the predictor's base point).
+    pub(crate) q_bar_theta: OVector<f64, D>,
+    /// Whether `dqbar` holds `∂q̄/∂θ` at `q_bar`.
+    pub(crate) dqbar_valid: bool,
     pub(crate) jac_link: OMatrix<f64, U6, D>,
     pub(crate) dqbar: OMatrix<f64, D, D>,
     pub(crate) jacobian: OMatrix<f64, U6, D>,
@@ -153,6 +157,8 @@ where
             tank: controller.tank.as_ref().map(|t| t.initial_state()),
             q_bar: zeros(),
             q_bar_prev: zeros(),
+            q_bar_theta: zeros(),
+            dqbar_valid: false,
             jac_link: OMatrix::<f64, U6, D>::zeros_generic(U6, n),
             dqbar: OMatrix::<f64, D, D>::identity_generic(n, n),
             jacobian: OMatrix::<f64, U6, D>::zeros_generic(U6, n),

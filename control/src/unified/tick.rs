@@ -39,16 +39,47 @@ where
                 if !s.primed {
                     // No previous q̄ to warm-start from: start at θ.
                     s.q_bar.copy_from(position);
+                } else if s.dqbar_valid {
+                    // First-order predictor q̄(θ) ≈ q̄(θ⁻) + ∂q̄/∂θ (θ − θ⁻), from the last
+                    // solve (Ott 2008): Newton then needs one or two gravity passes.
+                    s.tau_work.copy_from(position);
+                    s.tau_work -= &s.q_bar_theta;
+                    let n = s.q_bar.nrows();
+                    for c in 0..n {
+                        let dt = s.tau_work[c];
+                        for r in 0..n {
+                            s.q_bar[r] += s.dqbar[(r, c)] * dt;
+                        }
+                    }
                 }
-                match f.static_equivalent(
+                s.dqbar_valid = false;
+                let options = self.params.static_equivalent;
+                let solved = match f.static_equivalent_newton(
                     &mut s.data,
                     position,
                     &mut s.q_bar,
-                    self.params.static_equivalent,
+                    &mut s.dqbar,
+                    options,
                 ) {
+                    Ok(r) => {
+                        s.dqbar_valid = true;
+                        Ok(r)
+                    }
+                    Err(_) => {
+                        // Newton and its contraction fallback failed (possibly only for
+                        // ∂q̄/∂θ): the plain contraction as before, from the previous q̄.
+                        s.q_bar.copy_from(&s.q_bar_prev);
+                        if !s.primed {
+                            s.q_bar.copy_from(position);
+                        }
+                        f.static_equivalent(&mut s.data, position, &mut s.q_bar, options)
+                    }
+                };
+                match solved {
                     Ok(r) => {
                         iterations = r.iterations;
                         from_fixed_point = true;
+                        s.q_bar_theta.copy_from(position);
                     }
                     Err(_) if s.primed => {
                         // Keep the previous static equivalent (documented safe path).
@@ -71,9 +102,12 @@ where
         let x_we = *s.data.frame_placement(self.frame);
         match &self.robot {
             ControlledRobot::Flexible(f) if self.params.velocity == VelocityMode::Exact => {
-                // J_θ = J(q̄) ∂q̄/∂θ.
-                f.static_equivalent_jacobian_into(&mut s.data, &s.q_bar, &mut s.dqbar)
-                    .map_err(|_| Fault::NonFiniteKinematics)?;
+                // J_θ = J(q̄) ∂q̄/∂θ (∂q̄/∂θ from the Newton solve at this q̄).
+                if !s.dqbar_valid {
+                    f.static_equivalent_jacobian_into(&mut s.data, &s.q_bar, &mut s.dqbar)
+                        .map_err(|_| Fault::NonFiniteKinematics)?;
+                    s.dqbar_valid = true;
+                }
                 // An explicit product: nalgebra's `mul_to` may allocate packing buffers for
                 // dynamic sizes, and this loop is as fast for 6×7·7×7.
                 let n = s.dqbar.nrows();

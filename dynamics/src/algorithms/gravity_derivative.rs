@@ -11,6 +11,11 @@ use nalgebra::{DefaultAllocator, Dim, OMatrix, Storage, Vector, Vector3};
 /// [`RobotData::gravity_derivative`] and returned. Needed for the flexible-joint static
 /// equivalent `∂q̄/∂θ = (I + K⁻¹∂g/∂q)⁻¹` (paper sec. III-A; Ott 2008).
 ///
+/// The gravity torques `g(q)` themselves come out of the same subtree sums for the price of a
+/// dot product per joint, so they are written into [`RobotData::gravity_torques`] as well: a
+/// Newton iteration for the static equivalent needs both at every iterate
+/// ([`crate::FlexibleJointModel::static_equivalent_newton`]).
+///
 /// # Math
 ///
 /// With world axis `a_i` through `o_i`, subtree mass `M_i`, subtree first mass moment
@@ -19,7 +24,8 @@ use nalgebra::{DefaultAllocator, Dim, OMatrix, Storage, Vector, Vector3};
 /// beyond it, so for `j` an ancestor of (or equal to) `i`, with `j` revolute:
 /// `∂g_i/∂q_j = −γ·(a_j × (a_i × d_i))` (revolute `i`), `−M_i γ·(a_j × a_i)` (prismatic `i`);
 /// a prismatic `j` ancestor gives 0. The lower triangle follows by symmetry; joints on
-/// different branches give 0.
+/// different branches give 0. With `w_i = a_i × d_i` (revolute) or `M_i a_i` (prismatic),
+/// `g_i = −γ·w_i` and `∂g_i/∂q_j = −γ·(a_j × w_i)`.
 ///
 /// # Errors
 ///
@@ -67,6 +73,7 @@ where
             JointKind::Prismatic => ai * mi,
         };
         let ki = bi.joint.idx_v;
+        data.g[ki] = -gamma.dot(&w);
         let mut j = Some(i);
         while let Some(jj) = j {
             let bj = &model.bodies[jj];
