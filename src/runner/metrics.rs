@@ -13,7 +13,7 @@ use super::schedule::Schedule;
 pub const REGULATION_BAND: f64 = 0.02;
 
 /// Inputs of the energy books that are not in the recording.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub(crate) struct Books {
     pub plant_initial: f64,
     pub controller_initial: f64,
@@ -21,6 +21,60 @@ pub(crate) struct Books {
     pub tank_initial: f64,
     pub tank_ledger: Option<Ledger>,
     pub faults: u64,
+    pub safety: Option<SafetyMetrics>,
+    pub step: StepCheck,
+}
+
+/// The physics step against the plant's RK4 stability limit (see `runner::stability`).
+#[derive(Clone, Debug, Serialize)]
+pub struct StepCheck {
+    /// The step the scenario asked for [s].
+    pub requested_s: f64,
+    /// The largest stable RK4 step at `q0`, with the 10 % margin [s] (`None` if it could
+    /// not be computed).
+    pub limit_s: Option<f64>,
+    /// Modulus of the plant's fastest eigenvalue at `q0` [1/s].
+    pub fastest_mode_per_s: Option<f64>,
+    /// Whether the runner subdivided the requested step (it then ran at `physics_step_s`).
+    pub subdivided: bool,
+}
+
+/// What a fault scenario measured against what it promises (`[safety]`).
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct SafetyMetrics {
+    /// The fault class.
+    pub fault: String,
+    /// When it started [s].
+    pub start_s: f64,
+    /// The end effector's position then [m].
+    pub start_position_m: [f64; 3],
+    /// The documented bound on the displacement from there [m].
+    pub bound_m: f64,
+    /// The largest displacement from there over the rest of the run, every tick [m].
+    pub max_displacement_m: f64,
+    /// `max_displacement_m ≤ bound_m`.
+    pub within_bound: bool,
+    /// Every state, torque and recorded signal stayed finite.
+    pub all_finite: bool,
+    /// The controller side's trajectory audit (`books.controller_passive`).
+    pub controller_passive: bool,
+    /// The safe behaviours that acted, each with its measured count.
+    pub safe_behaviour: Vec<String>,
+    /// Ticks on which the controller took a bad-data safe path (`phorce_control::Fault`).
+    pub controller_fault_ticks: u64,
+    /// Ticks with the force part detached by the tank (`α = 0`, eq. (15)).
+    pub tank_detached_ticks: u64,
+    /// Ticks on which the tank scaled the force part's request down (it could not cover the
+    /// worst case of the coming interval, Sec. III-D and `phorce_tanks::SampledTank`).
+    pub tank_rationed_ticks: u64,
+    /// Ticks with `ρ_t < 0.999` in force control (eqs. (21)-(23)).
+    pub shaping_active_ticks: u64,
+    /// Ticks on which the damping design regularised a near-singular `J M⁻¹ Jᵀ`.
+    pub damping_regularised_ticks: u64,
+    /// Ticks on which the damping design kept the previous `D_x` (bad data).
+    pub damping_kept_ticks: u64,
+    /// The smallest eigenvalue of `J M⁻¹ Jᵀ` seen by a regularised design [1/kg].
+    pub min_inverse_inertia_eigenvalue: Option<f64>,
 }
 
 /// One phase's numbers.
@@ -156,6 +210,10 @@ pub struct RunMetrics {
     pub books: BooksMetrics,
     /// Bad-data ticks handled by the controller.
     pub controller_faults: u64,
+    /// The physics step against the plant's stability limit.
+    pub physics_step: StepCheck,
+    /// The fault scenario's measurements (`None` without `[safety]`).
+    pub safety: Option<SafetyMetrics>,
 }
 
 fn pos(r: &[f64; super::record::NCOL]) -> Vector3<f64> {
@@ -327,5 +385,10 @@ pub(crate) fn compute(
             controller_passive: residual <= allowance + 1e-3 + 1e-4 * scale,
         },
         controller_faults: books.faults,
+        physics_step: books.step.clone(),
+        safety: books.safety.clone().map(|mut sf| {
+            sf.controller_passive = residual <= allowance + 1e-3 + 1e-4 * scale;
+            sf
+        }),
     }
 }

@@ -21,17 +21,20 @@
 //! Setup allocates (models, controller state, the recording's capacity); the per-step loop
 //! allocates nothing.
 
+pub mod faults;
 pub mod metrics;
 pub mod plant;
 pub mod record;
 pub mod schedule;
 pub mod setup;
+pub mod stability;
 pub mod suite;
 pub mod world;
 
 use nalgebra::{Isometry3, Vector3, Vector6};
 use phorce_control::{
-    ControlledRobot, Measurement, Reference, UnifiedController, UnifiedState, Variant,
+    ControlledRobot, DampingStatus, Measurement, Reference, UnifiedController, UnifiedState,
+    Variant,
 };
 use phorce_dynamics::RobotData;
 use phorce_dynamics::algorithms::gravity;
@@ -56,6 +59,22 @@ pub enum RunError {
     /// The tank's initial energy could not be derived.
     #[error("{0}")]
     Tank(String),
+    /// The physics step is beyond the plant's RK4 stability limit and the scenario says
+    /// `simulation.step_policy = "refuse"`.
+    #[error(
+        "simulation.physics_step = {requested} s is beyond the plant's RK4 stability limit \
+         {limit:.3e} s at q0 (fastest mode |λ| = {fastest:.3e} 1/s, 10 % margin); use a \
+         step of at most {limit:.3e} s that divides the controller period, or \
+         simulation.step_policy = \"subdivide\""
+    )]
+    PhysicsStep {
+        /// The step asked for [s].
+        requested: f64,
+        /// The stable limit [s].
+        limit: f64,
+        /// The fastest mode's modulus [1/s].
+        fastest: f64,
+    },
 }
 
 /// One run of a scenario: which controller, environment, phases and pushes.
@@ -223,9 +242,53 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
     );
     let rate = s.controller.rate_hz;
     let period = 1.0 / rate;
-    let h = spec.physics_step.unwrap_or(s.simulation.physics_step);
-    let substeps = (period / h).round().max(1.0) as usize;
+    let requested = spec.physics_step.unwrap_or(s.simulation.physics_step);
+    let env = spec.environment;
+    let contact = if env.kind == "free" {
+        (0.0, 0.0)
+    } else {
+        (env.stiffness, env.damping)
+    };
+    let limit = stability::step_limit(
+        &rigid,
+        is_flexible.then_some(&flexible),
+        frame,
+        &x.q,
+        contact,
+        Vector3::z(),
+    );
+    let mut substeps = (period / requested).round().max(1.0) as usize;
+    let mut subdivided = false;
+    if let Some(l) = &limit
+        && period / substeps as f64 > l.h_max
+    {
+        if s.simulation.step_policy == "refuse" {
+            return Err(RunError::PhysicsStep {
+                requested,
+                limit: l.h_max,
+                fastest: l.fastest.norm(),
+            });
+        }
+        substeps = (period / l.h_max).ceil() as usize;
+        subdivided = true;
+    }
     let h = period / substeps as f64;
+    let step = metrics::StepCheck {
+        requested_s: requested,
+        limit_s: limit.as_ref().map(|l| l.h_max),
+        fastest_mode_per_s: limit.as_ref().map(|l| l.fastest.norm()),
+        subdivided,
+    };
+    let mut injector = faults::Injector::new(&s.faults);
+    let mut safety = s.safety.as_ref().map(|sf| metrics::SafetyMetrics {
+        fault: sf.fault.clone(),
+        start_s: sf.start,
+        bound_m: sf.bound_m,
+        all_finite: true,
+        ..metrics::SafetyMetrics::default()
+    });
+    let mut start_position: Option<Vector3<f64>> = None;
+    let mut min_eig = f64::INFINITY;
     let ticks = (schedule.duration() / period).round() as usize;
     let every = (rate / s.simulation.record_rate_hz).round().max(1.0) as usize;
     let mut rec = Recording::with_capacity(ticks / every + 2);
@@ -252,6 +315,10 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
 
     for k in 0..=ticks {
         let t = k as f64 * period;
+        if !injector.is_empty() {
+            let present = injector.environment_present(t);
+            plant.set_environment_active(present, &mut x);
+        }
         let view = plant.view(&x);
         let push = push_at(spec.disturbances, t);
         let mut sensed = view.contact.wrench;
@@ -259,13 +326,18 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
         sensed[1] += push.y;
         sensed[2] += push.z;
         filtered += (sensed - filtered) * filter_gain;
-        let r = schedule.at(t);
+        let mut r = schedule.at(t);
+        r.setpoint += injector.setpoint_offset(t);
         let reference = Reference {
             setpoint: Isometry3::from_parts(r.setpoint.into(), orientation),
             wrench: r.wrench,
             wrench_rate: r.wrench_rate,
         };
-        let seen = if r.force { filtered } else { Vector6::zeros() };
+        // The sensor faults act on what the controller sees while it reads the sensor.
+        let mut seen = if r.force { filtered } else { Vector6::zeros() };
+        if r.force {
+            injector.sensor(t, &mut seen);
+        }
         let rep = ctrl.tick(
             &mut state,
             &Measurement {
@@ -352,7 +424,7 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
         }
         if spec.variant.has_stiffness() {
             // Storage the moving set-point puts into the spring at the held pose.
-            let next = schedule.at(t + period).setpoint;
+            let next = schedule.at(t + period).setpoint + injector.setpoint_offset(t + period);
             let next = Isometry3::from_parts(next.into(), orientation);
             setpoint_work += ctrl.impedance().storage(&rep.pose, &next)
                 - ctrl.impedance().storage(&rep.pose, &reference.setpoint);
@@ -370,6 +442,24 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
             let push = push_at(spec.disturbances, t + j as f64 * h);
             plant.step(&mut x, &tau, &push, h);
         }
+        if let Some(sf) = safety.as_mut().filter(|sf| t + 1e-12 >= sf.start_s) {
+            // Counted from the fault's start: what the safe paths did about it.
+            sf.all_finite &= x.is_finite() && tau.iter().all(|v| v.is_finite());
+            sf.controller_fault_ticks += u64::from(rep.fault.is_some());
+            sf.tank_detached_ticks += u64::from(spec.variant.has_tank() && rep.alpha == 0.0);
+            sf.tank_rationed_ticks += u64::from(spec.variant.has_tank() && rep.tank_scale < 1.0);
+            sf.shaping_active_ticks += u64::from(r.force && rep.rho.0 < 0.999);
+            match rep.damping {
+                DampingStatus::Regularised { min_eigenvalue, .. } => {
+                    sf.damping_regularised_ticks += 1;
+                    min_eig = min_eig.min(min_eigenvalue);
+                }
+                DampingStatus::Exact => {}
+                _ => sf.damping_kept_ticks += 1,
+            }
+            let p_start = *start_position.get_or_insert(view.position);
+            sf.max_displacement_m = sf.max_displacement_m.max((view.position - p_start).norm());
+        }
         let dtheta = x.theta - theta_before;
         motor_work += tau.dot(&dtheta);
         port_work += (tau - g_held).dot(&dtheta);
@@ -380,6 +470,18 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
         }
     }
     progress(1.0);
+    if let Some(sf) = safety.as_mut() {
+        // The displacement at the final state too (the loop checks before each period).
+        let end = plant.view(&x).position;
+        if let Some(p) = start_position {
+            sf.max_displacement_m = sf.max_displacement_m.max((end - p).norm());
+            sf.start_position_m = [p.x, p.y, p.z];
+        }
+        sf.all_finite &= diverged_at.is_none();
+        sf.within_bound = sf.all_finite && sf.max_displacement_m <= sf.bound_m;
+        sf.min_inverse_inertia_eigenvalue = min_eig.is_finite().then_some(min_eig);
+        sf.safe_behaviour = safe_behaviours(sf, &injector.counts(), &step, h, substeps);
+    }
     let tank_ledger = state.tank().map(|t| *t.ledger());
     let books = metrics::Books {
         plant_initial: e_plant0.unwrap_or(0.0),
@@ -392,6 +494,8 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
             + state.faults().kinematics
             + state.faults().output
             + state.faults().reference,
+        safety,
+        step,
     };
     let metrics = metrics::compute(&rec, &schedule, spec, p0, energies, &books, diverged_at, h);
     Ok(RunOutput {
@@ -401,4 +505,89 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
         phase_names: schedule.names().map(str::to_owned).collect(),
         final_state: x,
     })
+}
+
+/// The safe behaviours that acted in a fault run, each with its measured count.
+fn safe_behaviours(
+    sf: &metrics::SafetyMetrics,
+    counts: &faults::InjectionCounts,
+    step: &metrics::StepCheck,
+    h: f64,
+    substeps: usize,
+) -> Vec<String> {
+    let mut out = Vec::new();
+    if step.subdivided {
+        out.push(format!(
+            "physics step {} s beyond the RK4 stability limit {:.3e} s: subdivided into {substeps} steps of {h:.3e} s per controller period",
+            step.requested_s,
+            step.limit_s.unwrap_or(f64::NAN),
+        ));
+    }
+    if counts.nan_ticks > 0 {
+        out.push(format!(
+            "non-finite wrench on {} ticks: the controller took its bad-data path on {} ticks (force part off, impedance and tank only)",
+            counts.nan_ticks, sf.controller_fault_ticks
+        ));
+    } else if sf.controller_fault_ticks > 0 {
+        out.push(format!(
+            "bad-data safe path on {} ticks",
+            sf.controller_fault_ticks
+        ));
+    }
+    if counts.stale_ticks > 0 {
+        out.push(format!(
+            "stale wrench on {} ticks: the force part acts on the frozen value, the energy it can inject is the tank's",
+            counts.stale_ticks
+        ));
+    }
+    if counts.spike_ticks > 0 {
+        out.push(format!(
+            "spike on {} ticks: the force part's energy is drawn from the tank",
+            counts.spike_ticks
+        ));
+    }
+    if counts.noise_ticks > 0 {
+        out.push(format!(
+            "noise or drift on {} ticks: the force part's energy is drawn from the tank",
+            counts.noise_ticks
+        ));
+    }
+    if counts.contact_removed_ticks > 0 {
+        out.push(format!(
+            "environment removed for {} ticks",
+            counts.contact_removed_ticks
+        ));
+    }
+    if sf.tank_detached_ticks > 0 {
+        out.push(format!(
+            "tank at T_l on {} ticks: force part detached (alpha = 0, eq. (15))",
+            sf.tank_detached_ticks
+        ));
+    }
+    if sf.tank_rationed_ticks > 0 {
+        out.push(format!(
+            "tank rationed the force part on {} ticks (it could not cover the interval's worst case)",
+            sf.tank_rationed_ticks
+        ));
+    }
+    if sf.shaping_active_ticks > 0 {
+        out.push(format!(
+            "contact-loss shaping rho < 1 on {} ticks (eqs. (21)-(23)): force part faded",
+            sf.shaping_active_ticks
+        ));
+    }
+    if sf.damping_regularised_ticks > 0 {
+        out.push(format!(
+            "near-singular J M^-1 J^T on {} ticks (smallest eigenvalue {:.3e}): damping design regularised",
+            sf.damping_regularised_ticks,
+            sf.min_inverse_inertia_eigenvalue.unwrap_or(f64::NAN)
+        ));
+    }
+    if sf.damping_kept_ticks > 0 {
+        out.push(format!(
+            "damping design kept the previous D_x on {} ticks",
+            sf.damping_kept_ticks
+        ));
+    }
+    out
 }

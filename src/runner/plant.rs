@@ -125,6 +125,7 @@ pub struct Plant {
     damping: V7,
     frame: FrameId,
     environment: Box<dyn Environment>,
+    environment_active: bool,
     data: RobotData<Dof>,
     k: [PlantState; 4],
     tmp: PlantState,
@@ -155,9 +156,33 @@ impl Plant {
             damping,
             frame,
             environment,
+            environment_active: true,
             data,
             k: [PlantState::default(); 4],
             tmp: PlantState::default(),
+        }
+    }
+
+    /// Removes the environment (`active = false`: the surface is taken away) or puts it back.
+    ///
+    /// The environment's storage jumps when it appears or disappears under a penetrating end
+    /// effector; that jump is work done by whoever moves the surface, so it is booked in
+    /// `x.push_work` (the work of external agents) and the plant's books still close.
+    pub fn set_environment_active(&mut self, active: bool, x: &mut PlantState) {
+        if active == self.environment_active {
+            return;
+        }
+        let before = self.view(x).contact.storage;
+        self.environment_active = active;
+        let after = self.view(x).contact.storage;
+        x.push_work += after - before;
+    }
+
+    fn contact(&self, pose: &Isometry3<f64>, twist: &Vector6<f64>) -> Contact {
+        if self.environment_active {
+            self.environment.contact(pose, twist)
+        } else {
+            Contact::NONE
         }
     }
 
@@ -184,7 +209,7 @@ impl Plant {
         ContactView {
             position,
             twist,
-            contact: self.environment.contact(&pose, &twist),
+            contact: self.contact(&pose, &twist),
         }
     }
 
@@ -209,7 +234,7 @@ impl Plant {
         let position = self.data.frame_placement(self.frame).translation;
         let twist: Vector6<f64> = jac * x.qd;
         let pose = Isometry3::translation(position.x, position.y, position.z);
-        let contact = self.environment.contact(&pose, &twist);
+        let contact = self.contact(&pose, &twist);
         let mut wrench = contact.wrench;
         wrench[0] += push.x;
         wrench[1] += push.y;

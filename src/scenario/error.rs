@@ -24,6 +24,17 @@ pub enum ScenarioError {
         /// What the parser said.
         message: String,
     },
+    /// An overlay (a file with `base = "..."`) does not fit its base: after merging, the
+    /// document does not match the schema, or the chain of bases is too deep.
+    #[error("{source_name} (overlay on {base}): {message}")]
+    Overlay {
+        /// The overlay file.
+        source_name: String,
+        /// Its base file.
+        base: String,
+        /// What is wrong.
+        message: String,
+    },
     /// A value is out of range or inconsistent; `field` is its path in the file.
     #[error("{source_name}: {field} {message}")]
     Invalid {

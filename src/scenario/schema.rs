@@ -41,6 +41,12 @@ pub struct ScenarioFile {
     /// A comparison matrix (Table II): controllers × situations.
     #[serde(default)]
     pub matrix: Option<MatrixSpec>,
+    /// Injected faults: sensor dropouts, spikes and noise, set-point jumps, contact loss.
+    #[serde(default)]
+    pub faults: Vec<FaultSpec>,
+    /// What a fault scenario tests and the bound on the end effector's motion it promises.
+    #[serde(default)]
+    pub safety: Option<SafetySpec>,
 }
 
 /// The robot.
@@ -217,10 +223,75 @@ pub struct SimulationSpec {
     /// Recording rate [Hz] (a divisor of the controller rate).
     #[serde(default = "default_record")]
     pub record_rate_hz: f64,
+    /// What the runner does when `physics_step` is beyond the plant's RK4 stability limit:
+    /// `subdivide` (default: take the largest stable step that divides the controller
+    /// period, and say so) or `refuse` (the run is not started).
+    #[serde(default = "default_step_policy")]
+    pub step_policy: String,
 }
 
 fn default_record() -> f64 {
     200.0
+}
+
+fn default_step_policy() -> String {
+    "subdivide".into()
+}
+
+/// One injected fault: what the controller's wrench input, the set-point or the environment
+/// does over `[start, start + duration)`.
+///
+/// Kinds (each reads only its own keys; the others must be absent):
+/// - `sensor-dropout`: the controller sees `NaN` (`mode = "nan"`) or the last value before
+///   `start` (`mode = "stale"`);
+/// - `sensor-spike`: `wrench` is added to what the controller sees;
+/// - `sensor-noise`: white Gaussian noise of standard deviation `noise_std` plus a drift
+///   `drift_rate · (t − start)` is added (`seed` makes it reproducible);
+/// - `setpoint-jump`: the impedance set-point jumps by `offset` at `start` and stays there;
+/// - `contact-loss`: the environment is removed (the surface is taken away) and comes back
+///   at `start + duration` (sudden re-contact).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct FaultSpec {
+    /// `sensor-dropout`, `sensor-spike`, `sensor-noise`, `setpoint-jump` or `contact-loss`.
+    pub kind: String,
+    /// Start [s].
+    pub start: f64,
+    /// Duration [s]; absent: until the end of the run.
+    #[serde(default)]
+    pub duration: Option<f64>,
+    /// `sensor-dropout`: `nan` or `stale`.
+    #[serde(default)]
+    pub mode: Option<String>,
+    /// `sensor-spike`: the added wrench [N, N·m].
+    #[serde(default)]
+    pub wrench: Option<[f64; 6]>,
+    /// `sensor-noise`: standard deviation per component [N, N·m].
+    #[serde(default)]
+    pub noise_std: Option<[f64; 6]>,
+    /// `sensor-noise`: drift rate per component [N/s, N·m/s].
+    #[serde(default)]
+    pub drift_rate: Option<[f64; 6]>,
+    /// `sensor-noise`: seed of the noise generator.
+    #[serde(default)]
+    pub seed: u64,
+    /// `setpoint-jump`: the jump of the set-point position [m].
+    #[serde(default)]
+    pub offset: Option<[f64; 3]>,
+}
+
+/// What a fault scenario tests, and what it promises.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SafetySpec {
+    /// The fault class (`sensor-dropout-nan`, `sensor-spike`, `stiff-environment`, ...).
+    pub fault: String,
+    /// When the fault starts [s]: the end effector's displacement is measured from its
+    /// position at this instant.
+    pub start: f64,
+    /// The documented bound on that displacement over the rest of the run [m]
+    /// (`docs/safety.md` derives each).
+    pub bound_m: f64,
 }
 
 /// One phase of the schedule.

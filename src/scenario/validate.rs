@@ -1,6 +1,6 @@
 //! Semantic checks of a scenario file: every refusal names the field by its path.
 
-use super::schema::{EnvironmentSpec, PhaseSpec, ScenarioFile};
+use super::schema::{DisturbanceSpec, EnvironmentSpec, PhaseSpec, ScenarioFile};
 
 /// A semantic error: the field's path and what is wrong.
 pub(crate) type Refusal = (String, String);
@@ -89,6 +89,15 @@ fn environment(prefix: &str, e: &EnvironmentSpec) -> Result<(), Refusal> {
     Ok(())
 }
 
+fn disturbances(prefix: &str, ds: &[DisturbanceSpec]) -> Result<(), Refusal> {
+    for (i, d) in ds.iter().enumerate() {
+        non_negative(&format!("{prefix}[{i}].start"), d.start)?;
+        positive(&format!("{prefix}[{i}].duration"), d.duration)?;
+        all(&format!("{prefix}[{i}].force"), &d.force, finite)?;
+    }
+    Ok(())
+}
+
 fn phases(prefix: &str, ps: &[PhaseSpec]) -> Result<(), Refusal> {
     if ps.is_empty() {
         return Err((prefix.into(), "must list at least one phase".into()));
@@ -118,10 +127,127 @@ fn phases(prefix: &str, ps: &[PhaseSpec]) -> Result<(), Refusal> {
             positive(&format!("{f}.circle.period"), c.period)?;
         }
     }
+    let total: f64 = ps.iter().map(|p| p.duration).sum();
+    if !total.is_finite() {
+        return Err((
+            prefix.into(),
+            format!("must add up to a finite duration (got {total})"),
+        ));
+    }
     Ok(())
 }
 
 /// Checks every field of `s`.
+/// The fault kinds a `[[faults]]` entry may name.
+pub const FAULT_KINDS: &[&str] = &[
+    "sensor-dropout",
+    "sensor-spike",
+    "sensor-noise",
+    "setpoint-jump",
+    "contact-loss",
+];
+
+/// `[[faults]]` and `[safety]`: each fault names a known kind, has exactly the keys its kind
+/// reads, and lies within the schedule.
+fn faults(s: &ScenarioFile) -> Result<(), Refusal> {
+    let end = s.duration();
+    for (i, f) in s.faults.iter().enumerate() {
+        let p = format!("faults[{i}]");
+        one_of(&format!("{p}.kind"), &f.kind, FAULT_KINDS)?;
+        let start = non_negative(&format!("{p}.start"), f.start)?;
+        if start >= end {
+            return Err((
+                format!("{p}.start"),
+                format!("must be before the end of the phases at {end} s (got {start})"),
+            ));
+        }
+        if let Some(d) = f.duration {
+            positive(&format!("{p}.duration"), d)?;
+        }
+        let keys: [(&str, bool); 6] = [
+            ("mode", f.mode.is_some()),
+            ("wrench", f.wrench.is_some()),
+            ("noise_std", f.noise_std.is_some()),
+            ("drift_rate", f.drift_rate.is_some()),
+            ("offset", f.offset.is_some()),
+            ("seed", f.seed != 0),
+        ];
+        let reads: &[&str] = match f.kind.as_str() {
+            "sensor-dropout" => &["mode"],
+            "sensor-spike" => &["wrench"],
+            "sensor-noise" => &["noise_std", "drift_rate", "seed"],
+            "setpoint-jump" => &["offset"],
+            _ => &[],
+        };
+        for (key, present) in keys {
+            if present && !reads.contains(&key) {
+                return Err((
+                    format!("{p}.{key}"),
+                    format!("is not read by kind \"{}\" (remove it)", f.kind),
+                ));
+            }
+        }
+        match f.kind.as_str() {
+            "sensor-dropout" => match &f.mode {
+                Some(m) => one_of(&format!("{p}.mode"), m, &["nan", "stale"])?,
+                None => {
+                    return Err((
+                        format!("{p}.mode"),
+                        "is required for kind \"sensor-dropout\" (\"nan\" or \"stale\")".into(),
+                    ));
+                }
+            },
+            "sensor-spike" => match &f.wrench {
+                Some(w) => all(&format!("{p}.wrench"), w, finite)?,
+                None => {
+                    return Err((
+                        format!("{p}.wrench"),
+                        "is required for kind \"sensor-spike\"".into(),
+                    ));
+                }
+            },
+            "sensor-noise" => {
+                if f.noise_std.is_none() && f.drift_rate.is_none() {
+                    return Err((
+                        format!("{p}.noise_std"),
+                        "or drift_rate is required for kind \"sensor-noise\"".into(),
+                    ));
+                }
+                if let Some(n) = &f.noise_std {
+                    all(&format!("{p}.noise_std"), n, non_negative)?;
+                }
+                if let Some(d) = &f.drift_rate {
+                    all(&format!("{p}.drift_rate"), d, finite)?;
+                }
+            }
+            "setpoint-jump" => match &f.offset {
+                Some(o) => all(&format!("{p}.offset"), o, finite)?,
+                None => {
+                    return Err((
+                        format!("{p}.offset"),
+                        "is required for kind \"setpoint-jump\"".into(),
+                    ));
+                }
+            },
+            _ => {}
+        }
+    }
+    if let Some(sf) = &s.safety {
+        if sf.fault.is_empty() {
+            return Err(("safety.fault".into(), "must not be empty".into()));
+        }
+        let start = non_negative("safety.start", sf.start)?;
+        if start >= end {
+            return Err((
+                "safety.start".into(),
+                format!("must be before the end of the phases at {end} s (got {start})"),
+            ));
+        }
+        positive("safety.bound_m", sf.bound_m)?;
+    }
+    Ok(())
+}
+
 pub(crate) fn scenario(s: &ScenarioFile) -> Result<(), Refusal> {
     if s.name.is_empty()
         || !s
@@ -248,7 +374,8 @@ pub(crate) fn scenario(s: &ScenarioFile) -> Result<(), Refusal> {
     let h = positive("simulation.physics_step", s.simulation.physics_step)?;
     let period = 1.0 / rate;
     let ratio = period / h;
-    if (ratio - ratio.round()).abs() > 1e-9 * ratio || ratio.round() < 1.0 {
+    // `!is_finite`: a step so small that the count overflows makes the test below `NaN`.
+    if !ratio.is_finite() || (ratio - ratio.round()).abs() > 1e-9 * ratio || ratio.round() < 1.0 {
         return Err((
             "simulation.physics_step".into(),
             format!(
@@ -258,18 +385,20 @@ pub(crate) fn scenario(s: &ScenarioFile) -> Result<(), Refusal> {
     }
     let rec = positive("simulation.record_rate_hz", s.simulation.record_rate_hz)?;
     let every = rate / rec;
-    if (every - every.round()).abs() > 1e-9 * every || every.round() < 1.0 {
+    if !every.is_finite() || (every - every.round()).abs() > 1e-9 * every || every.round() < 1.0 {
         return Err((
             "simulation.record_rate_hz".into(),
             format!("must divide controller.rate_hz = {rate} (got {rec})"),
         ));
     }
+    one_of(
+        "simulation.step_policy",
+        &s.simulation.step_policy,
+        &["subdivide", "refuse"],
+    )?;
     phases("phases", &s.phases)?;
-    for (i, d) in s.disturbances.iter().enumerate() {
-        non_negative(&format!("disturbances[{i}].start"), d.start)?;
-        positive(&format!("disturbances[{i}].duration"), d.duration)?;
-        all(&format!("disturbances[{i}].force"), &d.force, finite)?;
-    }
+    faults(s)?;
+    disturbances("disturbances", &s.disturbances)?;
     for (i, v) in s.variants.iter().enumerate() {
         if v.name.is_empty() || v.name.contains('/') {
             return Err((
@@ -299,6 +428,7 @@ pub(crate) fn scenario(s: &ScenarioFile) -> Result<(), Refusal> {
             let f = format!("matrix.situations[{i}]");
             environment(&format!("{f}.environment"), &sit.environment)?;
             phases(&format!("{f}.phases"), &sit.phases)?;
+            disturbances(&format!("{f}.disturbances"), &sit.disturbances)?;
             if let Some(p) = &sit.initial_setpoint {
                 all(&format!("{f}.initial_setpoint"), p, finite)?;
             }
