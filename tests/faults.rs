@@ -303,3 +303,28 @@ fn the_step_limit_is_sharp_for_the_plant_itself() {
     assert!(!grows(0.9 * h_edge), "stable below the limit {h_edge} s");
     assert!(grows(1.2 * h_edge), "unstable above the limit {h_edge} s");
 }
+
+#[test]
+fn phorce_run_refuses_a_too_large_step_with_exit_code_2() {
+    let dir = std::env::temp_dir().join(format!("phorce-refuse-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let overlay = dir.join("refuse.toml");
+    std::fs::write(
+        &overlay,
+        format!(
+            "base = {:?}\nname = \"refuse\"\n[simulation]\nstep_policy = \"refuse\"\n",
+            path("physics-step").display().to_string()
+        ),
+    )
+    .unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_phorce"))
+        .args(["run", overlay.to_str().unwrap(), "--out"])
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("stability limit"), "{stderr}");
+    // Nothing is passed off as a result.
+    assert!(!dir.join("out/refuse/summary.json").exists());
+}

@@ -16,7 +16,8 @@ use crate::scenario::ScenarioFile;
 /// `out/<name>/` for each, and returns `(name, summary)` per scenario and the wall time.
 ///
 /// # Errors
-/// [`CliError::BadInput`] for an unwritable `out`; [`CliError::Failed`] when a run cannot
+/// [`CliError::BadInput`] for an unwritable `out` or a physics step the scenario refuses to
+/// subdivide; [`CliError::Failed`] when a run cannot
 /// be set up or an output cannot be written.
 pub fn execute(
     scenarios: &[ScenarioFile],
@@ -43,7 +44,11 @@ pub fn execute(
     let outputs = suite::run_all(&specs, threads, &|i, f| {
         bars[i].set_position((f * 1000.0) as u64);
     })
-    .map_err(|e| CliError::Failed(e.to_string()))?;
+    .map_err(|e| match e {
+        // A step the scenario refuses to subdivide is bad input, like any invalid field.
+        crate::runner::RunError::PhysicsStep { .. } => CliError::BadInput(e.to_string()),
+        _ => CliError::Failed(e.to_string()),
+    })?;
     for b in &bars {
         b.finish();
     }
