@@ -39,6 +39,8 @@ where
     pub(crate) jacobian: OMatrix<f64, U6, D>,
     pub(crate) scratch: OMatrix<f64, D, D>,
     pub(crate) ycrb: Vec<OriginInertia>,
+    /// The CRBA's `I^c_k S_k`, each carried into the frame of the body being processed.
+    pub(crate) fcrb: Vec<Force>,
     pub(crate) ia: Vec<Matrix6<f64>>,
     pub(crate) pa: Vec<Force>,
     pub(crate) u_vec: Vec<Vector6<f64>>,
@@ -78,6 +80,7 @@ where
             jacobian: OMatrix::zeros_generic(U6, dim),
             scratch: OMatrix::zeros_generic(dim, dim),
             ycrb: vec![OriginInertia::default(); nb],
+            fcrb: vec![Force::zero(); nb],
             ia: vec![Matrix6::zeros(); nb],
             pa: vec![Force::zero(); nb],
             u_vec: vec![Vector6::zeros(); nb],

@@ -1,8 +1,8 @@
 //! The immutable robot model: bodies (one per movable joint), joints and frames.
 
 use crate::error::DynamicsError;
-use crate::spatial::{Inertia, Motion, Se3};
-use nalgebra::{Dim, Vector3};
+use crate::spatial::{Force, Inertia, Motion, OriginInertia, Se3};
+use nalgebra::{Dim, Matrix3, Vector3};
 
 /// Standard gravity used by default: `(0, 0, −9.81)` m/s² in the world frame.
 pub const STANDARD_GRAVITY: [f64; 3] = [0.0, 0.0, -9.81];
@@ -56,6 +56,16 @@ impl Joint {
         }
     }
 
+    /// `Sᵀ f`: the component of the force `f` (in the child body frame) along the joint's
+    /// motion subspace, without multiplying the zero half of `S`.
+    #[inline]
+    pub(crate) fn subspace_dot(&self, f: &Force) -> f64 {
+        match self.kind {
+            JointKind::Revolute => self.axis.dot(&f.angular),
+            JointKind::Prismatic => self.axis.dot(&f.linear),
+        }
+    }
+
     /// `Some((k, ±1))` if the unit axis is `±e_k` exactly.
     pub(crate) fn aligned_axis(axis: &Vector3<f64>) -> Option<(usize, f64)> {
         (0..3).find_map(|k| {
@@ -75,16 +85,17 @@ impl Joint {
             }
             JointKind::Revolute => match self.aligned {
                 Some((k, sign)) => {
+                    // R_λi = R_p R_k(sign q): the column k is kept, the other two turn.
                     let (s, c) = (sign * q).sin_cos();
-                    let (i, j) = ((k + 1) % 3, (k + 2) % 3);
-                    let mut r = p.rotation;
-                    let (ci, cj) = (
-                        p.rotation.column(i).into_owned(),
-                        p.rotation.column(j).into_owned(),
-                    );
-                    r.set_column(i, &(ci * c + cj * s));
-                    r.set_column(j, &(cj * c - ci * s));
-                    Se3::new(r, p.translation)
+                    let col = |n: usize| p.rotation.column(n).into_owned();
+                    let (ck, ci, cj) = (col(k), col((k + 1) % 3), col((k + 2) % 3));
+                    let (ni, nj) = (ci * c + cj * s, cj * c - ci * s);
+                    let columns = match k {
+                        0 => [ck, ni, nj],
+                        1 => [nj, ck, ni],
+                        _ => [ni, nj, ck],
+                    };
+                    Se3::new(Matrix3::from_columns(&columns), p.translation)
                 }
                 None => Se3::new(
                     p.rotation * Se3::rotation_about(&self.axis, q),
@@ -186,6 +197,8 @@ pub struct RobotModel<D: Dim> {
     pub(crate) frame_alias: Vec<Option<usize>>,
     /// Whether the bodies form one serial chain (body `i`'s parent is `i − 1`).
     pub(crate) is_chain: bool,
+    /// Each body's inertia in origin form in its own frame (the CRBA's starting composites).
+    pub(crate) inertia_origin: Vec<OriginInertia>,
 }
 
 impl<D: Dim> RobotModel<D> {
@@ -226,7 +239,12 @@ impl<D: Dim> RobotModel<D> {
             .iter()
             .enumerate()
             .all(|(i, b)| b.parent == i.checked_sub(1));
+        let inertia_origin = bodies
+            .iter()
+            .map(|b| OriginInertia::from_inertia(&b.inertia, &Se3::identity()))
+            .collect();
         Ok(Self {
+            inertia_origin,
             frame_is_body,
             frame_alias,
             is_chain,
@@ -351,6 +369,7 @@ impl<D: Dim> RobotModel<D> {
             frame_is_body: self.frame_is_body.clone(),
             frame_alias: self.frame_alias.clone(),
             is_chain: self.is_chain,
+            inertia_origin: self.inertia_origin.clone(),
         }
     }
 

@@ -165,8 +165,51 @@ impl OriginInertia {
         self.inertia_origin += o.inertia_origin;
     }
 
-    /// The momentum `(m v − h × ω, I_o ω + h × v)`.
+    /// The same inertia, given in the coordinates of a frame `B`, in those of a frame `A`, with
+    /// `X_AB` the pose of `B` in `A`: `X*_AB I X_BA` (Featherstone 2008, eq. 2.66), the
+    /// composite-inertia update of the local-frame CRBA (table 6.2).
+    ///
+    /// # Math
+    ///
+    /// With `u = R h` (the first moment rotated into `A`'s orientation) and `t = p_AB`, a point
+    /// `r` of the body maps to `R r + t`, so that `m' = m`, `h' = u + m t` and
+    /// `I_o' = R I_o Rᵀ − [t]×[u]× − [u]×[t]× − m [t]×[t]×
+    ///       = R I_o Rᵀ + (2 t·u + m |t|²) 1 − w tᵀ − t wᵀ` with `w = u + ½ m t`.
+    /// Only the six entries of the symmetric result are computed.
     #[inline]
+    pub(crate) fn transformed(&self, x_ab: &Se3) -> OriginInertia {
+        let (r, t) = (&x_ab.rotation, &x_ab.translation);
+        let m = self.mass;
+        let u = r * self.first_moment;
+        let ri = r * self.inertia_origin;
+        let d = 2.0 * t.dot(&u) + m * t.norm_squared();
+        let w = u + t * (0.5 * m);
+        let e = |a: usize, b: usize| {
+            let rot = ri[(a, 0)] * r[(b, 0)] + ri[(a, 1)] * r[(b, 1)] + ri[(a, 2)] * r[(b, 2)];
+            rot - (w[a] * t[b] + t[a] * w[b])
+        };
+        let (xy, xz, yz) = (e(0, 1), e(0, 2), e(1, 2));
+        OriginInertia {
+            mass: m,
+            first_moment: u + t * m,
+            inertia_origin: Matrix3::new(
+                e(0, 0) + d,
+                xy,
+                xz,
+                xy,
+                e(1, 1) + d,
+                yz,
+                xz,
+                yz,
+                e(2, 2) + d,
+            ),
+        }
+    }
+
+    /// The momentum `(m v − h × ω, I_o ω + h × v)`.
+    /// (Used by the tests' reference world-frame CRBA; the algorithms use the joint-subspace
+    /// special cases.)
+    #[cfg(test)]
     pub(crate) fn act(&self, m: &Motion) -> Force {
         Force::new(
             m.linear * self.mass - self.first_moment.cross(&m.angular),
@@ -206,6 +249,24 @@ mod tests {
         let m = Motion::new(Vector3::new(0.4, -0.2, 1.0), Vector3::new(0.3, 0.8, -0.5));
         let want = i.transformed(&x).act(&m);
         assert!((o.act(&m).to_vector() - want.to_vector()).norm() < 1e-13);
+    }
+
+    #[test]
+    fn transformed_matches_inertia_transform() {
+        let (i, j) = (
+            body(),
+            body().transformed(&Se3::from_xyz_rpy([0.0; 3], [0.3, 0.0, 1.2])),
+        );
+        let x = Se3::from_xyz_rpy([0.3, 0.1, -0.4], [0.2, 0.5, -1.0]);
+        let mut got = OriginInertia::from_inertia(&j, &Se3::identity());
+        got.add(&OriginInertia::from_inertia(&i, &Se3::identity()).transformed(&x));
+        let want = j.to_matrix() + i.transformed(&x).to_matrix();
+        for k in 0..6 {
+            let e_k = Motion::from_vector(&nalgebra::Vector6::ith(k, 1.0));
+            let err = (got.act(&e_k).to_vector() - want.column(k)).norm();
+            assert!(err < 1e-13, "column {k}: {err:e}");
+        }
+        assert_eq!(got.inertia_origin, got.inertia_origin.transpose());
     }
 
     #[test]
