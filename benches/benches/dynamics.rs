@@ -34,6 +34,15 @@ where
             black_box(data.frame_placement(frame).translation.x)
         })
     });
+    // Pinocchio's `forwardKinematics`: the bodies only, no frame.
+    let last_body = model.nv() - 1;
+    c.bench_function(&name("forward_kinematics_joints"), |b| {
+        b.iter(|| {
+            let i = k.next_index();
+            algorithms::forward_kinematics_joints(&model, &mut data, black_box(&q[i])).unwrap();
+            black_box(data.body_placement(last_body).translation.x)
+        })
+    });
     c.bench_function(&name("frame_jacobian"), |b| {
         b.iter(|| {
             let i = k.next_index();

@@ -8,6 +8,7 @@
 //! | function | computes | reference |
 //! |---|---|---|
 //! | [`algorithms::forward_kinematics`] | world poses of bodies and frames | Featherstone 2008, sec. 4.1 |
+//! | [`algorithms::forward_kinematics_joints`], [`algorithms::update_frame_placements`] | the same in two steps: bodies, then frames | sec. 4.1 |
 //! | [`algorithms::frame_jacobian`] | 6×n frame Jacobian, world-aligned or local | sec. 4.2 |
 //! | [`algorithms::frame_jacobian_time_variation`] | `J̇q̇` | sec. 5.3 |
 //! | [`algorithms::rnea`] | `τ = M q̈ + C q̇ + g` | table 5.1 |

@@ -42,6 +42,8 @@ fn every_algorithm_allocation_free<D: Dim>(
     let n = allocations(|| {
         for _ in 0..3 {
             alg::forward_kinematics(model, &mut data, &q).unwrap();
+            alg::forward_kinematics_joints(model, &mut data, &q).unwrap();
+            alg::update_frame_placements(model, &mut data);
             alg::forward_kinematics_velocity(model, &mut data, &q, &v).unwrap();
             alg::frame_jacobian(model, &mut data, &q, frame, ReferenceFrame::WorldAligned).unwrap();
             alg::frame_jacobian_into(model, &data, frame, ReferenceFrame::Local, &mut jac).unwrap();

@@ -34,6 +34,10 @@ fn wrong_argument_sizes_name_argument_expected_and_found() {
         "wrong size for q: expected nq = 7, got 6"
     );
     assert_eq!(
+        msg(alg::forward_kinematics_joints(&model, &mut d, &long)),
+        "wrong size for q: expected nq = 7, got 8"
+    );
+    assert_eq!(
         msg(alg::forward_kinematics_velocity(
             &model, &mut d, &ok, &short
         )),

@@ -4,11 +4,13 @@ use crate::data::RobotData;
 use crate::dims::JointAllocator;
 use crate::error::DynamicsError;
 use crate::model::RobotModel;
+use crate::spatial::Se3;
 use nalgebra::{DefaultAllocator, Dim, Storage, Vector};
 
 /// Forward kinematics (Featherstone 2008, sec. 4.1): the pose of every body and every frame in
 /// the world frame at configuration `q`. Read them with [`RobotData::frame_placement`] and
-/// [`RobotData::body_placement`].
+/// [`RobotData::body_placement`]. The same as [`forward_kinematics_joints`] followed by
+/// [`update_frame_placements`].
 ///
 /// # Errors
 ///
@@ -31,6 +33,48 @@ where
     placements(model, data, q);
     frame_placements(model, data);
     Ok(())
+}
+
+/// Forward kinematics of the joints only (Pinocchio's `forwardKinematics`, Featherstone 2008,
+/// sec. 4.1): the world pose `X_0i = X_0λ X_λi(q_i)` of every body, read with
+/// [`RobotData::body_placement`]. The frames are not updated (their
+/// [`RobotData::frame_placement`] keep their previous values) until
+/// [`update_frame_placements`].
+///
+/// # Errors
+///
+/// [`DynamicsError::WrongSize`] if `q` does not have `nq` entries.
+///
+/// # Allocation
+///
+/// None.
+pub fn forward_kinematics_joints<D, S>(
+    model: &RobotModel<D>,
+    data: &mut RobotData<D>,
+    q: &Vector<f64, D, S>,
+) -> Result<(), DynamicsError>
+where
+    D: Dim,
+    S: Storage<f64, D>,
+    DefaultAllocator: JointAllocator<D>,
+{
+    model.check("q", "nq", q.nrows())?;
+    placements(model, data, q);
+    Ok(())
+}
+
+/// The world pose of every frame from the body poses of the last
+/// [`forward_kinematics_joints`] (Pinocchio's `updateFramePlacements`): `X_0f = X_0b X_bf` for
+/// a frame `f` on body `b`, read with [`RobotData::frame_placement`].
+///
+/// # Allocation
+///
+/// None.
+pub fn update_frame_placements<D: Dim>(model: &RobotModel<D>, data: &mut RobotData<D>)
+where
+    DefaultAllocator: JointAllocator<D>,
+{
+    frame_placements(model, data);
 }
 
 /// Forward kinematics with velocities: poses as [`forward_kinematics`], and the spatial
@@ -75,14 +119,18 @@ pub(crate) fn placements<D, S>(
     S: Storage<f64, D>,
     DefaultAllocator: JointAllocator<D>,
 {
+    // X_0,i−1, kept in registers for the common case of a parent just computed (a chain).
+    let mut last = Se3::identity();
     for (i, body) in model.bodies.iter().enumerate() {
         let j = &body.joint;
         let x = j.parent_to_child(q[j.idx_q]);
         data.li_m_i[i] = x;
-        data.o_m_i[i] = match body.parent {
+        last = match body.parent {
+            Some(p) if p + 1 == i => last * x,
             Some(p) => data.o_m_i[p] * x,
             None => x,
         };
+        data.o_m_i[i] = last;
     }
 }
 
@@ -135,4 +183,46 @@ where
         Some(b) => data.o_m_i[b] * frame.placement,
         None => frame.placement,
     };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::urdf;
+    use nalgebra::{Const, Dyn, OVector, U1};
+
+    fn check<D: Dim>(file: &str)
+    where
+        DefaultAllocator: JointAllocator<D>,
+    {
+        let path = format!("{}/tests/fixtures/urdf/{file}", env!("CARGO_MANIFEST_DIR"));
+        let model = urdf::load_file::<D>(&path).unwrap();
+        let (mut full, mut split) = (RobotData::new(&model), RobotData::new(&model));
+        let at =
+            |x: f64| OVector::<f64, D>::from_fn_generic(model.dim(), U1, |i, _| x - 0.4 * i as f64);
+        forward_kinematics(&model, &mut split, &at(2.0)).unwrap();
+        for x in [0.3, -1.7, 2.9] {
+            let q = at(x);
+            forward_kinematics(&model, &mut full, &q).unwrap();
+            let before = split.o_m_f.clone();
+            forward_kinematics_joints(&model, &mut split, &q).unwrap();
+            assert_eq!(split.o_m_i, full.o_m_i, "{file}: body placements");
+            assert_eq!(split.li_m_i, full.li_m_i, "{file}: parent-child placements");
+            assert_eq!(
+                split.o_m_f, before,
+                "{file}: the joints-only pass moved a frame"
+            );
+            update_frame_placements(&model, &mut split);
+            assert_eq!(split.o_m_f, full.o_m_f, "{file}: frame placements");
+        }
+        // At least one frame that is not a body frame moved, so the check above can fail.
+        assert!(model.frame_is_body.iter().any(|b| !b));
+    }
+
+    #[test]
+    fn joints_then_frames_is_forward_kinematics() {
+        check::<Const<7>>("panda_arm_fingers_fixed.urdf");
+        check::<Dyn>("branching.urdf");
+        check::<Dyn>("ur5_robot.urdf");
+    }
 }

@@ -25,5 +25,8 @@ pub use gravity_derivative::gravity_derivative;
 pub use jacobian::{
     ReferenceFrame, frame_jacobian, frame_jacobian_into, frame_jacobian_time_variation,
 };
-pub use kinematics::{forward_kinematics, forward_kinematics_velocity};
+pub use kinematics::{
+    forward_kinematics, forward_kinematics_joints, forward_kinematics_velocity,
+    update_frame_placements,
+};
 pub use rnea::{gravity, nonlinear_effects, rnea};
