@@ -1,0 +1,88 @@
+//! The soak (issue #8): ten minutes of simulated polishing, 600,000 control ticks.
+//!
+//! Ignored by default (about 4 minutes in the test profile); run it with
+//! `cargo test --release --test soak -- --ignored --nocapture`, or the scenario alone with
+//! `phorce run scenarios/faults/soak.toml`. docs/safety.md has the measured figures.
+
+use std::path::PathBuf;
+
+use phorce::runner::record::col;
+use phorce::runner::{RunSpec, run};
+use phorce::scenario::ScenarioFile;
+use phorce_core::testing::{CountingAllocator, allocations};
+
+#[global_allocator]
+static ALLOC: CountingAllocator = CountingAllocator;
+
+fn soak() -> ScenarioFile {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/faults/soak.toml");
+    ScenarioFile::load(&p).unwrap()
+}
+
+#[test]
+#[ignore = "10 simulated minutes: run with --ignored (docs/safety.md)"]
+fn ten_minutes_of_polishing_keep_the_books_and_the_memory_flat() {
+    let full = soak();
+    assert_eq!(
+        (full.duration() * full.controller.rate_hz).round() as u64,
+        600_000
+    );
+    // The same scenario cut to one minute: what allocates per tick would show up 540,000
+    // times in the difference; collecting the results grows a few vectors by doubling
+    // (logarithmically in the length), nothing else may.
+    let mut short = full.clone();
+    short.phases.last_mut().unwrap().duration = 54.0;
+    let mut out_short = None;
+    let n_short = allocations(|| out_short = Some(run(&RunSpec::main(&short), &mut |_| {})));
+    let mut out_full = None;
+    let n_full = allocations(|| out_full = Some(run(&RunSpec::main(&full), &mut |_| {})));
+    let out = out_full.unwrap().unwrap();
+    let _ = out_short.unwrap().unwrap();
+    let m = &out.metrics;
+    println!("allocations: 60 s run {n_short}, 600 s run {n_full}");
+    assert!(
+        n_full.saturating_sub(n_short) <= 64,
+        "allocations grow with the run: {n_short} for 60 s, {n_full} for 600 s"
+    );
+
+    assert_eq!(m.diverged_at_s, None);
+    assert!((m.duration_s - 600.0).abs() < 1e-9);
+    let b = &m.books;
+    println!(
+        "plant residual {:.3e} J of {:.3e} J; controller residual {:.3e} J (allowance {:.3e} J)",
+        b.plant_residual_j, b.plant_scale_j, b.controller_residual_j, b.sampling_allowance_j
+    );
+    // The plant's books close to RK4's accuracy over 12 million steps.
+    assert!(b.plant_residual_j.abs() <= 1e-8 * b.plant_scale_j);
+    assert!(b.controller_passive);
+    let t = m.tank.as_ref().unwrap();
+    println!(
+        "tank: final {:.6} J, in {:.6} J, out {:.6} J, ledger residual {:.3e} J",
+        t.final_j, t.from_dissipation_j, t.to_force_part_j, t.ledger_residual_j
+    );
+    // The tank's bookkeeping does not drift: after 600,000 updates the ledger still balances
+    // to round-off of the energies it adds (a few ulps of ~10 J per tick).
+    let turnover = t.from_dissipation_j + t.to_force_part_j + t.returned_by_force_part_j;
+    assert!(
+        t.ledger_residual_j.abs() <= 1e-12 * turnover.max(1.0) * 600_000f64.sqrt(),
+        "{}",
+        t.ledger_residual_j
+    );
+    assert!(t.min_j >= 1e-3 - 1e-12);
+    // Polishing keeps working to the end: the force error of the last minute is no worse
+    // than that of the first minute of circles (measured: 0.45 N against 1.51 N; it
+    // improves as the tank fills and rations the force part less).
+    let rms = |from: f64, to: f64| {
+        let e: Vec<f64> = out
+            .recording
+            .rows()
+            .iter()
+            .filter(|r| r[col::T] >= from && r[col::T] < to)
+            .map(|r| r[col::F_ERR + 2])
+            .collect();
+        (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt()
+    };
+    let (first, last) = (rms(6.0, 66.0), rms(540.0, 600.0));
+    println!("RMS force error: first minute of 4a {first:.4} N, last minute {last:.4} N");
+    assert!(last <= first && last < 1.0, "{first} {last}");
+}
