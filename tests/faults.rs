@@ -281,6 +281,7 @@ fn the_step_limit_is_sharp_for_the_plant_itself() {
         Vector3::z(),
     )
     .unwrap();
+    println!("fastest mode {:?}, limit {} s", limit.fastest, limit.h_max);
     // Without the margin: the step at which the fastest linear mode loses stability.
     let h_edge = limit.h_max * stability::MARGIN;
     // Hold the motors where they are (τ_m = K(θ − q) holds the links), nudge the wrist.

@@ -1,6 +1,6 @@
 //! The soak (issue #8): ten minutes of simulated polishing, 600,000 control ticks.
 //!
-//! Ignored by default (about 4 minutes in the test profile); run it with
+//! Ignored by default (3 minutes in release, more in the test profile); run it with
 //! `cargo test --release --test soak -- --ignored --nocapture`, or the scenario alone with
 //! `phorce run scenarios/faults/soak.toml`. docs/safety.md has the measured figures.
 
@@ -70,7 +70,7 @@ fn ten_minutes_of_polishing_keep_the_books_and_the_memory_flat() {
     );
     assert!(t.min_j >= 1e-3 - 1e-12);
     // Polishing keeps working to the end: the force error of the last minute is no worse
-    // than that of the first minute of circles (measured: 0.45 N against 1.51 N; it
+    // than that of the first minute of circles (measured: 0.44 N against 1.45 N; it
     // improves as the tank fills and rations the force part less).
     let rms = |from: f64, to: f64| {
         let e: Vec<f64> = out
