@@ -41,7 +41,8 @@
 //! decomposition), so `C = Wᵀ (A^½ K_x A^½) W` has the same modal stiffnesses `k₀ᵢ`, and
 //! `L⁻ᵀ C^½ L⁻¹ = Λ^½ (A^½ K_x A^½)^½ Λ^½`, also when negative modal stiffnesses (an
 //! indefinite `K_x`, or round-off) are set to zero. It costs two 6×6 Cholesky factorisations,
-//! triangular solves and one eigendecomposition instead of two eigendecompositions.
+//! triangular solves and one eigendecomposition instead of two eigendecompositions, and the
+//! eigendecomposition is a fixed-size 6×6 tridiagonal-QL solver (EISPACK `tred2`/`tql2`).
 //!
 //! # Regularisation near singular configurations
 //!
@@ -433,15 +434,15 @@ impl CriticalDamping {
                 c[(j, i)] = acc;
             }
         }
-        let Some(eig) = symmetric_eigen(&c) else {
+        let Some((k0, v)) = eigen::symmetric_eigen6(&c) else {
             return keep(out, DampingStatus::Kept(Fault::NonFiniteOutput));
         };
         // P = L⁻ᵀ V by back substitution with the upper-triangular Lᵀ, each column scaled by
         // k₀ⱼ^¼ (a PSD K_x gives C ⪰ 0; round-off or an indefinite K_x can give slightly
         // negative modal stiffnesses, which get no damping rather than a NaN root).
-        let mut p = eig.eigenvectors;
+        let mut p = v;
         for j in 0..6 {
-            let scale = eig.eigenvalues[j].max(0.0).sqrt().sqrt();
+            let scale = k0[j].max(0.0).sqrt().sqrt();
             for i in (0..6).rev() {
                 let mut acc = p[(i, j)];
                 for m in i + 1..6 {
@@ -597,5 +598,6 @@ where
     Ok(())
 }
 
+mod eigen;
 #[cfg(test)]
 mod tests;
