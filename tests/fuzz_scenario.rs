@@ -503,6 +503,9 @@ fn sane(s: &ScenarioFile) -> Result<(), TestCaseError> {
     )?;
     sane_phases(&s.phases)?;
     positive("scenario duration", s.duration())?;
+    // The runner sizes its recording from these: they must stay within the limits.
+    prop_assert!(s.duration() <= phorce::scenario::MAX_DURATION_S);
+    prop_assert!(s.duration() * s.simulation.record_rate_hz <= phorce::scenario::MAX_RECORDED_ROWS);
     sane_disturbances(&s.disturbances)?;
     for v in &s.variants {
         prop_assert!(!v.name.is_empty() && !v.name.contains('/'));
@@ -792,4 +795,27 @@ fn regression_phase_durations_that_add_up_to_infinity_are_refused() {
         e.to_string(),
         "fuzzed.toml: phases must add up to a finite duration (got inf)"
     );
+}
+
+/// Reported by the fuzzing work: one phase of 1e6 s or more is finite and was accepted, and
+/// the runner then sized its recording for it (`ticks` near `usize::MAX`): the allocation
+/// aborted the process. Runs are now limited in simulated time and in recorded rows.
+#[test]
+fn regression_runs_too_long_to_record_are_refused_before_the_runner_sizes_them() {
+    use phorce::scenario::{MAX_DURATION_S, MAX_RECORDED_ROWS};
+    let text = shipped("polishing.toml");
+    let doc = text.replace("duration = 4.5", "duration = 1e308");
+    assert_eq!(refused_field(&doc), "phases");
+    // Within the time limit but too many rows at 200 Hz: the rate is the field to change.
+    let long = MAX_RECORDED_ROWS / 200.0 + 1.0;
+    assert!(long < MAX_DURATION_S);
+    let doc = text.replace("duration = 4.5", &format!("duration = {long:.1}"));
+    let e = ScenarioFile::from_toml_str(&doc, "fuzzed.toml").unwrap_err();
+    assert!(
+        e.to_string().contains("simulation.record_rate_hz records"),
+        "{e}"
+    );
+    // The soak's ten minutes are far inside both limits.
+    let soak = 600.0;
+    assert!(soak < MAX_DURATION_S && soak * 200.0 < MAX_RECORDED_ROWS);
 }

@@ -22,7 +22,7 @@ mod validate;
 
 pub use error::ScenarioError;
 pub use schema::ScenarioFile;
-pub use validate::VARIANTS;
+pub use validate::{MAX_DURATION_S, MAX_RECORDED_ROWS, VARIANTS};
 
 use std::path::Path;
 

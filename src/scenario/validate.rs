@@ -137,7 +137,6 @@ fn phases(prefix: &str, ps: &[PhaseSpec]) -> Result<(), Refusal> {
     Ok(())
 }
 
-/// Checks every field of `s`.
 /// The fault kinds a `[[faults]]` entry may name.
 pub const FAULT_KINDS: &[&str] = &[
     "sensor-dropout",
@@ -248,6 +247,37 @@ fn faults(s: &ScenarioFile) -> Result<(), Refusal> {
     Ok(())
 }
 
+/// The longest simulated run a scenario may ask for [s] (about 11.6 days): beyond it the tick
+/// counts stop being exact in `f64` arithmetic long before memory runs out.
+pub const MAX_DURATION_S: f64 = 1e6;
+/// The most rows a run may record (`duration × record_rate_hz`): 10⁷ rows of the runner's
+/// 54 columns are 4.3 GB.
+pub const MAX_RECORDED_ROWS: f64 = 1e7;
+
+/// A run of `duration` seconds recorded at `record_hz` must fit the limits above.
+fn run_size(prefix: &str, duration: f64, record_hz: f64) -> Result<(), Refusal> {
+    if duration > MAX_DURATION_S {
+        return Err((
+            prefix.into(),
+            format!(
+                "must add up to at most {MAX_DURATION_S} s of simulated time (got {duration} s)"
+            ),
+        ));
+    }
+    let rows = duration * record_hz;
+    if rows > MAX_RECORDED_ROWS {
+        return Err((
+            "simulation.record_rate_hz".into(),
+            format!(
+                "records {rows:.3e} rows over the {duration} s of {prefix}, more than \
+                 {MAX_RECORDED_ROWS:.0e}: lower it"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Checks every field of `s`.
 pub(crate) fn scenario(s: &ScenarioFile) -> Result<(), Refusal> {
     if s.name.is_empty()
         || !s
@@ -397,6 +427,7 @@ pub(crate) fn scenario(s: &ScenarioFile) -> Result<(), Refusal> {
         &["subdivide", "refuse"],
     )?;
     phases("phases", &s.phases)?;
+    run_size("phases", s.duration(), rec)?;
     faults(s)?;
     disturbances("disturbances", &s.disturbances)?;
     for (i, v) in s.variants.iter().enumerate() {
@@ -428,6 +459,8 @@ pub(crate) fn scenario(s: &ScenarioFile) -> Result<(), Refusal> {
             let f = format!("matrix.situations[{i}]");
             environment(&format!("{f}.environment"), &sit.environment)?;
             phases(&format!("{f}.phases"), &sit.phases)?;
+            let d: f64 = sit.phases.iter().map(|p| p.duration).sum();
+            run_size(&format!("{f}.phases"), d, rec)?;
             disturbances(&format!("{f}.disturbances"), &sit.disturbances)?;
             if let Some(p) = &sit.initial_setpoint {
                 all(&format!("{f}.initial_setpoint"), p, finite)?;
