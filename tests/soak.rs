@@ -70,8 +70,8 @@ fn ten_minutes_of_polishing_keep_the_books_and_the_memory_flat() {
     );
     assert!(t.min_j >= 1e-3 - 1e-12);
     // Polishing keeps working to the end: the force error of the last minute is no worse
-    // than that of the first minute of circles (measured: 0.44 N against 1.45 N; it
-    // improves as the tank fills and rations the force part less).
+    // than that of the first minute of circles (measured: 0.44 N against 1.45 N; the arm's
+    // null space drifts meanwhile, see docs/safety.md, so the configuration is another).
     let rms = |from: f64, to: f64| {
         let e: Vec<f64> = out
             .recording
