@@ -53,8 +53,9 @@
 //! conditioned, is continuous in `A`, and keeps `D_x` finite at (and beyond) singularities.
 //! The status reports when the floor was active. Whether it is active is decided without an
 //! eigendecomposition: every `sᵢ > s_min` exactly when the Cholesky factorisation of
-//! `A − s_min I` succeeds; only then is the one-eigendecomposition design used, otherwise `Ā`
-//! is built from the eigendecomposition of `A` and `D_x` by the `Λ^½` form above.
+//! `A − s_min I` succeeds; only then is the one-eigendecomposition design used. Otherwise the
+//! eigendecomposition `A = U S Uᵀ` gives `Ā = U S̄ Uᵀ` and its factor `L = U S̄^½`, and `D_x`
+//! follows from the same formula (any `L` with `L Lᵀ = Ā` does: `L = Ā^½ W`, `W` orthogonal).
 //!
 //! # Why not the factorisation design
 //!
@@ -66,8 +67,7 @@
 //! configuration-dependent design offered.
 
 use nalgebra::{
-    Cholesky, DefaultAllocator, Dim, Matrix6, OMatrix, SymmetricEigen, U6, Vector6,
-    allocator::Allocator,
+    Cholesky, DefaultAllocator, Dim, Matrix6, OMatrix, U6, Vector6, allocator::Allocator,
 };
 
 use crate::error::ControlError;
@@ -437,12 +437,9 @@ impl CriticalDamping {
         let Some((k0, v)) = eigen::symmetric_eigen6(&c) else {
             return keep(out, DampingStatus::Kept(Fault::NonFiniteOutput));
         };
-        // P = L⁻ᵀ V by back substitution with the upper-triangular Lᵀ, each column scaled by
-        // k₀ⱼ^¼ (a PSD K_x gives C ⪰ 0; round-off or an indefinite K_x can give slightly
-        // negative modal stiffnesses, which get no damping rather than a NaN root).
+        // P = L⁻ᵀ V by back substitution with the upper-triangular Lᵀ.
         let mut p = v;
         for j in 0..6 {
-            let scale = k0[j].max(0.0).sqrt().sqrt();
             for i in (0..6).rev() {
                 let mut acc = p[(i, j)];
                 for m in i + 1..6 {
@@ -450,11 +447,29 @@ impl CriticalDamping {
                 }
                 p[(i, j)] = acc / l[(i, i)];
             }
+        }
+        self.finish(&mut p, &k0, out, DampingStatus::Exact)
+    }
+
+    /// `D = 2ζ P K₀^½ Pᵀ` (`P = L⁻ᵀ V`, module docs) into `out`, returning `status`, or keeps
+    /// `out` if the result is not finite. A PSD `K_x` gives `K₀ ⪰ 0`; round-off (or an
+    /// indefinite `K_x`) can give slightly negative modal stiffnesses, which get no damping
+    /// rather than a NaN square root.
+    fn finish(
+        &self,
+        p: &mut Matrix6<f64>,
+        k0: &Vector6<f64>,
+        out: &mut Matrix6<f64>,
+        status: DampingStatus,
+    ) -> DampingStatus {
+        for j in 0..6 {
+            let scale = k0[j].max(0.0).sqrt().sqrt();
             for i in 0..6 {
                 p[(i, j)] *= scale;
             }
         }
-        // D = 2ζ P Pᵀ: symmetric PSD by construction, mirrored from the lower triangle.
+        // D = 2ζ (P K₀^¼)(P K₀^¼)ᵀ: symmetric PSD by construction, mirrored from the lower
+        // triangle.
         let two_zeta = 2.0 * self.zeta;
         let mut d = Matrix6::zeros();
         for j in 0..6 {
@@ -471,26 +486,26 @@ impl CriticalDamping {
             return keep(out, DampingStatus::Kept(Fault::NonFiniteOutput));
         }
         *out = d;
-        DampingStatus::Exact
+        status
     }
 
-    /// `D = 2ζ Λ^½ (A^½ K A^½)^½ Λ^½` with the floored eigenvalues of `A` (module docs): two
-    /// eigendecompositions, used only when the floor is active (near singularities).
+    /// `D = 2ζ Λ̄^½ (Ā^½ K Ā^½)^½ Λ̄^½` with the floored eigenvalues of `A` (module docs),
+    /// computed as `2ζ L⁻ᵀ (Lᵀ K L)^½ L⁻¹` with the factor `L = U S̄^½` of `Ā`: two
+    /// eigendecompositions, used only when the floor may be active (near singularities).
     fn design_regularised(
         &self,
         stiffness: &Matrix6<f64>,
         a: &Matrix6<f64>,
         out: &mut Matrix6<f64>,
     ) -> DampingStatus {
-        let Some(eig_a) = symmetric_eigen(a) else {
+        let Some(eig_a) = eigen::symmetric_eigen6(a) else {
             return keep(out, DampingStatus::Kept(Fault::NonFiniteOutput));
         };
         let mut count = 0;
         let mut min_eigenvalue = f64::INFINITY;
         let mut sqrt_s = Vector6::zeros();
-        let mut inv_sqrt_s = Vector6::zeros();
         for i in 0..6 {
-            let s = eig_a.eigenvalues[i];
+            let s = eig_a.0[i];
             min_eigenvalue = min_eigenvalue.min(s);
             let s_bar = if s < self.floor {
                 count += 1;
@@ -499,43 +514,44 @@ impl CriticalDamping {
                 s
             };
             sqrt_s[i] = s_bar.sqrt();
-            inv_sqrt_s[i] = 1.0 / sqrt_s[i];
         }
-        let u = &eig_a.eigenvectors;
-        let sqrt_a = u * Matrix6::from_diagonal(&sqrt_s) * u.transpose();
-        let sqrt_lambda = u * Matrix6::from_diagonal(&inv_sqrt_s) * u.transpose();
+        // Ā = L Lᵀ with the (non-triangular) factor L = U S̄^½: C = Lᵀ K L = S̄^½ Uᵀ K U S̄^½,
+        // and P = L⁻ᵀ V = U S̄^-½ V (module docs: any factor of Ā gives the same D_x).
+        let u = &eig_a.1;
         let k = (stiffness + stiffness.transpose()) * 0.5;
-        let b = sqrt_a * k * sqrt_a;
-        let b = (b + b.transpose()) * 0.5;
-        let Some(eig_b) = symmetric_eigen(&b) else {
+        let ku = k * u;
+        let mut c = Matrix6::zeros();
+        for j in 0..6 {
+            for i in j..6 {
+                let mut acc = 0.0;
+                for m in 0..6 {
+                    acc += u[(m, i)] * ku[(m, j)];
+                }
+                let x = acc * sqrt_s[i] * sqrt_s[j];
+                c[(i, j)] = x;
+                c[(j, i)] = x;
+            }
+        }
+        let Some((k0, v)) = eigen::symmetric_eigen6(&c) else {
             return keep(out, DampingStatus::Kept(Fault::NonFiniteOutput));
         };
-        // A PSD K_x gives B ⪰ 0; round-off (or an indefinite K_x) can produce slightly negative
-        // modal stiffnesses, which get no damping rather than a NaN square root.
-        let sqrt_k0 = eig_b.eigenvalues.map(|k0| k0.max(0.0).sqrt());
-        let v = &eig_b.eigenvectors;
-        let sqrt_b = v * Matrix6::from_diagonal(&sqrt_k0) * v.transpose();
-        let d = sqrt_lambda * sqrt_b * sqrt_lambda * (2.0 * self.zeta);
-        let d = (d + d.transpose()) * 0.5;
-        if !all_finite(d.as_slice()) {
-            return keep(out, DampingStatus::Kept(Fault::NonFiniteOutput));
+        let mut w = v;
+        for i in 0..6 {
+            for j in 0..6 {
+                w[(i, j)] /= sqrt_s[i];
+            }
         }
-        *out = d;
-        if count == 0 {
+        let mut p = u * w;
+        let status = if count == 0 {
             DampingStatus::Exact
         } else {
             DampingStatus::Regularised {
                 min_eigenvalue,
                 count,
             }
-        }
+        };
+        self.finish(&mut p, &k0, out, status)
     }
-}
-
-/// Symmetric eigen-decomposition with a bounded number of iterations (`None` if it does not
-/// converge, so a pathological input cannot stall the control loop).
-fn symmetric_eigen(m: &Matrix6<f64>) -> Option<SymmetricEigen<f64, nalgebra::U6>> {
-    SymmetricEigen::try_new(*m, f64::EPSILON, 1000)
 }
 
 /// Leaves `out` as it is (replacing a non-finite `out` by zero) and returns `status`.

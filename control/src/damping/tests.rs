@@ -326,3 +326,59 @@ fn design_is_continuous_across_the_floor() {
     let err = (designs[0].1 - designs[1].1).amax();
     assert!(err <= 1e-6 * designs[0].1.amax(), "jump {err:e}");
 }
+
+/// The regularised path against the floored two-eigendecomposition formula computed directly:
+/// `Ā = U max(S, s_min) Uᵀ`, `D = 2ζ Λ̄^½ (Ā^½ K Ā^½)^½ Λ̄^½`, on rank-deficient and
+/// near-singular Jacobians. Tolerance: 1e-10 of `‖D‖max` (cond(Ā) ≤ 1e5 with the floor, both
+/// sides backward stable).
+#[test]
+fn regularised_design_matches_the_floored_double_diagonalisation() {
+    let mut seed = 0x5eed_0008_u64;
+    let mut uniform = move || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    let dd = design(1.0);
+    let floor = dd.min_inverse_inertia();
+    let mut regularised = 0;
+    for case in 0..200 {
+        // J of rank 3..5 plus a small full-rank part: eigenvalues of A straddle the floor.
+        let rank = 3 + case % 3;
+        let b = SMatrix::<f64, 6, 7>::from_fn(|_, _| uniform());
+        let mut j = b;
+        for r in rank..6 {
+            let row = j.row(r % rank) * uniform() + j.row((r + 1) % rank) * uniform();
+            j.set_row(r, &row);
+        }
+        j += SMatrix::<f64, 6, 7>::from_fn(|_, _| uniform())
+            * 10f64.powf(-1.0 - 3.0 * (1.0 + uniform()));
+        let l = Matrix7::from_fn(|_, _| uniform());
+        let m = l * l.transpose() + Matrix7::identity() * 0.5;
+        let k = Matrix6::from_diagonal(&Vector6::new(1500.0, 1500.0, 1500.0, 200.0, 200.0, 200.0));
+        let mut d = Matrix6::zeros();
+        let status = dd.design_into(&k, &j, &m, &mut DampingScratch::new(U7), &mut d);
+        let a = j * m.try_inverse().unwrap() * j.transpose();
+        let ea = ((a + a.transpose()) * 0.5).symmetric_eigen();
+        let s = ea.eigenvalues.map(|s| s.max(floor));
+        let u = &ea.eigenvectors;
+        let sqrt_a = u * Matrix6::from_diagonal(&s.map(f64::sqrt)) * u.transpose();
+        let sqrt_lambda = u * Matrix6::from_diagonal(&s.map(|s| 1.0 / s.sqrt())) * u.transpose();
+        let eb = (sqrt_a * k * sqrt_a).symmetric_eigen();
+        let v = &eb.eigenvectors;
+        let sqrt_b =
+            v * Matrix6::from_diagonal(&eb.eigenvalues.map(|x| x.max(0.0).sqrt())) * v.transpose();
+        let reference = sqrt_lambda * sqrt_b * sqrt_lambda * 2.0;
+        let err = (d - reference).amax();
+        assert!(
+            err <= 1e-10 * reference.amax(),
+            "case {case} ({status:?}): |D − D_ref| = {err:e}, |D_ref| = {:e}",
+            reference.amax()
+        );
+        if matches!(status, DampingStatus::Regularised { .. }) {
+            regularised += 1;
+        }
+    }
+    assert!(regularised >= 50, "only {regularised} regularised cases");
+}
