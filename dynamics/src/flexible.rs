@@ -527,15 +527,45 @@ where
         })
     }
 
-    /// `∂q̄/∂θ = (K + ∂g/∂q)⁻¹ K` into `out` from the Cholesky factor of `K + ∂g/∂q` in
-    /// `data.scratch`.
-    fn solve_static_equivalent_jacobian(&self, data: &RobotData<D>, out: &mut OMatrix<f64, D, D>) {
+    /// `∂q̄/∂θ = (K + ∂g/∂q)⁻¹ K = L⁻ᵀ L⁻¹ K` into `out` from the Cholesky factor `L` of
+    /// `K + ∂g/∂q` in `data.scratch` (lower triangle, strict upper triangle zero), which is
+    /// overwritten by `L⁻¹`: one triangular inversion with `n` divisions instead of `n`
+    /// two-sided solves with `2n` divisions each (the divisions are the latency chain).
+    fn solve_static_equivalent_jacobian(
+        &self,
+        data: &mut RobotData<D>,
+        out: &mut OMatrix<f64, D, D>,
+    ) {
         let n = self.stiffness.nrows();
-        out.fill(0.0);
+        let l = &mut data.scratch;
+        // The reciprocals of the pivots first (independent divisions), kept on the diagonal
+        // of `out` until the product below overwrites it.
+        for i in 0..n {
+            out[(i, i)] = 1.0 / l[(i, i)];
+        }
+        // L⁻¹ in place, column by column (forward substitution on e_j): column j of L⁻¹ is
+        // zero above row j; while column j is computed, the columns k > j still hold L and
+        // the rows k < i of column j already hold L⁻¹.
         for j in 0..n {
-            out[(j, j)] = self.stiffness[j];
-            let mut col = out.column_mut(j);
-            cholesky_solve_in_place(&data.scratch, &mut col);
+            l[(j, j)] = out[(j, j)];
+            for i in j + 1..n {
+                let mut acc = 0.0;
+                for k in j..i {
+                    acc += l[(i, k)] * l[(k, j)];
+                }
+                l[(i, j)] = -acc * out[(i, i)];
+            }
+        }
+        // (K + ∂g/∂q)⁻¹ = L⁻ᵀ L⁻¹ (symmetric), then times K from the right.
+        for j in 0..n {
+            for i in j..n {
+                let mut acc = 0.0;
+                for k in i..n {
+                    acc += l[(k, i)] * l[(k, j)];
+                }
+                out[(i, j)] = acc * self.stiffness[j];
+                out[(j, i)] = acc * self.stiffness[i];
+            }
         }
     }
 

@@ -74,12 +74,18 @@ where
         };
         let ki = bi.joint.idx_v;
         data.g[ki] = -gamma.dot(&w);
+        // −γ·(a_j × w) = a_j·(γ × w): one cross product per joint, a dot product per pair.
+        let u = gamma.cross(&w);
         let mut j = Some(i);
         while let Some(jj) = j {
             let bj = &model.bodies[jj];
             if bj.joint.kind == JointKind::Revolute {
-                let aj = data.o_m_i[jj].rotation * bj.joint.axis;
-                let h = -gamma.dot(&aj.cross(&w));
+                let aj = if jj == i {
+                    ai
+                } else {
+                    data.o_m_i[jj].rotation * bj.joint.axis
+                };
+                let h = aj.dot(&u);
                 let kj = bj.joint.idx_v;
                 data.gravity_derivative[(ki, kj)] = h;
                 data.gravity_derivative[(kj, ki)] = h;
