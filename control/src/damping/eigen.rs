@@ -39,10 +39,17 @@ pub(crate) fn symmetric_eigen6(a: &Matrix6<f64>) -> Option<(Vector6<f64>, Matrix
     let mut d = [0.0f64; N];
     let mut e = [0.0f64; N];
     tred2(&mut v, &mut d, &mut e);
-    tql2(&mut v, &mut d, &mut e)?;
+    let mut vt = [[0.0f64; N]; N];
+    for (r, row) in v.iter().enumerate() {
+        for (c, x) in row.iter().enumerate() {
+            vt[c][r] = *x;
+        }
+    }
+    tql2(&mut vt, &mut d, &mut e)?;
+    // Column-major storage: column j of V is vt[j].
     Some((
         Vector6::from_column_slice(&d),
-        Matrix6::from_fn(|r, c| v[r][c]),
+        Matrix6::from_fn(|r, c| vt[c][r]),
     ))
 }
 
@@ -64,8 +71,9 @@ fn tred2(v: &mut [[f64; 6]; 6], d: &mut [f64; 6], e: &mut [f64; 6]) {
             }
         } else {
             // The Householder vector.
+            let inv_scale = 1.0 / scale;
             for dk in &mut d[..i] {
-                *dk /= scale;
+                *dk *= inv_scale;
                 h += *dk * *dk;
             }
             let mut f = d[i - 1];
@@ -89,8 +97,9 @@ fn tred2(v: &mut [[f64; 6]; 6], d: &mut [f64; 6], e: &mut [f64; 6]) {
                 e[j] = g;
             }
             f = 0.0;
+            let inv_h = 1.0 / h;
             for j in 0..i {
-                e[j] /= h;
+                e[j] *= inv_h;
                 f += e[j] * d[j];
             }
             let hh = f / (h + h);
@@ -115,8 +124,9 @@ fn tred2(v: &mut [[f64; 6]; 6], d: &mut [f64; 6], e: &mut [f64; 6]) {
         v[i][i] = 1.0;
         let h = d[i + 1];
         if h != 0.0 {
+            let inv_h = 1.0 / h;
             for k in 0..=i {
-                d[k] = v[k][i + 1] / h;
+                d[k] = v[k][i + 1] * inv_h;
             }
             for j in 0..=i {
                 let mut g = 0.0;
@@ -140,8 +150,9 @@ fn tred2(v: &mut [[f64; 6]; 6], d: &mut [f64; 6], e: &mut [f64; 6]) {
     e[0] = 0.0;
 }
 
-/// Implicit QL on the tridiagonal `(d, e)`, accumulating the rotations into `v`.
-fn tql2(v: &mut [[f64; 6]; 6], d: &mut [f64; 6], e: &mut [f64; 6]) -> Option<()> {
+/// Implicit QL on the tridiagonal `(d, e)`, accumulating the rotations into `vt`, the
+/// transpose of the transformation (`vt[j]` is column `j`).
+fn tql2(vt: &mut [[f64; 6]; 6], d: &mut [f64; 6], e: &mut [f64; 6]) -> Option<()> {
     const N: usize = 6;
     for i in 1..N {
         e[i - 1] = e[i];
@@ -196,15 +207,19 @@ fn tql2(v: &mut [[f64; 6]; 6], d: &mut [f64; 6], e: &mut [f64; 6]) -> Option<()>
                     h = c * p;
                     r = (p * p + e[i] * e[i]).sqrt();
                     e[i + 1] = s * r;
-                    s = e[i] / r;
-                    c = p / r;
+                    let inv_r = 1.0 / r;
+                    s = e[i] * inv_r;
+                    c = p * inv_r;
                     p = c * d[i] - s * g;
                     d[i + 1] = h + s * (c * g + s * d[i]);
-                    // Accumulate the rotation.
-                    for row in v.iter_mut() {
-                        h = row[i + 1];
-                        row[i + 1] = s * row[i] + c * h;
-                        row[i] = c * row[i] - s * h;
+                    // Accumulate the rotation on columns i and i + 1 (rows of the transposed
+                    // `vt`: contiguous, so the update vectorises).
+                    let (left, right) = vt.split_at_mut(i + 1);
+                    let (vi, vi1) = (&mut left[i], &mut right[0]);
+                    for k in 0..N {
+                        let x = vi1[k];
+                        vi1[k] = s * vi[k] + c * x;
+                        vi[k] = c * vi[k] - s * x;
                     }
                 }
                 p = -s * s2 * c3 * el1 * e[l] / dl1;
