@@ -2,7 +2,9 @@
 //! loop of the paper's simulation: `scenarios/paper-sim-a.toml` (flexible-joint LWR III against
 //! the wall, the unified controller with tank at 1 kHz, RK4 physics at the scenario's 50 µs,
 //! recording at 200 Hz), its force phase cut to 1 s:
-//! `simulation/scenario_second/lwr3/const` (the runner uses `Const<7>`).
+//! `simulation/scenario_second/lwr3/const` (the runner uses `Const<7>`), and the same with
+//! `simulation.integrator = "imex"` at one plant step per 1 ms controller period
+//! (`physics_step = 1e-3`): `simulation/scenario_second_imex/lwr3/const`.
 //!
 //! The runner allocates its recording and metrics per run (not per tick); this times the
 //! whole run as a user of `phorce run` gets it.
@@ -10,6 +12,7 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use phorce::runner::{RunSpec, run};
 use phorce::scenario::ScenarioFile;
+use phorce::scenario::schema::Integrator;
 use std::hint::black_box;
 use std::path::Path;
 use std::time::Duration;
@@ -27,6 +30,16 @@ fn scenario(c: &mut Criterion) {
         out.metrics.diverged_at_s.is_none(),
         "paper-sim-a diverged in its first second"
     );
+    let mut imex_file = file.clone();
+    imex_file.simulation.integrator = Integrator::Imex;
+    imex_file.simulation.physics_step = 1e-3;
+    let mut imex = RunSpec::main(&imex_file);
+    imex.phases = &phases;
+    let out = run(&imex, &mut |_| {}).expect("the scenario runs with imex");
+    assert!(
+        out.metrics.diverged_at_s.is_none() && out.metrics.physics_step_s == 1e-3,
+        "paper-sim-a with imex at 1 ms diverged or was subdivided"
+    );
     let mut group = c.benchmark_group("simulation");
     group
         .sample_size(10)
@@ -34,6 +47,9 @@ fn scenario(c: &mut Criterion) {
         .measurement_time(Duration::from_secs(3));
     group.bench_function("scenario_second/lwr3/const", |b| {
         b.iter(|| black_box(run(black_box(&spec), &mut |_| {}).map(|o| o.final_state)))
+    });
+    group.bench_function("scenario_second_imex/lwr3/const", |b| {
+        b.iter(|| black_box(run(black_box(&imex), &mut |_| {}).map(|o| o.final_state)))
     });
     group.finish();
 }

@@ -249,7 +249,9 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
     } else {
         (env.stiffness, env.damping)
     };
-    let limit = stability::step_limit(
+    let integrator = s.simulation.integrator;
+    let limit = stability::step_limit_for(
+        integrator,
         &rigid,
         is_flexible.then_some(&flexible),
         frame,
@@ -440,7 +442,7 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
         let theta_before = x.theta;
         for j in 0..substeps {
             let push = push_at(spec.disturbances, t + j as f64 * h);
-            plant.step(&mut x, &tau, &push, h);
+            plant.advance(integrator, &mut x, &tau, &push, h);
         }
         if let Some(sf) = safety.as_mut().filter(|sf| t + 1e-12 >= sf.start_s) {
             // Counted from the fault's start: what the safe paths did about it.

@@ -1,6 +1,8 @@
 //! The closed-loop plant: the LWR-III as a flexible-joint robot (eqs. (2)-(4), with joint
 //! damping) or a rigid robot (eq. (1)), in contact with an [`Environment`], integrated by classical
-//! RK4 at a fixed physics step, with its energy books.
+//! RK4 at a fixed physics step ([`Plant::step`]) or, with `simulation.integrator = "imex"`, by a
+//! Strang splitting whose stiff joint springs and dampers are implicit ([`Plant::step_imex`]),
+//! with its energy books.
 //!
 //! # Math
 //! Flexible joints (paper eqs. (2)-(4), joint damping added as the paper allows):
@@ -19,23 +21,31 @@
 //! states integrate the joint-damping dissipation `(θ̇−q̇)ᵀD_j(θ̇−q̇)`, the environment's
 //! dissipation and the work of the pushes, so that the books
 //! `ΔH = W_motor + W_push − E_joint − E_env` close to the integrator's accuracy (the motor
-//! work `τ_mᵀΔθ` is exact under zero-order hold).
+//! work `τ_mᵀΔθ` is exact under zero-order hold). Under `imex` the joint dissipation is booked
+//! by the implicit substeps exactly and the residual is the splitting error.
 //!
 //! # Allocation
 //! None per step (`Const<7>` stack storage).
 
 use nalgebra::{Const, Isometry3, Matrix6x1, SMatrix, SVector, Vector3, Vector6};
 use phorce_dynamics::algorithms::{
-    ReferenceFrame, aba, frame_jacobian, kinetic_energy, potential_energy,
+    ReferenceFrame, aba, crba, frame_jacobian, kinetic_energy, nonlinear_effects, potential_energy,
 };
 use phorce_dynamics::{FlexibleJointModel, FrameId, RobotData, RobotModel};
 
 use phorce_dynamics::environment::{Contact, Environment};
 
+pub use crate::scenario::schema::Integrator;
+
 /// The robot's dimension (the LWR-III has seven joints).
 pub type Dof = Const<7>;
 /// A joint-space vector.
 pub type V7 = SVector<f64, 7>;
+/// A joint-space matrix.
+type M7 = SMatrix<f64, 7, 7>;
+
+/// `γ = 1 − 1/√2` of the two-stage L-stable SDIRK (Alexander 1977).
+const SDIRK_GAMMA: f64 = 1.0 - std::f64::consts::FRAC_1_SQRT_2;
 
 /// The plant's state.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -285,6 +295,223 @@ impl Plant {
         self.tmp = tmp;
     }
 
+    /// One step of length `h` of `integrator` with `tau_m` and `push` held: [`Self::step`]
+    /// (`rk4`) or [`Self::step_imex`] (`imex`).
+    pub fn advance(
+        &mut self,
+        integrator: Integrator,
+        x: &mut PlantState,
+        tau_m: &V7,
+        push: &Vector3<f64>,
+        h: f64,
+    ) {
+        match integrator {
+            Integrator::Rk4 => self.step(x, tau_m, push, h),
+            Integrator::Imex => self.step_imex(x, tau_m, push, h),
+        }
+    }
+
+    /// One Strang-splitting step `A(h/2) B(h) A(h/2)` of length `h` with `tau_m` and `push`
+    /// held (the rigid robot has no stiff part: one RK4 step).
+    ///
+    /// # Math
+    /// `A` ([`Self::joint_substep`]) is the joint subsystem, linear and stiff, solved by the
+    /// L-stable SDIRK2; `B` ([`Self::kick`]) is the rest, an RK4 kick of the velocities at
+    /// frozen positions. For any torque `τ̃` held over the step the vector field is split
+    /// exactly, `f = f_A + f_B`:
+    ///
+    /// ```text
+    /// A:  q̇ = v,  θ̇ = w,  M(q_a) v̇ = τ_J − τ̃,  B ẇ = τ̃ − τ_J,      τ_J = K(θ−q) + D(w−v)
+    /// B:  q̇ = 0,  θ̇ = 0,  M(q) v̇ = τ̃ + J(q)ᵀF − c(q, v) − g(q),   B ẇ = τ_m − τ̃
+    /// ```
+    ///
+    /// with `M(q_a)` frozen at the start of each `A` substep (`A` conserves the momentum
+    /// `Mv + Bw`). `τ̃ = τ_m − B a`, with `a = (M + B)⁻¹(τ_m + JᵀF − c − g)` the acceleration
+    /// of links and motors moving together at the step's start: `B` then accelerates links and
+    /// motors alike instead of kicking the light links against the stiff joints, and a static
+    /// equilibrium `τ_J = τ_m = g − JᵀF` is a fixed point of each half and of the step. Strang
+    /// splitting is second order (Strang 1968; Hairer, Lubich & Wanner, *Geometric Numerical
+    /// Integration*, sec. II.5); `A` by SDIRK2 and `B` by RK4 are at least second order.
+    ///
+    /// Books: `A`'s joint dissipation is booked as the drop of its storage
+    /// `½vᵀM(q_a)v + ½wᵀBw + ½eᵀKe` less the work `τ̃ᵀΔe` of the held torque, exact to
+    /// round-off; `B` integrates the environment's dissipation and the pushes' work with its
+    /// RK4 stages. What is left in the plant's residual is the splitting error (gravity,
+    /// contact and `τ̃` do work in `B` at frozen positions, the positions move in `A`), of
+    /// second order in `h`.
+    pub fn step_imex(&mut self, x: &mut PlantState, tau_m: &V7, push: &Vector3<f64>, h: f64) {
+        if self.flexible.is_none() {
+            self.step(x, tau_m, push, h);
+            return;
+        }
+        let Some(m) = self.mass(x) else {
+            return poison(x);
+        };
+        let Some(jac) = self.jacobian(x) else {
+            return poison(x);
+        };
+        // The common acceleration of links and motors at the step's start, and τ̃.
+        let (tau_ext, _, _) = self.external(&jac, &x.qd, push);
+        let nle = match nonlinear_effects(&self.rigid, &mut self.data, &x.q, &x.qd) {
+            Ok(n) => *n,
+            Err(_) => return poison(x),
+        };
+        let mut mb = m;
+        for i in 0..7 {
+            mb[(i, i)] += self.inertia[i];
+        }
+        let Some(common) = mb.cholesky().map(|c| c.solve(&(tau_m + tau_ext - nle))) else {
+            return poison(x);
+        };
+        let tilde = tau_m - self.inertia.component_mul(&common);
+        self.joint_substep(x, &m, &tilde, 0.5 * h);
+        let Some(m) = self.mass(x) else {
+            return poison(x);
+        };
+        self.kick(x, &m, tau_m, &tilde, push, h);
+        self.joint_substep(x, &m, &tilde, 0.5 * h);
+    }
+
+    /// `M(q)` at `x`.
+    fn mass(&mut self, x: &PlantState) -> Option<M7> {
+        crba(&self.rigid, &mut self.data, &x.q).ok().copied()
+    }
+
+    /// The contact frame's world-aligned Jacobian and its position (as a pose) at `x`.
+    fn jacobian(&mut self, x: &PlantState) -> Option<(SMatrix<f64, 6, 7>, Isometry3<f64>)> {
+        let jac = *frame_jacobian(
+            &self.rigid,
+            &mut self.data,
+            &x.q,
+            self.frame,
+            ReferenceFrame::WorldAligned,
+        )
+        .ok()?;
+        let p = self.data.frame_placement(self.frame).translation;
+        Some((jac, Isometry3::translation(p.x, p.y, p.z)))
+    }
+
+    /// `J(q)ᵀF` of the environment and the push at the frame's `pose` with link velocities
+    /// `v`, the environment's dissipation and the push's power.
+    fn external(
+        &self,
+        (jac, pose): &(SMatrix<f64, 6, 7>, Isometry3<f64>),
+        v: &V7,
+        push: &Vector3<f64>,
+    ) -> (V7, f64, f64) {
+        let twist: Vector6<f64> = jac * v;
+        let contact = self.contact(pose, &twist);
+        let mut wrench = contact.wrench;
+        wrench[0] += push.x;
+        wrench[1] += push.y;
+        wrench[2] += push.z;
+        let power = push.dot(&twist.fixed_rows::<3>(0));
+        (jac.transpose() * wrench, contact.dissipation, power)
+    }
+
+    /// Subsystem `A` over `dt` with the mass matrix `m` and the held torque `tilde`, by the
+    /// two-stage L-stable SDIRK of order 2 (Alexander 1977; Hairer & Wanner, *Solving ODEs
+    /// II*, sec. IV.6), `γ = 1 − 1/√2`, stiffly accurate.
+    ///
+    /// # Math
+    /// A stage `Y = Z + hγ f_A(Y)` is linear: with `e = θ − q`, `σ = τ_J(Y) − τ̃`,
+    /// `S = hγK + D` (diagonal, positive) and `G = B⁻¹ + M⁻¹`,
+    ///
+    /// ```text
+    /// (S⁻¹ + hγ G) σ = S⁻¹(K e_Z − τ̃) + ė_Z,
+    /// v = v_Z + hγ M⁻¹σ,  w = w_Z − hγ B⁻¹σ,  q = q_Z + hγ v,  θ = θ_Z + hγ w
+    /// ```
+    ///
+    /// (the matrix is symmetric positive definite: one Cholesky factorisation per substep).
+    /// Stage 2 starts from `Z₂ = x + (1−γ)/γ (Y₁ − x)` and `x ← Y₂`.
+    ///
+    /// `A` is linear with a constant forcing and dissipative in the storage
+    /// `½vᵀMv + ½wᵀBw + ½(e−e*)ᵀK(e−e*)`, `Ke* = τ̃`; an A-stable method is a contraction in
+    /// that norm (von Neumann's theorem, Hairer & Wanner II, sec. IV.11), so the booked
+    /// dissipation is not negative.
+    fn joint_substep(&mut self, x: &mut PlantState, m: &M7, tilde: &V7, dt: f64) {
+        let Some(m_inv) = m.cholesky().map(|c| c.inverse()) else {
+            return poison(x);
+        };
+        let hg = SDIRK_GAMMA * dt;
+        let (k, b) = (self.stiffness, self.inertia);
+        let s = k * hg + self.damping;
+        let mut w = m_inv * hg;
+        for i in 0..7 {
+            w[(i, i)] += 1.0 / s[i] + hg / b[i];
+        }
+        let Some(wc) = w.cholesky() else {
+            return poison(x);
+        };
+        let storage = |x: &PlantState| {
+            let e = x.theta - x.q;
+            0.5 * (x.qd.dot(&(m * x.qd))
+                + x.theta_d.dot(&b.component_mul(&x.theta_d))
+                + e.dot(&k.component_mul(&e)))
+        };
+        let stage = |z: &PlantState, y: &mut PlantState| {
+            let rhs =
+                (k.component_mul(&(z.theta - z.q)) - tilde).component_div(&s) + z.theta_d - z.qd;
+            let sigma = wc.solve(&rhs);
+            y.qd = z.qd + m_inv * sigma * hg;
+            y.theta_d = z.theta_d - sigma.component_div(&b) * hg;
+            y.q = z.q + y.qd * hg;
+            y.theta = z.theta + y.theta_d * hg;
+        };
+        let before = storage(x);
+        let e0 = x.theta - x.q;
+        let mut y = *x;
+        stage(x, &mut y);
+        let c = (1.0 - SDIRK_GAMMA) / SDIRK_GAMMA;
+        let mut z = *x;
+        z.q += (y.q - x.q) * c;
+        z.qd += (y.qd - x.qd) * c;
+        z.theta += (y.theta - x.theta) * c;
+        z.theta_d += (y.theta_d - x.theta_d) * c;
+        stage(&z, x);
+        let after = storage(x);
+        x.joint_dissipation += tilde.dot(&(x.theta - x.q - e0)) - (after - before);
+    }
+
+    /// Subsystem `B` over `h` at frozen positions with `m = M(q)`: the link velocities by
+    /// RK4 (each stage `M⁻¹(τ̃ + JᵀF − c − g)` by the nonlinear effects and one Cholesky
+    /// factorisation), the motor velocities by the constant `B⁻¹(τ_m − τ̃)` (exact), the
+    /// environment's dissipation and the pushes' work with the same stages.
+    fn kick(
+        &mut self,
+        x: &mut PlantState,
+        m: &M7,
+        tau_m: &V7,
+        tilde: &V7,
+        push: &Vector3<f64>,
+        h: f64,
+    ) {
+        let Some(jac) = self.jacobian(x) else {
+            return poison(x);
+        };
+        let Some(chol) = m.cholesky() else {
+            return poison(x);
+        };
+        let q = x.q;
+        let rate = |plant: &mut Self, v: &V7| -> (V7, f64, f64) {
+            let (tau_ext, dissipation, power) = plant.external(&jac, v, push);
+            let a = match nonlinear_effects(&plant.rigid, &mut plant.data, &q, v) {
+                Ok(n) => chol.solve(&(tilde + tau_ext - n)),
+                Err(_) => V7::from_element(f64::NAN),
+            };
+            (a, dissipation, power)
+        };
+        let v0 = x.qd;
+        let (a1, d1, p1) = rate(self, &v0);
+        let (a2, d2, p2) = rate(self, &(v0 + a1 * (0.5 * h)));
+        let (a3, d3, p3) = rate(self, &(v0 + a2 * (0.5 * h)));
+        let (a4, d4, p4) = rate(self, &(v0 + a3 * h));
+        x.qd = v0 + (a1 + (a2 + a3) * 2.0 + a4) * (h / 6.0);
+        x.theta_d += (tau_m - tilde).component_div(&self.inertia) * h;
+        x.environment_dissipation += h / 6.0 * (d1 + 2.0 * (d2 + d3) + d4);
+        x.push_work += h / 6.0 * (p1 + 2.0 * (p2 + p3) + p4);
+    }
+
     /// The storages of the plant's blocks at `x` (environment storage from `view`).
     pub fn energy(&mut self, x: &PlantState, environment_storage: f64) -> PlantEnergy {
         let link_kinetic =
@@ -305,4 +532,12 @@ impl Plant {
             environment: environment_storage,
         }
     }
+}
+
+/// Marks a state whose step failed (non-finite model data): the runner stops it as diverged.
+fn poison(x: &mut PlantState) {
+    x.q = V7::from_element(f64::NAN);
+    x.qd = x.q;
+    x.theta = x.q;
+    x.theta_d = x.q;
 }

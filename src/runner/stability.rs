@@ -17,6 +17,24 @@
 //! bisection, with a margin `m` ([`MARGIN`]) for the configuration dependence of `M(q)` along
 //! the run. A step beyond `h_max` is refused or subdivided to `period / ⌈period / h_max⌉`.
 //!
+//! With `simulation.integrator = "imex"` (the flexible plant's Strang splitting, see
+//! [`super::plant::Plant::step_imex`]) the joint springs and dampers are integrated by an
+//! L-stable implicit method and set no limit: the limit comes from the explicit part alone,
+//! the linearisation above with `K = D = 0` (links and contact; the motors are then free,
+//! `λ = 0`). `K_e, D_e` have rank one, so that part has one mode,
+//! `ẍ = −ω²x − c ẋ` with `ω² = k_e J_n M⁻¹J_nᵀ`, `c = d_e J_n M⁻¹J_nᵀ`; the splitting moves
+//! its position in the drift of `A(h/2)` and its velocity in the RK4 kick `B(h)` at frozen
+//! position, so one step maps `(x, ẋ)` by
+//!
+//! ```text
+//! S(h) = [1 h/2; 0 1] · [1 0; −hω²φ(−ch) R(−ch)] · [1 h/2; 0 1],   φ(z) = 1 + z/2 + z²/6 + z³/24
+//! ```
+//!
+//! (`φ` is RK4's weight on a constant forcing), and the limit is the largest `h` with
+//! spectral radius `ρ(S(m h)) ≤ 1` (the Störmer–Verlet bound `hω ≤ 2` without damping,
+//! RK4's `ch ≤ 2.785` without stiffness). This is conservative for the coupled plant: the
+//! joint springs attach the heavier motors to the links, which slows the contact mode.
+//!
 //! # Allocation
 //! Setup only (a dense eigenvalue problem).
 
@@ -24,7 +42,7 @@ use nalgebra::{Complex, DMatrix, SMatrix};
 use phorce_dynamics::algorithms::{ReferenceFrame, crba, frame_jacobian};
 use phorce_dynamics::{FlexibleJointModel, FrameId, RobotData, RobotModel};
 
-use super::plant::{Dof, V7};
+use super::plant::{Dof, Integrator, V7};
 
 /// Safety factor on the eigenvalues: `M(q)` changes along a run, so the step must be stable
 /// for modes up to 10 % faster than those at `q0`.
@@ -132,6 +150,79 @@ pub fn step_limit(
     Some(StepLimit { h_max: lo, fastest })
 }
 
+/// The spectral radius of the splitting's step map `S(h)` on the contact mode `(ω², c)`.
+fn split_radius(omega2: f64, c: f64, h: f64) -> f64 {
+    let z = -c * h;
+    let r = 1.0 + z * (1.0 + z * (0.5 + z * (1.0 / 6.0 + z / 24.0)));
+    let phi = 1.0 + z * (0.5 + z * (1.0 / 6.0 + z / 24.0));
+    let drift = nalgebra::Matrix2::new(1.0, 0.5 * h, 0.0, 1.0);
+    let kick = nalgebra::Matrix2::new(1.0, 0.0, -h * omega2 * phi, r);
+    let s = drift * kick * drift;
+    let (tr, det) = (s.trace(), s.determinant());
+    let disc = tr * tr - 4.0 * det;
+    if disc >= 0.0 {
+        0.5 * (tr.abs() + disc.sqrt())
+    } else {
+        det.abs().sqrt()
+    }
+}
+
+/// The step limit of the plant integrated by `integrator` (for [`Integrator::Rk4`], or a
+/// rigid robot: [`step_limit`]; for [`Integrator::Imex`] on the flexible robot: the explicit
+/// part's contact mode, see the module's documentation).
+///
+/// `None` when the mass matrix or the eigenvalues cannot be computed (non-finite data).
+pub fn step_limit_for(
+    integrator: Integrator,
+    rigid: &RobotModel<Dof>,
+    flexible: Option<&FlexibleJointModel<Dof>>,
+    frame: FrameId,
+    q0: &V7,
+    contact: (f64, f64),
+    normal: nalgebra::Vector3<f64>,
+) -> Option<StepLimit> {
+    if integrator == Integrator::Rk4 || flexible.is_none() {
+        return step_limit(rigid, flexible, frame, q0, contact, normal);
+    }
+    let mut data = RobotData::new(rigid);
+    let m: SMatrix<f64, 7, 7> = *crba(rigid, &mut data, q0).ok()?;
+    let jac: SMatrix<f64, 6, 7> =
+        *frame_jacobian(rigid, &mut data, q0, frame, ReferenceFrame::WorldAligned).ok()?;
+    let jn = (normal.transpose() * jac.fixed_rows::<3>(0)).transpose();
+    let inv_mass = jn.dot(&m.cholesky()?.solve(&jn));
+    let (omega2, c) = (contact.0 * inv_mass, contact.1 * inv_mass);
+    if !(omega2.is_finite() && c.is_finite()) {
+        return None;
+    }
+    // The roots of λ² + cλ + ω² = 0; the faster one.
+    let disc = c * c - 4.0 * omega2;
+    let fastest = if disc >= 0.0 {
+        Complex::new(-0.5 * (c + disc.sqrt()), 0.0)
+    } else {
+        Complex::new(-0.5 * c, 0.5 * (-disc).sqrt())
+    };
+    if fastest.norm() == 0.0 {
+        return Some(StepLimit {
+            h_max: f64::INFINITY,
+            fastest,
+        });
+    }
+    let stable = |h: f64| split_radius(omega2, c, MARGIN * h) <= 1.0 + 1e-9;
+    let (mut lo, mut hi) = (0.0, 3.0 / (MARGIN * fastest.norm()));
+    while stable(hi) && hi < 1e3 {
+        hi *= 2.0;
+    }
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if stable(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Some(StepLimit { h_max: lo, fastest })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -143,5 +234,14 @@ mod tests {
         assert!(rk4_amplification(Complex::new(-2.80, 0.0)) > 1.0);
         assert!(rk4_amplification(Complex::new(0.0, 2.8)) < 1.0);
         assert!(rk4_amplification(Complex::new(0.0, 2.9)) > 1.0);
+    }
+
+    #[test]
+    fn the_split_region_has_its_known_edges() {
+        // Undamped: the Störmer–Verlet bound hω = 2; pure damping: RK4's real edge.
+        assert!(split_radius(1.0, 0.0, 1.99) <= 1.0 + 1e-12);
+        assert!(split_radius(1.0, 0.0, 2.01) > 1.0);
+        assert!(split_radius(0.0, 1.0, 2.78) <= 1.0 + 1e-12);
+        assert!(split_radius(0.0, 1.0, 2.80) > 1.0);
     }
 }

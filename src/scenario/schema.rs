@@ -218,7 +218,7 @@ pub struct TaskSpec {
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct SimulationSpec {
-    /// The plant's fixed integration step [s] (RK4); must divide the controller period.
+    /// The plant's fixed integration step [s]; must divide the controller period.
     pub physics_step: f64,
     /// Recording rate [Hz] (a divisor of the controller rate).
     #[serde(default = "default_record")]
@@ -228,6 +228,33 @@ pub struct SimulationSpec {
     /// period, and say so) or `refuse` (the run is not started).
     #[serde(default = "default_step_policy")]
     pub step_policy: String,
+    /// How the plant is integrated: `rk4` (default) or `imex` (see [`Integrator`]).
+    #[serde(default)]
+    pub integrator: Integrator,
+}
+
+/// The plant's integrator (`simulation.integrator`).
+///
+/// - `rk4` (default): classical RK4 on the whole state, every mode explicit. The flexible
+///   LWR-III's joint dampers on the light wrist give a real mode near `−4.5e4 1/s`, so RK4
+///   needs steps of about 50 µs.
+/// - `imex`: Strang splitting (Strang 1968) of the flexible plant into the stiff joint
+///   subsystem (joint springs and dampers with the motor torque, link drift, mass matrix
+///   frozen), solved implicitly by the two-stage L-stable SDIRK of order 2 (Alexander 1977),
+///   and the rest (gravity, Coriolis, environment, pushes, motor torque on the links) as an
+///   RK4 kick at frozen positions: `A(h/2) B(h) A(h/2)`, second order, 1-2 steps per 1 ms
+///   controller period (`physics_step = 1e-3` or `5e-4`). On `paper-sim-a` at 1 ms it stays
+///   within 2.2 µm and 0.54 mN of RK4 at 50 µs (`tests/imex.rs`). The step check then
+///   covers the explicit part only (the contact mode). For the rigid robot nothing is stiff
+///   and `imex` is RK4. See `runner::plant::Plant::step_imex`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Integrator {
+    /// Classical RK4 on the whole state.
+    #[default]
+    Rk4,
+    /// Strang splitting: implicit joint spring-damper, explicit RK4 for the rest.
+    Imex,
 }
 
 fn default_record() -> f64 {

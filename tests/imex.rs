@@ -1,0 +1,248 @@
+//! The `imex` integrator (`simulation.integrator = "imex"`: Strang splitting with the joint
+//! springs and dampers implicit, see `runner::plant::Plant::step_imex`) against RK4.
+
+use nalgebra::Vector3;
+use phorce::runner::plant::{Plant, PlantState, V7};
+use phorce::runner::record::col;
+use phorce::runner::{RunOutput, RunSpec, run, setup, stability};
+use phorce::scenario::ScenarioFile;
+use phorce::scenario::schema::Integrator;
+use phorce_dynamics::environment::FreeSpace;
+
+const PAPER_SIM_A: &str = include_str!("../scenarios/paper-sim-a.toml");
+
+fn paper_sim_a(integrator: Integrator, h: f64) -> RunOutput {
+    let mut s = ScenarioFile::from_toml_str(PAPER_SIM_A, "paper-sim-a.toml").unwrap();
+    s.simulation.integrator = integrator;
+    s.simulation.physics_step = h;
+    run(&RunSpec::main(&s), &mut |_| {}).unwrap()
+}
+
+/// Max over the recording (200 Hz) of `max_i |a − b|` of columns `c..c + 3`.
+fn max_diff(a: &RunOutput, b: &RunOutput, c: usize) -> f64 {
+    let (ra, rb) = (a.recording.rows(), b.recording.rows());
+    assert_eq!(ra.len(), rb.len());
+    ra.iter()
+        .zip(rb)
+        .map(|(x, y)| {
+            (0..3)
+                .map(|i| (x[c + i] - y[c + i]).abs())
+                .fold(0.0, f64::max)
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The whole paper-sim-a (4 s: approach, impact, regulation to 5 N) with `imex` at one and at
+/// two plant steps per 1 ms controller period against RK4 at the scenario's 50 µs (whose own
+/// step-halving error is < 1e-8).
+///
+/// Tolerances: 10 µm on the end-effector position (the approach is 6 cm, the wall gives 2 cm
+/// per 5 N; measured 2.2 µm at 1 ms, 0.56 µm at 0.5 ms) and 2.5 mN on the contact force (a
+/// fortieth of the 2 % regulation band of 0.1 N; measured 0.54 mN at 1 ms, 0.13 mN at
+/// 0.5 ms). The splitting is second order: halving the step must shrink both by at least 3.
+#[test]
+fn imex_at_one_millisecond_tracks_rk4_at_fifty_microseconds_on_paper_sim_a() {
+    let reference = paper_sim_a(Integrator::Rk4, 5e-5);
+    assert_eq!(reference.metrics.physics_step_s, 5e-5);
+    let mut last = None;
+    for h in [1e-3, 5e-4] {
+        let o = paper_sim_a(Integrator::Imex, h);
+        let m = &o.metrics;
+        // No subdivision: the explicit part's limit is far above 1 ms.
+        assert_eq!(m.physics_step_s, h);
+        assert_eq!(m.diverged_at_s, None);
+        let dx = max_diff(&o, &reference, col::X);
+        let df = max_diff(&o, &reference, col::F_EXT);
+        println!(
+            "imex h = {h}: max |Δx| = {dx:.3e} m, max |ΔF| = {df:.3e} N, \
+             final error {:.3e} N (rk4 {:.3e} N), plant residual {:.3e} J of {:.3e} J, \
+             E_joint {:.6e} J (rk4 {:.6e} J)",
+            m.final_force_error_n,
+            reference.metrics.final_force_error_n,
+            m.books.plant_residual_j,
+            m.books.plant_scale_j,
+            m.books.joint_dissipation_j,
+            reference.metrics.books.joint_dissipation_j,
+        );
+        assert!(dx < 1e-5, "max |Δx| = {dx} m");
+        assert!(df < 2.5e-3, "max |ΔF| = {df} N");
+        assert_eq!(m.regulated, Some(true));
+        assert_eq!(m.regulated, reference.metrics.regulated);
+        assert!((m.final_force_error_n - reference.metrics.final_force_error_n).abs() < 1e-4);
+        // The books: the residual is the splitting error (measured 2.1e-4 J at 1 ms,
+        // 7e-5 J at 0.5 ms, of a scale of 132 J); the joint dissipation is the physical one.
+        assert!(
+            m.books.plant_residual_j.abs() < 1e-3,
+            "{}",
+            m.books.plant_residual_j
+        );
+        let de = m.books.joint_dissipation_j - reference.metrics.books.joint_dissipation_j;
+        assert!(
+            de.abs() < 1e-3 * reference.metrics.books.joint_dissipation_j,
+            "{de}"
+        );
+        if let Some((dx1, df1)) = last {
+            assert!(dx1 > 3.0 * dx && df1 > 3.0 * df, "not second order");
+        }
+        last = Some((dx, df));
+    }
+}
+
+fn plant_at_rest() -> (Plant, PlantState, V7) {
+    let (rigid, flexible) = setup::lwr3().unwrap();
+    let s = ScenarioFile::from_toml_str(PAPER_SIM_A, "paper-sim-a.toml").unwrap();
+    let x0 = setup::initial_state(&s, &flexible).unwrap();
+    let frame = rigid.frame_id("lwr3_ee").unwrap();
+    // The motors hold the links: τ_m = K(θ − q) = g(q0).
+    let tau = flexible.stiffness().component_mul(&(x0.theta - x0.q));
+    let plant = Plant::new(rigid, Some(flexible), frame, Box::new(FreeSpace));
+    (plant, x0, tau)
+}
+
+/// A static equilibrium is a fixed point of the split step (`τ̃ = τ_m`, `A` and `B` each
+/// leave it alone), to round-off.
+#[test]
+fn a_static_equilibrium_is_a_fixed_point_of_the_split_step() {
+    let (mut plant, x0, tau) = plant_at_rest();
+    let mut x = x0;
+    for _ in 0..1000 {
+        plant.step_imex(&mut x, &tau, &Vector3::zeros(), 1e-3);
+    }
+    let drift = (x.q - x0.q).amax().max((x.theta - x0.theta).amax());
+    assert!(drift < 1e-10, "drift {drift} rad");
+    assert!(x.qd.amax() < 1e-9 && x.theta_d.amax() < 1e-9);
+}
+
+/// The plant's books over a wrist nudge (the stiff mode) and a push: the implicit part books
+/// its dissipation exactly, the rest is RK4's and the splitting's error.
+#[test]
+fn the_plant_books_close_under_imex() {
+    let (mut plant, x0, tau) = plant_at_rest();
+    let mut x = x0;
+    x.theta[6] += 1e-3;
+    x.theta[3] += 1e-3;
+    let h0 = plant.energy(&x, 0.0).total();
+    let mut motor_work = 0.0;
+    let push = Vector3::new(2.0, 0.0, -3.0);
+    let tau = tau + V7::from_element(0.5);
+    for _ in 0..500 {
+        let before = x.theta;
+        plant.step_imex(&mut x, &tau, &push, 1e-3);
+        motor_work += tau.dot(&(x.theta - before));
+        assert!(x.joint_dissipation >= 0.0);
+    }
+    let h1 = plant.energy(&x, 0.0).total();
+    let residual = (h1 - h0) - (motor_work + x.push_work - x.joint_dissipation);
+    let scale = h0.abs() + h1.abs() + motor_work.abs() + x.push_work.abs() + x.joint_dissipation;
+    println!(
+        "ΔH = {:.6e} J, W_m = {motor_work:.6e} J, W_push = {:.6e} J, E_joint = {:.6e} J, \
+         residual {residual:.3e} J (scale {scale:.3e} J)",
+        h1 - h0,
+        x.push_work,
+        x.joint_dissipation
+    );
+    assert!(x.joint_dissipation > 0.0);
+    assert!(residual.abs() < 1e-5 * scale, "residual {residual} J");
+}
+
+/// The wrist's joint damper makes RK4 unstable at 1 ms; the split step is not, it damps the
+/// nudge away and ends where RK4 at 50 µs does.
+#[test]
+fn imex_is_stable_at_one_millisecond_where_rk4_diverges() {
+    let (mut plant, x0, tau) = plant_at_rest();
+    let nudged = |plant: &mut Plant, integrator: Integrator, h: f64| {
+        let mut x = x0;
+        x.theta[6] += 1e-3;
+        x.theta[4] += 1e-3;
+        for _ in 0..(0.2 / h).round() as usize {
+            plant.advance(integrator, &mut x, &tau, &Vector3::zeros(), h);
+        }
+        x
+    };
+    let x = nudged(&mut plant, Integrator::Rk4, 1e-3);
+    assert!(
+        !x.is_finite() || (x.theta - x.q - (x0.theta - x0.q)).amax() > 1.0,
+        "RK4 at 1 ms should diverge"
+    );
+    let x = nudged(&mut plant, Integrator::Imex, 1e-3);
+    let reference = nudged(&mut plant, Integrator::Rk4, 5e-5);
+    assert!(x.is_finite());
+    let left = (x.theta - x.q - (x0.theta - x0.q)).amax();
+    let dq = (x.q - reference.q).amax();
+    let de = (x.theta - x.q - (reference.theta - reference.q)).amax();
+    println!(
+        "deflection left {left:.3e} rad; against RK4 at 50 µs: q {dq:.3e} rad, θ − q {de:.3e} rad"
+    );
+    assert!(
+        left < 1e-4,
+        "joint deflection left {left} rad (nudge 1e-3 rad)"
+    );
+    assert!(dq < 1e-5 && de < 1e-7, "q {dq} rad, θ − q {de} rad");
+}
+
+/// The step check: for `imex` only the explicit part (the contact mode) limits the step.
+#[test]
+fn the_step_check_covers_only_the_explicit_part_under_imex() {
+    let (rigid, flexible) = setup::lwr3().unwrap();
+    let s = ScenarioFile::from_toml_str(PAPER_SIM_A, "paper-sim-a.toml").unwrap();
+    let x0 = setup::initial_state(&s, &flexible).unwrap();
+    let frame = rigid.frame_id("lwr3_ee").unwrap();
+    let limit = |integrator, contact| {
+        stability::step_limit_for(
+            integrator,
+            &rigid,
+            Some(&flexible),
+            frame,
+            &x0.q,
+            contact,
+            Vector3::z(),
+        )
+        .unwrap()
+    };
+    let rk4 = limit(Integrator::Rk4, (250.0, 0.0));
+    let same = stability::step_limit(
+        &rigid,
+        Some(&flexible),
+        frame,
+        &x0.q,
+        (250.0, 0.0),
+        Vector3::z(),
+    )
+    .unwrap();
+    assert_eq!(rk4, same);
+    assert!(rk4.h_max < 1e-4);
+    let imex = limit(Integrator::Imex, (250.0, 0.0));
+    println!("rk4 {rk4:?}, imex {imex:?}");
+    assert!(imex.h_max > 1e-2);
+    assert_eq!(limit(Integrator::Imex, (0.0, 0.0)).h_max, f64::INFINITY);
+    // A very stiff wall: the Störmer–Verlet bound hω ≤ 2 (with the margin).
+    let stiff = limit(Integrator::Imex, (1e8, 0.0));
+    let omega = stiff.fastest.norm();
+    assert!((stiff.h_max * omega * stability::MARGIN - 2.0).abs() < 1e-6);
+}
+
+#[test]
+fn the_integrator_is_named_in_kebab_case_and_defaults_to_rk4() {
+    let s = ScenarioFile::from_toml_str(PAPER_SIM_A, "paper-sim-a.toml").unwrap();
+    assert_eq!(s.simulation.integrator, Integrator::Rk4);
+    let text = PAPER_SIM_A.replace(
+        "record_rate_hz = 200.0",
+        "record_rate_hz = 200.0\nintegrator = \"imex\"",
+    );
+    let s = ScenarioFile::from_toml_str(&text, "imex.toml").unwrap();
+    assert_eq!(s.simulation.integrator, Integrator::Imex);
+    let text = PAPER_SIM_A.replace(
+        "record_rate_hz = 200.0",
+        "record_rate_hz = 200.0\nintegrator = \"euler\"",
+    );
+    let e = ScenarioFile::from_toml_str(&text, "euler.toml")
+        .unwrap_err()
+        .to_string();
+    let line = text
+        .lines()
+        .position(|l| l.starts_with("integrator"))
+        .unwrap()
+        + 1;
+    assert!(e.starts_with(&format!("euler.toml:{line}:")), "{e}");
+    assert!(e.contains("euler") && e.contains("imex"), "{e}");
+}
