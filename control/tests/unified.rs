@@ -261,7 +261,8 @@ fn the_dyn_controller_agrees_with_the_const_one() {
 /// The tick solves `q̄(θ)` by Newton's method from a first-order predictor: along a smooth
 /// 1 kHz motion it must equal the plain contraction mapping's `q̄` from a cold start to the
 /// solver tolerance, need at most two gravity passes once warm, and give the same `J_θ θ̇`
-/// as `J(q̄) ∂q̄/∂θ` with `∂q̄/∂θ` computed separately at the contraction's `q̄`.
+/// as `J(q̄) ∂q̄/∂θ` with `∂q̄/∂θ` computed separately at the contraction's `q̄`, and the same
+/// pose as a separate kinematics pass (the tick reuses the solve's body placements).
 ///
 /// Tolerances: both solutions satisfy `|ζ(q̄) − θ|∞ ≤ 1e-14` and `‖∂q̄/∂θ‖ ≈ 1.1` here, so
 /// they differ by at most ~2e-14; 1e-13 leaves room for round-off.
@@ -310,6 +311,9 @@ fn the_newton_started_static_equivalent_equals_the_fixed_point() {
             ReferenceFrame::WorldAligned,
         )
         .unwrap();
+        // The pose from the placements shared with the Newton solve equals a separate pass.
+        let x_we = *data.frame_placement(frame);
+        assert!((report.pose.translation.vector - x_we.translation).amax() <= 1e-13);
         let twist = j * dq * theta_dot;
         assert!(
             (report.twist - twist).amax() <= 1e-12,

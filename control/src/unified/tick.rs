@@ -1,7 +1,9 @@
 //! One sampled tick of the unified controller (zero-order hold at the controller period).
 
 use nalgebra::{DefaultAllocator, Dim, Isometry3, OVector, Rotation3, UnitQuaternion, Vector6};
-use phorce_dynamics::algorithms::{ReferenceFrame, crba, frame_jacobian, gravity};
+use phorce_dynamics::algorithms::{
+    ReferenceFrame, crba, frame_jacobian, frame_jacobian_into, gravity, update_frame_placements,
+};
 use phorce_tanks::{SampledInput, TankCoupling, TankStatus};
 
 use super::state::{Measurement, Reference, TickReport, UnifiedState};
@@ -32,6 +34,8 @@ where
         let mut iterations = 0;
         // Whether the gravity compensation can be read off the converged fixed point.
         let mut from_fixed_point = false;
+        // Whether the body placements in `s.data` are those at the new q̄.
+        let mut placements_at_q_bar = false;
         match &self.robot {
             ControlledRobot::Rigid(_) => s.q_bar.copy_from(position),
             ControlledRobot::Flexible(f) => {
@@ -63,6 +67,7 @@ where
                 ) {
                     Ok(r) => {
                         s.dqbar_valid = true;
+                        placements_at_q_bar = true;
                         Ok(r)
                     }
                     Err(_) => {
@@ -90,15 +95,29 @@ where
                 }
             }
         }
-        let jac = frame_jacobian(
-            model,
-            &mut s.data,
-            &s.q_bar,
-            self.frame,
-            ReferenceFrame::WorldAligned,
-        )
-        .map_err(|_| Fault::NonFiniteKinematics)?;
-        s.jac_link.copy_from(jac);
+        if placements_at_q_bar {
+            // The Newton solve's last gravity pass left the body placements at q̄: only the
+            // frames remain (one kinematics pass per tick shared by g, ∂g/∂q, the pose and J).
+            update_frame_placements(model, &mut s.data);
+            frame_jacobian_into(
+                model,
+                &s.data,
+                self.frame,
+                ReferenceFrame::WorldAligned,
+                &mut s.jac_link,
+            )
+            .map_err(|_| Fault::NonFiniteKinematics)?;
+        } else {
+            let jac = frame_jacobian(
+                model,
+                &mut s.data,
+                &s.q_bar,
+                self.frame,
+                ReferenceFrame::WorldAligned,
+            )
+            .map_err(|_| Fault::NonFiniteKinematics)?;
+            s.jac_link.copy_from(jac);
+        }
         let x_we = *s.data.frame_placement(self.frame);
         match &self.robot {
             ControlledRobot::Flexible(f) if self.params.velocity == VelocityMode::Exact => {
