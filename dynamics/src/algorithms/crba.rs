@@ -21,8 +21,7 @@ use nalgebra::{DefaultAllocator, Dim, OMatrix, Storage, Vector};
 /// at a time (`F ← X*_{λ(k)k} F`), giving `M_ij = M_ji = S_jᵀ F_i` in the frame of each
 /// ancestor `j`; entries for joints on different branches are zero. As in Pinocchio, the
 /// forces of a whole subtree are carried to the parent together, right after the subtree is
-/// complete, so each placement `X_λi(q_i)` is computed once, used, and dropped, in a single
-/// pass from the leaves to the root.
+/// complete: one pass from the leaves to the root, after the placements `X_λi(q_i)`.
 ///
 /// No world placement is needed, and none is updated: [`RobotData::body_placement`] keeps the
 /// values of the last [`super::forward_kinematics`].
@@ -50,6 +49,14 @@ where
     }
     let nb = model.bodies.len();
     data.ycrb[..nb].copy_from_slice(&model.inertia_origin);
+    // The joint placements first, independent of each other (their sines and cosines overlap
+    // in the pipeline); a root body's placement X_0i(q_i) is never needed: M does not depend
+    // on q_i.
+    for (i, body) in model.bodies.iter().enumerate() {
+        if body.parent.is_some() {
+            data.li_m_i[i] = body.joint.parent_to_child(q[body.joint.idx_q]);
+        }
+    }
     // The composite of body i + 1 carried into frame i when i is its parent (always, in a
     // chain): kept in registers rather than stored and reloaded.
     let mut carry: Option<OriginInertia> = None;
@@ -71,9 +78,8 @@ where
             data.mass[(ki, kk)] = m;
             data.mass[(kk, ki)] = m;
         }
-        // A root body's placement X_0i(q_i) is never needed: M does not depend on q_i.
         if let Some(p) = body.parent {
-            let x = joint.parent_to_child(q[joint.idx_q]);
+            let x = data.li_m_i[i];
             for f in &mut data.fcrb[i..end] {
                 *f = x.act_force(f);
             }
