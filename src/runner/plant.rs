@@ -541,3 +541,50 @@ fn poison(x: &mut PlantState) {
     x.theta = x.q;
     x.theta_d = x.q;
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use phorce_dynamics::environment::FreeSpace;
+
+    fn plant() -> (Plant, PlantState) {
+        let (rigid, flexible) = super::super::setup::lwr3().unwrap();
+        let frame = rigid.frame_id("lwr3_ee").unwrap();
+        let q = V7::from_column_slice(&[0.1, 0.4, -0.2, -1.4, 0.3, 1.2, -0.5]);
+        let x = PlantState {
+            q,
+            qd: V7::from_column_slice(&[0.2, -0.1, 0.3, 0.1, -0.4, 0.5, 0.6]),
+            theta: q + V7::from_column_slice(&[1e-3, -2e-3, 5e-4, 1e-3, -1e-3, 2e-3, 3e-3]),
+            theta_d: V7::from_column_slice(&[-0.1, 0.2, 0.1, -0.3, 0.2, 0.1, -0.6]),
+            ..PlantState::default()
+        };
+        let p = Plant::new(rigid, Some(flexible), frame, Box::new(FreeSpace));
+        (p, x)
+    }
+
+    /// The joint substep conserves `M(q_a)v + Bw`, dissipates (von Neumann), and, being
+    /// L-stable and stiffly accurate (`R(z) = O(1/z)`), lands on the subsystem's equilibrium
+    /// `Ke = τ̃`, `ė = 0` for a step far beyond its time constants.
+    #[test]
+    fn the_joint_substep_conserves_momentum_dissipates_and_is_l_stable() {
+        let (mut p, x0) = plant();
+        let m = p.mass(&x0).unwrap();
+        let tilde = V7::from_column_slice(&[3.0, -20.0, 1.0, 8.0, -0.5, 0.7, 0.05]);
+        let b = p.inertia;
+        let momentum = |x: &PlantState| m * x.qd + b.component_mul(&x.theta_d);
+        let mut deviations = Vec::new();
+        for dt in [5e-4, 1e-3, 1e3, 1e5] {
+            let mut x = x0;
+            p.joint_substep(&mut x, &m, &tilde, dt);
+            let dp = (momentum(&x) - momentum(&x0)).amax();
+            assert!(dp < 1e-12 * momentum(&x0).amax().max(1.0), "Δp = {dp}");
+            assert!(x.joint_dissipation >= 0.0, "{}", x.joint_dissipation);
+            let e = x.theta - x.q;
+            let de = (p.stiffness.component_mul(&e) - tilde).amax();
+            deviations.push((de, (x.theta_d - x.qd).amax()));
+        }
+        // R(z) = O(1/z): a hundred times the step, a hundredth of the distance left.
+        let ((e3, v3), (e5, v5)) = (deviations[2], deviations[3]);
+        assert!(e5 < 2e-2 * e3 && v5 < 2e-2 * v3 && e5 < 1e-5 && v5 < 1e-6);
+    }
+}
