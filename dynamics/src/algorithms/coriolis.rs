@@ -58,8 +58,7 @@ where
         data.o_ds[i] = ov.cross(&os);
         let y = body.inertia.transformed(x).to_matrix();
         let h = Force::from_vector(&(y * ov.to_vector()));
-        data.o_b[i] =
-            (cross_force_matrix(&ov) * y - y * cross_motion_matrix(&ov) + bar_matrix(&h)) * 0.5;
+        data.o_b[i] = body_factor(&y, &ov, &h);
         data.o_ycrb[i] = y;
     }
     for i in (0..model.bodies.len()).rev() {
@@ -91,7 +90,23 @@ where
     Ok(&data.coriolis)
 }
 
+/// `B(v) = ½[(v×*)I − I(v×) + (h×̄*)]` with `h = I v`, for a symmetric `I`.
+///
+/// With `A = (v×*)I`, formed column by column, `I(v×) = −Aᵀ` (as `v× = −(v×*)ᵀ` and
+/// `I = Iᵀ`), so `B = ½(A + Aᵀ + (h×̄*))`: one structured product instead of two dense 6×6
+/// ones.
+#[inline]
+fn body_factor(y: &Matrix6<f64>, v: &Motion, h: &Force) -> Matrix6<f64> {
+    let mut a = Matrix6::zeros();
+    for c in 0..6 {
+        let col = v.cross_force(&Force::from_vector(&y.column(c).into_owned()));
+        a.set_column(c, &col.to_vector());
+    }
+    (a + a.transpose() + bar_matrix(h)) * 0.5
+}
+
 /// `crm(m)`: the matrix of `m × ·` on motions (linear rows first).
+#[cfg(test)]
 fn cross_motion_matrix(m: &Motion) -> Matrix6<f64> {
     let (w, v) = (skew(&m.angular), skew(&m.linear));
     let mut x = Matrix6::zeros();
@@ -102,6 +117,7 @@ fn cross_motion_matrix(m: &Motion) -> Matrix6<f64> {
 }
 
 /// `crf(m) = −crm(m)ᵀ`: the matrix of `m ×* ·` on forces.
+#[cfg(test)]
 fn cross_force_matrix(m: &Motion) -> Matrix6<f64> {
     let (w, v) = (skew(&m.angular), skew(&m.linear));
     let mut x = Matrix6::zeros();
@@ -138,5 +154,21 @@ mod tests {
         assert!((bar_matrix(&h) * m.to_vector() - m.cross_force(&h).to_vector()).norm() < 1e-14);
         let b = bar_matrix(&h);
         assert!((b + b.transpose()).norm() < 1e-15);
+    }
+
+    #[test]
+    fn body_factor_matches_the_dense_formula() {
+        let inertia = crate::spatial::Inertia::new(
+            2.5,
+            Vector3::new(0.1, -0.05, 0.2),
+            nalgebra::Matrix3::new(0.03, 0.001, -0.002, 0.001, 0.04, 0.003, -0.002, 0.003, 0.02),
+        );
+        let y = inertia.to_matrix();
+        let v = Motion::new(Vector3::new(0.3, -1.2, 0.5), Vector3::new(0.7, 0.2, -0.4));
+        let h = Force::from_vector(&(y * v.to_vector()));
+        let dense =
+            (cross_force_matrix(&v) * y - y * cross_motion_matrix(&v) + bar_matrix(&h)) * 0.5;
+        let err = (body_factor(&y, &v, &h) - dense).norm();
+        assert!(err < 1e-14, "{err:e}");
     }
 }
