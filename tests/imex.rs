@@ -221,6 +221,52 @@ fn the_step_check_covers_only_the_explicit_part_under_imex() {
     assert!((stiff.h_max * omega * stability::MARGIN - 2.0).abs() < 1e-6);
 }
 
+/// The explicit part's limit on the coupled plant pressed into a stiff wall (1e7 N/m, the
+/// limit is then about 1 ms): stable below it; the joint springs attach the motors and slow
+/// the contact mode, so the check is conservative (1.5 times the limit still runs), but not
+/// vacuous (3 times diverges).
+#[test]
+fn the_imex_step_limit_holds_on_a_stiff_wall() {
+    use phorce_dynamics::environment::Wall;
+    let (rigid, flexible) = setup::lwr3().unwrap();
+    let s = ScenarioFile::from_toml_str(PAPER_SIM_A, "paper-sim-a.toml").unwrap();
+    let x0 = setup::initial_state(&s, &flexible).unwrap();
+    let frame = rigid.frame_id("lwr3_ee").unwrap();
+    let tau = flexible.stiffness().component_mul(&(x0.theta - x0.q));
+    let k_e = 1e7;
+    let limit = stability::step_limit_for(
+        Integrator::Imex,
+        &rigid,
+        Some(&flexible),
+        frame,
+        &x0.q,
+        (k_e, 0.0),
+        Vector3::z(),
+    )
+    .unwrap();
+    let edge = limit.h_max * stability::MARGIN;
+    let peak = |h: f64| {
+        // The end effector starts 0.1 mm deep in the wall.
+        let wall = Wall::try_new(Vector3::new(0.0, 0.0, 0.7101), Vector3::z(), k_e, 0.0).unwrap();
+        let mut plant = Plant::new(rigid.clone(), Some(flexible.clone()), frame, Box::new(wall));
+        let mut x = x0;
+        let mut peak: f64 = 0.0;
+        for _ in 0..(0.2 / h) as usize {
+            plant.step_imex(&mut x, &tau, &Vector3::zeros(), h);
+            if !x.is_finite() {
+                return f64::INFINITY;
+            }
+            peak = peak.max(x.qd.amax());
+        }
+        peak
+    };
+    let (below, beyond, far) = (peak(0.9 * edge), peak(1.5 * edge), peak(3.0 * edge));
+    println!("limit {edge:.3e} s: peak |q̇| {below:.3e}, {beyond:.3e}, {far:.3e} rad/s");
+    assert!(below < 2.0, "{below}");
+    assert!(beyond < 2.0, "{beyond}");
+    assert!(far > 1e3, "{far}");
+}
+
 #[test]
 fn the_integrator_is_named_in_kebab_case_and_defaults_to_rk4() {
     let s = ScenarioFile::from_toml_str(PAPER_SIM_A, "paper-sim-a.toml").unwrap();

@@ -32,8 +32,12 @@
 //!
 //! (`φ` is RK4's weight on a constant forcing), and the limit is the largest `h` with
 //! spectral radius `ρ(S(m h)) ≤ 1` (the Störmer–Verlet bound `hω ≤ 2` without damping,
-//! RK4's `ch ≤ 2.785` without stiffness). This is conservative for the coupled plant: the
-//! joint springs attach the heavier motors to the links, which slows the contact mode.
+//! RK4's `ch ≤ 2.785` without stiffness). Why the explicit part alone: the joint springs and
+//! dampers are integrated by an A-stable method, and no mode of the coupled plant sees more
+//! explicit stiffness than this one (with mass-normalised modes `φ_i`,
+//! `Σ_i (J_nφ_i)² = J_n M⁻¹J_nᵀ`); the joint springs attach the heavier motors to the links,
+//! which slows the contact mode, so the bound is conservative. `tests/imex.rs` checks it on
+//! a 1e7 N/m wall: stable below the limit and at 1.5 times it, diverging at 3 times.
 //!
 //! # Allocation
 //! Setup only (a dense eigenvalue problem).
