@@ -136,8 +136,9 @@ pub enum VelocityMode {
     /// `ẋ = J(q̄) ∂q̄/∂θ θ̇`: the exact rate of `x(q̄(θ))`; the storage argument holds exactly.
     #[default]
     Exact,
-    /// `ẋ ≈ J(q̄) θ̇`, the paper's simplification below eq. (7): cheaper (no `∂g/∂q`), exact
-    /// only as `K → ∞`.
+    /// `ẋ ≈ J(q̄) θ̇`, the paper's simplification below eq. (7), exact only as `K → ∞` (no
+    /// cheaper since the Newton solve of `q̄` computes `∂q̄/∂θ` anyway; kept to reproduce the
+    /// paper).
     PaperApproximation,
 }
 
@@ -208,8 +209,9 @@ pub struct UnifiedParams {
     pub tank: TankParams,
     /// How `ẋ` is computed for a flexible-joint robot.
     pub velocity: VelocityMode,
-    /// The fixed-point iteration of `q̄(θ)`; by default warm-started from the previous
-    /// tick's `q̄`.
+    /// The solve of `q̄(θ)`: tolerance and budget of Newton's method
+    /// ([`FlexibleJointModel::static_equivalent_newton`]), started from the previous tick's
+    /// `q̄` extrapolated with its `∂q̄/∂θ`, and of its contraction-mapping fallback.
     pub static_equivalent: FixedPointOptions,
 }
 

@@ -72,7 +72,8 @@ pub struct TickReport {
     pub gamma: f64,
     /// How `D_x` was obtained this tick.
     pub damping: DampingStatus,
-    /// Iterations of the static-equivalent fixed point (0 for a rigid robot).
+    /// Gravity passes of the static-equivalent solve (Newton's, plus the contraction's if it
+    /// fell back; 0 for a rigid robot).
     pub static_equivalent_iterations: usize,
     /// The fault handled this tick, if any.
     pub fault: Option<Fault>,
