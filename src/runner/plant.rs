@@ -326,7 +326,8 @@ impl Plant {
     /// ```
     ///
     /// with `M(q_a)` frozen at the start of each `A` substep (`A` conserves the momentum
-    /// `Mv + Bw`). `τ̃ = τ_m − B a`, with `a = (M + B)⁻¹(τ_m + JᵀF − c − g)` the acceleration
+    /// `Mv + Bw`; the freeze perturbs `A` by `O(h|q̇|)` relative to `σ = τ_J − τ̃`, which is
+    /// small near the slow manifold `τ_J ≈ τ̃`). `τ̃ = τ_m − B a`, with `a = (M + B)⁻¹(τ_m + JᵀF − c − g)` the acceleration
     /// of links and motors moving together at the step's start: `B` then accelerates links and
     /// motors alike instead of kicking the light links against the stiff joints, and a static
     /// equilibrium `τ_J = τ_m = g − JᵀF` is a fixed point of each half and of the step. Strang
@@ -337,8 +338,9 @@ impl Plant {
     /// `½vᵀM(q_a)v + ½wᵀBw + ½eᵀKe` less the work `τ̃ᵀΔe` of the held torque, exact to
     /// round-off; `B` integrates the environment's dissipation and the pushes' work with its
     /// RK4 stages. What is left in the plant's residual is the splitting error (gravity,
-    /// contact and `τ̃` do work in `B` at frozen positions, the positions move in `A`), of
-    /// second order in `h`.
+    /// contact and `τ̃` do work in `B` at frozen positions, the positions move in `A`):
+    /// bounded in smooth motion, and set by contact onsets inside a step, which are not
+    /// located (paper-sim-a at 1 ms: 2.1e-4 J of 132 J, nearly all at the impact).
     pub fn step_imex(&mut self, x: &mut PlantState, tau_m: &V7, push: &Vector3<f64>, h: f64) {
         if self.flexible.is_none() {
             self.step(x, tau_m, push, h);
