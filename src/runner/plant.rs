@@ -424,7 +424,8 @@ impl Plant {
     /// v = v_Z + hγ M⁻¹σ,  w = w_Z − hγ B⁻¹σ,  q = q_Z + hγ v,  θ = θ_Z + hγ w
     /// ```
     ///
-    /// (the matrix is symmetric positive definite: one Cholesky factorisation per substep).
+    /// (solved by the Woodbury identity with one Cholesky factorisation of the symmetric
+    /// positive definite `M/(hγ) + (S⁻¹ + hγB⁻¹)⁻¹` per substep, no `M⁻¹`).
     /// Stage 2 starts from `Z₂ = x + (1−γ)/γ (Y₁ − x)` and `x ← Y₂`.
     ///
     /// `A` is linear with a constant forcing and dissipative in the storage
@@ -432,17 +433,19 @@ impl Plant {
     /// that norm (von Neumann's theorem, Hairer & Wanner II, sec. IV.11), so the booked
     /// dissipation is not negative.
     fn joint_substep(&mut self, x: &mut PlantState, m: &M7, tilde: &V7, dt: f64) {
-        let Some(m_inv) = m.cholesky().map(|c| c.inverse()) else {
-            return poison(x);
-        };
         let hg = SDIRK_GAMMA * dt;
         let (k, b) = (self.stiffness, self.inertia);
         let s = k * hg + self.damping;
-        let mut w = m_inv * hg;
+        // (Δ + hγM⁻¹)σ = r with Δ = S⁻¹ + hγB⁻¹ diagonal, by Woodbury without M⁻¹:
+        // σ = Δ⁻¹(r − P⁻¹Δ⁻¹r), P = M/(hγ) + Δ⁻¹ (symmetric positive definite), and then
+        // hγM⁻¹σ = r − Δσ.
+        let delta = s.map(|v| 1.0 / v) + b.map(|v| hg / v);
+        let delta_inv = delta.map(|v| 1.0 / v);
+        let mut p = m / hg;
         for i in 0..7 {
-            w[(i, i)] += 1.0 / s[i] + hg / b[i];
+            p[(i, i)] += delta_inv[i];
         }
-        let Some(wc) = w.cholesky() else {
+        let Some(pc) = p.cholesky() else {
             return poison(x);
         };
         let storage = |x: &PlantState| {
@@ -452,10 +455,11 @@ impl Plant {
                 + e.dot(&k.component_mul(&e)))
         };
         let stage = |z: &PlantState, y: &mut PlantState| {
-            let rhs =
+            let r =
                 (k.component_mul(&(z.theta - z.q)) - tilde).component_div(&s) + z.theta_d - z.qd;
-            let sigma = wc.solve(&rhs);
-            y.qd = z.qd + m_inv * sigma * hg;
+            let dr = delta_inv.component_mul(&r);
+            let sigma = delta_inv.component_mul(&(r - pc.solve(&dr)));
+            y.qd = z.qd + r - delta.component_mul(&sigma);
             y.theta_d = z.theta_d - sigma.component_div(&b) * hg;
             y.q = z.q + y.qd * hg;
             y.theta = z.theta + y.theta_d * hg;
