@@ -25,12 +25,15 @@ pub(crate) struct Books {
     pub step: StepCheck,
 }
 
-/// The physics step against the plant's RK4 stability limit (see `runner::stability`).
+/// The physics step against the integrator's stability limit for the plant (see
+/// `runner::stability`: RK4's on the whole plant, or that of `imex`'s explicit part).
 #[derive(Clone, Debug, Serialize)]
 pub struct StepCheck {
+    /// The integrator that ran (`rk4` or `imex`).
+    pub integrator: &'static str,
     /// The step the scenario asked for [s].
     pub requested_s: f64,
-    /// The largest stable RK4 step at `q0`, with the 10 % margin [s] (`None` if it could
+    /// The largest stable step at `q0`, with the 10 % margin [s] (`None` if it could
     /// not be computed).
     pub limit_s: Option<f64>,
     /// Modulus of the plant's fastest eigenvalue at `q0` [1/s].

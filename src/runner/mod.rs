@@ -59,10 +59,11 @@ pub enum RunError {
     /// The tank's initial energy could not be derived.
     #[error("{0}")]
     Tank(String),
-    /// The physics step is beyond the plant's RK4 stability limit and the scenario says
+    /// The physics step is beyond the integrator's stability limit for the plant (RK4's on the
+    /// whole plant; for `imex`, that of its explicit part) and the scenario says
     /// `simulation.step_policy = "refuse"`.
     #[error(
-        "simulation.physics_step = {requested} s is beyond the plant's RK4 stability limit \
+        "simulation.physics_step = {requested} s is beyond the plant's stability limit \
          {limit:.3e} s at q0 (fastest mode |λ| = {fastest:.3e} 1/s, 10 % margin); use a \
          step of at most {limit:.3e} s that divides the controller period, or \
          simulation.step_policy = \"subdivide\""
@@ -280,6 +281,10 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
         limit_s: limit.as_ref().map(|l| l.h_max),
         fastest_mode_per_s: limit.as_ref().map(|l| l.fastest.norm()),
         subdivided,
+        integrator: match integrator {
+            crate::scenario::schema::Integrator::Rk4 => "rk4",
+            crate::scenario::schema::Integrator::Imex => "imex",
+        },
     };
     let mut injector = faults::Injector::new(&s.faults);
     let mut safety = s.safety.as_ref().map(|sf| metrics::SafetyMetrics {
@@ -520,8 +525,9 @@ fn safe_behaviours(
     let mut out = Vec::new();
     if step.subdivided {
         out.push(format!(
-            "physics step {} s beyond the RK4 stability limit {:.3e} s: subdivided into {substeps} steps of {h:.3e} s per controller period",
+            "physics step {} s beyond the {} stability limit {:.3e} s: subdivided into {substeps} steps of {h:.3e} s per controller period",
             step.requested_s,
+            step.integrator,
             step.limit_s.unwrap_or(f64::NAN),
         ));
     }

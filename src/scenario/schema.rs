@@ -223,7 +223,7 @@ pub struct SimulationSpec {
     /// Recording rate [Hz] (a divisor of the controller rate).
     #[serde(default = "default_record")]
     pub record_rate_hz: f64,
-    /// What the runner does when `physics_step` is beyond the plant's RK4 stability limit:
+    /// What the runner does when `physics_step` is beyond the integrator's stability limit for the plant:
     /// `subdivide` (default: take the largest stable step that divides the controller
     /// period, and say so) or `refuse` (the run is not started).
     #[serde(default = "default_step_policy")]
