@@ -266,7 +266,15 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
             b.controller_residual_j, b.sampling_allowance_j
         ),
     });
-    let plant_ok = b.plant_residual_j.abs() <= 1e-6 * b.plant_scale_j.max(1.0);
+    // The plant's books close to the integrator's accuracy, not to round-off: RK4 at the
+    // scenarios' 50 µs leaves ~1e-10 of the energy turned over; the imex splitting at 1 ms
+    // leaves 1.6e-6, set at impacts whose onset inside a step it does not locate (5.3e-7 at
+    // 0.5 ms; tests/imex.rs), so its tolerance is ten times RK4's.
+    let rel = match s.simulation.integrator {
+        crate::scenario::schema::Integrator::Rk4 => 1e-6,
+        crate::scenario::schema::Integrator::Imex => 1e-5,
+    };
+    let plant_ok = b.plant_residual_j.abs() <= rel * b.plant_scale_j.max(1.0);
     lines.push(Line {
         audit: "trajectory (plant books)",
         pass: plant_ok,
