@@ -58,7 +58,7 @@ impl Joint {
 
     /// `Sᵀ f`: the component of the force `f` (in the child body frame) along the joint's
     /// motion subspace, without multiplying the zero half of `S`.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn subspace_dot(&self, f: &Force) -> f64 {
         match self.kind {
             JointKind::Revolute => self.axis.dot(&f.angular),
@@ -76,7 +76,7 @@ impl Joint {
 
     /// `X_λi(q) = placement · X_JC(q)`: pose of the child body frame in the parent body frame
     /// (Featherstone 2008, sec. 4.1), computed without a general 4×4 product.
-    #[inline]
+    #[inline(always)]
     pub fn parent_to_child(&self, q: f64) -> Se3 {
         let p = &self.placement;
         match self.kind {

@@ -97,7 +97,7 @@ where
 /// `I S`: the momentum of the inertia `y` moving with the joint's unit motion subspace `S`
 /// (both in the child body frame), without multiplying the zero half of `S`: `(a × h, I_o a)`
 /// for a revolute joint with axis `a`, `(m a, h × a)` for a prismatic one.
-#[inline]
+#[inline(always)]
 fn subspace_momentum(y: &OriginInertia, joint: &Joint) -> Force {
     let a = &joint.axis;
     match joint.kind {

@@ -176,7 +176,9 @@ impl OriginInertia {
     /// `I_o' = R I_o Rᵀ − [t]×[u]× − [u]×[t]× − m [t]×[t]×
     ///       = R I_o Rᵀ + (2 t·u + m |t|²) 1 − w tᵀ − t wᵀ` with `w = u + ½ m t`.
     /// Only the six entries of the symmetric result are computed.
-    #[inline]
+    // `inline(always)`: returned by value into the CRBA's registers, not through memory
+    // (measured: the call alone cost a quarter of the CRBA in the bench binary).
+    #[inline(always)]
     pub(crate) fn transformed(&self, x_ab: &Se3) -> OriginInertia {
         let (r, t) = (&x_ab.rotation, &x_ab.translation);
         let m = self.mass;
