@@ -18,7 +18,7 @@ import sys
 
 # phorce bench (panda, const) -> Pinocchio case, in run.sh's output.
 PINOCCHIO = [
-    ("forward_kinematics", "forwardKinematics(q)"),
+    ("forward_kinematics_joints", "forwardKinematics(q)"),
     ("frame_jacobian", "computeJointJacobians(q)+getFrameJacobian(LWA)"),
     ("rnea", "rnea(q,qd,qdd)"),
     ("gravity", "computeGeneralizedGravity(q)"),
