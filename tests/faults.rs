@@ -209,9 +209,16 @@ fn near_singular_arm_is_regularised_and_its_sampling_excess_vanishes_with_the_pe
     );
     assert!(sf.min_inverse_inertia_eigenvalue.is_some_and(|e| e < 1e-6));
     // The books: the stretched arm holds 74 N of spring force against the singular
-    // direction, and the zero-order hold's second-order excess (force times the curvature
-    // of the kinematics, which the allowance ½ΔxᵀK_xΔx leaves out) is of the order of the
-    // tolerance. It is a sampling effect: it halves when the controller runs twice as fast.
+    // direction, and the zero-order hold's excess of that spring (force times the curvature
+    // of the kinematics, which a second-order estimate ½ΔxᵀK_xΔx leaves out: 0.10 mJ) is
+    // 2.6 mJ. The runner books it exactly, so the controller side closes passively at 1 kHz;
+    // and it is a sampling effect: the residual halves when the controller runs twice as fast.
+    passive(m);
+    assert!(
+        m.books.sampling_allowance_j > 0.002,
+        "{}",
+        m.books.sampling_allowance_j
+    );
     let r1 = m.books.controller_residual_j;
     let mut fast = s.clone();
     fast.controller.rate_hz = 2000.0;

@@ -154,8 +154,10 @@ pub struct BooksMetrics {
     pub setpoint_work_j: f64,
     /// `Δ(S_I + T) + W_c − W_s` [J]: passivity asks `≤ 0` (up to the ZOH error).
     pub controller_residual_j: f64,
-    /// The sampled controller's known excess over the continuous balance: the second-order
-    /// zero-order-hold error of the held spring `Σ ½ΔxᵀK_xΔx` plus the energy held
+    /// The sampled controller's known excess over the continuous balance: the
+    /// zero-order-hold excess of the held spring, booked exactly per interval
+    /// (`S_I(x_{k+1}, s_k) − S_I(x_k, s_k) + τ_el,kᵀΔθ_k`; `½ΔxᵀK_xΔx` after a safe path), plus
+    /// the energy held
     /// dissipative efforts injected (the tank's `injected_by_dissipation`) [J].
     pub sampling_allowance_j: f64,
     /// Whether the controller side closed its books passively:

@@ -309,9 +309,15 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
     let mut motor_work = 0.0;
     let mut port_work = 0.0;
     let mut setpoint_work = 0.0;
-    // Second-order zero-order-hold error of the held impedance spring, Σ ½ Δxᵀ K_x Δx.
+    // The zero-order-hold excess of the held impedance spring over each interval, exactly:
+    // e_k = S_I(x_{k+1}, s_k) − S_I(x_k, s_k) + τ_el,kᵀΔθ_k, the storage the spring lost less
+    // the work its held torque τ_el,k = J_θᵀF_K did (zero for a continuous spring). Where a
+    // tick took a safe path (its torque is not the law's) the interval falls back to the
+    // second-order estimate ½ΔxᵀK_xΔx, which leaves out the force × kinematic curvature.
     let mut zoh_error = 0.0;
     let mut prev_pose: Option<Isometry3<f64>> = None;
+    // (x_k, s_k, τ_el,kᵀΔθ_k or NaN after a safe path) of the interval just integrated.
+    let mut held_spring: Option<(Isometry3<f64>, Isometry3<f64>, f64)> = None;
     let k_t = s.controller.translational_stiffness;
     let k_r = s.controller.rotational_stiffness;
     let mut diverged_at = None;
@@ -437,10 +443,19 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
                 - ctrl.impedance().storage(&rep.pose, &reference.setpoint);
         }
         if let (Some(pp), true) = (prev_pose, spec.variant.has_stiffness()) {
-            let dp = rep.pose.translation.vector - pp.translation.vector;
-            let dr = (rep.pose.rotation * pp.rotation.inverse()).scaled_axis();
-            for i in 0..3 {
-                zoh_error += 0.5 * (k_t[i] * dp[i] * dp[i] + k_r[i] * dr[i] * dr[i]);
+            match held_spring {
+                Some((x_k, s_k, work)) if work.is_finite() => {
+                    zoh_error += ctrl.impedance().storage(&rep.pose, &s_k)
+                        - ctrl.impedance().storage(&x_k, &s_k)
+                        + work;
+                }
+                _ => {
+                    let dp = rep.pose.translation.vector - pp.translation.vector;
+                    let dr = (rep.pose.rotation * pp.rotation.inverse()).scaled_axis();
+                    for i in 0..3 {
+                        zoh_error += 0.5 * (k_t[i] * dp[i] * dp[i] + k_r[i] * dr[i] * dr[i]);
+                    }
+                }
             }
         }
         prev_pose = Some(rep.pose);
@@ -468,6 +483,16 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
             sf.max_displacement_m = sf.max_displacement_m.max((view.position - p_start).norm());
         }
         let dtheta = x.theta - theta_before;
+        if spec.variant.has_stiffness() {
+            // τ_m = g + J_θᵀF_K + τ_dissipative + τ_force (the tick's composition, eq. (17)).
+            let tau_el = tau - g_held - state.held_dissipative_torque() - state.held_force_torque();
+            let work = if rep.fault.is_none() {
+                tau_el.dot(&dtheta)
+            } else {
+                f64::NAN
+            };
+            held_spring = Some((rep.pose, reference.setpoint, work));
+        }
         motor_work += tau.dot(&dtheta);
         port_work += (tau - g_held).dot(&dtheta);
         let far = (view.position - p0).norm() > 1.5;
