@@ -46,19 +46,8 @@ where
 {
     model.check("q", "nq", q.nrows())?;
     placements(model, data, q);
+    super::rnea::subtree_mass_moments(model, data);
     let nb = model.bodies.len();
-    for (i, body) in model.bodies.iter().enumerate() {
-        let m = body.inertia.mass;
-        data.subtree_mass[i] = m;
-        data.subtree_moment[i] = data.o_m_i[i].transform_point(&body.inertia.com) * m;
-    }
-    for i in (0..nb).rev() {
-        if let Some(p) = model.bodies[i].parent {
-            let (m, s) = (data.subtree_mass[i], data.subtree_moment[i]);
-            data.subtree_mass[p] += m;
-            data.subtree_moment[p] += s;
-        }
-    }
     let gamma = model.gravity;
     data.gravity_derivative.fill(0.0);
     for i in 0..nb {

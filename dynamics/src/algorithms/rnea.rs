@@ -124,19 +124,7 @@ fn gravity_from_placements<D: Dim>(model: &RobotModel<D>, data: &mut RobotData<D
 where
     DefaultAllocator: JointAllocator<D>,
 {
-    let nb = model.bodies.len();
-    for (i, body) in model.bodies.iter().enumerate() {
-        let m = body.inertia.mass;
-        data.subtree_mass[i] = m;
-        data.subtree_moment[i] = data.o_m_i[i].transform_point(&body.inertia.com) * m;
-    }
-    for i in (0..nb).rev() {
-        if let Some(p) = model.bodies[i].parent {
-            let (m, s) = (data.subtree_mass[i], data.subtree_moment[i]);
-            data.subtree_mass[p] += m;
-            data.subtree_moment[p] += s;
-        }
-    }
+    subtree_mass_moments(model, data);
     let gamma = model.gravity;
     for (i, body) in model.bodies.iter().enumerate() {
         let x = &data.o_m_i[i];
@@ -149,6 +137,29 @@ where
             }
             JointKind::Prismatic => -mi * gamma.dot(&a),
         };
+    }
+}
+
+/// The mass `M_i = Σ_k m_k` and first moment `s_i = Σ_k m_k c_k` (world frame) of the subtree
+/// rooted at each body `i`, from the body placements, into `data.subtree_mass` and
+/// `data.subtree_moment`: one pass over the bodies, one leaves-to-root accumulation
+/// (the composite-body recursion of Featherstone 2008, sec. 6.2, for zeroth and first
+/// moments only). Shared by [`gravity`] and [`super::gravity_derivative`].
+pub(crate) fn subtree_mass_moments<D: Dim>(model: &RobotModel<D>, data: &mut RobotData<D>)
+where
+    DefaultAllocator: JointAllocator<D>,
+{
+    for (i, body) in model.bodies.iter().enumerate() {
+        let m = body.inertia.mass;
+        data.subtree_mass[i] = m;
+        data.subtree_moment[i] = data.o_m_i[i].transform_point(&body.inertia.com) * m;
+    }
+    for i in (0..model.bodies.len()).rev() {
+        if let Some(p) = model.bodies[i].parent {
+            let (m, s) = (data.subtree_mass[i], data.subtree_moment[i]);
+            data.subtree_mass[p] += m;
+            data.subtree_moment[p] += s;
+        }
     }
 }
 
