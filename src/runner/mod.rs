@@ -567,60 +567,48 @@ fn safe_behaviours(
             sf.controller_fault_ticks
         ));
     }
-    if counts.stale_ticks > 0 {
-        out.push(format!(
-            "stale wrench on {} ticks: the force part acts on the frozen value, the energy it can inject is the tank's",
-            counts.stale_ticks
-        ));
-    }
-    if counts.spike_ticks > 0 {
-        out.push(format!(
-            "spike on {} ticks: the force part's energy is drawn from the tank",
-            counts.spike_ticks
-        ));
-    }
-    if counts.noise_ticks > 0 {
-        out.push(format!(
-            "noise or drift on {} ticks: the force part's energy is drawn from the tank",
-            counts.noise_ticks
-        ));
-    }
-    if counts.contact_removed_ticks > 0 {
-        out.push(format!(
-            "environment removed for {} ticks",
-            counts.contact_removed_ticks
-        ));
-    }
-    if sf.tank_detached_ticks > 0 {
-        out.push(format!(
-            "tank at T_l on {} ticks: force part detached (alpha = 0, eq. (15))",
-            sf.tank_detached_ticks
-        ));
-    }
-    if sf.tank_rationed_ticks > 0 {
-        out.push(format!(
-            "tank rationed the force part on {} ticks (it could not cover the interval's worst case)",
-            sf.tank_rationed_ticks
-        ));
-    }
-    if sf.shaping_active_ticks > 0 {
-        out.push(format!(
-            "contact-loss shaping rho < 1 on {} ticks (eqs. (21)-(23)): force part faded",
-            sf.shaping_active_ticks
-        ));
-    }
-    if sf.damping_regularised_ticks > 0 {
-        out.push(format!(
-            "near-singular J M^-1 J^T on {} ticks (smallest eigenvalue {:.3e}): damping design regularised",
-            sf.damping_regularised_ticks,
-            sf.min_inverse_inertia_eigenvalue.unwrap_or(f64::NAN)
-        ));
-    }
-    if sf.damping_kept_ticks > 0 {
-        out.push(format!(
-            "damping design kept the previous D_x on {} ticks",
-            sf.damping_kept_ticks
-        ));
-    }
+    // Each remaining safe path, when it acted: its tick count and what it did.
+    let eig = sf.min_inverse_inertia_eigenvalue.unwrap_or(f64::NAN);
+    let counted: [(u64, &dyn Fn(u64) -> String); 9] = [
+        (counts.stale_ticks, &|n| {
+            format!(
+                "stale wrench on {n} ticks: the force part acts on the frozen value, the energy it can inject is the tank's"
+            )
+        }),
+        (counts.spike_ticks, &|n| {
+            format!("spike on {n} ticks: the force part's energy is drawn from the tank")
+        }),
+        (counts.noise_ticks, &|n| {
+            format!("noise or drift on {n} ticks: the force part's energy is drawn from the tank")
+        }),
+        (counts.contact_removed_ticks, &|n| {
+            format!("environment removed for {n} ticks")
+        }),
+        (sf.tank_detached_ticks, &|n| {
+            format!("tank at T_l on {n} ticks: force part detached (alpha = 0, eq. (15))")
+        }),
+        (sf.tank_rationed_ticks, &|n| {
+            format!(
+                "tank rationed the force part on {n} ticks (it could not cover the interval's worst case)"
+            )
+        }),
+        (sf.shaping_active_ticks, &|n| {
+            format!("contact-loss shaping rho < 1 on {n} ticks (eqs. (21)-(23)): force part faded")
+        }),
+        (sf.damping_regularised_ticks, &|n| {
+            format!(
+                "near-singular J M^-1 J^T on {n} ticks (smallest eigenvalue {eig:.3e}): damping design regularised"
+            )
+        }),
+        (sf.damping_kept_ticks, &|n| {
+            format!("damping design kept the previous D_x on {n} ticks")
+        }),
+    ];
+    out.extend(
+        counted
+            .iter()
+            .filter(|(n, _)| *n > 0)
+            .map(|(n, text)| text(*n)),
+    );
     out
 }

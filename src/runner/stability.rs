@@ -86,12 +86,8 @@ pub fn step_limit(
     contact: (f64, f64),
     normal: nalgebra::Vector3<f64>,
 ) -> Option<StepLimit> {
-    let mut data = RobotData::new(rigid);
-    let m: SMatrix<f64, 7, 7> = *crba(rigid, &mut data, q0).ok()?;
-    let jac: SMatrix<f64, 6, 7> =
-        *frame_jacobian(rigid, &mut data, q0, frame, ReferenceFrame::WorldAligned).ok()?;
-    let jn = normal.transpose() * jac.fixed_rows::<3>(0);
-    let jtj = jn.transpose() * jn;
+    let (m, jn) = mass_and_normal_jacobian(rigid, frame, q0, normal)?;
+    let jtj = jn * jn.transpose();
     let (k_e, d_e) = (contact.0 * jtj, contact.1 * jtj);
     let m_inv = m.try_inverse()?;
     let n = 7;
@@ -135,23 +131,46 @@ pub fn step_limit(
         .iter()
         .copied()
         .max_by(|x, y| x.norm().total_cmp(&y.norm()))?;
+    Some(largest_stable_step(fastest, |h| stable(&eigs, h)))
+}
+
+/// `M(q0)` and the normal row `J_n = nᵀJ_v(q0)` of the contact frame, as a column.
+fn mass_and_normal_jacobian(
+    rigid: &RobotModel<Dof>,
+    frame: FrameId,
+    q0: &V7,
+    normal: nalgebra::Vector3<f64>,
+) -> Option<(SMatrix<f64, 7, 7>, V7)> {
+    let mut data = RobotData::new(rigid);
+    let m: SMatrix<f64, 7, 7> = *crba(rigid, &mut data, q0).ok()?;
+    let jac: SMatrix<f64, 6, 7> =
+        *frame_jacobian(rigid, &mut data, q0, frame, ReferenceFrame::WorldAligned).ok()?;
+    Some((m, (normal.transpose() * jac.fixed_rows::<3>(0)).transpose()))
+}
+
+/// The largest `h` with `stable(h)`, by bisection from `3 / (MARGIN |λ|)` (beyond RK4's
+/// region, which reaches `|z| ≈ 2.83`; doubled while still stable, as the splitting's region
+/// can be larger); no limit when the fastest mode is `λ = 0`.
+fn largest_stable_step(fastest: Complex<f64>, stable: impl Fn(f64) -> bool) -> StepLimit {
     if fastest.norm() == 0.0 {
-        return Some(StepLimit {
+        return StepLimit {
             h_max: f64::INFINITY,
             fastest,
-        });
+        };
     }
-    // RK4's stability region reaches |z| ≈ 2.83 at most: bracket and bisect.
     let (mut lo, mut hi) = (0.0, 3.0 / (MARGIN * fastest.norm()));
+    while stable(hi) && hi < 1e3 {
+        hi *= 2.0;
+    }
     for _ in 0..60 {
         let mid = 0.5 * (lo + hi);
-        if stable(&eigs, mid) {
+        if stable(mid) {
             lo = mid;
         } else {
             hi = mid;
         }
     }
-    Some(StepLimit { h_max: lo, fastest })
+    StepLimit { h_max: lo, fastest }
 }
 
 /// The spectral radius of the splitting's step map `S(h)` on the contact mode `(ω², c)`.
@@ -188,11 +207,7 @@ pub fn step_limit_for(
     if integrator == Integrator::Rk4 || flexible.is_none() {
         return step_limit(rigid, flexible, frame, q0, contact, normal);
     }
-    let mut data = RobotData::new(rigid);
-    let m: SMatrix<f64, 7, 7> = *crba(rigid, &mut data, q0).ok()?;
-    let jac: SMatrix<f64, 6, 7> =
-        *frame_jacobian(rigid, &mut data, q0, frame, ReferenceFrame::WorldAligned).ok()?;
-    let jn = (normal.transpose() * jac.fixed_rows::<3>(0)).transpose();
+    let (m, jn) = mass_and_normal_jacobian(rigid, frame, q0, normal)?;
     let inv_mass = jn.dot(&m.cholesky()?.solve(&jn));
     let (omega2, c) = (contact.0 * inv_mass, contact.1 * inv_mass);
     if !(omega2.is_finite() && c.is_finite()) {
@@ -205,26 +220,9 @@ pub fn step_limit_for(
     } else {
         Complex::new(-0.5 * c, 0.5 * (-disc).sqrt())
     };
-    if fastest.norm() == 0.0 {
-        return Some(StepLimit {
-            h_max: f64::INFINITY,
-            fastest,
-        });
-    }
-    let stable = |h: f64| split_radius(omega2, c, MARGIN * h) <= 1.0 + 1e-9;
-    let (mut lo, mut hi) = (0.0, 3.0 / (MARGIN * fastest.norm()));
-    while stable(hi) && hi < 1e3 {
-        hi *= 2.0;
-    }
-    for _ in 0..60 {
-        let mid = 0.5 * (lo + hi);
-        if stable(mid) {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    Some(StepLimit { h_max: lo, fastest })
+    Some(largest_stable_step(fastest, |h| {
+        split_radius(omega2, c, MARGIN * h) <= 1.0 + 1e-9
+    }))
 }
 
 #[cfg(test)]
