@@ -44,6 +44,18 @@
 //! triangular solves and one eigendecomposition instead of two eigendecompositions, and the
 //! eigendecomposition is a fixed-size 6×6 tridiagonal-QL solver (EISPACK `tred2`/`tql2`).
 //!
+//! # Warm start (what is computed each tick)
+//!
+//! Only `C^½` is needed, not the modal coordinates themselves: `D_x = 2ζ L⁻ᵀ C^½ L⁻¹`. The
+//! [`DampingScratch`] carries the eigenvectors `V` of the previous design, and a warm-started
+//! Jacobi solver (`jacobi.rs`) brings `Vᵀ C V` to a relative off-diagonal of 1e-5, usually in
+//! one sweep at 1 kHz, then takes `C^½ = V X Vᵀ` with `X` the square root of the nearly
+//! diagonal matrix to second order (exact to round-off, diagonally dominant, so PSD), and
+//! `D_x = 2ζ P X Pᵀ` with `P = L⁻ᵀ V`: still PSD by construction, as a congruence of a PSD
+//! matrix. A first design, or one far from the previous (unrelated inputs), starts afresh with
+//! the QL solver. The result does not depend on the history beyond round-off (1e-14 of
+//! `‖D_x‖`): the warm start changes the cost, not the design.
+//!
 //! # Regularisation near singular configurations
 //!
 //! `A = J M⁻¹ Jᵀ` is computed as the Gram matrix `YᵀY` with `Y = L⁻¹Jᵀ` (`M = LLᵀ`), so it is
@@ -177,7 +189,9 @@ impl DampingStatus {
     }
 }
 
-/// Caller-owned workspace of [`CriticalDamping::design_into`], preallocated once.
+/// Caller-owned workspace of [`CriticalDamping::design_into`], preallocated once. It also
+/// carries the eigenbases of the previous design (the warm start of the module docs): reuse one
+/// scratch per controller along its trajectory.
 ///
 /// # Allocation
 ///
@@ -189,6 +203,19 @@ where
 {
     factor: OMatrix<f64, D, D>,
     y: OMatrix<f64, D, U6>,
+    warm: WarmStart,
+}
+
+/// The eigenbases carried from one design to the next (module docs, "Warm start"): one per
+/// 6×6 problem, since each path diagonalises a different matrix.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(crate) struct WarmStart {
+    /// Of `C = Lᵀ K_x L` (the exact path).
+    exact: jacobi::WarmBasis,
+    /// Of `A = J M⁻¹ Jᵀ` (the regularised path).
+    inverse_inertia: jacobi::WarmBasis,
+    /// Of `C̄ = S̄^½ Uᵀ K_x U S̄^½` (the regularised path).
+    regularised: jacobi::WarmBasis,
 }
 
 impl<D: Dim> DampingScratch<D>
@@ -201,6 +228,7 @@ where
         Self {
             factor: OMatrix::zeros_generic(n, n),
             y: OMatrix::zeros_generic(n, U6),
+            warm: WarmStart::default(),
         }
     }
 }
@@ -306,7 +334,7 @@ impl CriticalDamping {
         jacobian.transpose_to(&mut scratch.y);
         // L is non-singular (all pivots > 0), so the solve cannot fail.
         let _ = scratch.factor.solve_lower_triangular_mut(&mut scratch.y);
-        self.design_from_gram(stiffness, &scratch.y, out)
+        self.design_from_gram(stiffness, &scratch.y, &mut scratch.warm, out)
     }
 
     /// As [`Self::design_into`], with a precomputed Cholesky factorisation of `M`.
@@ -338,13 +366,14 @@ impl CriticalDamping {
         }
         jacobian.transpose_to(&mut scratch.y);
         let _ = l.solve_lower_triangular_mut(&mut scratch.y);
-        self.design_from_gram(stiffness, &scratch.y, out)
+        self.design_from_gram(stiffness, &scratch.y, &mut scratch.warm, out)
     }
 
     /// The 6×6 core: designs `D_x` from `K_x` and the inverse Cartesian inertia
     /// `A = J M⁻¹ Jᵀ = Λ⁻¹` (symmetric PSD; its symmetric part is used), into `out`.
     ///
-    /// For callers who already have `Λ⁻¹` (e.g. from an operational-space algorithm).
+    /// For callers who already have `Λ⁻¹` (e.g. from an operational-space algorithm). Without
+    /// a scratch there is no warm start: each call solves its eigenproblems cold.
     pub fn design_from_inverse_inertia_into(
         &self,
         stiffness: &Matrix6<f64>,
@@ -355,13 +384,14 @@ impl CriticalDamping {
             return keep(out, DampingStatus::Kept(Fault::NonFiniteKinematics));
         }
         let a = (inverse_inertia + inverse_inertia.transpose()) * 0.5;
-        self.design_core(stiffness, &a, out)
+        self.design_core(stiffness, &a, &mut WarmStart::default(), out)
     }
 
     fn design_from_gram<D: Dim>(
         &self,
         stiffness: &Matrix6<f64>,
         y: &OMatrix<f64, D, U6>,
+        warm: &mut WarmStart,
         out: &mut Matrix6<f64>,
     ) -> DampingStatus
     where
@@ -373,7 +403,7 @@ impl CriticalDamping {
             return keep(out, DampingStatus::Kept(Fault::NonFiniteOutput));
         }
         let a = (a + a.transpose()) * 0.5;
-        self.design_core(stiffness, &a, out)
+        self.design_core(stiffness, &a, warm, out)
     }
 
     /// `D_x` from `K_x` and `A = Λ⁻¹` (module docs): the one-eigendecomposition design when no
@@ -382,6 +412,7 @@ impl CriticalDamping {
         &self,
         stiffness: &Matrix6<f64>,
         a: &Matrix6<f64>,
+        warm: &mut WarmStart,
         out: &mut Matrix6<f64>,
     ) -> DampingStatus {
         if !all_finite(stiffness.as_slice()) {
@@ -396,18 +427,21 @@ impl CriticalDamping {
         if cholesky_lower_in_place(&mut shifted).is_ok() {
             let mut l = *a;
             if cholesky_lower_in_place(&mut l).is_ok() {
-                return self.design_exact(stiffness, &l, out);
+                return self.design_exact(stiffness, &l, &mut warm.exact, out);
             }
         }
-        self.design_regularised(stiffness, a, out)
+        self.design_regularised(stiffness, a, warm, out)
     }
 
     /// `D = 2ζ L⁻ᵀ (Lᵀ K L)^½ L⁻¹` with `A = L Lᵀ` (module docs, "one eigendecomposition");
-    /// `l` holds `L` in its lower triangle (the strict upper triangle is ignored).
+    /// `l` holds `L` in its lower triangle (the strict upper triangle is ignored). The square
+    /// root is `V X Vᵀ` from the warm-started Jacobi solver, so `D = 2ζ P X Pᵀ` with
+    /// `P = L⁻ᵀ V`.
     fn design_exact(
         &self,
         stiffness: &Matrix6<f64>,
         l: &Matrix6<f64>,
+        warm: &mut jacobi::WarmBasis,
         out: &mut Matrix6<f64>,
     ) -> DampingStatus {
         let k = (stiffness + stiffness.transpose()) * 0.5;
@@ -434,7 +468,7 @@ impl CriticalDamping {
                 c[(j, i)] = acc;
             }
         }
-        let Some((k0, v)) = eigen::symmetric_eigen6(&c) else {
+        let Some((x, v)) = warm.sqrt6(&c) else {
             return keep(out, DampingStatus::Kept(Fault::NonFiniteOutput));
         };
         // P = L⁻ᵀ V by back substitution with the upper-triangular Lᵀ.
@@ -448,35 +482,30 @@ impl CriticalDamping {
                 p[(i, j)] = acc / l[(i, i)];
             }
         }
-        self.finish(&mut p, &k0, out, DampingStatus::Exact)
+        self.finish(&p, &x, out, DampingStatus::Exact)
     }
 
-    /// `D = 2ζ P K₀^½ Pᵀ` (`P = L⁻ᵀ V`, module docs) into `out`, returning `status`, or keeps
-    /// `out` if the result is not finite. A PSD `K_x` gives `K₀ ⪰ 0`; round-off (or an
-    /// indefinite `K_x`) can give slightly negative modal stiffnesses, which get no damping
-    /// rather than a NaN square root.
+    /// `D = 2ζ P X Pᵀ` (`P = L⁻ᵀ V` and `C^½ = V X Vᵀ`, module docs) into `out`, returning
+    /// `status`, or keeps `out` if the result is not finite. `X` is symmetric, diagonally
+    /// dominant with a non-negative diagonal (PSD), so `D` is PSD as a congruence of it; a PSD
+    /// `K_x` gives `C ⪰ 0`, and the negative modal stiffnesses that round-off (or an
+    /// indefinite `K_x`) can produce get no damping rather than a NaN square root.
     fn finish(
         &self,
-        p: &mut Matrix6<f64>,
-        k0: &Vector6<f64>,
+        p: &Matrix6<f64>,
+        x: &Matrix6<f64>,
         out: &mut Matrix6<f64>,
         status: DampingStatus,
     ) -> DampingStatus {
-        for j in 0..6 {
-            let scale = k0[j].max(0.0).sqrt().sqrt();
-            for i in 0..6 {
-                p[(i, j)] *= scale;
-            }
-        }
-        // D = 2ζ (P K₀^¼)(P K₀^¼)ᵀ: symmetric PSD by construction, mirrored from the lower
-        // triangle.
+        let px = p * x;
         let two_zeta = 2.0 * self.zeta;
         let mut d = Matrix6::zeros();
+        // Lower triangle, mirrored: exactly symmetric.
         for j in 0..6 {
             for i in j..6 {
                 let mut acc = 0.0;
                 for m in 0..6 {
-                    acc += p[(i, m)] * p[(j, m)];
+                    acc += px[(i, m)] * p[(j, m)];
                 }
                 d[(i, j)] = two_zeta * acc;
                 d[(j, i)] = two_zeta * acc;
@@ -496,9 +525,10 @@ impl CriticalDamping {
         &self,
         stiffness: &Matrix6<f64>,
         a: &Matrix6<f64>,
+        warm: &mut WarmStart,
         out: &mut Matrix6<f64>,
     ) -> DampingStatus {
-        let Some(eig_a) = eigen::symmetric_eigen6(a) else {
+        let Some(eig_a) = warm.inverse_inertia.symmetric_eigen6(a) else {
             return keep(out, DampingStatus::Kept(Fault::NonFiniteOutput));
         };
         let mut count = 0;
@@ -532,7 +562,7 @@ impl CriticalDamping {
                 c[(j, i)] = x;
             }
         }
-        let Some((k0, v)) = eigen::symmetric_eigen6(&c) else {
+        let Some((x, v)) = warm.regularised.sqrt6(&c) else {
             return keep(out, DampingStatus::Kept(Fault::NonFiniteOutput));
         };
         let mut w = v;
@@ -541,7 +571,7 @@ impl CriticalDamping {
                 w[(i, j)] /= sqrt_s[i];
             }
         }
-        let mut p = u * w;
+        let p = u * w;
         let status = if count == 0 {
             DampingStatus::Exact
         } else {
@@ -550,7 +580,7 @@ impl CriticalDamping {
                 count,
             }
         };
-        self.finish(&mut p, &k0, out, status)
+        self.finish(&p, &x, out, status)
     }
 }
 
@@ -615,5 +645,6 @@ where
 }
 
 mod eigen;
+mod jacobi;
 #[cfg(test)]
 mod tests;

@@ -382,3 +382,73 @@ fn regularised_design_matches_the_floored_double_diagonalisation() {
     }
     assert!(regularised >= 50, "only {regularised} regularised cases");
 }
+
+/// The warm start changes the cost, not the design: along a smooth 1 kHz path of `J`, `M`
+/// (1200 ticks, into and out of the regularised region around a near rank drop of `J` at
+/// t = 0.6 s), one carried scratch gives the same status as a fresh scratch at every tick, the
+/// same `D_x` to `30 ε κ(Ā)` of `‖D_x‖max` (`κ(Ā)` the condition number of the floored
+/// `J M⁻¹ Jᵀ`, 240 to 5e4 here: the relative sensitivity of `D_x` to `A`; observed
+/// `≤ 10 ε κ`), and on the exact path `D A D = 4K` to the same tolerance (observed `≤ ε κ` warm,
+/// `≤ 10 ε κ` fresh).
+#[test]
+fn warm_started_design_equals_a_fresh_design_along_a_path() {
+    let dd = design(1.0);
+    let k = Matrix6::from_diagonal(&Vector6::new(1500.0, 1500.0, 1500.0, 200.0, 200.0, 200.0));
+    let mut carried = DampingScratch::new(U7);
+    let (mut regularised, mut exact) = (0, 0);
+    for tick in 0..1200 {
+        let t = tick as f64 * 1e-3;
+        // Diagonally dominant, its sixth row fading to 0.002 at t = 0.6 s.
+        let j = SMatrix::<f64, 6, 7>::from_fn(|r, c| {
+            let diagonal = if r == c { 1.0 + 0.2 * r as f64 } else { 0.0 };
+            let x = diagonal + 0.2 * ((r * 7 + c) as f64 * 0.71 + 0.4 * t * (1.0 + c as f64)).sin();
+            if r == 5 {
+                x * (0.002 + 0.02 * (t - 0.6).abs())
+            } else {
+                x
+            }
+        });
+        let b = Matrix7::from_fn(|r, c| ((r * 7 + c) as f64 * 0.29 + 0.3 * t).cos() * 0.4);
+        let m = b * b.transpose() + Matrix7::identity() * 0.5;
+        let (mut warm_d, mut fresh_d) = (Matrix6::zeros(), Matrix6::zeros());
+        let warm = dd.design_into(&k, &j, &m, &mut carried, &mut warm_d);
+        let fresh = dd.design_into(&k, &j, &m, &mut DampingScratch::new(U7), &mut fresh_d);
+        match (warm, fresh) {
+            (DampingStatus::Exact, DampingStatus::Exact) => exact += 1,
+            (
+                DampingStatus::Regularised { count: a, .. },
+                DampingStatus::Regularised { count: b, .. },
+            ) if a == b => regularised += 1,
+            other => panic!("tick {tick}: statuses differ: {other:?}"),
+        }
+        let y = m
+            .cholesky()
+            .unwrap()
+            .l()
+            .solve_lower_triangular(&j.transpose())
+            .unwrap();
+        let s = (y.transpose() * y).symmetric_eigenvalues();
+        let kappa = s.max() / s.min().max(dd.min_inverse_inertia());
+        let err = (warm_d - fresh_d).amax() / fresh_d.amax();
+        // Relative sensitivity of D_x to A is about κ(Ā); both solvers are backward stable.
+        let tol = 30.0 * f64::EPSILON * kappa;
+        assert!(
+            err <= tol,
+            "tick {tick}: |D_warm − D_fresh| = {err:e} of ‖D‖ (tolerance {tol:e})"
+        );
+        if warm == DampingStatus::Exact {
+            // D A D = 4ζ² K: the warm design is as exact as the fresh one (observed: more).
+            let a = y.transpose() * y;
+            let residual = (warm_d * a * warm_d - k * 4.0).amax() / k.amax();
+            assert!(
+                residual <= tol,
+                "tick {tick}: |D A D − 4K| = {residual:e} of ‖K‖"
+            );
+        }
+    }
+    // Both paths were exercised, so the comparison covers each warm basis.
+    assert!(
+        exact > 100 && regularised > 100,
+        "exact {exact}, regularised {regularised}"
+    );
+}
