@@ -2,7 +2,8 @@
 
 use nalgebra::{DefaultAllocator, Dim, Isometry3, OVector, Rotation3, UnitQuaternion, Vector6};
 use phorce_dynamics::algorithms::{
-    ReferenceFrame, crba, frame_jacobian, frame_jacobian_into, gravity, update_frame_placements,
+    ReferenceFrame, crba_from_placements, frame_jacobian, frame_jacobian_into, gravity,
+    update_frame_placement,
 };
 use phorce_tanks::{SampledInput, TankCoupling, TankStatus};
 
@@ -23,7 +24,9 @@ where
     DefaultAllocator: UnifiedAllocator<D>,
 {
     /// Computes `q̄(θ)`, the pose, `J_θ` (into `s.jacobian`), the twist `J_θ θ̇` and the
-    /// gravity compensation (into `s.tau_work`).
+    /// gravity compensation (into `s.tau_work`). On `Ok`, the body placements in `s.data` are
+    /// those at `q̄` (every path ends with a kinematics pass there), which
+    /// [`Self::design_damping`] reuses.
     pub(crate) fn kinematics(
         &self,
         s: &mut UnifiedState<D>,
@@ -97,8 +100,10 @@ where
         }
         if placements_at_q_bar {
             // The Newton solve's last gravity pass left the body placements at q̄: only the
-            // frames remain (one kinematics pass per tick shared by g, ∂g/∂q, the pose and J).
-            update_frame_placements(model, &mut s.data);
+            // end-effector frame remains (one kinematics pass per tick shared by g, ∂g/∂q, the
+            // pose, J and M).
+            update_frame_placement(model, &mut s.data, self.frame)
+                .map_err(|_| Fault::NonFiniteKinematics)?;
             frame_jacobian_into(
                 model,
                 &s.data,
@@ -171,7 +176,8 @@ where
         })
     }
 
-    /// Designs `D_x` for this tick into `s.d_x`.
+    /// Designs `D_x` for this tick into `s.d_x`, after [`Self::kinematics`] (whose body
+    /// placements at `q̄` the mass matrix reuses).
     pub(crate) fn design_damping(&self, s: &mut UnifiedState<D>) -> DampingStatus {
         match &self.damping {
             Damping::Constant(c) => {
@@ -180,10 +186,7 @@ where
             }
             Damping::Critical(c) => {
                 let model = self.robot.rigid();
-                let Ok(m) = crba(model, &mut s.data, &s.q_bar) else {
-                    return DampingStatus::Kept(Fault::NonFiniteKinematics);
-                };
-                s.mass.copy_from(m);
+                s.mass.copy_from(crba_from_placements(model, &mut s.data));
                 // For a flexible-joint robot the motor-side controller moves link and rotor
                 // inertia together at low frequency: design for M(q̄) + B.
                 if let ControlledRobot::Flexible(f) = &self.robot {

@@ -44,11 +44,6 @@ where
     DefaultAllocator: JointAllocator<D>,
 {
     model.check("q", "nq", q.nrows())?;
-    if !model.is_chain {
-        data.mass.fill(0.0);
-    }
-    let nb = model.bodies.len();
-    data.ycrb[..nb].copy_from_slice(&model.inertia_origin);
     // The joint placements first, independent of each other (their sines and cosines overlap
     // in the pipeline); a root body's placement X_0i(q_i) is never needed: M does not depend
     // on q_i.
@@ -57,6 +52,46 @@ where
             data.li_m_i[i] = body.joint.parent_to_child(q[body.joint.idx_q]);
         }
     }
+    composite(model, data);
+    Ok(&data.mass)
+}
+
+/// [`crba`] from the parent-child placements `X_λi(q)` already in `data`: those of the last
+/// algorithm that computed the body placements at `q` ([`super::forward_kinematics`],
+/// [`super::forward_kinematics_joints`], [`super::gravity`], [`super::gravity_derivative`],
+/// [`super::rnea`], [`super::frame_jacobian`], [`super::aba`], [`crba`], ...), as Pinocchio's
+/// algorithms that read the kinematics of an earlier pass. It saves the joint placements
+/// (one sine and cosine per revolute joint) when the caller has just computed them, e.g. the
+/// controller tick after the static-equivalent solve at `q̄`.
+///
+/// The result is that of [`crba`] at the `q` of those placements, bit for bit.
+///
+/// # Allocation
+///
+/// None.
+pub fn crba_from_placements<'d, D>(
+    model: &RobotModel<D>,
+    data: &'d mut RobotData<D>,
+) -> &'d OMatrix<f64, D, D>
+where
+    D: Dim,
+    DefaultAllocator: JointAllocator<D>,
+{
+    composite(model, data);
+    &data.mass
+}
+
+/// The composite-rigid-body pass of [`crba`] from the placements in `data.li_m_i`.
+fn composite<D>(model: &RobotModel<D>, data: &mut RobotData<D>)
+where
+    D: Dim,
+    DefaultAllocator: JointAllocator<D>,
+{
+    if !model.is_chain {
+        data.mass.fill(0.0);
+    }
+    let nb = model.bodies.len();
+    data.ycrb[..nb].copy_from_slice(&model.inertia_origin);
     // The composite of body i + 1 carried into frame i when i is its parent (always, in a
     // chain): kept in registers rather than stored and reloaded.
     let mut carry: Option<OriginInertia> = None;
@@ -91,7 +126,6 @@ where
             }
         }
     }
-    Ok(&data.mass)
 }
 
 /// `I S`: the momentum of the inertia `y` moving with the joint's unit motion subspace `S`
@@ -285,6 +319,37 @@ mod tests {
             .unwrap();
             let got_d = crba(&md, &mut dd, &DVector::from_vec(q)).unwrap();
             assert_eq!(got_c.as_slice(), got_d.as_slice());
+        }
+    }
+
+    /// After any pass that computed the placements at `q` (forward kinematics, gravity and its
+    /// derivative), `crba_from_placements` is `crba(q)` bit for bit, for a chain and a tree.
+    #[test]
+    fn crba_from_placements_is_crba_bit_for_bit() {
+        for file in ["panda_arm_fingers_fixed.urdf", "branching.urdf"] {
+            let model = urdf::load_file::<Dyn>(fixture(file)).unwrap();
+            let n = model.nv();
+            let mut data = RobotData::new(&model);
+            for seed in 0..5 {
+                let q = DVector::from_vec(angles(200 + seed, n));
+                let reference = crba(&model, &mut data, &q).unwrap().clone();
+                // Placements at another q first, so that stale ones would show.
+                let other = DVector::from_vec(angles(300 + seed, n));
+                crba(&model, &mut data, &other).unwrap();
+                super::super::forward_kinematics_joints(&model, &mut data, &q).unwrap();
+                assert_eq!(
+                    crba_from_placements(&model, &mut data),
+                    &reference,
+                    "{file}"
+                );
+                super::super::gravity_derivative(&model, &mut data, &other).unwrap();
+                super::super::gravity(&model, &mut data, &q).unwrap();
+                assert_eq!(
+                    crba_from_placements(&model, &mut data),
+                    &reference,
+                    "{file}"
+                );
+            }
         }
     }
 }

@@ -3,7 +3,7 @@
 use crate::data::RobotData;
 use crate::dims::JointAllocator;
 use crate::error::DynamicsError;
-use crate::model::RobotModel;
+use crate::model::{FrameId, RobotModel};
 use crate::spatial::Se3;
 use nalgebra::{DefaultAllocator, Dim, Storage, Vector};
 
@@ -75,6 +75,32 @@ where
     DefaultAllocator: JointAllocator<D>,
 {
     frame_placements(model, data);
+}
+
+/// The world pose of one frame from the body poses of the last
+/// [`forward_kinematics_joints`] (or any algorithm that computed them), as Pinocchio's
+/// `updateFramePlacement`: the hot path's alternative to [`update_frame_placements`] when one
+/// frame is needed (the Panda has 25). Returns the pose, also stored for
+/// [`RobotData::frame_placement`].
+///
+/// # Errors
+///
+/// [`DynamicsError::InvalidFrameId`] for a frame of another model.
+///
+/// # Allocation
+///
+/// None.
+pub fn update_frame_placement<'d, D: Dim>(
+    model: &RobotModel<D>,
+    data: &'d mut RobotData<D>,
+    frame: FrameId,
+) -> Result<&'d Se3, DynamicsError>
+where
+    DefaultAllocator: JointAllocator<D>,
+{
+    model.frame(frame)?;
+    frame_placement(model, data, frame.0);
+    Ok(&data.o_m_f[frame.0])
 }
 
 /// Forward kinematics with velocities: poses as [`forward_kinematics`], and the spatial
@@ -212,11 +238,39 @@ mod tests {
                 split.o_m_f, before,
                 "{file}: the joints-only pass moved a frame"
             );
+            // One frame at a time equals all at once, and touches no other frame.
+            let mut single = split.clone();
+            for k in 0..model.frames.len() {
+                let before = single.o_m_f.clone();
+                let pose = *update_frame_placement(&model, &mut single, FrameId(k)).unwrap();
+                assert_eq!(pose, full.o_m_f[k], "{file}: frame {k}");
+                for (j, (a, b)) in single.o_m_f.iter().zip(&before).enumerate() {
+                    if j != k {
+                        assert_eq!(a, b, "{file}: updating frame {k} moved frame {j}");
+                    }
+                }
+            }
             update_frame_placements(&model, &mut split);
             assert_eq!(split.o_m_f, full.o_m_f, "{file}: frame placements");
+            assert_eq!(single.o_m_f, full.o_m_f, "{file}: frames one at a time");
         }
         // At least one frame that is not a body frame moved, so the check above can fail.
         assert!(model.frame_is_body.iter().any(|b| !b));
+    }
+
+    #[test]
+    fn a_frame_of_another_model_is_refused() {
+        let path = format!(
+            "{}/tests/fixtures/urdf/ur5_robot.urdf",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        let model = urdf::load_file::<Dyn>(&path).unwrap();
+        let mut data = RobotData::new(&model);
+        let bad = FrameId(model.frames.len());
+        assert!(matches!(
+            update_frame_placement(&model, &mut data, bad),
+            Err(DynamicsError::InvalidFrameId { .. })
+        ));
     }
 
     #[test]

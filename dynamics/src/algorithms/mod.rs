@@ -19,7 +19,7 @@ mod rnea;
 
 pub use aba::aba;
 pub use coriolis::coriolis_matrix;
-pub use crba::crba;
+pub use crba::{crba, crba_from_placements};
 pub use energy::{kinetic_energy, potential_energy};
 pub use gravity_derivative::gravity_derivative;
 pub use jacobian::{
@@ -27,6 +27,6 @@ pub use jacobian::{
 };
 pub use kinematics::{
     forward_kinematics, forward_kinematics_joints, forward_kinematics_velocity,
-    update_frame_placements,
+    update_frame_placement, update_frame_placements,
 };
 pub use rnea::{gravity, nonlinear_effects, rnea};
