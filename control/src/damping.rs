@@ -612,36 +612,19 @@ where
     );
 }
 
-/// In-place Cholesky `M = L Lᵀ` on the lower triangle of `m` (the strict upper triangle is
-/// left as garbage). Returns the index of the first pivot that is not finite and positive.
-///
-/// # Allocation
-///
-/// None.
+/// Cholesky `M = L Lᵀ` in place (lower triangle, strict upper zeroed), the kernel of
+/// `phorce-dynamics`; the error is the index of the first pivot that is not finite and
+/// positive.
 fn cholesky_lower_in_place<D: Dim>(m: &mut OMatrix<f64, D, D>) -> Result<(), usize>
 where
     DefaultAllocator: Allocator<D, D>,
 {
-    let n = m.nrows();
-    for j in 0..n {
-        for k in 0..j {
-            let ljk = m[(j, k)];
-            for i in j..n {
-                let lik = m[(i, k)];
-                m[(i, j)] -= lik * ljk;
-            }
-        }
-        let pivot = m[(j, j)];
-        if !(pivot.is_finite() && pivot > 0.0) {
-            return Err(j);
-        }
-        let d = pivot.sqrt();
-        m[(j, j)] = d;
-        for i in j + 1..n {
-            m[(i, j)] /= d;
-        }
+    match phorce_dynamics::cholesky_in_place(m) {
+        Ok(()) => Ok(()),
+        Err(phorce_dynamics::DynamicsError::NotPositiveDefinite { index, .. }) => Err(index),
+        // The kernel reports no other error; treat any as a failure at the first pivot.
+        Err(_) => Err(0),
     }
-    Ok(())
 }
 
 mod eigen;

@@ -11,6 +11,10 @@ use nalgebra::{DefaultAllocator, Dim, Matrix, OMatrix, StorageMut, U1, allocator
 /// [`DynamicsError::NotPositiveDefinite`] with the failing pivot (`a` is then partly
 /// overwritten).
 ///
+/// # Panics
+///
+/// If `a` is not square (a programmer error).
+///
 /// # Allocation
 ///
 /// None.
@@ -19,26 +23,32 @@ where
     DefaultAllocator: Allocator<D, D>,
 {
     let n = a.nrows();
+    assert_eq!(a.ncols(), n, "cholesky_in_place: a is not square");
+    // Left-looking, column by column on the column-major storage: column j takes the axpy
+    // updates of the columns k < j (contiguous, so they vectorise), then one square root and
+    // one reciprocal (multiplications instead of n − j − 1 divisions on the latency chain).
+    let s = a.as_mut_slice();
     for j in 0..n {
-        let mut d = a[(j, j)];
+        let (done, rest) = s.split_at_mut(j * n);
+        let col_j = &mut rest[j..n];
         for k in 0..j {
-            d -= a[(j, k)] * a[(j, k)];
+            let col_k = &done[k * n + j..k * n + n];
+            let l_jk = col_k[0];
+            for (x, l) in col_j.iter_mut().zip(col_k) {
+                *x -= l * l_jk;
+            }
         }
+        let d = col_j[0];
         if !(d > 0.0 && d.is_finite()) {
             return Err(DynamicsError::NotPositiveDefinite { index: j, pivot: d });
         }
         let l_jj = d.sqrt();
-        a[(j, j)] = l_jj;
-        for i in (j + 1)..n {
-            let mut s = a[(i, j)];
-            for k in 0..j {
-                s -= a[(i, k)] * a[(j, k)];
-            }
-            a[(i, j)] = s / l_jj;
+        let inv = 1.0 / l_jj;
+        col_j[0] = l_jj;
+        for x in &mut col_j[1..] {
+            *x *= inv;
         }
-        for i in 0..j {
-            a[(i, j)] = 0.0;
-        }
+        rest[..j].fill(0.0);
     }
     Ok(())
 }
@@ -99,5 +109,48 @@ mod tests {
             DynamicsError::NotPositiveDefinite { index: 1, .. }
         ));
         let _ = DVector::<f64>::zeros(2);
+    }
+
+    /// `L Lᵀ = A` to round-off on random SPD matrices of sizes 1 to 9, `L` lower triangular
+    /// with a positive diagonal and a zero strict upper triangle, the upper triangle of `A`
+    /// not read, and `Const` equal to `Dyn` bit for bit. Tolerance: `n ε ‖A‖max` per entry
+    /// (backward stability of Cholesky, Higham 2002, thm. 10.3), with a factor 4 of margin.
+    #[test]
+    fn factors_random_spd_matrices_to_round_off() {
+        let mut seed = 0xc401_u64;
+        let mut uniform = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        for n in 1..=9 {
+            for _ in 0..20 {
+                let b = DMatrix::from_fn(n, n, |_, _| uniform());
+                let a = &b * b.transpose() + DMatrix::identity(n, n) * 0.1;
+                let mut l = a.clone();
+                // Garbage in the strict upper triangle must not be read.
+                for j in 1..n {
+                    for i in 0..j {
+                        l[(i, j)] = f64::NAN;
+                    }
+                }
+                cholesky_in_place(&mut l).unwrap();
+                for j in 0..n {
+                    assert!(l[(j, j)] > 0.0);
+                    for i in 0..j {
+                        assert_eq!(l[(i, j)], 0.0);
+                    }
+                }
+                let err = (&l * l.transpose() - &a).amax();
+                let tol = 4.0 * n as f64 * f64::EPSILON * a.amax();
+                assert!(err <= tol, "n = {n}: |L Lᵀ − A| = {err:e} > {tol:e}");
+                if n == 7 {
+                    let mut lc = nalgebra::SMatrix::<f64, 7, 7>::from_column_slice(a.as_slice());
+                    cholesky_in_place(&mut lc).unwrap();
+                    assert_eq!(lc.as_slice(), l.as_slice());
+                }
+            }
+        }
     }
 }
