@@ -455,6 +455,65 @@ where
         S1: Storage<f64, D>,
         S2: StorageMut<f64, D>,
     {
+        self.newton(data, theta, q_bar, jacobian, options, false)
+    }
+
+    /// [`Self::static_equivalent_newton`] for a `q̄` tracked along a trajectory: `q_bar` holds
+    /// the start (the previous `q̄`, or a predictor from it) and `jacobian` the previous
+    /// solve's `∂q̄/∂θ`, and the first correction is a chord step with that derivative
+    /// instead of a Newton step, so that the first pass over the tree computes `g` alone.
+    ///
+    /// # Math
+    ///
+    /// With `∂q̄/∂θ = (K + ∂g/∂q)⁻¹ K` from a nearby solve, the chord step
+    /// `q₁ = q₀ − (∂q̄/∂θ)⁻ r₀` (`r₀ = ζ(q₀) − θ`) is a Newton step with a stale derivative:
+    /// it contracts the residual by `‖(K + ∂g/∂q)⁻¹ Δ(∂g/∂q)‖`, about `‖∂²g‖ |Δq| / K`
+    /// (Ortega & Rheinboldt, *Iterative Solution of Nonlinear Equations*, 1970, sec. 10.1;
+    /// Kelley, *Iterative Methods for Linear and Nonlinear Equations*, 1995, sec. 5.4),
+    /// which is below 1e-5 at 1 kHz on a light-weight arm, where the first-order predictor
+    /// leaves `r₀ ≈ 1e-9` rad. So one gravity pass, one matrix-vector product, then the one
+    /// pass with `∂g/∂q` that confirms convergence at the returned `q̄` (as Newton does) and
+    /// gives `∂q̄/∂θ` there. Otherwise Newton continues from `q₁`, and the result is that of
+    /// [`Self::static_equivalent_newton`] to the tolerance. A non-finite `jacobian` or start
+    /// skips the chord step.
+    ///
+    /// # Errors
+    ///
+    /// As [`Self::static_equivalent_newton`].
+    ///
+    /// # Allocation
+    ///
+    /// None.
+    pub fn static_equivalent_tracking<S1, S2>(
+        &self,
+        data: &mut RobotData<D>,
+        theta: &Vector<f64, D, S1>,
+        q_bar: &mut Vector<f64, D, S2>,
+        jacobian: &mut OMatrix<f64, D, D>,
+        options: FixedPointOptions,
+    ) -> Result<FixedPointReport, DynamicsError>
+    where
+        S1: Storage<f64, D>,
+        S2: StorageMut<f64, D>,
+    {
+        self.newton(data, theta, q_bar, jacobian, options, true)
+    }
+
+    /// The Newton iteration of [`Self::static_equivalent_newton`], with an optional chord
+    /// step first ([`Self::static_equivalent_tracking`]).
+    fn newton<S1, S2>(
+        &self,
+        data: &mut RobotData<D>,
+        theta: &Vector<f64, D, S1>,
+        q_bar: &mut Vector<f64, D, S2>,
+        jacobian: &mut OMatrix<f64, D, D>,
+        options: FixedPointOptions,
+        chord: bool,
+    ) -> Result<FixedPointReport, DynamicsError>
+    where
+        S1: Storage<f64, D>,
+        S2: StorageMut<f64, D>,
+    {
         /// Newton steps before the contraction takes over.
         const NEWTON_BUDGET: usize = 8;
         self.rigid.check("theta", "nq", theta.nrows())?;
@@ -468,6 +527,27 @@ where
         let n = self.stiffness.nrows();
         let mut last = f64::INFINITY;
         let mut passes = 0;
+        if chord && options.max_iterations > 1 && jacobian.iter().all(|x| x.is_finite()) {
+            passes += 1;
+            gravity(&self.rigid, data, q_bar)?;
+            // r₀ into the data's scratch column (the Newton loop overwrites it), then the
+            // chord step q₁ = q₀ − (∂q̄/∂θ)⁻ r₀.
+            let mut residual: f64 = 0.0;
+            let mut r = data.scratch.column_mut(0);
+            for i in 0..n {
+                r[i] = q_bar[i] + self.stiffness_inv[i] * data.g[i] - theta[i];
+                residual = residual.max(r[i].abs());
+            }
+            if residual.is_finite() {
+                for c in 0..n {
+                    let rc = data.scratch[(c, 0)];
+                    for i in 0..n {
+                        q_bar[i] -= jacobian[(i, c)] * rc;
+                    }
+                }
+                last = residual;
+            }
+        }
         while passes < NEWTON_BUDGET.min(options.max_iterations) {
             passes += 1;
             gravity_derivative(&self.rigid, data, q_bar)?;
@@ -674,6 +754,55 @@ mod tests {
                 .unwrap();
             assert!((q2 - q2_fp).amax() <= 1e-13);
             assert!(warm.iterations <= 2, "{warm:?}");
+        }
+    }
+
+    /// Tracking along a 1 kHz trajectory (every joint at up to 1 rad/s): the chord start gives
+    /// the Newton result to the tolerance, with `∂q̄/∂θ` at the returned `q̄`, in two passes
+    /// (one without `∂g/∂q`); a useless derivative (zero: no step; NaN: skipped) costs a
+    /// pass, not the result. Tolerance: both sides satisfy `|ζ(q̄) − θ|∞ ≤ 1e-14` and
+    /// `‖∂q̄/∂θ‖ ≈ 1.1`, so `q̄` agrees to ~2e-14; `∂q̄/∂θ` is evaluated at points 2e-14 apart.
+    #[test]
+    fn tracking_equals_newton_in_two_passes() {
+        let f = flexible::<Const<7>>();
+        let mut data = RobotData::new(f.rigid());
+        let options = FixedPointOptions {
+            warm_start: true,
+            ..FixedPointOptions::default()
+        };
+        let at = |k: usize| {
+            V7::from_fn(|i, _| 0.8 * ((k as f64 * 1e-3) * (1.0 + 0.1 * i as f64) + i as f64).sin())
+        };
+        let mut q = V7::zeros();
+        let mut dq = SMatrix::<f64, 7, 7>::zeros();
+        f.static_equivalent_newton(&mut data, &at(0), &mut q, &mut dq, options)
+            .unwrap();
+        for k in 1..400 {
+            let (theta, prev) = (at(k), at(k - 1));
+            let mut q_track = q + dq * (theta - prev);
+            let report = f
+                .static_equivalent_tracking(&mut data, &theta, &mut q_track, &mut dq, options)
+                .unwrap();
+            assert_eq!(report.iterations, 2, "tick {k}: {report:?}");
+            assert!(report.step <= options.tolerance);
+            let (mut q_newton, mut dq_newton) = (q, SMatrix::<f64, 7, 7>::zeros());
+            f.static_equivalent_newton(&mut data, &theta, &mut q_newton, &mut dq_newton, options)
+                .unwrap();
+            assert!((q_track - q_newton).amax() <= 1e-13, "tick {k}");
+            assert!((dq - dq_newton).amax() <= 1e-12, "tick {k}");
+            q = q_track;
+        }
+        for bad in [0.0, f64::NAN] {
+            let theta = at(500);
+            let mut q_bad = q;
+            let mut dq_bad = SMatrix::<f64, 7, 7>::from_element(bad);
+            f.static_equivalent_tracking(&mut data, &theta, &mut q_bad, &mut dq_bad, options)
+                .unwrap();
+            let mut q_newton = q;
+            f.static_equivalent_newton(&mut data, &theta, &mut q_newton, &mut dq, options)
+                .unwrap();
+            assert!((q_bad - q_newton).amax() <= 1e-13, "derivative {bad}");
+            assert!((dq_bad - dq).amax() <= 1e-12, "derivative {bad}");
         }
     }
 

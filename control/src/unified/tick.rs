@@ -59,15 +59,29 @@ where
                         }
                     }
                 }
+                // With the previous ∂q̄/∂θ at hand, its chord step replaces the first Newton
+                // step (one gravity pass without ∂g/∂q).
+                let tracking = s.primed && s.dqbar_valid;
                 s.dqbar_valid = false;
                 let options = self.params.static_equivalent;
-                let solved = match f.static_equivalent_newton(
-                    &mut s.data,
-                    position,
-                    &mut s.q_bar,
-                    &mut s.dqbar,
-                    options,
-                ) {
+                let newton = if tracking {
+                    f.static_equivalent_tracking(
+                        &mut s.data,
+                        position,
+                        &mut s.q_bar,
+                        &mut s.dqbar,
+                        options,
+                    )
+                } else {
+                    f.static_equivalent_newton(
+                        &mut s.data,
+                        position,
+                        &mut s.q_bar,
+                        &mut s.dqbar,
+                        options,
+                    )
+                };
+                let solved = match newton {
                     Ok(r) => {
                         s.dqbar_valid = true;
                         placements_at_q_bar = true;
