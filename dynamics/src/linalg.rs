@@ -73,19 +73,21 @@ where
         n,
         "cholesky_solve_in_place: b has the wrong size"
     );
+    // Each pivot's reciprocal does not depend on the substitution chain, so its division
+    // runs beside it instead of on it (the chain is then multiply-adds only).
     for i in 0..n {
         let mut s = b[i];
         for k in 0..i {
             s -= l[(i, k)] * b[k];
         }
-        b[i] = s / l[(i, i)];
+        b[i] = s * (1.0 / l[(i, i)]);
     }
     for i in (0..n).rev() {
         let mut s = b[i];
         for k in (i + 1)..n {
             s -= l[(k, i)] * b[k];
         }
-        b[i] = s / l[(i, i)];
+        b[i] = s * (1.0 / l[(i, i)]);
     }
 }
 

@@ -29,9 +29,12 @@
 
 use nalgebra::{Const, Isometry3, Matrix6x1, SMatrix, SVector, Vector3, Vector6};
 use phorce_dynamics::algorithms::{
-    ReferenceFrame, aba, crba, frame_jacobian, kinetic_energy, nonlinear_effects, potential_energy,
+    ReferenceFrame, aba, crba_from_placements, frame_jacobian, kinetic_energy,
+    nonlinear_effects_from_placements, potential_energy,
 };
-use phorce_dynamics::{FlexibleJointModel, FrameId, RobotData, RobotModel};
+use phorce_dynamics::{
+    FlexibleJointModel, FrameId, RobotData, RobotModel, cholesky_in_place, cholesky_solve_in_place,
+};
 
 use phorce_dynamics::environment::{Contact, Environment};
 
@@ -346,15 +349,15 @@ impl Plant {
             self.step(x, tau_m, push, h);
             return;
         }
-        let Some(m) = self.mass(x) else {
-            return poison(x);
-        };
+        // One placement pass per configuration: the Jacobian's, shared by M(q) and the
+        // nonlinear effects (bit-identical to computing each from q).
         let Some(jac) = self.jacobian(x) else {
             return poison(x);
         };
+        let m = *crba_from_placements(&self.rigid, &mut self.data);
         // The common acceleration of links and motors at the step's start, and τ̃.
         let (tau_ext, _, _) = self.external(&jac, &x.qd, push);
-        let nle = match nonlinear_effects(&self.rigid, &mut self.data, &x.q, &x.qd) {
+        let nle = match nonlinear_effects_from_placements(&self.rigid, &mut self.data, &x.qd) {
             Ok(n) => *n,
             Err(_) => return poison(x),
         };
@@ -362,21 +365,19 @@ impl Plant {
         for i in 0..7 {
             mb[(i, i)] += self.inertia[i];
         }
-        let Some(common) = mb.cholesky().map(|c| c.solve(&(tau_m + tau_ext - nle))) else {
+        let mut common = tau_m + tau_ext - nle;
+        if cholesky_in_place(&mut mb).is_err() {
             return poison(x);
-        };
+        }
+        cholesky_solve_in_place(&mb, &mut common);
         let tilde = tau_m - self.inertia.component_mul(&common);
         self.joint_substep(x, &m, &tilde, 0.5 * h);
-        let Some(m) = self.mass(x) else {
+        let Some(jac) = self.jacobian(x) else {
             return poison(x);
         };
-        self.kick(x, &m, tau_m, &tilde, push, h);
+        let m = *crba_from_placements(&self.rigid, &mut self.data);
+        self.kick(x, &m, &jac, tau_m, &tilde, push, h);
         self.joint_substep(x, &m, &tilde, 0.5 * h);
-    }
-
-    /// `M(q)` at `x`.
-    fn mass(&mut self, x: &PlantState) -> Option<M7> {
-        crba(&self.rigid, &mut self.data, &x.q).ok().copied()
     }
 
     /// The contact frame's world-aligned Jacobian and its position (as a pose) at `x`.
@@ -445,9 +446,10 @@ impl Plant {
         for i in 0..7 {
             p[(i, i)] += delta_inv[i];
         }
-        let Some(pc) = p.cholesky() else {
+        if cholesky_in_place(&mut p).is_err() {
             return poison(x);
-        };
+        }
+        let pc = p;
         let storage = |x: &PlantState| {
             let e = x.theta - x.q;
             0.5 * (x.qd.dot(&(m * x.qd))
@@ -458,7 +460,9 @@ impl Plant {
             let r =
                 (k.component_mul(&(z.theta - z.q)) - tilde).component_div(&s) + z.theta_d - z.qd;
             let dr = delta_inv.component_mul(&r);
-            let sigma = delta_inv.component_mul(&(r - pc.solve(&dr)));
+            let mut pdr = dr;
+            cholesky_solve_in_place(&pc, &mut pdr);
+            let sigma = delta_inv.component_mul(&(r - pdr));
             y.qd = z.qd + r - delta.component_mul(&sigma);
             y.theta_d = z.theta_d - sigma.component_div(&b) * hg;
             y.q = z.q + y.qd * hg;
@@ -479,30 +483,34 @@ impl Plant {
         x.joint_dissipation += tilde.dot(&(x.theta - x.q - e0)) - (after - before);
     }
 
-    /// Subsystem `B` over `h` at frozen positions with `m = M(q)`: the link velocities by
-    /// RK4 (each stage `M⁻¹(τ̃ + JᵀF − c − g)` by the nonlinear effects and one Cholesky
-    /// factorisation), the motor velocities by the constant `B⁻¹(τ_m − τ̃)` (exact), the
-    /// environment's dissipation and the pushes' work with the same stages.
+    /// Subsystem `B` over `h` at frozen positions with `m = M(q)` and the contact Jacobian
+    /// `jac` at `q` (whose placement pass is still in the data): the link velocities by RK4
+    /// (each stage `M⁻¹(τ̃ + JᵀF − c − g)` by the nonlinear effects from those placements and
+    /// one Cholesky factorisation), the motor velocities by the constant `B⁻¹(τ_m − τ̃)`
+    /// (exact), the environment's dissipation and the pushes' work with the same stages.
+    #[allow(clippy::too_many_arguments)]
     fn kick(
         &mut self,
         x: &mut PlantState,
         m: &M7,
+        jac: &(SMatrix<f64, 6, 7>, Isometry3<f64>),
         tau_m: &V7,
         tilde: &V7,
         push: &Vector3<f64>,
         h: f64,
     ) {
-        let Some(jac) = self.jacobian(x) else {
+        let mut chol = *m;
+        if cholesky_in_place(&mut chol).is_err() {
             return poison(x);
-        };
-        let Some(chol) = m.cholesky() else {
-            return poison(x);
-        };
-        let q = x.q;
+        }
         let rate = |plant: &mut Self, v: &V7| -> (V7, f64, f64) {
-            let (tau_ext, dissipation, power) = plant.external(&jac, v, push);
-            let a = match nonlinear_effects(&plant.rigid, &mut plant.data, &q, v) {
-                Ok(n) => chol.solve(&(tilde + tau_ext - n)),
+            let (tau_ext, dissipation, power) = plant.external(jac, v, push);
+            let a = match nonlinear_effects_from_placements(&plant.rigid, &mut plant.data, v) {
+                Ok(n) => {
+                    let mut a = tilde + tau_ext - n;
+                    cholesky_solve_in_place(&chol, &mut a);
+                    a
+                }
                 Err(_) => V7::from_element(f64::NAN),
             };
             (a, dissipation, power)
@@ -574,7 +582,7 @@ mod tests {
     #[test]
     fn the_joint_substep_conserves_momentum_dissipates_and_is_l_stable() {
         let (mut p, x0) = plant();
-        let m = p.mass(&x0).unwrap();
+        let m = *phorce_dynamics::algorithms::crba(&p.rigid, &mut p.data, &x0.q).unwrap();
         let tilde = V7::from_column_slice(&[3.0, -20.0, 1.0, 8.0, -0.5, 0.7, 0.05]);
         let b = p.inertia;
         let momentum = |x: &PlantState| m * x.qd + b.component_mul(&x.theta_d);

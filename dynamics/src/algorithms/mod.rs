@@ -29,4 +29,4 @@ pub use kinematics::{
     forward_kinematics, forward_kinematics_joints, forward_kinematics_velocity,
     update_frame_placement, update_frame_placements,
 };
-pub use rnea::{gravity, nonlinear_effects, rnea};
+pub use rnea::{gravity, nonlinear_effects, nonlinear_effects_from_placements, rnea};

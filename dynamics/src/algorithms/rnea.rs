@@ -86,6 +86,42 @@ where
     Ok(&data.nle)
 }
 
+/// [`nonlinear_effects`] from the body placements already in `data`: those of the last
+/// algorithm that computed them all at `q` ([`super::forward_kinematics_joints`],
+/// [`super::frame_jacobian`], [`gravity`], [`rnea`], ...; not [`super::crba`], which leaves
+/// the placements of the root bodies as they were), as [`super::crba_from_placements`]. For several velocities at one configuration, e.g. the
+/// stages of an integrator at frozen positions, it saves the placements (one sine and cosine
+/// per revolute joint) of all but the first. The result is that of
+/// `nonlinear_effects(q, v)` bit for bit.
+///
+/// # Errors
+///
+/// [`DynamicsError::WrongSize`] if `v` is not `nv` long.
+///
+/// # Allocation
+///
+/// None.
+pub fn nonlinear_effects_from_placements<'d, D, SV>(
+    model: &RobotModel<D>,
+    data: &'d mut RobotData<D>,
+    v: &Vector<f64, D, SV>,
+) -> Result<&'d OVector<f64, D>, DynamicsError>
+where
+    D: Dim,
+    SV: Storage<f64, D>,
+    DefaultAllocator: JointAllocator<D>,
+{
+    model.check("v", "nv", v.nrows())?;
+    newton_euler(
+        model,
+        data,
+        Some(v),
+        None::<&Vector<f64, D, SV>>,
+        Output::Nle,
+    );
+    Ok(&data.nle)
+}
+
 /// Gravity torques `g(q) = ∂V/∂q` (the RNEA torques at `q̇ = q̈ = 0`, computed from subtree
 /// mass moments, see `gravity_from_placements`), written into
 /// [`RobotData::gravity_torques`] and returned. The torque the motors must apply to hold the
@@ -178,6 +214,22 @@ fn run<D, SQ, SV, SA>(
     DefaultAllocator: JointAllocator<D>,
 {
     placements(model, data, q);
+    newton_euler(model, data, v, a, output);
+}
+
+/// The forward and backward Newton-Euler passes of [`rnea`] from the placements in `data`.
+fn newton_euler<D, SV, SA>(
+    model: &RobotModel<D>,
+    data: &mut RobotData<D>,
+    v: Option<&Vector<f64, D, SV>>,
+    a: Option<&Vector<f64, D, SA>>,
+    output: Output,
+) where
+    D: Dim,
+    SV: Storage<f64, D>,
+    SA: Storage<f64, D>,
+    DefaultAllocator: JointAllocator<D>,
+{
     let a0 = Motion::new(-model.gravity, Vector3::zeros());
     for (i, body) in model.bodies.iter().enumerate() {
         let s = body.joint.motion_subspace();
@@ -222,6 +274,43 @@ fn run<D, SQ, SV, SA>(
         if let Some(p) = body.parent {
             let fp = data.li_m_i[i].act_force(&data.f[i]);
             data.f[p] += fp;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::urdf;
+    use nalgebra::DVector;
+
+    /// After a placement pass at `q`, `nonlinear_effects_from_placements(v)` is
+    /// `nonlinear_effects(q, v)` bit for bit, for several `v` at one `q`, on a chain and a
+    /// tree; a wrong size is refused.
+    #[test]
+    fn nonlinear_effects_from_placements_is_bit_identical() {
+        for file in ["panda_arm_fingers_fixed.urdf", "branching.urdf"] {
+            let path = format!("{}/tests/fixtures/urdf/{file}", env!("CARGO_MANIFEST_DIR"));
+            let model = urdf::load_file::<nalgebra::Dyn>(&path).unwrap();
+            let n = model.nv();
+            let mut data = RobotData::new(&model);
+            let mut reference = RobotData::new(&model);
+            for seed in 0..4 {
+                let q = DVector::from_fn(n, |i, _| (0.7 * (i + seed) as f64).sin());
+                super::super::forward_kinematics_joints(&model, &mut data, &q).unwrap();
+                for stage in 0..4 {
+                    let v = DVector::from_fn(n, |i, _| (0.3 * (i * 5 + stage + seed) as f64).cos());
+                    let expected = nonlinear_effects(&model, &mut reference, &q, &v)
+                        .unwrap()
+                        .clone();
+                    let got = nonlinear_effects_from_placements(&model, &mut data, &v).unwrap();
+                    assert_eq!(got, &expected, "{file}, seed {seed}, stage {stage}");
+                }
+            }
+            assert!(matches!(
+                nonlinear_effects_from_placements(&model, &mut data, &DVector::zeros(n + 1)),
+                Err(DynamicsError::WrongSize { .. })
+            ));
         }
     }
 }
