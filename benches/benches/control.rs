@@ -64,13 +64,22 @@ where
     let name = |what: &str| format!("control/{what}/{}/{tag}", robot.name());
     let mut k = Cycle::default();
 
-    let controller = ImpedanceController::new(model, frame, &inputs.q[0]);
+    // The controller ticks see the smooth 1 kHz trajectory (their warm starts of q̄ and of the
+    // damping design depend on continuity, as on a robot); the damping design alone is timed
+    // both along it and on unrelated configurations (cold).
+    let trajectory = Trajectory::new(model, SEED ^ 0x7e4a);
+    let controller = ImpedanceController::new(model, frame, &trajectory.position[0]);
     let mut ws = controller.workspace(model);
     c.bench_function(&name("impedance_tick_rigid"), |b| {
         b.iter(|| {
             let i = k.next_index();
             let status = controller
-                .rigid_tick(model, &mut ws, black_box(&inputs.q[i]), &inputs.v[i])
+                .rigid_tick(
+                    model,
+                    &mut ws,
+                    black_box(&trajectory.position[i]),
+                    &trajectory.velocity[i],
+                )
                 .unwrap();
             black_box((ws.tau()[0], status))
         })
@@ -79,7 +88,12 @@ where
         b.iter(|| {
             let i = k.next_index();
             let status = controller
-                .flexible_tick(&flexible, &mut ws, black_box(&inputs.q[i]), &inputs.v[i])
+                .flexible_tick(
+                    &flexible,
+                    &mut ws,
+                    black_box(&trajectory.position[i]),
+                    &trajectory.velocity[i],
+                )
                 .unwrap();
             black_box((ws.tau()[0], status))
         })
@@ -111,6 +125,31 @@ where
     c.bench_function(&name("critical_damping"), |b| {
         b.iter(|| {
             let (j, m) = &pairs[k.next_index() & (SMALL - 1)];
+            let status = design.design_into(&stiffness, black_box(j), m, &mut scratch, &mut d);
+            black_box((d[(0, 0)], status))
+        })
+    });
+    // Along the trajectory, one scratch carried: the warm-started design of a controller tick.
+    let path: Vec<JacobianAndMass<D>> = trajectory
+        .position
+        .iter()
+        .map(|q| {
+            let j = algorithms::frame_jacobian(
+                model,
+                &mut data,
+                q,
+                frame,
+                algorithms::ReferenceFrame::WorldAligned,
+            )
+            .unwrap()
+            .clone();
+            (j, algorithms::crba(model, &mut data, q).unwrap().clone())
+        })
+        .collect();
+    let mut scratch = DampingScratch::new(model.dim());
+    c.bench_function(&name("critical_damping_tracking"), |b| {
+        b.iter(|| {
+            let (j, m) = &path[k.next_index()];
             let status = design.design_into(&stiffness, black_box(j), m, &mut scratch, &mut d);
             black_box((d[(0, 0)], status))
         })
