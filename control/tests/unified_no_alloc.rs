@@ -44,6 +44,19 @@ where
     bad[0] = f64::NAN;
     let mut bad_position = position.clone();
     bad_position[2] = f64::INFINITY;
+    // A smooth 1 kHz path around the start (0.6 rad/s), long enough for the warm-started
+    // paths of every tick: the chord step of q̄, the Jacobi sweeps of the damping design and
+    // its periodic re-orthonormalisation (every 256 designs). Built outside the count.
+    let path: Vec<OVector<f64, D>> = (0..TICKS)
+        .map(|k| {
+            let t = k as f64 * 1e-3;
+            let mut p = position.clone();
+            for (i, x) in p.iter_mut().enumerate() {
+                *x += 0.1 * (6.0 * t + i as f64).sin();
+            }
+            p
+        })
+        .collect();
     // A first tick outside the count (nothing is lazily allocated, but be fair).
     ctrl.tick(
         &mut s,
@@ -56,11 +69,11 @@ where
         &mut tau,
     );
     allocations(|| {
-        for k in 0..50 {
-            let (p, w) = match k % 10 {
-                3 => (&position, &bad),
+        for (k, along) in path.iter().enumerate() {
+            let (p, w) = match k % 100 {
+                3 => (along, &bad),
                 7 => (&bad_position, &good),
-                _ => (&position, &good),
+                _ => (along, &good),
             };
             ctrl.tick(
                 &mut s,
@@ -75,6 +88,9 @@ where
         }
     })
 }
+
+/// Ticks counted: past two re-orthonormalisations of the damping design's carried bases.
+const TICKS: usize = 600;
 
 const Q0: [f64; 7] = [0.0, 0.0, 0.0, -FRAC_PI_2, 0.0, FRAC_PI_2, 0.0];
 
