@@ -100,22 +100,7 @@ where
     });
 
     // The damping design alone, on (J, M) precomputed at 64 configurations.
-    let mut data = RobotData::new(model);
-    let pairs: Vec<JacobianAndMass<D>> = inputs.q[..SMALL]
-        .iter()
-        .map(|q| {
-            let j = algorithms::frame_jacobian(
-                model,
-                &mut data,
-                q,
-                frame,
-                algorithms::ReferenceFrame::WorldAligned,
-            )
-            .unwrap()
-            .clone();
-            (j, algorithms::crba(model, &mut data, q).unwrap().clone())
-        })
-        .collect();
+    let pairs = jacobians_and_masses(model, frame, &inputs.q[..SMALL]);
     let design = CriticalDamping::try_new(CriticalDampingParams::default()).unwrap();
     let stiffness = CartesianImpedance::try_new(CartesianImpedanceParams::default())
         .unwrap()
@@ -130,9 +115,28 @@ where
         })
     });
     // Along the trajectory, one scratch carried: the warm-started design of a controller tick.
-    let path: Vec<JacobianAndMass<D>> = trajectory
-        .position
-        .iter()
+    let path = jacobians_and_masses(model, frame, &trajectory.position);
+    let mut scratch = DampingScratch::new(model.dim());
+    c.bench_function(&name("critical_damping_tracking"), |b| {
+        b.iter(|| {
+            let (j, m) = &path[k.next_index()];
+            let status = design.design_into(&stiffness, black_box(j), m, &mut scratch, &mut d);
+            black_box((d[(0, 0)], status))
+        })
+    });
+}
+
+/// `(J(q), M(q))` (world-aligned frame Jacobian, mass matrix) at each of `qs`.
+fn jacobians_and_masses<D: Dim>(
+    model: &phorce_dynamics::RobotModel<D>,
+    frame: phorce_dynamics::FrameId,
+    qs: &[OVector<f64, D>],
+) -> Vec<JacobianAndMass<D>>
+where
+    DefaultAllocator: TickAllocator<D>,
+{
+    let mut data = RobotData::new(model);
+    qs.iter()
         .map(|q| {
             let j = algorithms::frame_jacobian(
                 model,
@@ -145,15 +149,7 @@ where
             .clone();
             (j, algorithms::crba(model, &mut data, q).unwrap().clone())
         })
-        .collect();
-    let mut scratch = DampingScratch::new(model.dim());
-    c.bench_function(&name("critical_damping_tracking"), |b| {
-        b.iter(|| {
-            let (j, m) = &path[k.next_index()];
-            let status = design.design_into(&stiffness, black_box(j), m, &mut scratch, &mut d);
-            black_box((d[(0, 0)], status))
-        })
-    });
+        .collect()
 }
 
 fn unified_benches<D: Dim>(c: &mut Criterion, robot: Robot, tag: &str)

@@ -465,13 +465,14 @@ where
     ///
     /// # Math
     ///
-    /// With `∂q̄/∂θ = (K + ∂g/∂q)⁻¹ K` from a nearby solve, the chord step
-    /// `q₁ = q₀ − (∂q̄/∂θ)⁻ r₀` (`r₀ = ζ(q₀) − θ`) is a Newton step with a stale derivative:
+    /// With `P = ∂q̄/∂θ = (K + ∂g/∂q)⁻¹ K` from a nearby solve, the chord step
+    /// `q₁ = q₀ − P r₀` (`r₀ = ζ(q₀) − θ`) is a Newton step with a stale derivative:
     /// it contracts the residual by `‖(K + ∂g/∂q)⁻¹ Δ(∂g/∂q)‖`, about `‖∂²g‖ |Δq| / K`
     /// (Ortega & Rheinboldt, *Iterative Solution of Nonlinear Equations*, 1970, sec. 10.1;
     /// Kelley, *Iterative Methods for Linear and Nonlinear Equations*, 1995, sec. 5.4),
-    /// which is below 1e-5 at 1 kHz on a light-weight arm, where the first-order predictor
-    /// leaves `r₀ ≈ 1e-9` rad. So one gravity pass, one matrix-vector product, then the one
+    /// small at 1 kHz (with `‖∂²g‖` of tens of N·m and `K` of 1e4 N·m/rad, `|Δq| ≈ 1e-3` rad
+    /// per tick gives a few 1e-6), after a first-order predictor that leaves `r₀` of order
+    /// `|Δθ|²`. So one gravity pass, one matrix-vector product, then the one
     /// pass with `∂g/∂q` that confirms convergence at the returned `q̄` (as Newton does) and
     /// gives `∂q̄/∂θ` there. Otherwise Newton continues from `q₁`, and the result is that of
     /// [`Self::static_equivalent_newton`] to the tolerance. A non-finite `jacobian` or start
