@@ -29,38 +29,8 @@ pub const INPUTS: usize = 1024;
 /// Seed of every input set (one generator per robot and purpose, all derived from it).
 pub const SEED: u64 = 0x5eed_0f94_07ce;
 
-/// SplitMix64 (Steele, Lea & Flood 2014): a small, fast, seedable generator, good enough to
-/// spread benchmark inputs over the joint ranges. Not for statistics or cryptography.
-#[derive(Debug, Clone)]
-pub struct SplitMix64 {
-    state: u64,
-}
-
-impl SplitMix64 {
-    /// A generator from a seed.
-    pub fn new(seed: u64) -> Self {
-        Self { state: seed }
-    }
-
-    /// The next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.state = self.state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in `[0, 1)` (53 random bits).
-    pub fn unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-
-    /// Uniform in `[lo, hi)`.
-    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.unit()
-    }
-}
+/// The seeded generator of the fixtures (SplitMix64, shared with the fault injector).
+pub use phorce_core::rng::SplitMix64;
 
 /// A cyclic index over [`INPUTS`] samples: one increment and one mask per call, so the cost it
 /// adds inside a timed closure is a cycle or two (as in the Pinocchio benchmark's

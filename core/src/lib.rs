@@ -40,6 +40,7 @@ pub mod integrators;
 pub mod ledger;
 pub mod port;
 pub mod primitives;
+pub mod rng;
 pub mod sampled;
 pub mod simulation;
 pub mod testing;

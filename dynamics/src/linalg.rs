@@ -119,13 +119,9 @@ mod tests {
     /// (backward stability of Cholesky, Higham 2002, thm. 10.3), with a factor 4 of margin.
     #[test]
     fn factors_random_spd_matrices_to_round_off() {
-        let mut seed = 0xc401_u64;
-        let mut uniform = move || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-        };
+        let seed = 0xc401_u64;
+        let mut rng = phorce_core::rng::SplitMix64::new(seed);
+        let mut uniform = move || rng.uniform(-1.0, 1.0);
         for n in 1..=9 {
             for _ in 0..20 {
                 let b = DMatrix::from_fn(n, n, |_, _| uniform());

@@ -23,32 +23,9 @@
 
 use nalgebra::{Vector3, Vector6};
 
+use phorce_core::rng::SplitMix64;
+
 use crate::scenario::schema::FaultSpec;
-
-/// SplitMix64 (Steele, Lea & Flood 2014): a small, seedable, well-mixed generator.
-#[derive(Clone, Copy, Debug)]
-struct SplitMix64(u64);
-
-impl SplitMix64 {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform on `(0, 1]` (53 bits; never 0, so the logarithm below is finite).
-    fn uniform(&mut self) -> f64 {
-        ((self.next_u64() >> 11) + 1) as f64 / (1u64 << 53) as f64
-    }
-
-    /// Standard normal by Box–Muller.
-    fn normal(&mut self) -> f64 {
-        let (u1, u2) = (self.uniform(), self.uniform());
-        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-    }
-}
 
 /// A fault's state: the held sample of a stale dropout, the noise generator.
 #[derive(Clone, Copy, Debug)]
@@ -91,7 +68,7 @@ impl<'a> Injector<'a> {
             .iter()
             .map(|f| Slot {
                 held: Vector6::zeros(),
-                rng: SplitMix64(f.seed ^ 0x5eed_0f00_d5ca_1ab1),
+                rng: SplitMix64::new(f.seed ^ 0x5eed_0f00_d5ca_1ab1),
             })
             .collect();
         Self {

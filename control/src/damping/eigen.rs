@@ -251,13 +251,9 @@ mod tests {
     /// Tolerance: 1e-13 of `‖A‖max` (backward stable, n = 6).
     #[test]
     fn decomposes_symmetric_matrices_to_round_off() {
-        let mut seed = 0x6e16_u64;
-        let mut uniform = move || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-        };
+        let seed = 0x6e16_u64;
+        let mut rng = phorce_core::rng::SplitMix64::new(seed);
+        let mut uniform = move || rng.uniform(-1.0, 1.0);
         let mut cases: Vec<Matrix6<f64>> = Vec::new();
         for _ in 0..200 {
             let r = Matrix6::from_fn(|_, _| uniform());

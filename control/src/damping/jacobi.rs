@@ -395,11 +395,8 @@ fn reorthonormalise(v: &mut [[f64; N]; N]) -> bool {
 mod tests {
     use super::*;
 
-    fn uniform(seed: &mut u64) -> f64 {
-        *seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((*seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    fn uniform(rng: &mut phorce_core::rng::SplitMix64) -> f64 {
+        rng.uniform(-1.0, 1.0)
     }
 
     /// `|AV − VΛ|` relative to `‖A‖max` and `|VᵀV − I|`.
@@ -435,7 +432,7 @@ mod tests {
     /// `A V = V Λ` and `VᵀV = I` to 1e-13 (backward stable, n = 6), eigenvalues as nalgebra's.
     #[test]
     fn cold_solves_decompose_to_round_off() {
-        let mut seed = 0x1ac0_u64;
+        let mut seed = phorce_core::rng::SplitMix64::new(0x1ac0);
         let mut cases: Vec<Matrix6<f64>> = Vec::new();
         for _ in 0..200 {
             let r = Matrix6::from_fn(|_, _| uniform(&mut seed));
@@ -547,7 +544,7 @@ mod tests {
             let a = u * Matrix6::from_diagonal(&d) * u.transpose();
             check(&a, &mut basis, &format!("warm {k}"));
         }
-        let mut seed = 0x5e_u64;
+        let mut seed = phorce_core::rng::SplitMix64::new(0x5e);
         for k in 0..200 {
             let r = Matrix6::from_fn(|_, _| uniform(&mut seed));
             let a = r * r.transpose() + Matrix6::identity() * 1e-3;

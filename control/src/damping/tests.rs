@@ -258,13 +258,9 @@ fn double_diagonalisation_reference(
 /// they agree to ~1e-13.
 #[test]
 fn one_eigendecomposition_design_matches_double_diagonalisation() {
-    let mut seed = 0x5eed_0007_u64;
-    let mut uniform = move || {
-        seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-    };
+    let seed = 0x5eed_0007_u64;
+    let mut rng = phorce_core::rng::SplitMix64::new(seed);
+    let mut uniform = move || rng.uniform(-1.0, 1.0);
     let mut checked = 0;
     for case in 0..400 {
         let j = SMatrix::<f64, 6, 7>::from_fn(|_, _| uniform());
@@ -333,13 +329,9 @@ fn design_is_continuous_across_the_floor() {
 /// sides backward stable).
 #[test]
 fn regularised_design_matches_the_floored_double_diagonalisation() {
-    let mut seed = 0x5eed_0008_u64;
-    let mut uniform = move || {
-        seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-    };
+    let seed = 0x5eed_0008_u64;
+    let mut rng = phorce_core::rng::SplitMix64::new(seed);
+    let mut uniform = move || rng.uniform(-1.0, 1.0);
     let dd = design(1.0);
     let floor = dd.min_inverse_inertia();
     let mut regularised = 0;
