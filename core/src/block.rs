@@ -65,7 +65,7 @@ pub trait Block: Send + Sync {
         false
     }
 
-    /// The storage (energy) `H(x)` [J].
+    /// The storage (energy) `H(x)` \[J\].
     fn storage(&self, x: &[f64]) -> f64;
 
     /// Writes the output `y` for state `x` and input `u` at time `t`.
@@ -74,7 +74,7 @@ pub trait Block: Send + Sync {
     /// Writes the state derivative `ẋ` for state `x` and input `u` at time `t`.
     fn derivative(&self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64], scratch: &mut [f64]);
 
-    /// The dissipation rate `d(x, u)` [W] in the power balance `Ḣ = yᵀu − d`.
+    /// The dissipation rate `d(x, u)` \[W\] in the power balance `Ḣ = yᵀu − d`.
     fn dissipation(&self, t: f64, x: &[f64], u: &[f64], scratch: &mut [f64]) -> f64;
 
     /// The kinds of the state components, for the semi-implicit Euler integrator. The default
@@ -91,7 +91,7 @@ pub trait Block: Send + Sync {
     /// does nothing.
     fn sample(&self, _step: u64, _h: f64, _x: &mut [f64], _u: &[f64], _scratch: &mut [f64]) {}
 
-    /// The sampling periods of the block's sampled parts [s] (empty for continuous blocks).
+    /// The sampling periods of the block's sampled parts \[s\] (empty for continuous blocks).
     /// Simulations check that each is an integer multiple of the physics step.
     fn sample_periods(&self, _periods: &mut Vec<(String, f64)>) {}
 
@@ -199,7 +199,7 @@ pub trait PortHamiltonian: Send + Sync {
     /// The dimension of the state `x`.
     fn state_dim(&self) -> usize;
 
-    /// The Hamiltonian `H(x)` [J].
+    /// The Hamiltonian `H(x)` \[J\].
     fn hamiltonian(&self, x: &[f64]) -> f64;
 
     /// Writes `∂H/∂x` into `dh`.

@@ -34,23 +34,23 @@ pub struct LedgerRow {
     pub name: String,
     /// Its port names, in order.
     pub port_names: Vec<String>,
-    /// Energy supplied to the block through each port so far [J].
+    /// Energy supplied to the block through each port so far \[J\].
     pub supplied: Vec<f64>,
-    /// Energy dissipated by the block so far [J].
+    /// Energy dissipated by the block so far \[J\].
     pub dissipated: f64,
-    /// Storage at the start of the run [J].
+    /// Storage at the start of the run \[J\].
     pub storage_initial: f64,
-    /// Storage now [J].
+    /// Storage now \[J\].
     pub storage: f64,
 }
 
 impl LedgerRow {
-    /// The total energy supplied through all ports [J].
+    /// The total energy supplied through all ports \[J\].
     pub fn supplied_total(&self) -> f64 {
         self.supplied.iter().sum()
     }
 
-    /// `H(t) − H(0) + E_dissipated − E_supplied` [J]: zero for exact bookkeeping.
+    /// `H(t) − H(0) + E_dissipated − E_supplied` \[J\]: zero for exact bookkeeping.
     pub fn residual(&self) -> f64 {
         self.storage - self.storage_initial + self.dissipated - self.supplied_total()
     }
@@ -95,29 +95,29 @@ impl EnergyLedger {
         self.rows.iter().find(|r| r.name == name)
     }
 
-    /// Total storage now [J].
+    /// Total storage now \[J\].
     pub fn storage(&self) -> f64 {
         self.rows.iter().map(|r| r.storage).sum()
     }
 
-    /// Total storage at the start [J].
+    /// Total storage at the start \[J\].
     pub fn storage_initial(&self) -> f64 {
         self.rows.iter().map(|r| r.storage_initial).sum()
     }
 
-    /// Total dissipated energy [J].
+    /// Total dissipated energy \[J\].
     pub fn dissipated(&self) -> f64 {
         self.rows.iter().map(|r| r.dissipated).sum()
     }
 
-    /// Total energy supplied through all ports of all blocks [J]. Inside a diagram the
+    /// Total energy supplied through all ports of all blocks \[J\]. Inside a diagram the
     /// internal port energies cancel in pairs (the Dirac structures are lossless), so this is
     /// the energy supplied from outside the diagram up to integration error.
     pub fn supplied(&self) -> f64 {
         self.rows.iter().map(|r| r.supplied_total()).sum()
     }
 
-    /// Total residual `ΔH + E_d − E_s` [J].
+    /// Total residual `ΔH + E_d − E_s` \[J\].
     pub fn residual(&self) -> f64 {
         self.rows.iter().map(|r| r.residual()).sum()
     }

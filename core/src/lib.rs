@@ -7,7 +7,7 @@
 //! # Conventions (for the whole of phorce)
 //!
 //! - **Ports.** A port is a pair of power-conjugate variables, an effort `e` and a flow `f`;
-//!   the power *entering a block* through the port is `eᵀf` [W]. Every block documents the
+//!   the power *entering a block* through the port is `eᵀf` \[W\]. Every block documents the
 //!   sign of each of its ports. Efforts and flows are distinct types ([`port::Effort`],
 //!   [`port::Flow`]), and port spaces are types ([`port::Joint`], [`port::Cartesian`],
 //!   [`port::Scalar`]): wiring ports of different spaces does not compile. Crossing spaces

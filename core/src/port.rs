@@ -2,7 +2,7 @@
 //!
 //! # Math
 //! A port is a pair `(e, f)` of an effort `e` and a flow `f` in dual spaces; the power that
-//! enters a block through the port is `P = eᵀf` [W]. Efforts and flows are distinct types
+//! enters a block through the port is `P = eᵀf` \[W\]. Efforts and flows are distinct types
 //! ([`Effort`], [`Flow`]): they cannot be added to each other, only paired by [`power`].
 //!
 //! The space a port lives in is a type parameter ([`Joint`], [`Cartesian`], [`Scalar`]), so
@@ -286,7 +286,7 @@ port_variable!(
     "flow"
 );
 
-/// The power `eᵀf` [W] that enters a block through a port with effort `e` and flow `f`.
+/// The power `eᵀf` \[W\] that enters a block through a port with effort `e` and flow `f`.
 ///
 /// # Panics
 /// For `Dyn` spaces, when the lengths differ (a programmer error; use [`try_power`] for data
@@ -305,7 +305,7 @@ where
     e.as_vector().dot(f.as_vector())
 }
 
-/// The power `eᵀf` [W], or an error when the lengths of `Dyn` ports differ.
+/// The power `eᵀf` \[W\], or an error when the lengths of `Dyn` ports differ.
 ///
 /// # Errors
 /// [`crate::CoreError::PortSizeMismatch`] when `e` and `f` have different lengths.

@@ -24,11 +24,11 @@ pub trait DiscreteBlock: Send + Sync {
     /// The dimension of the discrete state.
     fn state_dim(&self) -> usize;
 
-    /// The storage `S(x)` [J].
+    /// The storage `S(x)` \[J\].
     fn storage(&self, x: &[f64]) -> f64;
 
     /// The update at a sampling instant `t`: the input `u` now and the energy `exchanged`
-    /// [J] that entered through the ports over the last period; updates `x` and writes the
+    /// \[J\] that entered through the ports over the last period; updates `x` and writes the
     /// output `y` held until the next instant.
     fn update(&self, t: f64, x: &mut [f64], u: &[f64], exchanged: f64, y: &mut [f64]);
 }
@@ -67,7 +67,7 @@ impl<C: DiscreteBlock> Sampled<C> {
         &self.law
     }
 
-    /// The sampling period [s].
+    /// The sampling period \[s\].
     pub fn period(&self) -> f64 {
         self.period
     }

@@ -44,7 +44,7 @@ pub struct Simulation<B, I> {
 }
 
 impl<B: Block, I: Integrator> Simulation<B, I> {
-    /// A simulation of `system` from `x0` with physics step `h` [s]; the external input
+    /// A simulation of `system` from `x0` with physics step `h` \[s\]; the external input
     /// starts at zero.
     ///
     /// # Errors
@@ -182,7 +182,7 @@ impl<B: Block, I: Integrator> Simulation<B, I> {
         Ok(())
     }
 
-    /// The simulated time [s].
+    /// The simulated time \[s\].
     pub fn time(&self) -> f64 {
         self.steps as f64 * self.h
     }
@@ -192,7 +192,7 @@ impl<B: Block, I: Integrator> Simulation<B, I> {
         self.steps
     }
 
-    /// The physics step [s].
+    /// The physics step \[s\].
     pub fn step_size(&self) -> f64 {
         self.h
     }

@@ -41,7 +41,7 @@ use crate::scenario::ScenarioFile;
 pub struct AuditArgs {
     /// A scenario file (TOML), or the name of an embedded scenario (see `phorce list`).
     pub scenario: String,
-    /// The output directory (the audit writes DIR/<scenario name>/audit.json).
+    /// The output directory (the audit writes DIR/NAME/audit.json, NAME being the scenario's name).
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
     /// Random cases of the instantaneous audit.

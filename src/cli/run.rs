@@ -10,7 +10,7 @@ use crate::scenario::ScenarioFile;
 pub struct RunArgs {
     /// The scenario file (TOML; see scenarios/ for examples).
     pub file: PathBuf,
-    /// The output directory (the run writes DIR/<scenario name>/).
+    /// The output directory (the run writes DIR/NAME/, NAME being the scenario's name).
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
     /// Skip the plots (CSV and JSON only).

@@ -120,7 +120,7 @@ impl<'a> Injector<'a> {
         }
     }
 
-    /// The set-point offset of the jumps that happened by `t` [m].
+    /// The set-point offset of the jumps that happened by `t` \[m\].
     pub fn setpoint_offset(&self, t: f64) -> Vector3<f64> {
         self.faults
             .iter()

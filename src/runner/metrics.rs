@@ -31,9 +31,9 @@ pub(crate) struct Books {
 pub struct StepCheck {
     /// The integrator that ran (`rk4` or `imex`).
     pub integrator: &'static str,
-    /// The step the scenario asked for [s].
+    /// The step the scenario asked for \[s\].
     pub requested_s: f64,
-    /// The largest stable step at `q0`, with the 10 % margin [s] (`None` if it could
+    /// The largest stable step at `q0`, with the 10 % margin \[s\] (`None` if it could
     /// not be computed).
     pub limit_s: Option<f64>,
     /// Modulus of the plant's fastest eigenvalue at `q0` [1/s].
@@ -47,13 +47,13 @@ pub struct StepCheck {
 pub struct SafetyMetrics {
     /// The fault class.
     pub fault: String,
-    /// When it started [s].
+    /// When it started \[s\].
     pub start_s: f64,
-    /// The end effector's position then [m].
+    /// The end effector's position then \[m\].
     pub start_position_m: [f64; 3],
-    /// The documented bound on the displacement from there [m].
+    /// The documented bound on the displacement from there \[m\].
     pub bound_m: f64,
-    /// The largest displacement from there over the rest of the run, every tick [m].
+    /// The largest displacement from there over the rest of the run, every tick \[m\].
     pub max_displacement_m: f64,
     /// `max_displacement_m ≤ bound_m`.
     pub within_bound: bool,
@@ -85,80 +85,80 @@ pub struct SafetyMetrics {
 pub struct PhaseMetrics {
     /// Its name.
     pub name: String,
-    /// Start [s].
+    /// Start \[s\].
     pub start_s: f64,
-    /// End [s].
+    /// End \[s\].
     pub end_s: f64,
     /// Whether the force loop was closed.
     pub force: bool,
     /// RMS of the measured normal force error `F_z − F_d,z` (task `f_d` while the loop is
-    /// open) [N].
+    /// open) \[N\].
     pub rms_force_error_n: f64,
-    /// Its mean [N].
+    /// Its mean \[N\].
     pub mean_force_error_n: f64,
-    /// Minimum end-effector height [m].
+    /// Minimum end-effector height \[m\].
     pub min_z_m: f64,
 }
 
 /// The tank's books.
 #[derive(Clone, Debug, Serialize)]
 pub struct TankMetrics {
-    /// `T(0)` [J].
+    /// `T(0)` \[J\].
     pub initial_j: f64,
-    /// Final `T` [J].
+    /// Final `T` \[J\].
     pub final_j: f64,
-    /// Minimum `T` over the run [J].
+    /// Minimum `T` over the run \[J\].
     pub min_j: f64,
-    /// Energy fed in by the dissipative terms (β channel) [J].
+    /// Energy fed in by the dissipative terms (β channel) \[J\].
     pub from_dissipation_j: f64,
-    /// Energy delivered to the robot by the force part [J].
+    /// Energy delivered to the robot by the force part \[J\].
     pub to_force_part_j: f64,
-    /// Energy the force part returned [J].
+    /// Energy the force part returned \[J\].
     pub returned_by_force_part_j: f64,
-    /// Inflow refused at `T^u` [J].
+    /// Inflow refused at `T^u` \[J\].
     pub refused_at_upper_j: f64,
-    /// Energy requested but withheld at `T_l` [J].
+    /// Energy requested but withheld at `T_l` \[J\].
     pub withheld_at_lower_j: f64,
-    /// The measured drain: `to_force_part − returned_by_force_part` [J].
+    /// The measured drain: `to_force_part − returned_by_force_part` \[J\].
     pub net_drain_by_force_part_j: f64,
     /// Ticks with `α = 0`.
     pub depleted_ticks: u64,
-    /// Energy injected into the robot by held dissipative efforts (informational) [J].
+    /// Energy injected into the robot by held dissipative efforts (informational) \[J\].
     pub injected_by_dissipation_j: f64,
-    /// Delivery beyond the reservation when the speed bound was violated [J].
+    /// Delivery beyond the reservation when the speed bound was violated \[J\].
     pub overdraft_j: f64,
     /// Intervals whose joint displacement exceeded `tank.max_joint_speed · h`.
     pub bound_violations: u64,
-    /// `T_final − (T_0 + in − out − refused)` [J] (round-off).
+    /// `T_final − (T_0 + in − out − refused)` \[J\] (round-off).
     pub ledger_residual_j: f64,
 }
 
 /// The energy books of a run.
 #[derive(Clone, Debug, Serialize)]
 pub struct BooksMetrics {
-    /// Plant: `ΔH − (W_motor + W_push − E_joint − E_env)` [J] (integration error).
+    /// Plant: `ΔH − (W_motor + W_push − E_joint − E_env)` \[J\] (integration error).
     pub plant_residual_j: f64,
-    /// The scale of the plant's books (`Σ|terms|`) [J].
+    /// The scale of the plant's books (`Σ|terms|`) \[J\].
     pub plant_scale_j: f64,
-    /// Motor work `Σ τ_mᵀΔθ` [J].
+    /// Motor work `Σ τ_mᵀΔθ` \[J\].
     pub motor_work_j: f64,
-    /// Dissipated in the joints [J].
+    /// Dissipated in the joints \[J\].
     pub joint_dissipation_j: f64,
-    /// Dissipated in the environment [J].
+    /// Dissipated in the environment \[J\].
     pub environment_dissipation_j: f64,
-    /// Controller side: `Δ(S_I + T)` [J].
+    /// Controller side: `Δ(S_I + T)` \[J\].
     pub controller_storage_change_j: f64,
-    /// Controller side: work delivered at the port besides gravity compensation, `W_c` [J].
+    /// Controller side: work delivered at the port besides gravity compensation, `W_c` \[J\].
     pub controller_port_work_j: f64,
-    /// Work of the moving set-point on the impedance spring, `W_s` [J] (an external source).
+    /// Work of the moving set-point on the impedance spring, `W_s` \[J\] (an external source).
     pub setpoint_work_j: f64,
-    /// `Δ(S_I + T) + W_c − W_s` [J]: passivity asks `≤ 0` (up to the ZOH error).
+    /// `Δ(S_I + T) + W_c − W_s` \[J\]: passivity asks `≤ 0` (up to the ZOH error).
     pub controller_residual_j: f64,
     /// The sampled controller's known excess over the continuous balance: the
     /// zero-order-hold excess of the held spring, booked exactly per interval
     /// (`S_I(x_{k+1}, s_k) − S_I(x_k, s_k) + τ_el,kᵀΔθ_k`; `½ΔxᵀK_xΔx` after a safe path), plus
     /// the energy held
-    /// dissipative efforts injected (the tank's `injected_by_dissipation`) [J].
+    /// dissipative efforts injected (the tank's `injected_by_dissipation`) \[J\].
     pub sampling_allowance_j: f64,
     /// Whether the controller side closed its books passively:
     /// `residual ≤ sampling_allowance + 1 mJ + 10⁻⁴ scale`.
@@ -174,42 +174,42 @@ pub struct RunMetrics {
     pub controller: String,
     /// Whether `ρ` was on.
     pub shaping: bool,
-    /// The physics step [s].
+    /// The physics step \[s\].
     pub physics_step_s: f64,
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub duration_s: f64,
-    /// When the run stopped because the state diverged or left the workspace [s].
+    /// When the run stopped because the state diverged or left the workspace \[s\].
     pub diverged_at_s: Option<f64>,
-    /// End-effector position at `t = 0` [m].
+    /// End-effector position at `t = 0` \[m\].
     pub p0_m: [f64; 3],
     /// Force error within 2 % of `|f_d|` over the final second of force control (`None`
     /// without force control).
     pub regulated: Option<bool>,
-    /// The normal force error at the end of the last force phase [N].
+    /// The normal force error at the end of the last force phase \[N\].
     pub final_force_error_n: f64,
-    /// Max `|F_z − F_d,z|` over that final second [N].
+    /// Max `|F_z − F_d,z|` over that final second \[N\].
     pub max_force_error_final_second_n: f64,
-    /// The minimum tank energy [J] (`None` without a tank).
+    /// The minimum tank energy \[J\] (`None` without a tank).
     pub min_tank_energy_j: Option<f64>,
     /// The tank's books.
     pub tank: Option<TankMetrics>,
-    /// Task energy estimates for this contact, `paper_eq25` and `physical_estimate` [J].
+    /// Task energy estimates for this contact, `paper_eq25` and `physical_estimate` \[J\].
     pub task_energy_j: Option<[f64; 2]>,
     /// Per phase.
     pub phases: Vec<PhaseMetrics>,
-    /// Max depth of the end effector below the surface height [m] (`None` in free space).
+    /// Max depth of the end effector below the surface height \[m\] (`None` in free space).
     pub max_drop_below_surface_m: Option<f64>,
-    /// Max distance from the set-point [m].
+    /// Max distance from the set-point \[m\].
     pub max_setpoint_deviation_m: f64,
     /// Max end-effector speed [m/s].
     pub max_speed_m_s: f64,
     /// Speed over the last recorded interval [m/s].
     pub final_speed_m_s: f64,
-    /// First contact [s].
+    /// First contact \[s\].
     pub first_contact_s: Option<f64>,
     /// Contact losses after the first contact.
     pub contact_losses: u32,
-    /// Peak normal contact force [N].
+    /// Peak normal contact force \[N\].
     pub peak_contact_force_n: f64,
     /// Energy books.
     pub books: BooksMetrics,

@@ -69,9 +69,9 @@ pub enum RunError {
          simulation.step_policy = \"subdivide\""
     )]
     PhysicsStep {
-        /// The step asked for [s].
+        /// The step asked for \[s\].
         requested: f64,
-        /// The stable limit [s].
+        /// The stable limit \[s\].
         limit: f64,
         /// The fastest mode's modulus [1/s].
         fastest: f64,
@@ -95,11 +95,11 @@ pub struct RunSpec<'a> {
     pub phases: &'a [PhaseSpec],
     /// The pushes.
     pub disturbances: &'a [DisturbanceSpec],
-    /// Override of the physics step [s] (for the step-halving accuracy check).
+    /// Override of the physics step \[s\] (for the step-halving accuracy check).
     pub physics_step: Option<f64>,
-    /// Override of the initial set-point [m].
+    /// Override of the initial set-point \[m\].
     pub initial_setpoint: Option<[f64; 3]>,
-    /// Start at rest where impedance control alone settles after this long [s].
+    /// Start at rest where impedance control alone settles after this long \[s\].
     pub settle_with_impedance: Option<f64>,
     /// Override of `tank.initial_from_task_energy`.
     pub initial_from_task_energy: Option<String>,
@@ -123,7 +123,7 @@ impl<'a> RunSpec<'a> {
         }
     }
 
-    /// The total simulated time [s].
+    /// The total simulated time \[s\].
     pub fn duration(&self) -> f64 {
         self.phases.iter().map(|p| p.duration).sum()
     }

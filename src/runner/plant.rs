@@ -53,19 +53,19 @@ const SDIRK_GAMMA: f64 = 1.0 - std::f64::consts::FRAC_1_SQRT_2;
 /// The plant's state.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PlantState {
-    /// Link positions `q` [rad].
+    /// Link positions `q` \[rad\].
     pub q: V7,
     /// Link velocities [rad/s].
     pub qd: V7,
-    /// Motor positions `θ` [rad] (`= q` for a rigid robot).
+    /// Motor positions `θ` \[rad\] (`= q` for a rigid robot).
     pub theta: V7,
     /// Motor velocities [rad/s].
     pub theta_d: V7,
-    /// Energy dissipated by the joint dampers [J].
+    /// Energy dissipated by the joint dampers \[J\].
     pub joint_dissipation: f64,
-    /// Energy dissipated by the environment [J].
+    /// Energy dissipated by the environment \[J\].
     pub environment_dissipation: f64,
-    /// Work done on the robot by the scheduled pushes [J].
+    /// Work done on the robot by the scheduled pushes \[J\].
     pub push_work: f64,
 }
 
@@ -96,7 +96,7 @@ impl PlantState {
     }
 }
 
-/// The energies of the plant's blocks at one instant [J].
+/// The energies of the plant's blocks at one instant \[J\].
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PlantEnergy {
     /// Link kinetic energy `½q̇ᵀMq̇`.
@@ -121,7 +121,7 @@ impl PlantEnergy {
 /// What the plant looks like at the contact frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactView {
-    /// Position of the contact frame [m].
+    /// Position of the contact frame \[m\].
     pub position: Vector3<f64>,
     /// Its twist (world-aligned) [m/s, rad/s].
     pub twist: Vector6<f64>,
@@ -318,8 +318,8 @@ impl Plant {
     /// held (the rigid robot has no stiff part: one RK4 step).
     ///
     /// # Math
-    /// `A` ([`Self::joint_substep`]) is the joint subsystem, linear and stiff, solved by the
-    /// L-stable SDIRK2; `B` ([`Self::kick`]) is the rest, an RK4 kick of the velocities at
+    /// `A` (`joint_substep`) is the joint subsystem, linear and stiff, solved by the
+    /// L-stable SDIRK2; `B` (`kick`) is the rest, an RK4 kick of the velocities at
     /// frozen positions. For any torque `τ̃` held over the step the vector field is split
     /// exactly, `f = f_A + f_B`:
     ///

@@ -40,7 +40,7 @@ enum Motion {
 pub struct ScheduledReference {
     /// Index of the phase.
     pub phase: usize,
-    /// Set-point position [m].
+    /// Set-point position \[m\].
     pub setpoint: Vector3<f64>,
     /// Whether the force loop is closed.
     pub force: bool,
@@ -126,7 +126,7 @@ impl Schedule {
         }
     }
 
-    /// The total duration [s].
+    /// The total duration \[s\].
     pub fn duration(&self) -> f64 {
         self.phases.last().map_or(0.0, |p| p.end)
     }

@@ -55,7 +55,7 @@ pub const MARGIN: f64 = 1.1;
 /// The fastest modes of the plant at `q0` and the RK4 step limit they imply.
 #[derive(Clone, Debug, PartialEq)]
 pub struct StepLimit {
-    /// The largest stable RK4 step, with [`MARGIN`] [s].
+    /// The largest stable RK4 step, with [`MARGIN`] \[s\].
     pub h_max: f64,
     /// The eigenvalue of largest modulus [1/s].
     pub fastest: Complex<f64>,

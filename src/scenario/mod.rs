@@ -76,7 +76,7 @@ impl ScenarioFile {
         }
     }
 
-    /// The total duration of the phase schedule [s].
+    /// The total duration of the phase schedule \[s\].
     pub fn duration(&self) -> f64 {
         self.phases.iter().map(|p| p.duration).sum()
     }

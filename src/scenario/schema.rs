@@ -2,7 +2,7 @@
 //!
 //! Every table refuses unknown keys, so a misspelt key is reported with its line and column.
 //! Units are SI; angles in degrees only where a key ends in `_deg`. The semantic checks are
-//! in [`super::validate`].
+//! in `super::validate`.
 
 use serde::{Deserialize, Serialize};
 
@@ -60,7 +60,7 @@ pub struct RobotSpec {
     /// The controlled frame.
     #[serde(default = "default_frame")]
     pub frame: String,
-    /// Initial joint positions [deg] (the plant starts at rest, motors at the static
+    /// Initial joint positions \[deg\] (the plant starts at rest, motors at the static
     /// equilibrium `θ = q + K⁻¹g(q)`).
     pub q0_deg: Vec<f64>,
 }
@@ -75,7 +75,7 @@ fn default_frame() -> String {
 pub struct ControllerSpec {
     /// `impedance`, `force`, `unified-no-tank` or `unified`.
     pub variant: String,
-    /// Controller rate [Hz] (zero-order hold).
+    /// Controller rate \[Hz\] (zero-order hold).
     pub rate_hz: f64,
     /// Diagonal of the translational stiffness [N/m].
     pub translational_stiffness: [f64; 3],
@@ -111,13 +111,13 @@ fn one() -> f64 {
 pub struct ForceSpec {
     /// `K_p` [-].
     pub kp: f64,
-    /// `K_d` [s] (Table I's `K'_d`).
+    /// `K_d` \[s\] (Table I's `K'_d`).
     pub kd: f64,
     /// `K_i` [1/s].
     pub ki: f64,
     /// Anti-windup limit on `|h_i|` [N·s].
     pub integral_limit: f64,
-    /// Cut-off of the derivative filter [Hz].
+    /// Cut-off of the derivative filter \[Hz\].
     pub derivative_cutoff_hz: f64,
 }
 
@@ -125,9 +125,9 @@ pub struct ForceSpec {
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ShapingSpec {
-    /// `d_max` [m].
+    /// `d_max` \[m\].
     pub d_max: f64,
-    /// `φ_max` [rad].
+    /// `φ_max` \[rad\].
     pub phi_max: f64,
 }
 
@@ -135,11 +135,11 @@ pub struct ShapingSpec {
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct TankSpec {
-    /// `T_l` [J].
+    /// `T_l` \[J\].
     pub lower_limit: f64,
-    /// `T^u` [J].
+    /// `T^u` \[J\].
     pub upper_limit: f64,
-    /// `T(0)` [J], or absent when `initial_from_task_energy` is set.
+    /// `T(0)` \[J\], or absent when `initial_from_task_energy` is set.
     #[serde(default)]
     pub initial_energy: Option<f64>,
     /// Initialise `T(0) = T_l + E_T` with the task energy `paper-eq25` or `physical`.
@@ -160,7 +160,7 @@ fn default_speed() -> f64 {
 pub struct EnvironmentSpec {
     /// `wall` (infinite plane, normal +z), `table` (top with an edge at `edge_x`) or `free`.
     pub kind: String,
-    /// Height of the surface [m].
+    /// Height of the surface \[m\].
     #[serde(default)]
     pub height: f64,
     /// Normal stiffness [N/m].
@@ -169,10 +169,10 @@ pub struct EnvironmentSpec {
     /// Normal damping [N·s/m].
     #[serde(default)]
     pub damping: f64,
-    /// Table only: the edge, the table top is `x ≤ edge_x` [m].
+    /// Table only: the edge, the table top is `x ≤ edge_x` \[m\].
     #[serde(default)]
     pub edge_x: Option<f64>,
-    /// Table only: radius of the rounded edge [m].
+    /// Table only: radius of the rounded edge \[m\].
     #[serde(default)]
     pub edge_radius: Option<f64>,
     /// Coulomb friction coefficient `μ` (smoothed), 0 for none.
@@ -194,7 +194,7 @@ fn default_vs() -> f64 {
 #[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct SensorSpec {
-    /// First-order low-pass cut-off [Hz] (the paper's observer, 10 Hz); absent: ideal.
+    /// First-order low-pass cut-off \[Hz\] (the paper's observer, 10 Hz); absent: ideal.
     #[serde(default)]
     pub lowpass_hz: Option<f64>,
 }
@@ -203,12 +203,12 @@ pub struct SensorSpec {
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct TaskSpec {
-    /// The desired contact force `f_d` (the desired `F_ext`, on the robot) [N].
+    /// The desired contact force `f_d` (the desired `F_ext`, on the robot) \[N\].
     pub desired_force: [f64; 3],
-    /// Time over which `F_d` ramps up when a phase switches the force loop on [s].
+    /// Time over which `F_d` ramps up when a phase switches the force loop on \[s\].
     #[serde(default)]
     pub force_ramp: f64,
-    /// The impedance set-point position at `t = 0` [m]; absent: the end effector's position
+    /// The impedance set-point position at `t = 0` \[m\]; absent: the end effector's position
     /// at `q0`. The orientation set-point is always the end effector's orientation at `q0`.
     #[serde(default)]
     pub initial_setpoint: Option<[f64; 3]>,
@@ -218,9 +218,9 @@ pub struct TaskSpec {
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct SimulationSpec {
-    /// The plant's fixed integration step [s]; must divide the controller period.
+    /// The plant's fixed integration step \[s\]; must divide the controller period.
     pub physics_step: f64,
-    /// Recording rate [Hz] (a divisor of the controller rate).
+    /// Recording rate \[Hz\] (a divisor of the controller rate).
     #[serde(default = "default_record")]
     pub record_rate_hz: f64,
     /// What the runner does when `physics_step` is beyond the integrator's stability limit for the plant:
@@ -282,9 +282,9 @@ fn default_step_policy() -> String {
 pub struct FaultSpec {
     /// `sensor-dropout`, `sensor-spike`, `sensor-noise`, `setpoint-jump` or `contact-loss`.
     pub kind: String,
-    /// Start [s].
+    /// Start \[s\].
     pub start: f64,
-    /// Duration [s]; absent: until the end of the run.
+    /// Duration \[s\]; absent: until the end of the run.
     #[serde(default)]
     pub duration: Option<f64>,
     /// `sensor-dropout`: `nan` or `stale`.
@@ -302,7 +302,7 @@ pub struct FaultSpec {
     /// `sensor-noise`: seed of the noise generator.
     #[serde(default)]
     pub seed: u64,
-    /// `setpoint-jump`: the jump of the set-point position [m].
+    /// `setpoint-jump`: the jump of the set-point position \[m\].
     #[serde(default)]
     pub offset: Option<[f64; 3]>,
 }
@@ -313,10 +313,10 @@ pub struct FaultSpec {
 pub struct SafetySpec {
     /// The fault class (`sensor-dropout-nan`, `sensor-spike`, `stiff-environment`, ...).
     pub fault: String,
-    /// When the fault starts [s]: the end effector's displacement is measured from its
+    /// When the fault starts \[s\]: the end effector's displacement is measured from its
     /// position at this instant.
     pub start: f64,
-    /// The documented bound on that displacement over the rest of the run [m]
+    /// The documented bound on that displacement over the rest of the run \[m\]
     /// (`docs/safety.md` derives each).
     pub bound_m: f64,
 }
@@ -327,12 +327,12 @@ pub struct SafetySpec {
 pub struct PhaseSpec {
     /// The phase's name (`1`, `2`, `3`, `4a`, ...).
     pub name: String,
-    /// Its duration [s].
+    /// Its duration \[s\].
     pub duration: f64,
     /// Whether the force loop is closed (otherwise the controller sees `F_ext = F_d = 0`).
     #[serde(default)]
     pub force: bool,
-    /// Move the set-point to this position over the phase (cosine blend) [m].
+    /// Move the set-point to this position over the phase (cosine blend) \[m\].
     #[serde(default)]
     pub setpoint_to: Option<[f64; 3]>,
     /// Move the set-point at this constant velocity [m/s].
@@ -347,9 +347,9 @@ pub struct PhaseSpec {
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct CircleSpec {
-    /// Radius [m].
+    /// Radius \[m\].
     pub radius: f64,
-    /// Period of one revolution [s].
+    /// Period of one revolution \[s\].
     pub period: f64,
 }
 
@@ -357,11 +357,11 @@ pub struct CircleSpec {
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct DisturbanceSpec {
-    /// Start [s].
+    /// Start \[s\].
     pub start: f64,
-    /// Duration [s].
+    /// Duration \[s\].
     pub duration: f64,
-    /// Force on the robot [N].
+    /// Force on the robot \[N\].
     pub force: [f64; 3],
 }
 
@@ -374,7 +374,7 @@ pub struct VariantSpec {
     /// Switch the shaping function off (`ρ ≡ 1`).
     #[serde(default)]
     pub without_shaping: bool,
-    /// Start at rest where impedance control alone settles: simulate this long [s] with
+    /// Start at rest where impedance control alone settles: simulate this long \[s\] with
     /// the impedance controller first (not recorded, no tank), then start the run there.
     #[serde(default)]
     pub settle_with_impedance: Option<f64>,
@@ -409,7 +409,7 @@ pub struct SituationSpec {
     /// Pushes.
     #[serde(default)]
     pub disturbances: Vec<DisturbanceSpec>,
-    /// Override of `task.initial_setpoint` for this situation [m].
+    /// Override of `task.initial_setpoint` for this situation \[m\].
     #[serde(default)]
     pub initial_setpoint: Option<[f64; 3]>,
 }

@@ -247,7 +247,7 @@ fn faults(s: &ScenarioFile) -> Result<(), Refusal> {
     Ok(())
 }
 
-/// The longest simulated run a scenario may ask for [s] (about 11.6 days): beyond it the tick
+/// The longest simulated run a scenario may ask for \[s\] (about 11.6 days): beyond it the tick
 /// counts stop being exact in `f64` arithmetic long before memory runs out.
 pub const MAX_DURATION_S: f64 = 1e6;
 /// The most rows a run may record (`duration × record_rate_hz`): 10⁷ rows of the runner's

@@ -16,7 +16,7 @@ pub struct ContinuousInput<'a, D: Dim>
 where
     DefaultAllocator: UnifiedAllocator<D>,
 {
-    /// Motor positions `θ` (flexible) or joint positions `q` (rigid) [rad].
+    /// Motor positions `θ` (flexible) or joint positions `q` (rigid) \[rad\].
     pub position: &'a OVector<f64, D>,
     /// Their velocities [rad/s].
     pub velocity: &'a OVector<f64, D>,
@@ -39,11 +39,11 @@ pub struct ContinuousOutput {
     pub pose: Isometry3<f64>,
     /// The twist `ẋ = J_θ θ̇`.
     pub twist: Vector6<f64>,
-    /// The impedance storage `S_I` [J].
+    /// The impedance storage `S_I` \[J\].
     pub impedance_storage: f64,
-    /// `ẋᵀ D_x ẋ` [W].
+    /// `ẋᵀ D_x ẋ` \[W\].
     pub damping_power: f64,
-    /// The tank energy `T = ½x_t²` [J].
+    /// The tank energy `T = ½x_t²` \[J\].
     pub tank_energy: f64,
     /// `ẋ_t` (eq. (12)); zero without a tank.
     pub tank_rate: f64,

@@ -163,11 +163,11 @@ impl Default for DampingParams {
 /// The energy tank's parameters (eqs. (12)-(16); Table I's `T_l`, `T^u`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TankParams {
-    /// Lower limit `T_l` [J] (`> 0`).
+    /// Lower limit `T_l` \[J\] (`> 0`).
     pub lower_limit: f64,
-    /// Upper limit `T^u` [J].
+    /// Upper limit `T^u` \[J\].
     pub upper_limit: f64,
-    /// Initial energy `T(0)` [J], in `[T_l, T^u]`.
+    /// Initial energy `T(0)` \[J\], in `[T_l, T^u]`.
     pub initial_energy: f64,
     /// Reserve factor `κ ≥ 1` of the sampled tank's worst-case reservation.
     pub reserve_factor: f64,
@@ -407,7 +407,7 @@ where
         self.params.variant
     }
 
-    /// The controller period `h` [s] (the force PID's period).
+    /// The controller period `h` \[s\] (the force PID's period).
     pub fn period(&self) -> f64 {
         self.pid.period()
     }

@@ -14,7 +14,7 @@ pub struct Measurement<'a, D: Dim>
 where
     DefaultAllocator: UnifiedAllocator<D>,
 {
-    /// Motor positions `θ` (flexible joints) or joint positions `q` (rigid) [rad].
+    /// Motor positions `θ` (flexible joints) or joint positions `q` (rigid) \[rad\].
     pub position: &'a OVector<f64, D>,
     /// Their velocities [rad/s].
     pub velocity: &'a OVector<f64, D>,
@@ -54,9 +54,9 @@ pub struct TickReport {
     pub twist: Vector6<f64>,
     /// `F_ext − F_d` (the paper's force error).
     pub force_error: Vector6<f64>,
-    /// The impedance storage `S_I` [J].
+    /// The impedance storage `S_I` \[J\].
     pub impedance_storage: f64,
-    /// The tank energy `T` [J] after the tick (`NaN` without a tank).
+    /// The tank energy `T` \[J\] after the tick (`NaN` without a tank).
     pub tank_energy: f64,
     /// The tank's status (`None` without a tank).
     pub tank_status: Option<TankStatus>,

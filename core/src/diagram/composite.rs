@@ -221,7 +221,7 @@ impl Diagram {
     }
 
     /// The power the interconnection creates at `(t, x, u_e)`: the power entering all the
-    /// blocks minus the power entering the diagram through its exported ports [W]. Zero up to
+    /// blocks minus the power entering the diagram through its exported ports \[W\]. Zero up to
     /// round-off for a correct diagram; `scratch` as for [`Block::output`].
     pub fn interconnection_power(
         &self,

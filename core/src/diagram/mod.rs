@@ -146,7 +146,7 @@ impl<S> fmt::Debug for ExportedPort<S> {
 /// What a modulated Dirac structure sees when it computes its modulus: the time and the
 /// states of the diagram's blocks.
 pub struct ModulationContext<'a> {
-    /// Time [s].
+    /// Time \[s\].
     pub t: f64,
     x: &'a [f64],
     offsets: &'a [(usize, usize)],

@@ -55,7 +55,7 @@ impl Sign {
     }
 }
 
-/// The total power `Σᵢ uᵢ yᵢ` [W] of stacked inputs and outputs: zero for a Dirac structure.
+/// The total power `Σᵢ uᵢ yᵢ` \[W\] of stacked inputs and outputs: zero for a Dirac structure.
 pub fn total_power(u: &[f64], y: &[f64]) -> f64 {
     u.iter().zip(y).map(|(a, b)| a * b).sum()
 }

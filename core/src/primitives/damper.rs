@@ -19,7 +19,7 @@ use super::{check_spd, non_negative};
 /// the algebraic loop).
 ///
 /// # Ports
-/// `v` (#0): flow-in — receives the velocity [m/s], returns the damping force [N].
+/// `v` (#0): flow-in — receives the velocity [m/s], returns the damping force \[N\].
 #[derive(Clone, Debug)]
 pub struct Damper<S: PortSpace> {
     d: DMatrix<f64>,

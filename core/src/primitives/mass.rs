@@ -17,7 +17,7 @@ use super::{check_spd, positive, quadratic_gradient, quadratic_storage};
 /// In port-Hamiltonian form `J = 0`, `R = 0`, `G = I`.
 ///
 /// # Ports
-/// `p` (#0): effort-in — receives the net force [N], returns the velocity [m/s].
+/// `p` (#0): effort-in — receives the net force \[N\], returns the velocity [m/s].
 #[derive(Clone, Debug)]
 pub struct Mass<S: PortSpace> {
     m: f64,
@@ -30,7 +30,7 @@ impl<S: PortSpace> Mass<S> {
     /// The mass's only port.
     pub const PORT: PortDef<Mass<S>, S> = PortDef::new(0);
 
-    /// A mass `m` [kg] in a space of `n` dimensions.
+    /// A mass `m` \[kg\] in a space of `n` dimensions.
     ///
     /// # Errors
     /// [`CoreError::InvalidParameter`] unless `m` is finite and positive.
@@ -43,7 +43,7 @@ impl<S: PortSpace> Mass<S> {
         })
     }
 
-    /// A mass `m` [kg] in a space of `n` dimensions.
+    /// A mass `m` \[kg\] in a space of `n` dimensions.
     ///
     /// # Panics
     /// Unless `m` is finite and positive.
@@ -51,7 +51,7 @@ impl<S: PortSpace> Mass<S> {
         Self::try_with_dim(m, n).unwrap_or_else(|e| panic!("{e}"))
     }
 
-    /// The mass [kg].
+    /// The mass \[kg\].
     pub fn mass(&self) -> f64 {
         self.m
     }
@@ -61,7 +61,7 @@ impl<S: PortSpace> Mass<S>
 where
     S::Dim: DimName,
 {
-    /// A mass `m` [kg] in the fixed-size space `S`.
+    /// A mass `m` \[kg\] in the fixed-size space `S`.
     ///
     /// # Panics
     /// Unless `m` is finite and positive.
@@ -69,7 +69,7 @@ where
         Self::with_dim(m, S::Dim::DIM)
     }
 
-    /// A mass `m` [kg] in the fixed-size space `S`.
+    /// A mass `m` \[kg\] in the fixed-size space `S`.
     ///
     /// # Errors
     /// [`CoreError::InvalidParameter`] unless `m` is finite and positive.
@@ -79,7 +79,7 @@ where
 }
 
 impl Mass<crate::port::Scalar> {
-    /// A mass `m` [kg] on a line (a scalar port).
+    /// A mass `m` \[kg\] on a line (a scalar port).
     ///
     /// # Panics
     /// Unless `m` is finite and positive.

@@ -17,7 +17,7 @@ use super::{check_spd, positive, quadratic_gradient, quadratic_storage};
 /// spring returns). In port-Hamiltonian form `J = 0`, `R = 0`, `G = I`.
 ///
 /// # Ports
-/// `q` (#0): flow-in — receives the elongation rate [m/s], returns the spring force [N].
+/// `q` (#0): flow-in — receives the elongation rate [m/s], returns the spring force \[N\].
 #[derive(Clone, Debug)]
 pub struct Spring<S: PortSpace> {
     k: DMatrix<f64>,
