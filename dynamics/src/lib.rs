@@ -9,18 +9,23 @@
 //! |---|---|---|
 //! | [`algorithms::forward_kinematics`] | world poses of bodies and frames | Featherstone 2008, sec. 4.1 |
 //! | [`algorithms::forward_kinematics_joints`], [`algorithms::update_frame_placements`] | the same in two steps: bodies, then frames | sec. 4.1 |
+//! | [`algorithms::update_frame_placement`] | one frame's pose from the body poses (the hot-path variant) | sec. 4.1 |
 //! | [`algorithms::frame_jacobian`] | 6×n frame Jacobian, world-aligned or local | sec. 4.2 |
 //! | [`algorithms::frame_jacobian_time_variation`] | `J̇q̇` | sec. 5.3 |
 //! | [`algorithms::rnea`] | `τ = M q̈ + C q̇ + g` | table 5.1 |
 //! | [`algorithms::gravity`], [`algorithms::nonlinear_effects`] | `g(q)`, `C q̇ + g` | table 5.1 |
 //! | [`algorithms::crba`] | `M(q)` | table 6.2 |
+//! | [`algorithms::crba_from_placements`], [`algorithms::nonlinear_effects_from_placements`] | `M(q)`, `C q̇ + g` from the placements of an earlier pass at `q` (bit-identical; saves the sines and cosines) | |
 //! | [`algorithms::coriolis_matrix`] | `C(q, q̇)` with `Ṁ = C + Cᵀ` | Echeandia & Wensing 2021 |
 //! | [`algorithms::aba`] | `q̈ = M⁻¹(τ − C q̇ − g)` | table 7.1 |
 //! | [`algorithms::kinetic_energy`], [`algorithms::potential_energy`] | `T`, `V` | |
 //! | [`algorithms::gravity_derivative`] | `∂g/∂q` | |
 //!
 //! The flexible-joint robot of the paper's eqs. (2)-(4) is its own model,
-//! [`FlexibleJointModel`], with the static equivalent `q̄(θ)` and `∂q̄/∂θ`.
+//! [`FlexibleJointModel`], with the static equivalent `q̄(θ)` and `∂q̄/∂θ`: by the
+//! contraction mapping, by Newton's method, or tracked along a trajectory
+//! ([`FlexibleJointModel::static_equivalent_tracking`], a chord step with the previous
+//! `∂q̄/∂θ`, then Newton).
 //!
 //! Passive environments with a Cartesian port (a one-sided wall, a table with a rounded edge,
 //! smooth tangential friction, a general spring-damper) are in [`environment`], with an
