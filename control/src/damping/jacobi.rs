@@ -47,8 +47,9 @@
 //!
 //! Each rotation is orthogonal to a few ulps, so the carried basis loses orthogonality as a
 //! random walk (about `ε √(rotations)`): [`WarmBasis`] re-orthonormalises it by modified
-//! Gram–Schmidt every [`REORTHONORMALISE_EVERY`] solves, which keeps `‖VᵀV − I‖` below 1e-14
-//! over any run length.
+//! Gram–Schmidt every [`REORTHONORMALISE_EVERY`] solves, so that the drift cannot accumulate
+//! over a long run (the tracking test holds `‖VᵀV − I‖ ≤ 1e-13` over 3000 solves, past
+//! eleven re-orthonormalisations).
 //!
 //! # Allocation
 //!
