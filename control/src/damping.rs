@@ -26,7 +26,7 @@
 //! by construction (and definite when `K_x ≻ 0`); for `A ≻ 0` it is the unique PSD solution
 //! of `D_x A D_x = 4ζ² K_x`.
 //!
-//! # One eigendecomposition (the design computed)
+//! # One eigendecomposition
 //!
 //! The generalised eigenproblem needs only one symmetric eigendecomposition if `Q` is built
 //! from a Cholesky factor instead of `Λ^½` (Golub & Van Loan, *Matrix Computations*, 4th ed.,

@@ -446,10 +446,10 @@ impl Plant {
         for i in 0..7 {
             p[(i, i)] += delta_inv[i];
         }
+        // p becomes its Cholesky factor.
         if cholesky_in_place(&mut p).is_err() {
             return poison(x);
         }
-        let pc = p;
         let storage = |x: &PlantState| {
             let e = x.theta - x.q;
             0.5 * (x.qd.dot(&(m * x.qd))
@@ -461,7 +461,7 @@ impl Plant {
                 (k.component_mul(&(z.theta - z.q)) - tilde).component_div(&s) + z.theta_d - z.qd;
             let dr = delta_inv.component_mul(&r);
             let mut pdr = dr;
-            cholesky_solve_in_place(&pc, &mut pdr);
+            cholesky_solve_in_place(&p, &mut pdr);
             let sigma = delta_inv.component_mul(&(r - pdr));
             y.qd = z.qd + r - delta.component_mul(&sigma);
             y.theta_d = z.theta_d - sigma.component_div(&b) * hg;

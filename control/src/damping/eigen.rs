@@ -28,14 +28,8 @@ const MAX_ITERATIONS: usize = 60;
 /// if the QL iteration does not converge.
 pub(crate) fn symmetric_eigen6(a: &Matrix6<f64>) -> Option<(Vector6<f64>, Matrix6<f64>)> {
     const N: usize = 6;
-    // v[row][col], initialised with the (symmetrised from the lower triangle) matrix.
-    let mut v = [[0.0f64; N]; N];
-    for (j, col) in a.column_iter().enumerate() {
-        for i in j..N {
-            v[i][j] = col[i];
-            v[j][i] = col[i];
-        }
-    }
+    // v[row][col], initialised with the matrix (symmetric, so rows and columns agree).
+    let mut v = symmetric_from_lower(a);
     let mut d = [0.0f64; N];
     let mut e = [0.0f64; N];
     tred2(&mut v, &mut d, &mut e);
@@ -51,6 +45,18 @@ pub(crate) fn symmetric_eigen6(a: &Matrix6<f64>) -> Option<(Vector6<f64>, Matrix
         Vector6::from_column_slice(&d),
         Matrix6::from_fn(|r, c| vt[c][r]),
     ))
+}
+
+/// `a` symmetrised from its lower triangle, as a 6×6 array (`m[j][i] = m[i][j] = a_ij`, `i ≥ j`).
+pub(super) fn symmetric_from_lower(a: &Matrix6<f64>) -> [[f64; 6]; 6] {
+    let mut m = [[0.0f64; 6]; 6];
+    for (j, col) in a.column_iter().enumerate() {
+        for i in j..6 {
+            m[j][i] = col[i];
+            m[i][j] = col[i];
+        }
+    }
+    m
 }
 
 /// Householder tridiagonalisation: on return `d` is the diagonal, `e[1..]` the subdiagonal

@@ -193,13 +193,7 @@ impl WarmBasis {
                 self.reset();
             }
         }
-        let mut sym = [[0.0f64; N]; N];
-        for (j, col) in a.column_iter().enumerate() {
-            for i in j..N {
-                sym[j][i] = col[i];
-                sym[i][j] = col[i];
-            }
-        }
+        let sym = super::eigen::symmetric_from_lower(a);
         let mut av = [[0.0f64; N]; N];
         for (j, out) in av.iter_mut().enumerate() {
             for (k, col) in sym.iter().enumerate() {
