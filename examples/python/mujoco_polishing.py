@@ -1,0 +1,265 @@
+#!/usr/bin/env python3
+"""MuJoCo in the loop: phorce's unified controller polishes a table with the Panda.
+
+The situation of Fig. 9 of Schindlbeck & Haddadin (ICRA 2015) and of phorce's scenario
+``polishing``, on another robot and another simulator: MuJoCo integrates the Panda that
+phorce ships (``models/panda.urdf``, compiled by MuJoCo's URDF import, with a table and a
+spherical tool added through ``MjSpec``), and phorce's unified controller with energy tank
+(eq. (17)) computes the joint torques at 1 kHz from MuJoCo's joint state and contact wrench.
+
+The controller is the scenario's, built by ``phorce.Controller.from_scenario("polishing",
+urdf=..., ee_frame="panda_hand_tcp")``: Table I's experiment gains (K_x = 1500 N/m,
+K_r = 200 N·m/rad, K_p = 1, K_i = 2.5, K_d = 0), critical damping, ρ on, T(0) = T_l, for the
+rigid-joint robot (the Panda of MuJoCo is rigid). The phases are the scenario's, placed
+relative to the Panda's start (the ready pose, hand down) with the runner's schedule
+(``phorce.Schedule``):
+
+1. impedance only, set-point moved to 2 cm above the table (the table is 5.6 cm below
+   the start, as in ``scenarios/polishing.toml``);
+2. impedance only, set-point 5 mm into the table: contact;
+3. force control on, F_d = 10 N (ramped over 0.5 s);
+4a. circles of 5 cm radius, 3 s per revolution, in the table plane.
+
+As in the runner, F_ext reaches the controller through a 10 Hz first-order low-pass (the
+paper's observer), and while the force loop is open the controller sees F_ext = F_d = 0.
+
+Run:  python examples/python/mujoco_polishing.py [--out out/mujoco-polishing] [--short]
+Writes ``timeseries.csv``, ``summary.json`` and (with matplotlib) ``polishing.png``, the
+panels of the runner's polishing plot: force, tank energy, path in the table plane.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+import mujoco
+import phorce
+from phorce import mujoco as pmj
+
+ROOT = Path(__file__).resolve().parents[2]
+PANDA = ROOT / "models" / "panda.urdf"
+
+#: The table's distance below the start, the approach height and the press depth, from
+#: scenarios/polishing.toml (start 0.656 m, table 0.60 m, set-points 0.62 m and 0.595 m).
+TABLE_BELOW_START = 0.056
+APPROACH_ABOVE_TABLE = 0.02
+PRESS_INTO_TABLE = 0.005
+
+
+def phases(p0: np.ndarray, table: float, short: bool) -> list[dict]:
+    """The polishing phases (scenarios/polishing.toml) relative to the start ``p0``; the short
+    form (for CI) keeps every phase, shorter, and one full circle."""
+    d = [1.0, 1.0, 1.5, 3.0] if short else [1.5, 1.5, 3.0, 4.5]
+    x, y = float(p0[0]), float(p0[1])
+    return [
+        {"name": "1", "duration": d[0], "setpoint_to": [x, y, table + APPROACH_ABOVE_TABLE]},
+        {"name": "2", "duration": d[1], "setpoint_to": [x, y, table - PRESS_INTO_TABLE]},
+        {"name": "3", "duration": d[2], "force": True},
+        {"name": "4a", "duration": d[3], "force": True, "circle": {"radius": 0.05, "period": 3.0}},
+    ]
+
+
+COLUMNS = [
+    "t", "phase", "x", "y", "z", "setpoint_x", "setpoint_y", "setpoint_z",
+    "f_ext_x", "f_ext_y", "f_ext_z", "f_meas_z", "f_d_z", "force_error_z",
+    "tank_energy", "rho_t", "alpha", "in_contact",
+] + [f"q{i}" for i in range(1, 8)] + [f"tau{i}" for i in range(1, 8)]
+
+
+def simulate(short: bool = False, armature: float = 0.0, timestep: float = 0.5e-3) -> dict:
+    """Runs the loop; returns the recorded rows, the column names and the metrics."""
+    model = pmj.panda_model(PANDA)
+    q0 = pmj.PANDA_READY.copy()
+    p0, r0 = model.fk(q0)
+    table = float(p0[2]) - TABLE_BELOW_START
+    scene = pmj.load_panda(table, urdf=PANDA, armature=armature, timestep=timestep)
+    m, d = scene.model, scene.data
+    ctrl = phorce.Controller.from_scenario("polishing", urdf=PANDA, ee_frame=pmj.PANDA_EE)
+    sched = phorce.Schedule(phases(p0, table, short), p0, [0.0, 0.0, 10.0], force_ramp=0.5)
+    h = ctrl.period
+    substeps = max(1, round(h / m.opt.timestep))
+    gain = pmj.lowpass_gain(10.0, h)
+
+    d.qpos[:] = q0
+    d.qvel[:] = 0.0
+    mujoco.mj_forward(m, d)
+    ticks = round(sched.duration / h)
+    rows = np.zeros((ticks + 1, len(COLUMNS)))
+    filtered = np.zeros(6)
+    zeros6 = np.zeros(6)
+    tau = np.zeros(7)
+    wall = time.perf_counter()
+    tick_time = 0.0
+    for k in range(ticks + 1):
+        t = k * h
+        ref = sched.at(t)
+        mujoco.mj_forward(m, d)  # contacts and positions of the current state
+        w = pmj.contact_wrench(scene)
+        filtered += gain * (w - filtered)
+        force = ref["force"]
+        ctrl.set_reference(
+            position=ref["setpoint"],
+            rotation=r0,
+            wrench=ref["wrench"] if force else zeros6,
+            wrench_rate=ref["wrench_rate"] if force else zeros6,
+        )
+        t0 = time.perf_counter()
+        ctrl.tick(d.qpos, d.qvel, filtered if force else zeros6, out=tau)
+        tick_time += time.perf_counter() - t0
+        st = ctrl.status
+        p = pmj.ee_position(scene)
+        rows[k] = [
+            t, ref["phase"], *p, *ref["setpoint"], *w[:3], filtered[2], ref["wrench"][2],
+            w[2] - ref["wrench"][2], ctrl.tank_energy, st["rho_t"], st["alpha"],
+            float(d.ncon > 0), *d.qpos, *tau,
+        ]
+        if not np.all(np.isfinite(tau)) or not np.all(np.isfinite(d.qpos)):
+            rows = rows[: k + 1]
+            break
+        d.qfrc_applied[:] = tau
+        for _ in range(substeps):
+            mujoco.mj_step(m, d)
+    wall = time.perf_counter() - wall
+    return {
+        "rows": rows,
+        "schedule": sched,
+        "table_height_m": table,
+        "p0_m": p0.tolist(),
+        "controller": ctrl,
+        "wall_s": wall,
+        "tick_s": tick_time / len(rows),
+        "substeps": substeps,
+        "timestep_s": m.opt.timestep,
+    }
+
+
+def metrics(run: dict) -> dict:
+    """The runner's metrics (src/runner/metrics.rs) on the MuJoCo run: RMS force error per
+    phase, regulation over the final second of force control (within 2 % of |f_d|), the
+    tank's books, and the tracking error in the table plane while polishing."""
+    rows = run["rows"]
+    c = {n: i for i, n in enumerate(COLUMNS)}
+    sched = run["schedule"]
+    out = {"rms_force_error_by_phase_N": {}, "mean_force_error_by_phase_N": {}}
+    for i, name in enumerate(sched.names):
+        sel = rows[:, c["phase"]] == i
+        e = rows[sel, c["force_error_z"]]
+        if sched.span(i)[2] and len(e):
+            out["rms_force_error_by_phase_N"][name] = float(np.sqrt(np.mean(e**2)))
+            out["mean_force_error_by_phase_N"][name] = float(np.mean(e))
+    end = max(sched.span(i)[1] for i in range(len(sched.names)) if sched.span(i)[2])
+    last = rows[(rows[:, 0] >= end - 1.0 - 1e-9) & (rows[:, 0] <= end + 1e-9)]
+    err = np.abs(last[:, c["force_error_z"]])
+    out["max_force_error_final_second_N"] = float(err.max())
+    out["final_force_error_N"] = float(last[-1, c["force_error_z"]])
+    out["regulated"] = bool(err.max() <= 0.02 * 10.0)
+    polish = rows[:, c["phase"]] == len(sched.names) - 1
+    dxy = rows[polish][:, [c["x"], c["y"]]] - rows[polish][:, [c["setpoint_x"], c["setpoint_y"]]]
+    out["tracking_error_in_plane_rms_m"] = float(np.sqrt(np.mean(np.sum(dxy**2, axis=1))))
+    out["tracking_error_in_plane_max_m"] = float(np.max(np.linalg.norm(dxy, axis=1)))
+    tank = rows[:, c["tank_energy"]]
+    b = run["controller"].books
+    out["tank"] = {
+        "initial_J": b["initial_energy"],
+        "final_J": float(tank[-1]),
+        "min_J": float(tank.min()),
+        "max_J": float(tank.max()),
+        "from_dissipation_J": b["from_dissipation"],
+        "to_force_part_J": b["to_force_part"],
+        "returned_by_force_part_J": b["returned_by_force_part"],
+        "net_drain_by_force_part_J": b["to_force_part"] - b["returned_by_force_part"],
+        "depleted_ticks": b["depleted_ticks"],
+        "ledger_residual_J": b["balance"],
+    }
+    z = rows[:, c["z"]]
+    out["max_drop_below_table_m"] = float(max(0.0, run["table_height_m"] - z.min()))
+    contact = rows[:, c["in_contact"]] > 0
+    first = np.argmax(contact) if contact.any() else None
+    out["first_contact_s"] = None if first is None else float(rows[first, 0])
+    out["duration_s"] = float(rows[-1, 0])
+    out["controller_faults"] = int(sum(run["controller"].faults.values()))
+    out["completed"] = bool(len(rows) == round(sched.duration / run["controller"].period) + 1)
+    return out
+
+
+def plot(run: dict, path: Path) -> bool:
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return False
+    rows = run["rows"]
+    c = {n: i for i, n in enumerate(COLUMNS)}
+    t = rows[:, 0]
+    fig, ax = plt.subplots(3, 1, figsize=(8, 9))
+    ax[0].plot(t, rows[:, c["f_ext_z"]], label="F_ext,z (MuJoCo contact)")
+    ax[0].plot(t, rows[:, c["f_meas_z"]], label="measured (10 Hz low-pass)")
+    ax[0].plot(t, rows[:, c["f_d_z"]], "--", label="F_d,z")
+    ax[0].set_ylabel("force [N]")
+    ax[0].legend(loc="lower right")
+    ax[1].plot(t, rows[:, c["tank_energy"]])
+    ax[1].set_ylabel("tank energy T [J]")
+    ax[1].set_xlabel("t [s]")
+    sched = run["schedule"]
+    for i in range(len(sched.names)):
+        for a in ax[:2]:
+            a.axvline(sched.span(i)[0], color="0.8", lw=0.8)
+    polish = rows[:, c["phase"]] >= len(sched.names) - 1
+    ax[2].plot(rows[polish, c["setpoint_x"]], rows[polish, c["setpoint_y"]], "--", label="set-point")
+    ax[2].plot(rows[polish, c["x"]], rows[polish, c["y"]], label="TCP")
+    ax[2].set_aspect("equal")
+    ax[2].set_xlabel("x [m]")
+    ax[2].set_ylabel("y [m]")
+    ax[2].legend()
+    fig.suptitle("Panda in MuJoCo, phorce's unified controller at 1 kHz: polishing (Fig. 9)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return True
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--out", type=Path, default=ROOT / "out" / "mujoco-polishing")
+    ap.add_argument("--short", action="store_true", help="the short form run in CI")
+    ap.add_argument("--armature", type=float, default=0.0, help="MuJoCo joint armature [kg m^2]")
+    ap.add_argument("--no-plots", action="store_true")
+    args = ap.parse_args(argv)
+    run = simulate(short=args.short, armature=args.armature)
+    summary = metrics(run)
+    summary.update(
+        {
+            "robot": "Franka Panda (models/panda.urdf), rigid, in MuJoCo " + mujoco.__version__,
+            "controller": "phorce unified controller with tank (scenario polishing's gains)",
+            "controller_rate_hz": 1.0 / run["controller"].period,
+            "mujoco_timestep_s": run["timestep_s"],
+            "mujoco_substeps_per_tick": run["substeps"],
+            "armature_kg_m2": args.armature,
+            "table_height_m": run["table_height_m"],
+            "p0_m": run["p0_m"],
+            "short": args.short,
+            "wall_s": run["wall_s"],
+            "python_tick_us": run["tick_s"] * 1e6,
+        }
+    )
+    args.out.mkdir(parents=True, exist_ok=True)
+    np.savetxt(args.out / "timeseries.csv", run["rows"], delimiter=",", header=",".join(COLUMNS), comments="")
+    (args.out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    if not args.no_plots:
+        plot(run, args.out / "polishing.png")
+    print(json.dumps({k: summary[k] for k in ("rms_force_error_by_phase_N", "max_force_error_final_second_N", "regulated", "tracking_error_in_plane_rms_m", "tank")}, indent=2))
+    print(f"wrote {args.out}")
+    return 0 if summary["completed"] else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

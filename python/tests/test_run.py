@@ -1,0 +1,76 @@
+"""phorce.run and phorce.audit: the runner and the audits of the `phorce` command, with the
+CLI's outputs and messages."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import phorce
+from conftest import ROOT, run_cli
+
+
+@pytest.fixture(scope="module")
+def sim_a():
+    return phorce.run("paper-sim-a")
+
+
+def test_run_returns_summary_and_series(sim_a):
+    r = sim_a
+    assert r.columns[:3] == ["t", "phase", "q1"]
+    assert r.data.shape == (len(r["t"]), len(r.columns))
+    assert r.data.dtype == np.float64
+    # The summary's numbers are those of the series (computed in Rust from the same rows).
+    assert r.summary["min_tank_energy_J"] == pytest.approx(r["tank_energy"].min(), rel=1e-9)
+    assert r.summary["regulated"] is True
+    t = r["t"]
+    assert np.all(np.diff(t) > 0)
+    with pytest.raises(KeyError, match="no column 'nope'"):
+        r["nope"]
+
+
+def test_dataframe_when_pandas_is_there(sim_a):
+    pd = pytest.importorskip("pandas")
+    df = sim_a.frame
+    assert isinstance(df, pd.DataFrame)
+    assert list(df.columns) == sim_a.columns
+
+
+def test_run_writes_what_the_cli_writes(tmp_path):
+    """`phorce.run(file, out)` and `phorce run file --out` write the same summary."""
+    scenario = ROOT / "scenarios" / "paper-sim-a.toml"
+    r = phorce.run(scenario, tmp_path / "py", plots=False)
+    cli = run_cli("run", str(scenario), "--out", str(tmp_path / "cli"), "--no-plots")
+    assert cli.returncode == 0, cli.stderr
+    a = json.loads((tmp_path / "py" / "paper-sim-a" / "summary.json").read_text())
+    b = json.loads((tmp_path / "cli" / "paper-sim-a" / "summary.json").read_text())
+    assert a == b
+    assert r.out == str(tmp_path / "py")
+
+
+def test_bad_scenario_has_the_cli_message(tmp_path):
+    bad = tmp_path / "bad.toml"
+    text = (ROOT / "scenarios" / "paper-sim-a.toml").read_text().replace("lower_limit", "lower_limt", 1)
+    bad.write_text(text)
+    with pytest.raises(phorce.BadInputError) as e:
+        phorce.run(bad)
+    cli = run_cli("run", str(bad))
+    assert cli.returncode == 2
+    assert cli.stderr.strip() == f"error: {e.value}"
+    with pytest.raises(phorce.BadInputError) as e:
+        phorce.run(tmp_path / "missing.toml")
+    assert "neither a scenario file nor a known scenario" in str(e.value)
+
+
+def test_audit_passes_and_fails_as_the_cli():
+    ok = phorce.audit("paper-sim-a", cases=32)
+    assert ok["passed"] is True
+    bad = phorce.audit("unified-no-tank", cases=32)
+    assert bad["passed"] is False
+
+
+def test_scenarios_listed():
+    names = phorce.scenarios()
+    assert "paper-sim-a" in names and "polishing" in names
