@@ -55,8 +55,9 @@ PRESS_INTO_TABLE = 0.005
 
 def phases(p0: np.ndarray, table: float, short: bool) -> list[dict]:
     """The polishing phases (scenarios/polishing.toml) relative to the start ``p0``; the short
-    form (for CI) keeps every phase, shorter, and one full circle."""
-    d = [1.0, 1.0, 1.5, 3.0] if short else [1.5, 1.5, 3.0, 4.5]
+    form (for CI) keeps every phase, the approach shorter, the force hold as long (the
+    PI force loop needs its 3 s to settle) and one full circle."""
+    d = [1.0, 1.0, 3.0, 3.0] if short else [1.5, 1.5, 3.0, 4.5]
     x, y = float(p0[0]), float(p0[1])
     return [
         {"name": "1", "duration": d[0], "setpoint_to": [x, y, table + APPROACH_ABOVE_TABLE]},
@@ -73,13 +74,28 @@ COLUMNS = [
 ] + [f"q{i}" for i in range(1, 8)] + [f"tau{i}" for i in range(1, 8)]
 
 
-def simulate(short: bool = False, armature: float = 0.0, timestep: float = 0.5e-3) -> dict:
-    """Runs the loop; returns the recorded rows, the column names and the metrics."""
+def simulate(
+    short: bool = False,
+    armature: float = 0.0,
+    timestep: float = 0.5e-3,
+    stiff_contact: bool = False,
+    friction: float = 0.2,
+) -> dict:
+    """Runs the loop; returns the recorded rows, the schedule, the controller and timings.
+    ``stiff_contact`` keeps MuJoCo's default contact impedance instead of the compliant pad
+    (:data:`phorce.mujoco.COMPLIANT_PAD`)."""
     model = pmj.panda_model(PANDA)
     q0 = pmj.PANDA_READY.copy()
     p0, r0 = model.fk(q0)
     table = float(p0[2]) - TABLE_BELOW_START
-    scene = pmj.load_panda(table, urdf=PANDA, armature=armature, timestep=timestep)
+    scene = pmj.load_panda(
+        table,
+        urdf=PANDA,
+        armature=armature,
+        timestep=timestep,
+        friction=friction,
+        solimp=None if stiff_contact else pmj.COMPLIANT_PAD,
+    )
     m, d = scene.model, scene.data
     ctrl = phorce.Controller.from_scenario("polishing", urdf=PANDA, ee_frame=pmj.PANDA_EE)
     sched = phorce.Schedule(phases(p0, table, short), p0, [0.0, 0.0, 10.0], force_ramp=0.5)
@@ -232,9 +248,20 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=ROOT / "out" / "mujoco-polishing")
     ap.add_argument("--short", action="store_true", help="the short form run in CI")
     ap.add_argument("--armature", type=float, default=0.0, help="MuJoCo joint armature [kg m^2]")
+    ap.add_argument("--friction", type=float, default=0.2, help="Coulomb friction of the table")
+    ap.add_argument(
+        "--stiff-contact",
+        action="store_true",
+        help="MuJoCo's default contact impedance instead of the compliant pad",
+    )
     ap.add_argument("--no-plots", action="store_true")
     args = ap.parse_args(argv)
-    run = simulate(short=args.short, armature=args.armature)
+    run = simulate(
+        short=args.short,
+        armature=args.armature,
+        stiff_contact=args.stiff_contact,
+        friction=args.friction,
+    )
     summary = metrics(run)
     summary.update(
         {
@@ -244,6 +271,8 @@ def main(argv: list[str] | None = None) -> int:
             "mujoco_timestep_s": run["timestep_s"],
             "mujoco_substeps_per_tick": run["substeps"],
             "armature_kg_m2": args.armature,
+            "friction": args.friction,
+            "contact": "mujoco-default" if args.stiff_contact else "compliant-pad",
             "table_height_m": run["table_height_m"],
             "p0_m": run["p0_m"],
             "short": args.short,

@@ -8,6 +8,8 @@ out:
 - :class:`Controller` -- the unified force/impedance controller with energy tank of
   Schindlbeck & Haddadin (ICRA 2015, eq. (17)), built from a scenario file or keyword
   arguments, one :meth:`Controller.tick` per controller period;
+- :class:`Schedule` -- the runner's phase schedule (set-point and desired wrench over time),
+  for closing the loop around another simulator;
 - :func:`run` -- a scenario run by phorce's own runner: the summary and the time series;
 - :func:`audit` -- the passivity audits of ``phorce audit``.
 
@@ -25,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from . import errors
-from ._native import Controller, Model, __version__
+from ._native import Controller, Model, Schedule, __version__
 from ._native import audit_json as _audit_json
 from ._native import run_json as _run_json
 from ._native import scenario_names as _scenario_names
@@ -34,6 +36,7 @@ from .errors import BadInputError, InternalError, PhorceError, RunFailedError
 __all__ = [
     "Model",
     "Controller",
+    "Schedule",
     "Result",
     "run",
     "audit",

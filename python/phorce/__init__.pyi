@@ -9,6 +9,7 @@ import numpy.typing as npt
 from . import errors as errors
 from ._native import Controller as Controller
 from ._native import Model as Model
+from ._native import Schedule as Schedule
 from ._native import __version__ as __version__
 from .errors import BadInputError as BadInputError
 from .errors import InternalError as InternalError

@@ -152,6 +152,30 @@ class Controller:
     @property
     def faults(self) -> dict[str, int]: ...
 
+class Schedule:
+    """The runner's phase schedule: set-point and desired wrench over time."""
+
+    def __init__(
+        self,
+        phases: list[dict[str, Any]],
+        start: ArrayLike,
+        desired_force: ArrayLike,
+        force_ramp: float = 0.0,
+    ) -> None: ...
+    @staticmethod
+    def from_scenario(scenario: str, start: ArrayLike) -> Schedule: ...
+    @property
+    def duration(self) -> float: ...
+    @property
+    def names(self) -> list[str]: ...
+    def span(self, i: int) -> tuple[float, float, bool]:
+        """(start, end, force) of phase i."""
+    def at(self, t: float) -> dict[str, Any]:
+        """phase, setpoint (3,), force, wrench (6,), wrench_rate (6,) at time t."""
+    def setpoint(self, t: float) -> Vector: ...
+
+PANDA_URDF: str
+
 def run_json(
     scenario: str, out: str | None = None, plots: bool = True
 ) -> tuple[str, list[str], Matrix]: ...

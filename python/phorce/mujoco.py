@@ -43,6 +43,14 @@ PANDA_EE = "panda_hand_tcp"
 PANDA_READY = np.array([0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4])
 
 
+#: The contact impedance of the table and the tool: rising from 0 at first touch to 0.95 over
+#: 1 mm of penetration (MuJoCo's ``solimp`` = (d0, dwidth, width, midpoint, power)), a
+#: compliant pad like the paper's wool-covered plate. With MuJoCo's default (0.9 already at
+#: first touch) the stiff contact and Coulomb friction made the sliding tool bounce at
+#: ~150 Hz (the contact force alternating between 0 and 15 N, docs/mujoco.md).
+COMPLIANT_PAD = (0.0, 0.95, 0.001, 0.5, 2.0)
+
+
 def _mujoco():
     try:
         import mujoco
@@ -95,18 +103,21 @@ def panda_spec(
     armature: float = 0.0,
     timestep: float = 0.5e-3,
     friction: float = 0.2,
+    solimp: tuple[float, ...] | None = COMPLIANT_PAD,
 ):
     """An ``MjSpec`` of the shipped Panda, its joint damping and friction set to zero (as
     phorce's rigid model), with ``armature`` on every joint, and, when ``table_height`` is
     given, a table (a box whose top is at ``table_height`` m) and a tool sphere of
     ``tool_radius`` whose lowest point is the TCP (``tcp_offset``, the TCP's position in
-    ``panda_link7``'s frame, which the merged hand carries). Returns the spec."""
+    ``panda_link7``'s frame, which the merged hand carries). ``friction`` is the sliding
+    friction coefficient of both; ``solimp`` their contact impedance (default
+    :data:`COMPLIANT_PAD`; ``None`` keeps MuJoCo's default). Returns the spec."""
     mujoco = _mujoco()
     spec = mujoco.MjSpec.from_string(urdf_for_mujoco(urdf))
     spec.option.timestep = timestep
     spec.option.gravity = [0.0, 0.0, -9.81]
     for j in spec.joints:
-        j.damping = 0.0
+        j.damping = np.zeros_like(np.asarray(j.damping))
         j.frictionloss = 0.0
         j.armature = armature
     if table_height is not None:
@@ -128,6 +139,9 @@ def panda_spec(
         tool.pos = (off - np.array([0.0, 0.0, tool_radius])).tolist()
         tool.density = 0.0
         tool.friction = [friction, 0.005, 0.0001]
+        if solimp is not None:
+            table.solimp = list(solimp)
+            tool.solimp = list(solimp)
     return spec
 
 

@@ -36,7 +36,7 @@ def mujoco_terms(scene, q, qd):
     d.qvel[:] = 0.0
     mujoco.mj_forward(m, d)
     full = np.zeros((m.nv, m.nv))
-    mujoco.mj_fullM(m, full, d.qM)
+    mujoco.mj_fullM(m, d, full)  # MuJoCo 4: (model, data, dst)
     g = d.qfrc_bias.copy()
     d.qvel[:] = qd
     mujoco.mj_forward(m, d)
@@ -45,10 +45,12 @@ def mujoco_terms(scene, q, qd):
 
 def test_mujoco_compiles_the_shipped_panda(scene):
     m = scene.model
-    # Fixed bodies merged: world + 7 links (hand, TCP and fingers fused into link 7).
+    # Fixed bodies merged: world + 7 links (hand, TCP and fingers fused into link 7; the
+    # base panda_link0 fused into the world, whose mass MuJoCo does not count).
     assert (m.nbody, m.nq, m.nv) == (8, 7, 7)
-    total = sum(m.body_mass)
-    assert total == pytest.approx(pmj.panda_model(PANDA).total_mass + 0.629769, abs=1e-9)
+    assert m.body_mass[0] == 0.0
+    # The moving mass is phorce's: 7 links + hand + fingers, 16.822132 kg.
+    assert sum(m.body_mass) == pytest.approx(pmj.panda_model(PANDA).total_mass, abs=1e-12)
 
 
 def test_M_g_c_agree_with_mujoco(scene):
@@ -109,7 +111,7 @@ def test_polishing_in_mujoco_regulates_the_force(tmp_path):
     regulation band); while polishing (4a) the RMS error is within 1 N (10 %: table friction
     and the circular motion disturb the 10 Hz-filtered loop, as in the paper's Fig. 9, where
     the error stays within a few newtons). The tank's ledger closes to round-off and the
-    tank never depletes."""
+    tank never runs dry while the force loop is closed."""
     r = subprocess.run(
         [sys.executable, str(ROOT / "examples" / "python" / "mujoco_polishing.py"), "--short", "--no-plots", "--out", str(tmp_path)],
         capture_output=True,
@@ -125,6 +127,9 @@ def test_polishing_in_mujoco_regulates_the_force(tmp_path):
     tail = hold[hold[:, 0] >= hold[-1, 0] - 0.5]
     assert np.abs(tail[:, c["force_error_z"]]).max() <= 0.2, s
     assert s["rms_force_error_by_phase_N"]["4a"] <= 1.0, s
-    assert s["tank"]["depleted_ticks"] == 0
+    # The tank starts at T_l (the scenario's T(0) = T_l: detached for the first ticks until
+    # the approach's damping fills it); while the force loop is closed it never runs dry.
+    forced = rows[rows[:, c["phase"]] >= 2]
+    assert forced[:, c["tank_energy"]].min() > s["tank"]["initial_J"]
     assert abs(s["tank"]["ledger_residual_J"]) <= 1e-9
     assert s["controller_faults"] == 0
