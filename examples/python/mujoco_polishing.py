@@ -133,7 +133,7 @@ def simulate(
         p = pmj.ee_position(scene)
         rows[k] = [
             t, ref["phase"], *p, *ref["setpoint"], *w[:3], filtered[2], ref["wrench"][2],
-            w[2] - ref["wrench"][2], ctrl.tank_energy, st["rho_t"], st["alpha"],
+            filtered[2] - ref["wrench"][2], ctrl.tank_energy, st["rho_t"], st["alpha"],
             float(d.ncon > 0), *d.qpos, *tau,
         ]
         if not np.all(np.isfinite(tau)) or not np.all(np.isfinite(d.qpos)):
@@ -156,53 +156,82 @@ def simulate(
     }
 
 
-def metrics(run: dict) -> dict:
-    """The runner's metrics (src/runner/metrics.rs) on the MuJoCo run: RMS force error per
-    phase, regulation over the final second of force control (within 2 % of |f_d|), the
-    tank's books, and the tracking error in the table plane while polishing."""
-    rows = run["rows"]
-    c = {n: i for i, n in enumerate(COLUMNS)}
-    sched = run["schedule"]
+def metrics(series: dict, sched, table_height: float, books: dict | None) -> dict:
+    """The runner's metrics (src/runner/metrics.rs) on a run's ``series`` (column name ->
+    array, the runner's column names): the RMS force error per force phase (the force error
+    is the runner's, measured (filtered) minus desired), regulation over the final second of
+    force control (within 2 % of |f_d|), the tracking error in the table plane while
+    polishing, the tank's use, the drop below the table. ``books`` is the tank ledger
+    (``Controller.books``, or the runner summary's ``tank``)."""
+    phase = series["phase"]
+    t = series["t"]
+    err = series["force_error_z"]
     out = {"rms_force_error_by_phase_N": {}, "mean_force_error_by_phase_N": {}}
     for i, name in enumerate(sched.names):
-        sel = rows[:, c["phase"]] == i
-        e = rows[sel, c["force_error_z"]]
-        if sched.span(i)[2] and len(e):
-            out["rms_force_error_by_phase_N"][name] = float(np.sqrt(np.mean(e**2)))
-            out["mean_force_error_by_phase_N"][name] = float(np.mean(e))
+        sel = phase == i
+        if sched.span(i)[2] and sel.any():
+            out["rms_force_error_by_phase_N"][name] = float(np.sqrt(np.mean(err[sel] ** 2)))
+            out["mean_force_error_by_phase_N"][name] = float(np.mean(err[sel]))
     end = max(sched.span(i)[1] for i in range(len(sched.names)) if sched.span(i)[2])
-    last = rows[(rows[:, 0] >= end - 1.0 - 1e-9) & (rows[:, 0] <= end + 1e-9)]
-    err = np.abs(last[:, c["force_error_z"]])
-    out["max_force_error_final_second_N"] = float(err.max())
-    out["final_force_error_N"] = float(last[-1, c["force_error_z"]])
-    out["regulated"] = bool(err.max() <= 0.02 * 10.0)
-    polish = rows[:, c["phase"]] == len(sched.names) - 1
-    dxy = rows[polish][:, [c["x"], c["y"]]] - rows[polish][:, [c["setpoint_x"], c["setpoint_y"]]]
+    last = (t >= end - 1.0 - 1e-9) & (t <= end + 1e-9)
+    out["max_force_error_final_second_N"] = float(np.abs(err[last]).max())
+    out["final_force_error_N"] = float(err[last][-1])
+    out["regulated"] = bool(np.abs(err[last]).max() <= 0.02 * 10.0)
+    polish = phase == len(sched.names) - 1
+    dxy = np.stack([series["x"] - series["setpoint_x"], series["y"] - series["setpoint_y"]], axis=1)[polish]
     out["tracking_error_in_plane_rms_m"] = float(np.sqrt(np.mean(np.sum(dxy**2, axis=1))))
     out["tracking_error_in_plane_max_m"] = float(np.max(np.linalg.norm(dxy, axis=1)))
-    tank = rows[:, c["tank_energy"]]
-    b = run["controller"].books
-    out["tank"] = {
-        "initial_J": b["initial_energy"],
-        "final_J": float(tank[-1]),
-        "min_J": float(tank.min()),
-        "max_J": float(tank.max()),
-        "from_dissipation_J": b["from_dissipation"],
-        "to_force_part_J": b["to_force_part"],
-        "returned_by_force_part_J": b["returned_by_force_part"],
-        "net_drain_by_force_part_J": b["to_force_part"] - b["returned_by_force_part"],
-        "depleted_ticks": b["depleted_ticks"],
-        "ledger_residual_J": b["balance"],
-    }
-    z = rows[:, c["z"]]
-    out["max_drop_below_table_m"] = float(max(0.0, run["table_height_m"] - z.min()))
-    contact = rows[:, c["in_contact"]] > 0
-    first = np.argmax(contact) if contact.any() else None
-    out["first_contact_s"] = None if first is None else float(rows[first, 0])
-    out["duration_s"] = float(rows[-1, 0])
-    out["controller_faults"] = int(sum(run["controller"].faults.values()))
-    out["completed"] = bool(len(rows) == round(sched.duration / run["controller"].period) + 1)
+    tank = series["tank_energy"]
+    out["tank"] = {"initial_J": float(tank[0]), "final_J": float(tank[-1]), "min_J": float(tank.min()), "max_J": float(tank.max())}
+    if books is not None:
+        get = lambda *keys: next(float(books[k]) for k in keys if k in books)  # noqa: E731
+        out["tank"].update(
+            {
+                "from_dissipation_J": get("from_dissipation", "from_dissipation_j"),
+                "to_force_part_J": get("to_force_part", "to_force_part_j"),
+                "returned_by_force_part_J": get("returned_by_force_part", "returned_by_force_part_j"),
+                "depleted_ticks": int(get("depleted_ticks")),
+                "ledger_residual_J": get("balance", "ledger_residual_j"),
+            }
+        )
+        out["tank"]["net_drain_by_force_part_J"] = out["tank"]["to_force_part_J"] - out["tank"]["returned_by_force_part_J"]
+    out["max_drop_below_table_m"] = float(max(0.0, table_height - series["z"].min()))
+    out["duration_s"] = float(t[-1])
     return out
+
+
+def mujoco_metrics(run: dict) -> dict:
+    """:func:`metrics` of the MuJoCo run, with the contact force's own error (unfiltered)."""
+    rows = run["rows"]
+    series = {n: rows[:, i] for i, n in enumerate(COLUMNS)}
+    ctrl = run["controller"]
+    out = metrics(series, run["schedule"], run["table_height_m"], ctrl.books)
+    contact_err = series["f_ext_z"] - series["f_d_z"]
+    out["rms_contact_force_error_by_phase_N"] = {
+        name: float(np.sqrt(np.mean(contact_err[series["phase"] == i] ** 2)))
+        for i, name in enumerate(run["schedule"].names)
+        if run["schedule"].span(i)[2]
+    }
+    contact = series["in_contact"] > 0
+    out["first_contact_s"] = float(series["t"][np.argmax(contact)]) if contact.any() else None
+    out["controller_faults"] = int(sum(ctrl.faults.values()))
+    out["completed"] = bool(len(rows) == round(run["schedule"].duration / ctrl.period) + 1)
+    return out
+
+
+def runner_metrics() -> dict:
+    """The same metrics of phorce's own runner on the scenario ``polishing`` (the flexible-
+    joint LWR-III on its own plant: the runner does not drive the Panda yet)."""
+    r = phorce.run("polishing")
+    sched = phorce.Schedule.from_scenario("polishing", r.summary["p0_m"])
+    tank = r.summary["runs"]["polishing"]["tank"]
+    out = metrics(r.series, sched, 0.60, tank)
+    out["rms_contact_force_error_by_phase_N"] = {
+        name: float(np.sqrt(np.mean((r["f_ext_z"] - r["f_d_z"])[r["phase"] == i] ** 2)))
+        for i, name in enumerate(sched.names)
+        if sched.span(i)[2]
+    }
+    return out, r
 
 
 def plot(run: dict, path: Path) -> bool:
@@ -255,6 +284,11 @@ def main(argv: list[str] | None = None) -> int:
         help="MuJoCo's default contact impedance instead of the compliant pad",
     )
     ap.add_argument("--no-plots", action="store_true")
+    ap.add_argument(
+        "--compare-runner",
+        action="store_true",
+        help="also run phorce's runner on the scenario polishing and write comparison.json",
+    )
     args = ap.parse_args(argv)
     run = simulate(
         short=args.short,
@@ -262,7 +296,7 @@ def main(argv: list[str] | None = None) -> int:
         stiff_contact=args.stiff_contact,
         friction=args.friction,
     )
-    summary = metrics(run)
+    summary = mujoco_metrics(run)
     summary.update(
         {
             "robot": "Franka Panda (models/panda.urdf), rigid, in MuJoCo " + mujoco.__version__,
@@ -285,6 +319,9 @@ def main(argv: list[str] | None = None) -> int:
     (args.out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     if not args.no_plots:
         plot(run, args.out / "polishing.png")
+    if args.compare_runner:
+        theirs, _ = runner_metrics()
+        (args.out / "comparison.json").write_text(json.dumps({"mujoco_panda": summary, "phorce_runner_lwr3": theirs}, indent=2) + "\n")
     print(json.dumps({k: summary[k] for k in ("rms_force_error_by_phase_N", "max_force_error_final_second_N", "regulated", "tracking_error_in_plane_rms_m", "tank")}, indent=2))
     print(f"wrote {args.out}")
     return 0 if summary["completed"] else 1
