@@ -272,6 +272,40 @@ def plot(run: dict, path: Path) -> bool:
     return True
 
 
+def plot_comparison(run: dict, runner, path: Path) -> bool:
+    """Force and tank energy of the MuJoCo run (Panda) beside phorce's runner (LWR-III)."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return False
+    rows = run["rows"]
+    c = {n: i for i, n in enumerate(COLUMNS)}
+    fig, ax = plt.subplots(2, 2, figsize=(11, 6), sharex=True)
+    for col, (title, t, fz, fd, tank) in enumerate(
+        [
+            ("MuJoCo: Panda (rigid), phorce's controller", rows[:, 0], rows[:, c["f_meas_z"]], rows[:, c["f_d_z"]], rows[:, c["tank_energy"]]),
+            ("phorce's runner: LWR-III (flexible), own plant", runner["t"], runner["f_meas_z"], runner["f_d_z"], runner["tank_energy"]),
+        ]
+    ):
+        ax[0, col].plot(t, fz, label="measured F_z (10 Hz low-pass)")
+        ax[0, col].plot(t, fd, "--", label="F_d,z")
+        ax[0, col].set_title(title, fontsize=10)
+        ax[0, col].set_ylim(-1, 14)
+        ax[1, col].plot(t, tank)
+        ax[1, col].set_xlabel("t [s]")
+    ax[0, 0].set_ylabel("force [N]")
+    ax[1, 0].set_ylabel("tank energy T [J]")
+    ax[0, 0].legend(loc="lower right")
+    fig.suptitle("Polishing (Fig. 9): the same controller and phases on two plants")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return True
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", type=Path, default=ROOT / "out" / "mujoco-polishing")
@@ -320,7 +354,9 @@ def main(argv: list[str] | None = None) -> int:
     if not args.no_plots:
         plot(run, args.out / "polishing.png")
     if args.compare_runner:
-        theirs, _ = runner_metrics()
+        theirs, runner = runner_metrics()
+        if not args.no_plots:
+            plot_comparison(run, runner, args.out / "comparison.png")
         (args.out / "comparison.json").write_text(json.dumps({"mujoco_panda": summary, "phorce_runner_lwr3": theirs}, indent=2) + "\n")
     print(json.dumps({k: summary[k] for k in ("rms_force_error_by_phase_N", "max_force_error_final_second_N", "regulated", "tracking_error_in_plane_rms_m", "tank")}, indent=2))
     print(f"wrote {args.out}")
