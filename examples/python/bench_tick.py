@@ -15,7 +15,8 @@ smooth 1 kHz trajectory with a contact wrench:
   bindings (``pip install pin``), the cost of a dynamics call from Python in that library.
 
 Each figure is the median over ``--repeats`` blocks of ``--ticks`` ticks (per-tick mean
-inside a block). Compare with ``control/unified_tick_rigid/panda/dyn`` of criterion
+inside a block); ``fastest_block_us`` has the fastest block of each (the least disturbed by
+the other processes of a shared machine). Compare with ``control/unified_tick_rigid/panda/dyn`` of criterion
 (``cargo bench -p phorce-benches --bench control -- unified_tick_rigid/panda/dyn``), run in
 the same sitting: this machine is shared and noisy.
 """
@@ -47,12 +48,18 @@ def trajectory(n: int):
     return np.ascontiguousarray(q), np.ascontiguousarray(qd), f
 
 
-def per_tick(fn, ticks: int, repeats: int) -> float:
+BEST: dict[str, float] = {}
+
+
+def per_tick(fn, ticks: int, repeats: int, name: str = "") -> float:
+    """The median per-call time over ``repeats`` blocks; the fastest block goes to BEST."""
     samples = []
     for _ in range(repeats):
         t0 = time.perf_counter()
         fn()
         samples.append((time.perf_counter() - t0) / ticks)
+    if name:
+        BEST[name] = min(samples) * 1e6
     return statistics.median(samples)
 
 
@@ -103,11 +110,11 @@ def main() -> None:
             pass
 
     res = {
-        "python_tick_us": per_tick(py_out, n, a.repeats) * 1e6,
-        "python_tick_new_array_us": per_tick(py_new, n, a.repeats) * 1e6,
-        "rust_loop_us": per_tick(rust_loop, n, a.repeats) * 1e6,
-        "getter_call_us": per_tick(getter, n, a.repeats) * 1e6,
-        "empty_loop_us": per_tick(empty, n, a.repeats) * 1e6,
+        "python_tick_us": per_tick(py_out, n, a.repeats, "python_tick_us") * 1e6,
+        "python_tick_new_array_us": per_tick(py_new, n, a.repeats, "python_tick_new_array_us") * 1e6,
+        "rust_loop_us": per_tick(rust_loop, n, a.repeats, "rust_loop_us") * 1e6,
+        "getter_call_us": per_tick(getter, n, a.repeats, "getter_call_us") * 1e6,
+        "empty_loop_us": per_tick(empty, n, a.repeats, "empty_loop_us") * 1e6,
         "failing_tick_us": per_tick(failing, n, max(3, a.repeats // 3)) * 1e6,
     }
     try:
@@ -124,12 +131,13 @@ def main() -> None:
             for k in range(n):
                 pin.crba(model, data, rows_q[k])
 
-        res["pinocchio_rnea_us"] = per_tick(rnea, n, a.repeats) * 1e6
-        res["pinocchio_crba_us"] = per_tick(crba, n, a.repeats) * 1e6
+        res["pinocchio_rnea_us"] = per_tick(rnea, n, a.repeats, "pinocchio_rnea_us") * 1e6
+        res["pinocchio_crba_us"] = per_tick(crba, n, a.repeats, "pinocchio_crba_us") * 1e6
         res["pinocchio_version"] = pin.__version__
     except ImportError:
         res["pinocchio"] = "not installed (pip install pin)"
     res["overhead_us"] = res["python_tick_us"] - res["rust_loop_us"]
+    res["fastest_block_us"] = BEST
     print(json.dumps(res, indent=2))
     if a.json:
         a.json.write_text(json.dumps(res, indent=2) + "\n")

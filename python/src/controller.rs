@@ -502,7 +502,9 @@ impl Controller {
                 }
                 self.wrench.copy_from(&wm.column(k));
                 self.tick_buffers();
-                out.row_mut(k).copy_from(&self.tau.transpose());
+                for (j, t) in self.tau.iter().enumerate() {
+                    out[(k, j)] = *t;
+                }
             }
             Ok(matrix(py, &out))
         })

@@ -32,10 +32,19 @@ def test_run_returns_summary_and_series(sim_a):
 
 
 def test_dataframe_when_pandas_is_there(sim_a):
-    pd = pytest.importorskip("pandas")
+    """A DataFrame with pandas, None without (CI installs no pandas: both branches are
+    exercised somewhere, neither is skipped)."""
+    try:
+        import pandas as pd
+    except ImportError:
+        assert sim_a.frame is None
+        with pytest.raises(ImportError):
+            sim_a.dataframe()
+        return
     df = sim_a.frame
     assert isinstance(df, pd.DataFrame)
     assert list(df.columns) == sim_a.columns
+    np.testing.assert_array_equal(df["tank_energy"].to_numpy(), sim_a["tank_energy"])
 
 
 def test_run_writes_what_the_cli_writes(tmp_path):
