@@ -234,13 +234,21 @@ def runner_metrics() -> dict:
     return out, r
 
 
-def plot(run: dict, path: Path) -> bool:
+def _pyplot():
+    """matplotlib's pyplot on the Agg backend, or None without matplotlib."""
     try:
         import matplotlib
 
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except ImportError:
+        return None
+    return plt
+
+
+def plot(run: dict, path: Path) -> bool:
+    plt = _pyplot()
+    if plt is None:
         return False
     rows = run["rows"]
     c = {n: i for i, n in enumerate(COLUMNS)}
@@ -274,12 +282,8 @@ def plot(run: dict, path: Path) -> bool:
 
 def plot_comparison(run: dict, runner, path: Path) -> bool:
     """Force and tank energy of the MuJoCo run (Panda) beside phorce's runner (LWR-III)."""
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
+    plt = _pyplot()
+    if plt is None:
         return False
     rows = run["rows"]
     c = {n: i for i, n in enumerate(COLUMNS)}

@@ -172,17 +172,7 @@ impl Controller {
                 read_into_raw(th, "theta", "nv", self.position.as_mut_slice())?;
                 read_into_raw(thd, "theta_d", "nv", self.velocity.as_mut_slice())?;
             }
-            (false, _, _) => {
-                return Err(bad_input(
-                    "theta and theta_d are for a flexible-joint robot; this controller drives a \
-                     rigid robot (it reads q and qd)",
-                ));
-            }
-            (true, _, _) => {
-                return Err(bad_input(
-                    "a flexible-joint controller reads the motor state: pass theta= and theta_d=",
-                ));
-            }
+            (flexible, _, _) => return Err(motor_state_mismatch(flexible)),
         }
         read_into_raw(wrench, "wrench", "6", self.wrench.as_mut_slice())
     }
@@ -211,6 +201,19 @@ impl Controller {
         self.last = self
             .ctrl
             .tick(&mut self.state, &m, &self.reference, &mut self.tau);
+    }
+}
+
+/// The error for a motor state given to a rigid robot's controller, or missing for a
+/// flexible one's.
+fn motor_state_mismatch(flexible: bool) -> PyErr {
+    if flexible {
+        bad_input("a flexible-joint controller reads the motor state: pass theta= and theta_d=")
+    } else {
+        bad_input(
+            "theta and theta_d are for a flexible-joint robot; this controller drives a rigid \
+             robot (it reads q and qd)",
+        )
     }
 }
 
@@ -474,18 +477,8 @@ impl Controller {
             }
             let motor = match (self.flexible, theta, theta_d) {
                 (true, Some(a), Some(b)) => Some((rows(a, "theta", n)?, rows(b, "theta_d", n)?)),
-                (true, _, _) => {
-                    return Err(bad_input(
-                        "a flexible-joint controller reads the motor state: pass theta= and theta_d=",
-                    ));
-                }
                 (false, None, None) => None,
-                (false, _, _) => {
-                    return Err(bad_input(
-                        "theta and theta_d are for a flexible-joint robot; this controller drives a \
-                         rigid robot (it reads q and qd)",
-                    ));
-                }
+                (flexible, _, _) => return Err(motor_state_mismatch(flexible)),
             };
             let mut out = DMatrix::zeros(steps, n);
             for k in 0..steps {

@@ -2,14 +2,14 @@
 //! 3.10 and newer): a thin binding layer over the Rust crates, NumPy `float64` arrays in and
 //! out.
 //!
-//! - [`model::Model`]: a robot from a URDF, its kinematics and dynamics (FK, Jacobians, `M`,
+//! - `Model`: a robot from a URDF, its kinematics and dynamics (FK, Jacobians, `M`,
 //!   `C`, `g`, RNEA, ABA) as in `phorce model --samples`;
-//! - [`controller::Controller`]: the unified controller of `phorce-control` (eq. (17) of
+//! - `Controller`: the unified controller of `phorce-control` (eq. (17) of
 //!   Schindlbeck & Haddadin, ICRA 2015, with the tank of eqs. (12)-(16)), one `tick` per
 //!   controller period;
-//! - [`schedule::Schedule`]: the runner's phase schedule (set-point and `F_d` over time);
-//! - [`run::run_json`] and [`run::audit_json`]: the scenario runner and the passivity audits of the
-//!   `phorce` command.
+//! - `Schedule`: the runner's phase schedule (set-point and `F_d` over time);
+//! - `run_json` and `audit_json` (behind `phorce.run` and `phorce.audit`): the scenario
+//!   runner and the passivity audits of the `phorce` command.
 //!
 //! # Errors
 //! Bad input raises `phorce.errors.BadInputError` (a `ValueError`) with the message the CLI
