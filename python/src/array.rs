@@ -3,10 +3,18 @@
 
 use nalgebra::{Dim, Matrix, RawStorage};
 use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyUntypedArrayMethods};
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyUntypedArrayMethods,
+};
 use pyo3::prelude::*;
 
 use crate::errors::bad_input;
+
+/// A 1-D `float64` NumPy array owned by Python.
+pub type Array1<'py> = Bound<'py, PyArray1<f64>>;
+
+/// A 2-D `float64` NumPy array owned by Python.
+pub type ArrayOf2<'py> = Bound<'py, PyArray2<f64>>;
 
 /// Copies the 1-D array-like `obj` (a `float64` NumPy array without conversion, anything
 /// `numpy.asarray` takes otherwise) into `out`.

@@ -8,8 +8,7 @@
 use std::path::PathBuf;
 
 use nalgebra::{
-    DMatrix, DVector, Dyn, Isometry3, Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3,
-    Vector6,
+    DMatrix, DVector, Dyn, Isometry3, Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6,
 };
 use numpy::{PyArray1, PyArray2};
 use phorce::runner::setup;
@@ -128,8 +127,7 @@ impl Controller {
             None => {
                 let (rigid, _) =
                     setup::lwr3().map_err(|e| bad_input(format!("robot model: {e}")))?;
-                if scenario.is_some_and(|s| s.robot.kind == "flexible") && flexible_json.is_none()
-                {
+                if scenario.is_some_and(|s| s.robot.kind == "flexible") && flexible_json.is_none() {
                     // The scenario's LWR-III with its shipped joint elasticity.
                     let f = FlexibleJointModel::from_json_str(
                         rigid.to_dyn(),
@@ -181,8 +179,12 @@ impl Controller {
     fn tick_buffers(&mut self) {
         if !self.reference_set {
             // The set-point defaults to the pose at the first measured link position.
-            if forward_kinematics(self.ctrl.robot().rigid(), &mut self.fk_data, &self.link_position)
-                .is_ok()
+            if forward_kinematics(
+                self.ctrl.robot().rigid(),
+                &mut self.fk_data,
+                &self.link_position,
+            )
+            .is_ok()
                 && self.link_position.iter().all(|x| x.is_finite())
             {
                 let x = self.fk_data.frame_placement(self.ctrl.frame());
@@ -386,9 +388,7 @@ impl Controller {
                     let sp = s.task.initial_setpoint.map_or(p0, Vector3::from);
                     let (paper, physical) = setup::task_energies(&s, &s.environment, &sp)
                         .ok_or_else(|| {
-                            bad_input(
-                                "tank.initial_from_task_energy needs a contact environment",
-                            )
+                            bad_input("tank.initial_from_task_energy needs a contact environment")
                         })?;
                     let e = if m == "paper-eq25" { paper } else { physical };
                     s.tank.lower_limit + e.energy()
@@ -446,24 +446,23 @@ impl Controller {
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         guard(|| {
             let n = self.tau.len();
-            let rows = |obj: &Bound<'py, PyAny>, name: &str, width: usize| -> PyResult<DMatrix<f64>> {
-                let shape: Vec<usize> = py
-                    .import("numpy")?
-                    .call_method1("shape", (obj,))?
-                    .extract()?;
-                if shape.len() != 2 || shape[1] != width {
-                    return Err(bad_input(format!(
-                        "wrong shape for {name}: expected (T, {width}), got {shape:?}"
-                    )));
-                }
-                let flat = py
-                    .import("numpy")?
-                    .call_method1("ravel", (obj,))?;
-                let mut m = DMatrix::zeros(width, shape[0]);
-                let size = (width * shape[0]).to_string();
-                read_into_raw(&flat, name, &size, m.as_mut_slice())?;
-                Ok(m)
-            };
+            let rows =
+                |obj: &Bound<'py, PyAny>, name: &str, width: usize| -> PyResult<DMatrix<f64>> {
+                    let shape: Vec<usize> = py
+                        .import("numpy")?
+                        .call_method1("shape", (obj,))?
+                        .extract()?;
+                    if shape.len() != 2 || shape[1] != width {
+                        return Err(bad_input(format!(
+                            "wrong shape for {name}: expected (T, {width}), got {shape:?}"
+                        )));
+                    }
+                    let flat = py.import("numpy")?.call_method1("ravel", (obj,))?;
+                    let mut m = DMatrix::zeros(width, shape[0]);
+                    let size = (width * shape[0]).to_string();
+                    read_into_raw(&flat, name, &size, m.as_mut_slice())?;
+                    Ok(m)
+                };
             let qm = rows(q, "q", n)?;
             let qdm = rows(qd, "qd", n)?;
             let wm = rows(wrench, "wrench", 6)?;

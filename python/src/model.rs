@@ -8,7 +8,7 @@ use phorce_dynamics::algorithms::{self, ReferenceFrame};
 use phorce_dynamics::{FrameId, RobotData, RobotModel, urdf};
 use pyo3::prelude::*;
 
-use crate::array::{matrix, read_into, vector};
+use crate::array::{Array1, ArrayOf2, matrix, read_into, vector};
 use crate::errors::{bad_input, guard};
 
 /// A robot model loaded from a URDF (links, joints, inertias; gravity (0, 0, −9.81) m/s²),
@@ -154,14 +154,17 @@ impl Model {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         frame: Option<&str>,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
+    ) -> PyResult<(Array1<'py>, ArrayOf2<'py>)> {
         guard(|| {
             let f = self.frame_of(frame)?;
             self.read_q(q)?;
             algorithms::forward_kinematics(&self.model, &mut self.data, &self.q)
                 .map_err(bad_input)?;
             let x = self.data.frame_placement(f);
-            Ok((vector(py, x.translation.as_slice()), matrix(py, &x.rotation)))
+            Ok((
+                vector(py, x.translation.as_slice()),
+                matrix(py, &x.rotation),
+            ))
         })
     }
 

@@ -4,12 +4,11 @@
 
 use std::path::PathBuf;
 
-use numpy::PyArray2;
 use phorce::cli::{self, CliError};
 use phorce::runner::{self, record, suite};
 use pyo3::prelude::*;
 
-use crate::array::matrix;
+use crate::array::{ArrayOf2, matrix};
 use crate::controller::load_scenario;
 use crate::errors::{bad_input, failed, guard};
 
@@ -49,7 +48,7 @@ pub fn run_json<'py>(
     scenario: &str,
     out: Option<PathBuf>,
     plots: bool,
-) -> PyResult<(String, Vec<&'static str>, Bound<'py, PyArray2<f64>>)> {
+) -> PyResult<(String, Vec<&'static str>, ArrayOf2<'py>)> {
     guard(|| {
         let s = load_scenario(scenario)?;
         let specs = suite::specs(&s);

@@ -42,8 +42,8 @@ impl Schedule {
                 .call_method1("dumps", (phases,))
                 .map_err(|e| bad_input(format!("phases must be a list of dicts: {e}")))?
                 .extract()?;
-            let specs: Vec<PhaseSpec> = serde_json::from_str(&text)
-                .map_err(|e| bad_input(format!("phases: {e}")))?;
+            let specs: Vec<PhaseSpec> =
+                serde_json::from_str(&text).map_err(|e| bad_input(format!("phases: {e}")))?;
             for p in &specs {
                 if !(p.duration.is_finite() && p.duration > 0.0) {
                     return Err(bad_input(format!(
@@ -123,7 +123,9 @@ impl Schedule {
         let mut f = [0.0; 3];
         read_into(desired_force, "desired_force", "3", &mut f)?;
         if !(force_ramp.is_finite() && force_ramp >= 0.0) {
-            return Err(bad_input(format!("force_ramp must be >= 0 (got {force_ramp})")));
+            return Err(bad_input(format!(
+                "force_ramp must be >= 0 (got {force_ramp})"
+            )));
         }
         Ok(Self {
             inner: RustSchedule::new(specs, Vector3::from(p0), Vector3::from(f), force_ramp),
