@@ -83,3 +83,29 @@ def test_audit_passes_and_fails_as_the_cli():
 def test_scenarios_listed():
     names = phorce.scenarios()
     assert "paper-sim-a" in names and "polishing" in names
+
+
+def test_schedule_is_the_runners(sim_a):
+    """phorce.Schedule of the scenario gives the set-point and phase the runner recorded (the
+    runner's own schedule, read through the binding), at every recorded instant."""
+    r = sim_a
+    start = [r["setpoint_x"][0], r["setpoint_y"][0], r["setpoint_z"][0]]
+    s = phorce.Schedule.from_scenario("paper-sim-a", start)
+    assert s.duration == pytest.approx(r["t"][-1], abs=1e-9)
+    for k in range(0, len(r["t"]), 7):
+        ref = s.at(r["t"][k])
+        assert ref["phase"] == r["phase"][k]
+        np.testing.assert_allclose(
+            ref["setpoint"], [r["setpoint_x"][k], r["setpoint_y"][k], r["setpoint_z"][k]], rtol=0, atol=1e-12
+        )
+
+
+def test_schedule_bad_input():
+    with pytest.raises(phorce.BadInputError, match="duration must be > 0"):
+        phorce.Schedule([{"name": "a", "duration": 0.0}], [0, 0, 0], [0, 0, 10])
+    with pytest.raises(phorce.BadInputError, match="unknown field `speed`"):
+        phorce.Schedule([{"name": "a", "duration": 1.0, "speed": 2}], [0, 0, 0], [0, 0, 10])
+    with pytest.raises(phorce.BadInputError, match="at least one phase"):
+        phorce.Schedule([], [0, 0, 0], [0, 0, 10])
+    with pytest.raises(phorce.BadInputError, match="wrong size for start: expected 3, got 2"):
+        phorce.Schedule([{"name": "a", "duration": 1.0}], [0, 0], [0, 0, 10])
