@@ -14,7 +14,9 @@ smooth 1 kHz trajectory with a contact wrench:
 - optionally ``pinocchio_rnea`` / ``pinocchio_crba``: one Pinocchio call through its Python
   bindings (``pip install pin``), the cost of a dynamics call from Python in that library.
 
-Each figure is the median over ``--repeats`` blocks of ``--ticks`` ticks (per-tick mean
+Blocks are short (200 ticks, about 1 ms) so that most of them run within one time slice of
+a shared machine's scheduler (a 4 ms slice preempts a longer block and the median measures
+the other processes). Each figure is the median over ``--repeats`` blocks of ``--ticks`` ticks (per-tick mean
 inside a block); ``fastest_block_us`` has the fastest block of each (the least disturbed by
 the other processes of a shared machine). Compare with ``control/unified_tick_rigid/panda/dyn`` of criterion
 (``cargo bench -p phorce-benches --bench control -- unified_tick_rigid/panda/dyn``), run in
@@ -65,8 +67,8 @@ def per_tick(fn, ticks: int, repeats: int, name: str = "") -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--ticks", type=int, default=2000)
-    ap.add_argument("--repeats", type=int, default=15)
+    ap.add_argument("--ticks", type=int, default=200)
+    ap.add_argument("--repeats", type=int, default=301)
     ap.add_argument("--json", type=Path)
     a = ap.parse_args()
     n = a.ticks
