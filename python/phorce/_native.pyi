@@ -21,6 +21,9 @@ class Model:
     def from_urdf(path: str | PathLike[str], ee_frame: str | None = None) -> Model:
         """Loads the URDF at ``path``; ``ee_frame`` is the default frame of ``fk`` and
         ``jacobian`` (default: the last frame in depth-first order)."""
+    @staticmethod
+    def from_urdf_string(xml: str, ee_frame: str | None = None, source_name: str = "<string>") -> Model:
+        """Parses URDF text (``source_name`` names it in errors)."""
     @property
     def name(self) -> str: ...
     @property
