@@ -32,15 +32,21 @@ use phorce_verify::strategies::{JointLimits, JointState, joint_state, unit_quate
 use phorce_verify::structural::{coriolis_skew, mass_matrix};
 use serde_json::json;
 
-use super::{CliError, scenarios};
+use super::{CliError, load};
+use crate::report;
 use crate::runner::{self, RunSpec, setup};
-use crate::scenario::ScenarioFile;
+use crate::say;
 
 /// Arguments of `phorce audit`.
 #[derive(Debug, clap::Args)]
 pub struct AuditArgs {
-    /// A scenario file (TOML), or the name of an embedded scenario (see `phorce list`).
+    /// The scenario: a file (TOML), a built-in name (`phorce list`), or NAME for
+    /// scenarios/NAME.toml.
     pub scenario: String,
+    /// Change one value of the scenario, e.g. `--set tank.lower_limit=0.5` (repeatable;
+    /// validated as the file; recorded in audit.json as `overrides`).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
     /// The output directory (the audit writes DIR/NAME/audit.json, NAME being the scenario's name).
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
@@ -50,28 +56,6 @@ pub struct AuditArgs {
     /// Seed of the random cases.
     #[arg(long, default_value_t = 0x5eed)]
     pub seed: u64,
-}
-
-fn load(what: &str) -> Result<ScenarioFile, CliError> {
-    let path = std::path::Path::new(what);
-    if path.exists() {
-        return ScenarioFile::load(path).map_err(|e| CliError::BadInput(e.to_string()));
-    }
-    match scenarios::find(what) {
-        Some(text) => ScenarioFile::from_toml_str(text, &format!("{what}.toml"))
-            .map_err(|e| CliError::BadInput(e.to_string())),
-        None => {
-            let names: Vec<&str> = scenarios::PAPER
-                .iter()
-                .chain(scenarios::EXTRA)
-                .map(|(n, _)| *n)
-                .collect();
-            Err(CliError::BadInput(format!(
-                "`{what}` is neither a scenario file nor a known scenario (known: {})",
-                names.join(", ")
-            )))
-        }
-    }
 }
 
 /// One line of the table for an instantaneous report.
@@ -95,14 +79,18 @@ struct Line {
 /// Runs `phorce audit`; returns whether every audit passed.
 ///
 /// # Errors
-/// [`CliError::BadInput`] for an unknown scenario, an invalid file or an unwritable `--out`;
-/// [`CliError::Failed`] when the scenario cannot be set up.
+/// [`CliError::BadInput`] for an unknown scenario, an invalid file or `--set`, or a scenario
+/// that cannot be set up; [`CliError::WriteFailed`] for an unwritable `--out` (checked
+/// before any work).
 pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
-    let s = load(&args.scenario)?;
-    let failed = |e: &dyn std::fmt::Display| CliError::Failed(format!("{}: {e}", s.name));
+    let loaded = load::scenario(&args.scenario, &args.set)?;
+    let dir = args.out.join(&loaded.file.name);
+    report::ensure_writable(&dir).map_err(CliError::WriteFailed)?;
+    let s = &loaded.file;
+    let failed = |e: &dyn std::fmt::Display| CliError::BadInput(format!("{}: {e}", loaded.source));
     let (rigid, flexible) = setup::lwr3().map_err(|e| failed(&e))?;
     let variant = setup::variant(&s.controller.variant);
-    let params = setup::params(&s, variant, false, s.tank.lower_limit);
+    let params = setup::params(s, variant, false, s.tank.lower_limit);
     let robot = if s.robot.kind == "flexible" {
         ControlledRobot::Flexible(flexible.clone())
     } else {
@@ -256,7 +244,7 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
     });
 
     // 4. Trajectory: the main run's books.
-    let out = runner::run(&RunSpec::main(&s), &mut |_| {}).map_err(|e| failed(&e))?;
+    let out = runner::run(&RunSpec::main(s), &mut |_| {}).map_err(|e| failed(&e))?;
     let b = &out.metrics.books;
     lines.push(Line {
         audit: "trajectory (controller side)",
@@ -312,13 +300,14 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
         "verdict: {}",
         if passive { "passive" } else { "NOT passive" }
     );
-    print!("{table}");
+    super::output::text(&table);
     for r in [&inst, &robot_report, &env_report] {
         if r.counterexample.is_some() {
-            println!("\n{r}");
+            say!("\n{r}");
         }
     }
-    let json = json!({
+    let mut json = report::summary::scenario_provenance(&loaded);
+    json.extend(json!({
         "scenario": s.name,
         "controller": variant.name(),
         "passive": passive,
@@ -329,21 +318,16 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
             "verdict": inst.verdict.to_string(),
             "cases": inst.cases,
             "seed": inst.seed,
-            "min_margin_W": inst.min_margin,
+            "min_margin_w": inst.min_margin,
             "counterexample": inst.counterexample.as_ref().map(|c| json!({
-                "x": c.x, "u": c.u, "hdot_W": c.hdot, "supplied_W": c.supplied,
-                "dissipation_W": c.dissipation, "margin_W": c.margin,
+                "x": c.x, "u": c.u, "hdot_w": c.hdot, "supplied_w": c.supplied,
+                "dissipation_w": c.dissipation, "margin_w": c.margin,
             })),
         },
         "books": b,
-    });
-    let dir = args.out.join(&s.name);
-    std::fs::create_dir_all(&dir)
-        .map_err(|e| CliError::BadInput(format!("cannot create {}: {e}", dir.display())))?;
+    }).as_object().cloned().unwrap_or_default());
     let path = dir.join("audit.json");
-    let text = serde_json::to_string_pretty(&json).map_err(|e| failed(&e))?;
-    std::fs::write(&path, text)
-        .map_err(|e| CliError::BadInput(format!("cannot write {}: {e}", path.display())))?;
-    println!("wrote {}", path.display());
+    report::summary::write_json(&path, &json).map_err(CliError::WriteFailed)?;
+    say!("wrote {}", path.display());
     Ok(passive)
 }

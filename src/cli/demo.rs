@@ -102,59 +102,63 @@ fn simulate<I: Integrator>(integ: I, csv: Option<&mut String>) -> Result<Run, Co
 }
 
 /// Runs the core demo, writing `out/demo/timeseries.csv` and `out/demo/summary.json`.
+///
+/// # Errors
+/// [`CliError::WriteFailed`] when `out/demo` cannot be written (checked before any work);
+/// [`CliError::Internal`] when the demo's diagram does not simulate (a defect).
 pub fn run(out: &Path) -> Result<(), CliError> {
-    println!("phorce: the paper's scenarios are not implemented yet; running the core demo.");
-    println!(
+    let dir = out.join("demo");
+    crate::report::ensure_writable(&dir).map_err(CliError::WriteFailed)?;
+    crate::say!("phorce: the paper's scenarios are not implemented yet; running the core demo.");
+    crate::say!(
         "Two masses, two springs, a damper and a force pulse, composed through 0- and \
          1-junctions; {DURATION} s at a {} ms physics step.\n",
         STEP * 1e3
     );
-    let failed = |e: CoreError| CliError::Failed(format!("demo simulation failed: {e}"));
+    let failed = |e: CoreError| CliError::Internal(format!("demo simulation failed: {e}"));
     let mut csv = String::from("t_s,p_m1,p_m2,q_wall,q_coupling,storage_J\n");
     let runs = [
         simulate(ImplicitMidpoint::default(), Some(&mut csv)).map_err(failed)?,
         simulate(Rk4::default(), None).map_err(failed)?,
         simulate(SemiImplicitEuler::default(), None).map_err(failed)?,
     ];
-    println!(
+    crate::say!(
         "{:<20} {:>14} {:>14} {:>14} {:>16}",
         "integrator", "delivered [J]", "dissipated [J]", "stored [J]", "residual [J]"
     );
     for r in &runs {
-        println!(
+        crate::say!(
             "{:<20} {:>14.9} {:>14.9} {:>14.9} {:>16.3e}",
             r.name, r.delivered, r.dissipated, r.final_storage, r.residual
         );
     }
-    let dir = out.join("demo");
-    std::fs::create_dir_all(&dir)
-        .map_err(|e| CliError::BadInput(format!("cannot create {}: {e}", dir.display())))?;
-    let write = |name: &str, text: &str| {
-        let path = dir.join(name);
-        std::fs::write(&path, text)
-            .map_err(|e| CliError::BadInput(format!("cannot write {}: {e}", path.display())))
-    };
-    write("timeseries.csv", &csv)?;
-    let mut json = String::from("{\n  \"demo\": \"two masses, junctions, damper, force pulse\",\n");
-    let _ = writeln!(
-        json,
-        "  \"step_s\": {STEP},\n  \"duration_s\": {DURATION},\n  \"runs\": ["
+    let path = dir.join("timeseries.csv");
+    std::fs::write(&path, &csv)
+        .map_err(|e| CliError::WriteFailed(format!("cannot write {}: {e}", path.display())))?;
+    let mut json = crate::report::summary::provenance();
+    json.insert(
+        "demo".into(),
+        serde_json::json!("two masses, junctions, damper, force pulse"),
     );
-    for (i, r) in runs.iter().enumerate() {
-        let _ = writeln!(
-            json,
-            "    {{\"integrator\": \"{}\", \"delivered_J\": {:e}, \"dissipated_J\": {:e}, \"stored_J\": {:e}, \"residual_J\": {:e}}}{}",
-            r.name,
-            r.delivered,
-            r.dissipated,
-            r.final_storage,
-            r.residual,
-            if i + 1 < runs.len() { "," } else { "" }
-        );
-    }
-    json.push_str("  ]\n}\n");
-    write("summary.json", &json)?;
-    println!("\nwrote {}/timeseries.csv and summary.json", dir.display());
-    println!("energy balance residual: {:e} J", runs[0].residual);
+    json.insert("step_s".into(), serde_json::json!(STEP));
+    json.insert("duration_s".into(), serde_json::json!(DURATION));
+    json.insert(
+        "runs".into(),
+        runs.iter()
+            .map(|r| {
+                serde_json::json!({
+                    "integrator": r.name,
+                    "delivered_j": r.delivered,
+                    "dissipated_j": r.dissipated,
+                    "stored_j": r.final_storage,
+                    "residual_j": r.residual,
+                })
+            })
+            .collect(),
+    );
+    crate::report::summary::write_json(&dir.join("summary.json"), &json)
+        .map_err(CliError::WriteFailed)?;
+    crate::say!("\nwrote {}/timeseries.csv and summary.json", dir.display());
+    crate::say!("energy balance residual: {:e} J", runs[0].residual);
     Ok(())
 }

@@ -1,65 +1,139 @@
-//! Running scenarios with progress bars and writing their outputs (shared by `run` and
-//! `reproduce`).
+//! Running scenarios with the progress display and writing their outputs (shared by `run`
+//! and `reproduce`).
 
+use std::io::Write as _;
 use std::path::Path;
 use std::time::Instant;
 
-use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use serde_json::Value;
 
+use super::load::Loaded;
+use super::progress::{Job, Progress, duration_text};
 use super::CliError;
+use crate::say;
 use crate::report;
 use crate::runner::suite;
-use crate::scenario::ScenarioFile;
+
+/// Wall seconds per physics step used for the estimate before a run: measured on this
+/// machine, `paper-sim-a` (flexible LWR-III, RK4, 8·10⁴ steps of 50 µs) in 2.9 s on 2 shared
+/// cores, release build.
+pub const SECONDS_PER_STEP: f64 = 3.6e-5;
+/// Runs estimated to take longer than this \[s\] (30 min) start only with `--yes`.
+pub const LONG_RUN_S: f64 = 1800.0;
+/// Runs estimated to take longer than this \[s\] have their estimate printed before they
+/// start.
+pub const ANNOUNCE_S: f64 = 30.0;
+
+/// The physics steps of the whole job, and the estimate of its wall time \[s\] on
+/// `threads` worker threads (no less than its longest run alone).
+pub fn estimate(scenarios: &[Loaded], threads: usize) -> (f64, f64) {
+    let mut total = 0.0;
+    let mut longest: f64 = 0.0;
+    for l in scenarios {
+        for spec in suite::specs(&l.file) {
+            let h = spec.physics_step.unwrap_or(l.file.simulation.physics_step);
+            let t = spec.duration() + spec.settle_with_impedance.unwrap_or(0.0);
+            let steps = t / h;
+            total += steps;
+            longest = longest.max(steps);
+        }
+    }
+    let wall = (total / threads.max(1) as f64).max(longest) * SECONDS_PER_STEP;
+    (total, wall)
+}
 
 /// Runs every run of every scenario in `scenarios` (in parallel on std threads), writes
 /// `out/<name>/` for each, and returns `(name, summary)` per scenario and the wall time.
 ///
+/// Before any work: `out` must be writable, and a job estimated above [`LONG_RUN_S`] needs
+/// `yes` (its estimate is printed from [`ANNOUNCE_S`] on). After the runs, a step the
+/// default step policy subdivided is said on the console.
+///
 /// # Errors
-/// [`CliError::BadInput`] for an unwritable `out` or a physics step the scenario refuses to
-/// subdivide; [`CliError::Failed`] when a run cannot
-/// be set up or an output cannot be written.
+/// [`CliError::WriteFailed`] for an unwritable `out` or an output that cannot be written;
+/// [`CliError::BadInput`] for a job too long without `yes`, or a run that cannot be set up
+/// from its scenario (an unknown frame, a physics step the scenario refuses to subdivide),
+/// naming the scenario's file.
 pub fn execute(
-    scenarios: &[ScenarioFile],
+    scenarios: &[Loaded],
     out: &Path,
     plots: bool,
+    yes: bool,
 ) -> Result<(Vec<(String, Value)>, f64), CliError> {
-    report::ensure_writable(out).map_err(CliError::BadInput)?;
-    let start = Instant::now();
-    let specs: Vec<_> = scenarios.iter().flat_map(suite::specs).collect();
-    let multi = MultiProgress::new();
-    let style = ProgressStyle::with_template("{prefix:>36} [{bar:30}] {percent:>3}%")
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> ");
-    let bars: Vec<ProgressBar> = specs
-        .iter()
-        .map(|s| {
-            let b = multi.add(ProgressBar::new(1000));
-            b.set_style(style.clone());
-            b.set_prefix(s.name.clone());
-            b
-        })
-        .collect();
+    report::ensure_writable(out).map_err(CliError::WriteFailed)?;
     let threads = std::thread::available_parallelism().map_or(2, |n| n.get());
-    let outputs = suite::run_all(&specs, threads, &|i, f| {
-        bars[i].set_position((f * 1000.0) as u64);
-    })
-    .map_err(|e| match e {
-        // A step the scenario refuses to subdivide is bad input, like any invalid field.
-        crate::runner::RunError::PhysicsStep { .. } => CliError::BadInput(e.to_string()),
-        _ => CliError::Failed(e.to_string()),
+    let (steps, wall) = estimate(scenarios, threads);
+    if wall > LONG_RUN_S && !yes {
+        return Err(CliError::BadInput(format!(
+            "this job takes {steps:.3e} physics steps, estimated at {} of wall time \
+             (~{:.0} µs per step on {threads} thread(s)), more than the {} that starts \
+             without asking: pass --yes to start it",
+            duration_text(wall),
+            SECONDS_PER_STEP * 1e6,
+            duration_text(LONG_RUN_S)
+        )));
+    }
+    if wall > ANNOUNCE_S {
+        let _ = writeln!(
+            std::io::stderr(),
+            "estimated wall time {} ({steps:.3e} physics steps, ~{:.0} µs each, {threads} thread(s))",
+            duration_text(wall),
+            SECONDS_PER_STEP * 1e6
+        );
+    }
+    let start = Instant::now();
+    let mut specs = Vec::new();
+    for l in scenarios {
+        specs.extend(suite::specs(&l.file));
+    }
+    let progress = Progress::new(
+        specs
+            .iter()
+            .map(|s| Job {
+                name: s.name.clone(),
+                duration: s.duration(),
+            })
+            .collect(),
+    );
+    let result = suite::run_all(&specs, threads, &|i, f| progress.update(i, f));
+    progress.finish();
+    let outputs = result.map_err(|e| {
+        // Which scenario: the first whose runs failed to set up.
+        let source = scenarios.first().map_or("", |l| l.source.as_str());
+        let source = if scenarios.len() == 1 {
+            source.to_owned()
+        } else {
+            "one of the scenarios".to_owned()
+        };
+        // Every setup error comes from the scenario: an unknown frame, a step refused or
+        // subdivided beyond the limit, a tank that cannot be initialised.
+        CliError::BadInput(format!("{source}: {e}"))
     })?;
-    for b in &bars {
-        b.finish();
+    for o in &outputs {
+        let st = &o.metrics.physics_step;
+        if st.subdivided {
+            say!(
+                "note: {}: simulation.physics_step = {} s is beyond the {} stability limit \
+                 {:.3e} s, so the run took {:.3e} s steps (simulation.step_policy = \
+                 \"subdivide\"; \"refuse\" stops instead)",
+                o.name,
+                st.requested_s,
+                st.integrator,
+                st.limit_s.unwrap_or(f64::NAN),
+                o.metrics.physics_step_s
+            );
+        }
     }
     let mut summaries = Vec::new();
     let mut rest = outputs.as_slice();
-    for s in scenarios {
-        let n = suite::specs(s).len();
+    for l in scenarios {
+        let n = suite::specs(&l.file).len();
         let (mine, tail) = rest.split_at(n.min(rest.len()));
         rest = tail;
-        let v = report::scenario::write(out, s, mine, plots).map_err(CliError::Failed)?;
-        summaries.push((s.name.clone(), v));
+        let prov = report::summary::scenario_provenance(l);
+        let v = report::scenario::write(out, &l.file, mine, plots, &prov)
+            .map_err(CliError::WriteFailed)?;
+        summaries.push((l.file.name.clone(), v));
     }
     Ok((summaries, start.elapsed().as_secs_f64()))
 }
@@ -84,12 +158,15 @@ pub fn table(summaries: &[(String, Value)]) -> String {
     );
     for (name, v) in summaries {
         let mut notes = Vec::new();
-        if let Some(te) = v.get("task_energy_J") {
+        if let Some(Value::String(why)) = v.get("regulated_reason") {
+            notes.push(format!("not regulated: {why}"));
+        }
+        if let Some(te) = v.get("task_energy") {
             notes.push(format!(
                 "E_T eq25 {} / physical {} / drain {} J",
-                cell(te.get("paper_eq25")),
-                cell(te.get("physical_estimate")),
-                cell(te.get("measured_drain"))
+                cell(te.get("paper_eq25_j")),
+                cell(te.get("physical_estimate_j")),
+                cell(te.get("measured_drain_j"))
             ));
         }
         if let Some(d) = v.get("max_drop_below_table_m") {
@@ -99,7 +176,7 @@ pub fn table(summaries: &[(String, Value)]) -> String {
             }
             notes.push(note);
         }
-        if let Some(Value::Object(ph)) = v.get("rms_force_error_by_phase_N")
+        if let Some(Value::Object(ph)) = v.get("rms_force_error_by_phase_n")
             && ph.len() > 1
         {
             let list: Vec<String> = ph
@@ -138,8 +215,8 @@ pub fn table(summaries: &[(String, Value)]) -> String {
             "{:<14} {:>9} {:>16} {:>12}  {}",
             name,
             cell(v.get("regulated")),
-            cell(v.get("final_force_error_N")),
-            cell(v.get("min_tank_energy_J")),
+            cell(v.get("final_force_error_n")),
+            cell(v.get("min_tank_energy_j")),
             notes.join("; ")
         );
     }

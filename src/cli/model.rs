@@ -41,23 +41,25 @@ pub fn run(args: &ModelArgs) -> Result<(), CliError> {
         )));
     }
     let frame = match &args.ee {
-        Some(name) => model.frame_id(name).map_err(bad)?,
+        Some(name) => model
+            .frame_id(name)
+            .map_err(|e| bad(e).prefixed(&format!("{} (--ee)", args.urdf.display())))?,
         None => model
             .frame_id(&model.frames()[model.frames().len() - 1].name)
             .map_err(bad)?,
     };
     match &args.samples {
         None => {
-            print!("{}", summary(&model, args, frame).map_err(failed)?);
+            super::output::text(&summary(&model, args, frame).map_err(failed)?);
             Ok(())
         }
         Some(path) => {
-            let text = std::fs::read_to_string(path).map_err(|e| {
+            let text = crate::scenario::read_text(path, MAX_SAMPLES_BYTES).map_err(|e| {
                 CliError::BadInput(format!("cannot read samples {}: {e}", path.display()))
             })?;
             let json = samples_json(&model, frame, &text)
-                .map_err(|e| prefix(e, &path.display().to_string()))?;
-            println!("{json}");
+                .map_err(|e| e.prefixed(&path.display().to_string()))?;
+            crate::say!("{json}");
             Ok(())
         }
     }
@@ -80,14 +82,7 @@ pub fn samples_json(
         ))
     })?;
     let out = evaluate(model, frame, &samples)?;
-    serde_json::to_string_pretty(&out).map_err(|e| CliError::Failed(e.to_string()))
-}
-
-fn prefix(e: CliError, what: &str) -> CliError {
-    match e {
-        CliError::BadInput(m) => CliError::BadInput(format!("{what}: {m}")),
-        CliError::Failed(m) => CliError::Failed(format!("{what}: {m}")),
-    }
+    serde_json::to_string_pretty(&out).map_err(|e| CliError::Internal(e.to_string()))
 }
 
 fn bad(e: DynamicsError) -> CliError {
@@ -95,8 +90,11 @@ fn bad(e: DynamicsError) -> CliError {
 }
 
 fn failed(e: std::fmt::Error) -> CliError {
-    CliError::Failed(e.to_string())
+    CliError::Internal(e.to_string())
 }
+
+/// The largest samples file read \[bytes\] (64 MiB, about 10⁵ samples of a 7-DOF robot).
+pub const MAX_SAMPLES_BYTES: u64 = 64 << 20;
 
 fn summary(
     model: &RobotModel<Dyn>,

@@ -5,14 +5,15 @@ use std::path::PathBuf;
 
 use serde_json::{Map, Value, json};
 
-use super::{CliError, execute, scenarios};
+use super::{CliError, execute, load, scenarios};
 use crate::report::summary;
-use crate::scenario::ScenarioFile;
+use crate::say;
 
 /// Arguments of `phorce reproduce`.
-#[derive(Debug, Clone, clap::Args)]
+#[derive(Debug, Clone, Default, clap::Args)]
 pub struct ReproduceArgs {
-    /// The scenarios to reproduce (default: all; see `phorce list`).
+    /// The scenarios to reproduce (default: the paper's six; `phorce list`): built-in names,
+    /// files, or NAME for scenarios/NAME.toml.
     pub names: Vec<String>,
     /// The output directory.
     #[arg(long, default_value = "out")]
@@ -20,14 +21,21 @@ pub struct ReproduceArgs {
     /// Skip the plots (CSV and JSON only).
     #[arg(long)]
     pub no_plots: bool,
+    /// Change one value of every scenario reproduced, e.g. `--set simulation.integrator=imex`
+    /// (repeatable; validated as the files; recorded in the summaries as `overrides`).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Start a job estimated to take more than 30 minutes.
+    #[arg(long)]
+    pub yes: bool,
 }
 
-impl Default for ReproduceArgs {
-    fn default() -> Self {
+impl ReproduceArgs {
+    /// The arguments of `phorce` without a subcommand: everything into `out/`.
+    pub fn everything() -> Self {
         Self {
-            names: Vec::new(),
             out: PathBuf::from("out"),
-            no_plots: false,
+            ..Self::default()
         }
     }
 }
@@ -35,49 +43,46 @@ impl Default for ReproduceArgs {
 /// Runs `phorce reproduce`.
 ///
 /// # Errors
-/// [`CliError::BadInput`] for an unknown name or an unwritable `--out`.
+/// [`CliError::BadInput`] for an unknown name, an invalid file or `--set`;
+/// [`CliError::WriteFailed`] for an unwritable `--out`.
 pub fn run(args: &ReproduceArgs) -> Result<(), CliError> {
     let names: Vec<&str> = if args.names.is_empty() {
         scenarios::PAPER.iter().map(|(n, _)| *n).collect()
     } else {
         args.names.iter().map(String::as_str).collect()
     };
-    let mut files = Vec::new();
-    for n in &names {
-        let text = scenarios::find(n).ok_or_else(|| {
-            let known: Vec<&str> = scenarios::PAPER.iter().map(|(n, _)| *n).collect();
-            CliError::BadInput(format!(
-                "unknown scenario `{n}`; known: {}",
-                known.join(", ")
-            ))
-        })?;
-        files.push(
-            ScenarioFile::from_toml_str(text, n).map_err(|e| CliError::Failed(e.to_string()))?,
-        );
-    }
-    println!(
+    let files = names
+        .iter()
+        .map(|n| load::scenario(n, &args.set))
+        .collect::<Result<Vec<_>, _>>()?;
+    say!(
         "reproducing {} scenario(s) into {}",
         files.len(),
         args.out.display()
     );
-    let (summaries, wall) = execute::execute(&files, &args.out, !args.no_plots)?;
+    let (summaries, wall) = execute::execute(&files, &args.out, !args.no_plots, args.yes)?;
     let mut sc = Map::new();
     for (n, v) in &summaries {
         sc.insert(n.clone(), v.clone());
     }
-    let physics_step = files.first().map_or(0.0, |f| f.simulation.physics_step);
-    let all = json!({
-        "paper": "Schindlbeck & Haddadin, ICRA 2015",
-        "wall_time_s": wall,
-        "physics_step_s": physics_step,
-        "threads": std::thread::available_parallelism().map_or(1, |n| n.get()),
-        "scenarios": Value::Object(sc),
-    });
-    summary::write_json(&args.out.join("summary.json"), &all).map_err(CliError::Failed)?;
-    print!("{}", execute::table(&summaries));
-    println!(
-        "wall time {wall:.2} s; summary in {}",
-        args.out.join("summary.json").display()
+    let physics_step = files.first().map_or(0.0, |f| f.file.simulation.physics_step);
+    let mut all = summary::provenance();
+    all.extend(
+        json!({
+            "paper": "Schindlbeck & Haddadin, ICRA 2015",
+            "overrides": args.set,
+            "wall_time_s": wall,
+            "physics_step_s": physics_step,
+            "threads": std::thread::available_parallelism().map_or(1, |n| n.get()),
+            "scenarios": Value::Object(sc),
+        })
+        .as_object()
+        .cloned()
+        .unwrap_or_default(),
     );
+    let path = args.out.join("summary.json");
+    summary::write_json(&path, &all).map_err(CliError::WriteFailed)?;
+    super::output::text(&execute::table(&summaries));
+    say!("wall time {wall:.2} s; summary in {}", path.display());
     Ok(())
 }

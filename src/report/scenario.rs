@@ -6,7 +6,8 @@ use std::path::Path;
 use serde_json::{Map, Value, json};
 
 use super::{Staging, csv, plot, summary, table_ii};
-use crate::runner::RunOutput;
+use crate::runner::metrics::REGULATION_BAND;
+use crate::runner::{RunMetrics, RunOutput};
 use crate::scenario::ScenarioFile;
 
 /// The directory of a run relative to `out/<scenario>/`: `""` for the main run,
@@ -16,8 +17,54 @@ fn sub_dir<'a>(scenario: &str, run: &'a str) -> &'a str {
         .map_or(run, |r| r.trim_start_matches('/'))
 }
 
+/// Why a run with force control is not `regulated` (`None` when it is, or has no force
+/// control): the divergence, or the largest force error over the final second of force
+/// control against the band of [`REGULATION_BAND`] `· |f_d|`, and an emptied tank when there
+/// was one.
+pub fn regulation_reason(s: &ScenarioFile, m: &RunMetrics) -> Option<String> {
+    if m.regulated != Some(false) {
+        return None;
+    }
+    if let Some(t) = m.diverged_at_s {
+        return Some(format!("the simulation diverged at {t:.3} s"));
+    }
+    let band = REGULATION_BAND * s.task.desired_force[2].abs();
+    let mut why = if m.max_force_error_final_second_n.is_finite() {
+        format!(
+            "max |F_z - F_d,z| over the final second of force control is {:.4} N, outside the \
+             {:.0} % band of |f_d| ({band:.4} N)",
+            m.max_force_error_final_second_n,
+            REGULATION_BAND * 100.0
+        )
+    } else {
+        "the force error over the final second of force control is not finite".to_owned()
+    };
+    if let Some(t) = &m.tank
+        && t.depleted_ticks > 0
+    {
+        why.push_str(&format!(
+            "; the tank was at its lower limit on {} ticks, rationing the force part",
+            t.depleted_ticks
+        ));
+    }
+    Some(why)
+}
+
+/// A run's `summary.json`: `prov`, its metrics, and `regulated_reason`.
+fn run_summary(s: &ScenarioFile, r: &RunOutput, prov: &Map<String, Value>) -> Value {
+    let mut v = summary::with_keys(prov, serde_json::to_value(&r.metrics).unwrap_or(Value::Null));
+    if let Value::Object(m) = &mut v {
+        m.insert(
+            "regulated_reason".into(),
+            json!(regulation_reason(s, &r.metrics)),
+        );
+    }
+    v
+}
+
 /// Writes all outputs of scenario `s` (runs `runs`) into `out/<name>/` (staged, then moved
-/// into place) and returns its summary object.
+/// into place) and returns its summary object; every JSON file starts with the keys of
+/// `prov` (see [`summary::scenario_provenance`]).
 ///
 /// # Errors
 /// A message naming the file or directory that could not be written.
@@ -26,6 +73,7 @@ pub fn write(
     s: &ScenarioFile,
     runs: &[RunOutput],
     plots: bool,
+    prov: &Map<String, Value>,
 ) -> Result<Value, String> {
     let staging = Staging::new(out, &s.name)?;
     for r in runs {
@@ -36,9 +84,9 @@ pub fn write(
         if plots && s.matrix.is_none() {
             plot::write_run(&dir, r, s)?;
         }
-        summary::write_json(&dir.join("summary.json"), &r.metrics)?;
+        summary::write_json(&dir.join("summary.json"), &run_summary(s, r, prov))?;
     }
-    let value = scenario_summary(s, runs);
+    let value = summary::with_keys(prov, scenario_summary(s, runs));
     if s.matrix.is_none() {
         // The main run's summary.json is the run's; add the scenario's comparison keys.
         summary::write_json(&staging.dir().join("scenario.json"), &value)?;
@@ -74,9 +122,10 @@ pub fn scenario_summary(s: &ScenarioFile, runs: &[RunOutput]) -> Value {
             let hm = &h.metrics;
             m.insert("headline_run".into(), json!(h.name));
             m.insert("regulated".into(), json!(hm.regulated));
-            m.insert("final_force_error_N".into(), num(hm.final_force_error_n));
+            m.insert("regulated_reason".into(), json!(regulation_reason(s, hm)));
+            m.insert("final_force_error_n".into(), num(hm.final_force_error_n));
             m.insert(
-                "min_tank_energy_J".into(),
+                "min_tank_energy_j".into(),
                 hm.min_tank_energy_j.map_or(Value::Null, num),
             );
             m.insert("p0_m".into(), json!(hm.p0_m));
@@ -90,9 +139,10 @@ pub fn scenario_summary(s: &ScenarioFile, runs: &[RunOutput]) -> Value {
     };
     let mm = &main.metrics;
     m.insert("regulated".into(), json!(mm.regulated));
-    m.insert("final_force_error_N".into(), num(mm.final_force_error_n));
+    m.insert("regulated_reason".into(), json!(regulation_reason(s, mm)));
+    m.insert("final_force_error_n".into(), num(mm.final_force_error_n));
     m.insert(
-        "min_tank_energy_J".into(),
+        "min_tank_energy_j".into(),
         mm.min_tank_energy_j.map_or(Value::Null, num),
     );
     m.insert("p0_m".into(), json!(mm.p0_m));
@@ -100,13 +150,13 @@ pub fn scenario_summary(s: &ScenarioFile, runs: &[RunOutput]) -> Value {
     m.insert("diverged_at_s".into(), json!(mm.diverged_at_s));
     if let (Some([paper, physical]), Some(tank)) = (mm.task_energy_j, &mm.tank) {
         m.insert(
-            "task_energy_J".into(),
+            "task_energy".into(),
             json!({
-                "paper_eq25": num(paper),
-                "physical_estimate": num(physical),
-                "measured_drain": num(tank.net_drain_by_force_part_j),
-                "tank_initial": num(tank.initial_j),
-                "tank_from_dissipation": num(tank.from_dissipation_j),
+                "paper_eq25_j": num(paper),
+                "physical_estimate_j": num(physical),
+                "measured_drain_j": num(tank.net_drain_by_force_part_j),
+                "tank_initial_j": num(tank.initial_j),
+                "tank_from_dissipation_j": num(tank.from_dissipation_j),
             }),
         );
     }
@@ -114,7 +164,7 @@ pub fn scenario_summary(s: &ScenarioFile, runs: &[RunOutput]) -> Value {
     for p in &mm.phases {
         phases.insert(p.name.clone(), num(p.rms_force_error_n));
     }
-    m.insert("rms_force_error_by_phase_N".into(), Value::Object(phases));
+    m.insert("rms_force_error_by_phase_n".into(), Value::Object(phases));
     if s.environment.kind == "table" {
         m.insert(
             "max_drop_below_table_m".into(),
@@ -135,10 +185,10 @@ pub fn scenario_summary(s: &ScenarioFile, runs: &[RunOutput]) -> Value {
     m.insert(
         "passivity_ledger".into(),
         json!({
-            "controller_residual_J": num(mm.books.controller_residual_j),
+            "controller_residual_j": num(mm.books.controller_residual_j),
             "controller_passive": mm.books.controller_passive,
-            "plant_residual_J": num(mm.books.plant_residual_j),
-            "tank_ledger_residual_J": mm.tank.as_ref().map_or(Value::Null, |t| num(t.ledger_residual_j)),
+            "plant_residual_j": num(mm.books.plant_residual_j),
+            "tank_ledger_residual_j": mm.tank.as_ref().map_or(Value::Null, |t| num(t.ledger_residual_j)),
         }),
     );
     let mut runs_v = Map::new();

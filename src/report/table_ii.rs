@@ -105,7 +105,7 @@ pub fn table(s: &ScenarioFile, runs: &[RunOutput]) -> Map<String, Value> {
                     "controller": c,
                     "diverged": r.diverged,
                     "regulated": r.regulated,
-                    "final_force_error_N": num(r.final_error),
+                    "final_force_error_n": num(r.final_error),
                     "max_setpoint_deviation_m": num(r.max_deviation),
                     "final_speed_m_s": num(r.final_speed),
                     "in_contact_at_end": r.in_contact_at_end,

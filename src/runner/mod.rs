@@ -76,6 +76,25 @@ pub enum RunError {
         /// The fastest mode's modulus [1/s].
         fastest: f64,
     },
+    /// Subdividing the physics step to the plant's stability limit would take more than
+    /// [`crate::scenario::MAX_SUBSTEPS_PER_PERIOD`] steps per controller period (a run that
+    /// would look hung).
+    #[error(
+        "simulation.physics_step: the plant's stability limit {limit:.3e} s at q0 (fastest \
+         mode |λ| = {fastest:.3e} 1/s) would subdivide each controller period into {substeps} \
+         physics steps, more than the {max:.0e} allowed: lower the stiffest parameter (the \
+         environment's stiffness or damping, the joint damping) or raise controller.rate_hz"
+    )]
+    Subdivision {
+        /// The steps per controller period the subdivision would take.
+        substeps: f64,
+        /// The stable limit \[s\].
+        limit: f64,
+        /// The fastest mode's modulus [1/s].
+        fastest: f64,
+        /// The most steps per period allowed.
+        max: f64,
+    },
 }
 
 /// One run of a scenario: which controller, environment, phases and pushes.
@@ -272,7 +291,16 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
                 fastest: l.fastest.norm(),
             });
         }
-        substeps = (period / l.h_max).ceil() as usize;
+        let n = (period / l.h_max).ceil();
+        if !(n <= crate::scenario::MAX_SUBSTEPS_PER_PERIOD) {
+            return Err(RunError::Subdivision {
+                substeps: n,
+                limit: l.h_max,
+                fastest: l.fastest.norm(),
+                max: crate::scenario::MAX_SUBSTEPS_PER_PERIOD,
+            });
+        }
+        substeps = n as usize;
         subdivided = true;
     }
     let h = period / substeps as f64;

@@ -35,6 +35,23 @@ pub enum ScenarioError {
         /// What is wrong.
         message: String,
     },
+    /// A `--set section.key=value` of the command line names no key of the schema, or gives
+    /// it a value of the wrong type.
+    #[error("{source_name}: {message}")]
+    Set {
+        /// The file and the settings, e.g. `a.toml with --set tank.lower_limit=x`.
+        source_name: String,
+        /// What the schema said.
+        message: String,
+    },
+    /// A `--set` argument is not of the form `section.key=value`.
+    #[error("--set {argument}: {message}")]
+    SetSyntax {
+        /// The argument as given.
+        argument: String,
+        /// What is wrong.
+        message: String,
+    },
     /// A value is out of range or inconsistent; `field` is its path in the file.
     #[error("{source_name}: {field} {message}")]
     Invalid {

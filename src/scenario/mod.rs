@@ -15,16 +15,35 @@
 //! as one scenario. The fault
 //! suite in `scenarios/faults/` is written this way: each file names the fault and the keys
 //! it changes, nothing else.
+//!
+//! # Settings from the command line
+//! [`Set`] is one `--set section.key=value` of the command line: applied after the overlays,
+//! onto the merged document, before the schema and the semantic checks, so that a value set
+//! this way is refused exactly as the same value written in the file would be (an unknown key
+//! is refused, a wrong type is refused, a value out of range names its field).
+//!
+//! # Limits
+//! A scenario file larger than [`MAX_FILE_BYTES`] is refused before it is read, and a file
+//! that is not UTF-8 text is refused with the offset of its first invalid byte.
 
 mod error;
 pub mod schema;
+mod set;
 mod validate;
 
 pub use error::ScenarioError;
 pub use schema::ScenarioFile;
-pub use validate::{MAX_DURATION_S, MAX_RECORDED_ROWS, VARIANTS};
+pub use set::Set;
+pub use validate::{
+    MAX_DURATION_S, MAX_PHYSICS_STEPS_PER_RUN, MAX_RECORDED_ROWS, MAX_SUBSTEPS_PER_PERIOD,
+    VARIANTS, compact,
+};
 
+use std::io::Read as _;
 use std::path::Path;
+
+/// The largest scenario file read \[bytes\] (1 MiB; the paper's scenarios are 2-6 KiB).
+pub const MAX_FILE_BYTES: u64 = 1 << 20;
 
 impl ScenarioFile {
     /// Parses and validates a scenario from TOML `text`; `source_name` names it in errors.
@@ -35,7 +54,21 @@ impl ScenarioFile {
     /// An overlay (`base = ...`) cannot be read from a string, since its base is a path
     /// relative to the overlay's file: use [`ScenarioFile::load`].
     pub fn from_toml_str(text: &str, source_name: &str) -> Result<Self, ScenarioError> {
-        let table = parse_table(text, source_name)?;
+        Self::from_toml_str_with(text, source_name, &[])
+    }
+
+    /// As [`ScenarioFile::from_toml_str`], with the command line's `--set` values applied
+    /// (see the module docs).
+    ///
+    /// # Errors
+    /// As [`ScenarioFile::from_toml_str`], and [`ScenarioError::Set`] for a setting that
+    /// does not fit the schema.
+    pub fn from_toml_str_with(
+        text: &str,
+        source_name: &str,
+        sets: &[Set],
+    ) -> Result<Self, ScenarioError> {
+        let mut table = parse_table(text, source_name)?;
         if table.contains_key(BASE) {
             return Err(ScenarioError::Invalid {
                 source_name: source_name.to_owned(),
@@ -45,8 +78,13 @@ impl ScenarioFile {
                     .into(),
             });
         }
-        let file: ScenarioFile = toml::from_str(text).map_err(|e| syntax(&e, text, source_name))?;
-        checked(file, source_name)
+        if sets.is_empty() {
+            let file: ScenarioFile =
+                toml::from_str(text).map_err(|e| syntax(&e, text, source_name))?;
+            return checked(file, source_name);
+        }
+        set::apply(&mut table, sets, source_name)?;
+        from_set_table(table, source_name, sets)
     }
 
     /// Reads, parses and validates the scenario file at `path`.
@@ -55,8 +93,21 @@ impl ScenarioFile {
     /// [`ScenarioError::Io`], then as [`ScenarioFile::from_toml_str`].
     /// An overlay is merged into its base first (see the module docs).
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+        Self::load_with(path, &[])
+    }
+
+    /// As [`ScenarioFile::load`], with the command line's `--set` values applied onto the
+    /// merged document (see the module docs).
+    ///
+    /// # Errors
+    /// As [`ScenarioFile::load`], and [`ScenarioError::Set`].
+    pub fn load_with(path: &Path, sets: &[Set]) -> Result<Self, ScenarioError> {
         let name = path.display().to_string();
-        let (table, base) = load_merged(path, 0)?;
+        let (mut table, base) = load_merged(path, 0)?;
+        if !sets.is_empty() {
+            set::apply(&mut table, sets, &name)?;
+            return from_set_table(table, &name, sets);
+        }
         match base {
             None => {
                 let text = read(path)?;
@@ -87,11 +138,82 @@ const BASE: &str = "base";
 /// How many overlays may stack (a cycle of bases ends here too).
 const MAX_OVERLAY_DEPTH: usize = 8;
 
+/// The document after `--set`, deserialised and checked; errors name the settings.
+fn from_set_table(
+    table: toml::Table,
+    source_name: &str,
+    sets: &[Set],
+) -> Result<ScenarioFile, ScenarioError> {
+    let shown = set::describe(source_name, sets);
+    let file: ScenarioFile =
+        toml::Value::Table(table)
+            .try_into()
+            .map_err(|e: toml::de::Error| ScenarioError::Set {
+                source_name: shown.clone(),
+                message: e.message().trim().to_owned(),
+            })?;
+    checked(file, &shown)
+}
+
 fn read(path: &Path) -> Result<String, ScenarioError> {
-    std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
+    read_text(path, MAX_FILE_BYTES).map_err(|message| ScenarioError::Io {
         path: path.display().to_string(),
-        message: e.to_string(),
+        message,
     })
+}
+
+/// Reads the text file at `path`, refusing one larger than `limit` bytes before reading it
+/// (by its size on disk, and by reading at most `limit + 1` bytes, for a device or a pipe
+/// whose size is unknown) and one that is not UTF-8.
+///
+/// # Errors
+/// The reason, without the path (the caller names the file).
+pub fn read_text(path: &Path, limit: u64) -> Result<String, String> {
+    let too_large = |n: &str| {
+        format!(
+            "{n} is larger than the limit of {limit} bytes ({}): is this the file you meant?",
+            human_bytes(limit)
+        )
+    };
+    let file = std::fs::File::open(path).map_err(|e| e.to_string())?;
+    let meta = file.metadata().map_err(|e| e.to_string())?;
+    if meta.is_dir() {
+        return Err("is a directory, not a file".into());
+    }
+    if meta.len() > limit {
+        return Err(too_large(&format!(
+            "the file's {} bytes ({})",
+            meta.len(),
+            human_bytes(meta.len())
+        )));
+    }
+    let mut bytes = Vec::new();
+    file.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| e.to_string())?;
+    if bytes.len() as u64 > limit {
+        return Err(too_large("the input"));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        format!("is not UTF-8 text (invalid byte 0x{:02x} at offset {at})", e.as_bytes()[at])
+    })
+}
+
+/// `1048576` as `1.0 MiB`.
+fn human_bytes(n: u64) -> String {
+    const UNITS: [&str; 4] = ["B", "KiB", "MiB", "GiB"];
+    let mut v = n as f64;
+    let mut u = 0;
+    while v >= 1024.0 && u + 1 < UNITS.len() {
+        v /= 1024.0;
+        u += 1;
+    }
+    if u == 0 {
+        format!("{n} B")
+    } else {
+        format!("{v:.1} {}", UNITS[u])
+    }
 }
 
 fn syntax(e: &toml::de::Error, text: &str, source_name: &str) -> ScenarioError {

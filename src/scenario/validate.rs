@@ -5,11 +5,22 @@ use super::schema::{DisturbanceSpec, EnvironmentSpec, PhaseSpec, ScenarioFile};
 /// A semantic error: the field's path and what is wrong.
 pub(crate) type Refusal = (String, String);
 
+/// `v` as a message shows it: plain decimals between 1e-4 and 1e6, otherwise scientific
+/// notation (so `1e-300` prints as `1e-300`, not as 300 digits).
+pub fn compact(v: f64) -> String {
+    let a = v.abs();
+    if v == 0.0 || !v.is_finite() || (1e-4..1e6).contains(&a) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
 fn finite(field: &str, v: f64) -> Result<f64, Refusal> {
     if v.is_finite() {
         Ok(v)
     } else {
-        Err((field.into(), format!("must be finite (got {v})")))
+        Err((field.into(), format!("must be finite (got {})", compact(v))))
     }
 }
 
@@ -18,7 +29,7 @@ fn positive(field: &str, v: f64) -> Result<f64, Refusal> {
     if v > 0.0 {
         Ok(v)
     } else {
-        Err((field.into(), format!("must be > 0 (got {v})")))
+        Err((field.into(), format!("must be > 0 (got {})", compact(v))))
     }
 }
 
@@ -27,7 +38,7 @@ fn non_negative(field: &str, v: f64) -> Result<f64, Refusal> {
     if v >= 0.0 {
         Ok(v)
     } else {
-        Err((field.into(), format!("must be >= 0 (got {v})")))
+        Err((field.into(), format!("must be >= 0 (got {})", compact(v))))
     }
 }
 
@@ -157,7 +168,11 @@ fn faults(s: &ScenarioFile) -> Result<(), Refusal> {
         if start >= end {
             return Err((
                 format!("{p}.start"),
-                format!("must be before the end of the phases at {end} s (got {start})"),
+                format!(
+                    "must be before the end of the phases at {} s (got {})",
+                    compact(end),
+                    compact(start)
+                ),
             ));
         }
         if let Some(d) = f.duration {
@@ -239,7 +254,11 @@ fn faults(s: &ScenarioFile) -> Result<(), Refusal> {
         if start >= end {
             return Err((
                 "safety.start".into(),
-                format!("must be before the end of the phases at {end} s (got {start})"),
+                format!(
+                    "must be before the end of the phases at {} s (got {})",
+                    compact(end),
+                    compact(start)
+                ),
             ));
         }
         positive("safety.bound_m", sf.bound_m)?;
@@ -254,13 +273,26 @@ pub const MAX_DURATION_S: f64 = 1e6;
 /// 54 columns are 4.3 GB.
 pub const MAX_RECORDED_ROWS: f64 = 1e7;
 
-/// A run of `duration` seconds recorded at `record_hz` must fit the limits above.
-fn run_size(prefix: &str, duration: f64, record_hz: f64) -> Result<(), Refusal> {
+/// The most physics steps one controller period may take (`period / physics_step`): at the
+/// scenarios' 20 per period a run advances ~1 simulated second per wall second on this
+/// machine; 10⁴ per period is 500 times slower, and beyond it a run looks hung (a
+/// `physics_step = 1e-12` asks for 10⁹ per period).
+pub const MAX_SUBSTEPS_PER_PERIOD: f64 = 1e4;
+/// The most physics steps one run may take (`duration / physics_step`): about ten hours at
+/// the ~36 µs per RK4 step of the flexible LWR-III measured here (`paper-sim-a`, 8·10⁴ steps
+/// in 2.9 s on 2 shared cores).
+pub const MAX_PHYSICS_STEPS_PER_RUN: f64 = 1e9;
+
+/// A run of `duration` seconds at physics step `h` recorded at `record_hz` must fit the
+/// limits above.
+fn run_size(prefix: &str, duration: f64, h: f64, record_hz: f64) -> Result<(), Refusal> {
     if duration > MAX_DURATION_S {
         return Err((
             prefix.into(),
             format!(
-                "must add up to at most {MAX_DURATION_S} s of simulated time (got {duration} s)"
+                "must add up to at most {} s of simulated time (got {} s)",
+                compact(MAX_DURATION_S),
+                compact(duration)
             ),
         ));
     }
@@ -269,8 +301,23 @@ fn run_size(prefix: &str, duration: f64, record_hz: f64) -> Result<(), Refusal> 
         return Err((
             "simulation.record_rate_hz".into(),
             format!(
-                "records {rows:.3e} rows over the {duration} s of {prefix}, more than \
-                 {MAX_RECORDED_ROWS:.0e}: lower it"
+                "records {rows:.3e} rows over the {} s of {prefix}, more than \
+                 {MAX_RECORDED_ROWS:.0e}: lower it",
+                compact(duration)
+            ),
+        ));
+    }
+    let steps = duration / h;
+    if steps > MAX_PHYSICS_STEPS_PER_RUN {
+        return Err((
+            "simulation.physics_step".into(),
+            format!(
+                "= {} s takes {steps:.3e} physics steps over the {} s of {prefix}, more than \
+                 the {MAX_PHYSICS_STEPS_PER_RUN:.0e} a run may take (about ten hours): use a \
+                 larger step (simulation.integrator = \"imex\" is stable at 1e-3 s) or a \
+                 shorter schedule",
+                compact(h),
+                compact(duration)
             ),
         ));
     }
@@ -345,7 +392,7 @@ pub(crate) fn scenario(s: &ScenarioFile) -> Result<(), Refusal> {
         if sh.phi_max > std::f64::consts::PI {
             return Err((
                 "controller.shaping.phi_max".into(),
-                format!("must be <= pi (got {})", sh.phi_max),
+                format!("must be <= pi (got {})", compact(sh.phi_max)),
             ));
         }
     }
@@ -356,7 +403,11 @@ pub(crate) fn scenario(s: &ScenarioFile) -> Result<(), Refusal> {
     if upper <= lower {
         return Err((
             "tank.upper_limit".into(),
-            format!("must be > tank.lower_limit = {lower} (got {upper})"),
+            format!(
+                "must be > tank.lower_limit = {} (got {})",
+                compact(lower),
+                compact(upper)
+            ),
         ));
     }
     positive("tank.max_joint_speed", t.max_joint_speed)?;
@@ -405,11 +456,26 @@ pub(crate) fn scenario(s: &ScenarioFile) -> Result<(), Refusal> {
     let period = 1.0 / rate;
     let ratio = period / h;
     // `!is_finite`: a step so small that the count overflows makes the test below `NaN`.
+    if ratio.is_finite() && ratio > MAX_SUBSTEPS_PER_PERIOD {
+        return Err((
+            "simulation.physics_step".into(),
+            format!(
+                "= {} s takes {ratio:.3e} physics steps per controller period (1/controller.rate_hz \
+                 = {} s), more than the {MAX_SUBSTEPS_PER_PERIOD:.0e} allowed: the run would \
+                 look hung; use a step of at least {} s",
+                compact(h),
+                compact(period),
+                compact(period / MAX_SUBSTEPS_PER_PERIOD)
+            ),
+        ));
+    }
     if !ratio.is_finite() || (ratio - ratio.round()).abs() > 1e-9 * ratio || ratio.round() < 1.0 {
         return Err((
             "simulation.physics_step".into(),
             format!(
-                "must divide the controller period 1/controller.rate_hz = {period} s (got {h})"
+                "must divide the controller period 1/controller.rate_hz = {} s (got {})",
+                compact(period),
+                compact(h)
             ),
         ));
     }
@@ -418,7 +484,11 @@ pub(crate) fn scenario(s: &ScenarioFile) -> Result<(), Refusal> {
     if !every.is_finite() || (every - every.round()).abs() > 1e-9 * every || every.round() < 1.0 {
         return Err((
             "simulation.record_rate_hz".into(),
-            format!("must divide controller.rate_hz = {rate} (got {rec})"),
+            format!(
+                "must divide controller.rate_hz = {} (got {})",
+                compact(rate),
+                compact(rec)
+            ),
         ));
     }
     one_of(
@@ -427,7 +497,7 @@ pub(crate) fn scenario(s: &ScenarioFile) -> Result<(), Refusal> {
         &["subdivide", "refuse"],
     )?;
     phases("phases", &s.phases)?;
-    run_size("phases", s.duration(), rec)?;
+    run_size("phases", s.duration(), h, rec)?;
     faults(s)?;
     disturbances("disturbances", &s.disturbances)?;
     for (i, v) in s.variants.iter().enumerate() {
@@ -460,7 +530,7 @@ pub(crate) fn scenario(s: &ScenarioFile) -> Result<(), Refusal> {
             environment(&format!("{f}.environment"), &sit.environment)?;
             phases(&format!("{f}.phases"), &sit.phases)?;
             let d: f64 = sit.phases.iter().map(|p| p.duration).sum();
-            run_size(&format!("{f}.phases"), d, rec)?;
+            run_size(&format!("{f}.phases"), d, h, rec)?;
             disturbances(&format!("{f}.disturbances"), &sit.disturbances)?;
             if let Some(p) = &sit.initial_setpoint {
                 all(&format!("{f}.initial_setpoint"), p, finite)?;
