@@ -87,7 +87,7 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
     let dir = args.out.join(&loaded.file.name);
     report::ensure_writable(&dir).map_err(CliError::WriteFailed)?;
     let s = &loaded.file;
-    let failed = |e: &dyn std::fmt::Display| CliError::BadInput(format!("{}: {e}", loaded.source));
+    let failed = |e: &dyn std::fmt::Display| CliError::BadInput(format!("{}: {e}", loaded.shown));
     let (rigid, flexible) = setup::lwr3().map_err(|e| failed(&e))?;
     let variant = setup::variant(&s.controller.variant);
     let params = setup::params(s, variant, false, s.tank.lower_limit);

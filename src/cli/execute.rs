@@ -96,10 +96,10 @@ pub fn execute(
             .collect(),
     );
     let result = suite::run_all(&specs, threads, &|i, f| progress.update(i, f));
-    progress.finish();
+    progress.finish(result.is_ok());
     let outputs = result.map_err(|e| {
         // Which scenario: the first whose runs failed to set up.
-        let source = scenarios.first().map_or("", |l| l.source.as_str());
+        let source = scenarios.first().map_or("", |l| l.shown.as_str());
         let source = if scenarios.len() == 1 {
             source.to_owned()
         } else {

@@ -13,6 +13,8 @@ pub struct Loaded {
     pub file: ScenarioFile,
     /// Where it came from: a path, or `builtin:NAME` for an embedded one.
     pub source: String,
+    /// How messages name it: the path, or `NAME.toml (built-in)`; with the `--set`s.
+    pub shown: String,
     /// The `--set` arguments applied, as given.
     pub overrides: Vec<String>,
 }
@@ -92,9 +94,10 @@ pub fn sets(args: &[String]) -> Result<Vec<Set>, CliError> {
 pub fn scenario(what: &str, set: &[String]) -> Result<Loaded, CliError> {
     let parsed = sets(set)?;
     let bad = |e: crate::scenario::ScenarioError| CliError::BadInput(e.to_string());
-    let (file, source) = match resolve(what)? {
+    let (file, source, shown) = match resolve(what)? {
         Source::File(p) => (
             ScenarioFile::load_with(&p, &parsed).map_err(bad)?,
+            p.display().to_string(),
             p.display().to_string(),
         ),
         Source::Builtin(name, text) => {
@@ -106,12 +109,18 @@ pub fn scenario(what: &str, set: &[String]) -> Result<Loaded, CliError> {
                     bad(e)
                 }
             })?;
-            (file, format!("builtin:{name}"))
+            (file, format!("builtin:{name}"), shown)
         }
+    };
+    let shown = if set.is_empty() {
+        shown
+    } else {
+        crate::scenario::set_description(&shown, &parsed)
     };
     Ok(Loaded {
         file,
         source,
+        shown,
         overrides: set.to_vec(),
     })
 }

@@ -197,8 +197,8 @@ impl Progress {
         }
     }
 
-    /// Clears the live display and leaves one closing line.
-    pub fn finish(self) {
+    /// Clears the live display and, when the job `succeeded`, leaves one closing line.
+    pub fn finish(self, succeeded: bool) {
         if let Some((multi, total)) = &self.live {
             if let Ok(mut st) = self.state.lock() {
                 for b in st.bars.iter_mut().filter_map(Option::take) {
@@ -207,6 +207,9 @@ impl Progress {
             }
             total.finish_and_clear();
             let _ = multi.clear();
+        }
+        if !succeeded {
+            return;
         }
         let elapsed = self.start.elapsed().as_secs_f64();
         let _ = writeln!(

@@ -33,7 +33,7 @@ mod validate;
 
 pub use error::ScenarioError;
 pub use schema::ScenarioFile;
-pub use set::Set;
+pub use set::{Set, describe as set_description};
 pub use validate::{
     MAX_DURATION_S, MAX_PHYSICS_STEPS_PER_RUN, MAX_RECORDED_ROWS, MAX_SUBSTEPS_PER_PERIOD,
     VARIANTS, compact,

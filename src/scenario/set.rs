@@ -106,7 +106,7 @@ fn parse_value(text: &str) -> Result<toml::Value, String> {
 }
 
 /// `FILE with --set a=1 --set b=2` (the name errors and summaries give the document).
-pub(crate) fn describe(source_name: &str, sets: &[Set]) -> String {
+pub fn describe(source_name: &str, sets: &[Set]) -> String {
     let list: Vec<String> = sets.iter().map(|s| format!("--set {}", s.raw)).collect();
     format!("{source_name} with {}", list.join(" "))
 }

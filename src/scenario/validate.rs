@@ -273,6 +273,11 @@ pub const MAX_DURATION_S: f64 = 1e6;
 /// 54 columns are 4.3 GB.
 pub const MAX_RECORDED_ROWS: f64 = 1e7;
 
+/// The slowest controller rate a scenario may ask for \[Hz\].
+pub const MIN_RATE_HZ: f64 = 1.0;
+/// The fastest controller rate a scenario may ask for \[Hz\] (the paper's is 1 kHz).
+pub const MAX_RATE_HZ: f64 = 1e6;
+
 /// The most physics steps one controller period may take (`period / physics_step`): at the
 /// scenarios' 20 per period a run advances ~1 simulated second per wall second on this
 /// machine; 10⁴ per period is 500 times slower, and beyond it a run looks hung (a
@@ -356,6 +361,17 @@ pub(crate) fn scenario(s: &ScenarioFile) -> Result<(), Refusal> {
     let c = &s.controller;
     one_of("controller.variant", &c.variant, VARIANTS)?;
     let rate = positive("controller.rate_hz", c.rate_hz)?;
+    if !(MIN_RATE_HZ..=MAX_RATE_HZ).contains(&rate) {
+        return Err((
+            "controller.rate_hz".into(),
+            format!(
+                "must be between {} and {} Hz, the rates of sampled robot controllers (got {})",
+                compact(MIN_RATE_HZ),
+                compact(MAX_RATE_HZ),
+                compact(rate)
+            ),
+        ));
+    }
     all(
         "controller.translational_stiffness",
         &c.translational_stiffness,

@@ -300,9 +300,196 @@ pub(super) fn diagnose(text: &str) -> Option<String> {
     None
 }
 
+/// Attributes that hold names or paths, not numbers.
+const TEXT_ATTRIBUTES: [&str; 5] = ["name", "link", "filename", "type", "joint"];
+
+/// Every number in `e` and below it (attributes other than names and paths) must be finite.
+fn finite_numbers(owner: &Element, e: &Element) -> Result<(), String> {
+    for (key, value) in &e.attributes {
+        if TEXT_ATTRIBUTES.contains(&key.as_str()) {
+            continue;
+        }
+        for token in value.split_whitespace() {
+            if let Ok(x) = token.parse::<f64>()
+                && !x.is_finite()
+            {
+                return Err(format!(
+                    "line {}: <{} {key}=\"{value}\"> in {} is not finite (`{token}`): every \
+                     number of a robot description must be",
+                    e.line,
+                    e.name,
+                    owner.describe()
+                ));
+            }
+        }
+    }
+    e.children.iter().try_for_each(|c| finite_numbers(owner, c))
+}
+
+fn number(e: &Element, key: &str) -> f64 {
+    e.attribute(key)
+        .and_then(|v| v.trim().parse().ok())
+        .unwrap_or(0.0)
+}
+
+/// Eigenvalues of the symmetric 3×3 matrix `a` (row-major), ascending: the closed form of
+/// Smith (1961), "Eigenvalues of a symmetric 3 × 3 matrix", Comm. ACM 4(4), p. 168.
+fn symmetric_eigenvalues(a: [[f64; 3]; 3]) -> [f64; 3] {
+    let p1 = a[0][1] * a[0][1] + a[0][2] * a[0][2] + a[1][2] * a[1][2];
+    let q = (a[0][0] + a[1][1] + a[2][2]) / 3.0;
+    if p1 == 0.0 {
+        let mut d = [a[0][0], a[1][1], a[2][2]];
+        d.sort_by(f64::total_cmp);
+        return d;
+    }
+    let p2 = (a[0][0] - q).powi(2) + (a[1][1] - q).powi(2) + (a[2][2] - q).powi(2) + 2.0 * p1;
+    let p = (p2 / 6.0).sqrt();
+    let mut b = a;
+    for (i, row) in b.iter_mut().enumerate() {
+        for (j, x) in row.iter_mut().enumerate() {
+            *x = (a[i][j] - if i == j { q } else { 0.0 }) / p;
+        }
+    }
+    let det = b[0][0] * (b[1][1] * b[2][2] - b[1][2] * b[2][1])
+        - b[0][1] * (b[1][0] * b[2][2] - b[1][2] * b[2][0])
+        + b[0][2] * (b[1][0] * b[2][1] - b[1][1] * b[2][0]);
+    let phi = (det / 2.0).clamp(-1.0, 1.0).acos() / 3.0;
+    let l1 = q + 2.0 * p * phi.cos();
+    let l3 = q + 2.0 * p * (phi + 2.0 * std::f64::consts::PI / 3.0).cos();
+    let l2 = 3.0 * q - l1 - l3;
+    let mut l = [l1, l2, l3];
+    l.sort_by(f64::total_cmp);
+    l
+}
+
+/// A link's `<inertial>`: a mass `m ≥ 0`; with `m > 0` a rotational inertia about the centre
+/// of mass that is positive definite with principal moments satisfying the triangle
+/// inequality `I₁ + I₂ ≥ I₃` (any rigid body's do: `I₁ + I₂ − I₃ = 2∫z² dm ≥ 0` in principal
+/// axes; Featherstone, *Rigid Body Dynamics Algorithms*, 2008, Sec. 2.13), up to `1e-9` of
+/// the trace for round-off in the file's digits. A massless link (or a point mass) writes all
+/// six moments zero.
+fn physical_inertia(link: &Element) -> Result<(), String> {
+    let Some(inertial) = link.child("inertial") else {
+        return Ok(());
+    };
+    let at = |e: &Element, m: String| format!("line {}: {} {m}", e.line, link.describe());
+    if let Some(m) = inertial.child("mass") {
+        let mass = number(m, "value");
+        if mass < 0.0 {
+            return Err(at(m, format!("has a negative mass ({mass} kg)")));
+        }
+    }
+    let Some(i) = inertial.child("inertia") else {
+        return Ok(());
+    };
+    let [xx, xy, xz, yy, yz, zz] =
+        ["ixx", "ixy", "ixz", "iyy", "iyz", "izz"].map(|k| number(i, k));
+    if [xx, xy, xz, yy, yz, zz].iter().all(|v| *v == 0.0) {
+        return Ok(());
+    }
+    let l = symmetric_eigenvalues([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]);
+    let trace = xx + yy + zz;
+    if l[0] <= 0.0 {
+        return Err(at(
+            i,
+            format!(
+                "has an <inertia> that is not positive definite: principal moments \
+                 {:.6e}, {:.6e}, {:.6e} kg·m² (each must be > 0; all six zero for a massless \
+                 link)",
+                l[0], l[1], l[2]
+            ),
+        ));
+    }
+    if l[0] + l[1] < l[2] - 1e-9 * trace {
+        return Err(at(
+            i,
+            format!(
+                "has an <inertia> no rigid body has: principal moments {:.6e} + {:.6e} < \
+                 {:.6e} kg·m² (the triangle inequality I1 + I2 >= I3 fails)",
+                l[0], l[1], l[2]
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// After a successful parse: the first number that is not finite, or the first inertia no
+/// rigid body has, named by its link or joint and line (see [`physical_inertia`]).
+pub(super) fn physical(text: &str) -> Option<String> {
+    let root = parse(text).ok()?;
+    for e in &root.children {
+        if !matches!(e.name.as_str(), "link" | "joint") {
+            continue;
+        }
+        let r = finite_numbers(e, e).and_then(|()| {
+            if e.name == "link" {
+                physical_inertia(e)
+            } else {
+                Ok(())
+            }
+        });
+        if let Err(m) = r {
+            return Some(m);
+        }
+    }
+    None
+}
+
 #[cfg(test)]
 mod tests {
-    use super::diagnose;
+    use super::{diagnose, physical, symmetric_eigenvalues};
+
+    fn link(inertia: &str) -> String {
+        format!(
+            "<robot name=\"x\">\n<link name=\"a\">\n<inertial><mass value=\"1\"/>\n<inertia {inertia}/>\n</inertial></link>\n</robot>"
+        )
+    }
+
+    #[test]
+    fn eigenvalues_match_a_rotated_diagonal_tensor() {
+        // diag(1, 2, 4) rotated by 30 degrees about z: R D Rᵀ by hand.
+        let (c, s) = (30f64.to_radians().cos(), 30f64.to_radians().sin());
+        let a = [
+            [c * c + 2.0 * s * s, (1.0 - 2.0) * c * s, 0.0],
+            [(1.0 - 2.0) * c * s, s * s + 2.0 * c * c, 0.0],
+            [0.0, 0.0, 4.0],
+        ];
+        let l = symmetric_eigenvalues(a);
+        for (x, want) in l.iter().zip([1.0, 2.0, 4.0]) {
+            assert!((x - want).abs() < 1e-12, "{l:?}");
+        }
+    }
+
+    #[test]
+    fn non_finite_numbers_and_unphysical_inertias_name_the_link_and_line() {
+        let ok = "ixx=\"0.01\" ixy=\"0\" ixz=\"0\" iyy=\"0.01\" iyz=\"0\" izz=\"0.01\"";
+        assert_eq!(physical(&link(ok)), None);
+        let zero = "ixx=\"0\" ixy=\"0\" ixz=\"0\" iyy=\"0\" iyz=\"0\" izz=\"0\"";
+        assert_eq!(physical(&link(zero)), None);
+        let neg = ok.replacen("0.01", "-0.01", 1);
+        let e = physical(&link(&neg)).unwrap();
+        assert!(
+            e.starts_with("line 4: <link name=\"a\"> has an <inertia> that is not positive definite"),
+            "{e}"
+        );
+        // Positive diagonal, yet not positive definite (a large product of inertia).
+        let off = ok.replacen("ixy=\"0\"", "ixy=\"0.02\"", 1);
+        assert!(physical(&link(&off)).unwrap().contains("not positive definite"));
+        let thin = "ixx=\"0.01\" ixy=\"0\" ixz=\"0\" iyy=\"0.01\" iyz=\"0\" izz=\"0.03\"";
+        let e = physical(&link(thin)).unwrap();
+        assert!(e.contains("triangle inequality") && e.starts_with("line 4:"), "{e}");
+        // A rod: I1 + I2 = I3 exactly is a body (a flat plate), allowed.
+        let plate = "ixx=\"0.01\" ixy=\"0\" ixz=\"0\" iyy=\"0.01\" iyz=\"0\" izz=\"0.02\"";
+        assert_eq!(physical(&link(plate)), None);
+        let nan = ok.replacen("0.01", "nan", 1);
+        let e = physical(&link(&nan)).unwrap();
+        assert!(e.starts_with("line 4: <inertia ixx=\"nan\">") && e.contains("not finite"), "{e}");
+        let j = "<robot name=\"x\"><link name=\"a\"/><link name=\"b\"/>\n<joint name=\"j\" type=\"fixed\"><parent link=\"a\"/><child link=\"b\"/>\n<origin xyz=\"0 inf 0\"/></joint></robot>";
+        let e = physical(j).unwrap();
+        assert!(e.starts_with("line 3: <origin xyz=\"0 inf 0\"> in <joint name=\"j\">"), "{e}");
+        let mass = link(ok).replace("value=\"1\"", "value=\"-2\"");
+        assert!(physical(&mass).unwrap().contains("negative mass"));
+    }
 
     #[test]
     fn names_the_element_at_fault() {

@@ -8,6 +8,12 @@
 //! ignored (the mimic joint is an independent coordinate). Top-level elements other than
 //! `<link>`, `<joint>` and `<material>` (e.g. `<ros2_control>`, `<transmission>`, `<gazebo>`,
 //! which may contain their own `<joint>` tags) are skipped.
+//!
+//! Refused, naming the link or joint and the line: a number that is not finite anywhere in
+//! a `<link>` or `<joint>` (`nan`, `inf`), a negative mass, and a rotational inertia that is
+//! not positive definite or whose principal moments violate the triangle inequality (all six
+//! moments zero is allowed, for a massless link). A file larger than [`MAX_URDF_BYTES`] is
+//! refused before it is read.
 
 mod diagnose;
 
@@ -16,7 +22,42 @@ use crate::error::DynamicsError;
 use crate::model::RobotModel;
 use crate::spatial::{Inertia, Se3};
 use nalgebra::{Dim, Matrix3, Vector3};
+use std::io::Read as _;
 use std::path::Path;
+
+/// The largest URDF file read \[bytes\] (16 MiB; the LWR-III's is 9 KiB, a detailed humanoid
+/// a few hundred KiB).
+pub const MAX_URDF_BYTES: u64 = 16 << 20;
+
+/// The text of the file at `path`, refusing one larger than [`MAX_URDF_BYTES`] before reading
+/// (by its size, and by reading at most one byte more for a device or pipe) and one that is
+/// not UTF-8.
+fn read_limited(path: &Path) -> Result<String, String> {
+    let file = std::fs::File::open(path).map_err(|e| e.to_string())?;
+    let meta = file.metadata().map_err(|e| e.to_string())?;
+    if meta.is_dir() {
+        return Err("is a directory, not a file".into());
+    }
+    if meta.len() > MAX_URDF_BYTES {
+        return Err(format!(
+            "the file's {} bytes are more than the {MAX_URDF_BYTES} a URDF may have",
+            meta.len()
+        ));
+    }
+    let mut bytes = Vec::new();
+    file.take(MAX_URDF_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| e.to_string())?;
+    if bytes.len() as u64 > MAX_URDF_BYTES {
+        return Err(format!("more than the {MAX_URDF_BYTES} bytes a URDF may have"));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        format!(
+            "is not UTF-8 text (invalid byte at offset {})",
+            e.utf8_error().valid_up_to()
+        )
+    })
+}
 
 /// Reads a URDF file into a model.
 ///
@@ -26,9 +67,9 @@ use std::path::Path;
 /// [`ModelBuilder::build`] (unsupported joint types, unknown links, not a tree, ...).
 pub fn load_file<D: Dim>(path: impl AsRef<Path>) -> Result<RobotModel<D>, DynamicsError> {
     let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|e| DynamicsError::Urdf {
+    let text = read_limited(path).map_err(|message| DynamicsError::Urdf {
         source_name: path.display().to_string(),
-        message: e.to_string(),
+        message,
     })?;
     parse_str(&text, &path.display().to_string())
 }
@@ -37,7 +78,8 @@ pub fn load_file<D: Dim>(path: impl AsRef<Path>) -> Result<RobotModel<D>, Dynami
 ///
 /// # Errors
 ///
-/// As [`load_file`].
+/// As [`load_file`]; also [`DynamicsError::Urdf`] for a number that is not finite or an
+/// inertia no rigid body has (see the module docs).
 pub fn parse_str<D: Dim>(xml: &str, source_name: &str) -> Result<RobotModel<D>, DynamicsError> {
     let robot = urdf_rs::read_from_string(xml).map_err(|e| DynamicsError::Urdf {
         source_name: source_name.to_owned(),
@@ -46,6 +88,12 @@ pub fn parse_str<D: Dim>(xml: &str, source_name: &str) -> Result<RobotModel<D>, 
             None => e.to_string(),
         },
     })?;
+    if let Some(why) = diagnose::physical(xml) {
+        return Err(DynamicsError::Urdf {
+            source_name: source_name.to_owned(),
+            message: why,
+        });
+    }
     builder_from_robot(&robot)?.build()
 }
 
