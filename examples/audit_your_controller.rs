@@ -89,9 +89,9 @@ fn cases() -> impl Strategy<Value = (Vec<f64>, Vec<f64>)> {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (k, d) = (400.0, 30.0); // N/m, N·s/m
 
-    // 1. Audit the controller as written. The audit computes Ḣ from the storage alone (a
-    //    finite difference along ẋ, with an error bound), so it needs nothing but the Block
-    //    we wrote. A failed audit is a report, not an error.
+    narrate(
+        "1. Audit the controller as written. The audit computes Ḣ from the storage alone (a finite difference along ẋ, with an error bound), so it needs nothing but the Block we wrote. A failed audit is a report, not an error.",
+    );
     println!("== 1. the PD controller as first written ==");
     let broken = Pd::new(k, d, -1.0);
     let report = InstantaneousAudit::new(&broken)
@@ -115,8 +115,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         positive_real(&lin.system, &PositiveRealOptions::default())?
     );
 
-    // 2. Fix the sign and audit again, this time also checking our declared dissipation:
-    //    Ḣ = F·v − d(x, u) with d ≥ 0.
+    narrate(
+        "2. Fix the sign and audit again, this time also checking our declared dissipation: Ḣ = F·v − d(x, u) with d ≥ 0.",
+    );
     println!("== 2. the fixed controller ==");
     let fixed = Pd::new(k, d, 1.0);
     let report = InstantaneousAudit::new(&fixed)
@@ -132,8 +133,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         positive_real(&lin.system, &PositiveRealOptions::default())?
     );
 
-    // 3. Close the loop with a 2 kg "robot" (a mass) and check the energy along a run: the
-    //    controller side must never have given out more than it received.
+    narrate(
+        "3. Close the loop with a 2 kg \"robot\" (a mass) and check the energy along a run: the controller side must never have given out more than it received.",
+    );
     println!("== 3. along a closed-loop run ==");
     let mut b = DiagramBuilder::new();
     let robot = b.add("robot", Mass::scalar(2.0));
@@ -152,4 +154,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         rec.audit_group("controller side", &["pd"], DEFAULT_TOLERANCE)?
     );
     Ok(())
+}
+
+/// Prints a step's narration (the comment above it) as the example reaches it, wrapped at 90
+/// columns.
+fn narrate(text: &str) {
+    let mut line = String::new();
+    println!();
+    for word in text.split_whitespace() {
+        if !line.is_empty() && line.len() + 1 + word.len() > 90 {
+            println!("{line}");
+            line.clear();
+        }
+        if !line.is_empty() {
+            line.push(' ');
+        }
+        line.push_str(word);
+    }
+    println!("{line}");
 }

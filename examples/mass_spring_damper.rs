@@ -32,7 +32,7 @@ use phorce::core::primitives::{Damper, EffortSource, Mass, Spring};
 use phorce::core::simulation::Simulation;
 
 fn main() -> Result<(), phorce::core::CoreError> {
-    // 1. The blocks. Each knows its storage and its port, nothing of the others.
+    narrate("1. The blocks. Each knows its storage and its port, nothing of the others.");
     let mut b = DiagramBuilder::new();
     let mass = b.add("mass", Mass::scalar(1.0)); // 1 kg
     let spring = b.add("spring", Spring::scalar(25.0)); // 25 N/m
@@ -45,8 +45,9 @@ fn main() -> Result<(), phorce::core::CoreError> {
         }),
     );
 
-    // 2. The interconnection: one velocity shared by all four ports. Wiring a force port to
-    //    a port of another space (say a wrench) would not compile.
+    narrate(
+        "2. The interconnection: one velocity shared by all four ports. Wiring a force port to a port of another space (say a wrench) would not compile.",
+    );
     b.one_junction(
         "common velocity",
         &[
@@ -57,8 +58,9 @@ fn main() -> Result<(), phorce::core::CoreError> {
         ],
     );
 
-    // 3. Build: the builder checks the wiring (every port used once, one port setting the
-    //    velocity, no algebraic loop, power conserved) and returns a block like any other.
+    narrate(
+        "3. Build: the builder checks the wiring (every port used once, one port setting the velocity, no algebraic loop, power conserved) and returns a block like any other.",
+    );
     let system = b.build()?;
     println!(
         "composed {} blocks, state dimension {} (momentum of the mass, elongation of the spring)",
@@ -66,7 +68,7 @@ fn main() -> Result<(), phorce::core::CoreError> {
         system.state_dim()
     );
 
-    // 4. Simulate with the energy-consistent integrator (implicit midpoint), 1 ms steps.
+    narrate("4. Simulate with the energy-consistent integrator (implicit midpoint), 1 ms steps.");
     let mut sim = Simulation::new(system, ImplicitMidpoint::default(), 1e-3, &[0.0, 0.0])?;
     println!(
         "{:>6} {:>10} {:>10} {:>12}",
@@ -85,8 +87,9 @@ fn main() -> Result<(), phorce::core::CoreError> {
         );
     }
 
-    // 5. The energy balance, from the ledger: per block, what entered through its port,
-    //    what it dissipated, what it stores.
+    narrate(
+        "5. The energy balance, from the ledger: per block, what entered through its port, what it dissipated, what it stores.",
+    );
     let ledger = sim.ledger();
     println!(
         "\n{:<8} {:>12} {:>12} {:>12}",
@@ -124,4 +127,22 @@ fn main() -> Result<(), phorce::core::CoreError> {
         stored + dissipated - supplied
     );
     Ok(())
+}
+
+/// Prints a step's narration (the comment above it) as the example reaches it, wrapped at 90
+/// columns.
+fn narrate(text: &str) {
+    let mut line = String::new();
+    println!();
+    for word in text.split_whitespace() {
+        if !line.is_empty() && line.len() + 1 + word.len() > 90 {
+            println!("{line}");
+            line.clear();
+        }
+        if !line.is_empty() {
+            line.push(' ');
+        }
+        line.push_str(word);
+    }
+    println!("{line}");
 }

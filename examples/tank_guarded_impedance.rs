@@ -43,7 +43,7 @@ use phorce::dynamics::{FlexibleJointModel, RobotData, urdf};
 type V7 = SVector<f64, 7>;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    // The robot and the controller (Table I's simulation gains; a small tank).
+    narrate("The robot and the controller (Table I's simulation gains; a small tank).");
     let dir = env!("CARGO_MANIFEST_DIR");
     let model = urdf::load_file::<Const<7>>(format!("{dir}/models/lwr3.urdf"))?;
     let json = std::fs::read_to_string(format!("{dir}/models/lwr3_flexible.json"))?;
@@ -53,8 +53,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         *robot.motor_inertia(),
         *robot.damping().unwrap(),
     );
-    // Phase 1: impedance only, to settle on the wall. Phase 2: the unified controller with a
-    // small tank switches the force part on.
+    narrate(
+        "Phase 1: impedance only, to settle on the wall. Phase 2: the unified controller with a small tank switches the force part on.",
+    );
     let approach = UnifiedController::try_new(
         ControlledRobot::Flexible(robot.clone()),
         "lwr3_ee",
@@ -71,7 +72,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut state = UnifiedState::new(&ctrl);
     let ee = ctrl.frame();
 
-    // The wall: a spring of 250 N/m below z = 0.65 m that only pushes (the paper's Sec. IV).
+    narrate(
+        "The wall: a spring of 250 N/m below z = 0.65 m that only pushes (the paper's Sec. IV).",
+    );
     let wall = |z: f64, vz: f64| -> f64 {
         let depth = 0.65 - z;
         if depth > 0.0 {
@@ -80,19 +83,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             0.0
         }
     };
-    // The plant: links (rigid-body dynamics), joint springs and motors (eqs. (2)-(4)),
-    // integrated by semi-implicit Euler at 10 µs (the light wrist links on stiff, damped
-    // joints need it: explicit damping is stable only for d·h/I < 2);
-    // the controller runs at 1 kHz with zero-order hold and sees only the motors.
+    narrate(
+        "The plant: links (rigid-body dynamics), joint springs and motors (eqs. (2)-(4)), integrated by semi-implicit Euler at 10 µs (the light wrist links on stiff, damped joints need it: explicit damping is stable only for d·h/I < 2); the controller runs at 1 kHz with zero-order hold and sees only the motors.",
+    );
     let (h, substeps) = (1e-5, 100);
     let mut data = RobotData::new(&model);
     let mut q = V7::from([0.0, 0.0, 0.0, -FRAC_PI_2, 0.0, FRAC_PI_2, 0.0]);
     let mut qd = V7::zeros();
-    // Start at rest in static equilibrium: the springs hold the links against gravity,
-    // K(θ − q) = g(q).
+    narrate(
+        "Start at rest in static equilibrium: the springs hold the links against gravity, K(θ − q) = g(q).",
+    );
     let g0 = *gravity(&model, &mut data, &q)?;
-    // The set-point: 0.21 m below the start, keeping the start's orientation, and the
-    // desired wrench: 5 N from the wall on the robot (F_d; Sec. IV).
+    narrate(
+        "The set-point: 0.21 m below the start, keeping the start's orientation, and the desired wrench: 5 N from the wall on the robot (F_d; Sec. IV).",
+    );
     frame_jacobian(&model, &mut data, &q, ee, ReferenceFrame::WorldAligned)?;
     let x0 = *data.frame_placement(ee);
     let reference = Reference::constant(
@@ -179,4 +183,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         tank.energy()
     );
     Ok(())
+}
+
+/// Prints a step's narration (the comment above it) as the example reaches it, wrapped at 90
+/// columns.
+fn narrate(text: &str) {
+    let mut line = String::new();
+    println!();
+    for word in text.split_whitespace() {
+        if !line.is_empty() && line.len() + 1 + word.len() > 90 {
+            println!("{line}");
+            line.clear();
+        }
+        if !line.is_empty() {
+            line.push(' ');
+        }
+        line.push_str(word);
+    }
+    println!("{line}");
 }

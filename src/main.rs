@@ -55,7 +55,11 @@ fn main() {
         // clap's own exit code for a usage error is 2, for --help and --version 0; its
         // printing must not panic on a closed stdout either.
         Err(e) => {
-            let code = if e.use_stderr() { cli::EXIT_BAD_INPUT } else { 0 };
+            let code = if e.use_stderr() {
+                cli::EXIT_BAD_INPUT
+            } else {
+                0
+            };
             let text = e.render().to_string();
             if e.use_stderr() {
                 let _ = write!(std::io::stderr(), "{text}");

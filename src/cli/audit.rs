@@ -307,25 +307,30 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
         }
     }
     let mut json = report::summary::scenario_provenance(&loaded);
-    json.extend(json!({
-        "scenario": s.name,
-        "controller": variant.name(),
-        "passive": passive,
-        "audits": lines.iter().map(|l| json!({
-            "audit": l.audit, "pass": l.pass, "detail": l.detail
-        })).collect::<Vec<_>>(),
-        "instantaneous": {
-            "verdict": inst.verdict.to_string(),
-            "cases": inst.cases,
-            "seed": inst.seed,
-            "min_margin_w": inst.min_margin,
-            "counterexample": inst.counterexample.as_ref().map(|c| json!({
-                "x": c.x, "u": c.u, "hdot_w": c.hdot, "supplied_w": c.supplied,
-                "dissipation_w": c.dissipation, "margin_w": c.margin,
-            })),
-        },
-        "books": b,
-    }).as_object().cloned().unwrap_or_default());
+    json.extend(
+        json!({
+            "scenario": s.name,
+            "controller": variant.name(),
+            "passive": passive,
+            "audits": lines.iter().map(|l| json!({
+                "audit": l.audit, "pass": l.pass, "detail": l.detail
+            })).collect::<Vec<_>>(),
+            "instantaneous": {
+                "verdict": inst.verdict.to_string(),
+                "cases": inst.cases,
+                "seed": inst.seed,
+                "min_margin_w": inst.min_margin,
+                "counterexample": inst.counterexample.as_ref().map(|c| json!({
+                    "x": c.x, "u": c.u, "hdot_w": c.hdot, "supplied_w": c.supplied,
+                    "dissipation_w": c.dissipation, "margin_w": c.margin,
+                })),
+            },
+            "books": b,
+        })
+        .as_object()
+        .cloned()
+        .unwrap_or_default(),
+    );
     let path = dir.join("audit.json");
     report::summary::write_json(&path, &json).map_err(CliError::WriteFailed)?;
     say!("wrote {}", path.display());

@@ -124,12 +124,20 @@ pub fn run(out: &Path) -> Result<(), CliError> {
     ];
     crate::say!(
         "{:<20} {:>14} {:>14} {:>14} {:>16}",
-        "integrator", "delivered [J]", "dissipated [J]", "stored [J]", "residual [J]"
+        "integrator",
+        "delivered [J]",
+        "dissipated [J]",
+        "stored [J]",
+        "residual [J]"
     );
     for r in &runs {
         crate::say!(
             "{:<20} {:>14.9} {:>14.9} {:>14.9} {:>16.3e}",
-            r.name, r.delivered, r.dissipated, r.final_storage, r.residual
+            r.name,
+            r.delivered,
+            r.dissipated,
+            r.final_storage,
+            r.residual
         );
     }
     let path = dir.join("timeseries.csv");

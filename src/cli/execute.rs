@@ -7,12 +7,12 @@ use std::time::Instant;
 
 use serde_json::Value;
 
+use super::CliError;
 use super::load::Loaded;
 use super::progress::{Job, Progress, duration_text};
-use super::CliError;
-use crate::say;
 use crate::report;
 use crate::runner::suite;
+use crate::say;
 
 /// Wall seconds per physics step used for the estimate before a run: measured on this
 /// machine, `paper-sim-a` (flexible LWR-III, RK4, 8·10⁴ steps of 50 µs) in 2.9 s on 2 shared

@@ -83,7 +83,9 @@ pub fn simulated_time(s: &ScenarioFile) -> f64 {
 /// # Errors
 /// [`CliError::Internal`] if an embedded scenario is invalid (a build defect).
 pub fn run() -> Result<(), CliError> {
-    say!("built-in scenarios (`phorce run NAME`, `phorce audit NAME`; `phorce reproduce` runs the first six):");
+    say!(
+        "built-in scenarios (`phorce run NAME`, `phorce audit NAME`; `phorce reproduce` runs the first six):"
+    );
     for (name, text) in scenarios::PAPER.iter().chain(scenarios::EXTRA) {
         let s = ScenarioFile::from_toml_str(text, name)
             .map_err(|e| CliError::Internal(e.to_string()))?;
@@ -126,7 +128,10 @@ mod tests {
 
     #[test]
     fn a_matrix_scenario_counts_all_its_runs() {
-        let (_, text) = scenarios::PAPER.iter().find(|(n, _)| *n == "table-ii").unwrap();
+        let (_, text) = scenarios::PAPER
+            .iter()
+            .find(|(n, _)| *n == "table-ii")
+            .unwrap();
         let s = ScenarioFile::from_toml_str(text, "table-ii").unwrap();
         let by_hand: f64 = s
             .matrix
@@ -137,7 +142,11 @@ mod tests {
             .map(|x| x.phases.iter().map(|p| p.duration).sum::<f64>())
             .sum::<f64>()
             * s.matrix.as_ref().unwrap().controllers.len() as f64;
-        assert!(simulated_time(&s) >= by_hand, "{} < {by_hand}", simulated_time(&s));
+        assert!(
+            simulated_time(&s) >= by_hand,
+            "{} < {by_hand}",
+            simulated_time(&s)
+        );
         assert!(simulated_time(&s) > s.duration());
     }
 }

@@ -42,7 +42,9 @@ pub enum Source {
 /// [`CliError::BadInput`] naming what was tried and the known names.
 pub fn resolve(what: &str) -> Result<Source, CliError> {
     let path = Path::new(what);
-    if path.is_file() {
+    // Anything there but a directory is read as a file (a device or a pipe too: the reader
+    // stops at the size limit).
+    if path.exists() && !path.is_dir() {
         return Ok(Source::File(path.to_owned()));
     }
     if let Some((name, text)) = scenarios::PAPER
@@ -70,7 +72,7 @@ pub fn resolve(what: &str) -> Result<Source, CliError> {
         )
     };
     Err(CliError::BadInput(format!(
-        "{why} (built-in: {}; `phorce list` describes them)",
+        "{why} (`phorce list` describes the built-in ones; known: {})",
         names.join(", ")
     )))
 }
@@ -158,9 +160,15 @@ mod tests {
 
     #[test]
     fn names_resolve_to_builtins_and_unknown_names_list_them() {
-        assert!(matches!(resolve("paper-sim-a"), Ok(Source::Builtin("paper-sim-a", _))));
+        assert!(matches!(
+            resolve("paper-sim-a"),
+            Ok(Source::Builtin("paper-sim-a", _))
+        ));
         let e = resolve("paper-sim-z").unwrap_err().to_string();
-        assert!(e.contains("paper-sim-z") && e.contains("paper-sim-a, "), "{e}");
+        assert!(
+            e.contains("paper-sim-z") && e.contains("paper-sim-a, "),
+            "{e}"
+        );
     }
 
     #[test]
@@ -179,7 +187,8 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(
-            e.contains("with --set tank.lower_limit=-1") && e.contains("tank.lower_limit must be > 0"),
+            e.contains("with --set tank.lower_limit=-1")
+                && e.contains("tank.lower_limit must be > 0"),
             "{e}"
         );
         let e = scenario("paper-sim-a", &["tank.lower_limt=1".into()])

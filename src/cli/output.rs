@@ -15,7 +15,10 @@ pub fn text(s: &str) {
         if e.kind() == ErrorKind::BrokenPipe {
             std::process::exit(0);
         }
-        let _ = writeln!(std::io::stderr(), "error: cannot write to standard output: {e}");
+        let _ = writeln!(
+            std::io::stderr(),
+            "error: cannot write to standard output: {e}"
+        );
         std::process::exit(EXIT_BAD_INPUT);
     }
 }

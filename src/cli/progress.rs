@@ -51,7 +51,11 @@ pub fn duration_text(s: f64) -> String {
     } else if t < 3600.0 {
         format!("{} min {:02} s", (t / 60.0).floor(), (t % 60.0).floor())
     } else {
-        format!("{} h {:02} min", (t / 3600.0).floor(), ((t % 3600.0) / 60.0).floor())
+        format!(
+            "{} h {:02} min",
+            (t / 3600.0).floor(),
+            ((t % 3600.0) / 60.0).floor()
+        )
     }
 }
 
@@ -218,7 +222,11 @@ impl Progress {
             self.jobs.len(),
             self.total_s,
             duration_text(elapsed),
-            if elapsed > 0.0 { self.total_s / elapsed } else { 0.0 }
+            if elapsed > 0.0 {
+                self.total_s / elapsed
+            } else {
+                0.0
+            }
         );
     }
 }
@@ -239,8 +247,14 @@ mod tests {
     fn the_figures_weigh_each_run_by_its_simulated_time() {
         let p = Progress::with_terminal(
             vec![
-                Job { name: "a".into(), duration: 1.0 },
-                Job { name: "b".into(), duration: 3.0 },
+                Job {
+                    name: "a".into(),
+                    duration: 1.0,
+                },
+                Job {
+                    name: "b".into(),
+                    duration: 3.0,
+                },
             ],
             false,
         );

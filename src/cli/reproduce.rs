@@ -65,7 +65,9 @@ pub fn run(args: &ReproduceArgs) -> Result<(), CliError> {
     for (n, v) in &summaries {
         sc.insert(n.clone(), v.clone());
     }
-    let physics_step = files.first().map_or(0.0, |f| f.file.simulation.physics_step);
+    let physics_step = files
+        .first()
+        .map_or(0.0, |f| f.file.simulation.physics_step);
     let mut all = summary::provenance();
     all.extend(
         json!({

@@ -52,7 +52,10 @@ pub fn regulation_reason(s: &ScenarioFile, m: &RunMetrics) -> Option<String> {
 
 /// A run's `summary.json`: `prov`, its metrics, and `regulated_reason`.
 fn run_summary(s: &ScenarioFile, r: &RunOutput, prov: &Map<String, Value>) -> Value {
-    let mut v = summary::with_keys(prov, serde_json::to_value(&r.metrics).unwrap_or(Value::Null));
+    let mut v = summary::with_keys(
+        prov,
+        serde_json::to_value(&r.metrics).unwrap_or(Value::Null),
+    );
     if let Value::Object(m) = &mut v {
         m.insert(
             "regulated_reason".into(),

@@ -196,7 +196,10 @@ pub fn read_text(path: &Path, limit: u64) -> Result<String, String> {
     }
     String::from_utf8(bytes).map_err(|e| {
         let at = e.utf8_error().valid_up_to();
-        format!("is not UTF-8 text (invalid byte 0x{:02x} at offset {at})", e.as_bytes()[at])
+        format!(
+            "is not UTF-8 text (invalid byte 0x{:02x} at offset {at})",
+            e.as_bytes()[at]
+        )
     })
 }
 

@@ -98,9 +98,10 @@ fn parse_value(text: &str) -> Result<toml::Value, String> {
     match format!("v = {text}").parse::<toml::Table>() {
         Ok(mut t) => t.remove("v").ok_or_else(|| "no value".into()),
         // A bare word is a string; anything that looks like TOML must be valid TOML.
-        Err(e) if text.starts_with(['[', '{', '"', '\'']) => {
-            Err(format!("the value is not valid TOML: {}", e.message().trim()))
-        }
+        Err(e) if text.starts_with(['[', '{', '"', '\'']) => Err(format!(
+            "the value is not valid TOML: {}",
+            e.message().trim()
+        )),
         Err(_) => Ok(toml::Value::String(text.to_owned())),
     }
 }
@@ -266,14 +267,20 @@ mod tests {
     fn a_path_through_the_wrong_kind_of_value_names_it() {
         let mut t = table("name = \"a\"\n[[phases]]\nduration = 2.0\n");
         for (arg, why) in [
-            ("phases[3].duration=1", "phases has 1 entries, there is no [3]"),
+            (
+                "phases[3].duration=1",
+                "phases has 1 entries, there is no [3]",
+            ),
             ("phases.duration=1", "phases is an array: give an index"),
             ("name.x=1", "name is a string"),
         ] {
             let e = apply(&mut t, &[Set::parse(arg).unwrap()], "x.toml")
                 .unwrap_err()
                 .to_string();
-            assert!(e.contains(why) && e.contains("x.toml with --set"), "{arg}: {e}");
+            assert!(
+                e.contains(why) && e.contains("x.toml with --set"),
+                "{arg}: {e}"
+            );
         }
     }
 }

@@ -39,9 +39,53 @@ fn line_of(text: &str, pos: usize) -> usize {
         + 1
 }
 
+/// Line numbers of increasing positions, counted on from the last one asked (linear in the
+/// document, where counting from the start for each element is quadratic).
+struct Lines {
+    pos: usize,
+    line: usize,
+}
+
+impl Lines {
+    fn at(&mut self, text: &str, pos: usize) -> usize {
+        let pos = pos.min(text.len());
+        if pos < self.pos {
+            self.pos = 0;
+            self.line = 1;
+        }
+        self.line += text.as_bytes()[self.pos..pos]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count();
+        self.pos = pos;
+        self.line
+    }
+}
+
+/// The deepest nesting of elements accepted (a URDF needs about 6: robot, link, visual,
+/// geometry, mesh; vendor blocks a few more). The XML parser under `urdf-rs` recurses per
+/// level and takes quadratic time in the depth: 16,000 levels overflow its stack.
+pub(super) const MAX_DEPTH: usize = 64;
+
+/// Refuses a document nested deeper than [`MAX_DEPTH`] (before the XML parser sees it).
+pub(super) fn too_deep(text: &str) -> Option<String> {
+    match parse(text) {
+        Err(m) if m.contains(DEEP) => Some(m),
+        _ => None,
+    }
+}
+
+/// The most links a description may have (humanoids have about 50; a chain of 20,000 links
+/// would overflow the stack of the tree's depth-first construction).
+pub(super) const MAX_LINKS: usize = 1000;
+
+/// The words of the depth refusal.
+const DEEP: &str = "levels deep, more than the";
+
 /// Parses the document into its root element, or explains the first well-formedness error.
 fn parse(text: &str) -> Result<Element, String> {
     let b = text.as_bytes();
+    let mut lines = Lines { pos: 0, line: 1 };
     let mut i = 0;
     let mut stack: Vec<Element> = Vec::new();
     let mut root: Option<Element> = None;
@@ -70,7 +114,7 @@ fn parse(text: &str) -> Result<Element, String> {
                 .find('>')
                 .ok_or_else(|| format!("line {}: unterminated closing tag", line_of(text, i)))?;
             let name = close[..end].trim();
-            let line = line_of(text, i);
+            let line = lines.at(text, i);
             let Some(open) = stack.pop() else {
                 return Err(format!("line {line}: </{name}> closes nothing"));
             };
@@ -87,7 +131,7 @@ fn parse(text: &str) -> Result<Element, String> {
             }
             i += 2 + end + 1;
         } else {
-            let line = line_of(text, i);
+            let line = lines.at(text, i);
             let mut j = i + 1;
             while j < b.len() && !b[j].is_ascii_whitespace() && b[j] != b'>' && b[j] != b'/' {
                 j += 1;
@@ -151,6 +195,13 @@ fn parse(text: &str) -> Result<Element, String> {
                 children: Vec::new(),
                 line,
             };
+            if stack.len() >= MAX_DEPTH {
+                return Err(format!(
+                    "line {line}: <{}> is {} {DEEP} {MAX_DEPTH} a robot description may nest",
+                    element.name,
+                    stack.len() + 1
+                ));
+            }
             if self_closing {
                 match stack.last_mut() {
                     Some(parent) => parent.children.push(element),
@@ -382,8 +433,7 @@ fn physical_inertia(link: &Element) -> Result<(), String> {
     let Some(i) = inertial.child("inertia") else {
         return Ok(());
     };
-    let [xx, xy, xz, yy, yz, zz] =
-        ["ixx", "ixy", "ixz", "iyy", "iyz", "izz"].map(|k| number(i, k));
+    let [xx, xy, xz, yy, yz, zz] = ["ixx", "ixy", "ixz", "iyy", "iyz", "izz"].map(|k| number(i, k));
     if [xx, xy, xz, yy, yz, zz].iter().all(|v| *v == 0.0) {
         return Ok(());
     }
@@ -417,6 +467,12 @@ fn physical_inertia(link: &Element) -> Result<(), String> {
 /// rigid body has, named by its link or joint and line (see [`physical_inertia`]).
 pub(super) fn physical(text: &str) -> Option<String> {
     let root = parse(text).ok()?;
+    let links = root.children.iter().filter(|e| e.name == "link").count();
+    if links > MAX_LINKS {
+        return Some(format!(
+            "{links} <link> elements, more than the {MAX_LINKS} a robot description may have"
+        ));
+    }
     for e in &root.children {
         if !matches!(e.name.as_str(), "link" | "joint") {
             continue;
@@ -446,6 +502,24 @@ mod tests {
     }
 
     #[test]
+    fn a_document_nested_too_deep_is_refused_before_the_xml_parser() {
+        let d = 65;
+        let doc = format!(
+            "<robot name=\"x\">{}{}</robot>",
+            "<a>".repeat(d),
+            "</a>".repeat(d)
+        );
+        let e = super::too_deep(&doc).unwrap();
+        assert!(e.contains("65 levels deep, more than the 64"), "{e}");
+        let ok = format!(
+            "<robot name=\"x\">{}{}</robot>",
+            "<a>".repeat(60),
+            "</a>".repeat(60)
+        );
+        assert_eq!(super::too_deep(&ok), None);
+    }
+
+    #[test]
     fn eigenvalues_match_a_rotated_diagonal_tensor() {
         // diag(1, 2, 4) rotated by 30 degrees about z: R D Rᵀ by hand.
         let (c, s) = (30f64.to_radians().cos(), 30f64.to_radians().sin());
@@ -469,24 +543,39 @@ mod tests {
         let neg = ok.replacen("0.01", "-0.01", 1);
         let e = physical(&link(&neg)).unwrap();
         assert!(
-            e.starts_with("line 4: <link name=\"a\"> has an <inertia> that is not positive definite"),
+            e.starts_with(
+                "line 4: <link name=\"a\"> has an <inertia> that is not positive definite"
+            ),
             "{e}"
         );
         // Positive diagonal, yet not positive definite (a large product of inertia).
         let off = ok.replacen("ixy=\"0\"", "ixy=\"0.02\"", 1);
-        assert!(physical(&link(&off)).unwrap().contains("not positive definite"));
+        assert!(
+            physical(&link(&off))
+                .unwrap()
+                .contains("not positive definite")
+        );
         let thin = "ixx=\"0.01\" ixy=\"0\" ixz=\"0\" iyy=\"0.01\" iyz=\"0\" izz=\"0.03\"";
         let e = physical(&link(thin)).unwrap();
-        assert!(e.contains("triangle inequality") && e.starts_with("line 4:"), "{e}");
+        assert!(
+            e.contains("triangle inequality") && e.starts_with("line 4:"),
+            "{e}"
+        );
         // A rod: I1 + I2 = I3 exactly is a body (a flat plate), allowed.
         let plate = "ixx=\"0.01\" ixy=\"0\" ixz=\"0\" iyy=\"0.01\" iyz=\"0\" izz=\"0.02\"";
         assert_eq!(physical(&link(plate)), None);
         let nan = ok.replacen("0.01", "nan", 1);
         let e = physical(&link(&nan)).unwrap();
-        assert!(e.starts_with("line 4: <inertia ixx=\"nan\">") && e.contains("not finite"), "{e}");
+        assert!(
+            e.starts_with("line 4: <inertia ixx=\"nan\">") && e.contains("not finite"),
+            "{e}"
+        );
         let j = "<robot name=\"x\"><link name=\"a\"/><link name=\"b\"/>\n<joint name=\"j\" type=\"fixed\"><parent link=\"a\"/><child link=\"b\"/>\n<origin xyz=\"0 inf 0\"/></joint></robot>";
         let e = physical(j).unwrap();
-        assert!(e.starts_with("line 3: <origin xyz=\"0 inf 0\"> in <joint name=\"j\">"), "{e}");
+        assert!(
+            e.starts_with("line 3: <origin xyz=\"0 inf 0\"> in <joint name=\"j\">"),
+            "{e}"
+        );
         let mass = link(ok).replace("value=\"1\"", "value=\"-2\"");
         assert!(physical(&mass).unwrap().contains("negative mass"));
     }

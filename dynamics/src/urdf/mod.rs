@@ -12,7 +12,8 @@
 //! Refused, naming the link or joint and the line: a number that is not finite anywhere in
 //! a `<link>` or `<joint>` (`nan`, `inf`), a negative mass, and a rotational inertia that is
 //! not positive definite or whose principal moments violate the triangle inequality (all six
-//! moments zero is allowed, for a massless link). A file larger than [`MAX_URDF_BYTES`] is
+//! moments zero is allowed, for a massless link); elements nested more than 64 deep (before
+//! the XML parser, which recurses per level); more than 1000 links. A file larger than [`MAX_URDF_BYTES`] is
 //! refused before it is read.
 
 mod diagnose;
@@ -49,7 +50,9 @@ fn read_limited(path: &Path) -> Result<String, String> {
         .read_to_end(&mut bytes)
         .map_err(|e| e.to_string())?;
     if bytes.len() as u64 > MAX_URDF_BYTES {
-        return Err(format!("more than the {MAX_URDF_BYTES} bytes a URDF may have"));
+        return Err(format!(
+            "more than the {MAX_URDF_BYTES} bytes a URDF may have"
+        ));
     }
     String::from_utf8(bytes).map_err(|e| {
         format!(
@@ -81,6 +84,12 @@ pub fn load_file<D: Dim>(path: impl AsRef<Path>) -> Result<RobotModel<D>, Dynami
 /// As [`load_file`]; also [`DynamicsError::Urdf`] for a number that is not finite or an
 /// inertia no rigid body has (see the module docs).
 pub fn parse_str<D: Dim>(xml: &str, source_name: &str) -> Result<RobotModel<D>, DynamicsError> {
+    if let Some(why) = diagnose::too_deep(xml) {
+        return Err(DynamicsError::Urdf {
+            source_name: source_name.to_owned(),
+            message: why,
+        });
+    }
     let robot = urdf_rs::read_from_string(xml).map_err(|e| DynamicsError::Urdf {
         source_name: source_name.to_owned(),
         message: match diagnose::diagnose(xml) {
