@@ -16,6 +16,9 @@
 //! than it received: `Ḣ ≤ F·v` at every state and input — that is what the audit checks, on
 //! hundreds of random `(q, v)`.
 
+mod common;
+use common::narrate;
+
 use phorce::core::block::Block;
 use phorce::core::diagram::DiagramBuilder;
 use phorce::core::integrators::ImplicitMidpoint;
@@ -154,22 +157,4 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         rec.audit_group("controller side", &["pd"], DEFAULT_TOLERANCE)?
     );
     Ok(())
-}
-
-/// Prints a step's narration (the comment above it) as the example reaches it, wrapped at 90
-/// columns.
-fn narrate(text: &str) {
-    let mut line = String::new();
-    println!();
-    for word in text.split_whitespace() {
-        if !line.is_empty() && line.len() + 1 + word.len() > 90 {
-            println!("{line}");
-            line.clear();
-        }
-        if !line.is_empty() {
-            line.push(' ');
-        }
-        line.push_str(word);
-    }
-    println!("{line}");
 }

@@ -25,6 +25,9 @@
 //! a simple balance: what the source supplies is stored in the mass and spring or dissipated
 //! in the damper. The last line prints how well the simulation honours it.
 
+mod common;
+use common::narrate;
+
 use phorce::core::block::Block;
 use phorce::core::diagram::DiagramBuilder;
 use phorce::core::integrators::ImplicitMidpoint;
@@ -127,22 +130,4 @@ fn main() -> Result<(), phorce::core::CoreError> {
         stored + dissipated - supplied
     );
     Ok(())
-}
-
-/// Prints a step's narration (the comment above it) as the example reaches it, wrapped at 90
-/// columns.
-fn narrate(text: &str) {
-    let mut line = String::new();
-    println!();
-    for word in text.split_whitespace() {
-        if !line.is_empty() && line.len() + 1 + word.len() > 90 {
-            println!("{line}");
-            line.clear();
-        }
-        if !line.is_empty() {
-            line.push(' ');
-        }
-        line.push_str(word);
-    }
-    println!("{line}");
 }

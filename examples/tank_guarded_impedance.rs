@@ -30,6 +30,9 @@
 //! The last lines check the tank's books: initial energy plus what it received, minus what
 //! it gave and refused, is what it holds.
 
+mod common;
+use common::narrate;
+
 use std::f64::consts::FRAC_PI_2;
 
 use nalgebra::{Const, Isometry3, SVector, Translation3, UnitQuaternion, Vector6};
@@ -183,22 +186,4 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         tank.energy()
     );
     Ok(())
-}
-
-/// Prints a step's narration (the comment above it) as the example reaches it, wrapped at 90
-/// columns.
-fn narrate(text: &str) {
-    let mut line = String::new();
-    println!();
-    for word in text.split_whitespace() {
-        if !line.is_empty() && line.len() + 1 + word.len() > 90 {
-            println!("{line}");
-            line.clear();
-        }
-        if !line.is_empty() {
-            line.push(' ');
-        }
-        line.push_str(word);
-    }
-    println!("{line}");
 }

@@ -47,7 +47,7 @@ fn a_run_by_name_with_set_records_the_settings_and_the_provenance() {
         .args(["run", "paper-sim-a", "--no-plots", "--out"])
         .arg(&out)
         .args(SHORT)
-        .args(["--set", "tank.lower_limit=0.002"])
+        .args(["--set", "tank.upper_limit=25.0"])
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&o.stderr);
@@ -78,7 +78,7 @@ fn a_run_by_name_with_set_records_the_settings_and_the_provenance() {
         serde_json::json!([
             "phases[0].duration=0.05",
             "variants=[]",
-            "tank.lower_limit=0.002"
+            "tank.upper_limit=25.0"
         ])
     );
     assert!(
@@ -86,7 +86,7 @@ fn a_run_by_name_with_set_records_the_settings_and_the_provenance() {
             .as_array()
             .unwrap()
             .iter()
-            .any(|a| a == "tank.lower_limit=0.002")
+            .any(|a| a == "tank.upper_limit=25.0")
     );
     assert_eq!(run["duration_s"], 0.05);
     // 50 ms cannot regulate: the reason is given beside the verdict.

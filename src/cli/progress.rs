@@ -29,6 +29,8 @@ struct State {
     fraction: Vec<f64>,
     bars: Vec<Option<ProgressBar>>,
     last_plain: Instant,
+    /// Where plain lines go (standard error; a buffer in the tests).
+    sink: Box<dyn std::io::Write + Send>,
 }
 
 /// The display (see the module docs); [`Progress::update`] may be called from any thread.
@@ -37,6 +39,7 @@ pub struct Progress {
     total_s: f64,
     start: Instant,
     live: Option<(MultiProgress, ProgressBar)>,
+    every_s: f64,
     state: Mutex<State>,
 }
 
@@ -67,6 +70,15 @@ impl Progress {
 
     /// As [`Progress::new`], live when `terminal`.
     pub fn with_terminal(jobs: Vec<Job>, terminal: bool) -> Self {
+        Self::build(jobs, terminal, PLAIN_EVERY_S, Box::new(std::io::stderr()))
+    }
+
+    fn build(
+        jobs: Vec<Job>,
+        terminal: bool,
+        every_s: f64,
+        sink: Box<dyn std::io::Write + Send>,
+    ) -> Self {
         let total_s = jobs.iter().map(|j| j.duration).sum();
         let live = terminal.then(|| {
             let multi = MultiProgress::with_draw_target(ProgressDrawTarget::stderr());
@@ -86,10 +98,12 @@ impl Progress {
             total_s,
             start: Instant::now(),
             live,
+            every_s,
             state: Mutex::new(State {
                 fraction: vec![0.0; n],
                 bars: (0..n).map(|_| None).collect(),
                 last_plain: Instant::now(),
+                sink,
             }),
         };
         if let Ok(st) = p.state.lock() {
@@ -177,7 +191,7 @@ impl Progress {
                 self.show_total(&st);
             }
             None => {
-                if st.last_plain.elapsed().as_secs_f64() >= PLAIN_EVERY_S {
+                if st.last_plain.elapsed().as_secs_f64() >= self.every_s {
                     st.last_plain = Instant::now();
                     let running: Vec<String> = st
                         .fraction
@@ -195,7 +209,7 @@ impl Progress {
                             format!("; running {}", running.join(", "))
                         }
                     );
-                    let _ = writeln!(std::io::stderr(), "{line}");
+                    let _ = writeln!(st.sink, "{line}");
                 }
             }
         }
@@ -203,11 +217,12 @@ impl Progress {
 
     /// Clears the live display and, when the job `succeeded`, leaves one closing line.
     pub fn finish(self, succeeded: bool) {
+        let Ok(mut st) = self.state.lock() else {
+            return;
+        };
         if let Some((multi, total)) = &self.live {
-            if let Ok(mut st) = self.state.lock() {
-                for b in st.bars.iter_mut().filter_map(Option::take) {
-                    b.finish_and_clear();
-                }
+            for b in st.bars.iter_mut().filter_map(Option::take) {
+                b.finish_and_clear();
             }
             total.finish_and_clear();
             let _ = multi.clear();
@@ -217,7 +232,7 @@ impl Progress {
         }
         let elapsed = self.start.elapsed().as_secs_f64();
         let _ = writeln!(
-            std::io::stderr(),
+            st.sink,
             "finished {} run(s): {:.2} s simulated in {} ({:.2} s per s)",
             self.jobs.len(),
             self.total_s,
@@ -241,6 +256,73 @@ mod tests {
         assert_eq!(duration_text(245.0), "4 min 05 s");
         assert_eq!(duration_text(7385.0), "2 h 03 min");
         assert_eq!(duration_text(f64::NAN), "?");
+    }
+
+    /// A buffer the test reads after the display wrote into it.
+    #[derive(Clone, Default)]
+    struct Shared(std::sync::Arc<Mutex<Vec<u8>>>);
+
+    impl std::io::Write for Shared {
+        fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+            self.0.lock().unwrap().extend_from_slice(b);
+            Ok(b.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn without_a_terminal_plain_lines_carry_the_figures_and_a_closing_line() {
+        let buf = Shared::default();
+        let jobs = vec![
+            Job {
+                name: "a".into(),
+                duration: 2.0,
+            },
+            Job {
+                name: "b".into(),
+                duration: 2.0,
+            },
+        ];
+        // Every update prints (interval 0): the line's content is what is tested.
+        let p = Progress::build(jobs, false, 0.0, Box::new(buf.clone()));
+        p.update(0, 1.0);
+        p.update(1, 0.25);
+        p.finish(true);
+        let text = String::from_utf8(buf.0.lock().unwrap().clone()).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), 3, "{text}");
+        assert!(
+            lines[1].starts_with("progress: ") && lines[1].contains(" elapsed, ~"),
+            "{text}"
+        );
+        assert!(
+            lines[1].contains("2.50 of 4.00 s simulated") && lines[1].contains("1/2 runs done"),
+            "{text}"
+        );
+        assert!(lines[1].ends_with("; running b 25%"), "{text}");
+        assert!(
+            lines[2].starts_with("finished 2 run(s): 4.00 s simulated in "),
+            "{text}"
+        );
+    }
+
+    #[test]
+    fn a_failed_job_leaves_no_closing_line() {
+        let buf = Shared::default();
+        let p = Progress::build(
+            vec![Job {
+                name: "a".into(),
+                duration: 1.0,
+            }],
+            false,
+            1e9,
+            Box::new(buf.clone()),
+        );
+        p.update(0, 0.5);
+        p.finish(false);
+        assert!(buf.0.lock().unwrap().is_empty());
     }
 
     #[test]

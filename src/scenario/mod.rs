@@ -271,7 +271,15 @@ fn load_merged(path: &Path, depth: usize) -> Result<(toml::Table, Option<String>
             ),
         });
     }
-    let (mut merged, _) = load_merged(&base_path, depth + 1)?;
+    let (mut merged, _) = load_merged(&base_path, depth + 1).map_err(|e| match e {
+        // A base that cannot be read is named with the overlay that asked for it.
+        ScenarioError::Io { path, message } => ScenarioError::Overlay {
+            source_name: name.clone(),
+            base: path,
+            message: format!("cannot read the base: {message}"),
+        },
+        other => other,
+    })?;
     merge(&mut merged, table);
     Ok((merged, Some(base_path.display().to_string())))
 }

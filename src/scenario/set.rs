@@ -78,14 +78,7 @@ impl Set {
     pub fn path(&self) -> String {
         let mut s = String::new();
         for seg in &self.path {
-            match seg {
-                Segment::Key(k) if s.is_empty() => s.push_str(k),
-                Segment::Key(k) => {
-                    s.push('.');
-                    s.push_str(k);
-                }
-                Segment::Index(i) => s.push_str(&format!("[{i}]")),
-            }
+            push(&mut s, seg);
         }
         s
     }

@@ -67,11 +67,20 @@ impl Lines {
 /// level and takes quadratic time in the depth: 16,000 levels overflow its stack.
 pub(super) const MAX_DEPTH: usize = 64;
 
-/// Refuses a document nested deeper than [`MAX_DEPTH`] (before the XML parser sees it).
-pub(super) fn too_deep(text: &str) -> Option<String> {
+/// Refuses a document nested deeper than [`MAX_DEPTH`] or with more than [`MAX_LINKS`]
+/// links, before the XML parser sees it (this scanner is linear in the document).
+pub(super) fn too_large(text: &str) -> Option<String> {
     match parse(text) {
         Err(m) if m.contains(DEEP) => Some(m),
-        _ => None,
+        Err(_) => None,
+        Ok(root) => {
+            let links = root.children.iter().filter(|e| e.name == "link").count();
+            (links > MAX_LINKS).then(|| {
+                format!(
+                    "{links} <link> elements, more than the {MAX_LINKS} a robot description may have"
+                )
+            })
+        }
     }
 }
 
@@ -467,12 +476,6 @@ fn physical_inertia(link: &Element) -> Result<(), String> {
 /// rigid body has, named by its link or joint and line (see [`physical_inertia`]).
 pub(super) fn physical(text: &str) -> Option<String> {
     let root = parse(text).ok()?;
-    let links = root.children.iter().filter(|e| e.name == "link").count();
-    if links > MAX_LINKS {
-        return Some(format!(
-            "{links} <link> elements, more than the {MAX_LINKS} a robot description may have"
-        ));
-    }
     for e in &root.children {
         if !matches!(e.name.as_str(), "link" | "joint") {
             continue;
@@ -509,14 +512,14 @@ mod tests {
             "<a>".repeat(d),
             "</a>".repeat(d)
         );
-        let e = super::too_deep(&doc).unwrap();
+        let e = super::too_large(&doc).unwrap();
         assert!(e.contains("65 levels deep, more than the 64"), "{e}");
         let ok = format!(
             "<robot name=\"x\">{}{}</robot>",
             "<a>".repeat(60),
             "</a>".repeat(60)
         );
-        assert_eq!(super::too_deep(&ok), None);
+        assert_eq!(super::too_large(&ok), None);
     }
 
     #[test]

@@ -84,7 +84,7 @@ pub fn load_file<D: Dim>(path: impl AsRef<Path>) -> Result<RobotModel<D>, Dynami
 /// As [`load_file`]; also [`DynamicsError::Urdf`] for a number that is not finite or an
 /// inertia no rigid body has (see the module docs).
 pub fn parse_str<D: Dim>(xml: &str, source_name: &str) -> Result<RobotModel<D>, DynamicsError> {
-    if let Some(why) = diagnose::too_deep(xml) {
+    if let Some(why) = diagnose::too_large(xml) {
         return Err(DynamicsError::Urdf {
             source_name: source_name.to_owned(),
             message: why,
