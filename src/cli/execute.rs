@@ -158,9 +158,6 @@ pub fn table(summaries: &[(String, Value)]) -> String {
     );
     for (name, v) in summaries {
         let mut notes = Vec::new();
-        if let Some(Value::String(why)) = v.get("regulated_reason") {
-            notes.push(format!("not regulated: {why}"));
-        }
         if let Some(te) = v.get("task_energy") {
             notes.push(format!(
                 "E_T eq25 {} / physical {} / drain {} J",
@@ -219,6 +216,10 @@ pub fn table(summaries: &[(String, Value)]) -> String {
             cell(v.get("min_tank_energy_j")),
             notes.join("; ")
         );
+        // Why not, on a line of its own under the row.
+        if let Some(Value::String(why)) = v.get("regulated_reason") {
+            let _ = writeln!(s, "{:<14} not regulated: {why}", "");
+        }
     }
     s
 }

@@ -2,8 +2,8 @@
 //!
 //! On a terminal: one line for the whole job (bar, share done, elapsed wall time, the
 //! estimate of what is left, simulated seconds per wall second, runs done) and one short bar
-//! per run being computed (at most one per worker thread, so the display fits a terminal
-//! however many runs there are). Anywhere else (a log, a pipe, CI): a plain line every
+//! per run being computed with its own simulated seconds per wall second (at most one per
+//! worker thread, so the display fits a terminal however many runs there are). Anywhere else (a log, a pipe, CI): a plain line every
 //! [`PLAIN_EVERY_S`] seconds with the same figures. When the job ends the live display is
 //! cleared and one plain closing line stays, so what follows starts on its own line.
 
@@ -27,6 +27,8 @@ pub struct Job {
 
 struct State {
     fraction: Vec<f64>,
+    /// When each run reported first.
+    started: Vec<Option<Instant>>,
     bars: Vec<Option<ProgressBar>>,
     last_plain: Instant,
     /// Where plain lines go (standard error; a buffer in the tests).
@@ -84,11 +86,11 @@ impl Progress {
             let multi = MultiProgress::with_draw_target(ProgressDrawTarget::stderr());
             let total = multi.add(ProgressBar::new(1000));
             total.set_style(
-                ProgressStyle::with_template("{prefix} [{bar:30}] {percent:>3}%  {msg}")
+                ProgressStyle::with_template("{prefix} [{bar:20}] {percent:>3}%  {msg}")
                     .unwrap_or_else(|_| ProgressStyle::default_bar())
                     .progress_chars("=> "),
             );
-            total.set_prefix(format!("{} run(s)", jobs.len()));
+            total.set_prefix("all");
             total.enable_steady_tick(Duration::from_millis(500));
             (multi, total)
         });
@@ -101,6 +103,7 @@ impl Progress {
             every_s,
             state: Mutex::new(State {
                 fraction: vec![0.0; n],
+                started: vec![None; n],
                 bars: (0..n).map(|_| None).collect(),
                 last_plain: Instant::now(),
                 sink,
@@ -132,16 +135,28 @@ impl Progress {
         (done, elapsed, rate, left, runs_done)
     }
 
-    fn summary_text(&self, st: &State) -> String {
+    /// The whole job's figures in one line: long for the plain lines of a log, short enough
+    /// for the live display to fit 100 columns.
+    fn summary_text(&self, st: &State, short: bool) -> String {
         let (done, elapsed, rate, left, runs_done) = self.figures(st);
-        format!(
-            "{} elapsed, ~{} left; {:.2} of {:.2} s simulated ({rate:.2} s per s); {runs_done}/{} runs done",
-            duration_text(elapsed),
-            duration_text(left),
-            done,
-            self.total_s,
-            self.jobs.len()
-        )
+        if short {
+            format!(
+                "{} elapsed, ~{} left · {done:.1}/{:.1} s sim · {rate:.2} s/s · {runs_done}/{} runs",
+                duration_text(elapsed),
+                duration_text(left),
+                self.total_s,
+                self.jobs.len()
+            )
+        } else {
+            format!(
+                "{} elapsed, ~{} left; {done:.2} of {:.2} s simulated ({rate:.2} s per s); \
+                 {runs_done}/{} runs done",
+                duration_text(elapsed),
+                duration_text(left),
+                self.total_s,
+                self.jobs.len()
+            )
+        }
     }
 
     fn show_total(&self, st: &State) {
@@ -153,7 +168,7 @@ impl Progress {
                 0.0
             };
             total.set_position((f * 1000.0) as u64);
-            total.set_message(self.summary_text(st));
+            total.set_message(self.summary_text(st, true));
         }
     }
 
@@ -166,6 +181,13 @@ impl Progress {
             return;
         }
         st.fraction[i] = fraction.clamp(0.0, 1.0);
+        let started = *st.started[i].get_or_insert_with(Instant::now);
+        let run_s = started.elapsed().as_secs_f64();
+        let run_rate = if run_s > 0.0 {
+            fraction * self.jobs[i].duration / run_s
+        } else {
+            0.0
+        };
         match &self.live {
             Some((multi, _)) => {
                 if fraction >= 1.0 {
@@ -177,15 +199,22 @@ impl Progress {
                     if st.bars[i].is_none() {
                         let b = multi.add(ProgressBar::new(1000));
                         b.set_style(
-                            ProgressStyle::with_template("  {prefix:<36} [{bar:20}] {percent:>3}%")
-                                .unwrap_or_else(|_| ProgressStyle::default_bar())
-                                .progress_chars("=> "),
+                            ProgressStyle::with_template(
+                                "  {prefix:<30} [{bar:20}] {percent:>3}%  {msg}",
+                            )
+                            .unwrap_or_else(|_| ProgressStyle::default_bar())
+                            .progress_chars("=> "),
                         );
                         b.set_prefix(self.jobs[i].name.clone());
                         st.bars[i] = Some(b);
                     }
                     if let Some(b) = &st.bars[i] {
                         b.set_position((fraction * 1000.0) as u64);
+                        b.set_message(format!(
+                            "{:.2}/{:.2} s sim · {run_rate:.2} s/s",
+                            fraction * self.jobs[i].duration,
+                            self.jobs[i].duration
+                        ));
                     }
                 }
                 self.show_total(&st);
@@ -197,12 +226,17 @@ impl Progress {
                         .fraction
                         .iter()
                         .zip(&self.jobs)
-                        .filter(|(f, _)| **f > 0.0 && **f < 1.0)
-                        .map(|(f, j)| format!("{} {:.0}%", j.name, f * 100.0))
+                        .zip(&st.started)
+                        .filter(|((f, _), _)| **f > 0.0 && **f < 1.0)
+                        .map(|((f, j), t0)| {
+                            let t = t0.map_or(0.0, |t| t.elapsed().as_secs_f64());
+                            let rate = if t > 0.0 { f * j.duration / t } else { 0.0 };
+                            format!("{} {:.0}% ({rate:.2} s per s)", j.name, f * 100.0)
+                        })
                         .collect();
                     let line = format!(
                         "progress: {}{}",
-                        self.summary_text(&st),
+                        self.summary_text(&st, false),
                         if running.is_empty() {
                             String::new()
                         } else {
@@ -301,7 +335,7 @@ mod tests {
             lines[1].contains("2.50 of 4.00 s simulated") && lines[1].contains("1/2 runs done"),
             "{text}"
         );
-        assert!(lines[1].ends_with("; running b 25%"), "{text}");
+        assert!(lines[1].contains("; running b 25% ("), "{text}");
         assert!(
             lines[2].starts_with("finished 2 run(s): 4.00 s simulated in "),
             "{text}"
