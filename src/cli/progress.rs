@@ -200,7 +200,7 @@ impl Progress {
                         let b = multi.add(ProgressBar::new(1000));
                         b.set_style(
                             ProgressStyle::with_template(
-                                "  {prefix:<30} [{bar:20}] {percent:>3}%  {msg}",
+                                "  {prefix:<34} [{bar:20}] {percent:>3}%  {msg}",
                             )
                             .unwrap_or_else(|_| ProgressStyle::default_bar())
                             .progress_chars("=> "),
