@@ -292,7 +292,7 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
             });
         }
         let n = (period / l.h_max).ceil();
-        if !(n <= crate::scenario::MAX_SUBSTEPS_PER_PERIOD) {
+        if n.is_nan() || n > crate::scenario::MAX_SUBSTEPS_PER_PERIOD {
             return Err(RunError::Subdivision {
                 substeps: n,
                 limit: l.h_max,
