@@ -44,11 +44,11 @@
 //!
 //! | module | crate | what it holds |
 //! |---|---|---|
-//! | [`phorce::core`](crate::core) | `phorce-core` | ports, port-Hamiltonian blocks, Dirac structures, composition, integrators, energy bookkeeping |
-//! | [`phorce::dynamics`](crate::dynamics) | `phorce-dynamics` | robot models from URDF, rigid-body algorithms, flexible joints, environments |
-//! | [`phorce::control`](crate::control) | `phorce-control` | Cartesian impedance, force PID, the unified law, contact-loss shaping |
-//! | [`phorce::tanks`](crate::tanks) | `phorce-tanks` | energy tanks, the tank coupling, task energy |
-//! | [`phorce::verify`](crate::verify) | `phorce-verify` | passivity audits |
+//! | [`phorce::core`](phorce_core) | `phorce-core` | ports, port-Hamiltonian blocks, Dirac structures, composition, integrators, energy bookkeeping |
+//! | [`phorce::dynamics`](phorce_dynamics) | `phorce-dynamics` | robot models from URDF, rigid-body algorithms, flexible joints, environments |
+//! | [`phorce::control`](phorce_control) | `phorce-control` | Cartesian impedance, force PID, the unified law, contact-loss shaping |
+//! | [`phorce::tanks`](phorce_tanks) | `phorce-tanks` | energy tanks, the tank coupling, task energy |
+//! | [`phorce::verify`](phorce_verify) | `phorce-verify` | passivity audits |
 //!
 //! and holds the scenario files ([`scenario`]), the runner ([`runner`]) and the reports
 //! ([`report`]). The `phorce` command (`src/main.rs`) is built on these; its exit codes are
