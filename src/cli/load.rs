@@ -174,10 +174,10 @@ mod tests {
     #[test]
     fn a_set_changes_the_hash_and_is_recorded() {
         let a = scenario("paper-sim-a", &[]).unwrap();
-        let b = scenario("paper-sim-a", &["tank.lower_limit=0.002".into()]).unwrap();
-        assert_eq!(b.file.tank.lower_limit, 0.002);
+        let b = scenario("paper-sim-a", &["tank.upper_limit=25.0".into()]).unwrap();
+        assert_eq!(b.file.tank.upper_limit, 25.0);
         assert_ne!(a.hash(), b.hash());
-        assert_eq!(b.overrides, ["tank.lower_limit=0.002"]);
+        assert_eq!(b.overrides, ["tank.upper_limit=25.0"]);
         assert_eq!(a.source, "builtin:paper-sim-a");
     }
 
