@@ -14,8 +14,8 @@ use crate::errors::{bad_input, failed, guard};
 
 fn cli_error(e: CliError) -> PyErr {
     match e {
-        CliError::BadInput(m) => bad_input(m),
-        CliError::Failed(m) => failed(m),
+        CliError::BadInput(m) | CliError::WriteFailed(m) => bad_input(m),
+        CliError::Internal(m) => failed(m),
     }
 }
 
@@ -58,13 +58,16 @@ pub fn run_json<'py>(
                 suite::run_all(&specs, threads, &|_, _| {})
             })
             .map_err(|e| match e {
-                runner::RunError::PhysicsStep { .. } => bad_input(e.to_string()),
+                runner::RunError::PhysicsStep { .. } | runner::RunError::Subdivision { .. } => {
+                    bad_input(e.to_string())
+                }
                 _ => failed(e.to_string()),
             })?;
         let summary = match &out {
             Some(dir) => {
                 phorce::report::ensure_writable(dir).map_err(bad_input)?;
-                phorce::report::scenario::write(dir, &s, &outputs, plots).map_err(failed)?
+                let prov = phorce::report::summary::provenance();
+                phorce::report::scenario::write(dir, &s, &outputs, plots, &prov).map_err(failed)?
             }
             None => phorce::report::scenario::scenario_summary(&s, &outputs),
         };
@@ -93,6 +96,7 @@ pub fn audit_json(
         let s = load_scenario(scenario)?;
         let args = cli::audit::AuditArgs {
             scenario: scenario.to_owned(),
+            set: Vec::new(),
             out: out.clone(),
             cases,
             seed,

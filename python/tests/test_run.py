@@ -23,7 +23,7 @@ def test_run_returns_summary_and_series(sim_a):
     assert r.data.shape == (len(r["t"]), len(r.columns))
     assert r.data.dtype == np.float64
     # The summary's numbers are those of the series (computed in Rust from the same rows).
-    assert r.summary["min_tank_energy_J"] == pytest.approx(r["tank_energy"].min(), rel=1e-9)
+    assert r.summary["min_tank_energy_j"] == pytest.approx(r["tank_energy"].min(), rel=1e-9)
     assert r.summary["regulated"] is True
     t = r["t"]
     assert np.all(np.diff(t) > 0)
