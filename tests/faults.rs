@@ -271,7 +271,7 @@ fn physics_step_too_large_is_subdivided_or_refused() {
 #[test]
 fn the_step_limit_is_sharp_for_the_plant_itself() {
     use nalgebra::Vector3;
-    use phorce::runner::plant::Plant;
+    use phorce::runner::diagram::PlantDiagram;
     use phorce::runner::{setup, stability};
     use phorce_dynamics::environment::FreeSpace;
 
@@ -294,19 +294,27 @@ fn the_step_limit_is_sharp_for_the_plant_itself() {
     // Hold the motors where they are (τ_m = K(θ − q) holds the links), nudge the wrist.
     let tau = flexible.stiffness().component_mul(&(x0.theta - x0.q));
     let grows = |h: f64| {
-        let mut plant = Plant::new(
-            rigid.clone(),
-            Some(flexible.clone()),
-            frame,
-            Box::new(FreeSpace),
-        );
         let mut x = x0;
         x.theta[6] += 1e-3;
         let e0 = (x.theta - x.q).amax();
+        // The runner's plant: the diagram integrated by RK4.
+        let mut plant = PlantDiagram::new(
+            rigid.clone(),
+            Some(&flexible),
+            frame,
+            Box::new(FreeSpace),
+            false,
+            &x,
+            h,
+        )
+        .unwrap();
         for _ in 0..(0.05 / h) as usize {
-            plant.step(&mut x, &tau, &Vector3::zeros(), h);
+            if plant.step(&tau, &Vector3::zeros()).is_err() {
+                return true;
+            }
         }
-        !x.is_finite() || (x.theta - x.q).amax() > 10.0 * e0
+        let x = plant.joints();
+        (x.theta - x.q).amax() > 10.0 * e0
     };
     assert!(!grows(0.9 * h_edge), "stable below the limit {h_edge} s");
     assert!(grows(1.2 * h_edge), "unstable above the limit {h_edge} s");

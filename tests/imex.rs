@@ -91,7 +91,7 @@ fn imex_at_one_millisecond_tracks_rk4_at_fifty_microseconds_on_paper_sim_a() {
 fn plant_at_rest() -> (Plant, PlantState, V7) {
     let (rigid, flexible) = setup::lwr3().unwrap();
     let s = ScenarioFile::from_toml_str(PAPER_SIM_A, "paper-sim-a.toml").unwrap();
-    let x0 = setup::initial_state(&s, &flexible).unwrap();
+    let x0 = PlantState::from(setup::initial_state(&s, &flexible).unwrap());
     let frame = rigid.frame_id("lwr3_ee").unwrap();
     // The motors hold the links: τ_m = K(θ − q) = g(q0).
     let tau = flexible.stiffness().component_mul(&(x0.theta - x0.q));
@@ -185,7 +185,7 @@ fn imex_is_stable_at_one_millisecond_where_rk4_diverges() {
 fn the_step_check_covers_only_the_explicit_part_under_imex() {
     let (rigid, flexible) = setup::lwr3().unwrap();
     let s = ScenarioFile::from_toml_str(PAPER_SIM_A, "paper-sim-a.toml").unwrap();
-    let x0 = setup::initial_state(&s, &flexible).unwrap();
+    let x0 = PlantState::from(setup::initial_state(&s, &flexible).unwrap());
     let frame = rigid.frame_id("lwr3_ee").unwrap();
     let limit = |integrator, contact| {
         stability::step_limit_for(
@@ -230,7 +230,7 @@ fn the_imex_step_limit_holds_on_a_stiff_wall() {
     use phorce_dynamics::environment::Wall;
     let (rigid, flexible) = setup::lwr3().unwrap();
     let s = ScenarioFile::from_toml_str(PAPER_SIM_A, "paper-sim-a.toml").unwrap();
-    let x0 = setup::initial_state(&s, &flexible).unwrap();
+    let x0 = PlantState::from(setup::initial_state(&s, &flexible).unwrap());
     let frame = rigid.frame_id("lwr3_ee").unwrap();
     let tau = flexible.stiffness().component_mul(&(x0.theta - x0.q));
     let k_e = 1e7;

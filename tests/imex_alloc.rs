@@ -2,7 +2,7 @@
 //! this binary's global allocator).
 
 use nalgebra::Vector3;
-use phorce::runner::plant::{Integrator, Plant};
+use phorce::runner::plant::{Integrator, Plant, PlantState};
 use phorce::runner::setup;
 use phorce::scenario::ScenarioFile;
 use phorce_core::testing::{CountingAllocator, allocations};
@@ -16,7 +16,7 @@ fn the_imex_step_allocates_nothing() {
     let (rigid, flexible) = setup::lwr3().unwrap();
     let text = include_str!("../scenarios/paper-sim-a.toml");
     let s = ScenarioFile::from_toml_str(text, "paper-sim-a.toml").unwrap();
-    let mut x = setup::initial_state(&s, &flexible).unwrap();
+    let mut x = PlantState::from(setup::initial_state(&s, &flexible).unwrap());
     let frame = rigid.frame_id("lwr3_ee").unwrap();
     let tau = flexible.stiffness().component_mul(&(x.theta - x.q));
     // A wall the end effector is pressed into, so that the contact path runs.

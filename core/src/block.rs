@@ -142,6 +142,26 @@ pub trait Block: Send + Sync {
         row.dissipated += weight * self.dissipation(t, x, u, rest);
         1
     }
+
+    /// [`Block::derivative`] and [`Block::observe`] at the same `(t, x, u)` in one call, for
+    /// integrators that book the ledger at their stages: the same values as the two calls
+    /// one after the other (the default), but a composite evaluates its interconnection
+    /// (moduli, block inputs) once instead of twice. `scratch` holds at least
+    /// [`observe_scratch_len`] values. Returns the number of rows written.
+    fn derivative_observed(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        dx: &mut [f64],
+        weight: f64,
+        scratch: &mut [f64],
+        rows: &mut [crate::ledger::LedgerRow],
+        first: usize,
+    ) -> usize {
+        self.derivative(t, x, u, dx, scratch);
+        self.observe(t, x, u, weight, scratch, rows, first)
+    }
 }
 
 /// The number of values of all ports of a list (the length of `u` and of `y`).

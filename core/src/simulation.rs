@@ -8,9 +8,11 @@ use crate::ledger::EnergyLedger;
 /// A fixed-step simulation of a block, with its energy ledger.
 ///
 /// Each [`step`](Self::step): (1) the sampled parts of the block update at their instants
-/// (the storage they remove or add at the event is booked as dissipated or generated), (2)
-/// the integrator advances the state by `h` with the external input held, booking the
-/// supplied and dissipated energies, (3) the state is checked to be finite.
+/// (the storage they remove or add at the event is booked as dissipated or generated; a
+/// system without sampled parts skips this), (2) the integrator advances the state by `h`
+/// with the external input held, booking the supplied and dissipated energies, (3) the state
+/// is checked to be finite and the ledger's storages are brought up to date (unless storage
+/// tracking is off, see [`set_storage_tracking`](Self::set_storage_tracking)).
 ///
 /// # Allocation
 /// Everything is allocated by [`new`](Self::new); a step allocates nothing.
@@ -41,6 +43,8 @@ pub struct Simulation<B, I> {
     scratch: Vec<f64>,
     ledger: EnergyLedger,
     storages: Vec<f64>,
+    sampled: bool,
+    track_storages: bool,
 }
 
 impl<B: Block, I: Integrator> Simulation<B, I> {
@@ -71,6 +75,7 @@ impl<B: Block, I: Integrator> Simulation<B, I> {
         }
         let mut periods = Vec::new();
         system.sample_periods(&mut periods);
+        let sampled = !periods.is_empty();
         for (block, period) in periods {
             let ratio = period / h;
             if ratio.round() < 1.0 || (ratio - ratio.round()).abs() > 1e-9 * ratio {
@@ -108,7 +113,31 @@ impl<B: Block, I: Integrator> Simulation<B, I> {
             steps: 0,
             ledger,
             storages,
+            sampled,
+            track_storages: true,
         })
+    }
+
+    /// Whether each step brings the ledger's storages up to date (the default, `true`).
+    ///
+    /// A storage can cost as much as a derivative (a robot's `½q̇ᵀMq̇ + V_g`), so a caller
+    /// that reads the ledger only now and then turns tracking off and calls
+    /// [`refresh_storages`](Self::refresh_storages) before reading it. The supplied and
+    /// dissipated energies are booked at every step either way; events of sampled parts still
+    /// book their storage jumps exactly (the storages around an event are evaluated then).
+    pub fn set_storage_tracking(&mut self, on: bool) {
+        self.track_storages = on;
+        if on {
+            self.refresh_storages();
+        }
+    }
+
+    /// Brings the ledger's storages up to date with the current state.
+    pub fn refresh_storages(&mut self) {
+        self.system.storages(&self.x, &mut self.storages);
+        for (row, s) in self.ledger.rows_mut().iter_mut().zip(&self.storages) {
+            row.storage = *s;
+        }
     }
 
     /// Sets the external input (the stacked values of the system's ports), held over the
@@ -136,12 +165,17 @@ impl<B: Block, I: Integrator> Simulation<B, I> {
     pub fn step(&mut self) -> Result<(), CoreError> {
         let t = self.time();
         // (1) Discrete events: book the storage they change as dissipation.
-        self.system
-            .sample(self.steps, self.h, &mut self.x, &self.u, &mut self.scratch);
-        self.system.storages(&self.x, &mut self.storages);
-        for (row, s) in self.ledger.rows_mut().iter_mut().zip(&self.storages) {
-            row.dissipated += row.storage - *s;
-            row.storage = *s;
+        if self.sampled {
+            if !self.track_storages {
+                self.refresh_storages();
+            }
+            self.system
+                .sample(self.steps, self.h, &mut self.x, &self.u, &mut self.scratch);
+            self.system.storages(&self.x, &mut self.storages);
+            for (row, s) in self.ledger.rows_mut().iter_mut().zip(&self.storages) {
+                row.dissipated += row.storage - *s;
+                row.storage = *s;
+            }
         }
         // (2) Integrate.
         self.integrator.step(
@@ -163,9 +197,8 @@ impl<B: Block, I: Integrator> Simulation<B, I> {
                 value,
             });
         }
-        self.system.storages(&self.x, &mut self.storages);
-        for (row, s) in self.ledger.rows_mut().iter_mut().zip(&self.storages) {
-            row.storage = *s;
+        if self.track_storages {
+            self.refresh_storages();
         }
         Ok(())
     }
@@ -225,7 +258,8 @@ impl<B: Block, I: Integrator> Simulation<B, I> {
         Ok(())
     }
 
-    /// The energy ledger.
+    /// The energy ledger (its storages as of the last step, or of the last
+    /// [`refresh_storages`](Self::refresh_storages) when storage tracking is off).
     pub fn ledger(&self) -> &EnergyLedger {
         &self.ledger
     }

@@ -21,6 +21,7 @@
 //! Setup allocates (models, controller state, the recording's capacity); the per-step loop
 //! allocates nothing.
 
+pub mod diagram;
 pub mod faults;
 pub mod metrics;
 pub mod plant;
@@ -40,7 +41,8 @@ use phorce_dynamics::RobotData;
 use phorce_dynamics::algorithms::gravity;
 
 pub use metrics::RunMetrics;
-use plant::{Plant, V7};
+use diagram::{JointState, PlantDiagram, RunPlant, V7};
+use crate::scenario::schema::Integrator;
 use record::{NCOL, Recording, Row};
 use schedule::Schedule;
 
@@ -159,8 +161,8 @@ pub struct RunOutput {
     pub metrics: RunMetrics,
     /// Phase names.
     pub phase_names: Vec<String>,
-    /// The plant's state at the end.
-    pub final_state: plant::PlantState,
+    /// The robot's joint state at the end (the last finite one if the run diverged).
+    pub final_state: JointState,
 }
 
 fn push_at(ds: &[DisturbanceSpec], t: f64) -> Vector3<f64> {
@@ -205,9 +207,6 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
         x = settled.final_state;
         x.qd = V7::zeros();
         x.theta_d = V7::zeros();
-        x.joint_dissipation = 0.0;
-        x.environment_dissipation = 0.0;
-        x.push_work = 0.0;
     }
     let pose0 = setup::pose_at(&rigid, &s.robot.frame, &x.q)?;
     let p0 = pose0.translation.vector;
@@ -246,12 +245,6 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
         .map_err(|e| RunError::Model(e.to_string()))?;
     let surface = world::build(spec.environment).map_err(RunError::Model)?;
     let stiffness = *flexible.stiffness();
-    let mut plant = Plant::new(
-        rigid.clone(),
-        is_flexible.then(|| flexible.clone()),
-        frame,
-        surface,
-    );
     let mut gdata = RobotData::new(&rigid);
 
     let schedule = Schedule::new(
@@ -304,14 +297,32 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
         subdivided = true;
     }
     let h = period / substeps as f64;
+    let mut plant: Box<dyn RunPlant> = match integrator {
+        Integrator::Rk4 => Box::new(PlantDiagram::new(
+            rigid.clone(),
+            is_flexible.then_some(&flexible),
+            frame,
+            surface,
+            !spec.disturbances.is_empty(),
+            &x,
+            h,
+        )?),
+        Integrator::Imex => Box::new(plant::ImexPlant::new(
+            rigid.clone(),
+            is_flexible.then_some(&flexible),
+            frame,
+            surface,
+            &x,
+        )),
+    };
     let step = metrics::StepCheck {
         requested_s: requested,
         limit_s: limit.as_ref().map(|l| l.h_max),
         fastest_mode_per_s: limit.as_ref().map(|l| l.fastest.norm()),
         subdivided,
         integrator: match integrator {
-            crate::scenario::schema::Integrator::Rk4 => "rk4",
-            crate::scenario::schema::Integrator::Imex => "imex",
+            Integrator::Rk4 => "rk4",
+            Integrator::Imex => "imex",
         },
     };
     let mut injector = faults::Injector::new(&s.faults);
@@ -357,10 +368,10 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
     for k in 0..=ticks {
         let t = k as f64 * period;
         if !injector.is_empty() {
-            let present = injector.environment_present(t);
-            plant.set_environment_active(present, &mut x);
+            plant.set_environment_active(injector.environment_present(t));
         }
-        let view = plant.view(&x);
+        let x = plant.joints();
+        let view = plant.view();
         let push = push_at(spec.disturbances, t);
         let mut sensed = view.contact.wrench;
         sensed[0] += push.x;
@@ -405,7 +416,7 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
             (tk.ledger().total_in(), tk.ledger().total_out())
         });
         if k % every == 0 || k == ticks {
-            let en = plant.energy(&x, view.contact.storage);
+            let en = plant.energy();
             if e_plant0.is_none() {
                 e_plant0 = Some(en.total());
                 storage0 = s_i
@@ -446,11 +457,11 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
             row[42] = en.joint_spring;
             row[43] = en.motor_kinetic;
             row[44] = en.environment;
-            row[45] = x.joint_dissipation;
-            row[46] = x.environment_dissipation;
+            row[45] = plant.joint_dissipation();
+            row[46] = plant.environment_dissipation();
             row[47] = motor_work;
             row[48] = port_work;
-            row[49] = x.push_work;
+            row[49] = plant.push_work();
             row[50] = tank_in;
             row[51] = tank_out;
             row[52] = if view.contact.in_contact { 1.0 } else { 0.0 };
@@ -488,13 +499,20 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
         }
         prev_pose = Some(rep.pose);
         let theta_before = x.theta;
+        // A step that would leave the state non-finite is refused by the simulation (the
+        // state stays the last finite one): the run has diverged.
+        let mut finite = true;
         for j in 0..substeps {
             let push = push_at(spec.disturbances, t + j as f64 * h);
-            plant.advance(integrator, &mut x, &tau, &push, h);
+            if !plant.step(&tau, &push, h) {
+                finite = false;
+                break;
+            }
         }
+        let x = plant.joints();
         if let Some(sf) = safety.as_mut().filter(|sf| t + 1e-12 >= sf.start_s) {
             // Counted from the fault's start: what the safe paths did about it.
-            sf.all_finite &= x.is_finite() && tau.iter().all(|v| v.is_finite());
+            sf.all_finite &= finite && tau.iter().all(|v| v.is_finite());
             sf.controller_fault_ticks += u64::from(rep.fault.is_some());
             sf.tank_detached_ticks += u64::from(spec.variant.has_tank() && rep.alpha == 0.0);
             sf.tank_rationed_ticks += u64::from(spec.variant.has_tank() && rep.tank_scale < 1.0);
@@ -524,7 +542,7 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
         motor_work += tau.dot(&dtheta);
         port_work += (tau - g_held).dot(&dtheta);
         let far = (view.position - p0).norm() > 1.5;
-        if !x.is_finite() || far {
+        if !finite || far {
             diverged_at = Some(t);
             break;
         }
@@ -532,7 +550,7 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
     progress(1.0);
     if let Some(sf) = safety.as_mut() {
         // The displacement at the final state too (the loop checks before each period).
-        let end = plant.view(&x).position;
+        let end = plant.view().position;
         if let Some(p) = start_position {
             sf.max_displacement_m = sf.max_displacement_m.max((end - p).norm());
             sf.start_position_m = [p.x, p.y, p.z];
@@ -563,7 +581,7 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
         recording: rec,
         metrics,
         phase_names: schedule.names().map(str::to_owned).collect(),
-        final_state: x,
+        final_state: plant.joints(),
     })
 }
 

@@ -1,3 +1,9 @@
+//! The `imex` plant (what is left of the hand-written plant; the runner's RK4 path is the
+//! diagram of [`super::diagram`]). Until the Strang splitting below becomes an integrator of
+//! `phorce-core` that a diagram's blocks can declare their stiff part to, the runner takes
+//! `simulation.integrator = "imex"` through [`ImexPlant`], everything else through
+//! [`super::diagram::PlantDiagram`].
+//!
 //! The closed-loop plant: the LWR-III as a flexible-joint robot (eqs. (2)-(4), with joint
 //! damping) or a rigid robot (eq. (1)), in contact with an [`Environment`], integrated by classical
 //! RK4 at a fixed physics step ([`Plant::step`]) or, with `simulation.integrator = "imex"`, by a
@@ -93,6 +99,19 @@ impl PlantState {
             .chain(self.theta.iter())
             .chain(self.theta_d.iter())
             .all(|v| v.is_finite())
+    }
+}
+
+impl From<super::diagram::JointState> for PlantState {
+    /// The plant state at the joint state `j`, with nothing booked yet.
+    fn from(j: super::diagram::JointState) -> Self {
+        Self {
+            q: j.q,
+            qd: j.qd,
+            theta: j.theta,
+            theta_d: j.theta_d,
+            ..Self::default()
+        }
     }
 }
 
@@ -545,6 +564,75 @@ impl Plant {
             motor_kinetic,
             environment: environment_storage,
         }
+    }
+}
+
+/// [`Plant`] with its state, behind the interface of [`super::diagram::PlantDiagram`], for the
+/// runner's `imex` path.
+pub struct ImexPlant {
+    plant: Plant,
+    x: PlantState,
+}
+
+impl ImexPlant {
+    /// The `imex` plant of `rigid` (flexible joints if given) at `frame` from `x0`.
+    pub fn new(
+        rigid: RobotModel<Dof>,
+        flexible: Option<&FlexibleJointModel<Dof>>,
+        frame: FrameId,
+        environment: Box<dyn Environment>,
+        x0: &super::diagram::JointState,
+    ) -> Self {
+        Self {
+            plant: Plant::new(rigid, flexible.cloned(), frame, environment),
+            x: PlantState::from(*x0),
+        }
+    }
+}
+
+impl super::diagram::RunPlant for ImexPlant {
+    fn joints(&self) -> super::diagram::JointState {
+        super::diagram::JointState {
+            q: self.x.q,
+            qd: self.x.qd,
+            theta: self.x.theta,
+            theta_d: self.x.theta_d,
+        }
+    }
+    fn set_environment_active(&mut self, active: bool) {
+        self.plant.set_environment_active(active, &mut self.x);
+    }
+    fn view(&mut self) -> super::diagram::ContactView {
+        let v = self.plant.view(&self.x);
+        super::diagram::ContactView {
+            position: v.position,
+            twist: v.twist,
+            contact: v.contact,
+        }
+    }
+    fn step(&mut self, tau_m: &V7, push: &Vector3<f64>, h: f64) -> bool {
+        self.plant.step_imex(&mut self.x, tau_m, push, h);
+        self.x.is_finite()
+    }
+    fn energy(&mut self) -> super::diagram::PlantEnergy {
+        let storage = self.plant.view(&self.x).contact.storage;
+        let e = self.plant.energy(&self.x, storage);
+        super::diagram::PlantEnergy {
+            link_kinetic: e.link_kinetic,
+            gravity: e.gravity,
+            joint_spring: e.joint_spring,
+            motor_kinetic: e.motor_kinetic,
+            environment: e.environment,
+        }
+    }
+    fn joint_dissipation(&self) -> f64 {
+        self.x.joint_dissipation
+    }
+    fn environment_dissipation(&self) -> f64 {
+        self.x.environment_dissipation
+    }
+    fn push_work(&self) -> f64 {
+        self.x.push_work
     }
 }
 

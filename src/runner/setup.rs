@@ -11,7 +11,7 @@ use phorce_dynamics::{FixedPointOptions, FlexibleJointModel, RobotData, RobotMod
 use phorce_tanks::{ContactStatics, TaskEnergy};
 
 use super::RunError;
-use super::plant::{Dof, PlantState, V7};
+use super::diagram::{Dof, JointState, V7};
 use crate::scenario::schema::{EnvironmentSpec, ScenarioFile};
 
 /// The shipped LWR-III description (`models/lwr3.urdf`).
@@ -43,7 +43,7 @@ pub fn variant(name: &str) -> Variant {
 pub fn initial_state(
     s: &ScenarioFile,
     flexible: &FlexibleJointModel<Dof>,
-) -> Result<PlantState, RunError> {
+) -> Result<JointState, RunError> {
     let q0 = V7::from_iterator(s.robot.q0_deg.iter().map(|d| d.to_radians()));
     let mut theta = q0;
     if s.robot.kind == "flexible" {
@@ -52,10 +52,10 @@ pub fn initial_state(
             .zeta_into(&mut data, &q0, &mut theta)
             .map_err(|e| RunError::Model(e.to_string()))?;
     }
-    Ok(PlantState {
+    Ok(JointState {
         q: q0,
         theta,
-        ..PlantState::default()
+        ..JointState::default()
     })
 }
 

@@ -443,4 +443,34 @@ impl Block for Diagram {
         }
         count
     }
+
+    fn derivative_observed(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        dx: &mut [f64],
+        weight: f64,
+        scratch: &mut [f64],
+        rows: &mut [LedgerRow],
+        first: usize,
+    ) -> usize {
+        // One evaluation of the interconnection for both (see `Block::derivative_observed`).
+        let mut b = self.buffers(scratch);
+        self.evaluate(t, x, u, &mut b);
+        let mut count = 0;
+        for p in &self.parts {
+            count += p.block.derivative_observed(
+                t,
+                &x[p.x_off..p.x_off + p.nx],
+                &b.u[p.v_off..p.v_off + p.nv],
+                &mut dx[p.x_off..p.x_off + p.nx],
+                weight,
+                b.child,
+                rows,
+                first + count,
+            );
+        }
+        count
+    }
 }

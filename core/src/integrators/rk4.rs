@@ -53,9 +53,11 @@ impl Integrator for Rk4 {
                 }
             }
             let ts = t + C[s] * h;
-            system.derivative(ts, stage, u, &mut k[s], scratch);
-            if let Some(r) = rows.as_deref_mut() {
-                system.observe(ts, stage, u, W[s] * h, scratch, r, 0);
+            match rows.as_deref_mut() {
+                Some(r) => {
+                    system.derivative_observed(ts, stage, u, &mut k[s], W[s] * h, scratch, r, 0);
+                }
+                None => system.derivative(ts, stage, u, &mut k[s], scratch),
             }
         }
         for i in 0..x.len() {

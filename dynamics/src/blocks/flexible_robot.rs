@@ -58,15 +58,34 @@ where
     OMatrix<f64, D, D>: Send + Sync,
     OMatrix<f64, U6, D>: Send + Sync,
 {
+    add_flexible_joint_robot_with_externals(b, prefix, model, usize::from(external_port))
+}
+
+/// As [`add_flexible_joint_robot`], with `externals` external ports on the links
+/// ([`RigidBodyBlock::with_external_ports`]; reach port `k` with
+/// [`RigidBodyBlock::external`]), e.g. one for an environment and one for a push.
+///
+/// # Errors
+/// As [`add_flexible_joint_robot`].
+pub fn add_flexible_joint_robot_with_externals<D>(
+    b: &mut DiagramBuilder,
+    prefix: &str,
+    model: &FlexibleJointModel<D>,
+    externals: usize,
+) -> Result<FlexibleJointHandles<D>, DynamicsError>
+where
+    D: Dim + Send + Sync + 'static,
+    DefaultAllocator: JointAllocator<D>,
+    OVector<f64, D>: Send + Sync,
+    OMatrix<f64, D, D>: Send + Sync,
+    OMatrix<f64, U6, D>: Send + Sync,
+{
     let mut spring = JointSpringBlock::<D>::try_new(model.stiffness().as_slice())?;
     if let Some(d) = model.damping() {
         spring = spring.with_damping(d.as_slice())?;
     }
     let motor = MotorBlock::<D>::try_new(model.motor_inertia().as_slice())?;
-    let mut link = RigidBodyBlock::new(model.rigid().clone());
-    if external_port {
-        link = link.with_external_port();
-    }
+    let link = RigidBodyBlock::new(model.rigid().clone()).with_external_ports(externals);
     let link = b.add(format!("{prefix}link"), link);
     let spring = b.add(format!("{prefix}spring"), spring);
     let motor = b.add(format!("{prefix}motor"), motor);

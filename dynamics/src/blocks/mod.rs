@@ -90,7 +90,10 @@ mod motor;
 mod rigid_body;
 
 pub use contact::{frame_jacobian_modulation, frame_pose, wire_environment};
-pub use flexible_robot::{FlexibleJointDiagram, FlexibleJointHandles, add_flexible_joint_robot};
+pub use flexible_robot::{
+    FlexibleJointDiagram, FlexibleJointHandles, add_flexible_joint_robot,
+    add_flexible_joint_robot_with_externals,
+};
 pub use joint_spring::JointSpringBlock;
 pub use motor::MotorBlock;
 pub use rigid_body::RigidBodyBlock;

@@ -117,16 +117,38 @@ where
     }
 
     /// Adds the `external` port (#1).
-    pub fn with_external_port(mut self) -> Self {
+    pub fn with_external_port(self) -> Self {
         if self.ports.len() == 1 {
-            let nv = self.model.nv();
-            self.ports.push(PortSpec::of::<Joint<D>>(
-                "external",
-                nv,
-                Causality::EffortIn,
-            ));
+            self.with_external_ports(1)
+        } else {
+            self
+        }
+    }
+
+    /// Adds `count` more external ports: `external` (#1), `external-2` (#2), … Each is
+    /// effort-in with the flow `q̇` (the block's built-in 1-junction sums their torques), so
+    /// several Cartesian sources (an environment, a push) reach the same links through their
+    /// own `J(q)` transformers. Reach port `k` (counted from 0) with
+    /// [`RigidBodyBlock::external`].
+    pub fn with_external_ports(mut self, count: usize) -> Self {
+        let nv = self.model.nv();
+        for _ in 0..count {
+            let k = self.ports.len();
+            let name = if k == 1 {
+                "external".to_string()
+            } else {
+                format!("external-{k}")
+            };
+            self.ports
+                .push(PortSpec::of::<Joint<D>>(name, nv, Causality::EffortIn));
         }
         self
+    }
+
+    /// The `k`-th external port (counted from 0; `external(0)` is [`Self::EXTERNAL`]), see
+    /// [`RigidBodyBlock::with_external_ports`].
+    pub const fn external(k: usize) -> PortDef<RigidBodyBlock<D>, Joint<D>> {
+        PortDef::new(1 + k)
     }
 
     /// The robot model.

@@ -1,0 +1,515 @@
+//! The plant of a run as a diagram of phorce blocks: the robot (rigid, eq. (1), or flexible,
+//! eqs. (2)-(4) with joint damping) from `phorce_dynamics::blocks`, the environment through
+//! the frame Jacobian `J(q)`, and the scheduled pushes as an effort source through a second
+//! `J(q)`, assembled with [`DiagramBuilder`] and integrated by core's [`Rk4`] through
+//! [`Simulation`], whose energy ledger keeps the plant's books.
+//!
+//! # Math
+//! The diagram (block names are the ledger's row names):
+//!
+//! ```text
+//! flexible:  tau_m ── motor.drive    motor.spring ─fb─ spring.motor    spring.link ─fb─ link.joint
+//! rigid:     tau_m ── link.joint
+//! both:      environment.contact ──J(q)── link.external      push.out ──J(q)── link.external-2
+//! ```
+//!
+//! Links `M(q)q̈ + C q̇ + g = Σ τ` (articulated-body algorithm, [`RigidBodyBlock`]), joint
+//! springs `τ_J = K(θ − q) + D(θ̇ − q̇)` ([`JointSpringBlock`](phorce_dynamics::blocks::JointSpringBlock)),
+//! rotors `Bθ̈ = τ_m − τ_J` ([`MotorBlock`](phorce_dynamics::blocks::MotorBlock)); the
+//! environment block integrates the contact frame's pose from its twist `J(q)q̇` and returns
+//! its wrench, `τ_ext = J(q)ᵀF` ([`wire_environment`]). The motor torque is the simulation's
+//! external input, held over each physics step (zero-order hold); the push is held over each
+//! physics step as well.
+//!
+//! Books (per block, from the ledger): storages `½q̇ᵀMq̇ + V_g` (link), `½φᵀKφ` (spring),
+//! `½θ̇ᵀBθ̇` (motor), `S_env` (environment); dissipated `∫φ̇ᵀDφ̇` (spring), `∫d_env`
+//! (environment); the push's work `−∫d_push` (a source's "dissipation" is minus the power it
+//! delivers). Booked by RK4 at its stages, so the plant's residual
+//! `ΔH − (W_motor + W_push − E_joint − E_env)` is RK4's error.
+//!
+//! # Allocation
+//! Building allocates; [`PlantDiagram::step`] and the reads allocate nothing.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+
+use nalgebra::{Const, Isometry3, SMatrix, SVector, Vector3, Vector6};
+use phorce_core::CoreError;
+use phorce_core::diagram::{Diagram, DiagramBuilder, Handle};
+use phorce_core::integrators::Rk4;
+use phorce_core::port::{Cartesian, PortDef};
+use phorce_core::primitives::EffortSource;
+use phorce_core::simulation::Simulation;
+use phorce_dynamics::algorithms::{
+    ReferenceFrame, frame_jacobian, kinetic_energy, potential_energy,
+};
+use phorce_dynamics::blocks::{
+    MotorBlock, RigidBodyBlock, add_flexible_joint_robot_with_externals,
+    frame_jacobian_modulation, frame_pose, wire_environment,
+};
+use phorce_dynamics::environment::{Contact, Environment, EnvironmentBlock};
+use phorce_dynamics::{FlexibleJointModel, FrameId, RobotData, RobotModel};
+
+use super::RunError;
+
+pub use crate::scenario::schema::Integrator;
+
+/// The robot's dimension (the LWR-III has seven joints).
+pub type Dof = Const<7>;
+/// A joint-space vector.
+pub type V7 = SVector<f64, 7>;
+
+/// The robot's joint state: links `(q, q̇)` and motors `(θ, θ̇)` (`θ = q` for a rigid robot).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct JointState {
+    /// Link positions `q` \[rad\].
+    pub q: V7,
+    /// Link velocities [rad/s].
+    pub qd: V7,
+    /// Motor positions `θ` \[rad\] (`= q` for a rigid robot).
+    pub theta: V7,
+    /// Motor velocities [rad/s] (`= q̇` for a rigid robot).
+    pub theta_d: V7,
+}
+
+impl JointState {
+    /// Whether every entry is finite.
+    pub fn is_finite(&self) -> bool {
+        self.q
+            .iter()
+            .chain(self.qd.iter())
+            .chain(self.theta.iter())
+            .chain(self.theta_d.iter())
+            .all(|v| v.is_finite())
+    }
+}
+
+/// The energies of the plant's blocks at one instant \[J\].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PlantEnergy {
+    /// Link kinetic energy `½q̇ᵀMq̇`.
+    pub link_kinetic: f64,
+    /// Gravity potential `V_g(q)`.
+    pub gravity: f64,
+    /// Joint springs `½φᵀKφ` (the `spring` block's storage).
+    pub joint_spring: f64,
+    /// Motor kinetic energy `½θ̇ᵀBθ̇` (the `motor` block's storage).
+    pub motor_kinetic: f64,
+    /// Environment storage (the `environment` block's).
+    pub environment: f64,
+}
+
+impl PlantEnergy {
+    /// The plant's total storage.
+    pub fn total(&self) -> f64 {
+        self.link_kinetic + self.gravity + self.joint_spring + self.motor_kinetic + self.environment
+    }
+}
+
+/// What the plant looks like at the contact frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactView {
+    /// Position of the contact frame `f(q)` \[m\].
+    pub position: Vector3<f64>,
+    /// Its twist `J(q)q̇` (world-aligned) [m/s, rad/s].
+    pub twist: Vector6<f64>,
+    /// The environment's contact at the environment block's pose (push not included).
+    pub contact: Contact,
+}
+
+/// An environment that can be taken away and put back (the `contact-loss` fault), shared
+/// between the diagram's environment block and the runner.
+#[derive(Debug)]
+struct Switchable {
+    inner: Box<dyn Environment>,
+    active: Arc<AtomicBool>,
+}
+
+impl Environment for Switchable {
+    fn contact(&self, pose: &Isometry3<f64>, twist: &Vector6<f64>) -> Contact {
+        if self.active.load(Ordering::Relaxed) {
+            self.inner.contact(pose, twist)
+        } else {
+            Contact::NONE
+        }
+    }
+
+    fn surface_normal(&self, pose: &Isometry3<f64>) -> Option<Vector3<f64>> {
+        if self.active.load(Ordering::Relaxed) {
+            self.inner.surface_normal(pose)
+        } else {
+            None
+        }
+    }
+}
+
+/// The push force held over a physics step, written by the runner, read by the push source.
+#[derive(Debug, Default)]
+struct PushCell([AtomicU64; 3]);
+
+impl PushCell {
+    fn set(&self, f: &Vector3<f64>) {
+        for (c, v) in self.0.iter().zip(f.iter()) {
+            c.store(v.to_bits(), Ordering::Relaxed);
+        }
+    }
+
+    fn write(&self, y: &mut [f64]) {
+        for (yi, c) in y.iter_mut().zip(&self.0) {
+            *yi = f64::from_bits(c.load(Ordering::Relaxed));
+        }
+        y[3..].fill(0.0);
+    }
+}
+
+/// The indices of the plant's blocks in the ledger.
+#[derive(Clone, Copy, Debug)]
+struct Rows {
+    link: usize,
+    spring: Option<usize>,
+    motor: Option<usize>,
+    environment: usize,
+    push: Option<usize>,
+}
+
+/// The plant of a run: its diagram in a [`Simulation`] with [`Rk4`], and what the runner
+/// reads from it.
+pub struct PlantDiagram {
+    sim: Simulation<Diagram, Rk4>,
+    rigid: RobotModel<Dof>,
+    data: RobotData<Dof>,
+    frame: FrameId,
+    flexible: bool,
+    link: core::ops::Range<usize>,
+    motor: Option<core::ops::Range<usize>>,
+    env: core::ops::Range<usize>,
+    active: Arc<AtomicBool>,
+    environment: Arc<Switchable>,
+    push: Option<Arc<PushCell>>,
+    rows: Rows,
+    /// Work of external agents besides the pushes: the storage the environment gains or
+    /// loses when it is put back or taken away \[J\].
+    external_work: f64,
+    input: [f64; 7],
+}
+
+/// What the runner needs of a plant: its joint state, the contact view, one held step, the
+/// storages and the books. [`PlantDiagram`] (RK4 on the diagram) and, for
+/// `simulation.integrator = "imex"`, [`super::plant::ImexPlant`].
+pub trait RunPlant {
+    /// The joint state now.
+    fn joints(&self) -> JointState;
+    /// Takes the environment away (`false`) or puts it back (`true`), booking the storage
+    /// jump as external work.
+    fn set_environment_active(&mut self, active: bool);
+    /// The contact frame's position, twist and contact now.
+    fn view(&mut self) -> ContactView;
+    /// One physics step of length `h` with `tau_m` and `push` held; `false` when the state
+    /// would become non-finite (the run has diverged).
+    fn step(&mut self, tau_m: &V7, push: &Vector3<f64>, h: f64) -> bool;
+    /// The storages of the plant's blocks now.
+    fn energy(&mut self) -> PlantEnergy;
+    /// Energy dissipated by the joint dampers so far \[J\].
+    fn joint_dissipation(&self) -> f64;
+    /// Energy dissipated by the environment so far \[J\].
+    fn environment_dissipation(&self) -> f64;
+    /// Work of the pushes and of moving the environment so far \[J\].
+    fn push_work(&self) -> f64;
+}
+
+impl RunPlant for PlantDiagram {
+    fn joints(&self) -> JointState {
+        PlantDiagram::joints(self)
+    }
+    fn set_environment_active(&mut self, active: bool) {
+        PlantDiagram::set_environment_active(self, active);
+    }
+    fn view(&mut self) -> ContactView {
+        PlantDiagram::view(self)
+    }
+    fn step(&mut self, tau_m: &V7, push: &Vector3<f64>, h: f64) -> bool {
+        debug_assert_eq!(h, self.step_size(), "the diagram's step is fixed at construction");
+        PlantDiagram::step(self, tau_m, push).is_ok()
+    }
+    fn energy(&mut self) -> PlantEnergy {
+        PlantDiagram::energy(self)
+    }
+    fn joint_dissipation(&self) -> f64 {
+        PlantDiagram::joint_dissipation(self)
+    }
+    fn environment_dissipation(&self) -> f64 {
+        PlantDiagram::environment_dissipation(self)
+    }
+    fn push_work(&self) -> f64 {
+        PlantDiagram::push_work(self)
+    }
+}
+
+fn model_err(e: impl std::fmt::Display) -> RunError {
+    RunError::Model(e.to_string())
+}
+
+impl PlantDiagram {
+    /// The plant of `rigid` (with `flexible` joints if given) touching `environment` at
+    /// `frame`, with a push source when `pushes`, from `x0`, integrated with step `h` \[s\].
+    ///
+    /// # Errors
+    /// [`RunError::Model`] when the diagram or the simulation refuses (a frame that does not
+    /// exist, a non-finite initial state).
+    pub fn new(
+        rigid: RobotModel<Dof>,
+        flexible: Option<&FlexibleJointModel<Dof>>,
+        frame: FrameId,
+        environment: Box<dyn Environment>,
+        pushes: bool,
+        x0: &JointState,
+        h: f64,
+    ) -> Result<Self, RunError> {
+        let active = Arc::new(AtomicBool::new(true));
+        let environment = Arc::new(Switchable {
+            inner: environment,
+            active: Arc::clone(&active),
+        });
+        let externals = 1 + usize::from(pushes);
+        let mut b = DiagramBuilder::new();
+        let (link, motor): (Handle<RigidBodyBlock<Dof>>, Option<Handle<MotorBlock<Dof>>>) =
+            match flexible {
+                Some(f) => {
+                    let hs = add_flexible_joint_robot_with_externals(&mut b, "", f, externals)
+                        .map_err(model_err)?;
+                    b.export("tau_m", hs.motor.port(MotorBlock::DRIVE));
+                    (hs.link, Some(hs.motor))
+                }
+                None => {
+                    let link = b.add(
+                        "link",
+                        RigidBodyBlock::new(rigid.clone()).with_external_ports(externals),
+                    );
+                    b.export("tau_m", link.port(RigidBodyBlock::JOINT));
+                    (link, None)
+                }
+            };
+        let env = wire_environment(
+            &mut b,
+            "environment",
+            EnvironmentBlock::new(Arc::clone(&environment)),
+            link,
+            RigidBodyBlock::EXTERNAL,
+            &rigid,
+            frame,
+        )
+        .map_err(model_err)?;
+        let push = pushes.then(|| Arc::new(PushCell::default()));
+        if let Some(cell) = &push {
+            let cell = Arc::clone(cell);
+            let source = b.add(
+                "push",
+                EffortSource::<Cartesian, _>::new(6, move |_t, y: &mut [f64]| cell.write(y)),
+            );
+            let modulus = frame_jacobian_modulation(&rigid, frame, link).map_err(model_err)?;
+            b.transformer(
+                "push-jacobian",
+                source.port(PortDef::<_, Cartesian>::new(0)),
+                link.port(RigidBodyBlock::external(1)),
+                modulus,
+            );
+        }
+        let diagram = b.build().map_err(model_err)?;
+        let link_range = diagram.state_range(link);
+        let motor_range = motor.map(|m| diagram.state_range(m));
+        let env_range = diagram.state_range(env);
+        let mut x = vec![0.0; phorce_core::block::Block::state_dim(&diagram)];
+        x[link_range.start..link_range.start + 7].copy_from_slice(x0.q.as_slice());
+        x[link_range.start + 7..link_range.end].copy_from_slice(x0.qd.as_slice());
+        if let Some(m) = &motor_range {
+            // The spring's deflection φ = θ − q sits between links and motors.
+            for i in 0..7 {
+                x[link_range.end + i] = x0.theta[i] - x0.q[i];
+            }
+            x[m.start..m.start + 7].copy_from_slice(x0.theta.as_slice());
+            x[m.start + 7..m.end].copy_from_slice(x0.theta_d.as_slice());
+        }
+        let mut data = RobotData::new(&rigid);
+        let pose = frame_pose(&rigid, &mut data, &x0.q, frame).map_err(model_err)?;
+        EnvironmentBlock::<Arc<Switchable>>::state_from_pose(&pose, &mut x[env_range.clone()]);
+        let names: Vec<String> = {
+            let mut specs = Vec::new();
+            phorce_core::block::Block::ledger_rows(&diagram, "", &mut specs);
+            specs.into_iter().map(|s| s.name).collect()
+        };
+        let row = |n: &str| names.iter().position(|m| m == n);
+        let rows = Rows {
+            link: row("link").ok_or_else(|| model_err("no link row"))?,
+            spring: row("spring"),
+            motor: row("motor"),
+            environment: row("environment").ok_or_else(|| model_err("no environment row"))?,
+            push: row("push"),
+        };
+        let mut sim = Simulation::new(diagram, Rk4::default(), h, &x).map_err(model_err)?;
+        // The runner reads the storages at its recording instants only.
+        sim.set_storage_tracking(false);
+        Ok(Self {
+            sim,
+            rigid,
+            data,
+            frame,
+            flexible: flexible.is_some(),
+            link: link_range,
+            motor: motor_range,
+            env: env_range,
+            active,
+            environment,
+            push,
+            rows,
+            external_work: 0.0,
+            input: [0.0; 7],
+        })
+    }
+
+    /// Whether the joints are flexible.
+    pub fn is_flexible(&self) -> bool {
+        self.flexible
+    }
+
+    /// The physics step \[s\].
+    pub fn step_size(&self) -> f64 {
+        self.sim.step_size()
+    }
+
+    /// The simulation (its diagram, state and ledger).
+    pub fn simulation(&self) -> &Simulation<Diagram, Rk4> {
+        &self.sim
+    }
+
+    /// The joint state now.
+    pub fn joints(&self) -> JointState {
+        let x = self.sim.state();
+        let q = V7::from_column_slice(&x[self.link.start..self.link.start + 7]);
+        let qd = V7::from_column_slice(&x[self.link.start + 7..self.link.end]);
+        match &self.motor {
+            Some(m) => JointState {
+                q,
+                qd,
+                theta: V7::from_column_slice(&x[m.start..m.start + 7]),
+                theta_d: V7::from_column_slice(&x[m.start + 7..m.end]),
+            },
+            None => JointState {
+                q,
+                qd,
+                theta: q,
+                theta_d: qd,
+            },
+        }
+    }
+
+    /// Removes the environment (`active = false`: the surface is taken away) or puts it back.
+    ///
+    /// The environment's storage jumps when it appears or disappears under a penetrating end
+    /// effector; that jump is work done by whoever moves the surface, so it is booked with
+    /// the pushes' work ([`Self::push_work`]) and the plant's books still close.
+    pub fn set_environment_active(&mut self, active: bool) {
+        if active == self.active.load(Ordering::Relaxed) {
+            return;
+        }
+        let before = self.environment_storage();
+        self.active.store(active, Ordering::Relaxed);
+        self.external_work += self.environment_storage() - before;
+    }
+
+    fn environment_pose(&self) -> Isometry3<f64> {
+        EnvironmentBlock::<Arc<Switchable>>::pose_from_state(&self.sim.state()[self.env.clone()])
+    }
+
+    fn environment_storage(&self) -> f64 {
+        self.environment
+            .contact(&self.environment_pose(), &Vector6::zeros())
+            .storage
+    }
+
+    /// The contact frame's position and twist at the link state, and the environment's
+    /// contact at its block's pose (no allocation).
+    pub fn view(&mut self) -> ContactView {
+        let x = self.sim.state();
+        let q = V7::from_column_slice(&x[self.link.start..self.link.start + 7]);
+        let qd = V7::from_column_slice(&x[self.link.start + 7..self.link.end]);
+        let jac: SMatrix<f64, 6, 7> = match frame_jacobian(
+            &self.rigid,
+            &mut self.data,
+            &q,
+            self.frame,
+            ReferenceFrame::WorldAligned,
+        ) {
+            Ok(j) => *j,
+            Err(_) => SMatrix::zeros(),
+        };
+        let position = self.data.frame_placement(self.frame).translation;
+        let twist: Vector6<f64> = jac * qd;
+        let contact = self.environment.contact(&self.environment_pose(), &twist);
+        ContactView {
+            position,
+            twist,
+            contact,
+        }
+    }
+
+    /// One physics step with the motor torque `tau_m` and the push `push` held.
+    ///
+    /// # Errors
+    /// [`CoreError::NonFiniteState`] when the state became non-finite (the state is left as it
+    /// was before the step).
+    pub fn step(&mut self, tau_m: &V7, push: &Vector3<f64>) -> Result<(), CoreError> {
+        if let Some(cell) = &self.push {
+            cell.set(push);
+        }
+        self.input.copy_from_slice(tau_m.as_slice());
+        self.sim.set_input(&self.input)?;
+        self.sim.step()
+    }
+
+    /// The storages of the plant's blocks now: the link's split into kinetic and gravity
+    /// energy, the others the ledger's.
+    pub fn energy(&mut self) -> PlantEnergy {
+        self.sim.refresh_storages();
+        let j = self.joints();
+        let link_kinetic =
+            kinetic_energy(&self.rigid, &mut self.data, &j.q, &j.qd).unwrap_or(f64::NAN);
+        let gravity = potential_energy(&self.rigid, &mut self.data, &j.q).unwrap_or(f64::NAN);
+        let rows = self.sim.ledger().rows();
+        let storage = |r: Option<usize>| r.map_or(0.0, |i| rows[i].storage);
+        PlantEnergy {
+            link_kinetic,
+            gravity,
+            joint_spring: storage(self.rows.spring),
+            motor_kinetic: storage(self.rows.motor),
+            environment: rows[self.rows.environment].storage,
+        }
+    }
+
+    /// Energy dissipated by the joint dampers so far (the `spring` block's ledger) \[J\].
+    pub fn joint_dissipation(&self) -> f64 {
+        self.rows
+            .spring
+            .map_or(0.0, |i| self.sim.ledger().rows()[i].dissipated)
+    }
+
+    /// Energy dissipated by the environment so far (its ledger row) \[J\].
+    pub fn environment_dissipation(&self) -> f64 {
+        self.sim.ledger().rows()[self.rows.environment].dissipated
+    }
+
+    /// Work done on the robot by external agents so far: the pushes (minus the push source's
+    /// booked "dissipation") and the environment's storage jumps when it is taken away or put
+    /// back \[J\].
+    pub fn push_work(&self) -> f64 {
+        let push = self
+            .rows
+            .push
+            .map_or(0.0, |i| -self.sim.ledger().rows()[i].dissipated);
+        push + self.external_work
+    }
+
+    /// The link block's ledger row index (for reports).
+    pub fn link_row(&self) -> usize {
+        self.rows.link
+    }
+}
