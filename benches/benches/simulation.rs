@@ -1,9 +1,13 @@
-//! Benchmarks of the closed loop's pieces (phorce has no scenario runner yet, so the plants and
-//! the loop are the benches' own, built from `phorce-dynamics` and `phorce-control`):
+//! Benchmarks of the closed loop's pieces, on the plant the scenario runner simulates (the
+//! diagram of `phorce-dynamics` blocks integrated by core's RK4 through `Simulation`,
+//! `phorce::runner::diagram::PlantDiagram`, here in free space), with the controllers of
+//! `phorce-control` and the benches' own impedance tick:
 //!
-//! - `simulation/flexible_plant_step/<robot>/<const|dyn>`: one RK4 step (four ABA) of the
-//!   flexible-joint plant, eqs. (2)-(4);
-//! - `simulation/rigid_plant_step/<robot>/<const|dyn>`: one RK4 step of the rigid plant, eq. (1);
+//! - `simulation/flexible_plant_step/<robot>/<const|dyn>`: one RK4 step (four diagram
+//!   evaluations with their ledger bookings: four ABA, four `J(q)`) of the flexible-joint plant,
+//!   eqs. (2)-(4), after putting the plant at one of 64 seeded states (one forward-kinematics
+//!   pass for the environment's pose);
+//! - `simulation/rigid_plant_step/<robot>/<const|dyn>`: the same for the rigid plant, eq. (1);
 //! - `simulation/impedance_period_<flexible|rigid>/<robot>/<const|dyn>`: one 1 ms controller
 //!   period of the closed loop: one impedance tick (critical damping designed, gravity
 //!   compensated; for the flexible robot at `q̄(θ)`), then the plant steps of the period with
@@ -28,14 +32,15 @@
 mod common;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use nalgebra::Vector6;
-use nalgebra::{Const, DefaultAllocator, Dim, Dyn, OVector, U1};
-use phorce_benches::plant::{FlexiblePlant, FlexibleState, RigidPlant};
+use nalgebra::{Const, DefaultAllocator, Dim, Dyn, OMatrix, OVector, U1, U6};
+use nalgebra::{Vector3, Vector6};
+use phorce::runner::diagram::{JointState as FlexibleState, PlantDiagram};
 use phorce_benches::tick::{ImpedanceController, TickAllocator};
 use phorce_benches::{Cycle, Inputs, Robot, SEED};
 use phorce_control::unified::{
     ControlledRobot, Measurement, Reference, UnifiedController, UnifiedParams, UnifiedState,
 };
+use phorce_dynamics::environment::FreeSpace;
 use phorce_dynamics::{RobotData, algorithms};
 use std::hint::black_box;
 use std::time::Duration;
@@ -51,9 +56,12 @@ fn flexible_substeps(robot: Robot) -> usize {
     }
 }
 
-fn robot_benches<D: Dim>(c: &mut Criterion, robot: Robot, tag: &str)
+fn robot_benches<D: Dim + Send + Sync + 'static>(c: &mut Criterion, robot: Robot, tag: &str)
 where
     DefaultAllocator: TickAllocator<D>,
+    OVector<f64, D>: Send + Sync,
+    OMatrix<f64, D, D>: Send + Sync,
+    OMatrix<f64, U6, D>: Send + Sync,
 {
     let flexible = robot.flexible_model::<D>();
     let model = flexible.rigid().clone();
@@ -81,25 +89,35 @@ where
         .collect();
     let substeps = flexible_substeps(robot);
     let h_flex = H / substeps as f64;
-    let mut plant = FlexiblePlant::new(flexible.clone());
-    let mut x = starts[0].0.clone();
+    let zero = Vector3::zeros();
+    let plant_of = |flexible_joints: bool, x0: &FlexibleState<D>, h: f64| {
+        PlantDiagram::new(
+            model.clone(),
+            flexible_joints.then_some(&flexible),
+            frame,
+            Box::new(FreeSpace),
+            false,
+            x0,
+            h,
+        )
+        .expect("the plant diagram builds")
+    };
+    let mut plant = plant_of(true, &starts[0].0, h_flex);
     c.bench_function(&name("flexible_plant_step"), |b| {
         b.iter(|| {
             let (x0, tau) = &starts[k.next_index() & 63];
-            x.clone_from(x0);
-            plant.step_rk4(&mut x, black_box(tau), h_flex).unwrap();
-            black_box(x.qd[0])
+            plant.set_joints(x0);
+            plant.step(black_box(tau), &zero).unwrap();
+            black_box(plant.simulation().state()[0])
         })
     });
-    let mut rigid = RigidPlant::new(model.clone());
-    let (mut q, mut qd) = (inputs.q[0].clone(), inputs.v[0].clone());
+    let mut rigid = plant_of(false, &starts[0].0, H);
     c.bench_function(&name("rigid_plant_step"), |b| {
         b.iter(|| {
             let (x0, tau) = &starts[k.next_index() & 63];
-            q.copy_from(&x0.q);
-            qd.copy_from(&x0.qd);
-            rigid.step_rk4(&mut q, &mut qd, black_box(tau), H).unwrap();
-            black_box(qd[0])
+            rigid.set_joints(x0);
+            rigid.step(black_box(tau), &zero).unwrap();
+            black_box(rigid.simulation().state()[0])
         })
     });
 
@@ -112,24 +130,28 @@ where
         ..starts[0].0.clone()
     };
     let mut tau = OVector::<f64, D>::zeros_generic(n, U1);
-    let mut flexible_period = |x: &mut FlexibleState<D>| {
+    // One period: read the plant's joint state, tick, hold the torque over the plant steps.
+    let mut flexible_period = |plant: &mut PlantDiagram<D>, x: &mut FlexibleState<D>| {
+        plant.joints_into(x);
         controller
             .flexible_tick(&flexible, &mut ws, &x.theta, &x.theta_d)
             .unwrap();
         tau.copy_from(ws.tau());
         for _ in 0..substeps {
-            plant.step_rk4(x, &tau, h_flex).unwrap();
+            plant.step(&tau, &zero).unwrap();
         }
     };
     let mut x = rest.clone();
+    plant.set_joints(&rest);
     for _ in 0..1000 {
-        flexible_period(&mut x);
+        flexible_period(&mut plant, &mut x);
     }
+    plant.joints_into(&mut x);
     assert_settles("flexible", robot, &x.qd);
-    x.clone_from(&rest);
+    plant.set_joints(&rest);
     c.bench_function(&name("impedance_period_flexible"), |b| {
         b.iter(|| {
-            flexible_period(&mut x);
+            flexible_period(&mut plant, &mut x);
             black_box(x.q[0])
         })
     });
@@ -140,9 +162,9 @@ where
         format!("impedance_second_flexible/{}/{tag}", robot.name()),
         |b| {
             b.iter(|| {
-                x.clone_from(&rest);
+                plant.set_joints(&rest);
                 for _ in 0..1000 {
-                    flexible_period(&mut x);
+                    flexible_period(&mut plant, &mut x);
                 }
                 black_box(x.q[0])
             })
@@ -163,25 +185,28 @@ where
     )
     .expect("default unified parameters are valid");
     let mut state = UnifiedState::new(&unified);
-    let mut unified_period = |x: &mut FlexibleState<D>, state: &mut UnifiedState<D>| {
-        let m = Measurement {
-            position: &x.theta,
-            velocity: &x.theta_d,
-            wrench: &no_wrench,
+    let mut unified_period =
+        |plant: &mut PlantDiagram<D>, x: &mut FlexibleState<D>, state: &mut UnifiedState<D>| {
+            plant.joints_into(x);
+            let m = Measurement {
+                position: &x.theta,
+                velocity: &x.theta_d,
+                wrench: &no_wrench,
+            };
+            unified.tick(state, &m, &reference, &mut tau);
+            for _ in 0..substeps {
+                plant.step(&tau, &zero).unwrap();
+            }
         };
-        unified.tick(state, &m, &reference, &mut tau);
-        for _ in 0..substeps {
-            plant.step_rk4(x, &tau, h_flex).unwrap();
-        }
-    };
-    x.clone_from(&rest);
+    plant.set_joints(&rest);
     for _ in 0..1000 {
-        unified_period(&mut x, &mut state);
+        unified_period(&mut plant, &mut x, &mut state);
     }
+    plant.joints_into(&mut x);
     assert_settles("unified flexible", robot, &x.qd);
     c.bench_function(&name("unified_period_flexible"), |b| {
         b.iter(|| {
-            unified_period(&mut x, &mut state);
+            unified_period(&mut plant, &mut x, &mut state);
             black_box(x.q[0])
         })
     });
@@ -192,11 +217,11 @@ where
         format!("unified_second_flexible/{}/{tag}", robot.name()),
         |b| {
             b.iter(|| {
-                x.clone_from(&rest);
+                plant.set_joints(&rest);
                 // A fresh state per simulated second (allocates once for `Dyn`, outside the ticks).
                 state = UnifiedState::new(&unified);
                 for _ in 0..1000 {
-                    unified_period(&mut x, &mut state);
+                    unified_period(&mut plant, &mut x, &mut state);
                 }
                 black_box(x.q[0])
             })
@@ -208,21 +233,26 @@ where
         return;
     }
     let mut ws = controller.workspace(&model);
-    let mut rigid_period = |q: &mut OVector<f64, D>, qd: &mut OVector<f64, D>| {
-        controller.rigid_tick(&model, &mut ws, q, qd).unwrap();
-        tau.copy_from(ws.tau());
-        rigid.step_rk4(q, qd, &tau, H).unwrap();
+    let rigid_rest = FlexibleState {
+        theta: rest.q.clone(),
+        ..rest.clone()
     };
-    q.copy_from(&rest.q);
-    qd.fill(0.0);
+    let mut rigid_period = |rigid: &mut PlantDiagram<D>, x: &mut FlexibleState<D>| {
+        rigid.joints_into(x);
+        controller.rigid_tick(&model, &mut ws, &x.q, &x.qd).unwrap();
+        tau.copy_from(ws.tau());
+        rigid.step(&tau, &zero).unwrap();
+    };
+    rigid.set_joints(&rigid_rest);
     for _ in 0..1000 {
-        rigid_period(&mut q, &mut qd);
+        rigid_period(&mut rigid, &mut x);
     }
-    assert_settles("rigid", robot, &qd);
+    rigid.joints_into(&mut x);
+    assert_settles("rigid", robot, &x.qd);
     c.bench_function(&name("impedance_period_rigid"), |b| {
         b.iter(|| {
-            rigid_period(&mut q, &mut qd);
-            black_box(q[0])
+            rigid_period(&mut rigid, &mut x);
+            black_box(x.q[0])
         })
     });
     let mut slow = c.benchmark_group("simulation");
@@ -232,12 +262,11 @@ where
         format!("impedance_second_rigid/{}/{tag}", robot.name()),
         |b| {
             b.iter(|| {
-                q.copy_from(&rest.q);
-                qd.fill(0.0);
+                rigid.set_joints(&rigid_rest);
                 for _ in 0..1000 {
-                    rigid_period(&mut q, &mut qd);
+                    rigid_period(&mut rigid, &mut x);
                 }
-                black_box(q[0])
+                black_box(x.q[0])
             })
         },
     );
@@ -251,25 +280,26 @@ where
     .expect("default unified parameters are valid");
     let mut state = UnifiedState::new(&unified);
     let mut unified_period =
-        |q: &mut OVector<f64, D>, qd: &mut OVector<f64, D>, state: &mut UnifiedState<D>| {
+        |rigid: &mut PlantDiagram<D>, x: &mut FlexibleState<D>, state: &mut UnifiedState<D>| {
+            rigid.joints_into(x);
             let m = Measurement {
-                position: q,
-                velocity: qd,
+                position: &x.q,
+                velocity: &x.qd,
                 wrench: &no_wrench,
             };
             unified.tick(state, &m, &reference, &mut tau);
-            rigid.step_rk4(q, qd, &tau, H).unwrap();
+            rigid.step(&tau, &zero).unwrap();
         };
-    q.copy_from(&rest.q);
-    qd.fill(0.0);
+    rigid.set_joints(&rigid_rest);
     for _ in 0..1000 {
-        unified_period(&mut q, &mut qd, &mut state);
+        unified_period(&mut rigid, &mut x, &mut state);
     }
-    assert_settles("unified rigid", robot, &qd);
+    rigid.joints_into(&mut x);
+    assert_settles("unified rigid", robot, &x.qd);
     c.bench_function(&name("unified_period_rigid"), |b| {
         b.iter(|| {
-            unified_period(&mut q, &mut qd, &mut state);
-            black_box(q[0])
+            unified_period(&mut rigid, &mut x, &mut state);
+            black_box(x.q[0])
         })
     });
     let mut slow = c.benchmark_group("simulation");
@@ -279,14 +309,13 @@ where
         format!("unified_second_rigid/{}/{tag}", robot.name()),
         |b| {
             b.iter(|| {
-                q.copy_from(&rest.q);
-                qd.fill(0.0);
+                rigid.set_joints(&rigid_rest);
                 // A fresh state per simulated second (allocates once for `Dyn`, outside the ticks).
                 state = UnifiedState::new(&unified);
                 for _ in 0..1000 {
-                    unified_period(&mut q, &mut qd, &mut state);
+                    unified_period(&mut rigid, &mut x, &mut state);
                 }
-                black_box(q[0])
+                black_box(x.q[0])
             })
         },
     );

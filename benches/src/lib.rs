@@ -10,13 +10,12 @@
 //! - [`Inputs`]: 1024 seeded `(q, q̇, q̈, τ)` samples, cycled through by [`Cycle`] exactly as
 //!   the Pinocchio benchmark cycles through its 1024 inputs;
 //! - [`tick`]: the compositions that are timed as a whole (the Pinocchio-comparable "impedance
-//!   tick", the rigid and flexible Cartesian impedance controller ticks);
-//! - [`plant`]: the flexible-joint and rigid plants' derivative and one RK4 step.
+//!   tick", the rigid and flexible Cartesian impedance controller ticks). The plant is the
+//!   scenario runner's, `phorce::runner::diagram::PlantDiagram` (a dev-dependency).
 //!
 //! Names follow `<crate>/<what>/<robot>/<const|dyn>`; see `benches/README.md` for the figures,
 //! the machine and the commands.
 
-pub mod plant;
 pub mod tick;
 
 use nalgebra::{DefaultAllocator, Dim, OVector, U1};

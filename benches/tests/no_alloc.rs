@@ -1,13 +1,15 @@
 //! The compositions the benches time allocate nothing per call, `Const<7>` and `Dyn`: the
 //! Pinocchio-comparable impedance tick, the rigid and flexible impedance controller ticks, the
-//! plant RK4 steps, and a closed-loop period with the unified controller. (The pieces have
+//! RK4 steps of the runner's plant diagram (`phorce::runner::diagram::PlantDiagram`, flexible
+//! and rigid, against a wall the end effector touches, with a push), and closed-loop periods
+//! with the unified controller along a moving path. (The pieces have
 //! their own counting-allocator tests in `dynamics/tests/allocation.rs`,
 //! `control/tests/no_alloc.rs`, `control/tests/unified_no_alloc.rs`,
 //! `tanks/tests/no_alloc.rs` and `core/tests/allocation.rs`; the counting allocator is
 //! `phorce_core::testing`'s.)
 
-use nalgebra::{Const, DefaultAllocator, Dim, Dyn, OVector, U1, Vector6};
-use phorce_benches::plant::{FlexiblePlant, FlexibleState, RigidPlant};
+use nalgebra::{Const, DefaultAllocator, Dim, Dyn, OMatrix, OVector, U1, U6, Vector3, Vector6};
+use phorce::runner::diagram::{JointState, PlantDiagram};
 use phorce_benches::tick::{ImpedanceController, TickAllocator, TickWorkspace, impedance_tick};
 use phorce_benches::{Inputs, Robot, SEED, Trajectory};
 use phorce_control::unified::{
@@ -15,13 +17,18 @@ use phorce_control::unified::{
 };
 use phorce_core::testing::{CountingAllocator, allocations};
 use phorce_dynamics::RobotData;
+use phorce_dynamics::blocks::frame_pose;
+use phorce_dynamics::environment::Wall;
 
 #[global_allocator]
 static ALLOCATOR: CountingAllocator = CountingAllocator;
 
-fn check<D: Dim>(robot: Robot, tag: &str)
+fn check<D: Dim + Send + Sync + 'static>(robot: Robot, tag: &str)
 where
     DefaultAllocator: TickAllocator<D>,
+    OVector<f64, D>: Send + Sync,
+    OMatrix<f64, D, D>: Send + Sync,
+    OMatrix<f64, U6, D>: Send + Sync,
 {
     let flexible = robot.flexible_model::<D>();
     let model = flexible.rigid().clone();
@@ -31,12 +38,42 @@ where
     let mut ws = TickWorkspace::<D>::new(&model);
     let controller = ImpedanceController::new(&model, frame, &inputs.q[0]);
     let mut cws = controller.workspace(&model);
-    let mut plant = FlexiblePlant::new(flexible.clone());
-    let mut rigid = RigidPlant::new(model.clone());
-    let mut x = FlexibleState::zeros(model.dim());
+    let mut x = JointState::zeros(model.dim());
     x.q.copy_from(&inputs.q[0]);
     x.theta.copy_from(&inputs.q[0]);
-    let (mut q, mut qd) = (inputs.q[0].clone(), inputs.v[0].clone() * 0.1);
+    x.qd.copy_from(&(inputs.v[0].clone() * 0.1));
+    // A wall 1 mm above the end effector's start: the contact path runs from the first step.
+    let p = frame_pose(&model, &mut data, &x.q, frame)
+        .unwrap()
+        .translation
+        .vector;
+    let wall = || {
+        Box::new(
+            Wall::try_new(
+                Vector3::new(0.0, 0.0, p.z + 1e-3),
+                Vector3::new(0.0, 0.0, 1.0),
+                250.0,
+                10.0,
+            )
+            .unwrap(),
+        )
+    };
+    let plant_of = |flexible_joints: bool, h: f64| {
+        PlantDiagram::new(
+            model.clone(),
+            flexible_joints.then_some(&flexible),
+            frame,
+            wall(),
+            true,
+            &x,
+            h,
+        )
+        .unwrap()
+    };
+    let mut plant = plant_of(true, 5e-5);
+    let mut rigid = plant_of(false, 1e-4);
+    assert!(plant.view().contact.in_contact && rigid.view().contact.in_contact);
+    let push = Vector3::new(0.0, 1.0, 0.0);
     let tau = OVector::<f64, D>::zeros_generic(model.dim(), U1);
     let n = allocations(|| {
         for i in 0..20 {
@@ -47,8 +84,10 @@ where
             controller
                 .flexible_tick(&flexible, &mut cws, &inputs.q[i], &inputs.v[i])
                 .unwrap();
-            plant.step_rk4(&mut x, &tau, 5e-5).unwrap();
-            rigid.step_rk4(&mut q, &mut qd, &tau, 1e-4).unwrap();
+            plant.step(&tau, &push).unwrap();
+            rigid.step(&tau, &push).unwrap();
+            plant.joints_into(&mut x);
+            let _ = (plant.view(), plant.energy(), rigid.view(), rigid.energy());
         }
     });
     assert_eq!(
@@ -85,7 +124,7 @@ where
     let n = allocations(|| {
         for k in 1..50 {
             tick(k, &mut tau);
-            plant.step_rk4(&mut x, &tau, 5e-5).unwrap();
+            plant.step(&tau, &push).unwrap();
         }
     });
     assert_eq!(

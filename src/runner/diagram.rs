@@ -33,7 +33,9 @@
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
-use nalgebra::{Const, Isometry3, SMatrix, SVector, Vector3, Vector6};
+use nalgebra::{
+    Const, DefaultAllocator, Dim, Isometry3, OMatrix, OVector, SVector, U1, U6, Vector3, Vector6,
+};
 use phorce_core::CoreError;
 use phorce_core::diagram::{Diagram, DiagramBuilder, Handle};
 use phorce_core::integrators::Rk4;
@@ -44,11 +46,11 @@ use phorce_dynamics::algorithms::{
     ReferenceFrame, frame_jacobian, kinetic_energy, potential_energy,
 };
 use phorce_dynamics::blocks::{
-    MotorBlock, RigidBodyBlock, add_flexible_joint_robot_with_externals,
-    frame_jacobian_modulation, frame_pose, wire_environment,
+    MotorBlock, RigidBodyBlock, add_flexible_joint_robot_with_externals, frame_jacobian_modulation,
+    frame_pose, wire_environment,
 };
 use phorce_dynamics::environment::{Contact, Environment, EnvironmentBlock};
-use phorce_dynamics::{FlexibleJointModel, FrameId, RobotData, RobotModel};
+use phorce_dynamics::{FlexibleJointModel, FrameId, JointAllocator, RobotData, RobotModel};
 
 use super::RunError;
 
@@ -59,20 +61,45 @@ pub type Dof = Const<7>;
 /// A joint-space vector.
 pub type V7 = SVector<f64, 7>;
 
-/// The robot's joint state: links `(q, q̇)` and motors `(θ, θ̇)` (`θ = q` for a rigid robot).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct JointState {
+/// The robot's joint state: links `(q, q̇)` and motors `(θ, θ̇)` (`θ = q` for a rigid robot),
+/// for any number of joints (`Const<N>` or `Dyn`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct JointState<D: Dim = Dof>
+where
+    DefaultAllocator: JointAllocator<D>,
+{
     /// Link positions `q` \[rad\].
-    pub q: V7,
+    pub q: OVector<f64, D>,
     /// Link velocities [rad/s].
-    pub qd: V7,
+    pub qd: OVector<f64, D>,
     /// Motor positions `θ` \[rad\] (`= q` for a rigid robot).
-    pub theta: V7,
+    pub theta: OVector<f64, D>,
     /// Motor velocities [rad/s] (`= q̇` for a rigid robot).
-    pub theta_d: V7,
+    pub theta_d: OVector<f64, D>,
 }
 
-impl JointState {
+impl Copy for JointState<Dof> {}
+
+impl Default for JointState<Dof> {
+    fn default() -> Self {
+        Self::zeros(Const::<7>)
+    }
+}
+
+impl<D: Dim> JointState<D>
+where
+    DefaultAllocator: JointAllocator<D>,
+{
+    /// All zeros, `n` joints.
+    pub fn zeros(n: D) -> Self {
+        Self {
+            q: OVector::zeros_generic(n, U1),
+            qd: OVector::zeros_generic(n, U1),
+            theta: OVector::zeros_generic(n, U1),
+            theta_d: OVector::zeros_generic(n, U1),
+        }
+    }
+
     /// Whether every entry is finite.
     pub fn is_finite(&self) -> bool {
         self.q
@@ -173,11 +200,14 @@ struct Rows {
 }
 
 /// The plant of a run: its diagram in a [`Simulation`] with [`Rk4`], and what the runner
-/// reads from it.
-pub struct PlantDiagram {
+/// reads from it. Generic over the number of joints (`Const<N>` or `Dyn`, one code path).
+pub struct PlantDiagram<D: Dim = Dof>
+where
+    DefaultAllocator: JointAllocator<D>,
+{
     sim: Simulation<Diagram, Rk4>,
-    rigid: RobotModel<Dof>,
-    data: RobotData<Dof>,
+    rigid: RobotModel<D>,
+    data: RobotData<D>,
     frame: FrameId,
     flexible: bool,
     link: core::ops::Range<usize>,
@@ -190,81 +220,46 @@ pub struct PlantDiagram {
     /// Work of external agents besides the pushes: the storage the environment gains or
     /// loses when it is put back or taken away \[J\].
     external_work: f64,
-    input: [f64; 7],
-}
-
-/// What the runner needs of a plant: its joint state, the contact view, one held step, the
-/// storages and the books. [`PlantDiagram`] (RK4 on the diagram) and, for
-/// `simulation.integrator = "imex"`, [`super::plant::ImexPlant`].
-pub trait RunPlant {
-    /// The joint state now.
-    fn joints(&self) -> JointState;
-    /// Takes the environment away (`false`) or puts it back (`true`), booking the storage
-    /// jump as external work.
-    fn set_environment_active(&mut self, active: bool);
-    /// The contact frame's position, twist and contact now.
-    fn view(&mut self) -> ContactView;
-    /// One physics step of length `h` with `tau_m` and `push` held; `false` when the state
-    /// would become non-finite (the run has diverged).
-    fn step(&mut self, tau_m: &V7, push: &Vector3<f64>, h: f64) -> bool;
-    /// The storages of the plant's blocks now.
-    fn energy(&mut self) -> PlantEnergy;
-    /// Energy dissipated by the joint dampers so far \[J\].
-    fn joint_dissipation(&self) -> f64;
-    /// Energy dissipated by the environment so far \[J\].
-    fn environment_dissipation(&self) -> f64;
-    /// Work of the pushes and of moving the environment so far \[J\].
-    fn push_work(&self) -> f64;
-}
-
-impl RunPlant for PlantDiagram {
-    fn joints(&self) -> JointState {
-        PlantDiagram::joints(self)
-    }
-    fn set_environment_active(&mut self, active: bool) {
-        PlantDiagram::set_environment_active(self, active);
-    }
-    fn view(&mut self) -> ContactView {
-        PlantDiagram::view(self)
-    }
-    fn step(&mut self, tau_m: &V7, push: &Vector3<f64>, h: f64) -> bool {
-        debug_assert_eq!(h, self.step_size(), "the diagram's step is fixed at construction");
-        PlantDiagram::step(self, tau_m, push).is_ok()
-    }
-    fn energy(&mut self) -> PlantEnergy {
-        PlantDiagram::energy(self)
-    }
-    fn joint_dissipation(&self) -> f64 {
-        PlantDiagram::joint_dissipation(self)
-    }
-    fn environment_dissipation(&self) -> f64 {
-        PlantDiagram::environment_dissipation(self)
-    }
-    fn push_work(&self) -> f64 {
-        PlantDiagram::push_work(self)
-    }
+    /// The link state copied out of the diagram state (no allocation per read).
+    q: OVector<f64, D>,
+    qd: OVector<f64, D>,
 }
 
 fn model_err(e: impl std::fmt::Display) -> RunError {
     RunError::Model(e.to_string())
 }
 
-impl PlantDiagram {
+impl<D> PlantDiagram<D>
+where
+    D: Dim + Send + Sync + 'static,
+    DefaultAllocator: JointAllocator<D>,
+    OVector<f64, D>: Send + Sync,
+    OMatrix<f64, D, D>: Send + Sync,
+    OMatrix<f64, U6, D>: Send + Sync,
+{
     /// The plant of `rigid` (with `flexible` joints if given) touching `environment` at
     /// `frame`, with a push source when `pushes`, from `x0`, integrated with step `h` \[s\].
     ///
     /// # Errors
     /// [`RunError::Model`] when the diagram or the simulation refuses (a frame that does not
-    /// exist, a non-finite initial state).
+    /// exist, a non-finite initial state, a state of the wrong size).
     pub fn new(
-        rigid: RobotModel<Dof>,
-        flexible: Option<&FlexibleJointModel<Dof>>,
+        rigid: RobotModel<D>,
+        flexible: Option<&FlexibleJointModel<D>>,
         frame: FrameId,
         environment: Box<dyn Environment>,
         pushes: bool,
-        x0: &JointState,
+        x0: &JointState<D>,
         h: f64,
     ) -> Result<Self, RunError> {
+        let n = rigid.nv();
+        if rigid.nq() != n || x0.q.len() != n {
+            return Err(model_err(format!(
+                "wrong size for the initial state: the robot has nq = {}, nv = {n}, q0 has {}",
+                rigid.nq(),
+                x0.q.len()
+            )));
+        }
         let active = Arc::new(AtomicBool::new(true));
         let environment = Arc::new(Switchable {
             inner: environment,
@@ -272,7 +267,7 @@ impl PlantDiagram {
         });
         let externals = 1 + usize::from(pushes);
         let mut b = DiagramBuilder::new();
-        let (link, motor): (Handle<RigidBodyBlock<Dof>>, Option<Handle<MotorBlock<Dof>>>) =
+        let (link, motor): (Handle<RigidBodyBlock<D>>, Option<Handle<MotorBlock<D>>>) =
             match flexible {
                 Some(f) => {
                     let hs = add_flexible_joint_robot_with_externals(&mut b, "", f, externals)
@@ -319,15 +314,16 @@ impl PlantDiagram {
         let motor_range = motor.map(|m| diagram.state_range(m));
         let env_range = diagram.state_range(env);
         let mut x = vec![0.0; phorce_core::block::Block::state_dim(&diagram)];
-        x[link_range.start..link_range.start + 7].copy_from_slice(x0.q.as_slice());
-        x[link_range.start + 7..link_range.end].copy_from_slice(x0.qd.as_slice());
+        let l0 = link_range.start;
+        x[l0..l0 + n].copy_from_slice(x0.q.as_slice());
+        x[l0 + n..link_range.end].copy_from_slice(x0.qd.as_slice());
         if let Some(m) = &motor_range {
             // The spring's deflection φ = θ − q sits between links and motors.
-            for i in 0..7 {
+            for i in 0..n {
                 x[link_range.end + i] = x0.theta[i] - x0.q[i];
             }
-            x[m.start..m.start + 7].copy_from_slice(x0.theta.as_slice());
-            x[m.start + 7..m.end].copy_from_slice(x0.theta_d.as_slice());
+            x[m.start..m.start + n].copy_from_slice(x0.theta.as_slice());
+            x[m.start + n..m.end].copy_from_slice(x0.theta_d.as_slice());
         }
         let mut data = RobotData::new(&rigid);
         let pose = frame_pose(&rigid, &mut data, &x0.q, frame).map_err(model_err)?;
@@ -350,7 +346,6 @@ impl PlantDiagram {
         sim.set_storage_tracking(false);
         Ok(Self {
             sim,
-            rigid,
             data,
             frame,
             flexible: flexible.is_some(),
@@ -362,7 +357,9 @@ impl PlantDiagram {
             push,
             rows,
             external_work: 0.0,
-            input: [0.0; 7],
+            q: x0.q.clone(),
+            qd: x0.qd.clone(),
+            rigid,
         })
     }
 
@@ -381,25 +378,65 @@ impl PlantDiagram {
         &self.sim
     }
 
-    /// The joint state now.
-    pub fn joints(&self) -> JointState {
+    /// Writes the joint state now into `out` (no allocation).
+    ///
+    /// # Panics
+    /// When `out` has another number of joints than the robot.
+    pub fn joints_into(&self, out: &mut JointState<D>) {
         let x = self.sim.state();
-        let q = V7::from_column_slice(&x[self.link.start..self.link.start + 7]);
-        let qd = V7::from_column_slice(&x[self.link.start + 7..self.link.end]);
+        let n = self.q.len();
+        let l = &self.link;
+        out.q
+            .as_mut_slice()
+            .copy_from_slice(&x[l.start..l.start + n]);
+        out.qd
+            .as_mut_slice()
+            .copy_from_slice(&x[l.start + n..l.end]);
         match &self.motor {
-            Some(m) => JointState {
-                q,
-                qd,
-                theta: V7::from_column_slice(&x[m.start..m.start + 7]),
-                theta_d: V7::from_column_slice(&x[m.start + 7..m.end]),
-            },
-            None => JointState {
-                q,
-                qd,
-                theta: q,
-                theta_d: qd,
-            },
+            Some(m) => {
+                out.theta
+                    .as_mut_slice()
+                    .copy_from_slice(&x[m.start..m.start + n]);
+                out.theta_d
+                    .as_mut_slice()
+                    .copy_from_slice(&x[m.start + n..m.end]);
+            }
+            None => {
+                out.theta.copy_from(&out.q);
+                out.theta_d.copy_from(&out.qd);
+            }
         }
+    }
+
+    /// Puts the plant at the joint state `x` (spring deflection `θ − q`, the environment's
+    /// pose at `f(q)`), without allocating. The ledger does not book the jump (as
+    /// [`Simulation::state_mut`]).
+    ///
+    /// # Panics
+    /// When `x` has another number of joints than the robot.
+    pub fn set_joints(&mut self, x: &JointState<D>) {
+        let n = self.q.len();
+        let pose = frame_pose(&self.rigid, &mut self.data, &x.q, self.frame)
+            .unwrap_or_else(|_| Isometry3::identity());
+        let (l, m, e) = (self.link.clone(), self.motor.clone(), self.env.clone());
+        let s = self.sim.state_mut();
+        s[l.start..l.start + n].copy_from_slice(x.q.as_slice());
+        s[l.start + n..l.end].copy_from_slice(x.qd.as_slice());
+        if let Some(m) = m {
+            for i in 0..n {
+                s[l.end + i] = x.theta[i] - x.q[i];
+            }
+            s[m.start..m.start + n].copy_from_slice(x.theta.as_slice());
+            s[m.start + n..m.end].copy_from_slice(x.theta_d.as_slice());
+        }
+        EnvironmentBlock::<Arc<Switchable>>::state_from_pose(&pose, &mut s[e]);
+    }
+
+    /// The joint state now (allocates for `Dyn`; see [`Self::joints_into`]).
+    pub fn joints(&self) -> JointState<D> {
+        let mut out = JointState::zeros(self.q.shape_generic().0);
+        self.joints_into(&mut out);
+        out
     }
 
     /// Removes the environment (`active = false`: the surface is taken away) or puts it back.
@@ -426,24 +463,34 @@ impl PlantDiagram {
             .storage
     }
 
+    /// Copies the link state out of the diagram state into the workspace.
+    fn load_links(&mut self) {
+        let x = self.sim.state();
+        let n = self.q.len();
+        let l = &self.link;
+        self.q
+            .as_mut_slice()
+            .copy_from_slice(&x[l.start..l.start + n]);
+        self.qd
+            .as_mut_slice()
+            .copy_from_slice(&x[l.start + n..l.end]);
+    }
+
     /// The contact frame's position and twist at the link state, and the environment's
     /// contact at its block's pose (no allocation).
     pub fn view(&mut self) -> ContactView {
-        let x = self.sim.state();
-        let q = V7::from_column_slice(&x[self.link.start..self.link.start + 7]);
-        let qd = V7::from_column_slice(&x[self.link.start + 7..self.link.end]);
-        let jac: SMatrix<f64, 6, 7> = match frame_jacobian(
+        self.load_links();
+        let twist: Vector6<f64> = match frame_jacobian(
             &self.rigid,
             &mut self.data,
-            &q,
+            &self.q,
             self.frame,
             ReferenceFrame::WorldAligned,
         ) {
-            Ok(j) => *j,
-            Err(_) => SMatrix::zeros(),
+            Ok(j) => j * &self.qd,
+            Err(_) => Vector6::zeros(),
         };
         let position = self.data.frame_placement(self.frame).translation;
-        let twist: Vector6<f64> = jac * qd;
         let contact = self.environment.contact(&self.environment_pose(), &twist);
         ContactView {
             position,
@@ -457,12 +504,11 @@ impl PlantDiagram {
     /// # Errors
     /// [`CoreError::NonFiniteState`] when the state became non-finite (the state is left as it
     /// was before the step).
-    pub fn step(&mut self, tau_m: &V7, push: &Vector3<f64>) -> Result<(), CoreError> {
+    pub fn step(&mut self, tau_m: &OVector<f64, D>, push: &Vector3<f64>) -> Result<(), CoreError> {
         if let Some(cell) = &self.push {
             cell.set(push);
         }
-        self.input.copy_from_slice(tau_m.as_slice());
-        self.sim.set_input(&self.input)?;
+        self.sim.set_input(tau_m.as_slice())?;
         self.sim.step()
     }
 
@@ -470,10 +516,10 @@ impl PlantDiagram {
     /// energy, the others the ledger's.
     pub fn energy(&mut self) -> PlantEnergy {
         self.sim.refresh_storages();
-        let j = self.joints();
+        self.load_links();
         let link_kinetic =
-            kinetic_energy(&self.rigid, &mut self.data, &j.q, &j.qd).unwrap_or(f64::NAN);
-        let gravity = potential_energy(&self.rigid, &mut self.data, &j.q).unwrap_or(f64::NAN);
+            kinetic_energy(&self.rigid, &mut self.data, &self.q, &self.qd).unwrap_or(f64::NAN);
+        let gravity = potential_energy(&self.rigid, &mut self.data, &self.q).unwrap_or(f64::NAN);
         let rows = self.sim.ledger().rows();
         let storage = |r: Option<usize>| r.map_or(0.0, |i| rows[i].storage);
         PlantEnergy {
@@ -511,5 +557,61 @@ impl PlantDiagram {
     /// The link block's ledger row index (for reports).
     pub fn link_row(&self) -> usize {
         self.rows.link
+    }
+}
+
+/// What the runner needs of a plant: its joint state, the contact view, one held step, the
+/// storages and the books. [`PlantDiagram`] (RK4 on the diagram) and, for
+/// `simulation.integrator = "imex"`, [`super::plant::ImexPlant`].
+pub trait RunPlant {
+    /// The joint state now.
+    fn joints(&self) -> JointState;
+    /// Takes the environment away (`false`) or puts it back (`true`), booking the storage
+    /// jump as external work.
+    fn set_environment_active(&mut self, active: bool);
+    /// The contact frame's position, twist and contact now.
+    fn view(&mut self) -> ContactView;
+    /// One physics step of length `h` with `tau_m` and `push` held; `false` when the state
+    /// would become non-finite (the run has diverged).
+    fn step(&mut self, tau_m: &V7, push: &Vector3<f64>, h: f64) -> bool;
+    /// The storages of the plant's blocks now.
+    fn energy(&mut self) -> PlantEnergy;
+    /// Energy dissipated by the joint dampers so far \[J\].
+    fn joint_dissipation(&self) -> f64;
+    /// Energy dissipated by the environment so far \[J\].
+    fn environment_dissipation(&self) -> f64;
+    /// Work of the pushes and of moving the environment so far \[J\].
+    fn push_work(&self) -> f64;
+}
+
+impl RunPlant for PlantDiagram<Dof> {
+    fn joints(&self) -> JointState {
+        PlantDiagram::joints(self)
+    }
+    fn set_environment_active(&mut self, active: bool) {
+        PlantDiagram::set_environment_active(self, active);
+    }
+    fn view(&mut self) -> ContactView {
+        PlantDiagram::view(self)
+    }
+    fn step(&mut self, tau_m: &V7, push: &Vector3<f64>, h: f64) -> bool {
+        debug_assert_eq!(
+            h,
+            self.step_size(),
+            "the diagram's step is fixed at construction"
+        );
+        PlantDiagram::step(self, tau_m, push).is_ok()
+    }
+    fn energy(&mut self) -> PlantEnergy {
+        PlantDiagram::energy(self)
+    }
+    fn joint_dissipation(&self) -> f64 {
+        PlantDiagram::joint_dissipation(self)
+    }
+    fn environment_dissipation(&self) -> f64 {
+        PlantDiagram::environment_dissipation(self)
+    }
+    fn push_work(&self) -> f64 {
+        PlantDiagram::push_work(self)
     }
 }

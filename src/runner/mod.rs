@@ -40,9 +40,9 @@ use phorce_control::{
 use phorce_dynamics::RobotData;
 use phorce_dynamics::algorithms::gravity;
 
-pub use metrics::RunMetrics;
-use diagram::{JointState, PlantDiagram, RunPlant, V7};
 use crate::scenario::schema::Integrator;
+use diagram::{JointState, PlantDiagram, RunPlant, V7};
+pub use metrics::RunMetrics;
 use record::{NCOL, Recording, Row};
 use schedule::Schedule;
 
