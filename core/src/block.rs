@@ -143,6 +143,33 @@ pub trait Block: Send + Sync {
         1
     }
 
+    /// As [`Block::observe`], with the block's outputs `y` at `(t, x, u)` already known (a
+    /// diagram has them from resolving its interconnection): books `weight ×` the per-port
+    /// power `yₚᵀuₚ` and the dissipation rate without evaluating the outputs again. A block
+    /// that overrides [`Block::observe`] overrides this too (the diagram does, and observes
+    /// its parts). Returns the number of rows written.
+    fn observe_outputs(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        y: &[f64],
+        weight: f64,
+        scratch: &mut [f64],
+        rows: &mut [crate::ledger::LedgerRow],
+        first: usize,
+    ) -> usize {
+        let row = &mut rows[first];
+        let mut off = 0;
+        for (k, p) in self.ports().iter().enumerate() {
+            let pw: f64 = (off..off + p.dim).map(|i| y[i] * u[i]).sum();
+            row.supplied[k] += weight * pw;
+            off += p.dim;
+        }
+        row.dissipated += weight * self.dissipation(t, x, u, scratch);
+        1
+    }
+
     /// [`Block::derivative`] and [`Block::observe`] at the same `(t, x, u)` in one call, for
     /// integrators that book the ledger at their stages: the same values as the two calls
     /// one after the other (the default), but a composite evaluates its interconnection

@@ -1,7 +1,9 @@
-//! The scenario runner: the plant integrated by RK4 at a fixed physics step, the unified
+//! The scenario runner: the plant, a diagram of `phorce-dynamics` blocks ([`diagram`])
+//! integrated by core's RK4 through `Simulation` at a fixed physics step (or, with
+//! `simulation.integrator = "imex"`, the Strang splitting of [`plant`]), the unified
 //! controller sampled at its rate with zero-order hold, the phase schedule, the `F_ext`
 //! sensor (ideal or a first-order low-pass as the paper's observer), and a recording of every
-//! signal and every block's energy.
+//! signal and every block's energy (the plant's from its energy ledger).
 //!
 //! # Math
 //! Per controller period `h_c` (the plant takes `h_c / h` RK4 steps of `h` meanwhile):

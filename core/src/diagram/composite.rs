@@ -455,16 +455,20 @@ impl Block for Diagram {
         rows: &mut [LedgerRow],
         first: usize,
     ) -> usize {
-        // One evaluation of the interconnection for both (see `Block::derivative_observed`).
+        // One evaluation of the interconnection for both (see `Block::derivative_observed`):
+        // the parts' outputs are in the buffers already, so each part books from them.
         let mut b = self.buffers(scratch);
         self.evaluate(t, x, u, &mut b);
         let mut count = 0;
         for p in &self.parts {
-            count += p.block.derivative_observed(
+            let (xp, up) = (&x[p.x_off..p.x_off + p.nx], &b.u[p.v_off..p.v_off + p.nv]);
+            p.block
+                .derivative(t, xp, up, &mut dx[p.x_off..p.x_off + p.nx], b.child);
+            count += p.block.observe_outputs(
                 t,
-                &x[p.x_off..p.x_off + p.nx],
-                &b.u[p.v_off..p.v_off + p.nv],
-                &mut dx[p.x_off..p.x_off + p.nx],
+                xp,
+                up,
+                &b.y[p.v_off..p.v_off + p.nv],
                 weight,
                 b.child,
                 rows,
@@ -472,5 +476,20 @@ impl Block for Diagram {
             );
         }
         count
+    }
+
+    fn observe_outputs(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        _y: &[f64],
+        weight: f64,
+        scratch: &mut [f64],
+        rows: &mut [LedgerRow],
+        first: usize,
+    ) -> usize {
+        // A nested diagram books per part: it needs its parts' outputs, not its exports'.
+        self.observe(t, x, u, weight, scratch, rows, first)
     }
 }

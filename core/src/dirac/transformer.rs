@@ -62,21 +62,23 @@ pub(crate) fn resolve_two_port(
     y_b: &[f64],
     u: &mut [f64],
 ) {
+    // Column by column over the column-major modulus (no index arithmetic, no bounds checks
+    // in the inner loops); each sum adds its terms in the same order as the textbook loop.
+    let t = &t[..na * nb];
     if member == 0 {
-        for i in 0..na {
-            let mut acc = 0.0;
-            for j in 0..nb {
-                acc += t[j * na + i] * y_b[j];
+        let u = &mut u[..na];
+        u.fill(0.0);
+        for (col, yb) in t.chunks_exact(na).zip(&y_b[..nb]) {
+            for (ui, tij) in u.iter_mut().zip(col) {
+                *ui += tij * yb;
             }
-            u[i] = acc;
         }
     } else {
-        for j in 0..nb {
-            let mut acc = 0.0;
-            for i in 0..na {
-                acc += t[j * na + i] * y_a[i];
-            }
-            u[j] = -acc;
+        for (uj, col) in u[..nb].iter_mut().zip(t.chunks_exact(na)) {
+            *uj = -col
+                .iter()
+                .zip(&y_a[..na])
+                .fold(0.0, |acc, (tij, ya)| acc + tij * ya);
         }
     }
 }
