@@ -1,6 +1,6 @@
 //! The runner's plant diagram closes its books in contact, for every robot it runs: the
 //! flexible and the rigid LWR-III (`models/`), at `Const<7>` and at `Dyn`, and the rigid Panda
-//! of the benches' fixture (`Dyn`), each driven into a wall with a push.
+//! of the benches' fixture (`Dyn`), each started 1 mm into a wall and driven with a push.
 //!
 //! The check is independent of the ledger's storages: the plant's energy `H` is recomputed
 //! from the joint state by the dynamics algorithms (`½q̇ᵀMq̇ + V_g`, `½(θ−q)ᵀK(θ−q)`,
@@ -17,8 +17,8 @@ use phorce_dynamics::blocks::frame_pose;
 use phorce_dynamics::environment::{Environment, Wall};
 use phorce_dynamics::{FlexibleJointModel, JointAllocator, RobotData, RobotModel, urdf};
 
-/// Drives `rigid` (flexible when `flexible` is given) from rest at `q0` into a wall 5 mm below
-/// its end effector for 0.3 s and returns (books residual, energy turned over).
+/// Drives `rigid` (flexible when `flexible` is given) from rest at `q0`, 1 mm into a wall,
+/// for 0.3 s and returns (books residual, energy turned over, whether it touched the wall).
 fn books<D>(
     rigid: &RobotModel<D>,
     flexible: Option<&FlexibleJointModel<D>>,
@@ -48,7 +48,7 @@ where
         .translation
         .vector;
     let wall = Wall::try_new(
-        Vector3::new(0.0, 0.0, p.z - 5e-3),
+        Vector3::new(0.0, 0.0, p.z + 1e-3),
         Vector3::new(0.0, 0.0, 1.0),
         2000.0,
         20.0,
@@ -58,7 +58,7 @@ where
         rigid.clone(),
         flexible,
         frame,
-        Box::new(wall.clone()),
+        Box::new(wall),
         true,
         &x0,
         h,
@@ -97,11 +97,13 @@ where
         touched |= plant.view().contact.in_contact;
     }
     let h1 = energy(&j, &mut data);
-    let residual = h1 - h0
+    let residual = h1
+        - h0
         - (motor_work + plant.push_work()
             - plant.joint_dissipation()
             - plant.environment_dissipation());
-    turnover += plant.push_work().abs() + plant.joint_dissipation() + plant.environment_dissipation();
+    turnover +=
+        plant.push_work().abs() + plant.joint_dissipation() + plant.environment_dissipation();
     (residual, turnover, touched)
 }
 
@@ -131,11 +133,8 @@ fn the_lwr3_plants_close_their_books_in_contact_const_and_dyn() {
         "rigid LWR-III (Const<7>)",
         books(&rigid, None, "lwr3_ee", &q0, 5e-5),
     );
-    let rigid_d = urdf::parse_str::<Dyn>(
-        include_str!("../models/lwr3.urdf"),
-        "models/lwr3.urdf",
-    )
-    .unwrap();
+    let rigid_d =
+        urdf::parse_str::<Dyn>(include_str!("../models/lwr3.urdf"), "models/lwr3.urdf").unwrap();
     let flexible_d = FlexibleJointModel::from_json_str(
         rigid_d.clone(),
         include_str!("../models/lwr3_flexible.json"),

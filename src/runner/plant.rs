@@ -33,7 +33,7 @@
 //! # Allocation
 //! None per step (`Const<7>` stack storage).
 
-use nalgebra::{Const, Isometry3, Matrix6x1, SMatrix, SVector, Vector3, Vector6};
+use nalgebra::{Isometry3, Matrix6x1, SMatrix, Vector3, Vector6};
 use phorce_dynamics::algorithms::{
     ReferenceFrame, aba, crba_from_placements, frame_jacobian, kinetic_energy,
     nonlinear_effects_from_placements, potential_energy,
@@ -46,10 +46,7 @@ use phorce_dynamics::environment::{Contact, Environment};
 
 pub use crate::scenario::schema::Integrator;
 
-/// The robot's dimension (the LWR-III has seven joints).
-pub type Dof = Const<7>;
-/// A joint-space vector.
-pub type V7 = SVector<f64, 7>;
+pub use super::diagram::{ContactView, Dof, PlantEnergy, V7};
 /// A joint-space matrix.
 type M7 = SMatrix<f64, 7, 7>;
 
@@ -113,39 +110,6 @@ impl From<super::diagram::JointState> for PlantState {
             ..Self::default()
         }
     }
-}
-
-/// The energies of the plant's blocks at one instant \[J\].
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct PlantEnergy {
-    /// Link kinetic energy `½q̇ᵀMq̇`.
-    pub link_kinetic: f64,
-    /// Gravity potential `V_g(q)`.
-    pub gravity: f64,
-    /// Joint springs `½(θ−q)ᵀK(θ−q)`.
-    pub joint_spring: f64,
-    /// Motor kinetic energy `½θ̇ᵀBθ̇`.
-    pub motor_kinetic: f64,
-    /// Environment storage.
-    pub environment: f64,
-}
-
-impl PlantEnergy {
-    /// The plant's total storage.
-    pub fn total(&self) -> f64 {
-        self.link_kinetic + self.gravity + self.joint_spring + self.motor_kinetic + self.environment
-    }
-}
-
-/// What the plant looks like at the contact frame.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ContactView {
-    /// Position of the contact frame \[m\].
-    pub position: Vector3<f64>,
-    /// Its twist (world-aligned) [m/s, rad/s].
-    pub twist: Vector6<f64>,
-    /// The environment's contact (push not included).
-    pub contact: Contact,
 }
 
 /// The plant with its preallocated workspace.
@@ -602,28 +566,16 @@ impl super::diagram::RunPlant for ImexPlant {
     fn set_environment_active(&mut self, active: bool) {
         self.plant.set_environment_active(active, &mut self.x);
     }
-    fn view(&mut self) -> super::diagram::ContactView {
-        let v = self.plant.view(&self.x);
-        super::diagram::ContactView {
-            position: v.position,
-            twist: v.twist,
-            contact: v.contact,
-        }
+    fn view(&mut self) -> ContactView {
+        self.plant.view(&self.x)
     }
     fn step(&mut self, tau_m: &V7, push: &Vector3<f64>, h: f64) -> bool {
         self.plant.step_imex(&mut self.x, tau_m, push, h);
         self.x.is_finite()
     }
-    fn energy(&mut self) -> super::diagram::PlantEnergy {
+    fn energy(&mut self) -> PlantEnergy {
         let storage = self.plant.view(&self.x).contact.storage;
-        let e = self.plant.energy(&self.x, storage);
-        super::diagram::PlantEnergy {
-            link_kinetic: e.link_kinetic,
-            gravity: e.gravity,
-            joint_spring: e.joint_spring,
-            motor_kinetic: e.motor_kinetic,
-            environment: e.environment,
-        }
+        self.plant.energy(&self.x, storage)
     }
     fn joint_dissipation(&self) -> f64 {
         self.x.joint_dissipation

@@ -46,7 +46,7 @@ use nalgebra::{Complex, DMatrix, SMatrix};
 use phorce_dynamics::algorithms::{ReferenceFrame, crba, frame_jacobian};
 use phorce_dynamics::{FlexibleJointModel, FrameId, RobotData, RobotModel};
 
-use super::plant::{Dof, Integrator, V7};
+use super::diagram::{Dof, Integrator, V7};
 
 /// Safety factor on the eigenvalues: `M(q)` changes along a run, so the step must be stable
 /// for modes up to 10 % faster than those at `q0`.
