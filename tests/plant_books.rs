@@ -54,16 +54,8 @@ where
         20.0,
     )
     .unwrap();
-    let mut plant = PlantDiagram::new(
-        rigid.clone(),
-        flexible,
-        frame,
-        Box::new(wall),
-        true,
-        &x0,
-        h,
-    )
-    .unwrap();
+    let mut plant =
+        PlantDiagram::new(rigid.clone(), flexible, frame, Box::new(wall), true, &x0, h).unwrap();
     // Gravity compensation at q0 and 2 N·m more on the shoulder pitch: the arm swings into
     // the wall and bounces; a 3 N sideways push in the middle.
     let mut tau = g.clone();
