@@ -15,7 +15,7 @@
 //!
 //! Links `M(q)q̈ + C q̇ + g = Σ τ` (articulated-body algorithm, [`RigidBodyBlock`]), joint
 //! springs `τ_J = K(θ − q) + D(θ̇ − q̇)` ([`JointSpringBlock`](phorce_dynamics::blocks::JointSpringBlock)),
-//! rotors `Bθ̈ = τ_m − τ_J` ([`MotorBlock`](phorce_dynamics::blocks::MotorBlock)); the
+//! rotors `Bθ̈ = τ_m − τ_J` ([`MotorBlock`]); the
 //! environment block integrates the contact frame's pose from its twist `J(q)q̇` and returns
 //! its wrench, `τ_ext = J(q)ᵀF` ([`wire_environment`]). The motor torque is the simulation's
 //! external input, held over each physics step (zero-order hold); the push is held over each
