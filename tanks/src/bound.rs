@@ -98,6 +98,118 @@ where
             .zip(self.per_axis.iter())
             .all(|(x, d)| x.abs() <= *d)
     }
+
+    /// Copy `other`'s maxima into `self` (same dimension; no allocation).
+    pub(crate) fn copy_from(&mut self, other: &Self) {
+        if self.per_axis.len() == other.per_axis.len() {
+            self.per_axis.copy_from(&other.per_axis);
+        }
+    }
+
+    /// `maxᵢ |Δxᵢ| / δᵢ`: how much of the bound the displacement used (`> 1` when it is
+    /// violated; `∞` for a non-zero displacement on an axis with `δᵢ = 0`, `0/0` counts as 0).
+    pub fn ratio(&self, displacement: &OVector<f64, D>) -> f64 {
+        displacement
+            .iter()
+            .zip(self.per_axis.iter())
+            .map(|(x, d)| {
+                if x.abs() == 0.0 {
+                    0.0
+                } else if *d == 0.0 {
+                    f64::INFINITY
+                } else {
+                    x.abs() / d
+                }
+            })
+            .fold(0.0, f64::max)
+    }
+}
+
+/// A bound on the port's acceleration, from which the sampled tank derives each interval's
+/// displacement bound from the flow it measures at the tick.
+///
+/// # Math
+///
+/// If `|ẍᵢ(t)| ≤ aᵢ` over `[t_k, t_k + h]` then, exactly,
+///
+/// ```text
+/// |Δxᵢ| = |ẋᵢ(t_k) h + ∫_{t_k}^{t_k+h} (t_k + h − σ) ẍᵢ(σ) dσ| ≤ |ẋᵢ(t_k)| h + ½ aᵢ h² =: δᵢ,k,
+/// ```
+///
+/// so the reservation `Σᵢ |wᵢ| δᵢ,k` of [`SampledTank`](crate::SampledTank) follows the
+/// motion the tick measures instead of a worst-case speed: at rest it shrinks to the
+/// acceleration term, and a speed above any fixed limit is covered as soon as it is measured.
+/// The assumption left is the acceleration bound `aᵢ`; a displacement that exceeds `δᵢ,k` is
+/// still detected and booked as a violation.
+///
+/// # Units
+///
+/// Those of the port's flow per second (rad/s² for a joint port); the period in s.
+///
+/// # Errors
+///
+/// A bound non-finite or negative (`"tank.max_acceleration"`), a period non-finite or
+/// `<= 0` (`"tank.period"`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct AccelerationBound<D: Dim>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    /// `½ aᵢ h²` per axis.
+    curvature: OVector<f64, D>,
+    period: f64,
+}
+
+impl<D: Dim> AccelerationBound<D>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    /// The bound `|ẍᵢ| ≤ aᵢ` for intervals of length `period`.
+    ///
+    /// # Errors
+    ///
+    /// See the type's `# Errors`.
+    pub fn try_new(max_acceleration: OVector<f64, D>, period: f64) -> Result<Self, TankError> {
+        let h = positive("tank.period", period)?;
+        for &a in max_acceleration.iter() {
+            non_negative("tank.max_acceleration", a)?;
+        }
+        Ok(Self {
+            curvature: max_acceleration * (0.5 * h * h),
+            period: h,
+        })
+    }
+
+    /// The interval length `h` \[s\].
+    pub fn period(&self) -> f64 {
+        self.period
+    }
+
+    /// `½ aᵢ h²`, the displacement bound at rest.
+    pub fn at_rest(&self) -> &OVector<f64, D> {
+        &self.curvature
+    }
+
+    /// Write `δᵢ,k = |ẋᵢ| h + ½ aᵢ h²` into `out`; `false` (and `out` untouched) when `flow`
+    /// is mis-sized or not finite.
+    ///
+    /// # Allocation
+    ///
+    /// None.
+    pub fn displacement_bound_into(
+        &self,
+        flow: &OVector<f64, D>,
+        out: &mut DisplacementBound<D>,
+    ) -> bool {
+        let n = self.curvature.len();
+        if flow.len() != n || out.per_axis.len() != n || !flow.iter().all(|v| v.is_finite()) {
+            return false;
+        }
+        for i in 0..n {
+            out.per_axis[i] = flow[i].abs() * self.period + self.curvature[i];
+        }
+        true
+    }
 }
 
 #[cfg(test)]
@@ -121,6 +233,41 @@ mod tests {
         assert!(!b.admits(&Vector6::repeat(f64::NAN)));
         let one = DisplacementBound::try_new(Vector1::new(0.5)).unwrap();
         assert!(one.admits(&Vector1::new(-0.5)));
+    }
+
+    #[test]
+    fn acceleration_bound_covers_every_motion_within_it() {
+        // Closed form: from speed v with constant acceleration ±a the displacement over h is
+        // v h ± ½ a h², the extremes of every motion with |ẍ| <= a.
+        let (h, a, v) = (1e-3, 200.0, -1.5);
+        let acc = AccelerationBound::try_new(Vector1::new(a), h).unwrap();
+        let mut b = DisplacementBound::try_new(Vector1::new(0.0)).unwrap();
+        assert!(acc.displacement_bound_into(&Vector1::new(v), &mut b));
+        let expected = v.abs() * h + 0.5 * a * h * h;
+        assert!((b.per_axis()[0] - expected).abs() < 1e-18);
+        for sign in [-1.0, 1.0] {
+            let dx = v * h + sign * 0.5 * a * h * h;
+            assert!(b.admits(&Vector1::new(dx * (1.0 - 1e-12))));
+        }
+        // A motion twice as fast as measured is outside it, and its ratio says by how much.
+        let dx = Vector1::new(2.0 * v * h);
+        assert!(!b.admits(&dx));
+        assert!((b.ratio(&dx) - 2.0 * v.abs() * h / expected).abs() < 1e-12);
+        // At rest the bound is the acceleration term alone.
+        assert!(acc.displacement_bound_into(&Vector1::new(0.0), &mut b));
+        assert_eq!(b.per_axis()[0], acc.at_rest()[0]);
+        // A non-finite flow leaves the bound untouched.
+        assert!(!acc.displacement_bound_into(&Vector1::new(f64::NAN), &mut b));
+        assert_eq!(b.per_axis()[0], acc.at_rest()[0]);
+        assert_eq!(
+            AccelerationBound::<U6>::try_new(Vector6::repeat(-1.0), 1e-3)
+                .unwrap_err()
+                .to_string(),
+            "tank.max_acceleration must be >= 0, got -1"
+        );
+        let zero = DisplacementBound::try_new(Vector1::new(0.0)).unwrap();
+        assert_eq!(zero.ratio(&Vector1::new(0.0)), 0.0);
+        assert_eq!(zero.ratio(&Vector1::new(1e-9)), f64::INFINITY);
     }
 
     #[test]

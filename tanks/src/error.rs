@@ -72,6 +72,22 @@ pub enum TankError {
         /// `T^u` \[J\].
         upper: f64,
     },
+    /// The initial tank energy is below `T_l` under the eq. (12) reading, whose sampled
+    /// guarantee `T_k ≥ T_l` starts from `T_0 ≥ T_l`; only
+    /// [`Detach::PaperFig4`](crate::Detach::PaperFig4) allows `T(0) < T_l` (a tank that starts
+    /// detached and stays at `T(0)`).
+    #[error(
+        "{field} = {value} is below tank.lower_limit = {lower}: T(0) < T_l is allowed only \
+         with tank.detach = \"paper-fig4\" (a tank that starts detached)"
+    )]
+    BelowLowerLimit {
+        /// The configuration field (`"tank.initial_energy"`).
+        field: &'static str,
+        /// The initial energy asked for \[J\].
+        value: f64,
+        /// `T_l` \[J\].
+        lower: f64,
+    },
     /// A matrix that must be symmetric positive definite (or semidefinite) is not.
     #[error("{field} must be symmetric positive {kind}: {reason}")]
     NotPositiveDefinite {

@@ -45,7 +45,8 @@ impl CompensatedSum {
 /// The ledger identity, checked by the tests after every tick,
 ///
 /// ```text
-/// T_k = T_0 + total_in − total_out − refused_at_upper
+/// T_k = T_0 + total_in − total_out − total_refused
+/// total_refused = refused_at_upper + refused_detached
 /// total_in  = from_dissipation + returned_by_force_part
 /// total_out = to_force_part + charged_on_fault
 /// ```
@@ -75,6 +76,10 @@ pub struct Ledger {
     pub charged_on_fault: CompensatedSum,
     /// Inflow refused at the upper limit `T^u` (eq. (13), `β = 0`).
     pub refused_at_upper: CompensatedSum,
+    /// Inflow refused because the tank was detached ([`Detach::PaperFig4`](crate::Detach)
+    /// below `T_l`): the dissipative terms still dissipate in the robot, the tank does not
+    /// store it.
+    pub refused_detached: CompensatedSum,
     /// Energy requested by the force part but withheld at the lower limit (informational).
     pub withheld_at_lower: CompensatedSum,
     /// Energy injected into the robot by held dissipative efforts (informational).
@@ -92,6 +97,11 @@ pub struct Ledger {
     pub full_ticks: u64,
     /// Intervals whose displacement exceeded the caller's bound.
     pub bound_violations: u64,
+    /// The largest `|Δxᵢ| / δᵢ` booked so far (`> 1` exactly when a bound was violated; an
+    /// axis with `δᵢ = 0` and `Δxᵢ ≠ 0` counts as `∞`): how far the worst excess went.
+    pub max_bound_ratio: f64,
+    /// Ticks on which the tank was detached (`Detach::PaperFig4` below `T_l`).
+    pub detached_ticks: u64,
     /// Ticks whose input was non-finite or mis-sized (handled by the safe path).
     pub faults: u64,
 }
@@ -107,9 +117,9 @@ impl Ledger {
         self.to_force_part.value() + self.charged_on_fault.value()
     }
 
-    /// Total inflow refused at `T^u` \[J\].
+    /// Total inflow refused, at `T^u` and while detached \[J\].
     pub fn total_refused(&self) -> f64 {
-        self.refused_at_upper.value()
+        self.refused_at_upper.value() + self.refused_detached.value()
     }
 
     /// The energy the ledger says the tank holds: `T_0 + in − out − refused` \[J\].
@@ -151,9 +161,11 @@ mod tests {
         l.to_force_part.add(1.0);
         l.charged_on_fault.add(0.25);
         l.refused_at_upper.add(0.125);
+        l.refused_detached.add(0.0625);
         assert_eq!(l.total_in(), 2.5);
         assert_eq!(l.total_out(), 1.25);
-        assert_eq!(l.balance(1.0), 1.0 + 2.5 - 1.25 - 0.125);
-        assert_eq!(l.magnitude(1.0), 1.0 + 2.5 + 1.25 + 0.125);
+        assert_eq!(l.total_refused(), 0.1875);
+        assert_eq!(l.balance(1.0), 1.0 + 2.5 - 1.25 - 0.1875);
+        assert_eq!(l.magnitude(1.0), 1.0 + 2.5 + 1.25 + 0.1875);
     }
 }

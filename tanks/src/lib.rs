@@ -83,8 +83,8 @@ mod sampled;
 mod status;
 mod task_energy;
 
-pub use bound::{DisplacementBound, held_work};
-pub use config::TankConfig;
+pub use bound::{AccelerationBound, DisplacementBound, held_work};
+pub use config::{Detach, TankConfig};
 pub use continuous::{
     ContinuousEval, ContinuousInput, ContinuousTank, ContinuousTankState, energy_of_state, gamma,
     state_of_energy,
@@ -94,6 +94,6 @@ pub use error::TankError;
 pub use ledger::{CompensatedSum, Ledger};
 #[doc(hidden)]
 pub use mutation::TankMutation;
-pub use sampled::{SampledInput, SampledTank, SampledTankState};
+pub use sampled::{Release, SampledInput, SampledTank, SampledTankState};
 pub use status::{TankStatus, TickReport};
 pub use task_energy::{ContactStatics, TaskEnergy, TaskEnergyMethod};

@@ -69,11 +69,29 @@
 //! Σ_{j<k} out_j = T_0 + Σ in − Σ refused − T_k ≤ T_0 − T_l + Σ in  <  T_0 + Σ in,
 //! ```
 //!
-//! exactly, at every tick, for any period: the force part never delivers more than the tank
+//! exactly, at every tick, for any period (for [`Release::Graded`]): the force part never delivers more than the tank
 //! was given. A displacement that violates the bound is detected (`|Δxᵢ| > δᵢ`), its actual
 //! exchange is booked anyway (the ledger stays exact; `T` may then fall below `T_l`, which
 //! detaches the force part at the next tick), the excess over the reservation is recorded as
 //! `Ledger::overdraft`, and the tick reports [`TankStatus::Overdrawn`]: never a silent clamp.
+//!
+//! **Measured reserve.** With [`SampledTank::with_measured_reserve`] and
+//! [`SampledTank::tick_with_flow`] the bound is not a fixed worst-case speed but is derived at
+//! each tick from the flow measured there and a stated acceleration bound,
+//! `δᵢ,k = |ẋᵢ(t_k)| h + ½ aᵢ h²` ([`AccelerationBound`]): the guarantee above then holds
+//! whenever `|ẍᵢ| ≤ aᵢ` over the interval, whatever the speed, and the reserve kept at rest
+//! shrinks to `κ Σᵢ |wᵢ| ½ aᵢ h²`. The largest `|Δxᵢ| / δᵢ` booked is kept in
+//! `Ledger::max_bound_ratio`, so a violation says how far it went.
+//!
+//! **Release.** [`Release::Graded`] is the scale above; [`Release::HardSwitch`] is eq. (15)
+//! as printed (`s_k = 1` if `T_k ≥ T_l`, else `0`), which can overdraw by one interval's
+//! delivery and chatters at the sample rate near `T_l` (see [`Release`]).
+//!
+//! **Detach reading.** Under [`Detach::PaperFig4`] (Sec. III-D, Fig. 4 caption, Sec. VI; see
+//! [`Detach`]) a tank whose energy is below `T_l` after booking is *detached* for the rest of
+//! the task: it releases nothing and stores nothing (the offered inflow is booked as
+//! `Ledger::refused_detached`), so `T` stays constant; a tank initialised below `T_l` starts
+//! detached. Under [`Detach::Eq12`] (the default) the damping keeps charging below `T_l`.
 //!
 //! **Upper limit.** Eq. (13) gates only the dissipative inflow, and lets `T` exceed `T^u`
 //! through `u_t`. The sampled tank refuses any inflow beyond `T^u` (dissipation and energy
@@ -100,8 +118,8 @@
 
 use nalgebra::{DefaultAllocator, Dim, OVector, U1, allocator::Allocator};
 
-use crate::bound::DisplacementBound;
-use crate::config::{TankConfig, finite};
+use crate::bound::{AccelerationBound, DisplacementBound};
+use crate::config::{Detach, TankConfig, finite};
 use crate::error::TankError;
 use crate::ledger::Ledger;
 use crate::mutation::TankMutation;
@@ -153,7 +171,49 @@ where
     config: TankConfig,
     bound: DisplacementBound<D>,
     reserve_factor: f64,
+    release: Release,
+    measured: Option<AccelerationBound<D>>,
     pub(crate) mutation: TankMutation,
+}
+
+/// How the sampled tank releases the force part's request near `T_l`.
+///
+/// # Math
+///
+/// [`Release::Graded`] is the scale `s_k` of the module docs: continuous in `T`, it keeps
+/// `T_k ≥ T_l` whenever the displacement bound holds. [`Release::HardSwitch`] is eq. (15) as
+/// printed, sampled: `s_k = 1` if `T_k ≥ T_l`, else `0`. Its last release before depletion
+/// can overdraw the tank by one interval's delivery (the force part's output is cut only
+/// after `T` has crossed `T_l`), and under [`Detach::Eq12`](crate::Detach::Eq12) the
+/// damping then refills the tank above `T_l` within an interval or two, so the force part
+/// switches on and off at the sample rate: the chattering the module's scale removes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
+pub enum Release {
+    /// The graded release with the worst-case reservation (the module docs).
+    #[default]
+    Graded,
+    /// Eq. (15)'s switch: everything while `T ≥ T_l`, nothing below.
+    HardSwitch,
+}
+
+impl Release {
+    /// The name used in scenario files: `"graded"` or `"hard-switch"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Release::Graded => "graded",
+            Release::HardSwitch => "hard-switch",
+        }
+    }
+
+    /// The release named `name` (`"graded"` or `"hard-switch"`), if any.
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "graded" => Some(Release::Graded),
+            "hard-switch" => Some(Release::HardSwitch),
+            _ => None,
+        }
+    }
 }
 
 /// One tick's input to [`SampledTank::tick`].
@@ -188,6 +248,11 @@ where
     last: TickReport,
     /// The delivery of the previous interval (read only by `TankMutation::LateReversedBooking`).
     late: f64,
+    /// Detached ([`Detach::PaperFig4`] below `T_l`), latched until re-initialisation.
+    detached: bool,
+    /// The displacement bound of the current interval (the fixed one, or the one derived from
+    /// the measured flow, [`AccelerationBound`]).
+    interval_bound: DisplacementBound<D>,
 }
 
 impl<D: Dim> SampledTankState<D>
@@ -217,6 +282,17 @@ where
     /// The worst-case energy reserved for the current interval \[J\].
     pub fn reserved(&self) -> f64 {
         self.reserved
+    }
+
+    /// Whether the tank is detached ([`Detach::PaperFig4`] below `T_l`): no output, no
+    /// inflow, until a fresh state is made for a new task.
+    pub fn detached(&self) -> bool {
+        self.detached
+    }
+
+    /// The displacement bound `δ` the current interval's reservation assumes.
+    pub fn interval_bound(&self) -> &DisplacementBound<D> {
+        &self.interval_bound
     }
 
     /// Everything booked so far.
@@ -258,8 +334,49 @@ where
             config,
             bound,
             reserve_factor: k,
+            release: Release::Graded,
+            measured: None,
             mutation: TankMutation::None,
         })
+    }
+
+    /// The same tank with the release `release` (default [`Release::Graded`]).
+    pub fn with_release(mut self, release: Release) -> Self {
+        self.release = release;
+        self
+    }
+
+    /// The same tank deriving each interval's displacement bound from the flow measured at
+    /// the tick and the acceleration bound `acceleration` ([`AccelerationBound`]); used by
+    /// [`SampledTank::tick_with_flow`]. The fixed bound stays for [`SampledTank::tick`] and
+    /// for the first interval.
+    ///
+    /// # Errors
+    ///
+    /// `tank.max_acceleration` with a dimension other than the port's.
+    pub fn with_measured_reserve(
+        mut self,
+        acceleration: AccelerationBound<D>,
+    ) -> Result<Self, TankError> {
+        if acceleration.at_rest().len() != self.dim() {
+            return Err(TankError::BelowMinimum {
+                field: "tank.max_acceleration (dimension)",
+                min: self.dim() as f64,
+                value: acceleration.at_rest().len() as f64,
+            });
+        }
+        self.measured = Some(acceleration);
+        Ok(self)
+    }
+
+    /// The release near `T_l`.
+    pub fn release(&self) -> Release {
+        self.release
+    }
+
+    /// The acceleration bound of the measured reserve, if any.
+    pub fn measured_reserve(&self) -> Option<&AccelerationBound<D>> {
+        self.measured.as_ref()
     }
 
     /// The limits and initial energy.
@@ -289,6 +406,7 @@ where
     /// The held efforts (heap for `Dyn`), once.
     pub fn initial_state(&self) -> SampledTankState<D> {
         let (rows, _) = self.bound.per_axis().shape_generic();
+        let detached = self.config.starts_detached();
         SampledTankState {
             energy: self.config.initial_energy(),
             released: OVector::zeros_generic(rows, U1),
@@ -297,9 +415,17 @@ where
             ledger: Ledger::default(),
             last: TickReport {
                 energy: self.config.initial_energy(),
+                detached,
+                status: if detached {
+                    TankStatus::Detached
+                } else {
+                    TankStatus::Nominal
+                },
                 ..TickReport::default()
             },
             late: 0.0,
+            detached,
+            interval_bound: self.bound.clone(),
         }
     }
 
@@ -314,6 +440,32 @@ where
     ///
     /// None. Never panics; mis-sized or non-finite inputs take the safe path.
     pub fn tick(&self, state: &mut SampledTankState<D>, input: &SampledInput<'_, D>) -> TickReport {
+        self.tick_inner(state, input, None)
+    }
+
+    /// [`SampledTank::tick`] with the port flow `ẋ(t_k)` measured at this tick: with a
+    /// measured reserve ([`SampledTank::with_measured_reserve`]) the next interval's
+    /// displacement bound is `δᵢ,k = |ẋᵢ(t_k)| h + ½ aᵢ h²` ([`AccelerationBound`]) instead of
+    /// the fixed one. Without a measured reserve this is [`SampledTank::tick`].
+    ///
+    /// # Allocation
+    ///
+    /// None. A non-finite or mis-sized flow takes the safe path (a fault: zero output).
+    pub fn tick_with_flow(
+        &self,
+        state: &mut SampledTankState<D>,
+        input: &SampledInput<'_, D>,
+        flow: &OVector<f64, D>,
+    ) -> TickReport {
+        self.tick_inner(state, input, Some(flow))
+    }
+
+    fn tick_inner(
+        &self,
+        state: &mut SampledTankState<D>,
+        input: &SampledInput<'_, D>,
+        flow: Option<&OVector<f64, D>>,
+    ) -> TickReport {
         let t_u = self.config.upper_limit();
         let t_l = self.config.lower_limit();
         let n = self.dim();
@@ -330,7 +482,11 @@ where
                 TankMutation::LateReversedBooking => -core::mem::replace(&mut state.late, e),
             };
             report.delivered = e;
-            if !self.bound.admits(dx) {
+            let ratio = state.interval_bound.ratio(dx);
+            if ratio > state.ledger.max_bound_ratio {
+                state.ledger.max_bound_ratio = ratio;
+            }
+            if !state.interval_bound.admits(dx) {
                 report.bound_violated = true;
                 state.ledger.bound_violations += 1;
                 state.ledger.overdraft.add((e - state.reserved).max(0.0));
@@ -354,7 +510,13 @@ where
             fault = true;
             0.0
         };
-        let inflow = dissipation_in + returned;
+        // A detached tank (over the whole interval just ended) stores nothing.
+        let offered = dissipation_in + returned;
+        let (inflow, refused_detached) = if state.detached {
+            (0.0, offered)
+        } else {
+            (offered, 0.0)
+        };
         let t_raw = state.energy + inflow - out - charge;
         let refused = (t_raw - t_u).max(0.0).min(inflow);
         state.energy = t_raw - refused;
@@ -363,8 +525,9 @@ where
         state.ledger.to_force_part.add(out);
         state.ledger.charged_on_fault.add(charge);
         state.ledger.refused_at_upper.add(refused);
+        state.ledger.refused_detached.add(refused_detached);
         report.stored = inflow - refused;
-        report.refused = refused;
+        report.refused = refused + refused_detached;
         report.charged_on_fault = charge;
         report.full = refused > 0.0 || state.energy >= t_u;
 
@@ -372,11 +535,30 @@ where
         let req = input.request;
         let req_ok = req.len() == n && req.iter().all(|v| v.is_finite());
         fault |= !req_ok;
+        // The next interval's displacement bound: measured, or the fixed one.
+        match (&self.measured, flow) {
+            (Some(acc), Some(f)) => {
+                if !acc.displacement_bound_into(f, &mut state.interval_bound) {
+                    fault = true;
+                    state.interval_bound.copy_from(&self.bound);
+                }
+            }
+            _ => state.interval_bound.copy_from(&self.bound),
+        }
         let available = state.energy - t_l;
-        let scale = if fault || available.is_nan() || available <= 0.0 {
+        if self.config.detach() == Detach::PaperFig4 && available < 0.0 {
+            // Sec. III-D, Fig. 4 caption: below T_l the tank is detached, for the task.
+            state.detached = true;
+        }
+        let scale = if fault || state.detached || available.is_nan() {
+            0.0
+        } else if self.release == Release::HardSwitch {
+            // Eq. (15): α = 1 if T ≥ T_l.
+            if available >= 0.0 { 1.0 } else { 0.0 }
+        } else if available <= 0.0 {
             0.0
         } else {
-            let worst = self.bound.worst_case_energy(req);
+            let worst = state.interval_bound.worst_case_energy(req);
             let needed = self.reserve_factor * worst;
             if needed <= available {
                 1.0
@@ -392,7 +574,7 @@ where
             state.requested.fill(0.0);
             state.released.fill(0.0);
         }
-        state.reserved = self.bound.worst_case_energy(&state.released);
+        state.reserved = state.interval_bound.worst_case_energy(&state.released);
 
         // --- 3. Report. ---------------------------------------------------------------------
         let ledger = &mut state.ledger;
@@ -400,10 +582,14 @@ where
         if fault {
             ledger.faults += 1;
         }
-        let depleted = scale == 0.0 && !fault;
+        let detached = state.detached;
+        let depleted = scale == 0.0 && !fault && !detached;
         let limited = scale > 0.0 && scale < 1.0;
         if depleted {
             ledger.depleted_ticks += 1;
+        }
+        if detached {
+            ledger.detached_ticks += 1;
         }
         if limited {
             ledger.limited_ticks += 1;
@@ -415,6 +601,8 @@ where
             TankStatus::Fault
         } else if report.bound_violated {
             TankStatus::Overdrawn
+        } else if detached {
+            TankStatus::Detached
         } else if depleted {
             TankStatus::Depleted
         } else if limited {
@@ -425,6 +613,7 @@ where
             TankStatus::Nominal
         };
         report.energy = state.energy;
+        report.detached = detached;
         report.scale = scale;
         report.reserved = state.reserved;
         state.last = report;
@@ -591,6 +780,159 @@ mod tests {
         assert_eq!(r.status, TankStatus::Fault);
         assert_eq!(s.output().len(), 3);
         assert!(s.output().iter().all(|v| *v == 0.0));
+    }
+
+    fn tank1_with(t0: f64, detach: Detach, release: Release) -> SampledTank<U1> {
+        let cfg = TankConfig::try_with_detach(0.1, 2.0, t0, detach).unwrap();
+        let bound = DisplacementBound::try_new(Vector1::new(0.01)).unwrap();
+        SampledTank::try_new(cfg, bound, 1.0)
+            .unwrap()
+            .with_release(release)
+    }
+
+    #[test]
+    fn a_tank_started_below_the_lower_limit_stays_detached() {
+        // T(0) = 0.05 J < T_l = 0.1 J under the detach reading: no output, no inflow; every
+        // joule offered by the damping is refused, so T stays 0.05 J exactly.
+        let tank = tank1_with(0.05, Detach::PaperFig4, Release::Graded);
+        let mut s = tank.initial_state();
+        assert!(s.detached());
+        assert_eq!(s.last_report().status, TankStatus::Detached);
+        for _ in 0..10 {
+            let r = tick1(&tank, &mut s, 0.01, 0.5, 10.0);
+            assert_eq!(r.status, TankStatus::Detached);
+            assert!(r.detached);
+            assert_eq!(s.output()[0], 0.0);
+            assert_eq!(r.stored, 0.0);
+        }
+        assert_eq!(s.energy(), 0.05);
+        let l = s.ledger();
+        assert_eq!(l.refused_detached.value(), 5.0);
+        assert_eq!(l.from_dissipation.value(), 5.0);
+        assert_eq!(l.detached_ticks, 10);
+        assert_eq!(l.depleted_ticks, 0);
+        assert!((l.balance(0.05) - s.energy()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn falling_below_the_lower_limit_detaches_under_paper_fig4_only() {
+        // T(0) = 1 J, w = 10 N held, then a 0.1 m motion (10x the bound) delivers 1 J: T = 0.
+        // Then the damping offers 0.5 J per interval for three intervals.
+        let run = |detach| {
+            let tank = tank1_with(1.0, detach, Release::Graded);
+            let mut s = tank.initial_state();
+            tick1(&tank, &mut s, 0.0, 0.0, 10.0);
+            let r = tick1(&tank, &mut s, 0.1, 0.0, 10.0);
+            assert_eq!(r.status, TankStatus::Overdrawn);
+            assert!(s.energy().abs() < 1e-15);
+            let mut energies = Vec::new();
+            let mut outputs = Vec::new();
+            for _ in 0..3 {
+                tick1(&tank, &mut s, 0.0, 0.5, 10.0);
+                energies.push(s.energy());
+                outputs.push(s.output()[0]);
+            }
+            (energies, outputs, s)
+        };
+        // Eq. (12): the damping refills the tank (0.5, 1.0, 1.5 J) and the force part comes
+        // back in full once the reservation 10 N · 0.01 m = 0.1 J fits in T − T_l.
+        let (e, w, _) = run(Detach::Eq12);
+        for (got, want) in e.iter().zip([0.5, 1.0, 1.5]) {
+            assert!((got - want).abs() < 1e-15);
+        }
+        assert_eq!(w, vec![10.0, 10.0, 10.0]);
+        // The detach reading: detached at T = 0 < T_l, nothing stored, nothing released.
+        let (e, w, s) = run(Detach::PaperFig4);
+        for got in e {
+            assert!(got.abs() < 1e-15);
+        }
+        assert_eq!(w, vec![0.0, 0.0, 0.0]);
+        assert!(s.detached());
+        assert!((s.ledger().refused_detached.value() - 1.5).abs() < 1e-15);
+        assert!((s.ledger().balance(1.0) - s.energy()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn hard_switch_overdraws_and_chatters_where_the_graded_release_does_not() {
+        // T(0) = T_l = 0.1 J. Eq. (15) keeps α = 1 at T = T_l: the hard switch releases the
+        // full 10 N, the robot moves the bound's 0.01 m along it (0.1 J), T = 0 < T_l, α = 0;
+        // the damping gives back 0.15 J, T = 0.15 J >= T_l, α = 1 again: on, off, on.
+        let tank = tank1_with(0.1, Detach::Eq12, Release::HardSwitch);
+        let mut s = tank.initial_state();
+        let scales: Vec<f64> = [(0.0, 0.0), (0.01, 0.0), (0.0, 0.15), (0.01, 0.0)]
+            .iter()
+            .map(|&(dx, q)| tick1(&tank, &mut s, dx, q, 10.0).scale)
+            .collect();
+        assert_eq!(scales, vec![1.0, 0.0, 1.0, 0.0]);
+        assert!((s.energy() - 0.05).abs() < 1e-15);
+        // The graded release never goes below T_l on the same motions: at T = T_l it
+        // releases nothing, so nothing is delivered.
+        let graded = tank1_with(0.1, Detach::Eq12, Release::Graded);
+        let mut g = graded.initial_state();
+        let r = tick1(&graded, &mut g, 0.0, 0.0, 10.0);
+        assert_eq!((r.scale, r.status), (0.0, TankStatus::Depleted));
+        tick1(&graded, &mut g, 0.01, 0.0, 10.0);
+        assert_eq!(g.energy(), 0.1);
+        // Under the detach reading the hard switch's first overdraw detaches for the task.
+        let tank = tank1_with(0.1, Detach::PaperFig4, Release::HardSwitch);
+        let mut s = tank.initial_state();
+        tick1(&tank, &mut s, 0.0, 0.0, 10.0);
+        let r = tick1(&tank, &mut s, 0.01, 0.0, 10.0);
+        assert_eq!(r.status, TankStatus::Detached);
+        let r = tick1(&tank, &mut s, 0.0, 0.15, 10.0);
+        assert_eq!((r.scale, r.status), (0.0, TankStatus::Detached));
+        assert!(s.energy().abs() < 1e-15);
+    }
+
+    #[test]
+    fn measured_reserve_follows_the_measured_speed() {
+        // h = 1 ms, a = 100 rad/s^2: δ = |v| h + ½ a h² = |v| · 1e-3 + 5e-5.
+        let cfg = TankConfig::try_new(0.1, 2.0, 1.0).unwrap();
+        let fixed = DisplacementBound::from_flow_limits(Vector1::new(3.0), 1e-3).unwrap();
+        let acc = AccelerationBound::try_new(Vector1::new(100.0), 1e-3).unwrap();
+        let tank = SampledTank::try_new(cfg, fixed, 2.0)
+            .unwrap()
+            .with_measured_reserve(acc)
+            .unwrap();
+        let mut s = tank.initial_state();
+        let (dx, w) = (Vector1::zeros(), Vector1::new(100.0));
+        let sin = SampledInput {
+            displacement: &dx,
+            dissipated: 0.0,
+            request: &w,
+        };
+        // At rest: reservation 100 · 5e-5 = 5 mJ (the fixed 3 rad/s bound would reserve 0.3 J).
+        let r = tank.tick_with_flow(&mut s, &sin, &Vector1::new(0.0));
+        assert!((r.reserved - 5e-3).abs() < 1e-15);
+        assert_eq!(r.scale, 1.0);
+        // At 4 rad/s (beyond the fixed bound): δ = 4.05e-3, reservation 0.405 J; κ = 2 needs
+        // 0.81 J <= T − T_l = 0.9 J: released in full.
+        let r = tank.tick_with_flow(&mut s, &sin, &Vector1::new(-4.0));
+        assert!((s.interval_bound().per_axis()[0] - 4.05e-3).abs() < 1e-18);
+        assert!((r.reserved - 0.405).abs() < 1e-12);
+        // A 4 mrad step within it is no violation; the fixed bound (3 mrad) would count one.
+        let dx = Vector1::new(-4e-3);
+        let sin = SampledInput {
+            displacement: &dx,
+            dissipated: 0.0,
+            request: &w,
+        };
+        let r = tank.tick_with_flow(&mut s, &sin, &Vector1::new(0.0));
+        assert!(!r.bound_violated);
+        assert!((s.ledger().max_bound_ratio - 4e-3 / 4.05e-3).abs() < 1e-12);
+        // A non-finite flow is a fault: nothing released.
+        let r = tank.tick_with_flow(&mut s, &sin, &Vector1::new(f64::NAN));
+        assert_eq!((r.status, r.scale), (TankStatus::Fault, 0.0));
+        // An acceleration bound of another dimension is refused (Dyn ports).
+        let cfg = TankConfig::try_new(0.1, 2.0, 1.0).unwrap();
+        let b3 = DisplacementBound::<Dyn>::try_new(DVector::from_element(3, 0.01)).unwrap();
+        let a2 = AccelerationBound::<Dyn>::try_new(DVector::zeros(2), 1e-3).unwrap();
+        assert!(
+            SampledTank::try_new(cfg, b3, 2.0)
+                .unwrap()
+                .with_measured_reserve(a2)
+                .is_err()
+        );
     }
 
     #[test]

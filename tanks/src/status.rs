@@ -20,6 +20,9 @@ pub enum TankStatus {
     /// The force part is disabled for the next interval (eq. (15): `α = 0`; zero output,
     /// which delivers zero energy).
     Depleted,
+    /// The tank is detached ([`Detach::PaperFig4`](crate::Detach::PaperFig4), `T < T_l`):
+    /// zero output and no inflow until it is re-initialised for a new task.
+    Detached,
     /// The displacement over the interval just booked exceeded the caller's bound; the actual
     /// exchange was booked (possibly beyond the reservation, see `Ledger::overdraft`).
     Overdrawn,
@@ -56,4 +59,6 @@ pub struct TickReport {
     pub bound_violated: bool,
     /// Whether inflow was refused at `T^u` (or `T` is at `T^u`).
     pub full: bool,
+    /// Whether the tank is detached for the next interval (`Detach::PaperFig4`, `T < T_l`).
+    pub detached: bool,
 }
