@@ -1,4 +1,5 @@
-//! The core demo that `phorce` runs until the paper's scenarios exist.
+//! `phorce demo`: the core's composition and energy ledger on the smallest diagram that shows
+//! them (the paper's scenarios are `cargo run --release`, i.e. `phorce reproduce`).
 //!
 //! Two masses joined by a spring (through a 0-junction and a bond: the spring stretches at
 //! the difference of their velocities), the first tied to a wall by a spring and a damper
@@ -103,7 +104,10 @@ fn simulate<I: Integrator>(integ: I, csv: Option<&mut String>) -> Result<Run, Co
 
 /// Runs the core demo, writing `out/demo/timeseries.csv` and `out/demo/summary.json`.
 pub fn run(out: &Path) -> Result<(), CliError> {
-    println!("phorce: the paper's scenarios are not implemented yet; running the core demo.");
+    println!(
+        "phorce demo: the core's diagram and energy ledger on a small example (the paper's \
+         scenarios: `cargo run --release`, or `phorce reproduce`)."
+    );
     println!(
         "Two masses, two springs, a damper and a force pulse, composed through 0- and \
          1-junctions; {DURATION} s at a {} ms physics step.\n",

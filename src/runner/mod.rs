@@ -44,7 +44,9 @@ use plant::{Plant, V7};
 use record::{NCOL, Recording, Row};
 use schedule::Schedule;
 
-use crate::scenario::schema::{DisturbanceSpec, EnvironmentSpec, PhaseSpec, ScenarioFile};
+use crate::scenario::schema::{
+    DisturbanceSpec, EnvironmentSpec, PhaseSpec, ScenarioFile, TankSpec,
+};
 
 /// Why a run could not be set up (a diverging simulation is an outcome, not an error).
 #[derive(Debug, thiserror::Error)]
@@ -103,6 +105,8 @@ pub struct RunSpec<'a> {
     pub settle_with_impedance: Option<f64>,
     /// Override of `tank.initial_from_task_energy`.
     pub initial_from_task_energy: Option<String>,
+    /// The tank (the scenario's `[tank]`, or a variant's replacement).
+    pub tank: &'a TankSpec,
 }
 
 impl<'a> RunSpec<'a> {
@@ -120,6 +124,7 @@ impl<'a> RunSpec<'a> {
             initial_setpoint: None,
             settle_with_impedance: None,
             initial_from_task_energy: None,
+            tank: &s.tank,
         }
     }
 
@@ -200,20 +205,26 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
     let from_task = spec
         .initial_from_task_energy
         .as_deref()
-        .or(s.tank.initial_from_task_energy.as_deref());
-    let initial_energy = match (s.tank.initial_energy, from_task) {
+        .or(spec.tank.initial_from_task_energy.as_deref());
+    let initial_energy = match (spec.tank.initial_energy, from_task) {
         (Some(e), _) if spec.initial_from_task_energy.is_none() => e,
         (_, Some(m)) => {
             let (paper, physical) = energies.ok_or_else(|| {
                 RunError::Tank("tank.initial_from_task_energy needs a contact environment".into())
             })?;
             let e = if m == "paper-eq25" { paper } else { physical };
-            s.tank.lower_limit + e.energy()
+            spec.tank.lower_limit + e.energy()
         }
         (Some(e), None) => e,
-        (None, None) => s.tank.lower_limit,
+        (None, None) => spec.tank.lower_limit,
     };
-    let params = setup::params(s, spec.variant, spec.without_shaping, initial_energy);
+    let params = setup::params_with_tank(
+        s,
+        spec.tank,
+        spec.variant,
+        spec.without_shaping,
+        initial_energy,
+    );
     let robot = if is_flexible {
         ControlledRobot::Flexible(flexible.clone())
     } else {

@@ -8,11 +8,11 @@ use phorce_control::{
 };
 use phorce_dynamics::algorithms::forward_kinematics;
 use phorce_dynamics::{FixedPointOptions, FlexibleJointModel, RobotData, RobotModel, urdf};
-use phorce_tanks::{ContactStatics, TaskEnergy};
+use phorce_tanks::{ContactStatics, Detach, Release, TaskEnergy};
 
 use super::RunError;
 use super::plant::{Dof, PlantState, V7};
-use crate::scenario::schema::{EnvironmentSpec, ScenarioFile};
+use crate::scenario::schema::{EnvironmentSpec, ScenarioFile, TankSpec};
 
 /// The shipped LWR-III description (`models/lwr3.urdf`).
 const LWR3_URDF: &str = include_str!("../../models/lwr3.urdf");
@@ -103,6 +103,17 @@ pub fn params(
     without_shaping: bool,
     initial_energy: f64,
 ) -> UnifiedParams {
+    params_with_tank(s, &s.tank, variant, without_shaping, initial_energy)
+}
+
+/// [`params`] with the tank `tank` in place of the scenario's (a variant's `[tank]`).
+pub fn params_with_tank(
+    s: &ScenarioFile,
+    tank: &TankSpec,
+    variant: Variant,
+    without_shaping: bool,
+    initial_energy: f64,
+) -> UnifiedParams {
     let c = &s.controller;
     let kt = c.translational_stiffness;
     let kr = c.rotational_stiffness;
@@ -140,11 +151,15 @@ pub fn params(
             })
         },
         tank: TankParams {
-            lower_limit: s.tank.lower_limit,
-            upper_limit: s.tank.upper_limit,
+            lower_limit: tank.lower_limit,
+            upper_limit: tank.upper_limit,
             initial_energy,
             reserve_factor: 2.0,
-            max_joint_speed: s.tank.max_joint_speed,
+            max_joint_speed: tank.max_joint_speed,
+            max_joint_acceleration: tank.max_joint_acceleration,
+            // Validated names (src/scenario/validate.rs); an unknown one is the default.
+            detach: Detach::from_name(&tank.detach).unwrap_or_default(),
+            release: Release::from_name(&tank.release).unwrap_or_default(),
         },
         velocity: VelocityMode::Exact,
         static_equivalent: FixedPointOptions {

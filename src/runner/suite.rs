@@ -25,6 +25,7 @@ pub fn specs(s: &ScenarioFile) -> Vec<RunSpec<'_>> {
                     initial_setpoint: sit.initial_setpoint,
                     settle_with_impedance: None,
                     initial_from_task_energy: None,
+                    tank: &s.tank,
                 });
             }
         }
@@ -37,6 +38,9 @@ pub fn specs(s: &ScenarioFile) -> Vec<RunSpec<'_>> {
         r.without_shaping = v.without_shaping;
         r.settle_with_impedance = v.settle_with_impedance;
         r.initial_from_task_energy = v.initial_from_task_energy.clone();
+        if let Some(t) = &v.tank {
+            r.tank = t;
+        }
         out.push(r);
     }
     out

@@ -145,9 +145,30 @@ pub struct TankSpec {
     /// Initialise `T(0) = T_l + E_T` with the task energy `paper-eq25` or `physical`.
     #[serde(default)]
     pub initial_from_task_energy: Option<String>,
-    /// Worst-case speed bound of the sampled tank's reservation [rad/s].
+    /// Worst-case speed bound of the sampled tank's reservation [rad/s] (every interval when
+    /// `max_joint_acceleration` is absent, else the first one only).
     #[serde(default = "default_speed")]
     pub max_joint_speed: f64,
+    /// Acceleration bound [rad/s²] from which each interval's reservation is derived with the
+    /// joint speeds measured at the tick (`|Δθᵢ| ≤ |θ̇ᵢ| h + ½ a h²`); absent: `max_joint_speed`.
+    #[serde(default)]
+    pub max_joint_acceleration: Option<f64>,
+    /// The reading of the tank law below `T_l`: `eq12` (eq. (12) as printed, the default) or
+    /// `paper-fig4` (detached from the force part and the damping inflow below `T_l`, for the
+    /// task; `initial_energy < lower_limit` allowed). See `phorce_tanks::Detach`.
+    #[serde(default = "default_detach")]
+    pub detach: String,
+    /// The release near `T_l`: `graded` (the default) or `hard-switch` (eq. (15) as printed).
+    #[serde(default = "default_release")]
+    pub release: String,
+}
+
+fn default_detach() -> String {
+    "eq12".into()
+}
+
+fn default_release() -> String {
+    "graded".into()
 }
 
 fn default_speed() -> f64 {
@@ -381,6 +402,9 @@ pub struct VariantSpec {
     /// Override of `tank.initial_from_task_energy` (`paper-eq25` or `physical`).
     #[serde(default)]
     pub initial_from_task_energy: Option<String>,
+    /// A whole `[tank]` table replacing the scenario's for this run (e.g. the other reading).
+    #[serde(default)]
+    pub tank: Option<TankSpec>,
 }
 
 /// Table II: the same situations under several controllers.

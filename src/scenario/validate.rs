@@ -1,6 +1,6 @@
 //! Semantic checks of a scenario file: every refusal names the field by its path.
 
-use super::schema::{DisturbanceSpec, EnvironmentSpec, PhaseSpec, ScenarioFile};
+use super::schema::{DisturbanceSpec, EnvironmentSpec, PhaseSpec, ScenarioFile, TankSpec};
 
 /// A semantic error: the field's path and what is wrong.
 pub(crate) type Refusal = (String, String);
@@ -40,6 +40,64 @@ fn all(
         check(&format!("{field}[{i}]"), v)?;
     }
     Ok(())
+}
+
+/// The `[tank]` table (or a variant's): limits, the reading below `T_l`, the release, the
+/// reservation's bounds and the initial energy. `T(0) < T_l` only under `detach =
+/// "paper-fig4"` (a tank that starts detached, `phorce_tanks::Detach`), `0 < T(0) <= T^u`.
+fn tank(f: &str, t: &TankSpec) -> Result<(), Refusal> {
+    let lower = positive(&format!("{f}.lower_limit"), t.lower_limit)?;
+    let upper = positive(&format!("{f}.upper_limit"), t.upper_limit)?;
+    if upper <= lower {
+        return Err((
+            format!("{f}.upper_limit"),
+            format!("must be > {f}.lower_limit = {lower} (got {upper})"),
+        ));
+    }
+    positive(&format!("{f}.max_joint_speed"), t.max_joint_speed)?;
+    if let Some(a) = t.max_joint_acceleration {
+        positive(&format!("{f}.max_joint_acceleration"), a)?;
+    }
+    one_of(&format!("{f}.detach"), &t.detach, &["eq12", "paper-fig4"])?;
+    one_of(
+        &format!("{f}.release"),
+        &t.release,
+        &["graded", "hard-switch"],
+    )?;
+    match (t.initial_energy, &t.initial_from_task_energy) {
+        (Some(_), Some(_)) => Err((
+            format!("{f}.initial_energy"),
+            format!("and {f}.initial_from_task_energy are exclusive"),
+        )),
+        (Some(e), None) => {
+            finite(&format!("{f}.initial_energy"), e)?;
+            if e > upper || e <= 0.0 {
+                return Err((
+                    format!("{f}.initial_energy"),
+                    format!("must be in (0, {f}.upper_limit = {upper}] (got {e})"),
+                ));
+            }
+            if e < lower && t.detach != "paper-fig4" {
+                return Err((
+                    format!("{f}.initial_energy"),
+                    format!(
+                        "must be >= {f}.lower_limit = {lower} (got {e}): T(0) < T_l is allowed \
+                         only with {f}.detach = \"paper-fig4\" (a tank that starts detached)"
+                    ),
+                ));
+            }
+            Ok(())
+        }
+        (None, Some(m)) => one_of(
+            &format!("{f}.initial_from_task_energy"),
+            m,
+            &["paper-eq25", "physical"],
+        ),
+        (None, None) => Err((
+            format!("{f}.initial_energy"),
+            format!("is required (or {f}.initial_from_task_energy)"),
+        )),
+    }
 }
 
 fn one_of(field: &str, v: &str, allowed: &[&str]) -> Result<(), Refusal> {
@@ -350,46 +408,7 @@ pub(crate) fn scenario(s: &ScenarioFile) -> Result<(), Refusal> {
         }
     }
 
-    let t = &s.tank;
-    let lower = positive("tank.lower_limit", t.lower_limit)?;
-    let upper = positive("tank.upper_limit", t.upper_limit)?;
-    if upper <= lower {
-        return Err((
-            "tank.upper_limit".into(),
-            format!("must be > tank.lower_limit = {lower} (got {upper})"),
-        ));
-    }
-    positive("tank.max_joint_speed", t.max_joint_speed)?;
-    match (t.initial_energy, &t.initial_from_task_energy) {
-        (Some(_), Some(_)) => {
-            return Err((
-                "tank.initial_energy".into(),
-                "and tank.initial_from_task_energy are exclusive".into(),
-            ));
-        }
-        (Some(e), None) => {
-            finite("tank.initial_energy", e)?;
-            if !(lower..=upper).contains(&e) {
-                return Err((
-                    "tank.initial_energy".into(),
-                    format!(
-                        "must be in [tank.lower_limit, tank.upper_limit] = [{lower}, {upper}] (got {e})"
-                    ),
-                ));
-            }
-        }
-        (None, Some(m)) => one_of(
-            "tank.initial_from_task_energy",
-            m,
-            &["paper-eq25", "physical"],
-        )?,
-        (None, None) => {
-            return Err((
-                "tank.initial_energy".into(),
-                "is required (or tank.initial_from_task_energy)".into(),
-            ));
-        }
-    }
+    tank("tank", &s.tank)?;
 
     environment("environment", &s.environment)?;
     if let Some(f) = s.sensor.lowpass_hz {
@@ -446,6 +465,9 @@ pub(crate) fn scenario(s: &ScenarioFile) -> Result<(), Refusal> {
                 m,
                 &["paper-eq25", "physical"],
             )?;
+        }
+        if let Some(t) = &v.tank {
+            tank(&format!("variants[{i}].tank"), t)?;
         }
     }
     if let Some(m) = &s.matrix {

@@ -71,7 +71,9 @@ pub use state::{Measurement, Reference, TickReport, UnifiedState};
 
 use nalgebra::{DefaultAllocator, Dim, Matrix6, OVector};
 use phorce_dynamics::{FixedPointOptions, FlexibleJointModel, FrameId, JointAllocator, RobotModel};
-use phorce_tanks::{DisplacementBound, SampledTank, TankConfig};
+use phorce_tanks::{
+    AccelerationBound, Detach, DisplacementBound, Release, SampledTank, TankConfig,
+};
 
 use crate::damping::DampingAllocator;
 use crate::error::ControlError;
@@ -173,8 +175,20 @@ pub struct TankParams {
     pub reserve_factor: f64,
     /// A bound on every motor (joint) speed [rad/s] used for the worst-case reservation of
     /// the sampled tank: `|Δθᵢ| ≤ max_joint_speed · h`. A faster motion is detected and
-    /// reported (`Overdrawn`), never hidden.
+    /// reported (`Overdrawn`), never hidden. Used for every interval when
+    /// `max_joint_acceleration` is `None`, and for the first interval otherwise.
     pub max_joint_speed: f64,
+    /// A bound on every motor (joint) acceleration [rad/s²]: when set, each interval's
+    /// reservation is derived from the joint speeds measured at the tick,
+    /// `|Δθᵢ| ≤ |θ̇ᵢ| h + ½ a h²` ([`phorce_tanks::AccelerationBound`]), instead of
+    /// `max_joint_speed`.
+    pub max_joint_acceleration: Option<f64>,
+    /// The reading of the tank law below `T_l` ([`phorce_tanks::Detach`]): eq. (12) as
+    /// printed, or the detach reading of Sec. III-D and the Fig. 4 caption (sampled form only;
+    /// the continuous form of [`UnifiedController::continuous_eval`] is eq. (12)).
+    pub detach: Detach,
+    /// The release near `T_l` ([`phorce_tanks::Release`]): graded, or eq. (15)'s hard switch.
+    pub release: Release,
 }
 
 impl Default for TankParams {
@@ -187,6 +201,9 @@ impl Default for TankParams {
             initial_energy: 1.0,
             reserve_factor: 2.0,
             max_joint_speed: 3.0,
+            max_joint_acceleration: None,
+            detach: Detach::Eq12,
+            release: Release::Graded,
         }
     }
 }
@@ -318,7 +335,8 @@ where
         let pid = ForcePid::try_new(params.force)?;
         let shaping = params.shaping.map(ContactShaping::try_new).transpose()?;
         let t = params.tank;
-        let tank_config = TankConfig::try_new(t.lower_limit, t.upper_limit, t.initial_energy)?;
+        let tank_config =
+            TankConfig::try_with_detach(t.lower_limit, t.upper_limit, t.initial_energy, t.detach)?;
         let tank = if params.variant.has_tank() {
             if !(t.max_joint_speed.is_finite() && t.max_joint_speed > 0.0) {
                 return Err(ControlError::OutOfRange {
@@ -331,7 +349,14 @@ where
             let speeds =
                 OVector::<f64, D>::from_element_generic(n, nalgebra::U1, t.max_joint_speed);
             let bound = DisplacementBound::from_flow_limits(speeds, pid.period())?;
-            Some(SampledTank::try_new(tank_config, bound, t.reserve_factor)?)
+            let mut tank =
+                SampledTank::try_new(tank_config, bound, t.reserve_factor)?.with_release(t.release);
+            if let Some(a) = t.max_joint_acceleration {
+                let acc = OVector::<f64, D>::from_element_generic(n, nalgebra::U1, a);
+                tank =
+                    tank.with_measured_reserve(AccelerationBound::try_new(acc, pid.period())?)?;
+            }
+            Some(tank)
         } else {
             None
         };

@@ -291,7 +291,13 @@ where
             }
             let rho_v = Vector6::new(rho.0, rho.0, rho.0, rho.1, rho.1, rho.1);
             if self.params.variant.has_tank() {
-                gamma = self.gamma_of(terms.derivative_power(&kin.twist));
+                // Fig. 4 caption: a detached tank (Detach::PaperFig4) has γ = 0 as well.
+                let detached = s.tank.as_ref().is_some_and(|t| t.detached());
+                gamma = if detached {
+                    0.0
+                } else {
+                    self.gamma_of(terms.derivative_power(&kin.twist))
+                };
                 dissipative -= terms.derivative * gamma;
                 routed = -(terms.proportional + terms.derivative * (1.0 - gamma) + terms.integral)
                     .component_mul(&rho_v);
@@ -315,13 +321,14 @@ where
             ..TickReport::default()
         };
         if let (Some(tank), Some(ts)) = (&self.tank, s.tank.as_mut()) {
-            let tr = tank.tick(
+            let tr = tank.tick_with_flow(
                 ts,
                 &SampledInput {
                     displacement: &s.displacement,
                     dissipated,
                     request: &s.tau_request,
                 },
+                m.velocity,
             );
             // The force part receives its effort only through the gyrator of eq. (18):
             // u_fi = ω_k x_t,k with the tank's modulus ω_k.
@@ -333,7 +340,7 @@ where
             report.tank_energy = tr.energy;
             report.tank_status = Some(tr.status);
             report.tank_scale = tr.scale;
-            report.alpha = if tr.status == TankStatus::Depleted {
+            report.alpha = if matches!(tr.status, TankStatus::Depleted | TankStatus::Detached) {
                 0.0
             } else {
                 1.0
