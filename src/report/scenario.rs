@@ -141,6 +141,31 @@ pub fn scenario_summary(s: &ScenarioFile, runs: &[RunOutput]) -> Value {
             "tank_ledger_residual_J": mm.tank.as_ref().map_or(Value::Null, |t| num(t.ledger_residual_j)),
         }),
     );
+    // Which reading of the tank law each run used, and what it gave (Fig. 7 under both).
+    let mut readings = Map::new();
+    for r in runs {
+        if let Some(t) = &r.metrics.tank {
+            readings.insert(
+                r.name.clone(),
+                json!({
+                    "detach": t.detach,
+                    "release": t.release,
+                    "lower_limit_J": num(t.lower_limit_j),
+                    "initial_tank_energy_J": num(t.initial_j),
+                    "regulated": r.metrics.regulated,
+                    "final_force_error_N": num(r.metrics.final_force_error_n),
+                    "min_tank_energy_J": num(t.min_j),
+                    "final_tank_energy_J": num(t.final_j),
+                    "tank_from_dissipation_J": num(t.from_dissipation_j),
+                    "tank_refused_detached_J": num(t.refused_detached_j),
+                    "bound_violations": t.bound_violations,
+                }),
+            );
+        }
+    }
+    if !readings.is_empty() {
+        m.insert("tank_readings".into(), Value::Object(readings));
+    }
     let mut runs_v = Map::new();
     for r in runs {
         runs_v.insert(

@@ -100,9 +100,40 @@ pub struct PhaseMetrics {
     pub min_z_m: f64,
 }
 
+/// Why the bound violations of a run did or did not matter, from its ledger.
+fn explain_violations(l: &phorce_tanks::Ledger) -> Option<String> {
+    if l.bound_violations == 0 {
+        return None;
+    }
+    let over = l.overdraft.value();
+    let verdict = if over == 0.0 {
+        "no delivery exceeded its reservation (overdraft 0 J): on those intervals the \
+         released effort times the actual motion stayed within what was reserved, so the \
+         tank's guarantee T >= T_l held anyway"
+            .to_owned()
+    } else {
+        format!(
+            "the deliveries exceeded their reservations by {over:.3e} J in total (booked as \
+             overdraft; T may then dip below T_l, which detaches the force part at the next tick)"
+        )
+    };
+    Some(format!(
+        "{} of {} intervals moved a joint by more than the bound assumed (at most {:.2}x); {verdict}",
+        l.bound_violations, l.ticks, l.max_bound_ratio
+    ))
+}
+
 /// The tank's books.
 #[derive(Clone, Debug, Serialize)]
 pub struct TankMetrics {
+    /// The reading below `T_l`: `eq12` or `paper-fig4` (`phorce_tanks::Detach`).
+    pub detach: String,
+    /// The release near `T_l`: `graded` or `hard-switch` (`phorce_tanks::Release`).
+    pub release: String,
+    /// `T_l` \[J\].
+    pub lower_limit_j: f64,
+    /// `T^u` \[J\].
+    pub upper_limit_j: f64,
     /// `T(0)` \[J\].
     pub initial_j: f64,
     /// Final `T` \[J\].
@@ -123,12 +154,26 @@ pub struct TankMetrics {
     pub net_drain_by_force_part_j: f64,
     /// Ticks with `α = 0`.
     pub depleted_ticks: u64,
+    /// Ticks with the tank detached (`paper-fig4` below `T_l`): no output, no inflow.
+    pub detached_ticks: u64,
+    /// Inflow refused while detached \[J\].
+    pub refused_detached_j: f64,
+    /// Ticks on which the force part was switched on or off (`0 <-> > 0` scale): the hard
+    /// switch's chattering.
+    pub switches: u64,
     /// Energy injected into the robot by held dissipative efforts (informational) \[J\].
     pub injected_by_dissipation_j: f64,
     /// Delivery beyond the reservation when the speed bound was violated \[J\].
     pub overdraft_j: f64,
-    /// Intervals whose joint displacement exceeded `tank.max_joint_speed · h`.
+    /// Intervals whose joint displacement exceeded the reservation's bound (`bound`).
     pub bound_violations: u64,
+    /// What the reservation's displacement bound assumed: a fixed speed, or the measured
+    /// speeds and an acceleration bound.
+    pub bound: String,
+    /// The largest `|Δθᵢ| / δᵢ` over the run (`> 1` exactly when the bound was violated).
+    pub max_bound_ratio: f64,
+    /// What the violations cost, in words from the numbers (`null` without violations).
+    pub bound_violations_explained: Option<String>,
     /// `T_final − (T_0 + in − out − refused)` \[J\] (round-off).
     pub ledger_residual_j: f64,
 }
@@ -265,7 +310,12 @@ pub(crate) fn compute(
         .iter()
         .map(|r| r[col::TANK])
         .fold(f64::INFINITY, f64::min);
+    let t = spec.tank;
     let tank = books.tank_ledger.map(|l| TankMetrics {
+        detach: t.detach.clone(),
+        release: t.release.clone(),
+        lower_limit_j: t.lower_limit,
+        upper_limit_j: t.upper_limit,
         initial_j: books.tank_initial,
         final_j: last[col::TANK],
         min_j: min_tank,
@@ -276,9 +326,23 @@ pub(crate) fn compute(
         withheld_at_lower_j: l.withheld_at_lower.value(),
         net_drain_by_force_part_j: l.to_force_part.value() - l.returned_by_force_part.value(),
         depleted_ticks: l.depleted_ticks,
+        detached_ticks: l.detached_ticks,
+        refused_detached_j: l.refused_detached.value(),
+        switches: l.switches,
         injected_by_dissipation_j: l.injected_by_dissipation.value(),
         overdraft_j: l.overdraft.value(),
         bound_violations: l.bound_violations,
+        bound: t.max_joint_acceleration.map_or_else(
+            || format!("|dtheta_i| <= {} rad/s * h (tank.max_joint_speed)", t.max_joint_speed),
+            |a| {
+                format!(
+                    "|dtheta_i| <= |thetadot_i(t_k)| h + a h^2 / 2, a = {a} rad/s^2 \
+                     (tank.max_joint_acceleration)"
+                )
+            },
+        ),
+        max_bound_ratio: l.max_bound_ratio,
+        bound_violations_explained: explain_violations(&l),
         ledger_residual_j: last[col::TANK] - l.balance(books.tank_initial),
     });
     let phases = (0..schedule.len())

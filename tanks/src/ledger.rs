@@ -102,6 +102,9 @@ pub struct Ledger {
     pub max_bound_ratio: f64,
     /// Ticks on which the tank was detached (`Detach::PaperFig4` below `T_l`).
     pub detached_ticks: u64,
+    /// Ticks on which the force part was switched on or off (the scale went from `0` to
+    /// `> 0` or back): the chattering of [`Release::HardSwitch`](crate::Release) near `T_l`.
+    pub switches: u64,
     /// Ticks whose input was non-finite or mis-sized (handled by the safe path).
     pub faults: u64,
 }

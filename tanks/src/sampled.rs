@@ -583,6 +583,9 @@ where
             ledger.faults += 1;
         }
         let detached = state.detached;
+        if ledger.ticks > 1 && ((state.last.scale > 0.0) != (scale > 0.0)) {
+            ledger.switches += 1;
+        }
         let depleted = scale == 0.0 && !fault && !detached;
         let limited = scale > 0.0 && scale < 1.0;
         if depleted {
@@ -864,6 +867,7 @@ mod tests {
             .map(|&(dx, q)| tick1(&tank, &mut s, dx, q, 10.0).scale)
             .collect();
         assert_eq!(scales, vec![1.0, 0.0, 1.0, 0.0]);
+        assert_eq!(s.ledger().switches, 3);
         assert!((s.energy() - 0.05).abs() < 1e-15);
         // The graded release never goes below T_l on the same motions: at T = T_l it
         // releases nothing, so nothing is delivered.
