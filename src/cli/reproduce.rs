@@ -61,6 +61,10 @@ pub fn run(args: &ReproduceArgs) -> Result<(), CliError> {
         args.out.display()
     );
     let (summaries, wall) = execute::execute(&files, &args.out, !args.no_plots)?;
+    if !args.no_plots {
+        // The figures across scenarios (Fig. 7 (a)/(b)/(c), the release): from `out/`.
+        crate::report::plot::write_paper_figures(&args.out).map_err(CliError::Failed)?;
+    }
     let mut sc = Map::new();
     for (n, v) in &summaries {
         sc.insert(n.clone(), v.clone());

@@ -1,7 +1,17 @@
-//! Plots, PNG and SVG, with the embedded DejaVu Sans font (no system fonts needed):
-//! Fig. 7 style (force error and tank energy over time), Fig. 9/10 style (force error, tank
-//! energy, height, x-y path) and, for a comparison matrix, one figure per situation with the
-//! controllers overlaid.
+//! Plots, PNG (at twice the SVG's size, 1800 px wide) and SVG, with the embedded DejaVu Sans
+//! font (no system fonts needed): Fig. 7 style (force error and tank energy over time), the
+//! combined Fig. 7 (a)/(b)/(c) under both tank readings, Fig. 9/10 style (force error, tank
+//! energy, height, x-y path, with the phases as bands), the release figure (the graded
+//! release against eq. (15)'s hard switch) and, for a comparison matrix, one figure per
+//! situation with the controllers overlaid.
+//!
+//! The rules every panel follows (unit-tested below): ticks at a "nice" step (1, 2 or 5 ×
+//! 10^k) with the decimals that step needs, so that no two labels read alike; a constant or
+//! nearly constant series (spread below 10⁻⁴ of its magnitude) gets a range of one unit of its
+//! leading digit on each side instead of a degenerate axis; x-y panels keep equal scales;
+//! legends sit in a strip beside the plot, never over data; limits (`T_l`, `T^u`) are dashed
+//! lines and the ±2 % regulation band a shaded strip, all named in the legend; axis labels are
+//! typeset with subscripts and units.
 
 use std::path::Path;
 use std::sync::Once;
@@ -10,7 +20,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use crate::runner::RunOutput;
-use crate::runner::record::col;
+use crate::runner::record::{COLUMNS, col};
 use crate::scenario::ScenarioFile;
 
 static FONT: Once = Once::new();
@@ -30,18 +40,80 @@ fn register_font() {
 struct Series {
     label: String,
     points: Vec<(f64, f64)>,
+    /// Dashed (a second reading, a variant) rather than solid.
+    dashed: bool,
 }
 
-/// One panel: axis labels and its lines.
+/// A horizontal limit line (`T_l`, `T^u`, a surface height), dashed, named in the legend.
+struct Mark {
+    value: f64,
+    label: String,
+    color: RGBColor,
+}
+
+/// Marks far above what the lines reach (more than twice their largest value, like
+/// `T^u = 2000 J` over a tank that holds 25 J) leave the range, and say so in the legend:
+/// they would squash the data into a flat line.
+fn fit_marks(marks: &mut Vec<Mark>, series: &[Series]) {
+    let top = series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|q| q.1))
+        .filter(|v| v.is_finite())
+        .fold(f64::NEG_INFINITY, f64::max);
+    if !top.is_finite() || top <= 0.0 {
+        return;
+    }
+    for m in marks.iter_mut() {
+        if m.value > 2.0 * top && !m.label.is_empty() {
+            m.label.push_str(" (above the plot)");
+            m.value = f64::NAN;
+        }
+    }
+}
+
+/// A shaded horizontal strip (the ±2 % regulation band), named in the legend.
+struct Band {
+    lo: f64,
+    hi: f64,
+    label: String,
+}
+
+/// A phase: a vertical span with its name written at the top of the plot.
+struct PhaseBand {
+    start: f64,
+    end: f64,
+    name: String,
+}
+
+/// One panel: axis labels and what it draws.
 struct Panel {
+    /// The x-axis label (rich text, see [`rich`]).
     x_label: &'static str,
+    /// The y-axis label (rich text: `_{…}` is a subscript), written above the plot.
     y_label: String,
     series: Vec<Series>,
-    /// Horizontal reference lines (value, label).
-    marks: Vec<(f64, String)>,
-    /// The y-range; `None`: the range of the lines and marks, padded by 5 %. Lines that
-    /// leave the range are cut at the panel's border.
+    marks: Vec<Mark>,
+    bands: Vec<Band>,
+    phases: Vec<PhaseBand>,
+    /// Keep one unit on x as long as one unit on y (x-y paths).
+    equal_scales: bool,
+    /// A fixed y-range (else the range of lines, marks and bands, see [`Axis::fit`]).
     y_range: Option<(f64, f64)>,
+}
+
+impl Panel {
+    fn new(x_label: &'static str, y_label: &str) -> Self {
+        Self {
+            x_label,
+            y_label: y_label.to_owned(),
+            series: Vec::new(),
+            marks: Vec::new(),
+            bands: Vec::new(),
+            phases: Vec::new(),
+            equal_scales: false,
+            y_range: None,
+        }
+    }
 }
 
 const COLORS: [RGBColor; 4] = [
@@ -50,19 +122,323 @@ const COLORS: [RGBColor; 4] = [
     RGBColor(44, 160, 44),
     RGBColor(148, 103, 189),
 ];
+/// `T_l`, a lower limit.
+const LOWER: RGBColor = RGBColor(230, 120, 0);
+/// `T^u`, an upper limit.
+const UPPER: RGBColor = RGBColor(90, 90, 90);
+/// The regulation band.
+const BAND: RGBColor = RGBColor(150, 210, 150);
 
-fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for v in values.filter(|v| v.is_finite()) {
-        lo = lo.min(v);
-        hi = hi.max(v);
-    }
-    if !lo.is_finite() {
-        return (-1.0, 1.0);
-    }
-    let pad = ((hi - lo) * 0.05).max(1e-6 * hi.abs().max(1.0)).max(1e-9);
-    (lo - pad, hi + pad)
+/// An axis: its range, its ticks and the decimals their step needs.
+#[derive(Clone, Debug, PartialEq)]
+struct Axis {
+    lo: f64,
+    hi: f64,
+    ticks: Vec<f64>,
+    decimals: usize,
 }
+
+/// The smallest step `m × 10^k` (`m` ∈ {1, 2, 5}) that puts at most `max_ticks` ticks on a
+/// span of `span`.
+fn nice_step(span: f64, max_ticks: usize) -> f64 {
+    let least = span / (max_ticks.max(2) - 1) as f64;
+    let decade = 10f64.powf(least.log10().floor());
+    [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .map(|m| m * decade)
+        .find(|s| *s >= least * (1.0 - 1e-9))
+        .unwrap_or(10.0 * decade)
+}
+
+/// The decimals a step `m × 10^k` needs: `max(0, −k)`.
+fn step_decimals(step: f64) -> usize {
+    (-(step.log10() + 1e-9).floor()).clamp(0.0, 12.0) as usize
+}
+
+impl Axis {
+    /// The axis over `[lo, hi]` exactly, with ticks at the nice step for `max_ticks`.
+    fn over(lo: f64, hi: f64, max_ticks: usize) -> Self {
+        let step = nice_step(hi - lo, max_ticks);
+        let decimals = step_decimals(step);
+        let first = (lo / step - 1e-9).ceil() as i64;
+        let last = (hi / step + 1e-9).floor() as i64;
+        let scale = 10f64.powi(decimals as i32);
+        let ticks = (first..=last)
+            .map(|k| (k as f64 * step * scale).round() / scale)
+            .collect();
+        Self {
+            lo,
+            hi,
+            ticks,
+            decimals,
+        }
+    }
+
+    /// The axis for `values`: their range padded by 5 %; a constant or nearly constant
+    /// series (spread `≤ 10⁻⁴` of its magnitude) gets `mid ± 10^⌊log₁₀|mid|⌋` (`± 1` at 0);
+    /// no finite value gives `[−1, 1]`.
+    fn fit(values: impl Iterator<Item = f64>, max_ticks: usize) -> Self {
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for v in values.filter(|v| v.is_finite()) {
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+        if !lo.is_finite() {
+            return Self::over(-1.0, 1.0, max_ticks);
+        }
+        let magnitude = lo.abs().max(hi.abs());
+        if hi - lo <= 1e-4 * magnitude || hi == lo {
+            let mid = 0.5 * (lo + hi);
+            let unit = if mid.abs() > 0.0 {
+                10f64.powf(mid.abs().log10().floor())
+            } else {
+                1.0
+            };
+            return Self::over(mid - unit, mid + unit, max_ticks);
+        }
+        let pad = 0.05 * (hi - lo);
+        Self::over(lo - pad, hi + pad, max_ticks)
+    }
+
+    /// The tick labels.
+    #[cfg(test)]
+    fn labels(&self) -> Vec<String> {
+        self.ticks
+            .iter()
+            .map(|v| tick_label(*v, self.decimals))
+            .collect()
+    }
+}
+
+/// An [`Axis`] as a plotters coordinate whose key points are exactly its ticks.
+struct Ticked {
+    lo: f64,
+    hi: f64,
+    ticks: Vec<f64>,
+}
+
+impl From<&Axis> for Ticked {
+    fn from(a: &Axis) -> Self {
+        Self {
+            lo: a.lo,
+            hi: a.hi,
+            ticks: a.ticks.clone(),
+        }
+    }
+}
+
+impl plotters::coord::ranged1d::Ranged for Ticked {
+    type FormatOption = plotters::coord::ranged1d::DefaultFormatting;
+    type ValueType = f64;
+
+    fn map(&self, v: &f64, limit: (i32, i32)) -> i32 {
+        let span = self.hi - self.lo;
+        if span == 0.0 || !span.is_finite() {
+            return (limit.0 + limit.1) / 2;
+        }
+        let t = ((v - self.lo) / span).clamp(-10.0, 11.0);
+        limit.0 + (f64::from(limit.1 - limit.0) * t + 1e-3).floor() as i32
+    }
+
+    fn key_points<H: plotters::coord::ranged1d::KeyPointHint>(&self, _hint: H) -> Vec<f64> {
+        self.ticks.clone()
+    }
+
+    fn range(&self) -> std::ops::Range<f64> {
+        self.lo..self.hi
+    }
+}
+
+/// Widen `a` or `b` about its middle so that both have the same units per pixel on plots of
+/// `wa` and `wb` pixels (equal scales), then re-tick.
+fn equalise(a: &Axis, b: &Axis, wa: f64, wb: f64, max_ticks: usize) -> (Axis, Axis) {
+    let (ua, ub) = ((a.hi - a.lo) / wa, (b.hi - b.lo) / wb);
+    let widen = |x: &Axis, w: f64, u: f64| {
+        let mid = 0.5 * (x.lo + x.hi);
+        Axis::over(mid - 0.5 * u * w, mid + 0.5 * u * w, max_ticks)
+    };
+    if ua > ub {
+        (a.clone(), widen(b, wb, ua))
+    } else {
+        (widen(a, wa, ub), b.clone())
+    }
+}
+
+/// Where a piece of rich text sits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Place {
+    /// On the baseline.
+    Normal,
+    /// Subscript (`_{…}`).
+    Sub,
+    /// Superscript (`^{…}`).
+    Sup,
+}
+
+/// Rich text: `_{…}` is a subscript, `^{…}` a superscript; everything else is set as is.
+fn rich(text: &str) -> Vec<(String, Place)> {
+    let mut out = Vec::new();
+    let mut rest = text;
+    loop {
+        let next = [("_{", Place::Sub), ("^{", Place::Sup)]
+            .iter()
+            .filter_map(|(m, p)| rest.find(m).map(|i| (i, *p)))
+            .min_by_key(|(i, _)| *i);
+        let Some((i, place)) = next else { break };
+        if i > 0 {
+            out.push((rest[..i].to_owned(), Place::Normal));
+        }
+        let after = &rest[i + 2..];
+        let j = after.find('}').unwrap_or(after.len());
+        out.push((after[..j].to_owned(), place));
+        rest = after.get(j + 1..).unwrap_or("");
+    }
+    if !rest.is_empty() {
+        out.push((rest.to_owned(), Place::Normal));
+    }
+    out
+}
+
+/// The width of rich `text` at `size` px, as `area` would set it.
+fn rich_width<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, text: &str, size: f64) -> i32 {
+    rich(text)
+        .iter()
+        .map(|(seg, place)| {
+            let fs = if *place == Place::Normal {
+                size
+            } else {
+                size * 0.72
+            };
+            area.estimate_text_size(seg, &("sans-serif", fs).into_text_style(area))
+                .map_or(0, |(w, _)| w as i32)
+        })
+        .sum()
+}
+
+/// Draw rich `text` with its baseline-top at `(x, y)` (pixels of `area`), `size` px.
+fn draw_rich<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    text: &str,
+    (x, y): (i32, i32),
+    size: f64,
+    color: &RGBColor,
+) -> Result<i32, String> {
+    let err = |e: &dyn std::fmt::Debug| format!("plot: {e:?}");
+    let mut x = x;
+    for (seg, place) in rich(text) {
+        let (fs, dy) = match place {
+            Place::Normal => (size, 0),
+            Place::Sub => (size * 0.72, (size * 0.42) as i32),
+            Place::Sup => (size * 0.72, -((size * 0.12) as i32)),
+        };
+        let font = ("sans-serif", fs).into_font().color(color);
+        area.draw(&Text::new(seg.clone(), (x, y + dy), font.clone()))
+            .map_err(|e| err(&e))?;
+        let (w, _) = area.estimate_text_size(&seg, &font).map_err(|e| err(&e))?;
+        x += w as i32;
+    }
+    Ok(x)
+}
+
+/// The drawing scale: 1 for SVG, 2 for PNG.
+#[derive(Clone, Copy, Debug)]
+struct Scale(f64);
+
+impl Scale {
+    fn px(self, v: f64) -> i32 {
+        (v * self.0).round() as i32
+    }
+    fn pxu(self, v: f64) -> u32 {
+        (v * self.0).round().max(1.0) as u32
+    }
+}
+
+/// What a legend entry looks like.
+#[derive(Clone)]
+enum Key {
+    Line(RGBColor, bool),
+    Fill(RGBColor),
+}
+
+fn legend_entries(p: &Panel) -> Vec<(String, Key)> {
+    let mut v: Vec<(String, Key)> = p
+        .series
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| !s.label.is_empty())
+        .map(|(i, s)| {
+            (
+                s.label.clone(),
+                Key::Line(COLORS[i % COLORS.len()], s.dashed),
+            )
+        })
+        .collect();
+    v.extend(
+        p.marks
+            .iter()
+            .filter(|m| !m.label.is_empty())
+            .map(|m| (m.label.clone(), Key::Line(m.color, true))),
+    );
+    v.extend(
+        p.bands
+            .iter()
+            .filter(|b| !b.label.is_empty())
+            .map(|b| (b.label.clone(), Key::Fill(BAND))),
+    );
+    v
+}
+
+/// Draw the legend `entries` in `area` (a strip beside the plot), from its top.
+fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[(String, Key)],
+    top: i32,
+    sc: Scale,
+) -> Result<(), String> {
+    let err = |e: &dyn std::fmt::Debug| format!("plot: {e:?}");
+    let fs = 14.0 * sc.0;
+    for (i, (label, key)) in entries.iter().enumerate() {
+        let y = top + i as i32 * sc.px(22.0);
+        let (x0, x1) = (sc.px(6.0), sc.px(30.0));
+        let mid = y + sc.px(8.0);
+        match key {
+            Key::Line(c, dashed) => {
+                let style = c.stroke_width(sc.pxu(2.0));
+                if *dashed {
+                    for k in 0..3 {
+                        let a = x0 + k * sc.px(9.0);
+                        area.draw(&PathElement::new(
+                            vec![(a, mid), (a + sc.px(5.0), mid)],
+                            style,
+                        ))
+                        .map_err(|e| err(&e))?;
+                    }
+                } else {
+                    area.draw(&PathElement::new(vec![(x0, mid), (x1, mid)], style))
+                        .map_err(|e| err(&e))?;
+                }
+            }
+            Key::Fill(c) => {
+                area.draw(&Rectangle::new(
+                    [(x0, mid - sc.px(5.0)), (x1, mid + sc.px(5.0))],
+                    c.filled(),
+                ))
+                .map_err(|e| err(&e))?;
+            }
+        }
+        draw_rich(area, label, (x1 + sc.px(6.0), y), fs, &BLACK)?;
+    }
+    Ok(())
+}
+
+/// The number of ticks per axis at most.
+const MAX_TICKS: usize = 8;
+
+/// Space above the plot for the y label and below for the x label and ticks (1x pixels).
+const TOP: f64 = 30.0;
+const BOTTOM: f64 = 44.0;
+const LEFT: f64 = 78.0;
+const RIGHT: f64 = 14.0;
 
 /// How wide lines are stroked.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -130,23 +506,6 @@ fn clip(points: &[(f64, f64)], x: (f64, f64), y: (f64, f64)) -> Vec<Vec<(f64, f6
     runs
 }
 
-/// The number of decimals of tick labels over a range of width `span` with at most
-/// `max_labels` ticks: those of the finest "nice" step (1, 2 or 5 × 10^k) that plotters
-/// may choose.
-fn label_decimals(span: f64, max_labels: usize) -> usize {
-    if !(span.is_finite() && span > 0.0) {
-        return 1;
-    }
-    let least = span / (max_labels.max(2) - 1) as f64;
-    let decade = 10f64.powf(least.log10().floor());
-    let step = [1.0, 2.0, 5.0, 10.0]
-        .iter()
-        .map(|m| m * decade)
-        .find(|s| *s >= least * (1.0 - 1e-9))
-        .unwrap_or(10.0 * decade);
-    (-step.log10() - 1e-9).ceil().clamp(0.0, 12.0) as usize
-}
-
 /// A tick label with `decimals` decimals; never `-0.0` (a tick at zero computed as `-1e-21`,
 /// or a negative value that rounds to zero, prints as `0.0`).
 fn tick_label(v: f64, decimals: usize) -> String {
@@ -160,49 +519,124 @@ fn tick_label(v: f64, decimals: usize) -> String {
 /// The pixels of a panel's plotting area: columns, rows.
 type PixelBox = (std::ops::Range<i32>, std::ops::Range<i32>);
 
-/// The number of tick labels on each axis (plotters' default).
-const MAX_LABELS: usize = 10;
-
+/// Draw panel `p` in `area`; with `legend_width` (1x pixels) its legend goes in a strip of
+/// that width on the right.
 fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     p: &Panel,
     stroke: Stroke,
+    sc: Scale,
+    legend_width: Option<f64>,
 ) -> Result<PixelBox, String> {
     let err = |e: &dyn std::fmt::Debug| format!("plot: {e:?}");
-    let (x0, x1) = range(p.series.iter().flat_map(|s| s.points.iter().map(|q| q.0)));
-    let (y0, y1) = p.y_range.unwrap_or_else(|| {
-        range(
+    let (w, h) = area.dim_in_pixel();
+    let (plot_area, legend_area) = match legend_width {
+        Some(lw) => {
+            let (a, b) = area.split_horizontally(w.saturating_sub(sc.pxu(lw)));
+            (a, Some(b))
+        }
+        None => (area.clone(), None),
+    };
+    let xs = || p.series.iter().flat_map(|s| s.points.iter().map(|q| q.0));
+    let mut xa = if p.equal_scales {
+        Axis::fit(xs(), MAX_TICKS)
+    } else {
+        // Time axes span the run exactly.
+        let (lo, hi) = xs()
+            .filter(|v| v.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            });
+        if lo.is_finite() && hi > lo {
+            Axis::over(lo, hi, MAX_TICKS + 3)
+        } else {
+            Axis::fit(xs(), MAX_TICKS)
+        }
+    };
+    let mut ya = match p.y_range {
+        Some((lo, hi)) => Axis::over(lo, hi, MAX_TICKS),
+        None => Axis::fit(
             p.series
                 .iter()
                 .flat_map(|s| s.points.iter().map(|q| q.1))
-                .chain(p.marks.iter().map(|m| m.0)),
-        )
-    });
-    let mut chart = ChartBuilder::on(area)
-        .margin(8)
-        .x_label_area_size(32)
-        .y_label_area_size(74)
-        .build_cartesian_2d(x0..x1, y0..y1)
+                .chain(p.marks.iter().map(|m| m.value))
+                .chain(p.bands.iter().flat_map(|b| [b.lo, b.hi])),
+            MAX_TICKS,
+        ),
+    };
+    if p.equal_scales {
+        let pw = f64::from(plot_area.dim_in_pixel().0) - (LEFT + RIGHT) * sc.0;
+        let ph = f64::from(h) - (TOP + BOTTOM) * sc.0;
+        (xa, ya) = equalise(&xa, &ya, pw.max(1.0), ph.max(1.0), MAX_TICKS);
+    }
+    let mut chart = ChartBuilder::on(&plot_area)
+        .margin_top(sc.pxu(TOP))
+        .margin_right(sc.pxu(RIGHT))
+        .margin_left(sc.pxu(4.0))
+        .margin_bottom(sc.pxu(4.0))
+        .x_label_area_size(sc.pxu(BOTTOM - 4.0))
+        .y_label_area_size(sc.pxu(LEFT - 4.0))
+        .build_cartesian_2d(Ticked::from(&xa), Ticked::from(&ya))
         .map_err(|e| err(&e))?;
-    let (dx, dy) = (
-        label_decimals(x1 - x0, MAX_LABELS),
-        label_decimals(y1 - y0, MAX_LABELS),
-    );
+    let (dx, dy) = (xa.decimals, ya.decimals);
     let x_fmt = |v: &f64| tick_label(*v, dx);
     let y_fmt = |v: &f64| tick_label(*v, dy);
     chart
         .configure_mesh()
-        .x_labels(MAX_LABELS)
-        .y_labels(MAX_LABELS)
         .x_label_formatter(&x_fmt)
         .y_label_formatter(&y_fmt)
         .x_desc(p.x_label)
-        .y_desc(p.y_label.as_str())
-        .label_style(("sans-serif", 13))
-        .axis_desc_style(("sans-serif", 14))
-        .light_line_style(RGBColor(235, 235, 235))
+        .label_style(("sans-serif", 15.0 * sc.0))
+        .axis_desc_style(("sans-serif", 16.0 * sc.0))
+        .bold_line_style(RGBColor(228, 228, 228).stroke_width(sc.pxu(1.0)))
+        .light_line_style(TRANSPARENT)
+        .axis_style(RGBColor(60, 60, 60).stroke_width(sc.pxu(1.0)))
         .draw()
         .map_err(|e| err(&e))?;
+    let (x0, x1, y0, y1) = (xa.lo, xa.hi, ya.lo, ya.hi);
+    // Phases: alternate light bands, each named at the top of the plot.
+    for (i, ph) in p.phases.iter().enumerate() {
+        let (a, b) = (ph.start.max(x0), ph.end.min(x1));
+        if b <= a {
+            continue;
+        }
+        let shade = if i % 2 == 0 {
+            RGBColor(244, 244, 250)
+        } else {
+            RGBColor(232, 234, 244)
+        };
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [(a, y0), (b, y1)],
+                shade.filled(),
+            )))
+            .map_err(|e| err(&e))?;
+        let style = ("sans-serif", 14.0 * sc.0)
+            .into_font()
+            .color(&RGBColor(70, 70, 110))
+            .pos(plotters::style::text_anchor::Pos::new(
+                plotters::style::text_anchor::HPos::Center,
+                plotters::style::text_anchor::VPos::Top,
+            ));
+        chart
+            .draw_series(std::iter::once(Text::new(
+                ph.name.clone(),
+                (0.5 * (a + b), y1 - 0.02 * (y1 - y0)),
+                style,
+            )))
+            .map_err(|e| err(&e))?;
+    }
+    for b in &p.bands {
+        let (lo, hi) = (b.lo.max(y0), b.hi.min(y1));
+        if hi > lo {
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(x0, lo), (x1, hi)],
+                    BAND.filled(),
+                )))
+                .map_err(|e| err(&e))?;
+        }
+    }
     // The polylines to stroke: clipped to the panel, and split into segments where needed.
     let lines = |points: &[(f64, f64)], width: u32| -> Vec<Vec<(f64, f64)>> {
         let runs = clip(points, (x0, x1), (y0, y1));
@@ -214,44 +648,97 @@ fn draw_panel<DB: DrawingBackend>(
             runs
         }
     };
-    for (v, label) in &p.marks {
-        let style = RGBColor(120, 120, 120).stroke_width(1);
-        let drawn = chart
+    let dashes = |points: &[(f64, f64)]| -> Vec<Vec<(f64, f64)>> {
+        // 60 dashes over the x-range, each 60 % of its period, along the polyline's x.
+        let period = (x1 - x0) / 60.0;
+        let mut out = Vec::new();
+        for run in clip(points, (x0, x1), (y0, y1)) {
+            let mut dash = Vec::new();
+            for q in run {
+                let on = ((q.0 - x0) / period).fract() < 0.6;
+                if on {
+                    dash.push(q);
+                } else if !dash.is_empty() {
+                    out.push(std::mem::take(&mut dash));
+                }
+            }
+            if !dash.is_empty() {
+                out.push(dash);
+            }
+        }
+        out.into_iter().filter(|d| d.len() > 1).collect()
+    };
+    let dense = |a: f64, b: f64, v: f64| -> Vec<(f64, f64)> {
+        (0..=600)
+            .map(|k| (a + (b - a) * f64::from(k) / 600.0, v))
+            .collect()
+    };
+    for m in p.marks.iter().filter(|m| m.value.is_finite()) {
+        let style = m.color.stroke_width(sc.pxu(2.0));
+        chart
             .draw_series(
-                lines(&[(x0, *v), (x1, *v)], 1)
+                dashes(&dense(x0, x1, m.value))
                     .into_iter()
                     .map(|l| PathElement::new(l, style)),
             )
             .map_err(|e| err(&e))?;
-        if !label.is_empty() {
-            drawn
-                .label(label.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], style));
-        }
     }
     for (i, s) in p.series.iter().enumerate() {
-        let style = COLORS[i % COLORS.len()].stroke_width(2);
+        let width = sc.pxu(if s.dashed { 1.6 } else { 2.0 });
+        let style = COLORS[i % COLORS.len()].stroke_width(width);
+        let runs = if s.dashed {
+            dashes(&s.points)
+        } else {
+            lines(&s.points, width)
+        };
         chart
-            .draw_series(
-                lines(&s.points, 2)
-                    .into_iter()
-                    .map(|l| PathElement::new(l, style)),
-            )
-            .map_err(|e| err(&e))?
-            .label(s.label.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], style));
-    }
-    if p.series.len() > 1 || !p.marks.is_empty() {
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(RGBColor(200, 200, 200))
-            .label_font(("sans-serif", 12))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
+            .draw_series(runs.into_iter().map(|l| PathElement::new(l, style)))
             .map_err(|e| err(&e))?;
     }
-    Ok(chart.plotting_area().get_pixel_range())
+    let (cols, rows) = chart.plotting_area().get_pixel_range();
+    // The y label, typeset, above the plot's top-left corner.
+    let base = plot_area.get_base_pixel();
+    draw_rich(
+        &plot_area,
+        &p.y_label,
+        (cols.start - base.0, rows.start - base.1 - sc.px(TOP - 6.0)),
+        16.0 * sc.0,
+        &BLACK,
+    )?;
+    if let Some(la) = legend_area {
+        draw_legend(&la, &legend_entries(p), rows.start - base.1, sc)?;
+    }
+    Ok((cols, rows))
+}
+
+/// How a figure's panels are laid out.
+#[derive(Clone, Copy, Debug)]
+enum Layout {
+    /// Stacked, each with its legend in a strip on the right.
+    Column,
+    /// `cols` columns filled row by row, one legend (the first panel's) in a row at the
+    /// bottom; `col_titles` over the columns.
+    Grid {
+        cols: usize,
+        col_titles: &'static [&'static str],
+    },
+}
+
+/// 1x widths and heights.
+const WIDTH: u32 = 900;
+const GRID_WIDTH: u32 = 1100;
+const PANEL_H: u32 = 240;
+const TITLE_H: u32 = 44;
+const LEGEND_W: f64 = 215.0;
+
+fn size(panels: usize, layout: Layout) -> (u32, u32) {
+    match layout {
+        Layout::Column => (WIDTH, PANEL_H * panels as u32 + TITLE_H),
+        Layout::Grid { cols, .. } => {
+            let rows = panels.div_ceil(cols.max(1)) as u32;
+            (GRID_WIDTH, PANEL_H * rows + TITLE_H + 30 + 40)
+        }
+    }
 }
 
 fn draw_all<DB: DrawingBackend>(
@@ -259,37 +746,117 @@ fn draw_all<DB: DrawingBackend>(
     title: &str,
     panels: &[Panel],
     stroke: Stroke,
+    sc: Scale,
+    layout: Layout,
 ) -> Result<(), String> {
     let err = |e: &dyn std::fmt::Debug| format!("plot: {e:?}");
     root.fill(&WHITE).map_err(|e| err(&e))?;
-    let root = root
-        .titled(title, ("sans-serif", 18))
-        .map_err(|e| err(&e))?;
-    let areas = root.split_evenly((panels.len(), 1));
-    for (a, p) in areas.iter().zip(panels) {
-        draw_panel(a, p, stroke)?;
+    let (w, _) = root.dim_in_pixel();
+    let (head, body) = root.split_vertically(sc.pxu(f64::from(TITLE_H)));
+    // The title, shrunk to fit the width if it must.
+    let mut fs = 19.0 * sc.0;
+    let fit = 0.96 * f64::from(w);
+    let tw = f64::from(rich_width(&head, title, fs));
+    if tw > fit {
+        fs *= fit / tw;
+    }
+    let tw = rich_width(&head, title, fs);
+    draw_rich(
+        &head,
+        title,
+        ((w as i32 - tw).max(0) / 2, sc.px(12.0)),
+        fs,
+        &BLACK,
+    )?;
+    match layout {
+        Layout::Column => {
+            let areas = body.split_evenly((panels.len(), 1));
+            for (a, p) in areas.iter().zip(panels) {
+                draw_panel(a, p, stroke, sc, Some(LEGEND_W))?;
+            }
+        }
+        Layout::Grid { cols, col_titles } => {
+            let (_, bh) = body.dim_in_pixel();
+            let (heads, rest) = body.split_vertically(sc.pxu(30.0));
+            let (grid, legend) = rest.split_vertically(bh - sc.pxu(30.0) - sc.pxu(40.0));
+            let hs = heads.split_evenly((1, cols));
+            for (a, t) in hs.iter().zip(col_titles) {
+                let (aw, _) = a.dim_in_pixel();
+                let tw = a
+                    .estimate_text_size(t, &("sans-serif", 17.0 * sc.0).into_text_style(a))
+                    .map_err(|e| err(&e))?
+                    .0 as i32;
+                draw_rich(
+                    a,
+                    t,
+                    ((aw as i32 - tw) / 2, sc.px(4.0)),
+                    17.0 * sc.0,
+                    &BLACK,
+                )?;
+            }
+            let rows = panels.len().div_ceil(cols.max(1));
+            let areas = grid.split_evenly((rows, cols));
+            for (a, p) in areas.iter().zip(panels) {
+                draw_panel(a, p, stroke, sc, None)?;
+            }
+            // One legend for all: the entries of every panel, each named once, in a row.
+            let mut entries: Vec<(String, Key)> = Vec::new();
+            for p in panels {
+                for e in legend_entries(p) {
+                    if !entries.iter().any(|(l, _)| *l == e.0) {
+                        entries.push(e);
+                    }
+                }
+            }
+            // Flowed left to right by their measured widths.
+            let (lw, _) = legend.dim_in_pixel();
+            let mut x = sc.px(10.0);
+            let mut widths = Vec::new();
+            for (label, _) in &entries {
+                widths.push(rich_width(&legend, label, 14.0 * sc.0) + sc.px(56.0));
+            }
+            let total: i32 = widths.iter().sum();
+            x = x.max((lw as i32 - total) / 2);
+            for (e, w) in entries.into_iter().zip(widths) {
+                let slot = legend
+                    .clone()
+                    .shrink((x, 0), (w.max(1) as u32, sc.pxu(40.0)));
+                draw_legend(&slot, &[e], sc.px(8.0), sc)?;
+                x += w;
+            }
+        }
     }
     root.present().map_err(|e| err(&e))
 }
 
-/// Writes `stem.png` and `stem.svg` in `dir`.
-fn figure(dir: &Path, stem: &str, title: &str, panels: &[Panel]) -> Result<(), String> {
+/// Writes `stem.png` (2x) and `stem.svg` (1x) in `dir`.
+fn figure(
+    dir: &Path,
+    stem: &str,
+    title: &str,
+    panels: &[Panel],
+    layout: Layout,
+) -> Result<(), String> {
     register_font();
-    let h = 230 * panels.len() as u32 + 40;
+    let (w, h) = size(panels.len(), layout);
     let png = dir.join(format!("{stem}.png"));
     let svg = dir.join(format!("{stem}.svg"));
     draw_all(
-        BitMapBackend::new(&png, (900, h)).into_drawing_area(),
+        BitMapBackend::new(&png, (2 * w, 2 * h)).into_drawing_area(),
         title,
         panels,
         Stroke::Segments,
+        Scale(2.0),
+        layout,
     )
     .map_err(|e| format!("{}: {e}", png.display()))?;
     draw_all(
-        SVGBackend::new(&svg, (900, h)).into_drawing_area(),
+        SVGBackend::new(&svg, (w, h)).into_drawing_area(),
         title,
         panels,
         Stroke::Polyline,
+        Scale(1.0),
+        layout,
     )
     .map_err(|e| format!("{}: {e}", svg.display()))
 }
@@ -304,6 +871,7 @@ fn series(r: &RunOutput, label: &str, x: usize, y: usize) -> Series {
             .filter(|row| row[x].is_finite() && row[y].is_finite())
             .map(|row| (row[x], row[y]))
             .collect(),
+        dashed: false,
     }
 }
 
@@ -311,71 +879,166 @@ fn force_error(r: &RunOutput, label: &str) -> Series {
     series(r, label, col::T, col::F_ERR + 2)
 }
 
-fn band(s: &ScenarioFile) -> Vec<(f64, String)> {
-    let f = s.task.desired_force[2].abs() * crate::runner::metrics::REGULATION_BAND;
-    vec![(f, "±2 % |f_d|".into()), (-f, String::new())]
+/// The ±2 % `|f_d|` band of the regulation criterion, for a desired force of `f_d` \[N\].
+fn band_of(f_d: f64) -> Band {
+    let f = f_d.abs() * crate::runner::metrics::REGULATION_BAND;
+    Band {
+        lo: -f,
+        hi: f,
+        label: format!("±2 % |f_{{d}}| = ±{}", tick_label(f, 2)) + " N",
+    }
+}
+
+/// `T_l` and `T^u` as dashed lines.
+fn tank_limits(lower: f64, upper: f64, suffix: &str) -> Vec<Mark> {
+    vec![
+        Mark {
+            value: lower,
+            label: format!("T_{{l}} = {} J{suffix}", short(lower)),
+            color: LOWER,
+        },
+        Mark {
+            value: upper,
+            label: format!("T^{{u}} = {} J{suffix}", short(upper)),
+            color: UPPER,
+        },
+    ]
+}
+
+/// A number as short as it reads: `0.001`, `4.232`, `20`.
+fn short(v: f64) -> String {
+    let s = format!("{v:.4}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s.is_empty() || s == "-" {
+        "0".into()
+    } else {
+        s.to_owned()
+    }
+}
+
+/// The figure's label from the scenario description (`Fig. 7(b)`, `Fig. 9`, `Table II`), or
+/// the scenario's name.
+fn figure_label(s: &ScenarioFile) -> String {
+    match s.description.split_once(':') {
+        Some((head, _))
+            if (head.starts_with("Fig.") || head.starts_with("Table")) && head.len() < 24 =>
+        {
+            head.to_owned()
+        }
+        _ => s.name.clone(),
+    }
+}
+
+const Y_FORCE: &str = "f_{z} = f_{ext,z} − f_{d,z} [N]";
+const Y_TANK: &str = "tank energy T [J]";
+
+/// The phases of a run as bands.
+fn phase_bands(r: &RunOutput) -> Vec<PhaseBand> {
+    r.metrics
+        .phases
+        .iter()
+        .map(|p| PhaseBand {
+            start: p.start_s,
+            end: p.end_s,
+            name: p.name.clone(),
+        })
+        .collect()
 }
 
 /// The plots of one run: `force_tank` (Fig. 7 style) and, on a table, `phases` (Fig. 9/10
-/// style: force error, tank energy, z, x-y).
+/// style: force error, tank energy, z, x-y, with the phases as named bands).
 ///
 /// # Errors
 /// A message naming the file.
 pub fn write_run(dir: &Path, r: &RunOutput, s: &ScenarioFile) -> Result<(), String> {
-    let title = format!("{} ({})", r.name, r.metrics.controller);
-    let fe = Panel {
-        x_label: "t [s]",
-        y_label: "f_ext,z − f_d,z [N]".into(),
-        series: vec![force_error(r, "force error")],
-        marks: band(s),
-        y_range: None,
+    let m = &r.metrics;
+    let verdict = match m.regulated {
+        Some(true) => "regulated".to_owned(),
+        Some(false) => format!("not regulated ({} N)", signed(m.final_force_error_n)),
+        None => format!("final f_{{z}} error {} N", signed(m.final_force_error_n)),
     };
-    let tank = Panel {
-        x_label: "t [s]",
-        y_label: "tank energy T [J]".into(),
-        series: vec![series(r, "T", col::T, col::TANK)],
-        marks: vec![(s.tank.lower_limit, "T_l".into())],
-        y_range: None,
+    let tank_words = m.tank.as_ref().map_or(String::new(), |t| {
+        format!(
+            ", T_{{l}} = {} J, T(0) = {} J, {}",
+            short(t.lower_limit_j),
+            short(t.initial_j),
+            reading_words(&t.detach)
+        )
+    });
+    let controller = if m.controller == "unified" {
+        String::new()
+    } else {
+        format!(" ({})", m.controller)
     };
-    figure(dir, "force_tank", &title, &[fe, tank])?;
+    let title = format!(
+        "{}, {}{controller}{tank_words}: {verdict}",
+        figure_label(s),
+        r.name,
+    );
+    let f_d = s.task.desired_force[2];
+    let mut fe = Panel::new("t [s]", Y_FORCE);
+    fe.series.push(force_error(r, "force error"));
+    fe.bands.push(band_of(f_d));
+    let mut tank = Panel::new("t [s]", Y_TANK);
+    tank.series.push(series(r, "T", col::T, col::TANK));
+    if let Some(t) = &m.tank {
+        tank.marks = tank_limits(t.lower_limit_j, t.upper_limit_j, "");
+        fit_marks(&mut tank.marks, &tank.series);
+    }
+    figure(dir, "force_tank", &title, &[fe, tank], Layout::Column)?;
     if s.environment.kind == "table" {
-        let fe = Panel {
-            x_label: "t [s]",
-            y_label: "f_ext,z − f_d,z [N]".into(),
-            series: vec![force_error(r, "force error")],
-            marks: band(s),
-            y_range: None,
-        };
-        let tank = Panel {
-            x_label: "t [s]",
-            y_label: "T [J]".into(),
-            series: vec![series(r, "T", col::T, col::TANK)],
-            marks: vec![],
-            y_range: None,
-        };
-        let z = Panel {
-            x_label: "t [s]",
-            y_label: "z [m]".into(),
-            series: vec![
-                series(r, "end effector", col::T, col::X + 2),
-                series(r, "set-point", col::T, col::SETPOINT + 2),
-            ],
-            marks: vec![(s.environment.height, "table".into())],
-            y_range: None,
-        };
-        let xy = Panel {
-            x_label: "x [m]",
-            y_label: "y [m]".into(),
-            series: vec![
-                series(r, "end effector", col::X, col::X + 1),
-                series(r, "set-point", col::SETPOINT, col::SETPOINT + 1),
-            ],
-            marks: vec![],
-            y_range: None,
-        };
-        figure(dir, "phases", &title, &[fe, tank, z, xy])?;
+        let phases = phase_bands(r);
+        let mut fe = Panel::new("t [s]", Y_FORCE);
+        fe.series.push(force_error(r, "force error"));
+        fe.bands.push(band_of(f_d));
+        fe.phases = phases;
+        let mut tank = Panel::new("t [s]", Y_TANK);
+        tank.series.push(series(r, "T", col::T, col::TANK));
+        if let Some(t) = &m.tank {
+            tank.marks = tank_limits(t.lower_limit_j, t.upper_limit_j, "");
+            fit_marks(&mut tank.marks, &tank.series);
+        }
+        tank.phases = phase_bands(r);
+        let mut z = Panel::new("t [s]", "height z [m]");
+        z.series.push(series(r, "end effector", col::T, col::X + 2));
+        z.series
+            .push(series(r, "set-point", col::T, col::SETPOINT + 2));
+        z.marks.push(Mark {
+            value: s.environment.height,
+            label: format!("table top z = {} m", short(s.environment.height)),
+            color: UPPER,
+        });
+        z.phases = phase_bands(r);
+        let mut xy = Panel::new("x [m]", "y [m] (path seen from above, equal scales)");
+        xy.series
+            .push(series(r, "end effector", col::X, col::X + 1));
+        xy.series
+            .push(series(r, "set-point", col::SETPOINT, col::SETPOINT + 1));
+        xy.equal_scales = true;
+        let title = format!(
+            "{} — {}: force error, tank, height and path by phase",
+            figure_label(s),
+            r.name
+        );
+        figure(dir, "phases", &title, &[fe, tank, z, xy], Layout::Column)?;
     }
     Ok(())
+}
+
+fn signed(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:+.2}")
+    } else {
+        "n/a".into()
+    }
+}
+
+fn reading_words(detach: &str) -> &'static str {
+    if detach == "paper-fig4" {
+        "detach reading"
+    } else {
+        "eq. (12) reading"
+    }
 }
 
 /// For a comparison matrix: per situation, the controllers' force error and height.
@@ -391,45 +1054,227 @@ pub fn write_matrix(dir: &Path, s: &ScenarioFile, runs: &[RunOutput]) -> Result<
             .filter(|r| r.name.starts_with(&prefix))
             .collect();
         let label = |r: &RunOutput| r.metrics.controller.clone();
-        let fe = Panel {
-            x_label: "t [s]",
-            y_label: "f_ext,z − f_d,z [N]".into(),
-            series: mine.iter().map(|r| force_error(r, &label(r))).collect(),
-            marks: vec![],
-            y_range: None,
-        };
-        let z = Panel {
-            x_label: "t [s]",
-            y_label: "z [m]".into(),
-            series: mine
-                .iter()
-                .map(|r| series(r, &label(r), col::T, col::X + 2))
-                .collect(),
-            marks: if sit.environment.kind == "free" {
-                vec![]
-            } else {
-                vec![(sit.environment.height, "surface".into())]
-            },
-            y_range: None,
-        };
-        let x = Panel {
-            x_label: "t [s]",
-            y_label: "x [m]".into(),
-            series: mine
-                .iter()
-                .map(|r| series(r, &label(r), col::T, col::X))
-                .collect(),
-            marks: vec![],
-            y_range: None,
+        let mut fe = Panel::new("t [s]", Y_FORCE);
+        fe.series = mine.iter().map(|r| force_error(r, &label(r))).collect();
+        fe.bands.push(band_of(s.task.desired_force[2]));
+        let mut z = Panel::new("t [s]", "height z [m]");
+        z.series = mine
+            .iter()
+            .map(|r| series(r, &label(r), col::T, col::X + 2))
+            .collect();
+        if sit.environment.kind != "free" {
+            z.marks.push(Mark {
+                value: sit.environment.height,
+                label: format!("surface z = {} m", short(sit.environment.height)),
+                color: UPPER,
+            });
+        }
+        let mut x = Panel::new("t [s]", "x [m]");
+        x.series = mine
+            .iter()
+            .map(|r| series(r, &label(r), col::T, col::X))
+            .collect();
+        let what = if sit.description.is_empty() {
+            sit.name.clone()
+        } else {
+            let d = sit.description.split(';').next().unwrap_or("").trim();
+            format!("{}: {d}", sit.name)
         };
         figure(
             dir,
             &sit.name,
-            &format!("Table II: {}", sit.name),
+            &format!("Table II — {what}"),
             &[fe, z, x],
+            Layout::Column,
         )?;
     }
     Ok(())
+}
+
+/// A recorded run read back from `dir/timeseries.csv` and `dir/summary.json`.
+struct Recorded {
+    rows: Vec<Vec<f64>>,
+    summary: serde_json::Value,
+}
+
+impl Recorded {
+    fn read(dir: &Path) -> Option<Self> {
+        let mut rd = ::csv::Reader::from_path(dir.join("timeseries.csv")).ok()?;
+        let header: Vec<String> = rd.headers().ok()?.iter().map(str::to_owned).collect();
+        if header
+            .iter()
+            .map(String::as_str)
+            .ne(COLUMNS.iter().copied())
+        {
+            return None;
+        }
+        let rows = rd
+            .records()
+            .map(|r| {
+                r.ok()
+                    .map(|r| r.iter().map(|v| v.parse().unwrap_or(f64::NAN)).collect())
+            })
+            .collect::<Option<Vec<Vec<f64>>>>()?;
+        let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
+        Some(Self {
+            rows,
+            summary: serde_json::from_str(&text).ok()?,
+        })
+    }
+
+    fn series(&self, label: &str, y: usize, dashed: bool) -> Series {
+        Series {
+            label: label.to_owned(),
+            points: self
+                .rows
+                .iter()
+                .filter(|r| r[col::T].is_finite() && r[y].is_finite())
+                .map(|r| (r[col::T], r[y]))
+                .collect(),
+            dashed,
+        }
+    }
+
+    fn tank(&self, key: &str) -> f64 {
+        self.summary["tank"][key].as_f64().unwrap_or(f64::NAN)
+    }
+
+    fn desired_force(&self) -> f64 {
+        self.rows.last().map_or(f64::NAN, |r| r[col::F_D + 2])
+    }
+}
+
+/// The figures that compare runs of several scenarios, from what `out/` holds: `fig7` (the
+/// paper's Fig. 7 (a)/(b)/(c), force error above and tank energy below, under the detach
+/// reading and, dashed, under eq. (12)) and `release` (paper-sim-c from rest in contact: the
+/// graded release against eq. (15)'s hard switch). A figure whose runs are not in `out/` is
+/// skipped.
+///
+/// # Errors
+/// A message naming the file that could not be written.
+pub fn write_paper_figures(out: &Path) -> Result<(), String> {
+    let panels = ["a", "b", "c"].map(|k| {
+        let dir = out.join(format!("paper-sim-{k}"));
+        Some((Recorded::read(&dir)?, Recorded::read(&dir.join("eq12"))?))
+    });
+    if panels.iter().all(Option::is_some) {
+        let mut top = Vec::new();
+        let mut bottom = Vec::new();
+        for (detach, eq12) in panels.into_iter().flatten() {
+            let mut fe = Panel::new("t [s]", Y_FORCE);
+            fe.series.push(detach.series(
+                "detach reading (Sec. III-D, Fig. 4)",
+                col::F_ERR + 2,
+                false,
+            ));
+            fe.series
+                .push(eq12.series("eq. (12) as printed", col::F_ERR + 2, true));
+            fe.bands.push(band_of(detach.desired_force()));
+            top.push(fe);
+            let mut t = Panel::new("t [s]", Y_TANK);
+            t.series
+                .push(detach.series("detach reading (Sec. III-D, Fig. 4)", col::TANK, false));
+            t.series
+                .push(eq12.series("eq. (12) as printed", col::TANK, true));
+            let (l, l12, u) = (
+                detach.tank("lower_limit_j"),
+                eq12.tank("lower_limit_j"),
+                detach.tank("upper_limit_j"),
+            );
+            t.marks.push(Mark {
+                value: l,
+                label: "T_{l} (detach reading)".into(),
+                color: LOWER,
+            });
+            if (l12 - l).abs() > 1e-12 {
+                t.marks.push(Mark {
+                    value: l12,
+                    label: "T_{l} (eq. (12) variant)".into(),
+                    color: COLORS[3],
+                });
+            }
+            t.marks.push(Mark {
+                value: u,
+                label: "T^{u}".into(),
+                color: UPPER,
+            });
+            bottom.push(t);
+        }
+        let all: Vec<Panel> = top.into_iter().chain(bottom).collect();
+        figure(
+            out,
+            "fig7",
+            "Fig. 7 reproduced: force error (top) and tank energy (bottom) under both tank readings",
+            &all,
+            Layout::Grid {
+                cols: 3,
+                col_titles: &[
+                    "(a) T_{l} = 10⁻³ J, T(0) = 10⁻³ J",
+                    "(b) T_{l} = 1 J, T(0) = 10⁻³ J",
+                    "(c) T_{l} = T(0) = E_{T} = 4.232 J",
+                ],
+            },
+        )?;
+    }
+    let c = out.join("paper-sim-c");
+    if let (Some(graded), Some(hard)) = (
+        Recorded::read(&c.join("eq12-from-contact")),
+        Recorded::read(&c.join("eq12-from-contact-hard-switch")),
+    ) {
+        let label = |r: &Recorded, what: &str| format!("{what}: {} switches", r.tank("switches"));
+        let (lg, lh) = (label(&graded, "graded"), label(&hard, "hard α"));
+        let mut t = Panel::new("t [s]", Y_TANK);
+        t.series.push(graded.series(&lg, col::TANK, false));
+        t.series.push(hard.series(&lh, col::TANK, false));
+        t.marks.push(Mark {
+            value: graded.tank("lower_limit_j"),
+            label: "T_{l}".into(),
+            color: LOWER,
+        });
+        let mut fe = Panel::new("t [s]", Y_FORCE);
+        fe.series.push(graded.series(&lg, col::F_ERR + 2, false));
+        fe.series.push(hard.series(&lh, col::F_ERR + 2, false));
+        fe.bands.push(band_of(graded.desired_force()));
+        let mut a = Panel::new("t [s]", "α (recorded at 200 Hz; the switch acts at 1 kHz)");
+        a.series.push(graded.series(&lg, col::ALPHA, false));
+        a.series.push(hard.series(&lh, col::ALPHA, false));
+        a.y_range = Some((-0.1, 1.1));
+        figure(
+            out,
+            "release",
+            "paper-sim-c from rest in contact, eq. (12): the graded release against the hard α switch",
+            &[t, fe, a],
+            Layout::Column,
+        )?;
+    }
+    std::fs::write(
+        out.join("figures.stamp"),
+        format!("{}\n", figure_sources_hash()),
+    )
+    .map_err(|e| format!("cannot write {}: {e}", out.join("figures.stamp").display()))
+}
+
+/// FNV-1a (64 bit) of the code that draws the figures and of the scenarios they show: what
+/// `docs/figures/STAMP` must hold for the shipped figures to be current (tested below).
+pub fn figure_sources_hash() -> String {
+    const SOURCES: [&str; 8] = [
+        include_str!("plot.rs"),
+        include_str!("scenario.rs"),
+        include_str!("../../scenarios/paper-sim-a.toml"),
+        include_str!("../../scenarios/paper-sim-b.toml"),
+        include_str!("../../scenarios/paper-sim-c.toml"),
+        include_str!("../../scenarios/polishing.toml"),
+        include_str!("../../scenarios/contact-loss.toml"),
+        include_str!("../../scenarios/table-ii.toml"),
+    ];
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for src in SOURCES {
+        for b in src.bytes().chain(std::iter::once(0)) {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    format!("{h:016x}")
 }
 
 #[cfg(test)]
@@ -447,14 +1292,103 @@ mod tests {
     }
 
     #[test]
-    fn tick_decimals_follow_the_finest_step() {
-        // Steps 2 (0..16 N), 0.2 (a 2 J tank), 0.01 (z), 1e-5 (the y of a straight path).
-        assert_eq!(label_decimals(16.0, MAX_LABELS), 0);
-        assert_eq!(label_decimals(2.2, MAX_LABELS), 1);
-        assert_eq!(label_decimals(0.09, MAX_LABELS), 2);
-        assert_eq!(label_decimals(6.5e-5, MAX_LABELS), 5);
-        assert_eq!(label_decimals(0.0, MAX_LABELS), 1);
-        assert_eq!(label_decimals(f64::NAN, MAX_LABELS), 1);
+    fn ticks_carry_the_decimals_their_step_needs() {
+        // A tank from 1.51 J down to 0: step 0.2, one decimal, so 1.51 J is not read as "2".
+        let a = Axis::fit([0.0, 1.51].into_iter(), MAX_TICKS);
+        assert_eq!(a.decimals, 1);
+        assert!(a.labels().contains(&"1.4".to_owned()), "{:?}", a.labels());
+        // Steps 2 (0..16 N), 0.5 (a 3 J span), 0.01 (z), 2e-5 (the y of a nearly straight path).
+        assert_eq!(step_decimals(nice_step(16.0, MAX_TICKS)), 0);
+        assert_eq!(nice_step(3.0, MAX_TICKS), 0.5);
+        assert_eq!(step_decimals(0.5), 1);
+        assert_eq!(step_decimals(nice_step(0.06, MAX_TICKS)), 2);
+        assert_eq!(step_decimals(nice_step(1.2e-4, MAX_TICKS)), 5);
+        // Every label of every axis is distinct (no two ticks read alike), the ticks lie in
+        // the range and there are at least two of them.
+        for (lo, hi) in [
+            (0.0, 1.51),
+            (-5.2, 27.3),
+            (0.4999, 0.5003),
+            (0.0, 20.0),
+            (1e-3, 0.0011),
+        ] {
+            let a = Axis::fit([lo, hi].into_iter(), MAX_TICKS);
+            let l = a.labels();
+            let mut u = l.clone();
+            u.dedup();
+            assert_eq!(l, u, "{lo}..{hi}: {l:?}");
+            assert!(l.len() >= 2 && l.len() <= MAX_TICKS, "{lo}..{hi}: {l:?}");
+            assert!(a.ticks.iter().all(|t| (a.lo..=a.hi).contains(t)));
+        }
+    }
+
+    #[test]
+    fn a_constant_series_gets_a_sensible_range() {
+        // Table II's free-motion force error: -5 N to round-off. Not -4.999995..-5.000005.
+        let a = Axis::fit([-4.999995, -5.000005, -5.0].into_iter(), MAX_TICKS);
+        assert_eq!((a.lo, a.hi), (-6.0, -4.0));
+        assert_eq!(a.labels(), ["-6.0", "-5.5", "-5.0", "-4.5", "-4.0"]);
+        // A tank stuck at 1e-3 J: 0 to 2e-3 J; a zero signal: -1..1; nothing finite: -1..1.
+        let t = Axis::fit(std::iter::repeat_n(1e-3, 100), MAX_TICKS);
+        assert!((t.lo - 0.0).abs() < 1e-18 && (t.hi - 2e-3).abs() < 1e-18);
+        assert_eq!(t.decimals, 4);
+        assert_eq!(
+            (
+                Axis::fit([0.0].into_iter(), 8).lo,
+                Axis::fit([0.0].into_iter(), 8).hi
+            ),
+            (-1.0, 1.0)
+        );
+        assert_eq!(Axis::fit([f64::NAN].into_iter(), 8).hi, 1.0);
+        // A real small variation is kept: 0.65 m +- 1 mm.
+        let z = Axis::fit([0.649, 0.651].into_iter(), MAX_TICKS);
+        assert!(z.hi - z.lo < 0.01 && z.decimals >= 4);
+    }
+
+    #[test]
+    fn equal_scales_widen_the_narrow_axis() {
+        // A 5 cm circle on a 600 x 200 px plot: y keeps 0.1 m over 200 px, x gets 0.3 m.
+        let x = Axis::over(-0.05, 0.05, 8);
+        let y = Axis::over(-0.05, 0.05, 8);
+        let (x2, y2) = equalise(&x, &y, 600.0, 200.0, 8);
+        assert!(((x2.hi - x2.lo) / 600.0 - (y2.hi - y2.lo) / 200.0).abs() < 1e-12);
+        assert!((x2.hi - x2.lo - 0.3).abs() < 1e-12);
+        assert_eq!(y2, y);
+    }
+
+    #[test]
+    fn rich_text_splits_subscripts() {
+        let n = |t: &str| (t.to_owned(), Place::Normal);
+        assert_eq!(
+            rich("f_{ext,z} − f_{d,z} [N]"),
+            vec![
+                n("f"),
+                ("ext,z".to_owned(), Place::Sub),
+                n(" − f"),
+                ("d,z".to_owned(), Place::Sub),
+                n(" [N]"),
+            ]
+        );
+        assert_eq!(
+            rich("T^{u} = 20 J"),
+            vec![n("T"), ("u".to_owned(), Place::Sup), n(" = 20 J")]
+        );
+        assert_eq!(rich("T [J]"), vec![n("T [J]")]);
+        assert_eq!(rich("x_{"), vec![n("x"), (String::new(), Place::Sub)]);
+    }
+
+    /// The shipped figures in docs/figures were drawn by this plot code from these
+    /// scenarios: `docs/figures/STAMP` holds [`figure_sources_hash`] of the code that drew
+    /// them (written by `tools/figures`). A change to either without regenerating fails here.
+    #[test]
+    fn shipped_figures_are_current() {
+        let stamp = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/figures/STAMP");
+        let got = std::fs::read_to_string(&stamp).unwrap_or_default();
+        assert_eq!(
+            got.trim(),
+            figure_sources_hash(),
+            "docs/figures is older than the code that draws it: run tools/figures"
+        );
     }
 
     #[test]
@@ -505,23 +1439,24 @@ mod tests {
                 (t, e)
             })
             .collect();
-        let force = Panel {
-            x_label: "t [s]",
-            y_label: "force error [N]".into(),
-            series: vec![Series {
-                label: "force error".into(),
-                points,
-            }],
-            marks: vec![(0.2, "band".into()), (-0.2, String::new())],
-            y_range: None,
-        };
-        let below = Panel {
-            x_label: "t [s]",
-            y_label: "T [J]".into(),
-            series: vec![],
-            marks: vec![(0.5, String::new())],
-            y_range: Some((0.0, 1.0)),
-        };
+        let mut force = Panel::new("t [s]", "force error [N]");
+        force.series.push(Series {
+            label: "force error".into(),
+            points,
+            dashed: false,
+        });
+        force.bands.push(Band {
+            lo: -0.2,
+            hi: 0.2,
+            label: "band".into(),
+        });
+        let mut below = Panel::new("t [s]", "T [J]");
+        below.marks.push(Mark {
+            value: 0.5,
+            label: String::new(),
+            color: LOWER,
+        });
+        below.y_range = Some((0.0, 1.0));
         // The layout of `phases` (a title, four panels of 230 px) at several widths: whether
         // plotters' polygon spikes depends on where the points fall on the pixel grid.
         for w in (860..=940).step_by(4) {
@@ -532,9 +1467,16 @@ mod tests {
                 root.fill(&WHITE).unwrap();
                 let root = root.titled("contact-loss", ("sans-serif", 18)).unwrap();
                 let areas = root.split_evenly((4, 1));
-                let plot = draw_panel(&areas[0], &force, Stroke::Segments).unwrap();
+                let plot = draw_panel(
+                    &areas[0],
+                    &force,
+                    Stroke::Segments,
+                    Scale(1.0),
+                    Some(LEGEND_W),
+                )
+                .unwrap();
                 for a in &areas[1..] {
-                    draw_panel(a, &below, Stroke::Segments).unwrap();
+                    draw_panel(a, &below, Stroke::Segments, Scale(1.0), Some(LEGEND_W)).unwrap();
                 }
                 root.present().unwrap();
                 plot

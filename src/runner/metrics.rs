@@ -333,7 +333,12 @@ pub(crate) fn compute(
         overdraft_j: l.overdraft.value(),
         bound_violations: l.bound_violations,
         bound: t.max_joint_acceleration.map_or_else(
-            || format!("|dtheta_i| <= {} rad/s * h (tank.max_joint_speed)", t.max_joint_speed),
+            || {
+                format!(
+                    "|dtheta_i| <= {} rad/s * h (tank.max_joint_speed)",
+                    t.max_joint_speed
+                )
+            },
             |a| {
                 format!(
                     "|dtheta_i| <= |thetadot_i(t_k)| h + a h^2 / 2, a = {a} rad/s^2 \
