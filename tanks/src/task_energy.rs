@@ -221,9 +221,10 @@ impl TaskEnergy {
     /// normal component. Physically this `p_w` lies beyond the set-point (below `p_s = 0.5`
     /// m) and the task does not start from the wall's rest position but from the
     /// impedance-only contact (≈ 32 N), so this is not the work the force part does; see
-    /// [`TaskEnergy::physical_estimate`]. The time integral of (25) (an energy integrated over
-    /// time, J·s) is not implemented; for constant `f_d` the paper itself uses the terminal
-    /// value, as here.
+    /// [`TaskEnergy::physical_estimate`]. The time integral of (25) for a time-varying `f_d`
+    /// (an energy integrated over time, J·s, as printed) is
+    /// [`TaskEnergy::paper_eq25_integral`]; for constant `f_d` the paper itself uses the
+    /// terminal value, as here.
     ///
     /// [`TaskEnergy::regulated_position`] is `p_w0 + (p_w − w_0) n`, the wall point displaced
     /// along the normal.
@@ -255,6 +256,72 @@ impl TaskEnergy {
             start: statics.environment_rest,
             regulated: statics.environment_rest + n * e,
         })
+    }
+
+    /// Eq. (25) as printed, with its time integral, for a time-varying desired force:
+    /// `E_T(t) = ∫₀ᵗ ½ (p_w(σ) − p_w0)ᵀ K_W (p_w(σ) − p_w0) dσ`, with `p_w(σ)` from eq. (24)
+    /// for `f_d(σ)` \[J·s\].
+    ///
+    /// # Math
+    ///
+    /// Along the contact normal `n = f_d(t)/‖f_d(t)‖` (fixed: the direction at the end),
+    /// eq. (24) gives `p_w(σ) − w_0 = (k_I (s − w_0) − f(σ)) / (k_I − k_W)` with
+    /// `f(σ) = nᵀ f_d(σ)` (as in [`TaskEnergy::paper_eq25`]); the integrand
+    /// `½ k_W (p_w(σ) − w_0)²` is integrated by composite Simpson's rule over `intervals`
+    /// (rounded up to even) sub-intervals, exact when `f_d` is affine in time. For a constant
+    /// `f_d` it is `t · E_T` of the terminal formula. Note the unit: as printed, (25) integrates
+    /// an energy over time; the paper's own number (4.232 J) is the terminal energy.
+    ///
+    /// # Errors
+    ///
+    /// `task_energy.duration` non-finite or `<= 0`, `task_energy.intervals` zero; `f_d(t)`
+    /// zero or non-finite; a non-finite `f_d(σ)` (`task_energy.desired_force(t)`); `k_I = k_W`.
+    pub fn paper_eq25_integral(
+        statics: &ContactStatics,
+        desired_force: &dyn Fn(f64) -> Vector3<f64>,
+        duration: f64,
+        intervals: usize,
+    ) -> Result<f64, TankError> {
+        let t = crate::config::positive("task_energy.duration", duration)?;
+        if intervals == 0 {
+            return Err(TankError::BelowMinimum {
+                field: "task_energy.intervals",
+                min: 1.0,
+                value: 0.0,
+            });
+        }
+        let (n, _) = normal_of(&desired_force(t))?;
+        let k_i = n.dot(&(statics.impedance_stiffness * n));
+        let k_w = n.dot(&(statics.environment_stiffness * n));
+        let s = n.dot(&statics.setpoint);
+        let w0 = n.dot(&statics.environment_rest);
+        let den = k_i - k_w;
+        if den.is_nan() || den.abs() <= 1e-12 * (k_i.abs() + k_w.abs()) {
+            return Err(TankError::Singular {
+                field: "task_energy: nᵀK_I n − nᵀK_W n",
+                reason: "eq. (24) has no unique wall position p_w",
+            });
+        }
+        let m = intervals + intervals % 2;
+        let h = t / m as f64;
+        let mut sum = 0.0;
+        for j in 0..=m {
+            let sigma = j as f64 * h;
+            let f = crate::config::finite(
+                "task_energy.desired_force(t)",
+                n.dot(&desired_force(sigma)),
+            )?;
+            let e = (k_i * (s - w0) - f) / den;
+            let weight = if j == 0 || j == m {
+                1.0
+            } else if j % 2 == 1 {
+                4.0
+            } else {
+                2.0
+            };
+            sum += weight * 0.5 * k_w * e * e;
+        }
+        Ok(sum * h / 3.0)
     }
 
     /// The quasi-static work the force part must do to bring the contact force along the
@@ -389,6 +456,44 @@ mod tests {
         assert_relative_eq!(t.energy(), 4.232, epsilon = 1e-12);
         // Printed to the paper's precision.
         assert_eq!(format!("{:.3}", t.energy()), "4.232");
+    }
+
+    #[test]
+    fn eq25_integral_matches_closed_forms() {
+        let st = table_one();
+        // Constant f_d: t · E_T (4.232 J over 2 s: 8.464 J·s), for any number of intervals.
+        for n in [1, 2, 7, 100] {
+            let v = TaskEnergy::paper_eq25_integral(&st, &|_| F_D, 2.0, n).unwrap();
+            assert_relative_eq!(v, 2.0 * 4.232, epsilon = 1e-12);
+        }
+        // A ramp f_d(σ) = 5 σ / t N: e(σ) = a + b σ with a = (k_I (s − w0)) / (k_I − k_W)
+        // = −0.18 m and b = −5 / (1250 t); ∫ ½ k_W e² = ½ k_W ((a + b t)³ − a³) / (3 b).
+        let t = 2.0;
+        let v = TaskEnergy::paper_eq25_integral(&st, &|sg| F_D * (sg / t), t, 4).unwrap();
+        let (a, b) = (1500.0 * (0.5 - 0.65) / 1250.0, -5.0 / (1250.0 * t));
+        let closed = 0.5 * 250.0 * ((a + b * t).powi(3) - a.powi(3)) / (3.0 * b);
+        assert_relative_eq!(v, closed, epsilon = 1e-12);
+        // Refusals name the field.
+        let e = TaskEnergy::paper_eq25_integral(&st, &|_| F_D, 0.0, 4).unwrap_err();
+        assert_eq!(e.to_string(), "task_energy.duration must be > 0, got 0");
+        assert!(TaskEnergy::paper_eq25_integral(&st, &|_| F_D, 1.0, 0).is_err());
+        assert!(TaskEnergy::paper_eq25_integral(&st, &|_| Vector3::zeros(), 1.0, 4).is_err());
+        let nan = |sg: f64| {
+            if sg > 0.5 {
+                Vector3::new(0.0, 0.0, f64::NAN)
+            } else {
+                F_D
+            }
+        };
+        assert!(
+            TaskEnergy::paper_eq25_integral(
+                &st,
+                &|sg| if sg < 1.0 { nan(sg) } else { F_D },
+                1.0,
+                4
+            )
+            .is_err()
+        );
     }
 
     #[test]
