@@ -491,3 +491,43 @@ pub(crate) fn scenario(s: &ScenarioFile) -> Result<(), Refusal> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::scenario::ScenarioFile;
+
+    const B: &str = include_str!("../../scenarios/paper-sim-b.toml");
+
+    fn load(text: &str) -> Result<ScenarioFile, String> {
+        ScenarioFile::from_toml_str(text, "b.toml").map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn a_start_below_the_lower_limit_needs_the_detach_reading() {
+        // paper-sim-b as shipped: T(0) = 1e-3 J < T_l = 1 J under detach = "paper-fig4".
+        assert!(load(B).is_ok());
+        let eq12 = B.replace("detach = \"paper-fig4\"", "detach = \"eq12\"");
+        let err = load(&eq12).unwrap_err();
+        assert!(err.contains("tank.initial_energy"), "{err}");
+        assert!(err.contains("T(0) < T_l is allowed only with tank.detach"), "{err}");
+        // The default reading is eq12: removing the line refuses the same.
+        let default = B.replace("detach = \"paper-fig4\"", "");
+        assert!(load(&default).unwrap_err().contains("paper-fig4"));
+        // A variant's [tank] is held to the same rule, with its own field name.
+        let v = B.replace(
+            "lower_limit = 1.0, upper_limit = 20.0, max_joint_acceleration = 1000.0, initial_energy = 1.0 }\n\n[[variants]]",
+            "lower_limit = 1.0, upper_limit = 20.0, initial_energy = 0.5 }\n\n[[variants]]",
+        );
+        assert_ne!(v, B);
+        let err = load(&v).unwrap_err();
+        assert!(err.contains("variants[0].tank.initial_energy"), "{err}");
+        // Unknown names and a zero T(0) are refused under either reading.
+        let bad = B.replace("detach = \"paper-fig4\"", "detach = \"fig4\"");
+        assert!(load(&bad).unwrap_err().contains("tank.detach"));
+        let zero = B.replace("initial_energy = 1e-3 ", "initial_energy = 0.0 ");
+        assert_ne!(zero, B);
+        assert!(load(&zero).unwrap_err().contains("(0, tank.upper_limit"));
+        let rel = B.replace("[tank]\n", "[tank]\nrelease = \"soft\"\n");
+        assert!(load(&rel).unwrap_err().contains("tank.release"));
+    }
+}

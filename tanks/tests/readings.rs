@@ -1,0 +1,159 @@
+//! The two readings of the tank law below `T_l` and the reserve derived from measured speeds,
+//! over random runs with fixed seeds:
+//!
+//! (a) under `Detach::PaperFig4`, once the tank is detached (at the start, `T(0) < T_l`, or
+//!     after an overdraw) its energy never changes again and it releases nothing, whatever
+//!     the damping offers; the ledger identity holds at every tick under both readings;
+//! (b) with the reservation derived from the measured flow (`AccelerationBound`) and motions
+//!     whose acceleration respects the bound (any speed), the graded release keeps
+//!     `T_k ≥ T_l` at every tick and no interval is counted as a violation.
+
+use nalgebra::{U6, Vector6};
+use phorce_tanks::{
+    AccelerationBound, Detach, DisplacementBound, Release, SampledInput, SampledTank, TankConfig,
+};
+use proptest::prelude::*;
+use proptest::test_runner::{Config, RngSeed, TestRunner};
+
+fn runner(seed: u64, cases: u32) -> TestRunner {
+    TestRunner::new(Config {
+        cases,
+        rng_seed: RngSeed::Fixed(seed),
+        failure_persistence: None,
+        ..Config::default()
+    })
+}
+
+/// SplitMix64 for the per-tick signals of one case.
+struct Stream(u64);
+
+impl Stream {
+    fn unit(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    }
+}
+
+#[test]
+fn a_detached_tank_never_changes_and_the_books_close() {
+    let strategy = (
+        0.1f64..5.0,
+        0.01f64..1.0,
+        any::<bool>(),
+        any::<bool>(),
+        any::<u64>(),
+    );
+    runner(0x15_0001, 64)
+        .run(&strategy, |(t_l, t0_frac, paper, hard, seed)| {
+            let detach = if paper {
+                Detach::PaperFig4
+            } else {
+                Detach::Eq12
+            };
+            // Under the detach reading start below T_l half of the time.
+            let t0 = if paper && t0_frac < 0.5 {
+                t_l * t0_frac
+            } else {
+                t_l * (1.0 + 3.0 * t0_frac)
+            };
+            let cfg = TankConfig::try_with_detach(t_l, 20.0, t0, detach).unwrap();
+            let bound = DisplacementBound::<U6>::try_new(Vector6::repeat(1e-3)).unwrap();
+            let release = if hard {
+                Release::HardSwitch
+            } else {
+                Release::Graded
+            };
+            let tank = SampledTank::try_new(cfg, bound, 2.0)
+                .unwrap()
+                .with_release(release);
+            let mut s = tank.initial_state();
+            let mut rng = Stream(seed);
+            let mut frozen: Option<f64> = s.detached().then(|| s.energy());
+            for _ in 0..2000 {
+                // Motions up to 3x the bound (violations happen), forces up to 200 N.
+                let dx = Vector6::from_fn(|_, _| 3e-3 * rng.unit());
+                let w = Vector6::from_fn(|_, _| 200.0 * rng.unit());
+                let q = 0.05 * (rng.unit() + 1.0);
+                tank.tick(
+                    &mut s,
+                    &SampledInput {
+                        displacement: &dx,
+                        dissipated: q,
+                        request: &w,
+                    },
+                );
+                let l = s.ledger();
+                let m = l.magnitude(t0);
+                prop_assert!((l.balance(t0) - s.energy()).abs() <= 1e-12 * m.max(1.0));
+                if let Some(e) = frozen {
+                    prop_assert_eq!(s.energy(), e);
+                    prop_assert!(s.output().iter().all(|v| *v == 0.0));
+                    prop_assert!(s.detached());
+                } else if s.detached() {
+                    prop_assert!(paper && s.energy() < t_l);
+                    // Detached at this tick: released nothing for the next interval.
+                    prop_assert!(s.output().iter().all(|v| *v == 0.0));
+                    frozen = Some(s.energy());
+                }
+                if !paper {
+                    prop_assert!(!s.detached());
+                }
+            }
+            Ok(())
+        })
+        .unwrap();
+}
+
+#[test]
+fn the_measured_reserve_holds_the_lower_limit_at_any_speed() {
+    let strategy = (0.05f64..2.0, 1.0f64..4.0, 10.0f64..2000.0, any::<u64>());
+    runner(0x15_0002, 64)
+        .run(&strategy, |(t_l, kappa, a_max, seed)| {
+            let h = 1e-3;
+            let cfg = TankConfig::try_new(t_l, 20.0, 2.0 * t_l).unwrap();
+            // The fixed bound (0.1 rad/s) is far below the speeds of the run: it would be
+            // violated all the time; the measured one never is.
+            let fixed = DisplacementBound::<U6>::from_flow_limits(Vector6::repeat(0.1), h).unwrap();
+            let acc = AccelerationBound::try_new(Vector6::repeat(a_max), h).unwrap();
+            let tank = SampledTank::try_new(cfg, fixed, kappa)
+                .unwrap()
+                .with_measured_reserve(acc)
+                .unwrap();
+            let mut s = tank.initial_state();
+            let mut rng = Stream(seed);
+            let mut v = Vector6::from_fn(|_, _| 5.0 * rng.unit());
+            let mut dx = Vector6::zeros();
+            for _ in 0..3000 {
+                let w = Vector6::from_fn(|_, _| 100.0 * rng.unit());
+                let q = 0.01 * (rng.unit() + 1.0);
+                let r = tank.tick_with_flow(
+                    &mut s,
+                    &SampledInput {
+                        displacement: &dx,
+                        dissipated: q,
+                        request: &w,
+                    },
+                    &v,
+                );
+                prop_assert!(!r.bound_violated);
+                prop_assert!(
+                    s.energy() >= t_l - 1e-12 * 20.0,
+                    "T = {} < T_l = {t_l}",
+                    s.energy()
+                );
+                // The next interval: a constant acceleration within the bound (the exact
+                // displacement v h + ½ u h², the speed v + u h), speeds up to ~10 rad/s.
+                let u = Vector6::from_fn(|_, _| a_max * rng.unit() * (1.0 - 1e-9));
+                dx = v * h + u * (0.5 * h * h);
+                v += u * h;
+                v = v.map(|x| x.clamp(-10.0, 10.0));
+            }
+            prop_assert_eq!(s.ledger().bound_violations, 0);
+            Ok(())
+        })
+        .unwrap();
+}
