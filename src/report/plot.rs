@@ -54,7 +54,7 @@ struct Mark {
 /// Marks far above what the lines reach (more than twice their largest value, like
 /// `T^u = 2000 J` over a tank that holds 25 J) leave the range, and say so in the legend:
 /// they would squash the data into a flat line.
-fn fit_marks(marks: &mut Vec<Mark>, series: &[Series]) {
+fn fit_marks(marks: &mut [Mark], series: &[Series]) {
     let top = series
         .iter()
         .flat_map(|s| s.points.iter().map(|q| q.1))

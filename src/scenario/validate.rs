@@ -509,7 +509,10 @@ mod tests {
         let eq12 = B.replace("detach = \"paper-fig4\"", "detach = \"eq12\"");
         let err = load(&eq12).unwrap_err();
         assert!(err.contains("tank.initial_energy"), "{err}");
-        assert!(err.contains("T(0) < T_l is allowed only with tank.detach"), "{err}");
+        assert!(
+            err.contains("T(0) < T_l is allowed only with tank.detach"),
+            "{err}"
+        );
         // The default reading is eq12: removing the line refuses the same.
         let default = B.replace("detach = \"paper-fig4\"", "");
         assert!(load(&default).unwrap_err().contains("paper-fig4"));
