@@ -193,6 +193,33 @@ fn normal_of(desired_force: &Vector3<f64>) -> Result<(Vector3<f64>, f64), TankEr
     Ok((desired_force / f, f))
 }
 
+/// The normal components of eq. (24) along `n`: `(k_I, k_W, s, w_0, k_I − k_W)`.
+///
+/// # Errors
+///
+/// `k_I = k_W` (no unique `p_w`).
+fn normal_balance(
+    statics: &ContactStatics,
+    n: &Vector3<f64>,
+) -> Result<(f64, f64, f64, f64, f64), TankError> {
+    let k_i = n.dot(&(statics.impedance_stiffness * n));
+    let k_w = n.dot(&(statics.environment_stiffness * n));
+    let den = k_i - k_w;
+    if den.is_nan() || den.abs() <= 1e-12 * (k_i.abs() + k_w.abs()) {
+        return Err(TankError::Singular {
+            field: "task_energy: nᵀK_I n − nᵀK_W n",
+            reason: "eq. (24) has no unique wall position p_w",
+        });
+    }
+    Ok((
+        k_i,
+        k_w,
+        n.dot(&statics.setpoint),
+        n.dot(&statics.environment_rest),
+        den,
+    ))
+}
+
 impl TaskEnergy {
     /// Eqs. (24)-(25) as written, for a constant desired force `f_d`, along the contact normal.
     ///
@@ -237,17 +264,7 @@ impl TaskEnergy {
         desired_force: &Vector3<f64>,
     ) -> Result<Self, TankError> {
         let (n, f) = normal_of(desired_force)?;
-        let k_i = n.dot(&(statics.impedance_stiffness * n));
-        let k_w = n.dot(&(statics.environment_stiffness * n));
-        let s = n.dot(&statics.setpoint);
-        let w0 = n.dot(&statics.environment_rest);
-        let den = k_i - k_w;
-        if den.is_nan() || den.abs() <= 1e-12 * (k_i.abs() + k_w.abs()) {
-            return Err(TankError::Singular {
-                field: "task_energy: nᵀK_I n − nᵀK_W n",
-                reason: "eq. (24) has no unique wall position p_w",
-            });
-        }
+        let (k_i, k_w, s, w0, den) = normal_balance(statics, &n)?;
         let p_w = (k_i * s - k_w * w0 - f) / den;
         let e = p_w - w0;
         Ok(Self {
@@ -291,17 +308,7 @@ impl TaskEnergy {
             });
         }
         let (n, _) = normal_of(&desired_force(t))?;
-        let k_i = n.dot(&(statics.impedance_stiffness * n));
-        let k_w = n.dot(&(statics.environment_stiffness * n));
-        let s = n.dot(&statics.setpoint);
-        let w0 = n.dot(&statics.environment_rest);
-        let den = k_i - k_w;
-        if den.is_nan() || den.abs() <= 1e-12 * (k_i.abs() + k_w.abs()) {
-            return Err(TankError::Singular {
-                field: "task_energy: nᵀK_I n − nᵀK_W n",
-                reason: "eq. (24) has no unique wall position p_w",
-            });
-        }
+        let (k_i, k_w, s, w0, den) = normal_balance(statics, &n)?;
         let m = intervals + intervals % 2;
         let h = t / m as f64;
         let mut sum = 0.0;
