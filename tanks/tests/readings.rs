@@ -12,6 +12,7 @@ use nalgebra::{U6, Vector6};
 use phorce_tanks::{
     AccelerationBound, Detach, DisplacementBound, Release, SampledInput, SampledTank, TankConfig,
 };
+use phorce_core::rng::SplitMix64;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed, TestRunner};
 
@@ -24,17 +25,16 @@ fn runner(seed: u64, cases: u32) -> TestRunner {
     })
 }
 
-/// SplitMix64 for the per-tick signals of one case.
-struct Stream(u64);
+/// The per-tick signals of one case: core's seeded generator, uniform in `[-1, 1)`.
+struct Stream(SplitMix64);
 
 impl Stream {
+    fn new(seed: u64) -> Self {
+        Self(SplitMix64::new(seed))
+    }
+
     fn unit(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        self.0.uniform(-1.0, 1.0)
     }
 }
 
@@ -71,7 +71,7 @@ fn a_detached_tank_never_changes_and_the_books_close() {
                 .unwrap()
                 .with_release(release);
             let mut s = tank.initial_state();
-            let mut rng = Stream(seed);
+            let mut rng = Stream::new(seed);
             let mut frozen: Option<f64> = s.detached().then(|| s.energy());
             for _ in 0..2000 {
                 // Motions up to 3x the bound (violations happen), forces up to 200 N.
@@ -124,7 +124,7 @@ fn the_measured_reserve_holds_the_lower_limit_at_any_speed() {
                 .with_measured_reserve(acc)
                 .unwrap();
             let mut s = tank.initial_state();
-            let mut rng = Stream(seed);
+            let mut rng = Stream::new(seed);
             let mut v = Vector6::from_fn(|_, _| 5.0 * rng.unit());
             let mut dx = Vector6::zeros();
             for _ in 0..3000 {
