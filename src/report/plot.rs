@@ -1293,10 +1293,11 @@ mod tests {
 
     #[test]
     fn ticks_carry_the_decimals_their_step_needs() {
-        // A tank from 1.51 J down to 0: step 0.2, one decimal, so 1.51 J is not read as "2".
+        // A tank from 1.51 J down to 0 (paper-sim-c from contact): step 0.5 with one
+        // decimal, so the ticks read 0.0 ... 1.5 and 1.51 J is not read as "2".
         let a = Axis::fit([0.0, 1.51].into_iter(), MAX_TICKS);
         assert_eq!(a.decimals, 1);
-        assert!(a.labels().contains(&"1.4".to_owned()), "{:?}", a.labels());
+        assert_eq!(a.labels(), ["0.0", "0.5", "1.0", "1.5"]);
         // Steps 2 (0..16 N), 0.5 (a 3 J span), 0.01 (z), 2e-5 (the y of a nearly straight path).
         assert_eq!(step_decimals(nice_step(16.0, MAX_TICKS)), 0);
         assert_eq!(nice_step(3.0, MAX_TICKS), 0.5);
@@ -1472,11 +1473,11 @@ mod tests {
                     &force,
                     Stroke::Segments,
                     Scale(1.0),
-                    Some(LEGEND_W),
+                    None, // no legend strip: its key for the force error is blue too
                 )
                 .unwrap();
                 for a in &areas[1..] {
-                    draw_panel(a, &below, Stroke::Segments, Scale(1.0), Some(LEGEND_W)).unwrap();
+                    draw_panel(a, &below, Stroke::Segments, Scale(1.0), None).unwrap();
                 }
                 root.present().unwrap();
                 plot

@@ -9,10 +9,10 @@
 //!     `T_k ≥ T_l` at every tick and no interval is counted as a violation.
 
 use nalgebra::{U6, Vector6};
+use phorce_core::rng::SplitMix64;
 use phorce_tanks::{
     AccelerationBound, Detach, DisplacementBound, Release, SampledInput, SampledTank, TankConfig,
 };
-use phorce_core::rng::SplitMix64;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed, TestRunner};
 
