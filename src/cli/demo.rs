@@ -105,8 +105,8 @@ fn simulate<I: Integrator>(integ: I, csv: Option<&mut String>) -> Result<Run, Co
 /// Runs the core demo, writing `out/demo/timeseries.csv` and `out/demo/summary.json`.
 pub fn run(out: &Path) -> Result<(), CliError> {
     println!(
-        "phorce demo: the core's diagram and energy ledger on a small example (the paper's \
-         scenarios: `cargo run --release`, or `phorce reproduce`)."
+        "phorce demo: running the core demo, the core's diagram and energy ledger on a small \
+         example (the paper's scenarios: `cargo run --release`, or `phorce reproduce`)."
     );
     println!(
         "Two masses, two springs, a damper and a force pulse, composed through 0- and \
