@@ -471,9 +471,18 @@ fn sane(s: &ScenarioFile) -> Result<(), TestCaseError> {
     positive("tank.upper_limit", t.upper_limit)?;
     prop_assert!(t.upper_limit > t.lower_limit);
     positive("tank.max_joint_speed", t.max_joint_speed)?;
+    prop_assert!(["eq12", "paper-fig4"].contains(&t.detach.as_str()));
+    prop_assert!(["graded", "hard-switch"].contains(&t.release.as_str()));
+    if let Some(a) = t.max_joint_acceleration {
+        positive("tank.max_joint_acceleration", a)?;
+    }
     match (t.initial_energy, &t.initial_from_task_energy) {
+        // T(0) < T_l only under the detach reading (a tank that starts detached), T(0) > 0.
         (Some(e), None) => prop_assert!(
-            e.is_finite() && (t.lower_limit..=t.upper_limit).contains(&e),
+            e.is_finite()
+                && e > 0.0
+                && e <= t.upper_limit
+                && (e >= t.lower_limit || t.detach == "paper-fig4"),
             "accepted tank.initial_energy = {e}"
         ),
         (None, Some(m)) => prop_assert!(["paper-eq25", "physical"].contains(&m.as_str())),
