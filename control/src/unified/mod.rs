@@ -185,7 +185,7 @@ pub struct TankParams {
     pub max_joint_acceleration: Option<f64>,
     /// The reading of the tank law below `T_l` ([`phorce_tanks::Detach`]): eq. (12) as
     /// printed, or the detach reading of Sec. III-D and the Fig. 4 caption (sampled form only;
-    /// the continuous form of [`UnifiedController::continuous_eval`] is eq. (12)).
+    /// the continuous form of [`UnifiedController::evaluate_continuous`] is eq. (12)).
     pub detach: Detach,
     /// The release near `T_l` ([`phorce_tanks::Release`]): graded, or eq. (15)'s hard switch.
     pub release: Release,
