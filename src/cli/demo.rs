@@ -1,4 +1,5 @@
-//! The core demo that `phorce` runs until the paper's scenarios exist.
+//! `phorce demo`: the core's composition and energy ledger on the smallest diagram that shows
+//! them (the paper's scenarios are `cargo run --release`, i.e. `phorce reproduce`).
 //!
 //! Two masses joined by a spring (through a 0-junction and a bond: the spring stretches at
 //! the difference of their velocities), the first tied to a wall by a spring and a damper
@@ -109,7 +110,10 @@ fn simulate<I: Integrator>(integ: I, csv: Option<&mut String>) -> Result<Run, Co
 pub fn run(out: &Path) -> Result<(), CliError> {
     let dir = out.join("demo");
     crate::report::ensure_writable(&dir).map_err(CliError::WriteFailed)?;
-    crate::say!("phorce: the paper's scenarios are not implemented yet; running the core demo.");
+    crate::say!(
+        "phorce demo: running the core demo, the core's diagram and energy ledger on a small \
+         example (the paper's scenarios: `cargo run --release`, or `phorce reproduce`)."
+    );
     crate::say!(
         "Two masses, two springs, a damper and a force pulse, composed through 0- and \
          1-junctions; {DURATION} s at a {} ms physics step.\n",

@@ -1,6 +1,6 @@
 //! Semantic checks of a scenario file: every refusal names the field by its path.
 
-use super::schema::{DisturbanceSpec, EnvironmentSpec, PhaseSpec, ScenarioFile};
+use super::schema::{DisturbanceSpec, EnvironmentSpec, PhaseSpec, ScenarioFile, TankSpec};
 
 /// A semantic error: the field's path and what is wrong.
 pub(crate) type Refusal = (String, String);
@@ -51,6 +51,74 @@ fn all(
         check(&format!("{field}[{i}]"), v)?;
     }
     Ok(())
+}
+
+/// The `[tank]` table (or a variant's): limits, the reading below `T_l`, the release, the
+/// reservation's bounds and the initial energy. `T(0) < T_l` only under `detach =
+/// "paper-fig4"` (a tank that starts detached, `phorce_tanks::Detach`), `0 < T(0) <= T^u`.
+fn tank(f: &str, t: &TankSpec) -> Result<(), Refusal> {
+    let lower = positive(&format!("{f}.lower_limit"), t.lower_limit)?;
+    let upper = positive(&format!("{f}.upper_limit"), t.upper_limit)?;
+    if upper <= lower {
+        return Err((
+            format!("{f}.upper_limit"),
+            format!(
+                "must be > {f}.lower_limit = {} (got {})",
+                compact(lower),
+                compact(upper)
+            ),
+        ));
+    }
+    positive(&format!("{f}.max_joint_speed"), t.max_joint_speed)?;
+    if let Some(a) = t.max_joint_acceleration {
+        positive(&format!("{f}.max_joint_acceleration"), a)?;
+    }
+    one_of(&format!("{f}.detach"), &t.detach, &["eq12", "paper-fig4"])?;
+    one_of(
+        &format!("{f}.release"),
+        &t.release,
+        &["graded", "hard-switch"],
+    )?;
+    match (t.initial_energy, &t.initial_from_task_energy) {
+        (Some(_), Some(_)) => Err((
+            format!("{f}.initial_energy"),
+            format!("and {f}.initial_from_task_energy are exclusive"),
+        )),
+        (Some(e), None) => {
+            finite(&format!("{f}.initial_energy"), e)?;
+            if e > upper || e <= 0.0 {
+                return Err((
+                    format!("{f}.initial_energy"),
+                    format!(
+                        "must be in (0, {f}.upper_limit = {}] (got {})",
+                        compact(upper),
+                        compact(e)
+                    ),
+                ));
+            }
+            if e < lower && t.detach != "paper-fig4" {
+                return Err((
+                    format!("{f}.initial_energy"),
+                    format!(
+                        "must be >= {f}.lower_limit = {} (got {}): T(0) < T_l is allowed \
+                         only with {f}.detach = \"paper-fig4\" (a tank that starts detached)",
+                        compact(lower),
+                        compact(e)
+                    ),
+                ));
+            }
+            Ok(())
+        }
+        (None, Some(m)) => one_of(
+            &format!("{f}.initial_from_task_energy"),
+            m,
+            &["paper-eq25", "physical"],
+        ),
+        (None, None) => Err((
+            format!("{f}.initial_energy"),
+            format!("is required (or {f}.initial_from_task_energy)"),
+        )),
+    }
 }
 
 fn one_of(field: &str, v: &str, allowed: &[&str]) -> Result<(), Refusal> {
@@ -413,50 +481,7 @@ pub(crate) fn scenario(s: &ScenarioFile) -> Result<(), Refusal> {
         }
     }
 
-    let t = &s.tank;
-    let lower = positive("tank.lower_limit", t.lower_limit)?;
-    let upper = positive("tank.upper_limit", t.upper_limit)?;
-    if upper <= lower {
-        return Err((
-            "tank.upper_limit".into(),
-            format!(
-                "must be > tank.lower_limit = {} (got {})",
-                compact(lower),
-                compact(upper)
-            ),
-        ));
-    }
-    positive("tank.max_joint_speed", t.max_joint_speed)?;
-    match (t.initial_energy, &t.initial_from_task_energy) {
-        (Some(_), Some(_)) => {
-            return Err((
-                "tank.initial_energy".into(),
-                "and tank.initial_from_task_energy are exclusive".into(),
-            ));
-        }
-        (Some(e), None) => {
-            finite("tank.initial_energy", e)?;
-            if !(lower..=upper).contains(&e) {
-                return Err((
-                    "tank.initial_energy".into(),
-                    format!(
-                        "must be in [tank.lower_limit, tank.upper_limit] = [{lower}, {upper}] (got {e})"
-                    ),
-                ));
-            }
-        }
-        (None, Some(m)) => one_of(
-            "tank.initial_from_task_energy",
-            m,
-            &["paper-eq25", "physical"],
-        )?,
-        (None, None) => {
-            return Err((
-                "tank.initial_energy".into(),
-                "is required (or tank.initial_from_task_energy)".into(),
-            ));
-        }
-    }
+    tank("tank", &s.tank)?;
 
     environment("environment", &s.environment)?;
     if let Some(f) = s.sensor.lowpass_hz {
@@ -533,6 +558,9 @@ pub(crate) fn scenario(s: &ScenarioFile) -> Result<(), Refusal> {
                 &["paper-eq25", "physical"],
             )?;
         }
+        if let Some(t) = &v.tank {
+            tank(&format!("variants[{i}].tank"), t)?;
+        }
     }
     if let Some(m) = &s.matrix {
         if m.controllers.is_empty() {
@@ -554,4 +582,47 @@ pub(crate) fn scenario(s: &ScenarioFile) -> Result<(), Refusal> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::scenario::ScenarioFile;
+
+    const B: &str = include_str!("../../scenarios/paper-sim-b.toml");
+
+    fn load(text: &str) -> Result<ScenarioFile, String> {
+        ScenarioFile::from_toml_str(text, "b.toml").map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn a_start_below_the_lower_limit_needs_the_detach_reading() {
+        // paper-sim-b as shipped: T(0) = 1e-3 J < T_l = 1 J under detach = "paper-fig4".
+        assert!(load(B).is_ok());
+        let eq12 = B.replace("detach = \"paper-fig4\"", "detach = \"eq12\"");
+        let err = load(&eq12).unwrap_err();
+        assert!(err.contains("tank.initial_energy"), "{err}");
+        assert!(
+            err.contains("T(0) < T_l is allowed only with tank.detach"),
+            "{err}"
+        );
+        // The default reading is eq12: removing the line refuses the same.
+        let default = B.replace("detach = \"paper-fig4\"", "");
+        assert!(load(&default).unwrap_err().contains("paper-fig4"));
+        // A variant's [tank] is held to the same rule, with its own field name.
+        let v = B.replace(
+            "lower_limit = 1.0, upper_limit = 20.0, max_joint_acceleration = 1000.0, initial_energy = 1.0 }\n\n[[variants]]",
+            "lower_limit = 1.0, upper_limit = 20.0, initial_energy = 0.5 }\n\n[[variants]]",
+        );
+        assert_ne!(v, B);
+        let err = load(&v).unwrap_err();
+        assert!(err.contains("variants[0].tank.initial_energy"), "{err}");
+        // Unknown names and a zero T(0) are refused under either reading.
+        let bad = B.replace("detach = \"paper-fig4\"", "detach = \"fig4\"");
+        assert!(load(&bad).unwrap_err().contains("tank.detach"));
+        let zero = B.replace("initial_energy = 1e-3 ", "initial_energy = 0.0 ");
+        assert_ne!(zero, B);
+        assert!(load(&zero).unwrap_err().contains("(0, tank.upper_limit"));
+        let rel = B.replace("[tank]\n", "[tank]\nrelease = \"soft\"\n");
+        assert!(load(&rel).unwrap_err().contains("tank.release"));
+    }
 }
