@@ -48,6 +48,13 @@
 //! `f_d/√(‖f_d‖² + ε_f²)` ([`ContactShapingParams::force_epsilon`]): the exact direction for
 //! `‖f_d‖ ≫ ε_f`, fading to `s_t → 0` (ρ_t → 1, the paper's value for `f_d = 0`) so that ρ is
 //! also C¹ in `f_d`.
+//!
+//! **Bad and extreme data.** A non-finite input gives `s = +∞`, hence `ρ = 0` (the force part
+//! off), from the per-part functions ([`ContactShaping::translational`], …) as from
+//! [`ContactShaping::shaping`], which also names the [`Fault`]. A huge or tiny finite `f_d`
+//! (or `m_d`) keeps its exact direction: it is rescaled by a power of two before `‖f_d‖²` is
+//! formed, which would otherwise overflow for `‖f_d‖ ≳ 10¹⁵⁴` (giving `s = 0`, `ρ = 1`
+//! whatever the motion) or underflow.
 
 use nalgebra::{Isometry3, UnitQuaternion, Vector3, Vector6};
 
@@ -200,14 +207,16 @@ impl ContactShaping {
     }
 
     /// `s_t = f_dᵀΔp / √(‖f_d‖² + ε_f²)` \[m\] with `Δp = p_s − p` and `f_d` the desired
-    /// `F_ext` force (0 when `f_d = 0`).
+    /// `F_ext` force (0 when `f_d = 0`); `+∞` (force part off) when `Δp` or `f_d` is not
+    /// finite, the value [`ContactShaping::shaping`] reports with its fault.
     #[must_use]
     pub fn translational_overshoot(&self, delta_p: &Vector3<f64>, f_d: &Vector3<f64>) -> f64 {
         directional(delta_p, f_d, self.eps_f)
     }
 
     /// `s_r = m_dᵀ r / √(‖m_d‖² + ε_m²)` \[rad\], `r` the rotation vector of the shorter rotation
-    /// `k_s ⊗ k⁻¹` (base frame); 0 at the cut locus `Δφ = π` (module docs).
+    /// `k_s ⊗ k⁻¹` (base frame); 0 at the cut locus `Δφ = π` (module docs); `+∞` (force
+    /// part off) when a quaternion or `m_d` is not finite.
     #[must_use]
     pub fn rotational_overshoot(
         &self,
@@ -215,17 +224,21 @@ impl ContactShaping {
         setpoint: &UnitQuaternion<f64>,
         m_d: &Vector3<f64>,
     ) -> f64 {
+        if !(all_finite(orientation.coords.as_slice()) && all_finite(setpoint.coords.as_slice())) {
+            return f64::INFINITY;
+        }
         let r = shorter_rotation_vector(&(setpoint * orientation.inverse()));
         directional(&r, m_d, self.eps_m)
     }
 
-    /// `ρ_t` (eq. (21)) from `Δp = p_s − p` and `f_d`.
+    /// `ρ_t` (eq. (21)) from `Δp = p_s − p` and `f_d`; 0 when an input is not finite.
     #[must_use]
     pub fn translational(&self, delta_p: &Vector3<f64>, f_d: &Vector3<f64>) -> f64 {
         fade(self.translational_overshoot(delta_p, f_d), self.d_max)
     }
 
-    /// `ρ_r` (eq. (22)) from the orientation `k`, the set-point `k_s` and `m_d`.
+    /// `ρ_r` (eq. (22)) from the orientation `k`, the set-point `k_s` and `m_d`; 0 when an
+    /// input is not finite.
     #[must_use]
     pub fn rotational(
         &self,
@@ -291,10 +304,39 @@ impl ContactShaping {
     }
 }
 
-/// `aᵀb / √(‖b‖² + ε²)`, 0 when the denominator is 0.
+/// `2⁶⁰⁰`, the factor that brings a tiny direction vector back into the normal range.
+const SCALE_UP: f64 = f64::from_bits((1023 + 600) << 52);
+/// `2⁻⁶⁰⁰`, the factor that brings a huge direction vector back into the normal range.
+const SCALE_DOWN: f64 = f64::from_bits((1023 - 600) << 52);
+/// `2⁵⁰⁰`: below this (and above its inverse) `‖b‖² + ε²` neither overflows nor underflows.
+const SCALE_LIMIT: f64 = f64::from_bits((1023 + 500) << 52);
+
+/// `aᵀb / √(‖b‖² + ε²)`: 0 when `b = 0` and `ε = 0`; `+∞` when `a` or `b` is not finite or
+/// `aᵀb` is NaN (so that [`fade`] gives `ρ = 0`, the safe value of [`ContactShaping::shaping`]).
+///
+/// `b` and `ε` are first scaled by a power of two `σ` chosen from `m = max(‖b‖_∞, ε)`
+/// (`σ = 2⁻⁶⁰⁰` for `m > 2⁵⁰⁰`, `2⁶⁰⁰` for `m < 2⁻⁵⁰⁰`, else 1). The quotient is homogeneous of
+/// degree 0 in `(b, ε)`, and scaling by a power of two is exact, so the value is the same as
+/// unscaled wherever the unscaled form does not overflow (`‖b‖ ≳ 10¹⁵⁴` would give `∞` in the
+/// denominator and `s = 0`, i.e. `ρ = 1` whatever the motion) or underflow.
 fn directional(a: &Vector3<f64>, b: &Vector3<f64>, eps: f64) -> f64 {
+    if !(all_finite(a.as_slice()) && all_finite(b.as_slice())) {
+        return f64::INFINITY;
+    }
+    let m = b.amax().max(eps);
+    let sigma = if m > SCALE_LIMIT {
+        SCALE_DOWN
+    } else if m * SCALE_LIMIT < 1.0 {
+        SCALE_UP
+    } else {
+        1.0
+    };
+    let (b, eps) = (b * sigma, eps * sigma);
     let denom = (b.norm_squared() + eps * eps).sqrt();
-    if denom > 0.0 { a.dot(b) / denom } else { 0.0 }
+    let s = if denom > 0.0 { a.dot(&b) / denom } else { 0.0 };
+    // A finite `a` so large that `aᵀb` overflows with both signs (`‖a‖ ≳ 10¹⁵⁴` for the
+    // unscaled `b`) gives NaN: the overshoot is unknown, so the part is switched off.
+    if s.is_nan() { f64::INFINITY } else { s }
 }
 
 /// Rotation vector `Δφ u` of the shorter rotation represented by `q` (`Δφ ∈ [0, π]`); zero at

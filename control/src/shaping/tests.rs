@@ -58,6 +58,12 @@ fn fade_values() {
     assert_relative_eq!(fade(0.05, 0.1), 0.5, epsilon = 1e-15);
     assert_eq!(fade(0.1, 0.1), 0.0);
     assert_eq!(fade(5.0, 0.1), 0.0);
+    // Off the midpoint (where ½(1 + cos) and other mixes of the same numbers agree):
+    // ½(1 + cos(π/4)) = (2 + √2)/4 and ½(1 + cos(3π/4)) = (2 − √2)/4.
+    let r2 = 2f64.sqrt();
+    assert_relative_eq!(fade(0.025, 0.1), (2.0 + r2) / 4.0, epsilon = 1e-15);
+    assert_relative_eq!(fade(0.075, 0.1), (2.0 - r2) / 4.0, epsilon = 1e-15);
+    assert!(fade(f64::NAN, 0.1).is_nan());
 }
 
 #[test]
@@ -278,5 +284,241 @@ proptest! {
         // s_r ≤ Δφ ≤ π (the shift never exceeds the angle).
         let dphi = 2.0 * dk.w.abs().min(1.0).acos();
         prop_assert!(rho.rotational_overshoot(&k, &k_s, &m_d) <= dphi + 1e-12);
+    }
+}
+
+/// The unit axis `(1, 2, −2)/3` and a set-point orientation off the identity: the closed
+/// forms below hold for any, and a generic choice keeps components from cancelling.
+fn axis() -> Vector3<f64> {
+    Vector3::new(1.0, 2.0, -2.0) / 3.0
+}
+
+fn setpoint_rotation() -> UnitQuaternion<f64> {
+    UnitQuaternion::from_scaled_axis(Vector3::new(0.3, -0.2, 0.5))
+}
+
+/// The orientation reached from `k_s` by a rotation of `−θ` about `u` (base frame):
+/// `k = exp(−θu) ⊗ k_s`, so `k_s ⊗ k⁻¹ = exp(θu)` and, for `|θ| < π`, the rotation past the
+/// set-point is exactly `r = θu` (module docs).
+fn rotated_back(theta: f64) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(axis()), -theta)
+        * setpoint_rotation()
+}
+
+/// `s_r = m_dᵀ r / ‖m_d‖` with `r = θu` (closed form, ε_m = 0), for angles across the whole
+/// open range `(−π, π)`, and `ρ_r = fade(s_r, φ_max)` with fade's closed form.
+#[test]
+fn rotational_overshoot_matches_the_closed_form() {
+    let rho = exact();
+    let k_s = setpoint_rotation();
+    let m_d = Vector3::new(0.0, 0.0, -3.0); // m̂ = −ẑ, u·m̂ = 2/3
+    for theta in [-2.9, -0.7, -1e-3, 1e-3, 0.1, 0.2, 0.3, 1.0, 2.5, 3.0] {
+        let k = rotated_back(theta);
+        let s = rho.rotational_overshoot(&k, &k_s, &m_d);
+        assert_relative_eq!(s, theta * 2.0 / 3.0, max_relative = 1e-12, epsilon = 1e-15);
+        let expected = if s <= 0.0 {
+            1.0
+        } else if s >= 0.25 {
+            0.0
+        } else {
+            0.5 * (1.0 + (PI * theta * 2.0 / 3.0 / 0.25).cos())
+        };
+        assert_relative_eq!(rho.rotational(&k, &k_s, &m_d), expected, epsilon = 1e-12);
+    }
+    // A moment orthogonal to the rotation axis sees no overshoot at all.
+    let m_perp = axis().cross(&Vector3::x()) * 2.0;
+    assert_relative_eq!(
+        rho.rotational_overshoot(&rotated_back(1.0), &k_s, &m_perp),
+        0.0,
+        epsilon = 1e-15
+    );
+}
+
+/// Beyond π the shorter rotation is the other way round: a rotation by 3.5 rad about `u` is
+/// one by `−(2π − 3.5)` about `u`; and `q` and `−q` (the same rotation) give the same value.
+#[test]
+fn rotation_beyond_pi_takes_the_shorter_way() {
+    let rho = exact();
+    let k_s = setpoint_rotation();
+    let m_d = -Vector3::z();
+    let k = rotated_back(3.5);
+    assert!(
+        (k_s * k.inverse()).w < 0.0,
+        "the case with a negative scalar part"
+    );
+    let expected = -(2.0 * PI - 3.5) * 2.0 / 3.0;
+    assert_relative_eq!(
+        rho.rotational_overshoot(&k, &k_s, &m_d),
+        expected,
+        max_relative = 1e-12
+    );
+    let q = k.into_inner();
+    let minus_k = UnitQuaternion::new_unchecked(-q);
+    assert_relative_eq!(
+        rho.rotational_overshoot(&minus_k, &k_s, &m_d),
+        expected,
+        max_relative = 1e-12
+    );
+}
+
+/// At the set-point the rotation is exactly zero (the series branch: `0/0` otherwise), and a
+/// rotation of 1e-10 rad is resolved to full relative precision.
+#[test]
+fn tiny_rotations_are_exact() {
+    let rho = exact();
+    let k_s = setpoint_rotation();
+    let m_d = -Vector3::z();
+    assert_eq!(rho.rotational_overshoot(&k_s, &k_s, &m_d), 0.0);
+    assert_eq!(rho.rotational(&k_s, &k_s, &m_d), 1.0);
+    let theta = 1e-10;
+    let k = rotated_back(theta);
+    assert_relative_eq!(
+        rho.rotational_overshoot(&k, &k_s, &m_d),
+        theta * 2.0 / 3.0,
+        max_relative = 1e-6
+    );
+}
+
+/// The regularisation: `s = aᵀb / √(‖b‖² + ε²)`. With `‖b‖ = ε` the overshoot is `1/√2` of
+/// the exact one; with `‖f_d‖ = ε_f/10`, `s = Δp_z · 0.1/√1.01` (hand-simplified).
+#[test]
+fn regularisation_scales_the_overshoot() {
+    let rho = shaping();
+    let eps_f = ContactShapingParams::default().force_epsilon;
+    let eps_m = ContactShapingParams::default().moment_epsilon;
+    let dp = Vector3::new(0.01, 0.02, 0.03);
+    let s = rho.translational_overshoot(&dp, &Vector3::new(0.0, 0.0, eps_f));
+    assert_relative_eq!(s, 0.03 / 2f64.sqrt(), max_relative = 1e-14);
+    let s = rho.translational_overshoot(&dp, &Vector3::new(0.0, 0.0, eps_f / 10.0));
+    assert_relative_eq!(s, 0.03 * 0.1 / 1.01f64.sqrt(), max_relative = 1e-14);
+    assert_relative_eq!(
+        rho.translational(&dp, &Vector3::new(0.0, 0.0, eps_f / 10.0)),
+        0.5 * (1.0 + (PI * s / 0.05).cos()),
+        epsilon = 1e-15
+    );
+    let k_s = setpoint_rotation();
+    let k = rotated_back(0.3);
+    let s = rho.rotational_overshoot(&k, &k_s, &(Vector3::z() * -eps_m));
+    assert_relative_eq!(s, 0.3 * 2.0 / 3.0 / 2f64.sqrt(), max_relative = 1e-12);
+}
+
+/// Bad data in the per-part functions: `s = +∞` and `ρ = 0` (force part off), never NaN.
+#[test]
+fn non_finite_inputs_to_the_parts_switch_them_off() {
+    let rho = shaping();
+    let dp = Vector3::new(0.0, 0.0, 0.01);
+    let k_s = setpoint_rotation();
+    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        let f = Vector3::new(0.0, bad, 5.0);
+        assert_eq!(rho.translational_overshoot(&dp, &f), f64::INFINITY);
+        assert_eq!(rho.translational(&dp, &f), 0.0);
+        assert_eq!(
+            rho.translational(&Vector3::new(bad, 0.0, 0.0), &Vector3::repeat(1.0)),
+            0.0
+        );
+        assert_eq!(rho.rotational(&k_s, &k_s, &f), 0.0);
+        // w = ±∞ with a finite vector part: against the identity, Log would give r = 0.
+        let k_bad = UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(bad, 0.0, 0.0, 1.0));
+        for other in [k_s, UnitQuaternion::identity()] {
+            assert_eq!(rho.rotational(&k_bad, &other, &Vector3::z()), 0.0);
+            assert_eq!(rho.rotational(&other, &k_bad, &Vector3::z()), 0.0);
+        }
+    }
+}
+
+/// Huge and tiny finite desired forces keep their exact direction (‖f_d‖² would overflow to
+/// ∞, giving s = 0 and ρ = 1 for any motion, or underflow to 0); a Δp so large that fᵀΔp
+/// overflows with both signs has no known overshoot and switches the part off.
+#[test]
+fn extreme_finite_forces_keep_their_direction() {
+    let dp = Vector3::new(0.0, 0.0, 0.03);
+    for rho in [shaping(), exact()] {
+        for mag in [1e200, 1e300, f64::MAX] {
+            let s = rho.translational_overshoot(&dp, &Vector3::new(0.0, 0.0, mag));
+            assert_relative_eq!(s, 0.03, max_relative = 1e-15);
+            // ½(1 + cos(0.6π)).
+            assert_relative_eq!(
+                rho.translational(&dp, &Vector3::new(0.0, 0.0, mag)),
+                0.5 * (1.0 + (0.6 * PI).cos()),
+                epsilon = 1e-15
+            );
+        }
+        assert_eq!(
+            rho.translational(
+                &Vector3::new(1e300, -1e300, 0.0),
+                &Vector3::new(1e10, 1e10, 0.0)
+            ),
+            0.0
+        );
+    }
+    // Tiny: with ε_f = 0 the exact direction, with ε_f = 1e-3 N a vanishing overshoot.
+    for mag in [1e-200, 5e-324] {
+        let f = Vector3::new(0.0, 0.0, mag);
+        assert_relative_eq!(
+            exact().translational_overshoot(&dp, &f),
+            0.03,
+            max_relative = 1e-15
+        );
+        assert!(shaping().translational_overshoot(&dp, &f).abs() < 1e-150);
+    }
+}
+
+/// The composed `shaping` carries both overshoots to the closed forms: Δp = p_s − p along
+/// the force, the rotation past the set-point along the moment.
+#[test]
+fn shaping_reports_both_overshoots() {
+    let rho = exact();
+    let k_s = setpoint_rotation();
+    let setpoint = Isometry3::from_parts(Vector3::new(0.1, 0.2, 0.5).into(), k_s);
+    let pose = Isometry3::from_parts(Vector3::new(0.13, 0.2, 0.48).into(), rotated_back(0.15));
+    let desired = Vector6::new(3.0, 0.0, 4.0, 0.0, 0.0, -2.0);
+    let s = rho.shaping(&pose, &setpoint, &desired);
+    // Δp = (−0.03, 0, 0.02), f̂ = (0.6, 0, 0.8): s_t = −0.018 + 0.016 = −0.002.
+    assert_relative_eq!(s.translational_overshoot, -0.002, epsilon = 1e-15);
+    assert_eq!(s.translational, 1.0);
+    assert_relative_eq!(s.rotational_overshoot, 0.1, max_relative = 1e-12);
+    assert_relative_eq!(
+        s.rotational,
+        0.5 * (1.0 + (PI * 0.1 / 0.25).cos()),
+        epsilon = 1e-12
+    );
+    assert_eq!(s.fault, None);
+    assert_eq!(
+        s.vector(),
+        Vector6::new(1.0, 1.0, 1.0, s.rotational, s.rotational, s.rotational)
+    );
+}
+
+/// Each kind of bad input switches off exactly the part it feeds and names its fault.
+#[test]
+fn each_non_finite_input_switches_off_its_part() {
+    let rho = shaping();
+    let good = Isometry3::translation(0.0, 0.0, 0.6);
+    let sp = Isometry3::identity();
+    let f = Vector6::repeat(1.0);
+    let mut bad_f = f;
+    bad_f[1] = f64::NAN;
+    let mut bad_sp_t = sp;
+    bad_sp_t.translation.vector.z = f64::INFINITY;
+    let mut bad_sp_r = sp;
+    bad_sp_r.rotation =
+        UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(f64::NAN, 0.0, 0.0, 0.0));
+    let mut bad_pose_r = good;
+    bad_pose_r.rotation = bad_sp_r.rotation;
+    let cases = [
+        (good, sp, bad_f, (0.0, 1.0), Fault::NonFiniteReference),
+        (good, bad_sp_t, f, (0.0, 1.0), Fault::NonFiniteReference),
+        (good, bad_sp_r, f, (1.0, 0.0), Fault::NonFiniteReference),
+        (bad_pose_r, sp, f, (1.0, 0.0), Fault::NonFiniteKinematics),
+    ];
+    for (pose, setpoint, desired, (t, r), fault) in cases {
+        let s = rho.shaping(&pose, &setpoint, &desired);
+        assert_eq!((s.translational, s.rotational), (t, r), "{fault:?}");
+        assert_eq!(s.fault, Some(fault));
+        if t == 0.0 {
+            assert_eq!(s.translational_overshoot, f64::INFINITY);
+        } else {
+            assert_eq!(s.rotational_overshoot, f64::INFINITY);
+        }
     }
 }
