@@ -547,6 +547,168 @@ mod tests {
         assert_eq!(s.faults().output, 1);
     }
 
+    /// `ẋᵀd` term by term: (0.5, −1, 2, 0, 0.25, −0.5)·(1, 2, 3, 4, 5, 6)
+    /// = 0.5 − 2 + 6 + 0 + 1.25 − 3 = 2.75 W (it decides γ in eq. (16)).
+    #[test]
+    fn derivative_power_is_the_twist_dot_the_derivative_term() {
+        let t = ForcePidTerms {
+            proportional: Vector6::repeat(7.0),
+            derivative: Vector6::new(1.0, 2.0, 3.0, 4.0, 5.0, 6.0),
+            integral: Vector6::repeat(-9.0),
+            integral_saturated: false,
+            fault: None,
+        };
+        let twist = Vector6::new(0.5, -1.0, 2.0, 0.0, 0.25, -0.5);
+        assert_eq!(t.derivative_power(&twist), 2.75);
+        assert_eq!(t.derivative_power(&-twist), -2.75);
+        assert_eq!(t.sum(), Vector6::new(-1.0, 0.0, 1.0, 2.0, 3.0, 4.0));
+        assert_eq!(t.wrench(), Vector6::new(1.0, 0.0, -1.0, -2.0, -3.0, -4.0));
+    }
+
+    /// Both anti-windup limits, with a period and errors whose sums are exact in binary
+    /// (h = 0.25 s, |F_d − F_ext| = 1 N): h_i walks 0.25, 0.5 (= h_max, saturated), 0.5, then
+    /// back down 0.25, 0, −0.25, −0.5 (= −h_max, saturated), −0.5, and up again at once.
+    #[test]
+    fn anti_windup_clamps_at_both_limits() {
+        let law = pid(ForcePidParams {
+            integral_limit: Vector6::repeat(0.5),
+            derivative_cutoff_hz: f64::INFINITY,
+            period: 0.25,
+            ..Default::default()
+        });
+        let mut s = ForcePidState::new();
+        let up = e(2, 1.0); // F_d − F_ext = +1 N with F_ext = 0
+        let down = e(2, -1.0);
+        let z = Vector6::zeros();
+        let steps = [
+            (up, 0.25, false),
+            (up, 0.5, true),
+            (up, 0.5, true),
+            (down, 0.25, false),
+            (down, 0.0, false),
+            (down, -0.25, false),
+            (down, -0.5, true),
+            (down, -0.5, true),
+            (up, -0.25, false),
+        ];
+        for (k, (f_d, h_i, saturated)) in steps.into_iter().enumerate() {
+            let t = law.update(&mut s, &z, &f_d, &z);
+            assert_eq!(s.integral()[2], h_i, "step {k}");
+            assert_eq!(t.integral, e(2, 40.0 * h_i), "step {k}");
+            assert_eq!(t.integral_saturated, saturated, "step {k}");
+        }
+    }
+
+    /// Each component has its own limit, and a state given beyond it (`with_integral`) is
+    /// clamped by the next update, on either side.
+    #[test]
+    fn per_component_limits_and_with_integral() {
+        let limits = Vector6::new(1.0, 2.0, 4.0, 8.0, 16.0, f64::INFINITY);
+        let law = pid(ForcePidParams {
+            integral_limit: limits,
+            ..Default::default()
+        });
+        let start = Vector6::new(3.0, -3.0, 3.0, -3.0, 3.0, -1e6);
+        let mut s = ForcePidState::with_integral(start);
+        assert_eq!(*s.integral(), start);
+        let z = Vector6::zeros();
+        let t = law.update(&mut s, &z, &z, &z);
+        assert_eq!(*s.integral(), Vector6::new(1.0, -2.0, 3.0, -3.0, 3.0, -1e6));
+        assert!(t.integral_saturated);
+        assert_eq!(t.integral, *s.integral() * 40.0);
+        // Inside every limit: not saturated, and the integral is kept as given.
+        let inside = Vector6::new(0.5, -1.5, 3.5, -7.5, 15.5, 1e9);
+        let mut s = ForcePidState::with_integral(inside);
+        let t = law.update(&mut s, &z, &z, &z);
+        assert!(!t.integral_saturated);
+        assert_eq!(*s.integral(), inside);
+    }
+
+    /// `reset` clears the integral and the filter (the next sample only primes it) but keeps
+    /// the fault counts.
+    #[test]
+    fn reset_keeps_the_fault_counts() {
+        let law = pid(ForcePidParams {
+            derivative_cutoff_hz: f64::INFINITY,
+            ..Default::default()
+        });
+        let mut s = ForcePidState::new();
+        let z = Vector6::zeros();
+        law.update(&mut s, &e(0, f64::NAN), &z, &z);
+        law.update(&mut s, &e(0, 1.0), &e(0, 3.0), &z);
+        law.update(&mut s, &e(0, 2.0), &e(0, 3.0), &z);
+        assert_ne!(*s.integral(), z);
+        assert_ne!(*s.measured_rate(), z);
+        s.reset();
+        assert_eq!(*s.integral(), z);
+        assert_eq!(*s.measured_rate(), z);
+        assert_eq!(s.faults().measurement, 1);
+        // Unprimed after the reset: a jump of the measurement gives no derivative kick.
+        let t = law.update(&mut s, &e(0, 50.0), &e(0, 3.0), &z);
+        assert_eq!(t.derivative, z);
+    }
+
+    /// A non-finite entry anywhere in the state (integral, last sample, filtered rate) is
+    /// found, counted and reset.
+    #[test]
+    fn every_part_of_the_state_is_checked() {
+        let law = pid(ForcePidParams::default());
+        let z = Vector6::zeros();
+        let bad = e(3, f64::NAN);
+        for s0 in [
+            ForcePidState {
+                integral: bad,
+                ..ForcePidState::new()
+            },
+            ForcePidState {
+                last_measured: bad,
+                ..ForcePidState::new()
+            },
+            ForcePidState {
+                measured_rate: bad,
+                ..ForcePidState::new()
+            },
+        ] {
+            let mut s = s0;
+            let t = law.update(&mut s, &e(2, 1.0), &e(2, 5.0), &z);
+            assert_eq!(t.fault, Some(Fault::NonFiniteState));
+            assert!(s.is_finite());
+            assert_eq!(s.faults().state, 1);
+        }
+    }
+
+    /// A non-finite reference rate alone disables the tick, like a non-finite reference.
+    #[test]
+    fn non_finite_reference_rate_is_a_reference_fault() {
+        let law = pid(ForcePidParams::default());
+        let mut s = ForcePidState::new();
+        let t = law.update(&mut s, &e(2, 1.0), &e(2, 5.0), &e(5, f64::INFINITY));
+        assert_eq!(t.fault, Some(Fault::NonFiniteReference));
+        assert_eq!(t.sum(), Vector6::zeros());
+        assert_eq!(*s.integral(), Vector6::zeros());
+        assert_eq!(s.faults().reference, 1);
+    }
+
+    /// Every term finite, their sum not: 0.9·MAX (proportional) + 0.9·MAX (integral,
+    /// K_i h = 1) overflows. Caught as `NonFiniteOutput`, state untouched.
+    #[test]
+    fn overflow_of_the_sum_alone_is_caught() {
+        let law = pid(ForcePidParams {
+            proportional: Vector6::repeat(1.0),
+            derivative: Vector6::zeros(),
+            integral: Vector6::repeat(1000.0),
+            integral_limit: Vector6::repeat(f64::INFINITY),
+            ..Default::default()
+        });
+        let mut s = ForcePidState::new();
+        let z = Vector6::zeros();
+        let t = law.update(&mut s, &z, &e(1, 0.9 * f64::MAX), &z);
+        assert_eq!(t.fault, Some(Fault::NonFiniteOutput));
+        assert_eq!(t.sum(), z);
+        assert_eq!(*s.integral(), z);
+        assert_eq!(s.faults().output, 1);
+    }
+
     /// Closed loop on a static spring environment F_ext = k_e (z − z_w) pushed by the
     /// force part alone (quasi-static: z = z_0 − c F_f): the integral drives F_ext to F_d.
     #[test]
