@@ -338,21 +338,35 @@ mod tests {
         }
     }
 
+    /// The tank ODE ẋ_t of eq. (12), integrated by RK4 in `x_t` along known signals, against
+    /// the closed-form integral of the power balance of eq. (20).
+    ///
+    /// Along `ẋ(s) = (sin s, ½cos s, 0.2, 0, 0, 0.1)`, `K_p(F_ext − F_d) = p = (3, −2, 1, 0, ½, 0)`,
+    /// `K_i h_i = 0.2 s·1`, `ẋᵀD_xẋ = ½|ẋ|²` and `K_d(Ḟ_d − Ḟ_ext) = c ẋ` (so γ = 1 for
+    /// c = 2, γ = 0 for c = −2, constant), with α = β = 1 throughout (T stays in [2.8, 4.9] J),
+    /// eq. (12) with (14) gives `Ṫ = a|ẋ|² − ẋᵀp + ẋᵀ(K_i h_i)` with `a = ½ + c` in both cases
+    /// (γ = 1: the tank receives `γ ẋᵀ c ẋ`; γ = 0: the force part's `−(1 − γ) c ẋ` in `ω x_t`
+    /// delivers `−c|ẋ|²`), i.e. a = 2.5 and a = −1.5. On [0, 1]:
+    ///
+    /// ```text
+    /// ∫|ẋ|²  = 0.675 − (3/16) sin 2
+    /// ∫ẋᵀp   = 3(1 − cos 1) − sin 1 + 0.2
+    /// ∫ẋᵀK_ih_i = 0.2(sin 1 − cos 1) + 0.1(cos 1 + sin 1 − 1) + 0.03
+    /// ```
+    ///
+    /// (∫ s sin s = sin s − s cos s, ∫ s cos s = cos s + s sin s). Tolerance: RK4 with
+    /// h = 1e-3 on a smooth right-hand side has a global error ~h⁴ ≈ 1e-12; 1e-10 leaves room for
+    /// the round-off of 1000 steps.
     #[test]
-    fn integrated_energy_matches_integrated_power() {
-        // Integrate ẋ_t with small steps along a smooth signal; T(t) − T(0) must match
-        // ∫ (β·dissipation − delivered) dt to the integrator's accuracy.
+    fn tank_energy_follows_the_closed_form_power_integral() {
         let t = tank();
-        let mut x_t = t.initial_state().x_t;
-        let h = 1e-5;
-        let mut booked = 0.0;
-        let mut omega = Vector6::zeros();
-        for k in 0..100_000 {
-            let s = k as f64 * h;
+        let signals = |s: f64, c: f64| {
             let v = Vector6::new(s.sin(), 0.5 * s.cos(), 0.2, 0.0, 0.0, 0.1);
             let p = Vector6::new(3.0, -2.0, 1.0, 0.0, 0.5, 0.0);
-            let d = v * (2.0 * s).cos();
-            let i = Vector6::repeat(0.2 * s);
+            (v, p, v * c, Vector6::repeat(0.2 * s))
+        };
+        let rate = |s: f64, x: f64, c: f64| {
+            let (v, p, d, i) = signals(s, c);
             let inp = ContinuousInput {
                 velocity: &v,
                 damping_power: 0.5 * v.norm_squared(),
@@ -360,11 +374,31 @@ mod tests {
                 derivative: &d,
                 integral: &i,
             };
-            let e = t.evaluate_into(x_t, &inp, &mut omega);
-            booked += e.energy_rate * h;
-            x_t += e.x_t_dot * h;
+            let mut omega = Vector6::zeros();
+            let e = t.evaluate_into(x, &inp, &mut omega);
+            assert_eq!(
+                (e.alpha, e.beta, e.gamma),
+                (1.0, 1.0, if c > 0.0 { 1.0 } else { 0.0 })
+            );
+            e.x_t_dot
+        };
+        let (s1, c1) = (1f64.sin(), 1f64.cos());
+        let kinetic = 0.675 - 3.0 / 16.0 * 2f64.sin();
+        let proportional = 3.0 * (1.0 - c1) - s1 + 0.2;
+        let integral = 0.2 * (s1 - c1) + 0.1 * (c1 + s1 - 1.0) + 0.03;
+        for (c, a) in [(2.0, 2.5), (-2.0, -1.5)] {
+            let h = 1e-3;
+            let mut x = t.initial_state().x_t;
+            for k in 0..1000 {
+                let s = k as f64 * h;
+                let k1 = rate(s, x, c);
+                let k2 = rate(s + h / 2.0, x + h / 2.0 * k1, c);
+                let k3 = rate(s + h / 2.0, x + h / 2.0 * k2, c);
+                let k4 = rate(s + h, x + h * k3, c);
+                x += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+            }
+            let expected = 4.232 + a * kinetic - proportional + integral;
+            assert_relative_eq!(energy_of_state(x), expected, epsilon = 1e-10);
         }
-        let t_end = energy_of_state(x_t);
-        assert_relative_eq!(t_end - 4.232, booked, epsilon = 1e-4);
     }
 }
