@@ -323,20 +323,25 @@ fn directional(a: &Vector3<f64>, b: &Vector3<f64>, eps: f64) -> f64 {
     if !(all_finite(a.as_slice()) && all_finite(b.as_slice())) {
         return f64::INFINITY;
     }
-    let m = b.amax().max(eps);
-    let sigma = if m > SCALE_LIMIT {
-        SCALE_DOWN
-    } else if m * SCALE_LIMIT < 1.0 {
-        SCALE_UP
-    } else {
-        1.0
-    };
+    let sigma = rescaling(b.amax().max(eps));
     let (b, eps) = (b * sigma, eps * sigma);
     let denom = (b.norm_squared() + eps * eps).sqrt();
     let s = if denom > 0.0 { a.dot(&b) / denom } else { 0.0 };
     // A finite `a` so large that `aᵀb` overflows with both signs (`‖a‖ ≳ 10¹⁵⁴` for the
     // unscaled `b`) gives NaN: the overshoot is unknown, so the part is switched off.
     if s.is_nan() { f64::INFINITY } else { s }
+}
+
+/// The power of two `σ` that brings `m = max(‖b‖_∞, ε)` into `[2⁻⁵⁰⁰, 2⁵⁰⁰]` if it is outside
+/// (see [`directional`]); 1 inside, where `‖b‖² + ε²` is computed without overflow or underflow.
+fn rescaling(m: f64) -> f64 {
+    if m > SCALE_LIMIT {
+        SCALE_DOWN
+    } else if m * SCALE_LIMIT < 1.0 {
+        SCALE_UP
+    } else {
+        1.0
+    }
 }
 
 /// Rotation vector `Δφ u` of the shorter rotation represented by `q` (`Δφ ∈ [0, π]`); zero at
@@ -352,8 +357,9 @@ fn shorter_rotation_vector(q: &UnitQuaternion<f64>) -> Vector3<f64> {
     }
     let n = v.norm();
     if n < 1e-9 {
-        // θ/sin(θ/2) = 2/w·(1 + O(n²)), relative error ≤ 1e-18.
-        return v * (2.0 / w);
+        // θ/n = 2 atan(n/w)/n = 2(1 + n²/6 + O(n⁴)) with w = √(1 − n²): relative error of 2v
+        // below 2e-19, far under one rounding (and no 0/0 at n = 0).
+        return v * 2.0;
     }
     let theta = 2.0 * n.atan2(w);
     v * (theta / n)

@@ -372,6 +372,8 @@ fn tiny_rotations_are_exact() {
     assert_eq!(rho.rotational(&k_s, &k_s, &m_d), 1.0);
     let theta = 1e-10;
     let k = rotated_back(theta);
+    // Tolerance: k_s ⊗ k⁻¹ is formed from O(1) components with ~1e-16 absolute round-off,
+    // i.e. ~2e-7 relative on a vector part of 5e-11.
     assert_relative_eq!(
         rho.rotational_overshoot(&k, &k_s, &m_d),
         theta * 2.0 / 3.0,
