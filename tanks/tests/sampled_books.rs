@@ -268,3 +268,28 @@ fn dyn_tank_reserves_the_sum_over_axes() {
     // Withheld: w_reqᵀΔx − E = (2/32 + 1/16) − 0.109375 = 0.015625.
     assert_eq!(s.ledger().withheld_at_lower.value(), 0.015625);
 }
+
+/// An inflow so large (1e17 J in one interval) that `T + inflow` rounds `T` away: the refusal
+/// is still reported (`full`, `refused > 0`), `T` stays within `[0, T^u]` and the books close
+/// to round-off of their magnitude. (The stored energy is then what f64 leaves of
+/// `(T + in) − refused`, not `T^u` exactly: below ~2⁵² T^u per interval the subtraction is
+/// exact and T = T^u, see the scripted run.)
+#[test]
+fn an_absurd_inflow_is_refused_and_reported() {
+    let tank = tank();
+    let mut s = tank.initial_state();
+    let r = tank.tick(
+        &mut s,
+        &SampledInput {
+            displacement: &Vector1::zeros(),
+            dissipated: 1e17,
+            request: &Vector1::zeros(),
+        },
+    );
+    assert!(r.full);
+    assert!(r.refused > 0.0);
+    assert!((0.0..=T_U).contains(&s.energy()));
+    assert_eq!(s.ledger().full_ticks, 1);
+    let l = s.ledger();
+    assert!((l.balance(T_0) - s.energy()).abs() <= 1e-15 * l.magnitude(T_0));
+}
