@@ -576,6 +576,7 @@ mod tests {
             period: 0.25,
             ..Default::default()
         });
+        assert_eq!(law.period(), 0.25);
         let mut s = ForcePidState::new();
         let up = e(2, 1.0); // F_d − F_ext = +1 N with F_ext = 0
         let down = e(2, -1.0);
