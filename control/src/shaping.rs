@@ -224,9 +224,9 @@ impl ContactShaping {
         setpoint: &UnitQuaternion<f64>,
         m_d: &Vector3<f64>,
     ) -> f64 {
-        if !(all_finite(orientation.coords.as_slice()) && all_finite(setpoint.coords.as_slice())) {
-            return f64::INFINITY;
-        }
+        // A non-finite quaternion makes every component of the product NaN or ±∞ (each
+        // involves every component of both factors), so `r` is not finite and `directional`
+        // returns +∞.
         let r = shorter_rotation_vector(&(setpoint * orientation.inverse()));
         directional(&r, m_d, self.eps_m)
     }
@@ -279,24 +279,15 @@ impl ContactShaping {
         } else if !(ref_t && ref_r) {
             fault = Some(Fault::NonFiniteReference);
         }
-        let (translational, s_t) = if kin_t && ref_t {
-            let s = self.translational_overshoot(
-                &(setpoint.translation.vector - pose.translation.vector),
-                &f_d,
-            );
-            (fade(s, self.d_max), s)
-        } else {
-            (0.0, f64::INFINITY)
-        };
-        let (rotational, s_r) = if kin_r && ref_r {
-            let s = self.rotational_overshoot(&pose.rotation, &setpoint.rotation, &m_d);
-            (fade(s, self.phi_max), s)
-        } else {
-            (0.0, f64::INFINITY)
-        };
+        // A non-finite input gives s = +∞, hence ρ = fade(+∞) = 0, in the part it feeds.
+        let s_t = self.translational_overshoot(
+            &(setpoint.translation.vector - pose.translation.vector),
+            &f_d,
+        );
+        let s_r = self.rotational_overshoot(&pose.rotation, &setpoint.rotation, &m_d);
         Shaping {
-            translational,
-            rotational,
+            translational: fade(s_t, self.d_max),
+            rotational: fade(s_r, self.phi_max),
             translational_overshoot: s_t,
             rotational_overshoot: s_r,
             fault,
