@@ -435,7 +435,9 @@ fn non_finite_inputs_to_the_parts_switch_them_off() {
 fn extreme_finite_forces_keep_their_direction() {
     let dp = Vector3::new(0.0, 0.0, 0.03);
     for rho in [shaping(), exact()] {
-        for mag in [1e200, 1e300, f64::MAX] {
+        // 1.1·2⁵⁰¹: just past the rescaling threshold, where a weaker rescaling would leave
+        // ‖f_d‖² subnormal, with ~32 of its 53 bits.
+        for mag in [1.1 * 2f64.powi(501), 1e200, 1e300, f64::MAX] {
             let s = rho.translational_overshoot(&dp, &Vector3::new(0.0, 0.0, mag));
             assert_relative_eq!(s, 0.03, max_relative = 1e-15);
             // ½(1 + cos(0.6π)).
@@ -454,7 +456,7 @@ fn extreme_finite_forces_keep_their_direction() {
         );
     }
     // Tiny: with ε_f = 0 the exact direction, with ε_f = 1e-3 N a vanishing overshoot.
-    for mag in [1e-200, 5e-324] {
+    for mag in [1.1 * 2f64.powi(-501), 1e-200, 5e-324] {
         let f = Vector3::new(0.0, 0.0, mag);
         assert_relative_eq!(
             exact().translational_overshoot(&dp, &f),
