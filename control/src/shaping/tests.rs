@@ -463,7 +463,10 @@ fn extreme_finite_forces_keep_their_direction() {
             0.03,
             max_relative = 1e-15
         );
-        assert!(shaping().translational_overshoot(&dp, &f).abs() < 1e-150);
+        // s = 0.03·|f|/√(|f|² + ε_f²) ≤ 0.03·|f|/ε_f = 30·|f| (0.1 % for the rounding of
+        // products that may be subnormal).
+        let s = shaping().translational_overshoot(&dp, &f);
+        assert!((0.0..=30.0 * mag * 1.001).contains(&s), "{mag}: {s}");
     }
 }
 
