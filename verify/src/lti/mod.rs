@@ -5,6 +5,9 @@
 //!   and [`storage_hessian`] for the quadratic storage of the linearisation.
 //! - [`positive_real`]: a frequency-domain test (shifted Hamiltonian level sets) that returns a
 //!   verdict, a witness frequency for a violation, and the input-feedforward passivity index.
+//! - [`discrete_positive_real`], [`colgate_schenkel`]: sampled linear laws — the discrete
+//!   positive-real test on `(A_d, B_d, C_d, D_d)` (Cayley transform, then [`positive_real`])
+//!   and the Colgate–Schenkel condition `b > KT/2 + |B|` of a sampled spring–damper.
 //! - [`kyp_certificate`]: checks a given storage matrix `P` against the KYP inequality — for a
 //!   block, `P = ∇²H` at the equilibrium is the natural candidate.
 //!
@@ -21,9 +24,14 @@
 mod kyp;
 mod linearise;
 mod positive_real;
+mod sampled;
 mod system;
 
 pub use kyp::{KypReport, kyp_certificate};
 pub use linearise::{Linearisation, linearise, storage_hessian};
 pub use positive_real::{LtiViolation, PositiveRealOptions, PositiveRealReport, positive_real};
+pub use sampled::{
+    SampledWallReport, cayley_to_continuous, colgate_schenkel, discrete_positive_real,
+    sampled_spring_damper,
+};
 pub use system::LinearSystem;
