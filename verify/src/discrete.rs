@@ -1,11 +1,11 @@
-//! The instantaneous audit of a sampled law: `S(x⁺) − S(x) ≤ E_k` for random states, inputs
-//! and exchanged energies.
+//! The audit of a sampled law: `S(x⁺) − S(x) ≤ E_k` along random short runs, with `E_k` the
+//! energy the law's own held output exchanged.
 //!
 //! # Math
-//! A [`DiscreteBlock`] behind a zero-order hold ([`phorce_core::sampled::Sampled`]) receives,
-//! at each sampling instant, the energy `E_k` that entered through its ports over the last
-//! period — exactly, whatever the plant did in between. It is passive with storage `S` when
-//! every update satisfies
+//! A [`DiscreteBlock`] behind a zero-order hold ([`phorce_core::sampled::Sampled`]) holds its
+//! output `y_k` over `[t_k, t_{k+1})` and receives, at `t_{k+1}`, the energy `E_k` that entered
+//! through its ports over that interval — exactly, whatever the plant did in between. It is
+//! passive with storage `S` when every update satisfies
 //!
 //! ```text
 //! S(x_{k+1}) − S(x_k) ≤ E_k
@@ -13,11 +13,24 @@
 //!
 //! (the discrete-time dissipation inequality with the exact ZOH supply; cf. Stramigioli,
 //! Secchi, van der Schaft & Fantuzzi, "Sampled data systems passivity and discrete port-
-//! Hamiltonian systems", IEEE T-RO 21, 2005). Since `E_k` depends on the plant, the audit
-//! draws it independently of `(x, u)`: a law must be passive for every `E_k` it can be
-//! handed. The margin is `E_k − (S(x⁺) − S(x))`; the tolerance
-//! `relative · (|S(x⁺)| + |S(x)| + |E_k|) + absolute` (default `1e-10`, `1e-15 J`) covers the
-//! rounding of the update (see [`Tolerance`]).
+//! Hamiltonian systems", IEEE T-RO 21, 2005). `E_k` is not free: it is what the law's own
+//! held output exchanged, `E_k = y_kᵀ ∫u dt`. The audit takes the port's input over each
+//! interval at the next sample's value, `∫u dt = T u_{k+1}` (the displacement a law that
+//! integrates its input sees, so a law is judged against its own picture of the motion), and
+//! runs the law over random input sequences `u_0, …, u_N` from a random state, with the
+//! output held at zero before the first update (as [`phorce_core::sampled::Sampled`] starts):
+//!
+//! ```text
+//! E_{−1} = 0,   update(x_k, u_k, E_{k−1}) → (x_{k+1}, y_k),   E_k = T y_kᵀu_{k+1}.
+//! ```
+//!
+//! Every update is checked. A held spring `y_k = K q_k`, `q_{k+1} = q_k + T u_{k+1}` then fails
+//! by the energy its sampling creates, `½K(T u_{k+1})²` per interval (the `KT/2` of
+//! Colgate–Schenkel, see [`crate::lti::colgate_schenkel`]), and a held damper `y_k = c u_k`
+//! fails when the flow reverses within the interval (`E_k = T c u_k u_{k+1} < 0`); a law that
+//! books what it receives (an energy tank) passes. The margin is `E_k − (S(x_{k+1}) − S(x_k))`,
+//! the tolerance `relative · (|S(x_{k+1})| + |S(x_k)| + |E_k|) + absolute` (default `1e-10`,
+//! `1e-15 J`) covers the rounding of the update (see [`Tolerance`]).
 
 use core::cell::{Cell, RefCell};
 use core::fmt;
@@ -34,15 +47,17 @@ use crate::verdict::{Tolerance, Verdict};
 /// One audited update.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DiscreteCase {
-    /// The state before the update.
+    /// The initial state `x_0`.
     pub x: Vec<f64>,
-    /// The input at the sampling instant.
+    /// The input samples `u_0, …, u_N`, stacked.
     pub u: Vec<f64>,
-    /// The exchanged energy `E_k` handed to the law \[J\].
+    /// The update `k` that fails (or the worst one, for a passing case).
+    pub update: usize,
+    /// The exchanged energy `E_{k−1}` handed to that update (from the held output) \[J\].
     pub exchanged: f64,
-    /// `S(x)` \[J\].
+    /// `S` before that update \[J\].
     pub storage_before: f64,
-    /// `S(x⁺)` \[J\].
+    /// `S` after it \[J\].
     pub storage_after: f64,
     /// `E_k − (S(x⁺) − S(x))` \[J\].
     pub margin: f64,
@@ -77,8 +92,15 @@ impl fmt::Display for DiscreteReport {
         if let Some(c) = &self.counterexample {
             write!(
                 f,
-                "\n  counterexample (shrunk): S(x) = {:.6e} J → S(x⁺) = {:.6e} J with E_k = {:.6e} J: margin {:.6e} J (tolerance {:.3e} J)\n    x = {:?}\n    u = {:?}",
-                c.storage_before, c.storage_after, c.exchanged, c.margin, c.tolerance, c.x, c.u
+                "\n  counterexample (shrunk): update {}: S = {:.6e} J → {:.6e} J with E = {:.6e} J from the held output: margin {:.6e} J (tolerance {:.3e} J)\n    x_0 = {:?}\n    u_0.. = {:?}",
+                c.update,
+                c.storage_before,
+                c.storage_after,
+                c.exchanged,
+                c.margin,
+                c.tolerance,
+                c.x,
+                c.u
             )?;
         }
         Ok(())
@@ -92,12 +114,13 @@ pub struct DiscreteAudit<'a> {
     cases: u32,
     seed: u64,
     time: f64,
+    period: f64,
     tolerance: Tolerance,
 }
 
 impl<'a> DiscreteAudit<'a> {
-    /// An audit of `law`: 256 cases, the default seed, `t = 0`, tolerance `1e-10 · scale +
-    /// 1e-15 J`.
+    /// An audit of `law`: 256 cases, the default seed, `t_0 = 0`, period `T = 1 ms`,
+    /// tolerance `1e-10 · scale + 1e-15 J`.
     pub fn new(law: &'a dyn DiscreteBlock) -> Self {
         Self {
             law,
@@ -105,6 +128,7 @@ impl<'a> DiscreteAudit<'a> {
             cases: 256,
             seed: DEFAULT_SEED,
             time: 0.0,
+            period: 1e-3,
             tolerance: Tolerance::new(1e-10, 1e-15),
         }
     }
@@ -127,9 +151,15 @@ impl<'a> DiscreteAudit<'a> {
         self
     }
 
-    /// The sampling instant `t` passed to the update.
+    /// The first sampling instant `t_0` (update `k` runs at `t_0 + kT`).
     pub fn with_time(mut self, t: f64) -> Self {
         self.time = t;
+        self
+    }
+
+    /// The sampling period `T` \[s\] (the interval's displacement is `T u_{k+1}`).
+    pub fn with_period(mut self, period: f64) -> Self {
+        self.period = period;
         self
     }
 
@@ -139,39 +169,78 @@ impl<'a> DiscreteAudit<'a> {
         self
     }
 
-    /// Evaluates one update.
+    /// Evaluates one run from `x` over the stacked input samples `u = (u_0, …, u_N)` (see the
+    /// [module docs](self)) and returns its worst update (the first failing one, if any).
     ///
     /// # Errors
-    /// [`VerifyError::WrongSize`] for `x` or `u` of the wrong size.
-    pub fn evaluate(
-        &self,
-        x: &[f64],
-        u: &[f64],
-        exchanged: f64,
-    ) -> Result<DiscreteCase, VerifyError> {
+    /// [`VerifyError::WrongSize`] for an `x` of the wrong size or a `u` that is not `N + 1 ≥ 1`
+    /// input samples; [`VerifyError::InvalidParameter`] for a bad period.
+    pub fn evaluate(&self, x: &[f64], u: &[f64]) -> Result<DiscreteCase, VerifyError> {
         check_len("the discrete state x", self.law.state_dim(), x.len())?;
         let ny = port_values_len(self.law.ports());
-        check_len("the input u", ny, u.len())?;
-        let before = self.law.storage(x);
-        let mut xn = x.to_vec();
+        let samples = if ny == 0 { 1 } else { u.len() / ny };
+        if samples == 0 || (ny > 0 && u.len() % ny != 0) || (ny == 0 && !u.is_empty()) {
+            return Err(VerifyError::WrongSize {
+                what: "the input samples u (a multiple of the port size, at least one)".into(),
+                expected: ny.max(1) * samples.max(1),
+                found: u.len(),
+            });
+        }
+        if !(self.period.is_finite() && self.period > 0.0) {
+            return Err(VerifyError::InvalidParameter {
+                name: "period".into(),
+                requirement: "must be finite and > 0".into(),
+                value: self.period,
+            });
+        }
+        let mut xk = x.to_vec();
         let mut y = vec![0.0; ny];
-        self.law.update(self.time, &mut xn, u, exchanged, &mut y);
-        let after = self.law.storage(&xn);
-        let margin = exchanged - (after - before);
-        Ok(DiscreteCase {
-            x: x.to_vec(),
-            u: u.to_vec(),
-            exchanged,
-            storage_before: before,
-            storage_after: after,
-            margin,
-            tolerance: self
+        let mut exchanged = 0.0;
+        let mut worst: Option<DiscreteCase> = None;
+        for k in 0..samples {
+            let uk = &u[k * ny..(k + 1) * ny];
+            let before = self.law.storage(&xk);
+            let t = self.time + k as f64 * self.period;
+            self.law.update(t, &mut xk, uk, exchanged, &mut y);
+            let after = self.law.storage(&xk);
+            let margin = exchanged - (after - before);
+            let tolerance = self
                 .tolerance
-                .at(after.abs() + before.abs() + exchanged.abs()),
+                .at(after.abs() + before.abs() + exchanged.abs());
+            let failing = margin.is_nan() || margin < -tolerance;
+            let worse = worst
+                .as_ref()
+                .is_none_or(|w| margin + tolerance < w.margin + w.tolerance);
+            if failing || worse {
+                worst = Some(DiscreteCase {
+                    x: x.to_vec(),
+                    u: u.to_vec(),
+                    update: k,
+                    exchanged,
+                    storage_before: before,
+                    storage_after: after,
+                    margin,
+                    tolerance,
+                });
+            }
+            if failing {
+                break;
+            }
+            // The energy the held output exchanges over the next interval.
+            exchanged = match u.get((k + 1) * ny..(k + 2) * ny) {
+                Some(next) => self.period * y.iter().zip(next).map(|(a, b)| a * b).sum::<f64>(),
+                None => 0.0,
+            };
+        }
+        worst.ok_or_else(|| VerifyError::WrongSize {
+            what: "the input samples u".into(),
+            expected: ny.max(1),
+            found: u.len(),
         })
     }
 
-    /// Runs the audit on random `(x, u, E_k)` from `strategy`.
+    /// Runs the audit on random `(x_0, (u_0, …, u_N))` from `strategy` (the input samples
+    /// stacked; see [`held_runs`] for a strategy).
     ///
     /// # Errors
     /// [`VerifyError::WrongSize`] for cases of the wrong size, [`VerifyError::InvalidParameter`]
@@ -179,7 +248,7 @@ impl<'a> DiscreteAudit<'a> {
     /// cases. A violation is a report, not an error.
     pub fn run<S>(&self, strategy: S) -> Result<DiscreteReport, VerifyError>
     where
-        S: Strategy<Value = (Vec<f64>, Vec<f64>, f64)>,
+        S: Strategy<Value = (Vec<f64>, Vec<f64>)>,
     {
         self.tolerance.check()?;
         let mut runner = TestRunner::new(Config {
@@ -194,18 +263,18 @@ impl<'a> DiscreteAudit<'a> {
         let failed_at = Cell::new(None::<u32>);
         let min_margin = Cell::new(f64::INFINITY);
         let fails = |c: &DiscreteCase| c.margin.is_nan() || c.margin < -c.tolerance;
-        let result = runner.run(&strategy, |(x, u, e)| {
+        let result = runner.run(&strategy, |(x, u)| {
             if failed_at.get().is_none() {
                 evaluated.set(evaluated.get() + 1);
             }
-            match self.evaluate(&x, &u, e) {
+            match self.evaluate(&x, &u) {
                 Ok(c) => {
                     min_margin.set(min_margin.get().min(c.margin));
                     if fails(&c) {
                         if failed_at.get().is_none() {
                             failed_at.set(Some(evaluated.get()));
                         }
-                        Err(TestCaseError::fail("S(x⁺) − S(x) > E_k"))
+                        Err(TestCaseError::fail("S(x_{k+1}) − S(x_k) > E_k"))
                     } else {
                         Ok(())
                     }
@@ -232,13 +301,31 @@ impl<'a> DiscreteAudit<'a> {
             Err(TestError::Abort(reason)) => Err(VerifyError::Aborted {
                 reason: reason.to_string(),
             }),
-            Err(TestError::Fail(_, (x, u, e))) => {
+            Err(TestError::Fail(_, (x, u))) => {
                 report.verdict = Verdict::Violation;
-                report.counterexample = Some(self.evaluate(&x, &u, e)?);
+                report.counterexample = Some(self.evaluate(&x, &u)?);
                 Ok(report)
             }
         }
     }
+}
+
+/// Runs for [`DiscreteAudit::run`]: a state from `state` and `samples ≥ 1` input samples
+/// from `input`, stacked.
+pub fn held_runs<X, U>(
+    state: X,
+    input: U,
+    samples: usize,
+) -> impl Strategy<Value = (Vec<f64>, Vec<f64>)> + Clone
+where
+    X: Strategy<Value = Vec<f64>> + Clone,
+    U: Strategy<Value = Vec<f64>> + Clone,
+{
+    (
+        state,
+        proptest::collection::vec(input, samples.max(1)..=samples.max(1)),
+    )
+        .prop_map(|(x, us)| (x, us.concat()))
 }
 
 #[cfg(test)]
@@ -247,8 +334,12 @@ mod tests {
     use phorce_core::port::{Causality, PortSpec, Scalar};
     use proptest::prelude::*;
 
-    /// A sampled energy store `S = x`: books what it receives, minus a share `loss` it burns,
-    /// plus `leak` it invents.
+    fn ports() -> Vec<PortSpec> {
+        vec![PortSpec::of::<Scalar>("v", 1, Causality::FlowIn)]
+    }
+
+    /// A sampled energy store `S = x` that holds the effort `y = ½u`: books what it
+    /// receives, minus a share `loss` it burns, plus `leak·|u|` it invents.
     struct Store {
         loss: f64,
         leak: f64,
@@ -267,7 +358,7 @@ mod tests {
         }
         fn update(&self, _t: f64, x: &mut [f64], u: &[f64], e: f64, y: &mut [f64]) {
             x[0] += e - self.loss * e.abs() + self.leak * u[0].abs();
-            y[0] = u[0];
+            y[0] = 0.5 * u[0];
         }
     }
 
@@ -275,30 +366,81 @@ mod tests {
         Store {
             loss,
             leak,
-            ports: vec![PortSpec::of::<Scalar>("v", 1, Causality::FlowIn)],
+            ports: ports(),
         }
     }
 
-    fn cases() -> impl Strategy<Value = (Vec<f64>, Vec<f64>, f64)> {
-        (
+    /// A held spring: `y_k = K q_k`, `q_{k+1} = q_k + T u_{k+1}`, storage `½Kq²`.
+    struct HeldSpring {
+        k: f64,
+        period: f64,
+        ports: Vec<PortSpec>,
+    }
+
+    impl DiscreteBlock for HeldSpring {
+        fn ports(&self) -> &[PortSpec] {
+            &self.ports
+        }
+        fn state_dim(&self) -> usize {
+            1
+        }
+        fn storage(&self, x: &[f64]) -> f64 {
+            0.5 * self.k * x[0] * x[0]
+        }
+        fn update(&self, _t: f64, x: &mut [f64], u: &[f64], _e: f64, y: &mut [f64]) {
+            x[0] += self.period * u[0];
+            y[0] = self.k * x[0];
+        }
+    }
+
+    fn runs() -> impl Strategy<Value = (Vec<f64>, Vec<f64>)> + Clone {
+        held_runs(
             prop::collection::vec(0.0..10.0f64, 1),
             prop::collection::vec(-1.0..1.0f64, 1),
-            -1.0..1.0f64,
+            4,
         )
     }
 
     #[test]
     fn lossy_store_passes_leaky_store_fails() {
-        let r = DiscreteAudit::new(&store(0.1, 0.0)).run(cases()).unwrap();
+        let r = DiscreteAudit::new(&store(0.1, 0.0)).run(runs()).unwrap();
         assert!(r.verdict.is_pass(), "{r}");
-        let r = DiscreteAudit::new(&store(0.0, 1e-3)).run(cases()).unwrap();
+        let r = DiscreteAudit::new(&store(0.0, 1e-3)).run(runs()).unwrap();
         assert_eq!(r.verdict, Verdict::Violation, "{r}");
         let c = r.counterexample.unwrap();
-        assert!((c.margin + 1e-3 * c.u[0].abs()).abs() < 1e-12, "{c:?}");
+        // The leak of the failing update: 1e-3 |u_k|.
+        assert!(
+            (c.margin + 1e-3 * c.u[c.update].abs()).abs() < 1e-12,
+            "{c:?}"
+        );
         assert!(
             DiscreteAudit::new(&store(0.0, 0.0))
-                .evaluate(&[1.0, 2.0], &[0.0], 0.0)
+                .evaluate(&[1.0, 2.0], &[0.0])
                 .is_err()
         );
+        assert!(
+            DiscreteAudit::new(&store(0.0, 0.0))
+                .evaluate(&[1.0], &[])
+                .is_err()
+        );
+    }
+
+    #[test]
+    fn a_held_spring_fails_by_the_energy_its_sampling_creates() {
+        let (k, period) = (2.0e4, 1e-3);
+        let law = HeldSpring {
+            k,
+            period,
+            ports: ports(),
+        };
+        let audit = DiscreteAudit::new(&law).with_period(period);
+        // One interval by hand: q_0 = 0.1; update 0 with u_0 = 0 holds y_0 = K q_0; u_1 = 0.5
+        // moves q by T u_1, E_0 = T K q_0 u_1, ΔS = K q_0 T u_1 + ½K(T u_1)².
+        let c = audit.evaluate(&[0.1], &[0.0, 0.5]).unwrap();
+        assert_eq!(c.update, 1);
+        let created = 0.5 * k * (period * 0.5) * (period * 0.5);
+        assert!((c.margin + created).abs() < 1e-12, "{c:?}");
+        let r = audit.run(runs()).unwrap();
+        assert_eq!(r.verdict, Verdict::Violation, "{r}");
     }
 }

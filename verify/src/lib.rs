@@ -10,9 +10,9 @@
 //! |---|---|---|
 //! | [`instantaneous`] | `Ḣ(x, u) ≤ yᵀu` (and `Ḣ = yᵀu − d`, `d ≥ 0`) on random states and inputs, shrunk counterexample | Willems 1972 dissipation inequality |
 //! | [`trajectory`] | `H(t) − H(0) ≤ ∫ yᵀu dt` along a recorded run, per block and per group; the discrete ZOH balance `S_{k+1} − S_k ≤ E_k` | integral form of the same |
-//! | [`discrete`] | `S(x⁺) − S(x) ≤ E_k` for a sampled law's update, on random states, inputs and exchanged energies | exact ZOH supply |
+//! | [`discrete`] | `S(x_{k+1}) − S(x_k) ≤ E_k` for a sampled law's updates along random short runs, `E_k = T y_kᵀu_{k+1}` from its own held output | exact ZOH supply |
 //! | [`recorder`] | records the energy ledger of a [`phorce_core::simulation::Simulation`] at every step (preallocated) | |
-//! | [`lti`] | linearisation by finite differences; positive-realness of `(A, B, C, D)` by a shifted Hamiltonian level-set test with faer; input-feedforward passivity index; a KYP certificate check | Boyd–Balakrishnan–Kabamba 1989, positive-real lemma |
+//! | [`lti`] | linearisation by finite differences; positive-realness of `(A, B, C, D)` by a shifted Hamiltonian level-set test with faer; input-feedforward passivity index; a KYP certificate check; the discrete positive-real test of a sampled law and the Colgate–Schenkel condition `b > KT/2 + \|B\|` | Boyd–Balakrishnan–Kabamba 1989, positive-real lemma, Colgate–Schenkel 1997 |
 //! | [`controller`] | the unified controller of `phorce-control` as a block (block IV), its sampled tank's per-tick balance, the closed loop robot + springs + motors + controller + environment | paper Sec. III-E, eq. (20) |
 //! | [`structural`] | `M(q) ≻ 0`, `Ṁ − 2C` skew, `J = −Jᵀ`, `R ⪰ 0` | |
 //! | [`strategies`] | proptest strategies: SPD/PSD/skew matrices, unit quaternions, wrenches and twists, joint states within limits, passive environments, gains | |
