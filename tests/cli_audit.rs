@@ -1,5 +1,6 @@
-//! `phorce audit`: exit code 0 for a passive scenario, 1 when a violation is found, 2 on bad
-//! input; `audit.json` written.
+//! `phorce audit`: exit code 0 for a passive scenario, 1 when a violation is found (a stiff,
+//! lightly damped sampled impedance fails by the energy its sampling creates), 2 on bad input
+//! (too few cases among it); `audit.json` written; a closed stdout ends the output quietly.
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -10,13 +11,22 @@ fn phorce() -> Command {
 
 /// A shortened copy of a shipped scenario (0.3 s of force control) in a temp dir.
 fn short(name: &str) -> (PathBuf, PathBuf) {
-    let text = std::fs::read_to_string(format!(
+    edited(name, name, &[])
+}
+
+/// A copy of a shipped scenario, 0.3 s long, with the text replacements `edits`, as `tag`.
+fn edited(name: &str, tag: &str, edits: &[(&str, &str)]) -> (PathBuf, PathBuf) {
+    let mut text = std::fs::read_to_string(format!(
         "{}/scenarios/{name}.toml",
         env!("CARGO_MANIFEST_DIR")
     ))
     .unwrap()
     .replace("duration = 4.0", "duration = 0.3");
-    let dir = std::env::temp_dir().join(format!("phorce-audit-{name}-{}", std::process::id()));
+    for (from, to) in edits {
+        assert!(text.contains(from), "{from}");
+        text = text.replace(from, to);
+    }
+    let dir = std::env::temp_dir().join(format!("phorce-audit-{tag}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join(format!("{name}.toml"));
     std::fs::write(&file, text).unwrap();
@@ -27,7 +37,7 @@ fn audit(file: &std::path::Path, out: &std::path::Path) -> std::process::Output 
     phorce()
         .arg("audit")
         .arg(file)
-        .args(["--cases", "48", "--out"])
+        .args(["--cases", "64", "--out"])
         .arg(out)
         .output()
         .unwrap()
@@ -45,6 +55,9 @@ fn a_passive_scenario_passes_with_exit_code_0() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(stdout.contains("verdict: passive"), "{stdout}");
+    // Sampling's energy is its own figure, not an allowance.
+    assert!(stdout.contains("sampling creates"), "{stdout}");
+    assert!(!stdout.contains("allowance"), "{stdout}");
     let json = std::fs::read_to_string(dir.join("paper-sim-a/audit.json")).unwrap();
     assert!(json.contains("\"passive\": true"), "{json}");
     std::fs::remove_dir_all(&dir).unwrap();
@@ -89,5 +102,74 @@ fn bad_input_exits_with_2() {
         "{stderr}"
     );
     assert!(!stderr.contains("panicked"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_stiff_lightly_damped_sampled_impedance_fails_and_names_sampling() {
+    // K_x = 1e5 N/m, no damping, 1 kHz: the held spring creates ½K(Δx)² per tick and
+    // nothing in the controller absorbs it (KT/2 = 50 N·s/m against D_x = 0).
+    let (dir, file) = edited(
+        "paper-sim-a",
+        "stiff",
+        &[
+            ("variant = \"unified\"", "variant = \"impedance\""),
+            (
+                "translational_stiffness = [1500.0, 1500.0, 1500.0]",
+                "translational_stiffness = [100000.0, 100000.0, 100000.0]",
+            ),
+            ("damping_ratio = 1.0", "damping_ratio = 0.0"),
+        ],
+    );
+    let out = audit(&file, &dir);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{stdout}");
+    let line = stdout
+        .lines()
+        .find(|l| l.contains("trajectory (controller side)"))
+        .unwrap();
+    assert!(
+        line.contains("VIOLATION") && line.contains("sampling creates"),
+        "{line}"
+    );
+    assert!(stdout.contains("verdict: NOT passive"), "{stdout}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn too_few_cases_are_refused_with_exit_code_2() {
+    for cases in ["0", "1", "63"] {
+        let out = phorce()
+            .args(["audit", "unified-no-tank", "--cases", cases])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "--cases {cases}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(stderr.contains("at least 64"), "{stderr}");
+    }
+}
+
+#[test]
+fn a_closed_stdout_ends_the_output_quietly() {
+    let (dir, file) = short("unified-no-tank");
+    let mut child = phorce()
+        .arg("audit")
+        .arg(&file)
+        .args(["--cases", "64", "--out"])
+        .arg(&dir)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // `| head -0`: the reader goes away before anything is written.
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !stderr.contains("panicked") && !stderr.contains("Broken pipe"),
+        "{stderr}"
+    );
+    // The verdict is still the exit code.
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -11,13 +11,27 @@
 //! 3. **the plant's blocks** — the robot (links, joint springs and motors as composed by
 //!    phorce-dynamics) on random states within the joint limits, and the scenario's
 //!    environment on random poses and twists near the contact (instantaneous audits);
-//! 4. **trajectory** — the scenario's main run: the plant's energy books, the tank's ledger,
-//!    and the controller side's books `Δ(S_I + T) + W_c − W_s ≤ 0` (up to the known
-//!    zero-order-hold allowance; see the runner).
+//! 4. **trajectory** — the scenario's main run: the plant's energy books, the tank's ledger
+//!    (an overdraft names the limit it broke, `tank.max_joint_speed`, and its value), and the
+//!    controller side's books `Δ(S_I + T) + W_c − W_s ≤ tol` with the small explicit
+//!    tolerance [`CONTROLLER_BOOKS_TOLERANCE`]. Sampling is not excused: the energy the held
+//!    spring creates between samples (booked exactly per interval by the runner) is inside
+//!    the residual, and is reported as its own figure ("sampling creates"); a sampled
+//!    controller passes when its own (held) damping absorbs more than its sampling creates —
+//!    the energy form of Colgate & Schenkel's `b > KT/2` (see
+//!    `phorce_verify::lti::colgate_schenkel`). When the books fail and sampling created at
+//!    least half the excess, the line names sampling as the source. A controller whose tank
+//!    keeps what its damping absorbs (the unified controller below `T^u`) absorbs nothing,
+//!    so whatever its sampling creates shows.
+//!
+//! `--cases` below [`MIN_CASES`] is refused (exit 2). The output is written to stdout as one
+//! block; a closed stdout (`phorce audit … | head`) ends the output quietly, the exit code
+//! unchanged.
 //!
 //! Exit code 0 when every audit passes, 1 when one finds a violation, 2 on bad input.
 
 use std::fmt::Write as _;
+use std::io::Write as _;
 use std::path::PathBuf;
 
 use nalgebra::{Isometry3, SVector, Translation3, Vector3, Vector6};
@@ -36,6 +50,19 @@ use super::{CliError, scenarios};
 use crate::runner::{self, RunSpec, setup};
 use crate::scenario::ScenarioFile;
 
+/// The fewest random cases `--cases` accepts: the controller audit's deterministic corner
+/// cases run first whatever the count, and the random ones must be enough for the plant's
+/// audits (a quarter of them, at least 16 each) to mean something; fewer is refused with
+/// exit code 2.
+pub const MIN_CASES: u32 = 64;
+
+/// The controller side's books must close to `relative · scale + absolute` \[J\], `scale =
+/// |Δ(S_I + T)| + |W_c| + |W_s|`: the books are sums of per-interval products of held torques
+/// and sampled displacements, exact up to round-off (`1e-6` relative leaves room for
+/// the 10⁴–10⁶ intervals of a run), and the absolute `1 µJ` guards a run without motion.
+pub const CONTROLLER_BOOKS_TOLERANCE: phorce_verify::Tolerance =
+    phorce_verify::Tolerance::new(1e-6, 1e-6);
+
 /// Arguments of `phorce audit`.
 #[derive(Debug, clap::Args)]
 pub struct AuditArgs {
@@ -44,7 +71,7 @@ pub struct AuditArgs {
     /// The output directory (the audit writes DIR/NAME/audit.json, NAME being the scenario's name).
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
-    /// Random cases of the instantaneous audit.
+    /// Random cases of the instantaneous audit (at least 64; the corner cases run first).
     #[arg(long, default_value_t = 256)]
     pub cases: u32,
     /// Seed of the random cases.
@@ -98,6 +125,12 @@ struct Line {
 /// [`CliError::BadInput`] for an unknown scenario, an invalid file or an unwritable `--out`;
 /// [`CliError::Failed`] when the scenario cannot be set up.
 pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
+    if args.cases < MIN_CASES {
+        return Err(CliError::BadInput(format!(
+            "--cases {}: an audit needs at least {MIN_CASES} random cases (a pass on fewer means little)",
+            args.cases
+        )));
+    }
     let s = load(&args.scenario)?;
     let failed = |e: &dyn std::fmt::Display| CliError::Failed(format!("{}: {e}", s.name));
     let (rigid, flexible) = setup::lwr3().map_err(|e| failed(&e))?;
@@ -258,12 +291,45 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
     // 4. Trajectory: the main run's books.
     let out = runner::run(&RunSpec::main(&s), &mut |_| {}).map_err(|e| failed(&e))?;
     let b = &out.metrics.books;
+    let ctrl_scale = b.controller_storage_change_j.abs()
+        + b.controller_port_work_j.abs()
+        + b.setpoint_work_j.abs();
+    let ctrl_tol = CONTROLLER_BOOKS_TOLERANCE.at(ctrl_scale);
+    let ctrl_pass = b.controller_residual_j <= ctrl_tol;
+    let sampling = b.sampling_allowance_j;
+    let absorbed = sampling - b.controller_residual_j;
     lines.push(Line {
         audit: "trajectory (controller side)",
-        pass: b.controller_passive,
+        pass: ctrl_pass,
+        detail: if ctrl_pass {
+            format!(
+                "Δ(S_I+T) + W_c − W_s = {:.4e} J ≤ {:.1e} J",
+                b.controller_residual_j, ctrl_tol
+            )
+        } else if sampling >= 0.5 * b.controller_residual_j {
+            format!(
+                "Δ(S_I+T) + W_c − W_s = {:.4e} J > {:.1e} J: sampling creates {:.4e} J ({:.0} % of the excess), more than the controller absorbs ({:.4e} J): the sampled controller is active at this rate (its damping does not cover the held spring's KT/2)",
+                b.controller_residual_j,
+                ctrl_tol,
+                sampling,
+                100.0 * sampling / b.controller_residual_j,
+                absorbed
+            )
+        } else {
+            format!(
+                "Δ(S_I+T) + W_c − W_s = {:.4e} J > {:.1e} J: the controller creates energy beyond the {:.4e} J of sampling",
+                b.controller_residual_j, ctrl_tol, sampling
+            )
+        },
+    });
+    lines.push(Line {
+        audit: "trajectory (sampling, informational)",
+        pass: true,
         detail: format!(
-            "Δ(S_I+T) + W_c − W_s = {:.4e} J (allowance {:.2e} J)",
-            b.controller_residual_j, b.sampling_allowance_j
+            "sampling creates {:.4e} J (zero-order hold of the spring and of the damping), booked as generated; the controller absorbs {:.4e} J, the plant dissipates {:.4e} J",
+            sampling,
+            absorbed,
+            b.joint_dissipation_j + b.environment_dissipation_j
         ),
     });
     // The plant's books close to the integrator's accuracy, not to round-off: RK4 at the
@@ -284,14 +350,32 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
         ),
     });
     if let Some(t) = &out.metrics.tank {
+        let closes = t.ledger_residual_j.abs() <= 1e-9 * (1.0 + t.from_dissipation_j.abs());
+        let mut detail = format!(
+            "residual {:.2e} J, overdraft {:.2e} J",
+            t.ledger_residual_j, t.overdraft_j
+        );
+        if t.bound_violations > 0 {
+            let _ = write!(
+                detail,
+                "; {} intervals exceeded tank.max_joint_speed = {} rad/s",
+                t.bound_violations, s.tank.max_joint_speed
+            );
+        }
+        if t.overdraft_j > 0.0 {
+            let _ = write!(
+                detail,
+                ": the tank delivered {:.3e} J beyond its reservation (raise tank.max_joint_speed or slow the motion)",
+                t.overdraft_j
+            );
+        }
+        if !closes {
+            let _ = write!(detail, ": the ledger does not close");
+        }
         lines.push(Line {
             audit: "trajectory (tank ledger)",
-            pass: t.ledger_residual_j.abs() <= 1e-9 * (1.0 + t.from_dissipation_j.abs())
-                && t.overdraft_j == 0.0,
-            detail: format!(
-                "residual {:.2e} J, overdraft {:.2e} J, {} bound violations",
-                t.ledger_residual_j, t.overdraft_j, t.bound_violations
-            ),
+            pass: closes && t.overdraft_j == 0.0,
+            detail,
         });
     }
 
@@ -312,10 +396,9 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
         "verdict: {}",
         if passive { "passive" } else { "NOT passive" }
     );
-    print!("{table}");
     for r in [&inst, &robot_report, &env_report] {
         if r.counterexample.is_some() {
-            println!("\n{r}");
+            let _ = writeln!(table, "\n{r}");
         }
     }
     let json = json!({
@@ -336,6 +419,8 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
             })),
         },
         "books": b,
+        "controller_books_tolerance_J": ctrl_tol,
+        "sampling_created_J": sampling,
     });
     let dir = args.out.join(&s.name);
     std::fs::create_dir_all(&dir)
@@ -344,6 +429,9 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
     let text = serde_json::to_string_pretty(&json).map_err(|e| failed(&e))?;
     std::fs::write(&path, text)
         .map_err(|e| CliError::BadInput(format!("cannot write {}: {e}", path.display())))?;
-    println!("wrote {}", path.display());
+    let _ = writeln!(table, "wrote {}", path.display());
+    // A closed stdout (`| head`) is not an error of the audit: the rest is dropped quietly.
+    let mut out = std::io::stdout().lock();
+    let _ = out.write_all(table.as_bytes()).and_then(|()| out.flush());
     Ok(passive)
 }
