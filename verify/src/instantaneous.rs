@@ -10,7 +10,8 @@
 //!   [`Block::dissipation`];
 //! - `Ḣ` from an exact gradient when one is given ([`InstantaneousAudit::for_port_hamiltonian`],
 //!   [`InstantaneousAudit::with_gradient`]), otherwise by a high-order central difference of
-//!   the storage along `ẋ` with a computed error bound `e_Ḣ` ([`crate::rate`]);
+//!   the storage along `ẋ`, with steps scaled per component and a computed error bound `e_Ḣ`
+//!   ([`crate::rate`]);
 //! - the margin `m = yᵀu − Ḣ` and the tolerance
 //!   `tol = relative · (|Ḣ| + Σᵢ|yᵢuᵢ| + |d| + Σᵢ|∂ᵢH ẋᵢ|) + absolute + e_Ḣ`
 //!   (the last sum only with an exact gradient): the rounding of each sum is proportional to
@@ -20,8 +21,28 @@
 //! satisfy the block's own power balance `|Ḣ − (yᵀu − d)| ≤ tol` with `d ≥ −tol`: this catches
 //! a block whose declared dissipation is wrong even where the inequality happens to hold.
 //!
-//! The cases come from a proptest strategy run by a [`TestRunner`] with a fixed seed, so an
-//! audit is reproducible; on failure proptest shrinks the case to a simple counterexample.
+//! # A declared gradient is checked, not trusted
+//! With an exact gradient (a port-Hamiltonian block's, or [`InstantaneousAudit::with_gradient`])
+//! every case also differences the storage along `ẋ` ([`crate::rate`]) and requires
+//! `|∇Hᵀẋ − dH/dt| ≤ tol + e_FD`: a gradient that disagrees with the storage is reported as
+//! [`ViolationKind::InconsistentStorage`] ("declared storage inconsistent"), not as a block
+//! that creates energy, and not passed with the gradient's own (wrong) `Ḣ`. Where the
+//! storage has a kink the difference has no useful bound and the check is skipped. A
+//! port-Hamiltonian block's `J(x) = −Jᵀ` and `R(x) ⪰ 0` are checked on the first
+//! [`STRUCTURE_CASES`] cases ([`ViolationKind::Structure`]).
+//!
+//! # Cases and counterexamples
+//! The deterministic corner cases of [`InstantaneousAudit::with_corners`] run first, then the
+//! random cases from a proptest strategy run by a [`TestRunner`] with a fixed seed, so an
+//! audit is reproducible. A failing case is shrunk by proptest, then each input component is
+//! bisected toward zero (and each state component toward
+//! [`InstantaneousAudit::with_nominal_state`], if given) while the same violation holds, so a
+//! case that fails for `u > 0.5` is reported at `u ≈ 0.5`; the counterexample carries the
+//! margin at the result and labels by state component ([`Block::state_label`]) and by port
+//! and component ([`input_label`]). Finite-difference cases at a kink of the storage that do
+//! not fail beyond the kink bound are counted as unjudged
+//! ([`InstantaneousReport::unjudged`]); an audit whose every case is unjudged is
+//! [`Verdict::Inconclusive`].
 //!
 //! # Example
 //! ```
@@ -55,6 +76,13 @@ use crate::error::{VerifyError, check_len};
 use crate::rate::storage_rate;
 use crate::verdict::{Tolerance, Verdict};
 
+/// The number of cases (corners first) on which a port-Hamiltonian block's structure
+/// `J = −Jᵀ`, `R ⪰ 0` is also checked ([`crate::structural::port_hamiltonian_structure`]).
+pub const STRUCTURE_CASES: u32 = 16;
+
+/// The bisection steps per component of the final shrink (see [`InstantaneousAudit::run`]).
+const BISECTION_STEPS: u32 = 40;
+
 /// The default seed of the audits' random cases.
 pub const DEFAULT_SEED: u64 = 0x5048_4f52_4345; // "PHORCE"
 
@@ -69,23 +97,36 @@ enum Gradient<'a> {
 /// Which inequality a counterexample breaks.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ViolationKind {
-    /// `Ḣ > yᵀu + tol`: the block creates energy.
+    /// `Ḣ > yᵀu + tol`: the block creates energy (with respect to its declared storage).
     SupplyRate,
+    /// The declared gradient disagrees with finite differences of the declared storage
+    /// along `ẋ`: `|∇Hᵀẋ − dH/dt| > tol + e_FD`. The storage and the gradient cannot both be
+    /// right, so no statement about energy is made.
+    InconsistentStorage,
     /// `d < −tol`: the block declares a negative dissipation.
     NegativeDissipation,
     /// `|Ḣ − (yᵀu − d)| > tol`: the declared power balance does not hold.
     Balance,
     /// `Ḣ`, `yᵀu` or `d` is not finite.
     NonFinite,
+    /// A port-Hamiltonian block's `J(x)` is not skew-symmetric or its `R(x)` not positive
+    /// semi-definite at the case's state (checked on the first [`STRUCTURE_CASES`] cases).
+    Structure,
 }
 
 impl fmt::Display for ViolationKind {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(match self {
-            ViolationKind::SupplyRate => "Ḣ > yᵀu: the block creates energy",
+            ViolationKind::SupplyRate => {
+                "Ḣ > yᵀu: the block creates energy (with respect to its declared storage)"
+            }
+            ViolationKind::InconsistentStorage => {
+                "declared storage inconsistent: its gradient disagrees with finite differences of the storage along ẋ"
+            }
             ViolationKind::NegativeDissipation => "d < 0: the block declares negative dissipation",
             ViolationKind::Balance => "Ḣ ≠ yᵀu − d: the declared power balance does not hold",
             ViolationKind::NonFinite => "a non-finite Ḣ, yᵀu or d",
+            ViolationKind::Structure => "J(x) not skew-symmetric or R(x) not positive semi-definite",
         })
     }
 }
@@ -107,6 +148,14 @@ pub struct CaseEvaluation {
     pub tolerance: f64,
     /// The part of the tolerance that bounds the finite-difference error of `Ḣ` \[W\].
     pub hdot_error: f64,
+    /// With a declared gradient: `∇Hᵀẋ − dH/dt` (finite differences of the storage) \[W\],
+    /// `NaN` where the difference is at a kink; `0` without a declared gradient.
+    pub consistency_residual: f64,
+    /// The tolerance of the consistency check (round-off plus the difference's error) \[W\].
+    pub consistency_tolerance: f64,
+    /// The finite-difference rate was at a kink of the storage (see [`crate::rate`]): the
+    /// case is judged only if it fails beyond the wide kink bound.
+    pub kink: bool,
 }
 
 /// The shrunk case on which an audit failed.
@@ -118,6 +167,8 @@ pub struct Counterexample {
     pub u: Vec<f64>,
     /// Labels of the state components (from [`Block::state_label`]).
     pub state_labels: Vec<String>,
+    /// Labels of the input components by port and component ([`input_label`]).
+    pub input_labels: Vec<String>,
     /// Which inequality fails.
     pub kind: ViolationKind,
     /// `Ḣ` \[W\].
@@ -132,6 +183,30 @@ pub struct Counterexample {
     pub balance_residual: f64,
     /// The tolerance of the case \[W\].
     pub tolerance: f64,
+    /// `∇Hᵀẋ − dH/dt` of a declared gradient against the storage (0 without one) \[W\].
+    pub consistency_residual: f64,
+    /// Whether the case is one of the deterministic corner cases.
+    pub corner: bool,
+}
+
+/// The label of component `index` of the stacked input of a block with `ports`: `name` for a
+/// one-component port, `name.x`, `name.y`, `name.z`, `name.rx`, `name.ry`, `name.rz` for a
+/// Cartesian one (linear part first), `name[i]` otherwise.
+pub fn input_label(ports: &[phorce_core::port::PortSpec], index: usize) -> String {
+    let mut k = index;
+    for p in ports {
+        if k < p.dim {
+            return match (p.space, p.dim) {
+                (_, 1) => p.name.clone(),
+                (phorce_core::port::SpaceKind::Cartesian, 6) => {
+                    format!("{}.{}", p.name, ["x", "y", "z", "rx", "ry", "rz"][k])
+                }
+                _ => format!("{}[{k}]", p.name),
+            };
+        }
+        k -= p.dim;
+    }
+    format!("u[{index}]")
 }
 
 /// The outcome of an instantaneous audit.
@@ -151,6 +226,9 @@ pub struct InstantaneousReport {
     pub min_margin: f64,
     /// The largest `|Ḣ − (yᵀu − d)|` among all evaluated cases \[W\].
     pub max_balance_residual: f64,
+    /// Generated cases at a kink of the storage that did not fail beyond the wide kink bound
+    /// of the finite difference (see [`crate::rate`]): not judged, not passed.
+    pub unjudged: u32,
     /// The shrunk counterexample, for a violation.
     pub counterexample: Option<Counterexample>,
 }
@@ -176,8 +254,31 @@ impl fmt::Display for InstantaneousReport {
             "  smallest margin yᵀu − Ḣ = {:.6e} W, largest balance residual = {:.3e} W",
             self.min_margin, self.max_balance_residual
         )?;
+        if self.unjudged > 0 {
+            writeln!(
+                f,
+                "  {} case(s) at a kink of the storage not judged (finite-difference bound too wide; give an exact gradient)",
+                self.unjudged
+            )?;
+        }
         if let Some(c) = &self.counterexample {
-            writeln!(f, "  counterexample (shrunk): {}", c.kind)?;
+            writeln!(
+                f,
+                "  counterexample ({}, shrunk): {}",
+                if c.corner {
+                    "corner case"
+                } else {
+                    "random case"
+                },
+                c.kind
+            )?;
+            if c.kind == ViolationKind::InconsistentStorage {
+                writeln!(
+                    f,
+                    "    ∇Hᵀẋ − dH/dt = {:.6e} W (the declared gradient against the storage)",
+                    c.consistency_residual
+                )?;
+            }
             writeln!(
                 f,
                 "    Ḣ = {:.6e} W, yᵀu = {:.6e} W, d = {:.6e} W",
@@ -196,8 +297,8 @@ impl fmt::Display for InstantaneousReport {
             writeln!(f, "    state: {}", xs.join(", "))?;
             let us: Vec<String> =
                 c.u.iter()
-                    .enumerate()
-                    .map(|(i, v)| format!("u[{i}] = {v:.6e}"))
+                    .zip(&c.input_labels)
+                    .map(|(v, l)| format!("{l} = {v:.6e}"))
                     .collect();
             write!(f, "    input: {}", us.join(", "))?;
         }
@@ -230,6 +331,8 @@ pub struct InstantaneousAudit<'a> {
     balance: bool,
     tolerance: Tolerance,
     max_shrink_iters: u32,
+    corners: Vec<(Vec<f64>, Vec<f64>)>,
+    nominal_state: Option<Vec<f64>>,
 }
 
 impl<'a> InstantaneousAudit<'a> {
@@ -250,6 +353,8 @@ impl<'a> InstantaneousAudit<'a> {
             balance: false,
             tolerance: Tolerance::new(1e-9, 1e-12),
             max_shrink_iters: 1024,
+            corners: Vec::new(),
+            nominal_state: None,
         }
     }
 
@@ -309,6 +414,21 @@ impl<'a> InstantaneousAudit<'a> {
         self
     }
 
+    /// Deterministic cases `(x, u)` evaluated before the random ones, in order, whatever the
+    /// number of random cases (so no case count lets them pass unchecked).
+    pub fn with_corners(mut self, corners: Vec<(Vec<f64>, Vec<f64>)>) -> Self {
+        self.corners = corners;
+        self
+    }
+
+    /// The state that the final shrink bisects each state component toward (without one,
+    /// only the input is bisected, toward zero: a state may have to stay on a manifold — a
+    /// unit quaternion, joint limits — that only its strategy knows).
+    pub fn with_nominal_state(mut self, x: Vec<f64>) -> Self {
+        self.nominal_state = Some(x);
+        self
+    }
+
     fn work(&self) -> Work {
         let nx = self.block.state_dim();
         let nu = port_values_len(self.block.ports());
@@ -346,18 +466,25 @@ impl<'a> InstantaneousAudit<'a> {
             w.y.iter()
                 .zip(u)
                 .fold((0.0, 0.0), |(s, a), (y, u)| (s + y * u, a + (y * u).abs()));
-        let (hdot, hdot_error, grad_abs) = match self.gradient {
-            Gradient::FiniteDifference => {
-                let r = storage_rate(b, x, &w.dx, &mut w.probe);
-                (r.value, r.error, 0.0)
-            }
+        let exact = match self.gradient {
+            Gradient::FiniteDifference => None,
             Gradient::PortHamiltonian(p) => {
                 p.gradient(x, DVectorViewMut::from_slice(&mut w.grad, x.len()));
-                dot_abs(&w.grad, &w.dx)
+                Some(dot_abs(&w.grad, &w.dx))
             }
             Gradient::Function(g) => {
                 g(x, &mut w.grad);
-                dot_abs(&w.grad, &w.dx)
+                Some(dot_abs(&w.grad, &w.dx))
+            }
+        };
+        let fd = storage_rate(b, x, &w.dx, &mut w.probe);
+        let (hdot, hdot_error, grad_abs, consistency_residual, consistency_tolerance) = match exact
+        {
+            None => (fd.value, fd.error, 0.0, 0.0, 0.0),
+            Some((g, g_abs)) => {
+                let residual = if fd.kink { f64::NAN } else { g - fd.value };
+                let tol = self.tolerance.at(g_abs + fd.value.abs()) + fd.error;
+                (g, 0.0, g_abs, residual, tol)
             }
         };
         let scale = hdot.abs() + supplied_abs + d.abs() + grad_abs;
@@ -370,6 +497,9 @@ impl<'a> InstantaneousAudit<'a> {
             balance_residual: hdot - (supplied - d),
             tolerance,
             hdot_error,
+            consistency_residual,
+            consistency_tolerance,
+            kink: fd.kink && exact.is_none(),
         })
     }
 
@@ -377,6 +507,9 @@ impl<'a> InstantaneousAudit<'a> {
     pub fn judge(&self, e: &CaseEvaluation) -> Option<ViolationKind> {
         if !(e.hdot.is_finite() && e.supplied.is_finite() && e.dissipation.is_finite()) {
             return Some(ViolationKind::NonFinite);
+        }
+        if e.consistency_residual.abs() > e.consistency_tolerance {
+            return Some(ViolationKind::InconsistentStorage);
         }
         if e.margin < -e.tolerance {
             return Some(ViolationKind::SupplyRate);
@@ -392,6 +525,85 @@ impl<'a> InstantaneousAudit<'a> {
         None
     }
 
+    /// The structure check of a port-Hamiltonian block at `x` (`None` for other blocks, or
+    /// when it holds).
+    fn structure_violation(&self, x: &[f64]) -> Option<ViolationKind> {
+        let Gradient::PortHamiltonian(p) = self.gradient else {
+            return None;
+        };
+        match crate::structural::port_hamiltonian_structure(p, x) {
+            Ok(r) if !(r.structure.verdict.is_pass() && r.dissipation.verdict.is_pass()) => {
+                Some(ViolationKind::Structure)
+            }
+            _ => None,
+        }
+    }
+
+    /// `judge`, with the structure check when `structure` is set.
+    fn judge_case(&self, x: &[f64], e: &CaseEvaluation, structure: bool) -> Option<ViolationKind> {
+        self.judge(e).or_else(|| {
+            if structure {
+                self.structure_violation(x)
+            } else {
+                None
+            }
+        })
+    }
+
+    /// Bisects each input component toward 0 (and each state component toward the nominal
+    /// state, if given) while the case still fails with the same kind; two passes.
+    fn bisect(
+        &self,
+        x: &mut [f64],
+        u: &mut [f64],
+        kind: ViolationKind,
+        w: &mut Work,
+    ) -> Result<(), VerifyError> {
+        let structure = kind == ViolationKind::Structure;
+        let fails = |x: &[f64], u: &[f64], w: &mut Work| -> Result<bool, VerifyError> {
+            let e = self.evaluate_in(x, u, w)?;
+            Ok(self.judge_case(x, &e, structure) == Some(kind))
+        };
+        for _pass in 0..2 {
+            for i in 0..u.len() + self.nominal_state.as_ref().map_or(0, |n| n.len()) {
+                let (target, in_u) = if i < u.len() {
+                    (0.0, true)
+                } else {
+                    let n = self.nominal_state.as_ref().map_or(0.0, |n| n[i - u.len()]);
+                    (n, false)
+                };
+                let j = if in_u { i } else { i - u.len() };
+                let current = if in_u { u[j] } else { x[j] };
+                if current == target {
+                    continue;
+                }
+                let set = |x: &mut [f64], u: &mut [f64], v: f64| {
+                    if in_u { u[j] = v } else { x[j] = v }
+                };
+                set(x, u, target);
+                if fails(x, u, w)? {
+                    continue;
+                }
+                // Failing at `bad`, passing at `good`: bisect toward the passing end.
+                let (mut bad, mut good) = (current, target);
+                for _ in 0..BISECTION_STEPS {
+                    let mid = 0.5 * (bad + good);
+                    if mid == bad || mid == good {
+                        break;
+                    }
+                    set(x, u, mid);
+                    if fails(x, u, w)? {
+                        bad = mid;
+                    } else {
+                        good = mid;
+                    }
+                }
+                set(x, u, bad);
+            }
+        }
+        Ok(())
+    }
+
     /// Runs the audit on random `(x, u)` from `strategy`.
     ///
     /// # Errors
@@ -404,89 +616,130 @@ impl<'a> InstantaneousAudit<'a> {
         S: Strategy<Value = (Vec<f64>, Vec<f64>)>,
     {
         self.tolerance.check()?;
-        let config = Config {
-            cases: self.cases,
-            rng_seed: RngSeed::Fixed(self.seed),
-            rng_algorithm: RngAlgorithm::ChaCha,
-            failure_persistence: None,
-            max_shrink_iters: self.max_shrink_iters,
-            ..Config::default()
-        };
-        let mut runner = TestRunner::new(config);
         let work = RefCell::new(self.work());
-        let error: RefCell<Option<VerifyError>> = RefCell::new(None);
         let evaluated = Cell::new(0u32);
-        let first_failure = Cell::new(None::<u32>);
         let min_margin = Cell::new(f64::INFINITY);
         let max_residual = Cell::new(0.0_f64);
-        let result = runner.run(&strategy, |(x, u)| {
-            if first_failure.get().is_none() {
-                evaluated.set(evaluated.get() + 1);
-            }
-            let e = match self.evaluate_in(&x, &u, &mut work.borrow_mut()) {
-                Ok(e) => e,
-                Err(err) => {
-                    *error.borrow_mut() = Some(err);
-                    return Err(TestCaseError::fail("bad case size"));
+        let unjudged = Cell::new(0u32);
+        // Once a case fails the structure check, every later (shrinking) case is checked too.
+        let structure_failed = Cell::new(false);
+        // Evaluates and judges one case; counts it while `counting`.
+        let check =
+            |x: &[f64], u: &[f64], counting: bool| -> Result<Option<ViolationKind>, VerifyError> {
+                let e = self.evaluate_in(x, u, &mut work.borrow_mut())?;
+                if counting {
+                    evaluated.set(evaluated.get() + 1);
                 }
+                min_margin.set(min_margin.get().min(e.margin));
+                max_residual.set(max_residual.get().max(e.balance_residual.abs()));
+                let structure = structure_failed.get() || evaluated.get() <= STRUCTURE_CASES;
+                let verdict = self.judge_case(x, &e, structure);
+                if verdict == Some(ViolationKind::Structure) {
+                    structure_failed.set(true);
+                }
+                if verdict.is_none() && e.kink && counting {
+                    unjudged.set(unjudged.get() + 1);
+                }
+                Ok(verdict)
             };
-            min_margin.set(min_margin.get().min(e.margin));
-            max_residual.set(max_residual.get().max(e.balance_residual.abs()));
-            match self.judge(&e) {
-                None => Ok(()),
-                Some(kind) => {
-                    if first_failure.get().is_none() {
-                        first_failure.set(Some(evaluated.get()));
-                    }
+        // 1. The corner cases, in order.
+        let mut failing: Option<(Vec<f64>, Vec<f64>, bool)> = None;
+        for (x, u) in &self.corners {
+            if check(x, u, true)?.is_some() {
+                failing = Some((x.clone(), u.clone(), true));
+                break;
+            }
+        }
+        // 2. The random cases (proptest, shrunk on failure).
+        if failing.is_none() {
+            let config = Config {
+                cases: self.cases,
+                rng_seed: RngSeed::Fixed(self.seed),
+                rng_algorithm: RngAlgorithm::ChaCha,
+                failure_persistence: None,
+                max_shrink_iters: self.max_shrink_iters,
+                ..Config::default()
+            };
+            let mut runner = TestRunner::new(config);
+            let error: RefCell<Option<VerifyError>> = RefCell::new(None);
+            let failed = Cell::new(false);
+            let result = runner.run(&strategy, |(x, u)| match check(&x, &u, !failed.get()) {
+                Ok(None) => Ok(()),
+                Ok(Some(kind)) => {
+                    failed.set(true);
                     Err(TestCaseError::fail(kind.to_string()))
                 }
+                Err(err) => {
+                    *error.borrow_mut() = Some(err);
+                    Err(TestCaseError::fail("bad case size"))
+                }
+            });
+            if let Some(err) = error.into_inner() {
+                return Err(err);
             }
-        });
-        if let Some(err) = error.into_inner() {
-            return Err(err);
+            match result {
+                Ok(()) => {}
+                Err(TestError::Abort(reason)) => {
+                    return Err(VerifyError::Aborted {
+                        reason: reason.to_string(),
+                    });
+                }
+                Err(TestError::Fail(_, (x, u))) => failing = Some((x, u, false)),
+            }
         }
+        let cases = evaluated.get();
         let mut report = InstantaneousReport {
             name: self.name.clone(),
-            verdict: Verdict::Pass,
-            cases: first_failure.get().unwrap_or(evaluated.get()),
+            verdict: if cases > 0 && unjudged.get() >= cases {
+                Verdict::Inconclusive
+            } else {
+                Verdict::Pass
+            },
+            unjudged: unjudged.get(),
+            cases,
             seed: self.seed,
             balance_checked: self.balance,
             min_margin: min_margin.get(),
             max_balance_residual: max_residual.get(),
             counterexample: None,
         };
-        match result {
-            Ok(()) => Ok(report),
-            Err(TestError::Abort(reason)) => Err(VerifyError::Aborted {
-                reason: reason.to_string(),
-            }),
-            Err(TestError::Fail(_, (x, u))) => {
-                let e = self.evaluate_in(&x, &u, &mut work.borrow_mut())?;
-                let kind = self.judge(&e).unwrap_or(ViolationKind::SupplyRate);
-                report.verdict = Verdict::Violation;
-                report.counterexample = Some(Counterexample {
-                    state_labels: (0..x.len()).map(|i| self.block.state_label(i)).collect(),
-                    x,
-                    u,
-                    kind,
-                    hdot: e.hdot,
-                    supplied: e.supplied,
-                    dissipation: e.dissipation,
-                    margin: e.margin,
-                    balance_residual: e.balance_residual,
-                    tolerance: e.tolerance,
-                });
-                Ok(report)
-            }
-        }
+        let Some((mut x, mut u, corner)) = failing else {
+            return Ok(report);
+        };
+        // 3. Bisect each component toward zero (the input) or the nominal state.
+        let w = &mut *work.borrow_mut();
+        let e = self.evaluate_in(&x, &u, w)?;
+        let kind = self
+            .judge_case(&x, &e, true)
+            .unwrap_or(ViolationKind::SupplyRate);
+        self.bisect(&mut x, &mut u, kind, w)?;
+        let e = self.evaluate_in(&x, &u, w)?;
+        min_margin.set(min_margin.get().min(e.margin));
+        report.min_margin = min_margin.get();
+        report.verdict = Verdict::Violation;
+        let ports = self.block.ports();
+        report.counterexample = Some(Counterexample {
+            state_labels: (0..x.len()).map(|i| self.block.state_label(i)).collect(),
+            input_labels: (0..u.len()).map(|i| input_label(ports, i)).collect(),
+            x,
+            u,
+            kind,
+            hdot: e.hdot,
+            supplied: e.supplied,
+            dissipation: e.dissipation,
+            margin: e.margin,
+            balance_residual: e.balance_residual,
+            tolerance: e.tolerance,
+            consistency_residual: e.consistency_residual,
+            corner,
+        });
+        Ok(report)
     }
 }
 
-/// `(Σ aᵢbᵢ, 0, Σ|aᵢbᵢ|)`.
-fn dot_abs(a: &[f64], b: &[f64]) -> (f64, f64, f64) {
-    let (s, m) = a
-        .iter()
+/// `(Σ aᵢbᵢ, Σ|aᵢbᵢ|)`.
+fn dot_abs(a: &[f64], b: &[f64]) -> (f64, f64) {
+    a.iter()
         .zip(b)
-        .fold((0.0, 0.0), |(s, m), (a, b)| (s + a * b, m + (a * b).abs()));
-    (s, 0.0, m)
+        .fold((0.0, 0.0), |(s, m), (a, b)| (s + a * b, m + (a * b).abs()))
 }

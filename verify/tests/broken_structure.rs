@@ -77,10 +77,31 @@ fn non_skew_j_is_caught_structurally_and_instantaneously() {
     assert_eq!(s.verdict, Verdict::Violation, "{s}");
     let (_, rep) = s.counterexample.unwrap();
     assert!((rep.asymmetry - 0.3).abs() < 1e-15, "{rep}");
-    // Ḣ = ∇Hᵀ(J − R)∇H + yᵀu = e·∂₀H·∂₁H − r(∂₁H)² + yᵀu: positive for some states. Both the
-    // exact gradient and finite differences find it.
+    // The port-Hamiltonian audit checks J and R on its first cases by default and names the
+    // structure; its shrunk state still shows J + Jᵀ ≠ 0 (any state does).
+    let r = InstantaneousAudit::for_port_hamiltonian(&bad)
+        .with_seed(2)
+        .run(cases())
+        .unwrap();
+    assert_eq!(r.verdict, Verdict::Violation, "{r}");
+    assert_eq!(r.cases, 1, "{r}");
+    let c = r.counterexample.clone().unwrap();
+    assert_eq!(c.kind, ViolationKind::Structure, "{r}");
+    assert!(
+        !port_hamiltonian_structure(&bad, &c.x)
+            .unwrap()
+            .structure
+            .verdict
+            .is_pass()
+    );
+    // Ḣ = ∇Hᵀ(J − R)∇H + yᵀu = e·∂₀H·∂₁H − r(∂₁H)² + yᵀu: positive for some states. Finite
+    // differences and a declared gradient without the structure check find it as energy.
+    let gradient = |x: &[f64], g: &mut [f64]| {
+        g[0] = 9.0 * x[0];
+        g[1] = x[1] / 2.0;
+    };
     for audit in [
-        InstantaneousAudit::for_port_hamiltonian(&bad),
+        InstantaneousAudit::new(&bad).with_gradient(&gradient),
         InstantaneousAudit::new(&bad),
     ] {
         let r = audit.with_seed(2).run(cases()).unwrap();

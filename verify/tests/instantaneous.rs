@@ -48,7 +48,10 @@ fn audits_are_reproducible_and_count_their_cases() {
     assert_eq!((r.verdict, r.cases), (Verdict::Pass, 100));
     // Dissipation 2v² ≥ 0 makes the margin non-negative; it is 0 when the mass is at rest.
     assert!(r.min_margin >= -1e-9, "{r}");
-    assert!(r.max_balance_residual < 1e-6, "{r}");
+    // The residual is the finite difference's round-off: storages up to ½·200·10² = 1e4 J
+    // (ε H ≈ 2e-12 J) differenced with steps of ε^{1/5}·max(|xᵢ|, 1)/|ẋᵢ| ≈ 7.4e-4/2000 s
+    // (per component, see phorce_verify::rate) give 1.65 ε H/h ≈ 1e-5 W.
+    assert!(r.max_balance_residual < 2e-5, "{r}");
 }
 
 #[test]
