@@ -24,7 +24,7 @@
 mod kyp;
 mod linearise;
 mod positive_real;
-mod sampled;
+pub mod sampled;
 mod system;
 
 pub use kyp::{KypReport, kyp_certificate};
