@@ -36,8 +36,9 @@
 //! random cases from a proptest strategy run by a [`TestRunner`] with a fixed seed, so an
 //! audit is reproducible. A failing case is shrunk by proptest, then each input component is
 //! bisected toward zero (and each state component toward
-//! [`InstantaneousAudit::with_nominal_state`], if given) while the same violation holds, so a
-//! case that fails for `u > 0.5` is reported at `u ≈ 0.5`; the counterexample carries the
+//! [`InstantaneousAudit::with_nominal_state`], if given) while the same violation holds, to
+//! `2⁻¹⁰` of its distance, so a case that fails for `u > 0.5` drawn at `u = 2.5` is reported
+//! at `u ≤ 0.502`; the counterexample carries the
 //! margin at the result and labels by state component ([`Block::state_label`]) and by port
 //! and component ([`input_label`]). Finite-difference cases at a kink of the storage that do
 //! not fail beyond the kink bound are counted as unjudged
@@ -80,8 +81,13 @@ use crate::verdict::{Tolerance, Verdict};
 /// `J = −Jᵀ`, `R ⪰ 0` is also checked ([`crate::structural::port_hamiltonian_structure`]).
 pub const STRUCTURE_CASES: u32 = 16;
 
-/// The bisection steps per component of the final shrink (see [`InstantaneousAudit::run`]).
-const BISECTION_STEPS: u32 = 40;
+/// The bisection steps per component of the final shrink: each component ends within
+/// `2⁻¹⁰` of its distance from the target of the edge where the violation stops. Bisecting
+/// to the last bit would end where the margin equals the tolerance — a counterexample that
+/// only the tolerance floor keeps failing (a controller that injects energy linearly in the
+/// velocity fails at any velocity) — while ten steps leave a margin of about a thousandth
+/// of the original one beyond it.
+const BISECTION_STEPS: u32 = 10;
 
 /// The default seed of the audits' random cases.
 pub const DEFAULT_SEED: u64 = 0x5048_4f52_4345; // "PHORCE"

@@ -3,7 +3,7 @@
 //!
 //! | what | function | inequality |
 //! |---|---|---|
-//! | continuous form (block IV of the paper, Sec. III-E) | [`audit_controller`], [`controller_cases`] | `Ṡ ≤ y_jointᵀu_joint` on random states and random signals `F_ext`, `Ḟ_ext` |
+//! | continuous form (block IV of the paper, Sec. III-E) | [`audit_controller`], [`controller_cases`], [`controller_corners`] (run first) | `Ṡ ≤ y_jointᵀu_joint` on random states and random signals `F_ext`, `Ḟ_ext` |
 //! | sampled form (the tank behind a zero-order hold) | [`TankTickRecorder`], [`audit_tank_ticks`] | `T_{k+1} − T_k ≤ E_k` per tick |
 //! | closed loop (robot + springs + motors + controller + environment) | [`closed_loop`] | `Ḣ ≤ 0` on random states |
 //!
@@ -72,8 +72,10 @@ impl ControllerCaseRanges {
     }
 }
 
+/// Components within `±r`, uniform mixed with sparse, axis-aligned, extreme and boundary
+/// cases ([`crate::strategies::mixed`]).
 fn symmetric(n: usize, r: f64) -> impl Strategy<Value = Vec<f64>> + Clone {
-    prop::collection::vec(-r..=r, n)
+    crate::strategies::mixed(n, r)
 }
 
 /// Random `(x, u)` of `block` within `ranges` (state by [`ControllerBlock::state_into`], input
@@ -103,10 +105,13 @@ where
             value: lo,
         });
     }
-    let included = block.motor_side() == MotorSide::Included;
-    let nx = block.state_dim();
+    let layout = CaseLayout::of(block, ranges);
     let r = ranges.clone();
-    let joint_input = if included { r.joint_torque } else { r.speed };
+    let joint_input = if layout.included {
+        r.joint_torque
+    } else {
+        r.speed
+    };
     Ok((
         symmetric(n, r.position_spread),
         symmetric(n, r.speed),
@@ -117,29 +122,141 @@ where
         symmetric(6, r.wrench_rate),
     )
         .prop_map(move |(dq, qd, hi_, a, uj, w, wr)| {
-            let mut x = vec![0.0; nx];
-            let mut k = 0;
-            for i in 0..n {
-                x[k] = r.nominal[i] + dq[i];
-                k += 1;
-            }
-            if included {
-                x[k..k + n].copy_from_slice(&qd);
-                k += n;
-            }
-            x[k..k + 6].copy_from_slice(&hi_);
-            let energy = lo * (hi / lo).powf(a);
-            x[k + 6] = (2.0 * energy).sqrt();
-            let mut u = uj;
-            u.extend_from_slice(&w);
-            u.extend_from_slice(&wr);
-            (x, u)
+            layout.assemble(&dq, &qd, &hi_, a, &uj, &w, &wr)
         }))
+}
+
+/// How a controller case is laid out (shared by the random cases and the corners).
+#[derive(Clone)]
+struct CaseLayout {
+    n: usize,
+    nx: usize,
+    included: bool,
+    nominal: Vec<f64>,
+    tank: (f64, f64),
+}
+
+impl CaseLayout {
+    fn of<D>(block: &ControllerBlock<D>, ranges: &ControllerCaseRanges) -> Self
+    where
+        D: Dim + Send + Sync + 'static,
+        DefaultAllocator: UnifiedAllocator<D>,
+        UnifiedController<D>: Send + Sync,
+        UnifiedState<D>: Send,
+        OVector<f64, D>: Send + Sync,
+    {
+        Self {
+            n: block.controller().robot().rigid().nv(),
+            nx: block.state_dim(),
+            included: block.motor_side() == MotorSide::Included,
+            nominal: ranges.nominal.clone(),
+            tank: ranges.tank_energy,
+        }
+    }
+
+    /// The case for offsets `dq` from the nominal configuration, motor velocities `qd` (with
+    /// the motor included), integrals `h_i`, the tank energy at `a ∈ [0, 1]` of its
+    /// log-range, and inputs `(u_joint, F_ext, Ḟ_ext)`.
+    #[allow(clippy::too_many_arguments)]
+    fn assemble(
+        &self,
+        dq: &[f64],
+        qd: &[f64],
+        h_i: &[f64],
+        a: f64,
+        uj: &[f64],
+        w: &[f64],
+        wr: &[f64],
+    ) -> (Vec<f64>, Vec<f64>) {
+        let n = self.n;
+        let mut x = vec![0.0; self.nx];
+        let mut k = 0;
+        for i in 0..n {
+            x[k] = self.nominal[i] + dq[i];
+            k += 1;
+        }
+        if self.included {
+            x[k..k + n].copy_from_slice(qd);
+            k += n;
+        }
+        x[k..k + 6].copy_from_slice(h_i);
+        let (lo, hi) = self.tank;
+        let energy = lo * (hi / lo).powf(a);
+        x[k + 6] = (2.0 * energy).sqrt();
+        let mut u = uj.to_vec();
+        u.extend_from_slice(w);
+        u.extend_from_slice(wr);
+        (x, u)
+    }
+}
+
+/// The deterministic corner cases of a controller audit, run before the random ones: at the
+/// nominal configuration with the tank at both ends of its range (detached and full), each
+/// joint input alone at `±` its range, each wrench and each wrench-rate component alone at
+/// `±` its range against all joints moving at `±` theirs, and the configuration offset by `±position_spread` along each joint with the tank at its middle.
+///
+/// # Errors
+/// As [`controller_cases`].
+pub fn controller_corners<D>(
+    block: &ControllerBlock<D>,
+    ranges: &ControllerCaseRanges,
+) -> Result<Vec<(Vec<f64>, Vec<f64>)>, VerifyError>
+where
+    D: Dim + Send + Sync + 'static,
+    DefaultAllocator: UnifiedAllocator<D>,
+    UnifiedController<D>: Send + Sync,
+    UnifiedState<D>: Send,
+    OVector<f64, D>: Send + Sync,
+{
+    // The same checks of the ranges as the random cases.
+    let _ = controller_cases(block, ranges)?;
+    let l = CaseLayout::of(block, ranges);
+    let n = l.n;
+    let r = ranges;
+    let joint_input = if l.included { r.joint_torque } else { r.speed };
+    let z = |k: usize| vec![0.0; k];
+    let mut out = Vec::new();
+    for a in [0.0, 1.0] {
+        // One input axis at a time, each sign; the first of them at rest.
+        out.push(l.assemble(&z(n), &z(n), &z(6), a, &z(n), &z(6), &z(6)));
+        for sign in [1.0, -1.0] {
+            for i in 0..n {
+                let mut uj = z(n);
+                uj[i] = sign * joint_input;
+                out.push(l.assemble(&z(n), &z(n), &z(6), a, &uj, &z(6), &z(6)));
+            }
+            for i in 0..6 {
+                // A force error along one axis against every joint moving, both ways: the
+                // force part's power −θ̇ᵀJᵀ(…) has one sign or the other.
+                for vsign in [1.0, -1.0] {
+                    let uj = vec![vsign * joint_input; n];
+                    let mut w = z(6);
+                    w[i] = sign * r.wrench;
+                    out.push(l.assemble(&z(n), &z(n), &z(6), a, &uj, &w, &z(6)));
+                    let mut wr = z(6);
+                    wr[i] = sign * r.wrench_rate;
+                    out.push(l.assemble(&z(n), &z(n), &z(6), a, &uj, &z(6), &wr));
+                }
+            }
+        }
+    }
+    for sign in [1.0, -1.0] {
+        for i in 0..n {
+            let mut dq = z(n);
+            dq[i] = sign * r.position_spread;
+            let mut uj = z(n);
+            uj[i] = sign * joint_input;
+            out.push(l.assemble(&dq, &z(n), &z(6), 0.5, &uj, &z(6), &z(6)));
+        }
+    }
+    Ok(out)
 }
 
 /// The instantaneous audit of `controller`'s continuous form (a [`ControllerBlock`] with the
 /// motors external, tracking `reference`) on `cases` random states and signals within
-/// `ranges`, seeded with `seed`; the power balance `Ṡ = yᵀu − d` is checked too.
+/// `ranges`, seeded with `seed`, after the deterministic [`controller_corners`] (so no case
+/// count lets a non-passive controller pass unchecked); the power balance `Ṡ = yᵀu − d` is
+/// checked too.
 ///
 /// The unified controller with tank passes; without tank ([`phorce_control::Variant::UnifiedWithoutTank`],
 /// eq. (9)) it fails with a counterexample (Sec. III-C).
@@ -185,8 +302,10 @@ where
     OVector<f64, D>: Send + Sync,
 {
     let strategy = controller_cases(block, ranges)?;
+    let corners = controller_corners(block, ranges)?;
     let c = block.controller();
     InstantaneousAudit::new(block)
+        .with_corners(corners)
         .with_name(format!(
             "unified controller `{}` ({:?} motor)",
             c.variant().name(),

@@ -126,7 +126,8 @@ pub fn skew_matrix(
     )
 }
 
-/// Vectors of `n` entries uniform in `[−magnitude, magnitude]`.
+/// Vectors of `n` entries in `[−magnitude, magnitude]`, uniform mixed with sparse,
+/// axis-aligned, extreme and boundary cases ([`super::mixed`]).
 ///
 /// # Errors
 /// [`VerifyError::InvalidParameter`] unless `magnitude` is finite and `≥ 0`.
@@ -135,7 +136,7 @@ pub fn vector(
     magnitude: f64,
 ) -> Result<impl Strategy<Value = DVector<f64>> + Clone, VerifyError> {
     check_range("vector magnitude", 0.0, magnitude, true)?;
-    Ok(pvec(-magnitude..=magnitude, n).prop_map(DVector::from_vec))
+    Ok(super::mixed(n, magnitude).prop_map(DVector::from_vec))
 }
 
 #[cfg(test)]

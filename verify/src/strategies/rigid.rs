@@ -11,8 +11,12 @@ use crate::error::VerifyError;
 /// twice), by Shoemake's subgroup algorithm ("Uniform random rotations", *Graphics Gems III*,
 /// 1992): for `u₁, u₂, u₃` uniform in `[0, 1]`,
 /// `q = (√(1−u₁) sin 2πu₂, √(1−u₁) cos 2πu₂, √u₁ sin 2πu₃, √u₁ cos 2πu₃)`.
+///
+/// Shrinks toward the identity: `u₁ = 1 − v₁` is drawn through `v₁` (uniform like `u₁`), and
+/// proptest shrinks `v₁`, `u₂`, `u₃` toward 0, where `q = (w = 1, 0, 0, 0)`.
 pub fn unit_quaternion() -> impl Strategy<Value = UnitQuaternion<f64>> + Clone {
-    (0.0..=1.0f64, 0.0..=1.0f64, 0.0..=1.0f64).prop_map(|(u1, u2, u3)| {
+    (0.0..=1.0f64, 0.0..=1.0f64, 0.0..=1.0f64).prop_map(|(v1, u2, u3)| {
+        let u1 = 1.0 - v1;
         let tau = core::f64::consts::TAU;
         let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
         // nalgebra's Quaternion::new takes (w, i, j, k).
@@ -27,15 +31,22 @@ pub fn unit_quaternion() -> impl Strategy<Value = UnitQuaternion<f64>> + Clone {
 }
 
 fn six(linear: f64, angular: f64) -> impl Strategy<Value = Vector6<f64>> + Clone {
-    (
-        proptest::array::uniform3(-linear..=linear),
-        proptest::array::uniform3(-angular..=angular),
-    )
-        .prop_map(|(l, a)| Vector6::new(l[0], l[1], l[2], a[0], a[1], a[2]))
+    // Mixed in the unit box, then scaled per half: sparse and axis-aligned cases keep their
+    // structure across the linear and angular parts.
+    super::mixed(6, 1.0).prop_map(move |v| {
+        Vector6::new(
+            v[0] * linear,
+            v[1] * linear,
+            v[2] * linear,
+            v[3] * angular,
+            v[4] * angular,
+            v[5] * angular,
+        )
+    })
 }
 
-/// Wrenches `(f, m)` (base frame, force first) with components uniform in `±force` \[N\] and
-/// `±moment` \[N·m\].
+/// Wrenches `(f, m)` (base frame, force first) with components in `±force` \[N\] and
+/// `±moment` \[N·m\] ([`super::mixed`]: uniform, sparse, axis-aligned, extreme, boundary).
 ///
 /// # Errors
 /// [`VerifyError::InvalidParameter`] unless both scales are finite and `≥ 0`.
@@ -48,8 +59,8 @@ pub fn wrench(
     Ok(six(force, moment).prop_map(Effort::new))
 }
 
-/// Twists `(v, ω)` (base frame, linear first) with components uniform in `±linear` \[m/s\] and
-/// `±angular` \[rad/s\].
+/// Twists `(v, ω)` (base frame, linear first) with components in `±linear` \[m/s\] and
+/// `±angular` \[rad/s\] ([`super::mixed`]).
 ///
 /// # Errors
 /// [`VerifyError::InvalidParameter`] unless both scales are finite and `≥ 0`.
@@ -93,6 +104,19 @@ mod tests {
             assert!(m.abs() < 0.04, "{mean:?}");
         }
         assert!((second - 0.25).abs() < 0.015, "{second}");
+    }
+
+    #[test]
+    fn quaternions_shrink_to_the_identity() {
+        let mut runner = TestRunner::new(Config {
+            rng_seed: RngSeed::Fixed(5),
+            ..Config::default()
+        });
+        let mut tree = unit_quaternion().new_tree(&mut runner).unwrap();
+        // Shrink as far as proptest goes when every simplification is accepted.
+        while tree.simplify() {}
+        let q = tree.current();
+        assert!((q.w - 1.0).abs() < 1e-12 && q.angle() < 1e-6, "{q:?}");
     }
 
     #[test]
