@@ -105,8 +105,12 @@ fn load(what: &str) -> Result<ScenarioFile, CliError> {
 fn summary(r: &InstantaneousReport) -> String {
     match &r.counterexample {
         Some(c) => format!(
-            "counterexample after {} cases: Ḣ = {:.4e} W > yᵀu = {:.4e} W (margin {:.3e} W)",
-            r.cases, c.hdot, c.supplied, c.margin
+            "counterexample after {} cases: {} (Ḣ = {:.4e} W, yᵀu = {:.4e} W, margin {:.3e} W)",
+            r.cases, c.kind, c.hdot, c.supplied, c.margin
+        ),
+        None if r.unjudged > 0 => format!(
+            "{} cases ({} at storage kinks not judged), smallest margin {:.3e} W",
+            r.cases, r.unjudged, r.min_margin
         ),
         None => format!("{} cases, smallest margin {:.3e} W", r.cases, r.min_margin),
     }
@@ -154,20 +158,10 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
     let ranges = ControllerCaseRanges::around(q0.as_slice(), &controller);
     let inst = audit_controller(&controller, &reference, &ranges, args.cases, args.seed)
         .map_err(|e| failed(&e))?;
-    let inst_detail = match &inst.counterexample {
-        Some(c) => format!(
-            "counterexample after {} cases: Ḣ = {:.4e} W > yᵀu = {:.4e} W (margin {:.3e} W)",
-            inst.cases, c.hdot, c.supplied, c.margin
-        ),
-        None => format!(
-            "{} cases, smallest margin {:.3e} W",
-            inst.cases, inst.min_margin
-        ),
-    };
     lines.push(Line {
         audit: "instantaneous (controller block)",
         pass: inst.verdict.is_pass(),
-        detail: inst_detail,
+        detail: summary(&inst),
     });
 
     // 2. Structural.
@@ -204,7 +198,7 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
             joint_state(&limits),
             prop::collection::vec(-0.02..0.02f64, n),
             prop::collection::vec(-2.0..2.0f64, n),
-            prop::collection::vec(-100.0..100.0f64, n),
+            phorce_verify::strategies::mixed(n, 100.0),
         )
             .prop_map(
                 move |(st, phi, thd, tau): (JointState, Vec<f64>, Vec<f64>, Vec<f64>)| {
@@ -226,7 +220,7 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
         let limits = JointLimits::from_model(&rigid, std::f64::consts::PI, 2.0).map_err(fail)?;
         let cases = (
             joint_state(&limits),
-            prop::collection::vec(-100.0..100.0f64, 7),
+            phorce_verify::strategies::mixed(7, 100.0),
         )
             .prop_map(|(st, tau)| (st.stacked(), tau));
         InstantaneousAudit::new(&robot)
@@ -249,7 +243,7 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
     let env_cases = (
         prop::array::uniform3(-0.1..0.1f64),
         unit_quaternion(),
-        prop::collection::vec(-1.0..1.0f64, 6),
+        phorce_verify::strategies::mixed(6, 1.0),
     )
         .prop_map(move |(dp, rot, twist)| {
             let pose = Isometry3::from_parts(Translation3::from(p0 + Vector3::from(dp)), rot);
@@ -414,8 +408,12 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
             "seed": inst.seed,
             "min_margin_W": inst.min_margin,
             "counterexample": inst.counterexample.as_ref().map(|c| json!({
-                "x": c.x, "u": c.u, "hdot_W": c.hdot, "supplied_W": c.supplied,
+                "kind": c.kind.to_string(), "corner_case": c.corner,
+                "x": c.x, "state_labels": c.state_labels,
+                "u": c.u, "input_labels": c.input_labels,
+                "hdot_W": c.hdot, "supplied_W": c.supplied,
                 "dissipation_W": c.dissipation, "margin_W": c.margin,
+                "tolerance_W": c.tolerance,
             })),
         },
         "books": b,
