@@ -6,10 +6,12 @@
 //!   `phorce_control::ControllerBlock` (14 states), `Const<7>`. One case = generating a random
 //!   state and random `F_ext`, `Ḟ_ext` (forward kinematics for the contact frame's pose),
 //!   evaluating `ẋ`, `y`, `d` of the 56-state diagram, and `Ḣ` by the sixth-order
-//!   finite-difference of the storage (six storage evaluations, each with the static
+//!   finite-difference of the storage (six or eight storage evaluations, each with the static
 //!   equivalent `q̄(θ)` of the controller), with the balance `Ḣ = yᵀu − d` checked. The
 //!   audit's own setup (a proptest runner, a few allocations) is amortised over 256 cases per
 //!   iteration. Goal of issue 6: ≥ 10⁴ cases/s on one core.
+//! - `verify/instantaneous/leaf/{spring-ph,mass-fd}`: the same for leaf blocks (see
+//!   [`leaf_audits`]); goal of issue 16: ≥ 10⁵ cases/s.
 
 mod common;
 
@@ -27,6 +29,9 @@ use phorce_verify::instantaneous::InstantaneousAudit;
 
 /// Cases per timed iteration.
 const CASES: u32 = 256;
+
+/// Cases per timed iteration of the leaf audits.
+const LEAF_CASES: u32 = 4096;
 
 fn flexible_closed_loop_audit(c: &mut Criterion) {
     let model = Robot::Lwr3.flexible_model::<Const<7>>();
@@ -72,9 +77,53 @@ fn flexible_closed_loop_audit(c: &mut Criterion) {
     g.finish();
 }
 
+/// `verify/instantaneous/leaf/{spring-ph,mass-fd}`: audit cases per second of leaf blocks
+/// of phorce-core — a port-Hamiltonian spring (exact gradient, checked against the
+/// differenced storage, and its `J`, `R` on the first cases) and a mass (finite-difference
+/// rate of its storage), each on the default mixed strategy, balance checked. Goal of issue
+/// 16: ≥ 10⁵ cases/s.
+fn leaf_audits(c: &mut Criterion) {
+    use phorce_core::port::Cartesian;
+    use phorce_core::primitives::{Mass, Spring};
+    use phorce_verify::strategies::mixed;
+    let spring = Spring::<Cartesian>::new(300.0);
+    let mass = Mass::<Cartesian>::new(2.0);
+    let cases = (mixed(6, 0.1), mixed(6, 1.0));
+    let mut g = c.benchmark_group("verify");
+    g.throughput(Throughput::Elements(u64::from(LEAF_CASES)));
+    let mut seed = phorce_benches::SEED;
+    g.bench_function("instantaneous/leaf/spring-ph", |b| {
+        b.iter(|| {
+            seed = seed.wrapping_add(1);
+            let r = InstantaneousAudit::for_port_hamiltonian(&spring)
+                .with_cases(LEAF_CASES)
+                .with_seed(seed)
+                .with_balance(true)
+                .run(cases.clone())
+                .expect("a well-formed audit");
+            assert!(r.verdict.is_pass(), "{r}");
+            black_box(r.min_margin)
+        })
+    });
+    g.bench_function("instantaneous/leaf/mass-fd", |b| {
+        b.iter(|| {
+            seed = seed.wrapping_add(1);
+            let r = InstantaneousAudit::new(&mass)
+                .with_cases(LEAF_CASES)
+                .with_seed(seed)
+                .with_balance(true)
+                .run(cases.clone())
+                .expect("a well-formed audit");
+            assert!(r.verdict.is_pass(), "{r}");
+            black_box(r.min_margin)
+        })
+    });
+    g.finish();
+}
+
 criterion_group! {
     name = benches;
     config = common::config();
-    targets = flexible_closed_loop_audit
+    targets = flexible_closed_loop_audit, leaf_audits
 }
 criterion_main!(benches);

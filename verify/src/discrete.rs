@@ -443,4 +443,49 @@ mod tests {
         let r = audit.run(runs()).unwrap();
         assert_eq!(r.verdict, Verdict::Violation, "{r}");
     }
+
+    /// A held damper `y_k = c u_k` without storage.
+    struct HeldDamper {
+        c: f64,
+        ports: Vec<PortSpec>,
+    }
+
+    impl DiscreteBlock for HeldDamper {
+        fn ports(&self) -> &[PortSpec] {
+            &self.ports
+        }
+        fn state_dim(&self) -> usize {
+            0
+        }
+        fn storage(&self, _x: &[f64]) -> f64 {
+            0.0
+        }
+        fn update(&self, _t: f64, _x: &mut [f64], u: &[f64], _e: f64, y: &mut [f64]) {
+            y[0] = self.c * u[0];
+        }
+    }
+
+    #[test]
+    fn a_held_damper_absorbs_at_steady_flow_and_injects_when_it_reverses() {
+        let law = HeldDamper {
+            c: 3.0,
+            ports: ports(),
+        };
+        let audit = DiscreteAudit::new(&law).with_period(1e-2);
+        // Steady flow: E = T c u² > 0 enters and is burnt (S stays 0).
+        let c = audit.evaluate(&[], &[0.5, 0.5, 0.5]).unwrap();
+        assert!(c.margin >= 0.0, "{c:?}");
+        // Reversal: the held c·u_k pushes along −u: E = −T c u² leaves a storage of 0.
+        let c = audit.evaluate(&[], &[0.5, -0.5]).unwrap();
+        assert_eq!(c.update, 1);
+        assert!((c.margin + 1e-2 * 3.0 * 0.25).abs() < 1e-15, "{c:?}");
+        let r = audit
+            .run(held_runs(
+                Just(Vec::new()),
+                prop::collection::vec(-1.0..1.0f64, 1),
+                3,
+            ))
+            .unwrap();
+        assert_eq!(r.verdict, Verdict::Violation, "{r}");
+    }
 }

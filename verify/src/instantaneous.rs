@@ -222,7 +222,8 @@ pub struct InstantaneousReport {
     pub name: String,
     /// The verdict.
     pub verdict: Verdict,
-    /// The number of generated cases evaluated (up to the first failure).
+    /// The number of cases evaluated (corner cases first, then random ones, up to and
+    /// including the first failure; shrinking not counted).
     pub cases: u32,
     /// The seed of the random cases.
     pub seed: u64,

@@ -9,7 +9,8 @@
 //! ```
 //!
 //! (Fornberg, "Generation of finite difference formulas on arbitrarily spaced grids", Math.
-//! Comp. 51, 1988, table 1) is evaluated at `h`, `2h` and `4h`. For a storage that is smooth
+//! Comp. 51, 1988, table 1) is evaluated at `h`, `2h` and — unless the first two agree to
+//! round-off (six storage evaluations then, eight otherwise) — `4h`. For a storage that is smooth
 //! on the stencil, `D(h) − ψ'(0) ≈ c h⁴`, so `e₁ = |D(h) − D(2h)| ≈ 15|c|h⁴` and
 //! `e₂ = |D(2h) − D(4h)| ≈ 16 e₁`; the Richardson value `(16 D(h) − D(2h))/15` (sixth order)
 //! is returned with the error bound
@@ -125,21 +126,29 @@ pub fn storage_rate_of(h: &dyn Fn(&[f64]) -> f64, x: &[f64], dx: &[f64], work: &
     let (m1, p1) = (psi(-step), psi(step));
     let (m2, p2) = (psi(-2.0 * step), psi(2.0 * step));
     let (m4, p4) = (psi(-4.0 * step), psi(4.0 * step));
-    let (m8, p8) = (psi(-8.0 * step), psi(8.0 * step));
     let d1 = (m2 - 8.0 * m1 + 8.0 * p1 - p2) / (12.0 * step);
     let d2 = (m4 - 8.0 * m2 + 8.0 * p2 - p4) / (24.0 * step);
-    let d4 = (m8 - 8.0 * m4 + 8.0 * p4 - p8) / (48.0 * step);
-    let biggest = [m1, p1, m2, p2, m4, p4, m8, p8]
+    let biggest = [m1, p1, m2, p2, m4, p4]
         .iter()
         .fold(0.0_f64, |a, v| a.max(v.abs()));
     let round_off = 2.0 * STORAGE_ULPS * f64::EPSILON * biggest / step;
-    let (e1, e2) = ((d1 - d2).abs(), (d2 - d4).abs());
-    if e1 <= 2.0 * round_off || (12.0 * e1 <= e2 && e2 <= 21.0 * e1) {
-        return Rate {
-            value: (16.0 * d1 - d2) / 15.0,
-            error: e1 / 15.0 + round_off,
-            kink: false,
-        };
+    let e1 = (d1 - d2).abs();
+    let smooth = |e1: f64, round_off: f64| Rate {
+        value: (16.0 * d1 - d2) / 15.0,
+        error: e1 / 15.0 + round_off,
+        kink: false,
+    };
+    if e1 <= 2.0 * round_off {
+        // At round-off: the third level is not needed (six evaluations).
+        return smooth(e1, round_off);
+    }
+    let (m8, p8) = (psi(-8.0 * step), psi(8.0 * step));
+    let d4 = (m8 - 8.0 * m4 + 8.0 * p4 - p8) / (48.0 * step);
+    let round_off =
+        round_off.max(2.0 * STORAGE_ULPS * f64::EPSILON * m8.abs().max(p8.abs()) / step);
+    let e2 = (d2 - d4).abs();
+    if 12.0 * e1 <= e2 && e2 <= 21.0 * e1 {
+        return smooth(e1, round_off);
     }
     // Not the smooth regime: |D(h) − ψ'(0)| ≤ M h with M = sup |ψ''| on [−2h, 2h], estimated
     // by second divided differences of the samples within [−4h, 4h] (times 3).
