@@ -178,8 +178,8 @@ impl<'a> DiscreteAudit<'a> {
     pub fn evaluate(&self, x: &[f64], u: &[f64]) -> Result<DiscreteCase, VerifyError> {
         check_len("the discrete state x", self.law.state_dim(), x.len())?;
         let ny = port_values_len(self.law.ports());
-        let samples = if ny == 0 { 1 } else { u.len() / ny };
-        if samples == 0 || (ny > 0 && u.len() % ny != 0) || (ny == 0 && !u.is_empty()) {
+        let samples = u.len().checked_div(ny).unwrap_or(1);
+        if samples == 0 || (ny > 0 && !u.len().is_multiple_of(ny)) || (ny == 0 && !u.is_empty()) {
             return Err(VerifyError::WrongSize {
                 what: "the input samples u (a multiple of the port size, at least one)".into(),
                 expected: ny.max(1) * samples.max(1),

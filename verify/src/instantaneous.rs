@@ -89,6 +89,9 @@ pub const STRUCTURE_CASES: u32 = 16;
 /// of the original one beyond it.
 const BISECTION_STEPS: u32 = 10;
 
+/// One audited case: a state `x` and an input `u`.
+pub type Case = (Vec<f64>, Vec<f64>);
+
 /// The default seed of the audits' random cases.
 pub const DEFAULT_SEED: u64 = 0x5048_4f52_4345; // "PHORCE"
 
@@ -338,7 +341,7 @@ pub struct InstantaneousAudit<'a> {
     balance: bool,
     tolerance: Tolerance,
     max_shrink_iters: u32,
-    corners: Vec<(Vec<f64>, Vec<f64>)>,
+    corners: Vec<Case>,
     nominal_state: Option<Vec<f64>>,
 }
 
@@ -423,7 +426,7 @@ impl<'a> InstantaneousAudit<'a> {
 
     /// Deterministic cases `(x, u)` evaluated before the random ones, in order, whatever the
     /// number of random cases (so no case count lets them pass unchecked).
-    pub fn with_corners(mut self, corners: Vec<(Vec<f64>, Vec<f64>)>) -> Self {
+    pub fn with_corners(mut self, corners: Vec<Case>) -> Self {
         self.corners = corners;
         self
     }

@@ -200,7 +200,7 @@ impl CaseLayout {
 pub fn controller_corners<D>(
     block: &ControllerBlock<D>,
     ranges: &ControllerCaseRanges,
-) -> Result<Vec<(Vec<f64>, Vec<f64>)>, VerifyError>
+) -> Result<Vec<crate::instantaneous::Case>, VerifyError>
 where
     D: Dim + Send + Sync + 'static,
     DefaultAllocator: UnifiedAllocator<D>,
