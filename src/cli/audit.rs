@@ -11,9 +11,22 @@
 //! 3. **the plant's blocks** — the robot (links, joint springs and motors as composed by
 //!    phorce-dynamics) on random states within the joint limits, and the scenario's
 //!    environment on random poses and twists near the contact (instantaneous audits);
-//! 4. **trajectory** — the scenario's main run: the plant's energy books, the tank's ledger,
-//!    and the controller side's books `Δ(S_I + T) + W_c − W_s ≤ 0` (up to the known
-//!    zero-order-hold allowance; see the runner).
+//! 4. **trajectory** — the scenario's main run: the plant's energy books, the tank's ledger
+//!    (an overdraft names the limit it broke, `tank.max_joint_speed`, and its value), and the
+//!    controller side's books `Δ(S_I + T) + W_c − W_s ≤ tol` with the small explicit
+//!    tolerance [`CONTROLLER_BOOKS_TOLERANCE`]. Sampling is not excused: the energy the held
+//!    spring creates between samples (booked exactly per interval by the runner) is inside
+//!    the residual, and is reported as its own figure ("sampling creates"); a sampled
+//!    controller passes when its own (held) damping absorbs more than its sampling creates —
+//!    the energy form of Colgate & Schenkel's `b > KT/2` (see
+//!    `phorce_verify::lti::colgate_schenkel`). When the books fail and sampling created at
+//!    least half the excess, the line names sampling as the source. A controller whose tank
+//!    keeps what its damping absorbs (the unified controller below `T^u`) absorbs nothing,
+//!    so whatever its sampling creates shows.
+//!
+//! `--cases` below [`MIN_CASES`] is refused (exit 2). The output is written to stdout as one
+//! block; a closed stdout (`phorce audit … | head`) ends the output quietly, the exit code
+//! unchanged.
 //!
 //! Exit code 0 when every audit passes, 1 when one finds a violation, 2 on bad input.
 
@@ -37,6 +50,19 @@ use crate::report;
 use crate::runner::{self, RunSpec, setup};
 use crate::say;
 
+/// The fewest random cases `--cases` accepts: the controller audit's deterministic corner
+/// cases run first whatever the count, and the random ones must be enough for the plant's
+/// audits (a quarter of them, at least 16 each) to mean something; fewer is refused with
+/// exit code 2.
+pub const MIN_CASES: u32 = 64;
+
+/// The controller side's books must close to `relative · scale + absolute` \[J\], `scale =
+/// |Δ(S_I + T)| + |W_c| + |W_s|`: the books are sums of per-interval products of held torques
+/// and sampled displacements, exact up to round-off (`1e-6` relative leaves room for
+/// the 10⁴–10⁶ intervals of a run), and the absolute `1 µJ` guards a run without motion.
+pub const CONTROLLER_BOOKS_TOLERANCE: phorce_verify::Tolerance =
+    phorce_verify::Tolerance::new(1e-6, 1e-6);
+
 /// Arguments of `phorce audit`.
 #[derive(Debug, clap::Args)]
 pub struct AuditArgs {
@@ -50,7 +76,7 @@ pub struct AuditArgs {
     /// The output directory (the audit writes DIR/NAME/audit.json, NAME being the scenario's name).
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
-    /// Random cases of the instantaneous audit.
+    /// Random cases of the instantaneous audit (at least 64; the corner cases run first).
     #[arg(long, default_value_t = 256)]
     pub cases: u32,
     /// Seed of the random cases.
@@ -62,8 +88,12 @@ pub struct AuditArgs {
 fn summary(r: &InstantaneousReport) -> String {
     match &r.counterexample {
         Some(c) => format!(
-            "counterexample after {} cases: Ḣ = {:.4e} W > yᵀu = {:.4e} W (margin {:.3e} W)",
-            r.cases, c.hdot, c.supplied, c.margin
+            "counterexample after {} cases: {} (Ḣ = {:.4e} W, yᵀu = {:.4e} W, margin {:.3e} W)",
+            r.cases, c.kind, c.hdot, c.supplied, c.margin
+        ),
+        None if r.unjudged > 0 => format!(
+            "{} cases ({} at storage kinks not judged), smallest margin {:.3e} W",
+            r.cases, r.unjudged, r.min_margin
         ),
         None => format!("{} cases, smallest margin {:.3e} W", r.cases, r.min_margin),
     }
@@ -83,6 +113,12 @@ struct Line {
 /// that cannot be set up; [`CliError::WriteFailed`] for an unwritable `--out` (checked
 /// before any work).
 pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
+    if args.cases < MIN_CASES {
+        return Err(CliError::BadInput(format!(
+            "--cases {}: an audit needs at least {MIN_CASES} random cases (a pass on fewer means little)",
+            args.cases
+        )));
+    }
     let loaded = load::scenario(&args.scenario, &args.set)?;
     let dir = args.out.join(&loaded.file.name);
     report::ensure_writable(&dir).map_err(CliError::WriteFailed)?;
@@ -109,20 +145,10 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
     let ranges = ControllerCaseRanges::around(q0.as_slice(), &controller);
     let inst = audit_controller(&controller, &reference, &ranges, args.cases, args.seed)
         .map_err(|e| failed(&e))?;
-    let inst_detail = match &inst.counterexample {
-        Some(c) => format!(
-            "counterexample after {} cases: Ḣ = {:.4e} W > yᵀu = {:.4e} W (margin {:.3e} W)",
-            inst.cases, c.hdot, c.supplied, c.margin
-        ),
-        None => format!(
-            "{} cases, smallest margin {:.3e} W",
-            inst.cases, inst.min_margin
-        ),
-    };
     lines.push(Line {
         audit: "instantaneous (controller block)",
         pass: inst.verdict.is_pass(),
-        detail: inst_detail,
+        detail: summary(&inst),
     });
 
     // 2. Structural.
@@ -159,7 +185,7 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
             joint_state(&limits),
             prop::collection::vec(-0.02..0.02f64, n),
             prop::collection::vec(-2.0..2.0f64, n),
-            prop::collection::vec(-100.0..100.0f64, n),
+            phorce_verify::strategies::mixed(n, 100.0),
         )
             .prop_map(
                 move |(st, phi, thd, tau): (JointState, Vec<f64>, Vec<f64>, Vec<f64>)| {
@@ -181,7 +207,7 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
         let limits = JointLimits::from_model(&rigid, std::f64::consts::PI, 2.0).map_err(fail)?;
         let cases = (
             joint_state(&limits),
-            prop::collection::vec(-100.0..100.0f64, 7),
+            phorce_verify::strategies::mixed(7, 100.0),
         )
             .prop_map(|(st, tau)| (st.stacked(), tau));
         InstantaneousAudit::new(&robot)
@@ -204,7 +230,7 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
     let env_cases = (
         prop::array::uniform3(-0.1..0.1f64),
         unit_quaternion(),
-        prop::collection::vec(-1.0..1.0f64, 6),
+        phorce_verify::strategies::mixed(6, 1.0),
     )
         .prop_map(move |(dp, rot, twist)| {
             let pose = Isometry3::from_parts(Translation3::from(p0 + Vector3::from(dp)), rot);
@@ -246,12 +272,45 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
     // 4. Trajectory: the main run's books.
     let out = runner::run(&RunSpec::main(s), &mut |_| {}).map_err(|e| failed(&e))?;
     let b = &out.metrics.books;
+    let ctrl_scale = b.controller_storage_change_j.abs()
+        + b.controller_port_work_j.abs()
+        + b.setpoint_work_j.abs();
+    let ctrl_tol = CONTROLLER_BOOKS_TOLERANCE.at(ctrl_scale);
+    let ctrl_pass = b.controller_residual_j <= ctrl_tol;
+    let sampling = b.sampling_allowance_j;
+    let absorbed = sampling - b.controller_residual_j;
     lines.push(Line {
         audit: "trajectory (controller side)",
-        pass: b.controller_passive,
+        pass: ctrl_pass,
+        detail: if ctrl_pass {
+            format!(
+                "Δ(S_I+T) + W_c − W_s = {:.4e} J ≤ {:.1e} J",
+                b.controller_residual_j, ctrl_tol
+            )
+        } else if sampling >= 0.5 * b.controller_residual_j {
+            format!(
+                "Δ(S_I+T) + W_c − W_s = {:.4e} J > {:.1e} J: sampling creates {:.4e} J ({:.0} % of the excess), more than the controller absorbs ({:.4e} J): the sampled controller is active at this rate (its damping does not cover the held spring's KT/2)",
+                b.controller_residual_j,
+                ctrl_tol,
+                sampling,
+                100.0 * sampling / b.controller_residual_j,
+                absorbed
+            )
+        } else {
+            format!(
+                "Δ(S_I+T) + W_c − W_s = {:.4e} J > {:.1e} J: the controller creates energy beyond the {:.4e} J of sampling",
+                b.controller_residual_j, ctrl_tol, sampling
+            )
+        },
+    });
+    lines.push(Line {
+        audit: "trajectory (sampling, informational)",
+        pass: true,
         detail: format!(
-            "Δ(S_I+T) + W_c − W_s = {:.4e} J (allowance {:.2e} J)",
-            b.controller_residual_j, b.sampling_allowance_j
+            "sampling creates {:.4e} J (zero-order hold of the spring and of the damping), booked as generated; the controller absorbs {:.4e} J, the plant dissipates {:.4e} J",
+            sampling,
+            absorbed,
+            b.joint_dissipation_j + b.environment_dissipation_j
         ),
     });
     // The plant's books close to the integrator's accuracy, not to round-off: RK4 at the
@@ -272,14 +331,32 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
         ),
     });
     if let Some(t) = &out.metrics.tank {
+        let closes = t.ledger_residual_j.abs() <= 1e-9 * (1.0 + t.from_dissipation_j.abs());
+        let mut detail = format!(
+            "residual {:.2e} J, overdraft {:.2e} J",
+            t.ledger_residual_j, t.overdraft_j
+        );
+        if t.bound_violations > 0 {
+            let _ = write!(
+                detail,
+                "; {} intervals exceeded tank.max_joint_speed = {} rad/s",
+                t.bound_violations, s.tank.max_joint_speed
+            );
+        }
+        if t.overdraft_j > 0.0 {
+            let _ = write!(
+                detail,
+                ": the tank delivered {:.3e} J beyond its reservation (raise tank.max_joint_speed or slow the motion)",
+                t.overdraft_j
+            );
+        }
+        if !closes {
+            let _ = write!(detail, ": the ledger does not close");
+        }
         lines.push(Line {
             audit: "trajectory (tank ledger)",
-            pass: t.ledger_residual_j.abs() <= 1e-9 * (1.0 + t.from_dissipation_j.abs())
-                && t.overdraft_j == 0.0,
-            detail: format!(
-                "residual {:.2e} J, overdraft {:.2e} J, {} bound violations",
-                t.ledger_residual_j, t.overdraft_j, t.bound_violations
-            ),
+            pass: closes && t.overdraft_j == 0.0,
+            detail,
         });
     }
 
@@ -321,11 +398,17 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
                 "seed": inst.seed,
                 "min_margin_w": inst.min_margin,
                 "counterexample": inst.counterexample.as_ref().map(|c| json!({
-                    "x": c.x, "u": c.u, "hdot_w": c.hdot, "supplied_w": c.supplied,
+                    "kind": c.kind.to_string(), "corner_case": c.corner,
+                    "x": c.x, "state_labels": c.state_labels,
+                    "u": c.u, "input_labels": c.input_labels,
+                    "hdot_w": c.hdot, "supplied_w": c.supplied,
                     "dissipation_w": c.dissipation, "margin_w": c.margin,
+                    "tolerance_w": c.tolerance,
                 })),
             },
             "books": b,
+            "controller_books_tolerance_j": ctrl_tol,
+            "sampling_created_j": sampling,
         })
         .as_object()
         .cloned()
