@@ -183,6 +183,29 @@ fn push_at(ds: &[DisturbanceSpec], t: f64) -> Vector3<f64> {
 /// [`RunError`] when the models or the controller cannot be built; a simulation that
 /// diverges stops early and says so in [`RunMetrics::diverged_at_s`].
 pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutput, RunError> {
+    run_observed(spec, progress, &mut |_, _, _, _| {})
+}
+
+/// What [`run_observed`] shows its observer after every controller tick: the controller, the
+/// tick's measurement and reference, and the motor torque it returned.
+pub type TickObserver<'o> = dyn FnMut(
+        &UnifiedController<nalgebra::Const<7>>,
+        &Measurement<'_, nalgebra::Const<7>>,
+        &Reference,
+        &V7,
+    ) + 'o;
+
+/// As [`run`], calling `observer` after every controller tick of the run (not of its
+/// settling pre-run): the hook of the controller fixture's recorder
+/// (`control/tests/fixtures/README.md`).
+///
+/// # Errors
+/// As [`run`].
+pub fn run_observed(
+    spec: &RunSpec<'_>,
+    progress: &mut dyn FnMut(f64),
+    observer: &mut TickObserver<'_>,
+) -> Result<RunOutput, RunError> {
     let s = spec.scenario;
     let (rigid, flexible) = setup::lwr3()?;
     let is_flexible = s.robot.kind == "flexible";
@@ -392,16 +415,13 @@ pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutpu
         if r.force {
             injector.sensor(t, &mut seen);
         }
-        let rep = ctrl.tick(
-            &mut state,
-            &Measurement {
-                position: &x.theta,
-                velocity: &x.theta_d,
-                wrench: &seen,
-            },
-            &reference,
-            &mut tau,
-        );
+        let measurement = Measurement {
+            position: &x.theta,
+            velocity: &x.theta_d,
+            wrench: &seen,
+        };
+        let rep = ctrl.tick(&mut state, &measurement, &reference, &mut tau);
+        observer(&ctrl, &measurement, &reference, &tau);
         // Gravity compensation held over the interval: g(q̄_k) = K(θ_k − q̄_k) (flexible).
         let g_held: V7 = if is_flexible {
             stiffness.component_mul(&(x.theta - state.static_equivalent()))
