@@ -20,9 +20,7 @@
 use std::path::{Path, PathBuf};
 
 use nalgebra::{Const, Isometry3, Quaternion, Translation3, UnitQuaternion, Vector6};
-use phorce::control::{
-    ControlledRobot, Measurement, Reference, UnifiedController, UnifiedState,
-};
+use phorce::control::{ControlledRobot, Measurement, Reference, UnifiedController, UnifiedState};
 use phorce::runner::plant::V7;
 use phorce::runner::suite::specs;
 use phorce::runner::{RunSpec, run_observed, setup};
@@ -169,7 +167,11 @@ impl Fixture {
         out.extend_from_slice(&self.initial_energy.to_le_bytes());
         out.extend_from_slice(&(n as u64).to_le_bytes());
         let constant: Vec<bool> = (0..INPUTS)
-            .map(|c| self.inputs.iter().all(|i| i.0[c].to_bits() == self.inputs[0].0[c].to_bits()))
+            .map(|c| {
+                self.inputs
+                    .iter()
+                    .all(|i| i.0[c].to_bits() == self.inputs[0].0[c].to_bits())
+            })
             .collect();
         out.extend(constant.iter().map(|&c| u8::from(c)));
         for c in 0..INPUTS {
@@ -224,11 +226,7 @@ impl Fixture {
 }
 
 /// Ticks `c` on the fixture's inputs, calling `check(k, τ)` after each tick.
-fn replay(
-    c: &UnifiedController<Const<7>>,
-    inputs: &[Inputs],
-    mut check: impl FnMut(usize, &V7),
-) {
+fn replay(c: &UnifiedController<Const<7>>, inputs: &[Inputs], mut check: impl FnMut(usize, &V7)) {
     let mut state = UnifiedState::new(c);
     let mut tau = V7::zeros();
     for (k, i) in inputs.iter().enumerate() {
@@ -274,7 +272,11 @@ fn record_controller_fixture() {
         let path = fixture_path(run);
         std::fs::create_dir_all(path.parent().unwrap()).unwrap();
         std::fs::write(&path, fixture.encode()).unwrap();
-        println!("{run}: {} ticks -> {}", fixture.torques.len(), path.display());
+        println!(
+            "{run}: {} ticks -> {}",
+            fixture.torques.len(),
+            path.display()
+        );
     }
 }
 
@@ -302,7 +304,11 @@ fn check_fixture(path: &Path) {
             f.run
         );
     });
-    println!("{}: {} ticks, worst relative error {worst:e}", f.run, f.inputs.len());
+    println!(
+        "{}: {} ticks, worst relative error {worst:e}",
+        f.run,
+        f.inputs.len()
+    );
 }
 
 #[test]

@@ -99,6 +99,14 @@ pub enum ControlError {
         /// What was asked.
         what: &'static str,
     },
+    /// A block was offered to a controller whose wiring has no place for it.
+    #[error("{what} has no place in the wiring of the {wiring} controller")]
+    NotWired {
+        /// The block offered.
+        what: &'static str,
+        /// The controller's variant.
+        wiring: &'static str,
+    },
     /// The tank's configuration is invalid.
     #[error("tank: {0}")]
     Tank(#[from] phorce_tanks::TankError),

@@ -243,7 +243,8 @@ impl CartesianImpedance {
     ///
     /// No `Err`: if the pose or set-point is not finite, `elastic` is zero; if the twist or the
     /// damping is not finite, `damping` is zero; if a finite input overflows, that part is
-    /// zero. `fault` then says why. The outputs are always finite.
+    /// zero. `fault` then says why (the elastic part's fault first). The outputs are always
+    /// finite.
     #[must_use]
     pub fn wrench(
         &self,
@@ -252,37 +253,57 @@ impl CartesianImpedance {
         twist: &Vector6<f64>,
         damping: &Matrix6<f64>,
     ) -> ImpedanceWrench {
-        let mut fault = None;
-        let pose_ok = isometry_finite(pose);
-        let setpoint_ok = isometry_finite(setpoint);
-        let mut elastic = if pose_ok && setpoint_ok {
-            self.elastic_wrench(pose, setpoint)
-        } else {
-            fault = Some(if pose_ok {
-                Fault::NonFiniteReference
-            } else {
-                Fault::NonFiniteKinematics
-            });
-            Vector6::zeros()
-        };
-        let mut damp = if all_finite(twist.as_slice()) && all_finite(damping.as_slice()) {
-            Self::damping_wrench(damping, twist)
-        } else {
-            fault = fault.or(Some(Fault::NonFiniteKinematics));
-            Vector6::zeros()
-        };
-        if !all_finite(elastic.as_slice()) {
-            elastic = Vector6::zeros();
-            fault = fault.or(Some(Fault::NonFiniteOutput));
-        }
-        if !all_finite(damp.as_slice()) {
-            damp = Vector6::zeros();
-            fault = fault.or(Some(Fault::NonFiniteOutput));
-        }
+        let (elastic, elastic_fault) = self.elastic_checked(pose, setpoint);
+        let (damp, damping_fault) = Self::damping_checked(damping, twist);
         ImpedanceWrench {
             elastic,
             damping: damp,
-            fault,
+            fault: elastic_fault.or(damping_fault),
+        }
+    }
+
+    /// The elastic wrench with the bad-data safe path of [`Self::wrench`]: zero and
+    /// [`Fault::NonFiniteKinematics`] for a non-finite pose, [`Fault::NonFiniteReference`] for a
+    /// non-finite set-point, [`Fault::NonFiniteOutput`] if a finite input overflows.
+    #[must_use]
+    pub fn elastic_checked(
+        &self,
+        pose: &Isometry3<f64>,
+        setpoint: &Isometry3<f64>,
+    ) -> (Vector6<f64>, Option<Fault>) {
+        let pose_ok = isometry_finite(pose);
+        if !(pose_ok && isometry_finite(setpoint)) {
+            let fault = if pose_ok {
+                Fault::NonFiniteReference
+            } else {
+                Fault::NonFiniteKinematics
+            };
+            return (Vector6::zeros(), Some(fault));
+        }
+        let elastic = self.elastic_wrench(pose, setpoint);
+        if all_finite(elastic.as_slice()) {
+            (elastic, None)
+        } else {
+            (Vector6::zeros(), Some(Fault::NonFiniteOutput))
+        }
+    }
+
+    /// The damping wrench `−D_x ẋ` with the bad-data safe path of [`Self::wrench`]: zero and
+    /// [`Fault::NonFiniteKinematics`] for a non-finite twist or damping,
+    /// [`Fault::NonFiniteOutput`] if a finite input overflows.
+    #[must_use]
+    pub fn damping_checked(
+        damping: &Matrix6<f64>,
+        twist: &Vector6<f64>,
+    ) -> (Vector6<f64>, Option<Fault>) {
+        if !(all_finite(twist.as_slice()) && all_finite(damping.as_slice())) {
+            return (Vector6::zeros(), Some(Fault::NonFiniteKinematics));
+        }
+        let damp = Self::damping_wrench(damping, twist);
+        if all_finite(damp.as_slice()) {
+            (damp, None)
+        } else {
+            (Vector6::zeros(), Some(Fault::NonFiniteOutput))
         }
     }
 }

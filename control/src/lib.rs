@@ -31,6 +31,8 @@
 //!   returns an error, never panics on data and never allocates (see [`faults`]).
 #![deny(missing_docs)]
 
+pub mod blocks;
+pub mod context;
 pub mod damping;
 pub mod error;
 pub mod faults;
@@ -40,6 +42,7 @@ pub mod shaping;
 pub mod unified;
 mod validate;
 
+pub use context::{ContextUpdate, RobotContext};
 pub use damping::{
     ConstantDamping, CriticalDamping, CriticalDampingParams, DampingAllocator, DampingScratch,
     DampingStatus,
@@ -53,7 +56,7 @@ pub use impedance::{
 };
 pub use shaping::{ContactShaping, ContactShapingParams, Shaping, fade};
 pub use unified::{
-    ContinuousInput, ContinuousOutput, ControlledRobot, ControllerBlock, DampingParams,
+    ContinuousInput, ContinuousOutput, ControlledRobot, ControllerBlock, DampingParams, ForceRoute,
     Measurement, MotorSide, Reference, TankParams, TickReport, UnifiedController, UnifiedParams,
-    UnifiedState, Variant, VelocityMode,
+    UnifiedState, Variant, VelocityMode, Wiring,
 };

@@ -12,12 +12,20 @@
 //! skew-symmetric, so `u_fiᵀ y_fi + u_t y_t = x_t ωᵀẋ − x_t ωᵀẋ = 0`: every joule the force
 //! part delivers leaves the tank, and the force part has no other source of energy.
 //!
-//! **Sampled form.** Over a zero-order-hold interval the [`SampledTank`](crate::SampledTank)
-//! holds its output `w_k` and its state (`x_t,k = √(2T_k)`); the modulus of the interval is
-//! `ω_k = w_k / x_t,k`, so that `u_fi = ω_k x_t,k = w_k` exactly. With `ω_k`, `x_t,k` held,
-//! the energies through the two ports over the interval are
-//! `E_fi = (ω_k x_t,k)ᵀ Δx = w_kᵀΔx` and `E_t = −(ω_kᵀ Δx) x_t,k = −w_kᵀΔx`: the tank's
-//! booking of the force part (module `sampled`) is the gyrator's, exactly.
+//! **Sampled form: the modulus from the power the gyrator must carry.** Over a zero-order-hold
+//! interval the force part asks for the effort `w_req` (its request, eq. (14) with `α = 1`),
+//! and the [`SampledTank`](crate::SampledTank) grants the share `s_k ∈ [0, 1]` of it that its
+//! energy can pay for under the worst-case displacement (its reservation; `s_k = 0` is `α = 0`
+//! of eq. (15)). The gyrator's modulus of the interval is computed from that granted power,
+//!
+//! ```text
+//! ω_k = s_k w_req / x_t,k,      x_t,k = √(2T_k)          ([`TankCoupling::granted_modulus_into`])
+//! ```
+//!
+//! and with `ω_k`, `x_t,k` held the energies through the two ports over the interval are
+//! `E_fi = (ω_k x_t,k)ᵀ Δx = s_k w_reqᵀΔx` and `E_t = −(ω_kᵀ Δx) x_t,k`: their sum is zero,
+//! and `E_t` is what the tank books for the force part (module `sampled`, where the held
+//! output is `w_k = s_k w_req`), to round-off.
 //!
 //! # Ports
 //!
@@ -49,13 +57,12 @@ use nalgebra::{DefaultAllocator, OVector, allocator::Allocator};
 use phorce_core::dirac::Gyrator;
 use phorce_core::port::{Cartesian, Effort, Flow, PortSpace, Scalar};
 
-use crate::sampled::SampledTankState;
-
 /// The power-preserving coupling (18) between the force part's port (space `S`) and the tank.
 ///
-/// A zero-sized, immutable description; the modulus `ω` is computed from the tank (continuous:
+/// A zero-sized, immutable description; the modulus `ω` is computed from the power the
+/// coupling must carry (continuous:
 /// [`ContinuousTank::evaluate_into`](crate::ContinuousTank::evaluate_into); sampled:
-/// [`TankCoupling::sampled_modulus_into`]) and passed in.
+/// [`TankCoupling::granted_modulus_into`]) and passed in.
 ///
 /// # Example
 ///
@@ -114,24 +121,27 @@ where
         Gyrator::efforts_into::<S, Scalar>(omega, force_flow, &Self::tank_flow(x_t), u_fi, u_t);
     }
 
-    /// The modulus of the current interval of a sampled tank, `ω_k = w_k / x_t,k` with
-    /// `x_t,k = √(2T_k)`, so that the gyrator gives back the tank's released output:
-    /// `ω_k x_t,k = w_k`.
+    /// The modulus of a zero-order-hold interval from the power it must carry (see the module
+    /// docs): `ω = s w_req / x_t` for the force part's request `request = w_req`, the share
+    /// `scale = s ∈ [0, 1]` the tank grants, and the tank state `x_t`. Then the gyrator's
+    /// effort on the force part is `ω x_t = s w_req`.
     ///
-    /// When `x_t,k = 0` the tank has released nothing (it releases only while `T > T_l > 0`)
-    /// and the modulus is zero.
+    /// When `s = 0` or `x_t ≤ 0` (the tank grants nothing: it releases only while
+    /// `T > T_l > 0`), or `x_t` is not finite, the modulus is zero: no power flows.
     ///
     /// # Allocation
     ///
     /// None.
-    pub fn sampled_modulus_into(
+    pub fn granted_modulus_into(
         &self,
-        state: &SampledTankState<S::Dim>,
+        request: &OVector<f64, S::Dim>,
+        scale: f64,
+        x_t: f64,
         omega: &mut OVector<f64, S::Dim>,
     ) {
-        let x_t = state.x_t();
-        omega.copy_from(state.output());
-        if x_t > 0.0 {
+        if scale > 0.0 && x_t > 0.0 && x_t.is_finite() {
+            omega.copy_from(request);
+            *omega *= scale;
             *omega /= x_t;
         } else {
             omega.fill(0.0);
@@ -169,6 +179,27 @@ mod tests {
         let (u_fi, u_t) = c.efforts(&omega, &Flow::new(v), x_t);
         assert_relative_eq!(*u_fi.as_vector(), omega * x_t, epsilon = 1e-15);
         assert_relative_eq!(u_t.value(), -omega.dot(&v), epsilon = 1e-15);
+    }
+
+    #[test]
+    fn the_granted_modulus_carries_the_granted_share_of_the_request() {
+        let c = TankCoupling::<Joint<U7>>::new();
+        let req = nalgebra::SVector::<f64, 7>::from_fn(|i, _| i as f64 - 3.0);
+        let mut omega = nalgebra::SVector::<f64, 7>::zeros();
+        c.granted_modulus_into(&req, 0.25, 2.0, &mut omega);
+        // u_fi = ω x_t = s w_req; by hand for one component: 0.25 · (6 − 3) = 0.75.
+        let v = Flow::<Joint<U7>>::new(nalgebra::SVector::<f64, 7>::repeat(0.1));
+        let (u_fi, u_t) = c.efforts(&omega, &v, 2.0);
+        assert_relative_eq!(u_fi.as_vector()[6], 0.75, epsilon = 1e-15);
+        assert_relative_eq!(*u_fi.as_vector(), req * 0.25, epsilon = 1e-15);
+        // The tank's port carries minus the force part's power.
+        let y_t = TankCoupling::<Joint<U7>>::tank_flow(2.0);
+        assert_relative_eq!(power(&u_t, &y_t), -0.25 * req.sum() * 0.1, epsilon = 1e-15);
+        // Nothing granted, or an empty tank: no power.
+        c.granted_modulus_into(&req, 0.0, 2.0, &mut omega);
+        assert_eq!(omega, nalgebra::SVector::<f64, 7>::zeros());
+        c.granted_modulus_into(&req, 1.0, 0.0, &mut omega);
+        assert_eq!(omega, nalgebra::SVector::<f64, 7>::zeros());
     }
 
     #[test]

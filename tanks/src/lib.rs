@@ -65,7 +65,7 @@
 //!
 //! let coupling = TankCoupling::<Cartesian>::new();
 //! let mut omega = Vector6::zeros();
-//! coupling.sampled_modulus_into(&state, &mut omega);
+//! coupling.granted_modulus_into(&request, report.scale, state.x_t(), &mut omega);
 //! let (u_fi, _u_t) = coupling.efforts(&omega, &Flow::<Cartesian>::zeros(), state.x_t());
 //! assert!((u_fi.as_vector() - state.output()).norm() < 1e-12);
 //! # Ok::<(), phorce_tanks::TankError>(())
@@ -77,8 +77,6 @@ mod continuous;
 mod coupling;
 mod error;
 mod ledger;
-#[doc(hidden)]
-pub mod mutation;
 mod sampled;
 mod status;
 mod task_energy;
@@ -92,8 +90,6 @@ pub use continuous::{
 pub use coupling::TankCoupling;
 pub use error::TankError;
 pub use ledger::{CompensatedSum, Ledger};
-#[doc(hidden)]
-pub use mutation::TankMutation;
 pub use sampled::{SampledInput, SampledTank, SampledTankState};
 pub use status::{TankStatus, TickReport};
 pub use task_energy::{ContactStatics, TaskEnergy, TaskEnergyMethod};

@@ -104,7 +104,6 @@ use crate::bound::DisplacementBound;
 use crate::config::{TankConfig, finite};
 use crate::error::TankError;
 use crate::ledger::Ledger;
-use crate::mutation::TankMutation;
 use crate::status::{TankStatus, TickReport};
 
 /// The sampled energy tank law (see the module docs for the argument).
@@ -153,7 +152,6 @@ where
     config: TankConfig,
     bound: DisplacementBound<D>,
     reserve_factor: f64,
-    pub(crate) mutation: TankMutation,
 }
 
 /// One tick's input to [`SampledTank::tick`].
@@ -186,8 +184,6 @@ where
     reserved: f64,
     ledger: Ledger,
     last: TickReport,
-    /// The delivery of the previous interval (read only by `TankMutation::LateReversedBooking`).
-    late: f64,
 }
 
 impl<D: Dim> SampledTankState<D>
@@ -258,7 +254,6 @@ where
             config,
             bound,
             reserve_factor: k,
-            mutation: TankMutation::None,
         })
     }
 
@@ -299,7 +294,6 @@ where
                 energy: self.config.initial_energy(),
                 ..TickReport::default()
             },
-            late: 0.0,
         }
     }
 
@@ -325,10 +319,6 @@ where
         let dx_ok = dx.len() == n && dx.iter().all(|v| v.is_finite());
         let (out, returned, charge) = if dx_ok {
             let e = state.released.dot(dx);
-            let e = match self.mutation {
-                TankMutation::None => e,
-                TankMutation::LateReversedBooking => -core::mem::replace(&mut state.late, e),
-            };
             report.delivered = e;
             if !self.bound.admits(dx) {
                 report.bound_violated = true;

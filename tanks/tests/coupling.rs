@@ -101,7 +101,7 @@ fn sampled_force_part_is_fed_only_through_the_gyrator() {
             // tank's port b gave, interval by interval, with ω and x_t held.
             let (mut through_a, mut through_b) = (0.0, 0.0);
             for (request, unit_dx, q) in &steps {
-                tank.tick(
+                let report = tank.tick(
                     &mut s,
                     &SampledInput {
                         displacement: &dx,
@@ -109,9 +109,11 @@ fn sampled_force_part_is_fed_only_through_the_gyrator() {
                         request,
                     },
                 );
-                c.sampled_modulus_into(&s, &mut omega);
                 let x_t = s.x_t();
-                // The force part's effort is the gyrator's u_fi = ω x_t: the tank's output.
+                // The modulus from the power the gyrator must carry: the granted share of the
+                // request. The force part's effort u_fi = ω x_t is then what the tank released
+                // (and books), computed by the tank on its own.
+                c.granted_modulus_into(request, report.scale, x_t, &mut omega);
                 let (u_fi, _) = c.efforts(&omega, &Flow::new(Vector6::zeros()), x_t);
                 prop_assert!(
                     (u_fi.as_vector() - s.output()).norm() <= 1e-12 * (1.0 + s.output().norm())
@@ -166,7 +168,7 @@ fn depleted_tank_gives_the_force_part_nothing() {
     assert_eq!(r.status, TankStatus::Depleted);
     let c = TankCoupling::<Cartesian>::new();
     let mut omega = Vector6::repeat(7.0);
-    c.sampled_modulus_into(&s, &mut omega);
+    c.granted_modulus_into(&Vector6::repeat(1e3), r.scale, s.x_t(), &mut omega);
     assert_eq!(omega, Vector6::zeros());
     let v = Flow::<Cartesian>::new(Vector6::repeat(0.5));
     let (u_fi, u_t) = c.efforts(&omega, &v, s.x_t());

@@ -4,20 +4,23 @@
 //!
 //! | defect | how it is built | audit that catches it |
 //! |---|---|---|
-//! | tank removed | `Variant::UnifiedWithoutTank` (eq. (9)) | instantaneous, continuous form |
-//! | sign error in the damping (`+D_x ẋ`) | `Mutation::DampingSignFlipped` | instantaneous |
-//! | `γ` switch removed (`γ ≡ 1`) | `Mutation::GammaAlwaysOne` | instantaneous, with the tank full (`β = 0`) |
-//! | tank books the force part's energy one sample late, wrong sign | `Mutation::LateReversedBooking` | per-tick discrete balance of a closed-loop run |
+//! | tank removed | the wiring `Variant::UnifiedWithoutTank` (eq. (9)) | instantaneous, continuous form |
+//! | sign error in the damping (`+D_x ẋ`) | the block [`SignFlippedDamper`] in the damper's place | instantaneous |
+//! | `γ` switch removed (`γ ≡ 1`) | the block [`AlwaysBypass`] in the derivative switch's place | instantaneous, with the tank full (`β = 0`) |
+//! | tank books the force part's energy with the wrong sign | the block [`ReversedBookingTank`] in the tank's place | per-tick discrete balance of a closed-loop run |
 //!
-//! The mutations exist only with `phorce-control`'s feature `mutants`, which this crate's
-//! dev-dependencies enable (see control/src/unified/mutation.rs).
+//! Each broken controller is the production controller with one block swapped, here in the
+//! test (`UnifiedController::with_damper`, `with_derivative_switch`, `with_tank`): the
+//! production path has no branch for a defect.
 
 use std::f64::consts::FRAC_PI_2;
 
 use nalgebra::{Const, Matrix3, Matrix6, SVector, Vector3, Vector6};
-use phorce_control::unified::Mutation;
+use std::sync::Arc;
+
+use phorce_control::blocks::{Damper, DamperOutput, DerivativeSwitch, LinearDamper, TankBlock};
 use phorce_control::{
-    ControlledRobot, ControllerBlock, DampingParams, Measurement, MotorSide, Reference,
+    ControlledRobot, ControllerBlock, DampingParams, ForceRoute, Measurement, MotorSide, Reference,
     UnifiedController, UnifiedParams, UnifiedState, Variant,
 };
 use phorce_core::integrators::Rk4;
@@ -25,6 +28,7 @@ use phorce_core::simulation::Simulation;
 use phorce_dynamics::blocks::{FlexibleJointDiagram, RigidBodyBlock};
 use phorce_dynamics::environment::Wall;
 use phorce_dynamics::{FlexibleJointModel, RobotModel, urdf};
+use phorce_tanks::{DisplacementBound, SampledInput, SampledTank, SampledTankState, TankConfig};
 use phorce_verify::Verdict;
 use phorce_verify::controller::closed_loop::flexible_closed_loop;
 use phorce_verify::controller::{
@@ -34,6 +38,93 @@ use phorce_verify::controller::{
 use phorce_verify::instantaneous::{InstantaneousAudit, InstantaneousReport, ViolationKind};
 
 type V7 = SVector<f64, 7>;
+
+/// A damper with a sign error: it applies `+D_x ẋ` (eq. (5) has `−D_x ẋ`) while it still
+/// reports `ẋᵀD_xẋ` to the tank as dissipated (eq. (12)).
+#[derive(Debug)]
+struct SignFlippedDamper;
+
+impl Damper for SignFlippedDamper {
+    fn name(&self) -> &'static str {
+        "sign-flipped"
+    }
+
+    fn apply(&self, d_x: &Matrix6<f64>, twist: &Vector6<f64>) -> DamperOutput {
+        let honest = LinearDamper.apply(d_x, twist);
+        DamperOutput {
+            wrench: -honest.wrench,
+            ..honest
+        }
+    }
+}
+
+/// The `γ` switch of eq. (16) removed as `γ ≡ 1`: the derivative term `K_d(Ḟ_d − Ḟ_ext)`
+/// always bypasses the tank and its power is always offered to the tank as if dissipated,
+/// whatever its sign. While the tank accepts (`β = 1`) the tank pays for a negative offer and
+/// the block stays passive; when it is full (`β = 0`, eq. (13)) a negative
+/// `ẋᵀK_d(Ḟ_d − Ḟ_ext)` is energy created. (`γ ≡ 0` would route the whole derivative term
+/// through the tank — more conservative, still passive — so it is not a defect.)
+#[derive(Debug)]
+struct AlwaysBypass;
+
+impl DerivativeSwitch for AlwaysBypass {
+    fn name(&self) -> &'static str {
+        "always-one"
+    }
+
+    fn gamma(&self, _derivative_power: f64) -> f64 {
+        1.0
+    }
+}
+
+/// A tank that books the force part's delivered energy with the wrong sign: it hands the
+/// sampled tank the displacement `−Δθ`, so it books `−w_kᵀΔθ_k` and a force part that drains
+/// the tank fills it instead.
+#[derive(Debug)]
+struct ReversedBookingTank {
+    inner: SampledTank<Const<7>>,
+}
+
+impl ReversedBookingTank {
+    /// The tank `c` was built with (the same limits, bound and reserve), broken.
+    fn of(c: &UnifiedController<Const<7>>) -> Self {
+        let t = c.params().tank;
+        let bound =
+            DisplacementBound::from_flow_limits(V7::repeat(t.max_joint_speed), c.period()).unwrap();
+        Self {
+            inner: SampledTank::try_new(*c.tank_config(), bound, t.reserve_factor).unwrap(),
+        }
+    }
+}
+
+impl TankBlock<Const<7>> for ReversedBookingTank {
+    fn name(&self) -> &'static str {
+        "reversed-booking"
+    }
+
+    fn config(&self) -> &TankConfig {
+        self.inner.config()
+    }
+
+    fn initial_state(&self) -> SampledTankState<Const<7>> {
+        self.inner.initial_state()
+    }
+
+    fn tick(
+        &self,
+        state: &mut SampledTankState<Const<7>>,
+        input: &SampledInput<'_, Const<7>>,
+    ) -> phorce_tanks::TickReport {
+        let flipped = -input.displacement;
+        self.inner.tick(
+            state,
+            &SampledInput {
+                displacement: &flipped,
+                ..*input
+            },
+        )
+    }
+}
 
 const Q0: [f64; 7] = [0.0, 0.3, 0.0, -FRAC_PI_2, 0.0, FRAC_PI_2, 0.0];
 const SEED: u64 = 0x0006_b20c;
@@ -137,6 +228,35 @@ fn block_iv_with_the_motor_included_passes_and_fails_without_tank() {
 }
 
 #[test]
+fn every_table_ii_wiring_is_built_from_the_blocks_and_audited() {
+    // A force part without the tank (eq. (9), and plain force control) is not passive in
+    // general (Sec. III-C); impedance alone, and the force part through the tank, are.
+    for variant in [
+        Variant::ImpedanceOnly,
+        Variant::ForceOnly,
+        Variant::UnifiedWithoutTank,
+        Variant::UnifiedWithTank,
+    ] {
+        let c = controller(flexible(), variant);
+        let w = c.wiring();
+        assert_eq!(w, variant.wiring());
+        let tank_wired = c.block_names().2.is_some();
+        assert_eq!(
+            tank_wired,
+            w.force == Some(ForceRoute::ThroughTank),
+            "{variant:?}"
+        );
+        let passive = w.force.is_none() || tank_wired;
+        let r = audit(&c, &default_ranges(&c));
+        if passive {
+            assert!(r.verdict.is_pass(), "{variant:?}: {r}");
+        } else {
+            assert_violation(&r);
+        }
+    }
+}
+
+#[test]
 fn tank_removed_is_caught() {
     for robot in [rigid, flexible] {
         let c = controller(robot(), Variant::UnifiedWithoutTank);
@@ -148,8 +268,8 @@ fn tank_removed_is_caught() {
 #[test]
 fn sign_error_in_the_damping_is_caught() {
     for robot in [rigid, flexible] {
-        let c = controller(robot(), Variant::UnifiedWithTank)
-            .with_mutation(Mutation::DampingSignFlipped);
+        let c =
+            controller(robot(), Variant::UnifiedWithTank).with_damper(Arc::new(SignFlippedDamper));
         let r = audit(&c, &default_ranges(&c));
         assert_violation(&r);
         // The energy created is the damping power, twice (once by the wrong sign, once by
@@ -162,8 +282,9 @@ fn sign_error_in_the_damping_is_caught() {
 #[test]
 fn gamma_switch_removed_is_caught_when_the_tank_is_full() {
     for robot in [rigid, flexible] {
-        let c =
-            controller(robot(), Variant::UnifiedWithTank).with_mutation(Mutation::GammaAlwaysOne);
+        let c = controller(robot(), Variant::UnifiedWithTank)
+            .with_derivative_switch(Arc::new(AlwaysBypass))
+            .unwrap();
         let r = audit(&c, &full_tank_ranges(&c));
         assert_violation(&r);
         // β = 0 at the counterexample: the tank is above T^u.
@@ -186,7 +307,7 @@ fn gamma_switch_removed_is_caught_when_the_tank_is_full() {
 /// steps per tick), free space, and audits the tank's per-tick balance.
 fn sampled_run(
     robot: ControlledRobot<Const<7>>,
-    mutation: Mutation,
+    broken_tank: bool,
     ticks: usize,
 ) -> phorce_verify::trajectory::TrajectoryReport {
     let mut c = controller(robot, Variant::UnifiedWithTank);
@@ -203,7 +324,10 @@ fn sampled_run(
         p.impedance.rotational_stiffness = Matrix3::from_diagonal_element(5.0);
         c = UnifiedController::try_new(rigid(), "lwr3_ee", p).unwrap();
     }
-    let c = c.with_mutation(mutation);
+    if broken_tank {
+        let broken = Arc::new(ReversedBookingTank::of(&c));
+        c = c.with_tank(broken).unwrap();
+    }
     let reference = reference(&c);
     let mut s = UnifiedState::new(&c);
     let mut rec = TankTickRecorder::<Const<7>>::new(7, ticks);
@@ -250,15 +374,15 @@ fn sampled_run(
 #[test]
 fn the_unbroken_sampled_tank_books_exactly_what_the_force_part_delivered() {
     for robot in [rigid, flexible] {
-        let r = sampled_run(robot(), Mutation::None, 150);
+        let r = sampled_run(robot(), false, 150);
         assert!(r.verdict.is_pass(), "{r}");
     }
 }
 
 #[test]
-fn late_reversed_booking_is_caught_by_the_per_tick_balance() {
+fn reversed_booking_is_caught_by_the_per_tick_balance() {
     for robot in [rigid, flexible] {
-        let r = sampled_run(robot(), Mutation::LateReversedBooking, 150);
+        let r = sampled_run(robot(), true, 150);
         assert_eq!(r.verdict, Verdict::Violation, "{r}");
         let w = r.worst.expect("the worst violation");
         assert!(w.margin < 0.0, "{r}");

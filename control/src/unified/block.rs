@@ -275,7 +275,7 @@ where
     fn potentials_in(&self, w: &mut Work<D>) -> (f64, f64) {
         let c = &self.controller;
         let model = c.robot().rigid();
-        let data = &mut w.state.data;
+        let data = &mut w.state.context.data;
         let spring = match c.robot() {
             ControlledRobot::Rigid(_) => {
                 w.q_bar.copy_from(&w.theta);
@@ -375,7 +375,7 @@ where
         // τ_m − g(q̄) = J_θᵀ w, with g(q̄) left in the workspace by the kinematics.
         let mut motor_power = 0.0;
         for k in 0..n {
-            motor_power += w.theta_dot[k] * (w.tau[k] - w.state.tau_work[k]);
+            motor_power += w.theta_dot[k] * (w.tau[k] - w.state.context.gravity[k]);
         }
         Evaluation {
             tank_rate: out.tank_rate,

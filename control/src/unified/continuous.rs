@@ -6,8 +6,8 @@ use phorce_core::port::{Cartesian, Flow};
 use phorce_tanks::TankCoupling;
 
 use super::state::{Reference, UnifiedState};
-use super::{UnifiedAllocator, UnifiedController};
-use crate::{Fault, jacobian_transpose_into};
+use super::{ForceRoute, UnifiedAllocator, UnifiedController};
+use crate::Fault;
 
 /// The continuous-time input of the law: the state of block IV (motor side, PID integral,
 /// tank) and the measured wrench with its rate.
@@ -88,28 +88,25 @@ where
             rho: (1.0, 1.0),
             fault: None,
         };
-        let kin = match self.kinematics(s, input.position, input.velocity) {
-            Ok(k) => k,
-            Err(f) => {
-                tau.fill(0.0);
-                out.fault = Some(f);
-                return out;
-            }
-        };
-        self.design_damping(s);
-        out.pose = kin.pose;
-        out.twist = kin.twist;
-        let iw = self
-            .impedance
-            .wrench(&kin.pose, &r.setpoint, &kin.twist, &s.d_x);
-        out.damping_power = kin.twist.dot(&(s.d_x * kin.twist));
-        let variant = self.params.variant;
-        let mut w = self.damping_wrench(iw.damping);
-        if variant.has_stiffness() {
-            w += iw.elastic;
-            out.impedance_storage = self.impedance.storage(&kin.pose, &r.setpoint);
+        if let Err(f) = self.update_context(s, input.position, input.velocity) {
+            tau.fill(0.0);
+            out.fault = Some(f);
+            return out;
         }
-        if variant.has_force() {
+        self.design_damping(s);
+        let (pose, twist) = (s.context.pose, s.context.twist);
+        out.pose = pose;
+        out.twist = twist;
+        let (elastic, _) = self.impedance.elastic_checked(&pose, &r.setpoint);
+        // The damper's wrench and the power it offers the tank as dissipated.
+        let damper = self.damper.apply(&s.d_x, &twist);
+        out.damping_power = damper.dissipated;
+        let mut w = damper.wrench;
+        if self.wiring.stiffness {
+            w += elastic;
+            out.impedance_storage = self.impedance.storage(&pose, &r.setpoint);
+        }
+        if let Some(route) = self.wiring.force {
             let g = &self.params.force;
             let p = g.proportional.component_mul(&(r.wrench - input.wrench));
             let d = g
@@ -117,43 +114,44 @@ where
                 .component_mul(&(r.wrench_rate - input.wrench_rate));
             let i = g.integral.component_mul(&input.integral);
             if let Some(shaping) = &self.shaping {
-                let sh = shaping.shaping(&kin.pose, &r.setpoint, &r.wrench);
+                let sh = shaping.shaping(&pose, &r.setpoint, &r.wrench);
                 out.rho = (sh.translational, sh.rotational);
             }
             let (rt, rr) = out.rho;
             let rho = Vector6::new(rt, rt, rt, rr, rr, rr);
-            if variant.has_tank() {
-                let tank = phorce_tanks::ContinuousTank::new(self.tank_config);
-                let energy = out.tank_energy;
-                let alpha = if x_t > 0.0 && x_t.is_finite() {
-                    tank.alpha(energy)
-                } else {
-                    0.0
-                };
-                let beta = tank.beta(energy);
-                let gamma = self.gamma_of(kin.twist.dot(&d));
-                out.gates = (alpha, beta, gamma);
-                // ω_ρ (eqs. (14), (23)), then the gyrator of eq. (18).
-                let omega = if alpha > 0.0 {
-                    -(p + d * (1.0 - gamma) + i).component_mul(&rho) / x_t
-                } else {
-                    Vector6::zeros()
-                };
-                let (u_fi, u_t) = cartesian_gyrator(&omega, &kin.twist, x_t);
-                w += u_fi - d * gamma;
-                // Eq. (12): ẋ_t = β/x_t (ẋᵀD_xẋ + γ ẋᵀK_d(Ḟ_d − Ḟ_ext)) + u_t.
-                let offered = out.damping_power + gamma * kin.twist.dot(&d);
-                out.tank_rate = if x_t > 0.0 {
-                    beta * offered / x_t + u_t
-                } else {
-                    0.0
-                };
-            } else {
-                w -= (p + d + i).component_mul(&rho);
+            match route {
+                ForceRoute::ThroughTank => {
+                    let tank = phorce_tanks::ContinuousTank::new(self.tank_config);
+                    let energy = out.tank_energy;
+                    let alpha = if x_t > 0.0 && x_t.is_finite() {
+                        tank.alpha(energy)
+                    } else {
+                        0.0
+                    };
+                    let beta = tank.beta(energy);
+                    let gamma = self.switch.gamma(twist.dot(&d));
+                    out.gates = (alpha, beta, gamma);
+                    // ω_ρ (eqs. (14), (23)), then the gyrator of eq. (18).
+                    let omega = if alpha > 0.0 {
+                        -(p + d * (1.0 - gamma) + i).component_mul(&rho) / x_t
+                    } else {
+                        Vector6::zeros()
+                    };
+                    let (u_fi, u_t) = cartesian_gyrator(&omega, &twist, x_t);
+                    w += u_fi - d * gamma;
+                    // Eq. (12): ẋ_t = β/x_t (ẋᵀD_xẋ + γ ẋᵀK_d(Ḟ_d − Ḟ_ext)) + u_t.
+                    let offered = out.damping_power + gamma * twist.dot(&d);
+                    out.tank_rate = if x_t > 0.0 {
+                        beta * offered / x_t + u_t
+                    } else {
+                        0.0
+                    };
+                }
+                ForceRoute::Direct => w -= (p + d + i).component_mul(&rho),
             }
         }
-        jacobian_transpose_into(&s.jacobian, &w, tau);
-        *tau += &s.tau_work;
+        self.transformer.torque_into(&s.context, &w, tau);
+        *tau += &s.context.gravity;
         out
     }
 }

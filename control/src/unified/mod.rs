@@ -33,21 +33,30 @@
 //! and joint-spring potentials into a storage bounded below.
 //!
 //! **Energy tank.** The sampled controller (period `h`, zero-order hold) runs the sampled
-//! tank of `phorce-tanks` in joint space: the tank-routed torque `J_θᵀ(ρ ⊙ ω x_t)` is the
-//! tank's released output, read back through the modulated gyrator of eq. (18)
-//! ([`phorce_tanks::TankCoupling`] over [`phorce_core::dirac::Gyrator`]) — the force part has
-//! no other source of energy. Each tick books, for the interval that just ended, the energy
+//! tank of `phorce-tanks` in joint space: the tank grants the share `s_k` of the force part's
+//! request `w_req = J_θᵀ(ρ ⊙ ω x_t)|_{α=1}` it can pay for, and the modulated gyrator of
+//! eq. (18) ([`phorce_tanks::TankCoupling`] over [`phorce_core::dirac::Gyrator`]), with the
+//! modulus `ω_k = s_k w_req / x_t,k` computed from that granted power, gives the force part its
+//! effort `ω_k x_t,k` — the force part has no other source of energy. Each tick books, for the interval that just ended, the energy
 //! the force part delivered (`τ_fᵀΔθ`, exact under zero-order hold) and the energy absorbed by
 //! the held dissipative terms (`D_x ẋ` and `γ K_d(Ḟ_d − Ḟ_ext)`), see
 //! [`phorce_tanks::SampledTank`]. The continuous form of the same law, with the tank state
 //! `x_t` (eq. (12)), is [`UnifiedController::evaluate_continuous`], for analysis and the
 //! passivity property tests.
 //!
-//! # Variants
-//! [`Variant`] selects what the paper compares (Table II): impedance only, force control only
-//! (the hybrid baseline: gravity compensation, damping and the PID, no stiffness, no tank),
-//! unified without tank (eq. (9)), unified with tank (eq. (17)); [`UnifiedParams::shaping`]
-//! switches `ρ` on or off.
+//! # Composition
+//! The controller is a wiring of the blocks of [`crate::blocks`] on the shared per-tick
+//! [`crate::RobotContext`] (held in the caller's [`UnifiedState`]): the context computes `q̄`,
+//! `x`, `J_θ`, `ẋ`, `g(q̄)` and (on demand) `M(q̄) + B` once; the damping design, the spring,
+//! the damper, the PID, the shaping, the derivative switch, the tank and the gyrator read it.
+//! [`Variant`] selects what the paper compares (Table II) as a [`Wiring`]
+//! ([`Variant::wiring`], the one place where a variant becomes blocks): impedance only, force
+//! control only (the hybrid baseline: gravity compensation, damping and the PID, no stiffness,
+//! no tank), unified without tank (eq. (9)), unified with tank (eq. (17));
+//! [`UnifiedParams::shaping`] switches `ρ` on or off. The damper, the derivative switch and
+//! the tank are roles another block can take ([`UnifiedController::with_damper`],
+//! [`UnifiedController::with_derivative_switch`], [`UnifiedController::with_tank`]): the
+//! audits' broken controllers are such swaps, made in their tests.
 //!
 //! # Bad data
 //! A NaN or Inf in the measured wrench disables the force part for that tick (impedance-only
@@ -58,21 +67,26 @@
 
 mod block;
 mod continuous;
-mod mutation;
 mod state;
 mod tick;
+mod wiring;
 
 pub use block::{ControllerBlock, MotorSide};
-#[doc(hidden)]
-pub use mutation::Mutation;
+pub use wiring::{ForceRoute, Wiring};
 
 pub use continuous::{ContinuousInput, ContinuousOutput};
 pub use state::{Measurement, Reference, TickReport, UnifiedState};
+
+use std::sync::Arc;
 
 use nalgebra::{DefaultAllocator, Dim, Matrix6, OVector};
 use phorce_dynamics::{FixedPointOptions, FlexibleJointModel, FrameId, JointAllocator, RobotModel};
 use phorce_tanks::{DisplacementBound, SampledTank, TankConfig};
 
+use crate::blocks::{
+    Damper, DampingDesign, DerivativeSwitch, LinearDamper, PassivitySwitch, TankBlock, TankSlot,
+    TaskTransformer,
+};
 use crate::damping::DampingAllocator;
 use crate::error::ControlError;
 use crate::{
@@ -104,19 +118,19 @@ pub enum Variant {
 }
 
 impl Variant {
-    /// Whether the variant has the impedance spring.
+    /// Whether the variant has the impedance spring ([`Variant::wiring`]).
     pub fn has_stiffness(self) -> bool {
-        !matches!(self, Variant::ForceOnly)
+        self.wiring().stiffness
     }
 
-    /// Whether the variant has the force part.
+    /// Whether the variant has the force part ([`Variant::wiring`]).
     pub fn has_force(self) -> bool {
-        !matches!(self, Variant::ImpedanceOnly)
+        self.wiring().force.is_some()
     }
 
-    /// Whether the force part goes through the tank.
+    /// Whether the force part goes through the tank ([`Variant::wiring`]).
     pub fn has_tank(self) -> bool {
-        matches!(self, Variant::UnifiedWithTank)
+        self.wiring().force == Some(ForceRoute::ThroughTank)
     }
 
     /// A short name for reports (`impedance`, `force`, `unified-no-tank`, `unified`).
@@ -258,15 +272,9 @@ where
     }
 }
 
-#[allow(clippy::large_enum_variant)]
-#[derive(Clone)]
-pub(crate) enum Damping {
-    Constant(ConstantDamping),
-    Critical(CriticalDamping),
-}
-
-/// The unified force/impedance controller (see the [module docs](self)): an immutable law;
-/// its state lives in a [`UnifiedState`].
+/// The unified force/impedance controller (see the [module docs](self)): an immutable
+/// composition of blocks ([`crate::blocks`]) wired as its [`Wiring`] says; its state lives in
+/// a [`UnifiedState`].
 ///
 /// # Ports
 /// Joint port toward the motors: it receives the measured motor positions and velocities
@@ -285,20 +293,24 @@ where
     pub(crate) robot: ControlledRobot<D>,
     pub(crate) frame: FrameId,
     pub(crate) params: UnifiedParams,
+    pub(crate) wiring: Wiring,
+    pub(crate) transformer: TaskTransformer,
     pub(crate) impedance: CartesianImpedance,
-    pub(crate) damping: Damping,
+    pub(crate) design: DampingDesign,
+    pub(crate) damper: Arc<dyn Damper>,
     pub(crate) pid: ForcePid,
     pub(crate) shaping: Option<ContactShaping>,
-    pub(crate) tank: Option<SampledTank<D>>,
+    pub(crate) switch: Arc<dyn DerivativeSwitch>,
+    pub(crate) tank: Option<TankSlot<D>>,
     pub(crate) tank_config: TankConfig,
-    pub(crate) mutation: Mutation,
 }
 
 impl<D: Dim> UnifiedController<D>
 where
     DefaultAllocator: UnifiedAllocator<D>,
 {
-    /// A controller for `robot`, regulating the pose of `frame`, with `params`.
+    /// A controller for `robot`, regulating the pose of `frame`, with `params`: the paper's
+    /// blocks wired as [`Variant::wiring`] says for `params.variant`.
     ///
     /// # Errors
     /// [`ControlError::Robot`] for an unknown frame (the message lists the valid ones), and
@@ -311,15 +323,16 @@ where
     ) -> Result<Self, ControlError> {
         let frame = robot.rigid().frame_id(frame)?;
         let impedance = CartesianImpedance::try_new(params.impedance)?;
-        let damping = match params.damping {
-            DampingParams::Constant(d) => Damping::Constant(ConstantDamping::try_new(d)?),
-            DampingParams::Critical(c) => Damping::Critical(CriticalDamping::try_new(c)?),
+        let design = match params.damping {
+            DampingParams::Constant(d) => DampingDesign::Constant(ConstantDamping::try_new(d)?),
+            DampingParams::Critical(c) => DampingDesign::Critical(CriticalDamping::try_new(c)?),
         };
         let pid = ForcePid::try_new(params.force)?;
         let shaping = params.shaping.map(ContactShaping::try_new).transpose()?;
         let t = params.tank;
         let tank_config = TankConfig::try_new(t.lower_limit, t.upper_limit, t.initial_energy)?;
-        let tank = if params.variant.has_tank() {
+        let wiring = params.variant.wiring();
+        let tank = if wiring.force == Some(ForceRoute::ThroughTank) {
             if !(t.max_joint_speed.is_finite() && t.max_joint_speed > 0.0) {
                 return Err(ControlError::OutOfRange {
                     field: "tank.max_joint_speed",
@@ -331,7 +344,11 @@ where
             let speeds =
                 OVector::<f64, D>::from_element_generic(n, nalgebra::U1, t.max_joint_speed);
             let bound = DisplacementBound::from_flow_limits(speeds, pid.period())?;
-            Some(SampledTank::try_new(tank_config, bound, t.reserve_factor)?)
+            Some(TankSlot::Sampled(SampledTank::try_new(
+                tank_config,
+                bound,
+                t.reserve_factor,
+            )?))
         } else {
             None
         };
@@ -339,52 +356,63 @@ where
             robot,
             frame,
             params,
+            wiring,
+            transformer: TaskTransformer,
             impedance,
-            damping,
+            design,
+            damper: Arc::new(LinearDamper),
             pid,
             shaping,
+            switch: Arc::new(PassivitySwitch),
             tank,
             tank_config,
-            mutation: Mutation::None,
         })
     }
 
-    /// The controller with a deliberate defect, for the audits (feature `mutants`, see
-    /// [`Mutation`]).
-    #[cfg(feature = "mutants")]
-    #[doc(hidden)]
-    pub fn with_mutation(mut self, mutation: Mutation) -> Self {
-        self.mutation = mutation;
-        let tank_mutation = match mutation {
-            Mutation::LateReversedBooking => phorce_tanks::TankMutation::LateReversedBooking,
-            _ => phorce_tanks::TankMutation::None,
-        };
-        self.tank = self.tank.map(|t| t.with_mutation(tank_mutation));
+    /// The controller with `damper` in the damper's place (the wrench `−D_x ẋ` of eq. (5) and
+    /// the power it reports to the tank as dissipated).
+    pub fn with_damper(mut self, damper: Arc<dyn Damper>) -> Self {
+        self.damper = damper;
         self
     }
 
-    /// The deliberate defect ([`Mutation::None`] unless built with the feature `mutants`).
-    #[doc(hidden)]
-    pub fn mutation(&self) -> Mutation {
-        self.mutation
+    /// The controller with `switch` in the place of the derivative switch `γ` of eq. (16).
+    ///
+    /// # Errors
+    /// [`ControlError::NotWired`] when the wiring does not route the force part through a
+    /// tank (the switch has nothing to route).
+    pub fn with_derivative_switch(
+        mut self,
+        switch: Arc<dyn DerivativeSwitch>,
+    ) -> Result<Self, ControlError> {
+        if self.tank.is_none() {
+            return Err(ControlError::NotWired {
+                what: "a derivative switch",
+                wiring: self.params.variant.name(),
+            });
+        }
+        self.switch = switch;
+        Ok(self)
     }
 
-    /// `D_x`'s wrench `−D_x ẋ`, or its mutated sign.
-    #[inline]
-    pub(crate) fn damping_wrench(&self, w: nalgebra::Vector6<f64>) -> nalgebra::Vector6<f64> {
-        match self.mutation {
-            Mutation::DampingSignFlipped => -w,
-            _ => w,
+    /// The controller with `tank` in the tank's place (its limits become the controller's
+    /// [`UnifiedController::tank_config`]).
+    ///
+    /// # Errors
+    /// [`ControlError::NotWired`] when the wiring has no tank.
+    pub fn with_tank(
+        mut self,
+        tank: Arc<dyn TankBlock<D> + Send + Sync>,
+    ) -> Result<Self, ControlError> {
+        if self.tank.is_none() {
+            return Err(ControlError::NotWired {
+                what: "a tank",
+                wiring: self.params.variant.name(),
+            });
         }
-    }
-
-    /// `γ` of eq. (16) for the derivative power `ẋᵀK_d(Ḟ_d − Ḟ_ext)`, or its mutation.
-    #[inline]
-    pub(crate) fn gamma_of(&self, derivative_power: f64) -> f64 {
-        match self.mutation {
-            Mutation::GammaAlwaysOne => 1.0,
-            _ => phorce_tanks::gamma(derivative_power),
-        }
+        self.tank_config = *tank.config();
+        self.tank = Some(TankSlot::Other(tank));
+        Ok(self)
     }
 
     /// The controlled robot.
@@ -405,6 +433,21 @@ where
     /// The variant.
     pub fn variant(&self) -> Variant {
         self.params.variant
+    }
+
+    /// Which blocks are wired.
+    pub fn wiring(&self) -> Wiring {
+        self.wiring
+    }
+
+    /// The names of the swappable blocks in place: `(damper, derivative switch, tank)` (the
+    /// tank's `None` without a tank).
+    pub fn block_names(&self) -> (&'static str, &'static str, Option<&'static str>) {
+        (
+            self.damper.name(),
+            self.switch.name(),
+            self.tank.as_ref().map(|t| t.name()),
+        )
     }
 
     /// The controller period `h` \[s\] (the force PID's period).

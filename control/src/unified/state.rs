@@ -1,11 +1,12 @@
 //! The unified controller's state, its inputs and its per-tick report.
 
-use nalgebra::{DefaultAllocator, Dim, Isometry3, Matrix6, OMatrix, OVector, U6, Vector6};
+use nalgebra::{DefaultAllocator, Dim, Isometry3, Matrix6, OVector, Vector6};
 use phorce_core::port::{Effort, Flow, Joint, Scalar};
-use phorce_dynamics::RobotData;
 use phorce_tanks::{SampledTankState, TankStatus};
 
 use super::{UnifiedAllocator, UnifiedController};
+use crate::blocks::TankBlock;
+use crate::context::RobotContext;
 use crate::{DampingScratch, DampingStatus, Fault, FaultCounters, ForcePidState};
 
 /// One tick's measurement.
@@ -106,26 +107,16 @@ pub struct UnifiedState<D: Dim>
 where
     DefaultAllocator: UnifiedAllocator<D>,
 {
-    pub(crate) data: RobotData<D>,
+    /// The shared robot context of the tick (see [`RobotContext`]).
+    pub(crate) context: RobotContext<D>,
     pub(crate) damping_scratch: DampingScratch<D>,
     pub(crate) pid: ForcePidState,
     pub(crate) tank: Option<SampledTankState<D>>,
-    pub(crate) q_bar: OVector<f64, D>,
-    pub(crate) q_bar_prev: OVector<f64, D>,
-    /// The `θ` at which `q_bar` was solved (the predictor's base point).
-    pub(crate) q_bar_theta: OVector<f64, D>,
-    /// Whether `dqbar` holds `∂q̄/∂θ` at `q_bar`.
-    pub(crate) dqbar_valid: bool,
-    pub(crate) jac_link: OMatrix<f64, U6, D>,
-    pub(crate) dqbar: OMatrix<f64, D, D>,
-    pub(crate) jacobian: OMatrix<f64, U6, D>,
-    pub(crate) mass: OMatrix<f64, D, D>,
     pub(crate) d_x: Matrix6<f64>,
     pub(crate) prev_position: OVector<f64, D>,
     pub(crate) displacement: OVector<f64, D>,
     pub(crate) held_dissipative: OVector<f64, D>,
     pub(crate) tau_request: OVector<f64, D>,
-    pub(crate) tau_work: OVector<f64, D>,
     pub(crate) last_safe: OVector<f64, D>,
     pub(crate) omega: OVector<f64, D>,
     pub(crate) flow: Flow<Joint<D>>,
@@ -144,32 +135,18 @@ where
 {
     /// The state of `controller` before its first tick (allocates its buffers once).
     pub fn new(controller: &UnifiedController<D>) -> Self {
-        let model = controller.robot.rigid();
-        let n = model.dim();
+        let n = controller.robot.rigid().dim();
         let zeros = || OVector::<f64, D>::zeros_generic(n, nalgebra::U1);
-        let mut d_x = Matrix6::zeros();
-        if let super::Damping::Constant(c) = &controller.damping {
-            d_x = *c.matrix();
-        }
         Self {
-            data: RobotData::new(model),
+            context: RobotContext::new(&controller.robot),
             damping_scratch: DampingScratch::new(n),
             pid: ForcePidState::new(),
             tank: controller.tank.as_ref().map(|t| t.initial_state()),
-            q_bar: zeros(),
-            q_bar_prev: zeros(),
-            q_bar_theta: zeros(),
-            dqbar_valid: false,
-            jac_link: OMatrix::<f64, U6, D>::zeros_generic(U6, n),
-            dqbar: OMatrix::<f64, D, D>::identity_generic(n, n),
-            jacobian: OMatrix::<f64, U6, D>::zeros_generic(U6, n),
-            mass: OMatrix::<f64, D, D>::identity_generic(n, n),
-            d_x,
+            d_x: controller.design.initial(),
             prev_position: zeros(),
             displacement: zeros(),
             held_dissipative: zeros(),
             tau_request: zeros(),
-            tau_work: zeros(),
             last_safe: zeros(),
             omega: zeros(),
             flow: Flow::new(zeros()),
@@ -212,7 +189,12 @@ where
 
     /// The static equivalent `q̄(θ)` of the last tick (the measured `q` for a rigid robot).
     pub fn static_equivalent(&self) -> &OVector<f64, D> {
-        &self.q_bar
+        self.context.static_equivalent()
+    }
+
+    /// The shared robot context of the last tick.
+    pub fn context(&self) -> &RobotContext<D> {
+        &self.context
     }
 
     /// The damping `D_x` of the last tick.
