@@ -15,6 +15,7 @@
 //! | [`DerivativeSwitch`] ([`PassivitySwitch`]) | `γ` of eq. (16) | — (routes `K_d(Ḟ_d − Ḟ_ext)`) |
 //! | [`TankBlock`] (`SampledTank`) | the energy tank, eqs. (12)-(15), sampled | [`Scalar`](phorce_core::port::Scalar) |
 //! | [`phorce_tanks::TankCoupling`] | the modulated gyrator of eq. (18) | `Joint<D>` ↔ `Scalar` |
+//! | [`NullSpacePosture`] | joint posture stiffness and damping in the task's null space (Ott 2008, ch. 3), not in the paper (its footnote 6) | `Joint<D>` |
 //!
 //! [`crate::unified::Wiring`] says which of them a controller has: Table II's variants are
 //! wirings defined in one place ([`crate::Variant::wiring`]). The roles [`Damper`],
@@ -26,12 +27,14 @@
 
 mod damper;
 mod design;
+mod null_space;
 mod switch;
 mod tank;
 mod transformer;
 
 pub use damper::{Damper, DamperOutput, LinearDamper};
 pub use design::DampingDesign;
+pub use null_space::{NullSpaceParams, NullSpacePosture, NullSpaceScratch};
 pub use switch::{DerivativeSwitch, PassivitySwitch};
 pub use tank::TankBlock;
 pub(crate) use tank::TankSlot;

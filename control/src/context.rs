@@ -66,6 +66,10 @@ where
     pub(crate) inertia: OMatrix<f64, D, D>,
     /// Whether `inertia` is that of this tick's configuration.
     pub(crate) inertia_valid: bool,
+    /// The lower Cholesky factor `L` of `inertia` (`L Lᵀ = M`).
+    pub(crate) cholesky: OMatrix<f64, D, D>,
+    /// Whether `cholesky` is this tick's factor (`Some(false)`: the factorisation failed).
+    pub(crate) cholesky_valid: Option<bool>,
     pub(crate) gravity: OVector<f64, D>,
     pub(crate) pose: Isometry3<f64>,
     pub(crate) twist: Vector6<f64>,
@@ -93,6 +97,8 @@ where
             jacobian: OMatrix::<f64, U6, D>::zeros_generic(U6, n),
             inertia: OMatrix::<f64, D, D>::identity_generic(n, n),
             inertia_valid: false,
+            cholesky: OMatrix::<f64, D, D>::identity_generic(n, n),
+            cholesky_valid: None,
             gravity: zeros(),
             pose: Isometry3::identity(),
             twist: Vector6::zeros(),
@@ -163,6 +169,48 @@ where
         &self.inertia
     }
 
+    /// The lower Cholesky factor `L` of [`RobotContext::inertia`] (`L Lᵀ = M(q̄) + B`),
+    /// computed on the first call of a tick; `None` when a pivot is not positive (a
+    /// non-finite or degenerate inertia).
+    ///
+    /// # Allocation
+    /// None.
+    pub fn inertia_cholesky(&mut self, robot: &ControlledRobot<D>) -> Option<&OMatrix<f64, D, D>> {
+        if self.cholesky_valid.is_none() {
+            self.inertia(robot);
+            let n = self.inertia.nrows();
+            let mut ok = true;
+            // The Cholesky–Banachiewicz recurrence on the lower triangle, in place.
+            for i in 0..n {
+                for j in 0..=i {
+                    let mut sum = self.inertia[(i, j)];
+                    for k in 0..j {
+                        sum -= self.cholesky[(i, k)] * self.cholesky[(j, k)];
+                    }
+                    if i == j {
+                        if !(sum > 0.0 && sum.is_finite()) {
+                            ok = false;
+                            break;
+                        }
+                        self.cholesky[(i, i)] = sum.sqrt();
+                    } else {
+                        self.cholesky[(i, j)] = sum / self.cholesky[(j, j)];
+                        self.cholesky[(j, i)] = 0.0;
+                    }
+                }
+                if !ok {
+                    break;
+                }
+            }
+            self.cholesky_valid = Some(ok);
+        }
+        if self.cholesky_valid == Some(true) {
+            Some(&self.cholesky)
+        } else {
+            None
+        }
+    }
+
     /// Computes `q̄(θ)`, the pose, `J_θ`, the twist `J_θ θ̇` and the gravity compensation of
     /// `position`, `velocity` for the regulated `frame`. On `Ok` the body placements in the
     /// robot data are those at `q̄` (every path ends with a kinematics pass there), which
@@ -186,6 +234,7 @@ where
         let model = robot.rigid();
         let mut report = ContextUpdate::default();
         self.inertia_valid = false;
+        self.cholesky_valid = None;
         // Whether the gravity compensation can be read off the converged fixed point.
         let mut from_fixed_point = false;
         // Whether the body placements are those at the new q̄.

@@ -1,12 +1,13 @@
 //! One tick of the unified controller allocates nothing, for `Const<7>` and `Dyn`, rigid and
 //! flexible joint, with the tank, ρ and critical damping designed each tick, and on the
-//! bad-data paths.
+//! bad-data paths, and with the null-space posture block.
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
 use nalgebra::{
     Const, DVector, Dim, Dyn, Isometry3, OVector, Translation3, UnitQuaternion, Vector6,
 };
+use phorce_control::blocks::NullSpaceParams;
 use phorce_control::unified::UnifiedAllocator;
 use phorce_control::{
     ControlledRobot, Measurement, Reference, UnifiedController, UnifiedParams, UnifiedState,
@@ -28,7 +29,12 @@ fn run<D: Dim>(robot: ControlledRobot<D>, position: OVector<f64, D>) -> usize
 where
     nalgebra::DefaultAllocator: UnifiedAllocator<D>,
 {
-    let ctrl = UnifiedController::try_new(robot, "lwr3_ee", UnifiedParams::default()).unwrap();
+    // With the null-space posture block wired: its Cholesky of M + B and its projection too.
+    let params = UnifiedParams {
+        null_space: Some(NullSpaceParams::default()),
+        ..UnifiedParams::default()
+    };
+    let ctrl = UnifiedController::try_new(robot, "lwr3_ee", params).unwrap();
     let mut s = UnifiedState::new(&ctrl);
     let velocity = position.map(|_| 0.05);
     let mut tau = position.clone();

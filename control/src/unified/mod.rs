@@ -84,8 +84,8 @@ use phorce_dynamics::{FixedPointOptions, FlexibleJointModel, FrameId, JointAlloc
 use phorce_tanks::{DisplacementBound, SampledTank, TankConfig};
 
 use crate::blocks::{
-    Damper, DampingDesign, DerivativeSwitch, LinearDamper, PassivitySwitch, TankBlock, TankSlot,
-    TaskTransformer,
+    Damper, DampingDesign, DerivativeSwitch, LinearDamper, NullSpaceParams, NullSpacePosture,
+    PassivitySwitch, TankBlock, TankSlot, TaskTransformer,
 };
 use crate::damping::DampingAllocator;
 use crate::error::ControlError;
@@ -227,6 +227,9 @@ pub struct UnifiedParams {
     /// ([`FlexibleJointModel::static_equivalent_newton`]), started from the previous tick's
     /// `q̄` extrapolated with its `∂q̄/∂θ`, and of its contraction-mapping fallback.
     pub static_equivalent: FixedPointOptions,
+    /// The null-space posture block ([`crate::blocks::NullSpacePosture`], not in the paper),
+    /// or `None` (the paper's controller, which leaves the null space alone: its footnote 6).
+    pub null_space: Option<NullSpaceParams>,
 }
 
 impl Default for UnifiedParams {
@@ -243,6 +246,7 @@ impl Default for UnifiedParams {
                 warm_start: true,
                 ..FixedPointOptions::default()
             },
+            null_space: None,
         }
     }
 }
@@ -303,6 +307,7 @@ where
     pub(crate) switch: Arc<dyn DerivativeSwitch>,
     pub(crate) tank: Option<TankSlot<D>>,
     pub(crate) tank_config: TankConfig,
+    pub(crate) null_space: Option<NullSpacePosture>,
 }
 
 impl<D: Dim> UnifiedController<D>
@@ -329,6 +334,10 @@ where
         };
         let pid = ForcePid::try_new(params.force)?;
         let shaping = params.shaping.map(ContactShaping::try_new).transpose()?;
+        let null_space = params
+            .null_space
+            .map(NullSpacePosture::try_new)
+            .transpose()?;
         let t = params.tank;
         let tank_config = TankConfig::try_new(t.lower_limit, t.upper_limit, t.initial_energy)?;
         let wiring = params.variant.wiring();
@@ -366,6 +375,7 @@ where
             switch: Arc::new(PassivitySwitch),
             tank,
             tank_config,
+            null_space,
         })
     }
 

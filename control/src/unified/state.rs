@@ -5,7 +5,7 @@ use phorce_core::port::{Effort, Flow, Joint, Scalar};
 use phorce_tanks::{SampledTankState, TankStatus};
 
 use super::{UnifiedAllocator, UnifiedController};
-use crate::blocks::TankBlock;
+use crate::blocks::{NullSpaceScratch, TankBlock};
 use crate::context::RobotContext;
 use crate::{DampingScratch, DampingStatus, Fault, FaultCounters, ForcePidState};
 
@@ -78,6 +78,8 @@ pub struct TickReport {
     pub static_equivalent_iterations: usize,
     /// The fault handled this tick, if any.
     pub fault: Option<Fault>,
+    /// The null-space posture block's storage `½K_n‖θ − θ₀‖²` \[J\] (0 without it).
+    pub null_space_storage: f64,
 }
 
 impl Default for TickReport {
@@ -97,6 +99,7 @@ impl Default for TickReport {
             damping: DampingStatus::Exact,
             static_equivalent_iterations: 0,
             fault: None,
+            null_space_storage: 0.0,
         }
     }
 }
@@ -113,6 +116,10 @@ where
     pub(crate) pid: ForcePidState,
     pub(crate) tank: Option<SampledTankState<D>>,
     pub(crate) d_x: Matrix6<f64>,
+    pub(crate) null_space: NullSpaceScratch<D>,
+    /// The null-space block's posture `θ₀` (the first good tick's position).
+    pub(crate) posture: Option<OVector<f64, D>>,
+    pub(crate) tau_null: OVector<f64, D>,
     pub(crate) prev_position: OVector<f64, D>,
     pub(crate) displacement: OVector<f64, D>,
     pub(crate) held_dissipative: OVector<f64, D>,
@@ -143,6 +150,9 @@ where
             pid: ForcePidState::new(),
             tank: controller.tank.as_ref().map(|t| t.initial_state()),
             d_x: controller.design.initial(),
+            null_space: NullSpaceScratch::new(n),
+            posture: controller.null_space.map(|_| zeros()),
+            tau_null: zeros(),
             prev_position: zeros(),
             displacement: zeros(),
             held_dissipative: zeros(),
@@ -217,6 +227,12 @@ where
     /// torque of eq. (9)). Part of the tick's output `τ_m` unless the tick took a safe path.
     pub fn held_force_torque(&self) -> &OVector<f64, D> {
         &self.tau_request
+    }
+
+    /// The null-space posture block's posture `θ₀` (set on the first good tick; `None` without
+    /// the block).
+    pub fn posture(&self) -> Option<&OVector<f64, D>> {
+        self.posture.as_ref()
     }
 
     /// The dissipative joint torque held over the current interval,

@@ -141,6 +141,27 @@ where
         // The force part's request in joint space, through the transformer J_θᵀ.
         self.transformer
             .torque_into(&s.context, &routed, &mut s.tau_request);
+        // The null-space posture block joins the force part's port: through the tank when the
+        // wiring has one (the tank pays for its work), else straight to the robot.
+        let mut null_space_storage = 0.0;
+        if let (Some(ns), Some(posture)) = (&self.null_space, s.posture.as_mut()) {
+            if !s.primed {
+                posture.copy_from(m.position);
+            }
+            let f = ns.torque_into(
+                &self.robot,
+                &mut s.context,
+                &mut s.null_space,
+                posture,
+                m.position,
+                m.velocity,
+                &mut s.tau_null,
+            );
+            own_fault = own_fault.or(f);
+            fault = fault.or(f);
+            s.tau_request += &s.tau_null;
+            null_space_storage = ns.storage(posture, m.position);
+        }
         let mut report = TickReport {
             pose,
             twist,
@@ -151,6 +172,7 @@ where
             damping,
             static_equivalent_iterations: update.iterations,
             fault,
+            null_space_storage,
             ..TickReport::default()
         };
         if let (Some(tank), Some(ts)) = (&self.tank, s.tank.as_mut()) {
