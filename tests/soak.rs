@@ -85,4 +85,36 @@ fn ten_minutes_of_polishing_keep_the_books_and_the_memory_flat() {
     let (first, last) = (rms(6.0, 66.0), rms(540.0, 600.0));
     println!("RMS force error: first minute of 4a {first:.4} N, last minute {last:.4} N");
     assert!(last <= first && last < 1.0, "{first} {last}");
+
+    // The null-space posture block (`[controller.null_space]`, issue 14) holds the elbow: the
+    // mean posture over the last minute of circles is that of the first minute, joint by
+    // joint (the circles themselves move the joints by the same amount in both minutes, so
+    // the difference of the means is the drift). Without the block `q3` drifted by 1.33 rad.
+    let mean_q = |from: f64, to: f64, i: usize| {
+        let v: Vec<f64> = out
+            .recording
+            .rows()
+            .iter()
+            .filter(|r| r[col::T] >= from && r[col::T] < to)
+            .map(|r| r[col::Q + i])
+            .collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    let drift: Vec<f64> = (0..7)
+        .map(|i| mean_q(540.0, 600.0, i) - mean_q(6.0, 66.0, i))
+        .collect();
+    println!("null-space drift per joint (last minute - first minute of 4a) [rad]: {drift:.4?}");
+    assert!(drift.iter().all(|d| d.abs() < 0.05), "{drift:?}");
+    // Cartesian tracking: the distance to the set-point over the last minute (without the
+    // block the end effector ended 10 cm off in x, docs/safety.md).
+    let track: Vec<f64> = out
+        .recording
+        .rows()
+        .iter()
+        .filter(|r| r[col::T] >= 540.0)
+        .map(|r| (r[col::X] - r[col::SETPOINT]).hypot(r[col::X + 1] - r[col::SETPOINT + 1]))
+        .collect();
+    let worst = track.iter().copied().fold(0.0, f64::max);
+    println!("tangential distance to the set-point, last minute: max {worst:.4} m");
+    assert!(worst < 0.1, "{worst}");
 }

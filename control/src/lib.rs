@@ -12,10 +12,12 @@
 //! | eq. (8) PID force tracking | [`ForcePid`] + [`ForcePidState`] |
 //! | eqs. (21)-(23) shaping function `ρ` | [`ContactShaping`] |
 //! | eq. (9) with (17), (23): the unified controller | [`UnifiedController`] (rigid and flexible joint, sampled and continuous forms, all the variants of Table II) |
+//! | footnote 6 (not in the paper): a null-space posture term | [`blocks::NullSpacePosture`] (Ott 2008, ch. 3) |
 //!
 //! The laws above work on kinematic quantities handed in by the caller; the unified
-//! controller composes them with the robot model of `phorce-dynamics` and the tank of
-//! `phorce-tanks` (module [`unified`]).
+//! controller is a wiring of them, of the blocks of [`blocks`] (the `J_θ` transformer, the
+//! damper, the derivative switch, the tank and its gyrator) and of the robot model of
+//! `phorce-dynamics`, on a per-tick [`RobotContext`] the caller owns (module [`unified`]).
 //!
 //! # Conventions
 //!

@@ -2,6 +2,7 @@
 //! initial state, the task-energy estimates.
 
 use nalgebra::{Isometry3, Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
+use phorce_control::blocks::NullSpaceParams;
 use phorce_control::{
     CartesianImpedanceParams, ContactShapingParams, CriticalDampingParams, DampingParams,
     ForcePidParams, TankParams, UnifiedParams, Variant, VelocityMode,
@@ -152,5 +153,10 @@ pub fn params(
             max_iterations: 200,
             warm_start: true,
         },
+        null_space: c.null_space.as_ref().map(|n| NullSpaceParams {
+            stiffness: n.stiffness,
+            damping: n.damping,
+            ..NullSpaceParams::default()
+        }),
     }
 }

@@ -95,6 +95,20 @@ pub struct ControllerSpec {
     /// The shaping function `ρ`; absent for `ρ ≡ 1`.
     #[serde(default)]
     pub shaping: Option<ShapingSpec>,
+    /// The null-space posture block (not in the paper; Ott 2008, ch. 3), or none.
+    #[serde(default)]
+    pub null_space: Option<NullSpaceSpec>,
+}
+
+/// `[controller.null_space]`: joint stiffness and damping toward the start posture, projected
+/// into the task's null space (`phorce_control::blocks::NullSpacePosture`).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct NullSpaceSpec {
+    /// `K_n` [N·m/rad], every joint.
+    pub stiffness: f64,
+    /// `D_n` [N·m·s/rad], every joint.
+    pub damping: f64,
 }
 
 fn default_damping() -> String {

@@ -402,6 +402,10 @@ pub(crate) fn scenario(s: &ScenarioFile) -> Result<(), Refusal> {
         "controller.force.derivative_cutoff_hz",
         c.force.derivative_cutoff_hz,
     )?;
+    if let Some(ns) = &c.null_space {
+        non_negative("controller.null_space.stiffness", ns.stiffness)?;
+        non_negative("controller.null_space.damping", ns.damping)?;
+    }
     if let Some(sh) = &c.shaping {
         positive("controller.shaping.d_max", sh.d_max)?;
         positive("controller.shaping.phi_max", sh.phi_max)?;

@@ -57,6 +57,10 @@
 //! the tank are roles another block can take ([`UnifiedController::with_damper`],
 //! [`UnifiedController::with_derivative_switch`], [`UnifiedController::with_tank`]): the
 //! audits' broken controllers are such swaps, made in their tests.
+//! [`UnifiedParams::null_space`] wires in the null-space posture block
+//! ([`crate::blocks::NullSpacePosture`]) at the force part's joint port: through the tank when
+//! the wiring has one (the tank pays for its work, so eq. (20)'s argument covers it), else
+//! straight to the robot.
 //!
 //! # Bad data
 //! A NaN or Inf in the measured wrench disables the force part for that tick (impedance-only
