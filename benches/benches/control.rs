@@ -12,7 +12,11 @@
 //!   `phorce-control`'s unified controller (eq. (17): impedance, PID force part through the
 //!   sampled tank, `ρ`, critical damping designed each tick; for the flexible robot `q̄(θ)`
 //!   warm-started and the exact `J(q̄) ∂q̄/∂θ`), with its default parameters (Table I), along
-//!   a smooth 1 kHz trajectory with a measured wrench near the desired 5 N.
+//!   a smooth 1 kHz trajectory with a measured wrench near the desired 5 N;
+//! - the blocks of the composed flexible tick on their own: `control/context_update/...` (the
+//!   shared `RobotContext`: `q̄(θ)`, `J_θ`, `ẋ`, `g(q̄)`), `control/context_cholesky/...` (the
+//!   same plus the Cholesky of `M(q̄) + B`), `control/null_space/...` (the null-space posture
+//!   block on one context).
 //!
 //! `6d` in the robot slot marks a Cartesian-only piece that does not depend on the robot.
 
@@ -28,6 +32,8 @@ use phorce_benches::{Cycle, Inputs, Robot, SEED, SplitMix64, Trajectory};
 use phorce_control::unified::{
     ControlledRobot, Measurement, Reference, UnifiedController, UnifiedParams, UnifiedState,
 };
+use phorce_control::blocks::{NullSpaceParams, NullSpacePosture, NullSpaceScratch};
+use phorce_control::{RobotContext, VelocityMode};
 use phorce_control::{
     CartesianImpedance, CartesianImpedanceParams, ContactShaping, ContactShapingParams,
     CriticalDamping, CriticalDampingParams, DampingScratch, ForcePid, ForcePidParams,
@@ -194,6 +200,70 @@ where
             })
         });
     }
+    block_benches::<D>(c, robot, tag, &trajectory);
+}
+
+/// The blocks of the composed flexible-joint tick, each on its own: the shared robot context
+/// (`q̄(θ)`, `J_θ`, `ẋ`, `g(q̄)`), the context's Cholesky of `M(q̄) + B`, the null-space posture
+/// block, and the whole tick with the null-space block wired in.
+fn block_benches<D: Dim>(c: &mut Criterion, robot: Robot, tag: &str, trajectory: &Trajectory<D>)
+where
+    DefaultAllocator: TickAllocator<D>,
+{
+    let flexible = ControlledRobot::Flexible(robot.flexible_model::<D>());
+    let frame = flexible.rigid().frame_id(robot.ee_frame()).expect("fixture frame");
+    let options = UnifiedParams::default().static_equivalent;
+    let mut context = RobotContext::new(&flexible);
+    let mut k = Cycle::default();
+    c.bench_function(&format!("control/context_update/{}/{tag}", robot.name()), |b| {
+        b.iter(|| {
+            let i = k.next_index();
+            let r = context.update(
+                &flexible,
+                frame,
+                VelocityMode::Exact,
+                options,
+                black_box(&trajectory.position[i]),
+                &trajectory.velocity[i],
+            );
+            black_box((r.is_ok(), context.twist()[0]))
+        })
+    });
+    let mut k = Cycle::default();
+    c.bench_function(&format!("control/context_cholesky/{}/{tag}", robot.name()), |b| {
+        b.iter(|| {
+            let i = k.next_index();
+            let _ = context.update(
+                &flexible,
+                frame,
+                VelocityMode::Exact,
+                options,
+                &trajectory.position[i],
+                &trajectory.velocity[i],
+            );
+            black_box(context.inertia_cholesky(&flexible).map(|l| l[(0, 0)]))
+        })
+    });
+    let block = NullSpacePosture::try_new(NullSpaceParams::default()).expect("valid defaults");
+    let mut scratch = NullSpaceScratch::new(D::from_usize(trajectory.position[0].len()));
+    let posture = trajectory.position[0].clone();
+    let mut tau = posture.clone();
+    let _ = context.inertia_cholesky(&flexible);
+    c.bench_function(&format!("control/null_space/{}/{tag}", robot.name()), |b| {
+        b.iter(|| {
+            // The block on the context of one configuration (its Cholesky already computed).
+            let f = block.torque_into(
+                &flexible,
+                &mut context,
+                &mut scratch,
+                &posture,
+                black_box(&trajectory.position[1]),
+                &trajectory.velocity[1],
+                &mut tau,
+            );
+            black_box((f, tau[0]))
+        })
+    });
 }
 
 fn cartesian_benches(c: &mut Criterion) {
