@@ -121,8 +121,14 @@ fn ten_minutes_of_polishing_keep_the_books_and_the_memory_flat() {
     let jjt_inv = (j * j.transpose()).try_inverse().unwrap();
     let dq = q_b - q_a;
     let null = dq - j.transpose() * (jjt_inv * (j * dq));
-    println!("mean posture change, last minute - first minute of 4a [rad]: {:.4?}", dq.as_slice());
-    println!("  its null-space part (I - J+J) dq [rad]: {:.4?}", null.as_slice());
+    println!(
+        "mean posture change, last minute - first minute of 4a [rad]: {:.4?}",
+        dq.as_slice()
+    );
+    println!(
+        "  its null-space part (I - J+J) dq [rad]: {:.4?}",
+        null.as_slice()
+    );
     println!("  its task part J dq [m, rad]: {:.4?}", (j * dq).as_slice());
     assert!(null.amax() < 0.05, "{null:?}");
     // Cartesian tracking: the tangential distance to the set-point over the last minute, for

@@ -29,16 +29,16 @@ use nalgebra::{
 };
 use phorce_benches::tick::{ImpedanceController, TickAllocator};
 use phorce_benches::{Cycle, Inputs, Robot, SEED, SplitMix64, Trajectory};
+use phorce_control::blocks::{NullSpaceParams, NullSpacePosture, NullSpaceScratch};
 use phorce_control::unified::{
     ControlledRobot, Measurement, Reference, UnifiedController, UnifiedParams, UnifiedState,
 };
-use phorce_control::blocks::{NullSpaceParams, NullSpacePosture, NullSpaceScratch};
-use phorce_control::{RobotContext, VelocityMode};
 use phorce_control::{
     CartesianImpedance, CartesianImpedanceParams, ContactShaping, ContactShapingParams,
     CriticalDamping, CriticalDampingParams, DampingScratch, ForcePid, ForcePidParams,
     ForcePidState,
 };
+use phorce_control::{RobotContext, VelocityMode};
 use phorce_dynamics::{RobotData, algorithms};
 use phorce_tanks::{DisplacementBound, SampledInput, SampledTank, TankConfig};
 use std::hint::black_box;
@@ -211,39 +211,48 @@ where
     DefaultAllocator: TickAllocator<D>,
 {
     let flexible = ControlledRobot::Flexible(robot.flexible_model::<D>());
-    let frame = flexible.rigid().frame_id(robot.ee_frame()).expect("fixture frame");
+    let frame = flexible
+        .rigid()
+        .frame_id(robot.ee_frame())
+        .expect("fixture frame");
     let options = UnifiedParams::default().static_equivalent;
     let mut context = RobotContext::new(&flexible);
     let mut k = Cycle::default();
-    c.bench_function(&format!("control/context_update/{}/{tag}", robot.name()), |b| {
-        b.iter(|| {
-            let i = k.next_index();
-            let r = context.update(
-                &flexible,
-                frame,
-                VelocityMode::Exact,
-                options,
-                black_box(&trajectory.position[i]),
-                &trajectory.velocity[i],
-            );
-            black_box((r.is_ok(), context.twist()[0]))
-        })
-    });
+    c.bench_function(
+        &format!("control/context_update/{}/{tag}", robot.name()),
+        |b| {
+            b.iter(|| {
+                let i = k.next_index();
+                let r = context.update(
+                    &flexible,
+                    frame,
+                    VelocityMode::Exact,
+                    options,
+                    black_box(&trajectory.position[i]),
+                    &trajectory.velocity[i],
+                );
+                black_box((r.is_ok(), context.twist()[0]))
+            })
+        },
+    );
     let mut k = Cycle::default();
-    c.bench_function(&format!("control/context_cholesky/{}/{tag}", robot.name()), |b| {
-        b.iter(|| {
-            let i = k.next_index();
-            let _ = context.update(
-                &flexible,
-                frame,
-                VelocityMode::Exact,
-                options,
-                &trajectory.position[i],
-                &trajectory.velocity[i],
-            );
-            black_box(context.inertia_cholesky(&flexible).map(|l| l[(0, 0)]))
-        })
-    });
+    c.bench_function(
+        &format!("control/context_cholesky/{}/{tag}", robot.name()),
+        |b| {
+            b.iter(|| {
+                let i = k.next_index();
+                let _ = context.update(
+                    &flexible,
+                    frame,
+                    VelocityMode::Exact,
+                    options,
+                    &trajectory.position[i],
+                    &trajectory.velocity[i],
+                );
+                black_box(context.inertia_cholesky(&flexible).map(|l| l[(0, 0)]))
+            })
+        },
+    );
     let block = NullSpacePosture::try_new(NullSpaceParams::default()).expect("valid defaults");
     let mut scratch = NullSpaceScratch::new(D::from_usize(trajectory.position[0].len()));
     let posture = trajectory.position[0].clone();
