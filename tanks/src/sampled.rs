@@ -122,7 +122,6 @@ use crate::bound::{AccelerationBound, DisplacementBound};
 use crate::config::{Detach, TankConfig, finite};
 use crate::error::TankError;
 use crate::ledger::Ledger;
-use crate::mutation::TankMutation;
 use crate::status::{TankStatus, TickReport};
 
 /// The sampled energy tank law (see the module docs for the argument).
@@ -173,7 +172,6 @@ where
     reserve_factor: f64,
     release: Release,
     measured: Option<AccelerationBound<D>>,
-    pub(crate) mutation: TankMutation,
 }
 
 /// How the sampled tank releases the force part's request near `T_l`.
@@ -246,8 +244,6 @@ where
     reserved: f64,
     ledger: Ledger,
     last: TickReport,
-    /// The delivery of the previous interval (read only by `TankMutation::LateReversedBooking`).
-    late: f64,
     /// Detached ([`Detach::PaperFig4`] below `T_l`), latched until re-initialisation.
     detached: bool,
     /// The displacement bound of the current interval (the fixed one, or the one derived from
@@ -336,7 +332,6 @@ where
             reserve_factor: k,
             release: Release::Graded,
             measured: None,
-            mutation: TankMutation::None,
         })
     }
 
@@ -423,7 +418,6 @@ where
                 },
                 ..TickReport::default()
             },
-            late: 0.0,
             detached,
             interval_bound: self.bound.clone(),
         }
@@ -477,10 +471,6 @@ where
         let dx_ok = dx.len() == n && dx.iter().all(|v| v.is_finite());
         let (out, returned, charge) = if dx_ok {
             let e = state.released.dot(dx);
-            let e = match self.mutation {
-                TankMutation::None => e,
-                TankMutation::LateReversedBooking => -core::mem::replace(&mut state.late, e),
-            };
             report.delivered = e;
             let ratio = state.interval_bound.ratio(dx);
             if ratio > state.ledger.max_bound_ratio {
