@@ -8,7 +8,8 @@
 //! rounds every controller input to `f32` (the fixture stays small), ticks a copy of the
 //! run's controller on the rounded inputs, and stores the rounded inputs and the copy's torques
 //! (`f64`). The oracle is the torque of the controller of that commit on exactly the stored
-//! inputs; the replay needs no old code.
+//! inputs; the replay needs no old code. Both read the scenario files as they were at that
+//! commit, kept in `tests/fixtures/controller/scenarios/`.
 //!
 //! **Format** (`tests/fixtures/controller/<run>.bin`, little-endian): the magic `PHCTRL01`;
 //! the run's name and its scenario file's name (each a `u32` length and UTF-8 bytes); the
@@ -57,8 +58,12 @@ fn fixture_path(run: &str) -> PathBuf {
         .join(format!("{}.bin", run.replace('/', "--")))
 }
 
+/// The scenario file a fixture was recorded with: the copy of `scenarios/<file>` at f7a4b46 kept
+/// beside the fixtures (`tests/fixtures/controller/scenarios/`), so that later changes of the
+/// shipped scenarios (issue 15 moved Fig. 7 to the detach reading and the measured reserve)
+/// do not change the oracle's parameters.
 fn scenario(file: &str) -> ScenarioFile {
-    ScenarioFile::load(&root().join("scenarios").join(file)).unwrap()
+    ScenarioFile::load(&root().join("tests/fixtures/controller/scenarios").join(file)).unwrap()
 }
 
 fn spec<'a>(s: &'a ScenarioFile, run: &str) -> RunSpec<'a> {
