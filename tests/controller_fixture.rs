@@ -63,7 +63,12 @@ fn fixture_path(run: &str) -> PathBuf {
 /// shipped scenarios (issue 15 moved Fig. 7 to the detach reading and the measured reserve)
 /// do not change the oracle's parameters.
 fn scenario(file: &str) -> ScenarioFile {
-    ScenarioFile::load(&root().join("tests/fixtures/controller/scenarios").join(file)).unwrap()
+    ScenarioFile::load(
+        &root()
+            .join("tests/fixtures/controller/scenarios")
+            .join(file),
+    )
+    .unwrap()
 }
 
 fn spec<'a>(s: &'a ScenarioFile, run: &str) -> RunSpec<'a> {

@@ -166,35 +166,35 @@ def metrics(series: dict, sched, table_height: float, books: dict | None) -> dic
     phase = series["phase"]
     t = series["t"]
     err = series["force_error_z"]
-    out = {"rms_force_error_by_phase_N": {}, "mean_force_error_by_phase_N": {}}
+    out = {"rms_force_error_by_phase_n": {}, "mean_force_error_by_phase_n": {}}
     for i, name in enumerate(sched.names):
         sel = phase == i
         if sched.span(i)[2] and sel.any():
-            out["rms_force_error_by_phase_N"][name] = float(np.sqrt(np.mean(err[sel] ** 2)))
-            out["mean_force_error_by_phase_N"][name] = float(np.mean(err[sel]))
+            out["rms_force_error_by_phase_n"][name] = float(np.sqrt(np.mean(err[sel] ** 2)))
+            out["mean_force_error_by_phase_n"][name] = float(np.mean(err[sel]))
     end = max(sched.span(i)[1] for i in range(len(sched.names)) if sched.span(i)[2])
     last = (t >= end - 1.0 - 1e-9) & (t <= end + 1e-9)
-    out["max_force_error_final_second_N"] = float(np.abs(err[last]).max())
-    out["final_force_error_N"] = float(err[last][-1])
+    out["max_force_error_final_second_n"] = float(np.abs(err[last]).max())
+    out["final_force_error_n"] = float(err[last][-1])
     out["regulated"] = bool(np.abs(err[last]).max() <= 0.02 * 10.0)
     polish = phase == len(sched.names) - 1
     dxy = np.stack([series["x"] - series["setpoint_x"], series["y"] - series["setpoint_y"]], axis=1)[polish]
     out["tracking_error_in_plane_rms_m"] = float(np.sqrt(np.mean(np.sum(dxy**2, axis=1))))
     out["tracking_error_in_plane_max_m"] = float(np.max(np.linalg.norm(dxy, axis=1)))
     tank = series["tank_energy"]
-    out["tank"] = {"initial_J": float(tank[0]), "final_J": float(tank[-1]), "min_J": float(tank.min()), "max_J": float(tank.max())}
+    out["tank"] = {"initial_j": float(tank[0]), "final_j": float(tank[-1]), "min_j": float(tank.min()), "max_j": float(tank.max())}
     if books is not None:
         get = lambda *keys: next(float(books[k]) for k in keys if k in books)  # noqa: E731
         out["tank"].update(
             {
-                "from_dissipation_J": get("from_dissipation", "from_dissipation_j"),
-                "to_force_part_J": get("to_force_part", "to_force_part_j"),
-                "returned_by_force_part_J": get("returned_by_force_part", "returned_by_force_part_j"),
+                "from_dissipation_j": get("from_dissipation", "from_dissipation_j"),
+                "to_force_part_j": get("to_force_part", "to_force_part_j"),
+                "returned_by_force_part_j": get("returned_by_force_part", "returned_by_force_part_j"),
                 "depleted_ticks": int(get("depleted_ticks")),
-                "ledger_residual_J": get("balance", "ledger_residual_j"),
+                "ledger_residual_j": get("balance", "ledger_residual_j"),
             }
         )
-        out["tank"]["net_drain_by_force_part_J"] = out["tank"]["to_force_part_J"] - out["tank"]["returned_by_force_part_J"]
+        out["tank"]["net_drain_by_force_part_j"] = out["tank"]["to_force_part_j"] - out["tank"]["returned_by_force_part_j"]
     out["max_drop_below_table_m"] = float(max(0.0, table_height - series["z"].min()))
     out["duration_s"] = float(t[-1])
     return out
@@ -207,7 +207,7 @@ def mujoco_metrics(run: dict) -> dict:
     ctrl = run["controller"]
     out = metrics(series, run["schedule"], run["table_height_m"], ctrl.books)
     contact_err = series["f_ext_z"] - series["f_d_z"]
-    out["rms_contact_force_error_by_phase_N"] = {
+    out["rms_contact_force_error_by_phase_n"] = {
         name: float(np.sqrt(np.mean(contact_err[series["phase"] == i] ** 2)))
         for i, name in enumerate(run["schedule"].names)
         if run["schedule"].span(i)[2]
@@ -226,7 +226,7 @@ def runner_metrics() -> dict:
     sched = phorce.Schedule.from_scenario("polishing", r.summary["p0_m"])
     tank = r.summary["runs"]["polishing"]["tank"]
     out = metrics(r.series, sched, 0.60, tank)
-    out["rms_contact_force_error_by_phase_N"] = {
+    out["rms_contact_force_error_by_phase_n"] = {
         name: float(np.sqrt(np.mean((r["f_ext_z"] - r["f_d_z"])[r["phase"] == i] ** 2)))
         for i, name in enumerate(sched.names)
         if sched.span(i)[2]
@@ -362,7 +362,7 @@ def main(argv: list[str] | None = None) -> int:
         if not args.no_plots:
             plot_comparison(run, runner, args.out / "comparison.png")
         (args.out / "comparison.json").write_text(json.dumps({"mujoco_panda": summary, "phorce_runner_lwr3": theirs}, indent=2) + "\n")
-    print(json.dumps({k: summary[k] for k in ("rms_force_error_by_phase_N", "max_force_error_final_second_N", "regulated", "tracking_error_in_plane_rms_m", "tank")}, indent=2))
+    print(json.dumps({k: summary[k] for k in ("rms_force_error_by_phase_n", "max_force_error_final_second_n", "regulated", "tracking_error_in_plane_rms_m", "tank")}, indent=2))
     print(f"wrote {args.out}")
     return 0 if summary["completed"] else 1
 

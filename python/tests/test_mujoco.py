@@ -127,10 +127,10 @@ def test_polishing_in_mujoco_regulates_the_force(tmp_path):
     hold = rows[rows[:, c["phase"]] == 2]
     tail = hold[hold[:, 0] >= hold[-1, 0] - 0.5]
     assert np.abs(tail[:, c["force_error_z"]]).max() <= 0.2, s
-    assert s["rms_force_error_by_phase_N"]["4a"] <= 1.0, s
+    assert s["rms_force_error_by_phase_n"]["4a"] <= 1.0, s
     # The tank starts at T_l (the scenario's T(0) = T_l: detached for the first ticks until
     # the approach's damping fills it); while the force loop is closed it never runs dry.
     forced = rows[rows[:, c["phase"]] >= 2]
-    assert forced[:, c["tank_energy"]].min() > s["tank"]["initial_J"]
-    assert abs(s["tank"]["ledger_residual_J"]) <= 1e-9
+    assert forced[:, c["tank_energy"]].min() > s["tank"]["initial_j"]
+    assert abs(s["tank"]["ledger_residual_j"]) <= 1e-9
     assert s["controller_faults"] == 0

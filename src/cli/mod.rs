@@ -7,8 +7,9 @@
 //!   `--yes`) or a failed write (an `--out` that cannot be written, checked before any work);
 //! - `3`: an internal error, a defect of phorce (a panic included): please report it.
 //!
-//! A closed standard output (`phorce model ... | head -1`) ends the command quietly with
-//! exit code 0: the reader has what it asked for.
+//! A closed standard output (`phorce model ... | head -1`) is not an error: the rest of the
+//! output is dropped quietly and the command ends with its own exit code (see
+//! [`output`]): the reader has what it asked for, and an audit's verdict survives.
 
 pub mod audit;
 pub mod demo;
@@ -32,7 +33,8 @@ pub const EXIT_INTERNAL: i32 = 3;
 /// The exit-code contract as `--help` prints it.
 pub const EXIT_CODES_HELP: &str = "Exit codes: 0 success (audit: passive); 1 a violation found \
 (audit); 2 bad input or a failed write (every --out is checked before any work); 3 an internal \
-error (a phorce defect: please report it). A closed stdout (e.g. `| head`) ends quietly with 0.";
+error (a phorce defect: please report it). A closed stdout (e.g. `| head`) is not an error: the rest of the output is dropped and the \
+exit code is the command's own.";
 
 /// An error of the command line, with the process exit code it maps to.
 #[derive(Debug, thiserror::Error)]
