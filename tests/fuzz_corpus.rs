@@ -127,8 +127,10 @@ fn malformed_scenarios_exit_2_naming_the_file_and_the_fault() {
     for (file, why) in cases {
         let path = corpus("toml").join(file);
         // The job-size refusal names the job, not one file: check the file by its figures.
+        // paper-sim-a's main run and its two variants (eq12, from-contact), each 9e3 s plus
+        // the base's other phases at 50 µs: about 1.8e8 steps each.
         let named = if file.starts_with("run-9e3") {
-            "3.601e8 physics steps"
+            "5.401e8 physics steps"
         } else {
             file
         };
