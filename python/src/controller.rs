@@ -25,20 +25,16 @@ use pyo3::types::PyDict;
 use crate::array::{matrix, read_into, read_into_raw, vector, write_out};
 use crate::errors::{bad_input, guard};
 
-/// The scenario named or stored at `what` (a TOML path or an embedded scenario's name), with
-/// the CLI's messages.
+/// The scenario named or stored at `what` (a TOML path, a shipped scenario's name or
+/// `scenarios/NAME.toml`), loaded by the CLI's own loader (`phorce::cli::load::scenario`), so
+/// that its resolution, its messages and its provenance are the CLI's.
+pub(crate) fn load_loaded(what: &str) -> PyResult<phorce::cli::load::Loaded> {
+    phorce::cli::load::scenario(what, &[]).map_err(bad_input)
+}
+
+/// [`load_loaded`]'s scenario file.
 pub(crate) fn load_scenario(what: &str) -> PyResult<ScenarioFile> {
-    let path = std::path::Path::new(what);
-    if path.exists() {
-        return ScenarioFile::load(path).map_err(bad_input);
-    }
-    match phorce::cli::scenarios::find(what) {
-        Some(text) => ScenarioFile::from_toml_str(text, &format!("{what}.toml")).map_err(bad_input),
-        None => Err(bad_input(format!(
-            "`{what}` is neither a scenario file nor a known scenario (known: {})",
-            crate::run::known_names().join(", ")
-        ))),
-    }
+    Ok(load_loaded(what)?.file)
 }
 
 fn variant_of(name: &str) -> PyResult<Variant> {

@@ -30,8 +30,15 @@ pub struct Model {
 
 impl Model {
     /// The model of `path` regulating (reporting) `ee_frame`, default the last frame.
+    /// An unknown `ee_frame` is named with the file and the argument, as the CLI names it
+    /// with its `--ee` option (`"{path} (ee_frame): unknown frame ..."`).
     pub(crate) fn load(path: &PathBuf, ee_frame: Option<&str>) -> PyResult<Self> {
         let model = urdf::load_file::<Dyn>(path).map_err(bad_input)?;
+        if let Some(name) = ee_frame {
+            model
+                .frame_id(name)
+                .map_err(|e| bad_input(format!("{} (ee_frame): {e}", path.display())))?;
+        }
         Self::with_model(model, ee_frame)
     }
 

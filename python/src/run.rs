@@ -9,7 +9,7 @@ use phorce::runner::{self, record, suite};
 use pyo3::prelude::*;
 
 use crate::array::{ArrayOf2, matrix};
-use crate::controller::load_scenario;
+use crate::controller::{load_loaded, load_scenario};
 use crate::errors::{bad_input, failed, guard};
 
 fn cli_error(e: CliError) -> PyErr {
@@ -50,8 +50,9 @@ pub fn run_json<'py>(
     plots: bool,
 ) -> PyResult<(String, Vec<&'static str>, ArrayOf2<'py>)> {
     guard(|| {
-        let s = load_scenario(scenario)?;
-        let specs = suite::specs(&s);
+        let loaded = load_loaded(scenario)?;
+        let s = &loaded.file;
+        let specs = suite::specs(s);
         let outputs = py
             .detach(|| {
                 let threads = std::thread::available_parallelism().map_or(2, |n| n.get());
@@ -66,10 +67,10 @@ pub fn run_json<'py>(
         let summary = match &out {
             Some(dir) => {
                 phorce::report::ensure_writable(dir).map_err(bad_input)?;
-                let prov = phorce::report::summary::provenance();
-                phorce::report::scenario::write(dir, &s, &outputs, plots, &prov).map_err(failed)?
+                let prov = phorce::report::summary::scenario_provenance(&loaded);
+                phorce::report::scenario::write(dir, s, &outputs, plots, &prov).map_err(failed)?
             }
-            None => phorce::report::scenario::scenario_summary(&s, &outputs),
+            None => phorce::report::scenario::scenario_summary(s, &outputs),
         };
         let main = outputs
             .first()

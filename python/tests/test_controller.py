@@ -150,7 +150,7 @@ def test_shapes_out_and_errors():
         panda_controller(tank_lower=5.0, tank_upper=1.0)
     with pytest.raises(phorce.BadInputError, match="unknown frame `hand`"):
         phorce.Controller(PANDA, "hand")
-    with pytest.raises(phorce.BadInputError, match="neither a scenario file nor a known scenario"):
+    with pytest.raises(phorce.BadInputError, match="neither a scenario file, nor a built-in scenario"):
         phorce.Controller.from_scenario("no-such-scenario")
 
 

@@ -147,7 +147,8 @@ def test_missing_file_and_unknown_frame_have_the_cli_messages(tmp_path):
     assert "unknown frame `no_such_frame`; valid frames:" in str(e.value)
     assert "panda_hand_tcp" in str(e.value)
     r = run_cli("model", str(PANDA), "--ee", "no_such_frame")
-    assert r.stderr.strip() == f"error: {e.value}"
+    # The same message, naming the argument as each interface spells it.
+    assert r.stderr.strip() == f"error: {e.value}".replace("(ee_frame)", "(--ee)")
 
 
 def test_malformed_urdf(tmp_path):

@@ -55,6 +55,8 @@ def test_run_writes_what_the_cli_writes(tmp_path):
     assert cli.returncode == 0, cli.stderr
     a = json.loads((tmp_path / "py" / "paper-sim-a" / "summary.json").read_text())
     b = json.loads((tmp_path / "cli" / "paper-sim-a" / "summary.json").read_text())
+    # The command line is each process's own; everything else, provenance included, is equal.
+    assert a.pop("command_line") != b.pop("command_line")
     assert a == b
     assert r.out == str(tmp_path / "py")
 
@@ -70,13 +72,13 @@ def test_bad_scenario_has_the_cli_message(tmp_path):
     assert cli.stderr.strip() == f"error: {e.value}"
     with pytest.raises(phorce.BadInputError) as e:
         phorce.run(tmp_path / "missing.toml")
-    assert "neither a scenario file nor a known scenario" in str(e.value)
+    assert "neither a scenario file, nor a built-in scenario" in str(e.value)
 
 
 def test_audit_passes_and_fails_as_the_cli():
-    ok = phorce.audit("paper-sim-a", cases=32)
+    ok = phorce.audit("paper-sim-a", cases=64)
     assert ok["passed"] is True
-    bad = phorce.audit("unified-no-tank", cases=32)
+    bad = phorce.audit("unified-no-tank", cases=64)
     assert bad["passed"] is False
 
 
