@@ -132,15 +132,7 @@ pub trait Block: Send + Sync {
         let ny: usize = self.ports().iter().map(|p| p.dim).sum();
         let (y, rest) = scratch.split_at_mut(ny);
         self.output(t, x, u, y, rest);
-        let row = &mut rows[first];
-        let mut off = 0;
-        for (k, p) in self.ports().iter().enumerate() {
-            let pw: f64 = (off..off + p.dim).map(|i| y[i] * u[i]).sum();
-            row.supplied[k] += weight * pw;
-            off += p.dim;
-        }
-        row.dissipated += weight * self.dissipation(t, x, u, rest);
-        1
+        self.observe_outputs(t, x, u, y, weight, rest, rows, first)
     }
 
     /// As [`Block::observe`], with the block's outputs `y` at `(t, x, u)` already known (a
