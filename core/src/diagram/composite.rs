@@ -137,6 +137,44 @@ impl Diagram {
         p.x_off..p.x_off + p.nx
     }
 
+    /// Books every part's ledger rows at `(t, x, u_e)` (and, with `dx`, writes the derivative)
+    /// from one evaluation of the interconnection: each part books from the outputs the
+    /// evaluation resolved ([`Block::observe_outputs`]), so no output is computed twice
+    /// (see [`Block::derivative_observed`]). Returns the number of rows written.
+    fn observe_parts(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        mut dx: Option<&mut [f64]>,
+        weight: f64,
+        scratch: &mut [f64],
+        rows: &mut [LedgerRow],
+        first: usize,
+    ) -> usize {
+        let mut b = self.buffers(scratch);
+        self.evaluate(t, x, u, &mut b);
+        let mut count = 0;
+        for p in &self.parts {
+            let (xp, up) = (&x[p.x_off..p.x_off + p.nx], &b.u[p.v_off..p.v_off + p.nv]);
+            if let Some(dx) = dx.as_deref_mut() {
+                p.block
+                    .derivative(t, xp, up, &mut dx[p.x_off..p.x_off + p.nx], b.child);
+            }
+            count += p.block.observe_outputs(
+                t,
+                xp,
+                up,
+                &b.y[p.v_off..p.v_off + p.nv],
+                weight,
+                b.child,
+                rows,
+                first + count,
+            );
+        }
+        count
+    }
+
     fn buffers<'a>(&self, scratch: &'a mut [f64]) -> Buffers<'a> {
         let (u, rest) = scratch.split_at_mut(self.nv);
         let (y, rest) = rest.split_at_mut(self.nv);
@@ -427,21 +465,7 @@ impl Block for Diagram {
         rows: &mut [LedgerRow],
         first: usize,
     ) -> usize {
-        let mut b = self.buffers(scratch);
-        self.evaluate(t, x, u, &mut b);
-        let mut count = 0;
-        for p in &self.parts {
-            count += p.block.observe(
-                t,
-                &x[p.x_off..p.x_off + p.nx],
-                &b.u[p.v_off..p.v_off + p.nv],
-                weight,
-                b.child,
-                rows,
-                first + count,
-            );
-        }
-        count
+        self.observe_parts(t, x, u, None, weight, scratch, rows, first)
     }
 
     fn derivative_observed(
@@ -455,27 +479,7 @@ impl Block for Diagram {
         rows: &mut [LedgerRow],
         first: usize,
     ) -> usize {
-        // One evaluation of the interconnection for both (see `Block::derivative_observed`):
-        // the parts' outputs are in the buffers already, so each part books from them.
-        let mut b = self.buffers(scratch);
-        self.evaluate(t, x, u, &mut b);
-        let mut count = 0;
-        for p in &self.parts {
-            let (xp, up) = (&x[p.x_off..p.x_off + p.nx], &b.u[p.v_off..p.v_off + p.nv]);
-            p.block
-                .derivative(t, xp, up, &mut dx[p.x_off..p.x_off + p.nx], b.child);
-            count += p.block.observe_outputs(
-                t,
-                xp,
-                up,
-                &b.y[p.v_off..p.v_off + p.nv],
-                weight,
-                b.child,
-                rows,
-                first + count,
-            );
-        }
-        count
+        self.observe_parts(t, x, u, Some(dx), weight, scratch, rows, first)
     }
 
     fn observe_outputs(
