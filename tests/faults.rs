@@ -248,7 +248,8 @@ fn physics_step_too_large_is_subdivided_or_refused() {
     // The subdivided run agrees with the fault-free base at its own 50 µs step.
     let base = run_file(&load("base"));
     let (a, b) = (&out.final_state, &base.final_state);
-    assert!((a.q - b.q).amax() < 1e-6, "{}", (a.q - b.q).amax());
+    let dq = (&a.q - &b.q).amax();
+    assert!(dq < 1e-6, "{dq}");
     // Refused when the scenario says so, with a message naming the field and the limit.
     let mut strict = s.clone();
     strict.simulation.step_policy = "refuse".into();

@@ -3,7 +3,6 @@
 
 use nalgebra::Vector3;
 use phorce::runner::plant::{Plant, PlantState, V7};
-use phorce::runner::record::col;
 use phorce::runner::{RunOutput, RunSpec, run, setup, stability};
 use phorce::scenario::ScenarioFile;
 use phorce::scenario::schema::Integrator;
@@ -22,8 +21,7 @@ fn paper_sim_a(integrator: Integrator, h: f64) -> RunOutput {
 fn max_diff(a: &RunOutput, b: &RunOutput, c: usize) -> f64 {
     let (ra, rb) = (a.recording.rows(), b.recording.rows());
     assert_eq!(ra.len(), rb.len());
-    ra.iter()
-        .zip(rb)
+    ra.zip(rb)
         .map(|(x, y)| {
             (0..3)
                 .map(|i| (x[c + i] - y[c + i]).abs())
@@ -51,8 +49,9 @@ fn imex_at_one_millisecond_tracks_rk4_at_fifty_microseconds_on_paper_sim_a() {
         // No subdivision: the explicit part's limit is far above 1 ms.
         assert_eq!(m.physics_step_s, h);
         assert_eq!(m.diverged_at_s, None);
-        let dx = max_diff(&o, &reference, col::X);
-        let df = max_diff(&o, &reference, col::F_EXT);
+        let c = o.recording.layout();
+        let dx = max_diff(&o, &reference, c.x);
+        let df = max_diff(&o, &reference, c.f_ext);
         println!(
             "imex h = {h}: max |Δx| = {dx:.3e} m, max |ΔF| = {df:.3e} N, \
              final error {:.3e} N (rk4 {:.3e} N), plant residual {:.3e} J of {:.3e} J, \

@@ -1,6 +1,5 @@
 //! A shortened `paper-sim-a` (Fig. 7(a)): the force is regulated and the energy books close.
 
-use phorce::runner::record::col;
 use phorce::runner::{RunSpec, run};
 use phorce::scenario::ScenarioFile;
 
@@ -15,12 +14,12 @@ fn shortened_paper_sim_a_regulates_and_closes_the_passivity_ledger() {
     let m = &out.metrics;
     assert_eq!(m.diverged_at_s, None);
     let band = 0.02 * 5.0;
+    let c = out.recording.layout();
     let worst = out
         .recording
         .rows()
-        .iter()
-        .filter(|r| r[col::T] >= 1.95)
-        .map(|r| r[col::F_ERR + 2].abs())
+        .filter(|r| r[c.t] >= 1.95)
+        .map(|r| r[c.f_err + 2].abs())
         .fold(0.0, f64::max);
     assert!(
         worst < band,

@@ -6,7 +6,6 @@
 
 use std::path::PathBuf;
 
-use phorce::runner::record::col;
 use phorce::runner::{RunSpec, run};
 use phorce::scenario::ScenarioFile;
 use phorce_core::testing::{CountingAllocator, allocations};
@@ -37,6 +36,7 @@ fn ten_minutes_of_polishing_keep_the_books_and_the_memory_flat() {
     let mut out_full = None;
     let n_full = allocations(|| out_full = Some(run(&RunSpec::main(&full), &mut |_| {})));
     let out = out_full.unwrap().unwrap();
+    let c = out.recording.layout().clone();
     let _ = out_short.unwrap().unwrap();
     let m = &out.metrics;
     println!("allocations: 60 s run {n_short}, 600 s run {n_full}");
@@ -76,9 +76,8 @@ fn ten_minutes_of_polishing_keep_the_books_and_the_memory_flat() {
         let e: Vec<f64> = out
             .recording
             .rows()
-            .iter()
-            .filter(|r| r[col::T] >= from && r[col::T] < to)
-            .map(|r| r[col::F_ERR + 2])
+            .filter(|r| r[c.t] >= from && r[c.t] < to)
+            .map(|r| r[c.f_err + 2])
             .collect();
         (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt()
     };
@@ -95,13 +94,12 @@ fn ten_minutes_of_polishing_keep_the_books_and_the_memory_flat() {
         let rows: Vec<_> = out
             .recording
             .rows()
-            .iter()
-            .filter(|r| r[col::T] >= from && r[col::T] < to)
+            .filter(|r| r[c.t] >= from && r[c.t] < to)
             .collect();
         let mut q = nalgebra::SVector::<f64, 7>::zeros();
         for r in &rows {
             for i in 0..7 {
-                q[i] += r[col::Q + i];
+                q[i] += r[c.q + i];
             }
         }
         q / rows.len() as f64
@@ -136,9 +134,8 @@ fn ten_minutes_of_polishing_keep_the_books_and_the_memory_flat() {
     let track: Vec<f64> = out
         .recording
         .rows()
-        .iter()
-        .filter(|r| r[col::T] >= 540.0)
-        .map(|r| (r[col::X] - r[col::SETPOINT]).hypot(r[col::X + 1] - r[col::SETPOINT + 1]))
+        .filter(|r| r[c.t] >= 540.0)
+        .map(|r| (r[c.x] - r[c.setpoint]).hypot(r[c.x + 1] - r[c.setpoint + 1]))
         .collect();
     let worst = track.iter().copied().fold(0.0, f64::max);
     println!("tangential distance to the set-point, last minute: max {worst:.4} m");

@@ -421,3 +421,64 @@ proptest! {
         check_balance(&d, &x, &[])?;
     }
 }
+
+/// The rigid-body block with an armature `B` solves `(M(q) + B)q̈ = τ − (Cq̇ + g)`, stores
+/// `½q̇ᵀ(M + B)q̇ + V_g` and keeps its power balance. Independent values: `M` from the CRBA
+/// and the bias from the RNEA at `q̈ = 0`, multiplied back (not solved), the storage as the
+/// quadratic form of that `M`. Tolerance 1e-10 relative: one Cholesky solve of a 7×7 matrix
+/// with condition number ~1e3.
+#[test]
+fn armature_adds_to_the_mass_matrix_diagonal() {
+    use phorce_dynamics::algorithms::{crba, potential_energy, rnea};
+    let model = lwr3::<Dyn>();
+    let a = [0.4, 0.4, 0.3, 0.3, 0.2, 0.2, 0.2];
+    let robot = RigidBodyBlock::new(model.clone())
+        .with_armature(&a)
+        .unwrap();
+    assert_eq!(robot.armature().unwrap().as_slice(), &a);
+    let mut x = vec![0.0; 14];
+    robot.state_into(&q0(), &QD0, &mut x);
+    let tau = [1.0, -2.0, 0.5, 0.3, -0.1, 0.2, 0.05];
+    let mut dx = vec![0.0; 14];
+    robot.derivative(0.0, &x, &tau, &mut dx, &mut []);
+    let (q, qd) = (
+        DVector::from_row_slice(&q0()),
+        DVector::from_row_slice(&QD0),
+    );
+    let ddq = DVector::from_row_slice(&dx[7..]);
+    let mut data = RobotData::new(&model);
+    let m = crba(&model, &mut data, &q).unwrap().clone()
+        + nalgebra::DMatrix::from_diagonal(&DVector::from_row_slice(&a));
+    let bias = rnea(&model, &mut data, &q, &qd, &DVector::zeros(7))
+        .unwrap()
+        .clone();
+    let residual = &m * &ddq + &bias - DVector::from_row_slice(&tau);
+    assert!(residual.amax() < 1e-10 * (1.0 + bias.amax()), "{residual}");
+    let h = 0.5 * qd.dot(&(&m * &qd)) + potential_energy(&model, &mut data, &q).unwrap();
+    assert!((robot.storage(&x) - h).abs() < 1e-12 * h.abs());
+    check_balance(&robot, &x, &tau).unwrap();
+    // Without the armature the block is the links alone: another q̈.
+    let mut bare = vec![0.0; 14];
+    RigidBodyBlock::new(model.clone()).derivative(0.0, &x, &tau, &mut bare, &mut []);
+    assert!((bare[13] - dx[13]).abs() > 1e-3);
+    // Bad armature: wrong length, negative, NaN.
+    for (bad, what) in [
+        (
+            vec![0.1; 6],
+            "wrong size for armature: expected nv = 7, got 6",
+        ),
+        (
+            vec![0.1, -0.1, 0.1, 0.1, 0.1, 0.1, 0.1],
+            "invalid armature[1] = -0.1",
+        ),
+        (
+            vec![0.1, 0.1, f64::NAN, 0.1, 0.1, 0.1, 0.1],
+            "invalid armature[2] = NaN",
+        ),
+    ] {
+        let e = RigidBodyBlock::new(model.clone())
+            .with_armature(&bad)
+            .unwrap_err();
+        assert!(e.to_string().contains(what), "{e}");
+    }
+}

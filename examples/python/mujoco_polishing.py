@@ -219,13 +219,34 @@ def mujoco_metrics(run: dict) -> dict:
     return out
 
 
+#: This example's column names -> the runner's (``timeseries.csv``: ``block.port [unit]``,
+#: looked up without the unit).
+RUNNER_COLUMNS = {
+    "t": "t",
+    "phase": "schedule.phase",
+    "x": "ee.position.x",
+    "y": "ee.position.y",
+    "z": "ee.position.z",
+    "setpoint_x": "setpoint.position.x",
+    "setpoint_y": "setpoint.position.y",
+    "setpoint_z": "setpoint.position.z",
+    "f_ext_z": "ee.external_wrench.f.z",
+    "f_meas_z": "sensor.wrench.f.z",
+    "f_d_z": "controller.f_d.z",
+    "force_error_z": "sensor.force_error.z",
+    "tank_energy": "tank.energy",
+    "in_contact": "environment.in_contact",
+}
+
+
 def runner_metrics() -> dict:
     """The same metrics of phorce's own runner on the scenario ``polishing`` (the flexible-
     joint LWR-III on its own plant: the runner does not drive the Panda yet)."""
-    r = phorce.run("polishing")
-    sched = phorce.Schedule.from_scenario("polishing", r.summary["p0_m"])
-    tank = r.summary["runs"]["polishing"]["tank"]
-    out = metrics(r.series, sched, 0.60, tank)
+    result = phorce.run("polishing")
+    sched = phorce.Schedule.from_scenario("polishing", result.summary["p0_m"])
+    tank = result.summary["runs"]["polishing"]["tank"]
+    r = {ours: result[theirs] for ours, theirs in RUNNER_COLUMNS.items()}
+    out = metrics(r, sched, 0.60, tank)
     out["rms_contact_force_error_by_phase_n"] = {
         name: float(np.sqrt(np.mean((r["f_ext_z"] - r["f_d_z"])[r["phase"] == i] ** 2)))
         for i, name in enumerate(sched.names)

@@ -60,21 +60,28 @@ class Result:
     """The outcome of :func:`run`.
 
     ``summary`` is the scenario's summary (the entry of ``out/summary.json``), ``columns``
-    the names of the recorded signals (the CSV header), ``data`` the main run's time series
-    (rows, columns) in SI units.
+    the names of the recorded signals with their units (the CSV header: ``block.port [unit]``,
+    e.g. ``tank.energy [J]``, ``link.q1 [rad]``), ``data`` the main run's time series (rows,
+    columns) in SI units, ``phases`` the phase names (the ``schedule.phase`` column holds
+    indices into them; the CSV holds the names).
     """
 
     summary: dict[str, Any]
     columns: list[str]
     data: np.ndarray
     out: str | None = None
+    phases: list[str] = field(default_factory=list)
     series: dict[str, np.ndarray] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         self.series = {c: self.data[:, i] for i, c in enumerate(self.columns)}
+        # Each signal also by its name without the unit (``result["tank.energy"]``).
+        for c in self.columns:
+            self.series.setdefault(c.split(" [", 1)[0], self.series[c])
 
     def __getitem__(self, column: str) -> np.ndarray:
-        """One recorded signal, e.g. ``result["tank_energy"]``."""
+        """One recorded signal by its header or its name without the unit, e.g.
+        ``result["tank.energy [J]"]`` or ``result["tank.energy"]``."""
         try:
             return self.series[column]
         except KeyError:
@@ -103,8 +110,8 @@ def run(scenario: str | os.PathLike, out: str | os.PathLike | None = None, *, pl
     written. Raises :class:`BadInputError` for an unreadable or invalid scenario (the CLI's
     message, with line and column), :class:`RunFailedError` when a run cannot be set up.
     """
-    text, columns, data = _run_json(os.fspath(scenario), None if out is None else os.fspath(out), plots)
-    return Result(json.loads(text), list(columns), data, None if out is None else os.fspath(out))
+    text, columns, phases, data = _run_json(os.fspath(scenario), None if out is None else os.fspath(out), plots)
+    return Result(json.loads(text), list(columns), data, None if out is None else os.fspath(out), list(phases))
 
 
 def audit(

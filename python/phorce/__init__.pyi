@@ -21,6 +21,7 @@ class Result:
     columns: list[str]
     data: npt.NDArray[np.float64]
     out: str | None
+    phases: list[str]
     series: dict[str, npt.NDArray[np.float64]]
     def __getitem__(self, column: str) -> npt.NDArray[np.float64]: ...
     def dataframe(self) -> Any: ...

@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use phorce::cli::{self, CliError};
-use phorce::runner::{self, record, suite};
+use phorce::runner::{self, suite};
 use pyo3::prelude::*;
 
 use crate::array::{ArrayOf2, matrix};
@@ -37,8 +37,9 @@ pub fn scenario_names() -> Vec<&'static str> {
 
 /// Runs every run of `scenario` (a TOML file or an embedded scenario's name) as `phorce run`
 /// does. With `out`, writes `out/<name>/` (CSV, plots unless `plots=False`, summaries) as
-/// the CLI does. Returns the scenario summary (JSON text), the column names and the main
-/// run's time series (rows, columns).
+/// the CLI does. Returns the scenario summary (JSON text), the column names (with units, see
+/// `phorce::runner::record::Layout`), the phase names (the phase column holds indices into
+/// them) and the main run's time series (rows, columns).
 ///
 /// The GIL is released while the runs compute.
 #[pyfunction]
@@ -48,7 +49,7 @@ pub fn run_json<'py>(
     scenario: &str,
     out: Option<PathBuf>,
     plots: bool,
-) -> PyResult<(String, Vec<&'static str>, ArrayOf2<'py>)> {
+) -> PyResult<(String, Vec<String>, Vec<String>, ArrayOf2<'py>)> {
     guard(|| {
         let loaded = load_loaded(scenario)?;
         let s = &loaded.file;
@@ -75,10 +76,16 @@ pub fn run_json<'py>(
         let main = outputs
             .first()
             .ok_or_else(|| failed(format!("{}: the scenario has no runs", s.name)))?;
-        let rows = main.recording.rows();
-        let table = nalgebra::DMatrix::from_fn(rows.len(), record::NCOL, |r, c| rows[r][c]);
+        let rec = &main.recording;
+        let rows: Vec<&[f64]> = rec.rows().collect();
+        let table = nalgebra::DMatrix::from_fn(rows.len(), rec.layout().len(), |r, c| rows[r][c]);
         let text = serde_json::to_string(&summary).map_err(failed)?;
-        Ok((text, record::COLUMNS.to_vec(), matrix(py, &table)))
+        Ok((
+            text,
+            rec.layout().names().to_vec(),
+            rec.phase_names().to_vec(),
+            matrix(py, &table),
+        ))
     })
 }
 

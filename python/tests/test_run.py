@@ -19,11 +19,16 @@ def sim_a():
 
 def test_run_returns_summary_and_series(sim_a):
     r = sim_a
-    assert r.columns[:3] == ["t", "phase", "q1"]
+    assert r.columns[:3] == ["t [s]", "schedule.phase", "link.q1 [rad]"]
+    # Named from the diagram's blocks with units; each also by its name without the unit.
+    assert "tank.energy [J]" in r.columns and "spring.storage [J]" in r.columns
+    assert r["tank.energy"] is r["tank.energy [J]"]
+    assert r.phases == ["regulate"]
+    assert set(r["schedule.phase"]) == {0.0}
     assert r.data.shape == (len(r["t"]), len(r.columns))
     assert r.data.dtype == np.float64
     # The summary's numbers are those of the series (computed in Rust from the same rows).
-    assert r.summary["min_tank_energy_j"] == pytest.approx(r["tank_energy"].min(), rel=1e-9)
+    assert r.summary["min_tank_energy_j"] == pytest.approx(r["tank.energy"].min(), rel=1e-9)
     assert r.summary["regulated"] is True
     t = r["t"]
     assert np.all(np.diff(t) > 0)
@@ -44,7 +49,7 @@ def test_dataframe_when_pandas_is_there(sim_a):
     df = sim_a.frame
     assert isinstance(df, pd.DataFrame)
     assert list(df.columns) == sim_a.columns
-    np.testing.assert_array_equal(df["tank_energy"].to_numpy(), sim_a["tank_energy"])
+    np.testing.assert_array_equal(df["tank.energy [J]"].to_numpy(), sim_a["tank.energy"])
 
 
 def test_run_writes_what_the_cli_writes(tmp_path):

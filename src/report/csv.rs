@@ -1,9 +1,10 @@
-//! `timeseries.csv`: one row per recording instant, every signal (see
-//! [`crate::runner::record::COLUMNS`] for the columns and units).
+//! `timeseries.csv`: one row per recording instant, every signal, under a header of column
+//! names with units (see [`crate::runner::record::Layout`] for the columns); the phase
+//! column holds the phase's name.
 
 use std::path::Path;
 
-use crate::runner::record::{COLUMNS, Recording};
+use crate::runner::record::Recording;
 
 /// Writes `rec` to `path`.
 ///
@@ -12,11 +13,21 @@ use crate::runner::record::{COLUMNS, Recording};
 pub fn write(path: &Path, rec: &Recording) -> Result<(), String> {
     let err = |e: &dyn std::fmt::Display| format!("cannot write {}: {e}", path.display());
     let mut w = csv::Writer::from_path(path).map_err(|e| err(&e))?;
-    w.write_record(COLUMNS).map_err(|e| err(&e))?;
-    let mut fields: Vec<String> = Vec::with_capacity(COLUMNS.len());
+    let layout = rec.layout();
+    w.write_record(layout.names()).map_err(|e| err(&e))?;
+    let mut fields: Vec<String> = Vec::with_capacity(layout.len());
     for row in rec.rows() {
         fields.clear();
-        fields.extend(row.iter().map(|v| format!("{v:.9e}")));
+        fields.extend(row.iter().enumerate().map(|(i, v)| {
+            if i == layout.phase {
+                rec.phase_names()
+                    .get(*v as usize)
+                    .cloned()
+                    .unwrap_or_else(|| format!("{v}"))
+            } else {
+                format!("{v:.9e}")
+            }
+        }));
         w.write_record(&fields).map_err(|e| err(&e))?;
     }
     w.flush().map_err(|e| err(&e))

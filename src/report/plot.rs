@@ -20,7 +20,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use crate::runner::RunOutput;
-use crate::runner::record::{COLUMNS, col};
+use crate::runner::record::{self, name};
 use crate::scenario::ScenarioFile;
 
 static FONT: Once = Once::new();
@@ -861,13 +861,14 @@ fn figure(
     .map_err(|e| format!("{}: {e}", svg.display()))
 }
 
-fn series(r: &RunOutput, label: &str, x: usize, y: usize) -> Series {
+/// The series `(x, y)` of `r`, the two columns picked from its layout by `cols`.
+fn series(r: &RunOutput, label: &str, cols: impl Fn(&record::Layout) -> (usize, usize)) -> Series {
+    let (x, y) = cols(r.recording.layout());
     Series {
         label: label.to_owned(),
         points: r
             .recording
             .rows()
-            .iter()
             .filter(|row| row[x].is_finite() && row[y].is_finite())
             .map(|row| (row[x], row[y]))
             .collect(),
@@ -876,7 +877,7 @@ fn series(r: &RunOutput, label: &str, x: usize, y: usize) -> Series {
 }
 
 fn force_error(r: &RunOutput, label: &str) -> Series {
-    series(r, label, col::T, col::F_ERR + 2)
+    series(r, label, |c| (c.t, c.f_err + 2))
 }
 
 /// The ±2 % `|f_d|` band of the regulation criterion, for a desired force of `f_d` \[N\].
@@ -980,7 +981,7 @@ pub fn write_run(dir: &Path, r: &RunOutput, s: &ScenarioFile) -> Result<(), Stri
     fe.series.push(force_error(r, "force error"));
     fe.bands.push(band_of(f_d));
     let mut tank = Panel::new("t [s]", Y_TANK);
-    tank.series.push(series(r, "T", col::T, col::TANK));
+    tank.series.push(series(r, "T", |c| (c.t, c.tank)));
     if let Some(t) = &m.tank {
         tank.marks = tank_limits(t.lower_limit_j, t.upper_limit_j, "");
         fit_marks(&mut tank.marks, &tank.series);
@@ -993,16 +994,16 @@ pub fn write_run(dir: &Path, r: &RunOutput, s: &ScenarioFile) -> Result<(), Stri
         fe.bands.push(band_of(f_d));
         fe.phases = phases;
         let mut tank = Panel::new("t [s]", Y_TANK);
-        tank.series.push(series(r, "T", col::T, col::TANK));
+        tank.series.push(series(r, "T", |c| (c.t, c.tank)));
         if let Some(t) = &m.tank {
             tank.marks = tank_limits(t.lower_limit_j, t.upper_limit_j, "");
             fit_marks(&mut tank.marks, &tank.series);
         }
         tank.phases = phase_bands(r);
         let mut z = Panel::new("t [s]", "height z [m]");
-        z.series.push(series(r, "end effector", col::T, col::X + 2));
+        z.series.push(series(r, "end effector", |c| (c.t, c.x + 2)));
         z.series
-            .push(series(r, "set-point", col::T, col::SETPOINT + 2));
+            .push(series(r, "set-point", |c| (c.t, c.setpoint + 2)));
         z.marks.push(Mark {
             value: s.environment.height,
             label: format!("table top z = {} m", short(s.environment.height)),
@@ -1011,9 +1012,9 @@ pub fn write_run(dir: &Path, r: &RunOutput, s: &ScenarioFile) -> Result<(), Stri
         z.phases = phase_bands(r);
         let mut xy = Panel::new("x [m]", "y [m] (path seen from above, equal scales)");
         xy.series
-            .push(series(r, "end effector", col::X, col::X + 1));
+            .push(series(r, "end effector", |c| (c.x, c.x + 1)));
         xy.series
-            .push(series(r, "set-point", col::SETPOINT, col::SETPOINT + 1));
+            .push(series(r, "set-point", |c| (c.setpoint, c.setpoint + 1)));
         xy.equal_scales = true;
         let title = format!(
             "{} — {}: force error, tank, height and path by phase",
@@ -1060,7 +1061,7 @@ pub fn write_matrix(dir: &Path, s: &ScenarioFile, runs: &[RunOutput]) -> Result<
         let mut z = Panel::new("t [s]", "height z [m]");
         z.series = mine
             .iter()
-            .map(|r| series(r, &label(r), col::T, col::X + 2))
+            .map(|r| series(r, &label(r), |c| (c.t, c.x + 2)))
             .collect();
         if sit.environment.kind != "free" {
             z.marks.push(Mark {
@@ -1072,7 +1073,7 @@ pub fn write_matrix(dir: &Path, s: &ScenarioFile, runs: &[RunOutput]) -> Result<
         let mut x = Panel::new("t [s]", "x [m]");
         x.series = mine
             .iter()
-            .map(|r| series(r, &label(r), col::T, col::X))
+            .map(|r| series(r, &label(r), |c| (c.t, c.x)))
             .collect();
         let what = if sit.description.is_empty() {
             sit.name.clone()
@@ -1091,8 +1092,10 @@ pub fn write_matrix(dir: &Path, s: &ScenarioFile, runs: &[RunOutput]) -> Result<
     Ok(())
 }
 
-/// A recorded run read back from `dir/timeseries.csv` and `dir/summary.json`.
+/// A recorded run read back from `dir/timeseries.csv` and `dir/summary.json`; its columns
+/// are found by name.
 struct Recorded {
+    header: Vec<String>,
     rows: Vec<Vec<f64>>,
     summary: serde_json::Value,
 }
@@ -1101,12 +1104,9 @@ impl Recorded {
     fn read(dir: &Path) -> Option<Self> {
         let mut rd = ::csv::Reader::from_path(dir.join("timeseries.csv")).ok()?;
         let header: Vec<String> = rd.headers().ok()?.iter().map(str::to_owned).collect();
-        if header
-            .iter()
-            .map(String::as_str)
-            .ne(COLUMNS.iter().copied())
-        {
-            return None;
+        // The columns the figures read must be there (an older layout is skipped).
+        for n in [name::T, name::TANK, name::ALPHA, name::F_ERR_Z, name::F_D_Z] {
+            header.iter().position(|h| h == n)?;
         }
         let rows = rd
             .records()
@@ -1117,19 +1117,26 @@ impl Recorded {
             .collect::<Option<Vec<Vec<f64>>>>()?;
         let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
         Some(Self {
+            header,
             rows,
             summary: serde_json::from_str(&text).ok()?,
         })
     }
 
-    fn series(&self, label: &str, y: usize, dashed: bool) -> Series {
+    /// The index of the column `n` (checked present by [`Self::read`]).
+    fn col(&self, n: &str) -> usize {
+        self.header.iter().position(|h| h == n).unwrap_or(0)
+    }
+
+    fn series(&self, label: &str, y: &str, dashed: bool) -> Series {
+        let (t, y) = (self.col(name::T), self.col(y));
         Series {
             label: label.to_owned(),
             points: self
                 .rows
                 .iter()
-                .filter(|r| r[col::T].is_finite() && r[y].is_finite())
-                .map(|r| (r[col::T], r[y]))
+                .filter(|r| r[t].is_finite() && r[y].is_finite())
+                .map(|r| (r[t], r[y]))
                 .collect(),
             dashed,
         }
@@ -1140,7 +1147,8 @@ impl Recorded {
     }
 
     fn desired_force(&self) -> f64 {
-        self.rows.last().map_or(f64::NAN, |r| r[col::F_D + 2])
+        let f = self.col(name::F_D_Z);
+        self.rows.last().map_or(f64::NAN, |r| r[f])
     }
 }
 
@@ -1164,18 +1172,18 @@ pub fn write_paper_figures(out: &Path) -> Result<(), String> {
             let mut fe = Panel::new("t [s]", Y_FORCE);
             fe.series.push(detach.series(
                 "detach reading (Sec. III-D, Fig. 4)",
-                col::F_ERR + 2,
+                name::F_ERR_Z,
                 false,
             ));
             fe.series
-                .push(eq12.series("eq. (12) as printed", col::F_ERR + 2, true));
+                .push(eq12.series("eq. (12) as printed", name::F_ERR_Z, true));
             fe.bands.push(band_of(detach.desired_force()));
             top.push(fe);
             let mut t = Panel::new("t [s]", Y_TANK);
             t.series
-                .push(detach.series("detach reading (Sec. III-D, Fig. 4)", col::TANK, false));
+                .push(detach.series("detach reading (Sec. III-D, Fig. 4)", name::TANK, false));
             t.series
-                .push(eq12.series("eq. (12) as printed", col::TANK, true));
+                .push(eq12.series("eq. (12) as printed", name::TANK, true));
             let (l, l12, u) = (
                 detach.tank("lower_limit_j"),
                 eq12.tank("lower_limit_j"),
@@ -1224,20 +1232,20 @@ pub fn write_paper_figures(out: &Path) -> Result<(), String> {
         let label = |r: &Recorded, what: &str| format!("{what}: {} switches", r.tank("switches"));
         let (lg, lh) = (label(&graded, "graded"), label(&hard, "hard α"));
         let mut t = Panel::new("t [s]", Y_TANK);
-        t.series.push(graded.series(&lg, col::TANK, false));
-        t.series.push(hard.series(&lh, col::TANK, false));
+        t.series.push(graded.series(&lg, name::TANK, false));
+        t.series.push(hard.series(&lh, name::TANK, false));
         t.marks.push(Mark {
             value: graded.tank("lower_limit_j"),
             label: "T_{l}".into(),
             color: LOWER,
         });
         let mut fe = Panel::new("t [s]", Y_FORCE);
-        fe.series.push(graded.series(&lg, col::F_ERR + 2, false));
-        fe.series.push(hard.series(&lh, col::F_ERR + 2, false));
+        fe.series.push(graded.series(&lg, name::F_ERR_Z, false));
+        fe.series.push(hard.series(&lh, name::F_ERR_Z, false));
         fe.bands.push(band_of(graded.desired_force()));
         let mut a = Panel::new("t [s]", "α (recorded at 200 Hz; the switch acts at 1 kHz)");
-        a.series.push(graded.series(&lg, col::ALPHA, false));
-        a.series.push(hard.series(&lh, col::ALPHA, false));
+        a.series.push(graded.series(&lg, name::ALPHA, false));
+        a.series.push(hard.series(&lh, name::ALPHA, false));
         a.y_range = Some((-0.1, 1.1));
         figure(
             out,

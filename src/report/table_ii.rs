@@ -5,7 +5,6 @@
 use serde_json::{Map, Value, json};
 
 use crate::runner::RunOutput;
-use crate::runner::record::col;
 use crate::scenario::ScenarioFile;
 
 /// The paper's Table II: `(property, [impedance, force, unified])`.
@@ -37,11 +36,9 @@ struct Row {
 
 fn row(r: &RunOutput, s: &ScenarioFile, situation: &str) -> Row {
     let m = &r.metrics;
-    let rows = r.recording.rows();
-    let last = rows
-        .last()
-        .copied()
-        .unwrap_or([0.0; crate::runner::record::NCOL]);
+    let rec = &r.recording;
+    let c = rec.layout();
+    let in_contact_at_end = rec.last().is_some_and(|last| last[c.contact] > 0.5);
     let mut out = Row {
         diverged: m.diverged_at_s.is_some(),
         regulated: m.regulated == Some(true),
@@ -52,7 +49,7 @@ fn row(r: &RunOutput, s: &ScenarioFile, situation: &str) -> Row {
         } else {
             m.final_speed_m_s
         },
-        in_contact_at_end: last[col::CONTACT] > 0.5,
+        in_contact_at_end,
         first_contact: m.first_contact_s.is_some(),
         contact_losses: m.contact_losses,
         max_drop: m.max_drop_below_surface_m.unwrap_or(0.0),
@@ -65,17 +62,16 @@ fn row(r: &RunOutput, s: &ScenarioFile, situation: &str) -> Row {
         .as_ref()
         .and_then(|mx| mx.situations.iter().find(|x| x.name == situation));
     if let Some(d) = sit.and_then(|x| x.disturbances.first()) {
-        let dx =
-            |row: &[f64; crate::runner::record::NCOL]| (row[col::X] - row[col::SETPOINT]).abs();
-        out.push_deflection = rows
-            .iter()
-            .filter(|row| row[col::T] >= d.start && row[col::T] <= d.start + d.duration)
+        let dx = |row: &[f64]| (row[c.x] - row[c.setpoint]).abs();
+        out.push_deflection = rec
+            .rows()
+            .filter(|row| row[c.t] >= d.start && row[c.t] <= d.start + d.duration)
             .map(dx)
             .fold(0.0, f64::max);
         let after = d.start + d.duration + 1.5;
-        out.deflection_after_release = rows
-            .iter()
-            .find(|row| row[col::T] >= after - 1e-9)
+        out.deflection_after_release = rec
+            .rows()
+            .find(|row| row[c.t] >= after - 1e-9)
             .map_or(f64::INFINITY, dx);
         if out.diverged {
             out.push_deflection = f64::INFINITY;

@@ -53,6 +53,7 @@ use phorce_dynamics::environment::{Contact, Environment, EnvironmentBlock};
 use phorce_dynamics::{FlexibleJointModel, FrameId, JointAllocator, RobotData, RobotModel};
 
 use super::RunError;
+use super::record::block;
 
 pub use crate::scenario::schema::Integrator;
 
@@ -114,7 +115,7 @@ where
 /// The energies of the plant's blocks at one instant \[J\].
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PlantEnergy {
-    /// Link kinetic energy `½q̇ᵀMq̇`.
+    /// Link kinetic energy `½q̇ᵀ(M + B)q̇` (`B` the rigid joints' armature, if any).
     pub link_kinetic: f64,
     /// Gravity potential `V_g(q)`.
     pub gravity: f64,
@@ -217,6 +218,8 @@ where
     environment: Arc<Switchable>,
     push: Option<Arc<PushCell>>,
     rows: Rows,
+    /// The rigid joints' armature (its kinetic energy is the link block's too).
+    armature: Option<OVector<f64, D>>,
     /// Work of external agents besides the pushes: the storage the environment gains or
     /// loses when it is put back or taken away \[J\].
     external_work: f64,
@@ -252,6 +255,45 @@ where
         x0: &JointState<D>,
         h: f64,
     ) -> Result<Self, RunError> {
+        Self::build(rigid, flexible, None, frame, environment, pushes, x0, h)
+    }
+
+    /// The plant of a scenario's `robot` (flexible joints, or rigid joints with the drives'
+    /// armature added to `M(q)`'s diagonal), as [`Self::new`].
+    ///
+    /// # Errors
+    /// As [`Self::new`], and for an armature the rigid-body block refuses.
+    pub fn of_robot(
+        robot: &super::setup::Robot<D>,
+        frame: FrameId,
+        environment: Box<dyn Environment>,
+        pushes: bool,
+        x0: &JointState<D>,
+        h: f64,
+    ) -> Result<Self, RunError> {
+        Self::build(
+            robot.rigid.clone(),
+            robot.flexible_joints(),
+            robot.rigid_armature(),
+            frame,
+            environment,
+            pushes,
+            x0,
+            h,
+        )
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn build(
+        rigid: RobotModel<D>,
+        flexible: Option<&FlexibleJointModel<D>>,
+        armature: Option<&[f64]>,
+        frame: FrameId,
+        environment: Box<dyn Environment>,
+        pushes: bool,
+        x0: &JointState<D>,
+        h: f64,
+    ) -> Result<Self, RunError> {
         let n = rigid.nv();
         if rigid.nq() != n || x0.q.len() != n {
             return Err(model_err(format!(
@@ -276,17 +318,19 @@ where
                     (hs.link, Some(hs.motor))
                 }
                 None => {
-                    let link = b.add(
-                        "link",
-                        RigidBodyBlock::new(rigid.clone()).with_external_ports(externals),
-                    );
+                    let mut body =
+                        RigidBodyBlock::new(rigid.clone()).with_external_ports(externals);
+                    if let Some(a) = armature {
+                        body = body.with_armature(a).map_err(model_err)?;
+                    }
+                    let link = b.add(block::LINK, body);
                     b.export("tau_m", link.port(RigidBodyBlock::JOINT));
                     (link, None)
                 }
             };
         let env = wire_environment(
             &mut b,
-            "environment",
+            block::ENVIRONMENT,
             EnvironmentBlock::new(Arc::clone(&environment)),
             link,
             RigidBodyBlock::EXTERNAL,
@@ -298,7 +342,7 @@ where
         if let Some(cell) = &push {
             let cell = Arc::clone(cell);
             let source = b.add(
-                "push",
+                block::PUSH,
                 EffortSource::<Cartesian, _>::new(6, move |_t, y: &mut [f64]| cell.write(y)),
             );
             let modulus = frame_jacobian_modulation(&rigid, frame, link).map_err(model_err)?;
@@ -335,11 +379,11 @@ where
         };
         let row = |n: &str| names.iter().position(|m| m == n);
         let rows = Rows {
-            link: row("link").ok_or_else(|| model_err("no link row"))?,
-            spring: row("spring"),
-            motor: row("motor"),
-            environment: row("environment").ok_or_else(|| model_err("no environment row"))?,
-            push: row("push"),
+            link: row(block::LINK).ok_or_else(|| model_err("no link row"))?,
+            spring: row(block::SPRING),
+            motor: row(block::MOTOR),
+            environment: row(block::ENVIRONMENT).ok_or_else(|| model_err("no environment row"))?,
+            push: row(block::PUSH),
         };
         let mut sim = Simulation::new(diagram, Rk4::default(), h, &x).map_err(model_err)?;
         // The runner reads the storages at its recording instants only.
@@ -356,6 +400,8 @@ where
             environment,
             push,
             rows,
+            armature: armature
+                .map(|a| OVector::<f64, D>::from_column_slice_generic(rigid.dim(), U1, a)),
             external_work: 0.0,
             q: x0.q.clone(),
             qd: x0.qd.clone(),
@@ -517,8 +563,13 @@ where
     pub fn energy(&mut self) -> PlantEnergy {
         self.sim.refresh_storages();
         self.load_links();
-        let link_kinetic =
+        let mut link_kinetic =
             kinetic_energy(&self.rigid, &mut self.data, &self.q, &self.qd).unwrap_or(f64::NAN);
+        if let Some(a) = &self.armature {
+            // The rotors' ½q̇ᵀBq̇, which the link block stores with the links'.
+            let rotors: f64 = a.iter().zip(self.qd.iter()).map(|(a, v)| a * v * v).sum();
+            link_kinetic += 0.5 * rotors;
+        }
         let gravity = potential_energy(&self.rigid, &mut self.data, &self.q).unwrap_or(f64::NAN);
         let rows = self.sim.ledger().rows();
         let storage = |r: Option<usize>| r.map_or(0.0, |i| rows[i].storage);
@@ -560,12 +611,15 @@ where
     }
 }
 
-/// What the runner needs of a plant: its joint state, the contact view, one held step, the
-/// storages and the books. [`PlantDiagram`] (RK4 on the diagram) and, for
-/// `simulation.integrator = "imex"`, [`super::plant::ImexPlant`].
-pub trait RunPlant {
-    /// The joint state now.
-    fn joints(&self) -> JointState;
+/// What the runner needs of a plant over `D` joints: its joint state, the contact view, one
+/// held step, the storages and the books. [`PlantDiagram`] (RK4 on the diagram) and, for
+/// `simulation.integrator = "imex"`, [`super::plant::ImexPlant`] (seven joints).
+pub trait RunPlant<D: Dim = Dof>
+where
+    DefaultAllocator: JointAllocator<D>,
+{
+    /// Writes the joint state now into `out` (no allocation).
+    fn joints_into(&self, out: &mut JointState<D>);
     /// Takes the environment away (`false`) or puts it back (`true`), booking the storage
     /// jump as external work.
     fn set_environment_active(&mut self, active: bool);
@@ -573,7 +627,7 @@ pub trait RunPlant {
     fn view(&mut self) -> ContactView;
     /// One physics step of length `h` with `tau_m` and `push` held; `false` when the state
     /// would become non-finite (the run has diverged).
-    fn step(&mut self, tau_m: &V7, push: &Vector3<f64>, h: f64) -> bool;
+    fn step(&mut self, tau_m: &OVector<f64, D>, push: &Vector3<f64>, h: f64) -> bool;
     /// The storages of the plant's blocks now.
     fn energy(&mut self) -> PlantEnergy;
     /// Energy dissipated by the joint dampers so far \[J\].
@@ -584,9 +638,16 @@ pub trait RunPlant {
     fn push_work(&self) -> f64;
 }
 
-impl RunPlant for PlantDiagram<Dof> {
-    fn joints(&self) -> JointState {
-        PlantDiagram::joints(self)
+impl<D> RunPlant<D> for PlantDiagram<D>
+where
+    D: Dim + Send + Sync + 'static,
+    DefaultAllocator: JointAllocator<D>,
+    OVector<f64, D>: Send + Sync,
+    OMatrix<f64, D, D>: Send + Sync,
+    OMatrix<f64, U6, D>: Send + Sync,
+{
+    fn joints_into(&self, out: &mut JointState<D>) {
+        PlantDiagram::joints_into(self, out);
     }
     fn set_environment_active(&mut self, active: bool) {
         PlantDiagram::set_environment_active(self, active);
@@ -594,7 +655,7 @@ impl RunPlant for PlantDiagram<Dof> {
     fn view(&mut self) -> ContactView {
         PlantDiagram::view(self)
     }
-    fn step(&mut self, tau_m: &V7, push: &Vector3<f64>, h: f64) -> bool {
+    fn step(&mut self, tau_m: &OVector<f64, D>, push: &Vector3<f64>, h: f64) -> bool {
         debug_assert_eq!(
             h,
             self.step_size(),

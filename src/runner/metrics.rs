@@ -5,7 +5,7 @@ use phorce_tanks::{Ledger, TaskEnergy};
 use serde::Serialize;
 
 use super::RunSpec;
-use super::record::{Recording, col};
+use super::record::Recording;
 use super::schedule::Schedule;
 
 /// The regulation band: `|F_ext,z − F_d,z| ≤ 2 % |f_d|` over the final second of force
@@ -266,10 +266,6 @@ pub struct RunMetrics {
     pub safety: Option<SafetyMetrics>,
 }
 
-fn pos(r: &[f64; super::record::NCOL]) -> Vector3<f64> {
-    Vector3::new(r[col::X], r[col::X + 1], r[col::X + 2])
-}
-
 #[allow(clippy::too_many_lines)]
 pub(crate) fn compute(
     rec: &Recording,
@@ -281,9 +277,11 @@ pub(crate) fn compute(
     diverged_at: Option<f64>,
     h: f64,
 ) -> RunMetrics {
-    let rows = rec.rows();
-    let last = rows.last().copied().unwrap_or([0.0; super::record::NCOL]);
-    let t_end = last[col::T];
+    let c = rec.layout();
+    let pos = |r: &[f64]| Vector3::new(r[c.x], r[c.x + 1], r[c.x + 2]);
+    let zeros = vec![0.0; c.len()];
+    let last = rec.last().unwrap_or(&zeros);
+    let t_end = last[c.t];
     let f_d = schedule.desired()[2];
     // The final second of force control.
     let force_end = (0..schedule.len())
@@ -293,23 +291,20 @@ pub(crate) fn compute(
         .map(|s| s.1.min(t_end));
     let (regulated, final_err, max_err) = match force_end {
         Some(end) => {
-            let window: Vec<f64> = rows
-                .iter()
-                .filter(|r| r[col::T] >= end - 1.0 - 1e-9 && r[col::T] <= end + 1e-9)
-                .map(|r| r[col::F_ERR + 2])
+            let window: Vec<f64> = rec
+                .rows()
+                .filter(|r| r[c.t] >= end - 1.0 - 1e-9 && r[c.t] <= end + 1e-9)
+                .map(|r| r[c.f_err + 2])
                 .collect();
             let max = window.iter().fold(0.0_f64, |m, e| m.max(e.abs()));
             let fin = window.last().copied().unwrap_or(f64::NAN);
             let ok = diverged_at.is_none() && max.is_finite() && max <= REGULATION_BAND * f_d.abs();
             (Some(ok), fin, max)
         }
-        None => (None, last[col::F_ERR + 2], f64::NAN),
+        None => (None, last[c.f_err + 2], f64::NAN),
     };
     let has_tank = spec.variant.has_tank();
-    let min_tank = rows
-        .iter()
-        .map(|r| r[col::TANK])
-        .fold(f64::INFINITY, f64::min);
+    let min_tank = rec.rows().map(|r| r[c.tank]).fold(f64::INFINITY, f64::min);
     let t = spec.tank;
     let tank = books.tank_ledger.map(|l| TankMetrics {
         detach: t.detach.clone(),
@@ -317,7 +312,7 @@ pub(crate) fn compute(
         lower_limit_j: t.lower_limit,
         upper_limit_j: t.upper_limit,
         initial_j: books.tank_initial,
-        final_j: last[col::TANK],
+        final_j: last[c.tank],
         min_j: min_tank,
         from_dissipation_j: l.from_dissipation.value(),
         to_force_part_j: l.to_force_part.value(),
@@ -348,21 +343,21 @@ pub(crate) fn compute(
         ),
         max_bound_ratio: l.max_bound_ratio,
         bound_violations_explained: explain_violations(&l),
-        ledger_residual_j: last[col::TANK] - l.balance(books.tank_initial),
+        ledger_residual_j: last[c.tank] - l.balance(books.tank_initial),
     });
     let phases = (0..schedule.len())
         .map(|i| {
             let (start, end, force) = schedule.span(i);
-            let e: Vec<f64> = rows
-                .iter()
-                .filter(|r| r[col::PHASE] as usize == i)
-                .map(|r| r[col::F_ERR + 2])
+            let e: Vec<f64> = rec
+                .rows()
+                .filter(|r| r[c.phase] as usize == i)
+                .map(|r| r[c.f_err + 2])
                 .collect();
             let n = e.len().max(1) as f64;
-            let min_z = rows
-                .iter()
-                .filter(|r| r[col::PHASE] as usize == i)
-                .map(|r| r[col::X + 2])
+            let min_z = rec
+                .rows()
+                .filter(|r| r[c.phase] as usize == i)
+                .map(|r| r[c.x + 2])
                 .fold(f64::INFINITY, f64::min);
             PhaseMetrics {
                 name: schedule.names().nth(i).unwrap_or("").to_owned(),
@@ -378,45 +373,41 @@ pub(crate) fn compute(
     let surface = spec.environment.kind != "free";
     let height = spec.environment.height;
     let max_drop = surface.then(|| {
-        rows.iter()
-            .map(|r| height - r[col::X + 2])
+        rec.rows()
+            .map(|r| height - r[c.x + 2])
             .fold(f64::NEG_INFINITY, f64::max)
     });
-    let max_dev = rows
-        .iter()
+    let max_dev = rec
+        .rows()
         .map(|r| {
-            (pos(r) - Vector3::new(r[col::SETPOINT], r[col::SETPOINT + 1], r[col::SETPOINT + 2]))
-                .norm()
+            (pos(r) - Vector3::new(r[c.setpoint], r[c.setpoint + 1], r[c.setpoint + 2])).norm()
         })
         .fold(0.0, f64::max);
-    let speeds: Vec<f64> = rows
-        .windows(2)
-        .map(|w| (pos(&w[1]) - pos(&w[0])).norm() / (w[1][col::T] - w[0][col::T]).max(1e-12))
+    let speeds: Vec<f64> = rec
+        .pairs()
+        .map(|(a, b)| (pos(b) - pos(a)).norm() / (b[c.t] - a[c.t]).max(1e-12))
         .collect();
     let max_speed = speeds.iter().copied().fold(0.0, f64::max);
     let final_speed = speeds.last().copied().unwrap_or(0.0);
-    let first_contact = rows
-        .iter()
-        .find(|r| r[col::CONTACT] > 0.5)
-        .map(|r| r[col::T]);
-    let contact_losses = rows
-        .windows(2)
-        .filter(|w| w[0][col::CONTACT] > 0.5 && w[1][col::CONTACT] < 0.5)
+    let first_contact = rec.rows().find(|r| r[c.contact] > 0.5).map(|r| r[c.t]);
+    let contact_losses = rec
+        .pairs()
+        .filter(|(a, b)| a[c.contact] > 0.5 && b[c.contact] < 0.5)
         .count() as u32;
-    let peak = rows.iter().map(|r| r[col::F_EXT + 2]).fold(0.0, f64::max);
+    let peak = rec.rows().map(|r| r[c.f_ext + 2]).fold(0.0, f64::max);
 
-    let storage_end: f64 = (0..5).map(|i| last[col::STORAGE + i]).sum();
-    let w_m = last[col::MOTOR_WORK];
-    let w_p = last[col::PUSH_WORK];
-    let e_j = last[col::JOINT_DISS];
-    let e_e = last[col::ENV_DISS];
+    let storage_end: f64 = c.storages().map(|i| last[i]).sum();
+    let w_m = last[c.motor_work];
+    let w_p = last[c.push_work];
+    let e_j = c.joint_dissipation.map_or(0.0, |i| last[i]);
+    let e_e = last[c.environment_dissipation];
     let plant_residual = (storage_end - books.plant_initial) - (w_m + w_p - e_j - e_e);
     let plant_scale =
         books.plant_initial.abs() + storage_end.abs() + w_m.abs() + w_p.abs() + e_j + e_e;
-    let ctrl_end = last[col::S_I] + if has_tank { last[col::TANK] } else { 0.0 };
+    let ctrl_end = last[c.s_i] + if has_tank { last[c.tank] } else { 0.0 };
     let d_ctrl = ctrl_end - books.controller_initial;
-    let w_c = last[col::PORT_WORK];
-    let w_s = last[col::SETPOINT_WORK];
+    let w_c = last[c.port_work];
+    let w_s = last[c.setpoint_work];
     let residual = d_ctrl + w_c - w_s;
     let scale = books.controller_initial.abs() + ctrl_end.abs() + w_c.abs() + w_s.abs();
     let allowance = books.zoh_error

@@ -34,18 +34,22 @@ pub mod stability;
 pub mod suite;
 pub mod world;
 
-use nalgebra::{Isometry3, Vector3, Vector6};
+use nalgebra::{
+    Const, DVector, DefaultAllocator, Dim, Dyn, Isometry3, OMatrix, OVector, U1, U6, Vector3,
+    Vector6,
+};
+use phorce_control::unified::UnifiedAllocator;
 use phorce_control::{
     ControlledRobot, DampingStatus, Measurement, Reference, UnifiedController, UnifiedState,
     Variant,
 };
-use phorce_dynamics::RobotData;
 use phorce_dynamics::algorithms::gravity;
+use phorce_dynamics::{FlexibleJointModel, FrameId, RobotData, RobotModel};
 
 use crate::scenario::schema::Integrator;
-use diagram::{JointState, PlantDiagram, RunPlant, V7};
+use diagram::{JointState, PlantDiagram, RunPlant};
 pub use metrics::RunMetrics;
-use record::{NCOL, Recording, Row};
+use record::Recording;
 use schedule::Schedule;
 
 use crate::scenario::schema::{
@@ -169,7 +173,68 @@ pub struct RunOutput {
     /// Phase names.
     pub phase_names: Vec<String>,
     /// The robot's joint state at the end (the last finite one if the run diverged).
-    pub final_state: JointState,
+    pub final_state: JointState<Dyn>,
+}
+
+/// The allocator bounds of a run over `D` joints (the robot's and the controller's),
+/// bundled in one trait (implemented by `DefaultAllocator` for every dimension that has
+/// them).
+pub trait RunAllocator<D: Dim>: UnifiedAllocator<D> {}
+
+impl<D: Dim> RunAllocator<D> for DefaultAllocator where DefaultAllocator: UnifiedAllocator<D> {}
+
+/// A joint dimension the runner runs: `Const<7>` (the LWR-III, the Panda) and `Dyn` (any
+/// other number of joints). One code path; the dimension only picks the storage.
+pub trait RunDim: Dim + Send + Sync + 'static
+where
+    DefaultAllocator: RunAllocator<Self>,
+{
+    /// The `simulation.integrator = "imex"` plant (the Strang splitting of [`plant`]), which
+    /// exists for seven joints only.
+    ///
+    /// # Errors
+    /// [`RunError::Model`] for another number of joints.
+    fn imex_plant(
+        rigid: RobotModel<Self>,
+        flexible: Option<&FlexibleJointModel<Self>>,
+        frame: FrameId,
+        environment: Box<dyn phorce_dynamics::environment::Environment>,
+        x0: &JointState<Self>,
+    ) -> Result<Box<dyn RunPlant<Self>>, RunError>;
+}
+
+impl RunDim for Const<7> {
+    fn imex_plant(
+        rigid: RobotModel<Self>,
+        flexible: Option<&FlexibleJointModel<Self>>,
+        frame: FrameId,
+        environment: Box<dyn phorce_dynamics::environment::Environment>,
+        x0: &JointState<Self>,
+    ) -> Result<Box<dyn RunPlant<Self>>, RunError> {
+        Ok(Box::new(plant::ImexPlant::new(
+            rigid,
+            flexible,
+            frame,
+            environment,
+            x0,
+        )))
+    }
+}
+
+impl RunDim for Dyn {
+    fn imex_plant(
+        rigid: RobotModel<Self>,
+        _flexible: Option<&FlexibleJointModel<Self>>,
+        _frame: FrameId,
+        _environment: Box<dyn phorce_dynamics::environment::Environment>,
+        _x0: &JointState<Self>,
+    ) -> Result<Box<dyn RunPlant<Self>>, RunError> {
+        Err(RunError::Model(format!(
+            "simulation.integrator = \"imex\" runs seven-joint robots only (this one has {}); \
+             use \"rk4\"",
+            rigid.nv()
+        )))
+    }
 }
 
 fn push_at(ds: &[DisturbanceSpec], t: f64) -> Vector3<f64> {
@@ -188,33 +253,54 @@ fn push_at(ds: &[DisturbanceSpec], t: f64) -> Vector3<f64> {
 /// [`RunError`] when the models or the controller cannot be built; a simulation that
 /// diverges stops early and says so in [`RunMetrics::diverged_at_s`].
 pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutput, RunError> {
-    run_observed(spec, progress, &mut |_, _, _, _| {})
+    if setup::robot::<Dyn>(spec.scenario)?.rigid.nv() == 7 {
+        run_in::<Const<7>>(spec, progress, &mut |_, _, _, _| {}).map(|(o, _)| o)
+    } else {
+        run_in::<Dyn>(spec, progress, &mut |_, _, _, _| {}).map(|(o, _)| o)
+    }
 }
 
 /// What [`run_observed`] shows its observer after every controller tick: the controller, the
 /// tick's measurement and reference, and the motor torque it returned.
-pub type TickObserver<'o> = dyn FnMut(
-        &UnifiedController<nalgebra::Const<7>>,
-        &Measurement<'_, nalgebra::Const<7>>,
-        &Reference,
-        &V7,
-    ) + 'o;
+pub type TickObserver<'o, D = Const<7>> =
+    dyn FnMut(&UnifiedController<D>, &Measurement<'_, D>, &Reference, &OVector<f64, D>) + 'o;
 
-/// As [`run`], calling `observer` after every controller tick of the run (not of its
-/// settling pre-run): the hook of the controller fixture's recorder
+/// As [`run`] for a seven-joint robot, calling `observer` after every controller tick of the
+/// run (not of its settling pre-run): the hook of the controller fixture's recorder
 /// (`control/tests/fixtures/README.md`).
 ///
 /// # Errors
-/// As [`run`].
+/// As [`run`]; [`RunError::Model`] when the robot does not have seven joints.
 pub fn run_observed(
     spec: &RunSpec<'_>,
     progress: &mut dyn FnMut(f64),
     observer: &mut TickObserver<'_>,
 ) -> Result<RunOutput, RunError> {
+    run_in::<Const<7>>(spec, progress, observer).map(|(o, _)| o)
+}
+
+/// The run over `D` joints (one code path for `Const<7>` and `Dyn`), with its final state.
+#[allow(clippy::too_many_lines)]
+fn run_in<D: RunDim>(
+    spec: &RunSpec<'_>,
+    progress: &mut dyn FnMut(f64),
+    observer: &mut TickObserver<'_, D>,
+) -> Result<(RunOutput, JointState<D>), RunError>
+where
+    DefaultAllocator: RunAllocator<D>,
+    OVector<f64, D>: Send + Sync,
+    OMatrix<f64, D, D>: Send + Sync,
+    OMatrix<f64, U6, D>: Send + Sync,
+{
     let s = spec.scenario;
-    let (rigid, flexible) = setup::lwr3()?;
-    let is_flexible = s.robot.kind == "flexible";
-    let mut x = setup::initial_state(s, &flexible)?;
+    let robot = setup::robot::<D>(s)?;
+    let rigid = &robot.rigid;
+    let flexible = robot.flexible_joints();
+    let is_flexible = flexible.is_some();
+    let armature = robot.rigid_armature();
+    let mut x = setup::initial_state(s, &robot)?;
+    let n = x.q.len();
+    let dim = x.q.shape_generic().0;
     if let Some(settle) = spec.settle_with_impedance {
         // Settle with impedance control alone (force loop open) and start from there, at rest.
         let hold = [PhaseSpec {
@@ -233,12 +319,12 @@ pub fn run_observed(
             settle_with_impedance: None,
             ..spec.clone()
         };
-        let settled = run(&pre, &mut |_| {})?;
-        x = settled.final_state;
-        x.qd = V7::zeros();
-        x.theta_d = V7::zeros();
+        let (_, settled) = run_in::<D>(&pre, &mut |_| {}, &mut |_, _, _, _| {})?;
+        x = settled;
+        x.qd.fill(0.0);
+        x.theta_d.fill(0.0);
     }
-    let pose0 = setup::pose_at(&rigid, &s.robot.frame, &x.q)?;
+    let pose0 = setup::pose_at(rigid, &s.robot.frame, &x.q)?;
     let p0 = pose0.translation.vector;
     let setpoint0 = spec
         .initial_setpoint
@@ -268,20 +354,22 @@ pub fn run_observed(
         spec.without_shaping,
         initial_energy,
     );
-    let robot = if is_flexible {
-        ControlledRobot::Flexible(flexible.clone())
-    } else {
-        ControlledRobot::Rigid(rigid.clone())
+    let controlled = match flexible {
+        Some(f) => ControlledRobot::Flexible(f.clone()),
+        None => ControlledRobot::Rigid(rigid.clone()),
     };
-    let ctrl = UnifiedController::try_new(robot, &s.robot.frame, params)
+    let ctrl = UnifiedController::try_new(controlled, &s.robot.frame, params)
         .map_err(|e| RunError::Controller(e.to_string()))?;
     let mut state = UnifiedState::new(&ctrl);
     let frame = rigid
         .frame_id(&s.robot.frame)
         .map_err(|e| RunError::Model(e.to_string()))?;
     let surface = world::build(spec.environment).map_err(RunError::Model)?;
-    let stiffness = *flexible.stiffness();
-    let mut gdata = RobotData::new(&rigid);
+    let stiffness = flexible.map_or_else(
+        || OVector::<f64, D>::zeros_generic(dim, U1),
+        |f| f.stiffness().clone(),
+    );
+    let mut gdata = RobotData::new(rigid);
 
     let schedule = Schedule::new(
         spec.phases,
@@ -299,14 +387,15 @@ pub fn run_observed(
         (env.stiffness, env.damping)
     };
     let integrator = s.simulation.integrator;
-    let limit = stability::step_limit_for(
+    let limit = stability::step_limit_of_robot(
         integrator,
-        &rigid,
-        is_flexible.then_some(&flexible),
+        rigid,
+        flexible,
+        armature,
         frame,
         &x.q,
         contact,
-        Vector3::z(),
+        Vector3::new(0.0, 0.0, 1.0),
     );
     let mut substeps = (period / requested).round().max(1.0) as usize;
     let mut subdivided = false;
@@ -333,23 +422,23 @@ pub fn run_observed(
         subdivided = true;
     }
     let h = period / substeps as f64;
-    let mut plant: Box<dyn RunPlant> = match integrator {
-        Integrator::Rk4 => Box::new(PlantDiagram::new(
-            rigid.clone(),
-            is_flexible.then_some(&flexible),
+    let mut plant: Box<dyn RunPlant<D>> = match integrator {
+        Integrator::Rk4 => Box::new(PlantDiagram::of_robot(
+            &robot,
             frame,
             surface,
             !spec.disturbances.is_empty(),
             &x,
             h,
         )?),
-        Integrator::Imex => Box::new(plant::ImexPlant::new(
-            rigid.clone(),
-            is_flexible.then_some(&flexible),
-            frame,
-            surface,
-            &x,
-        )),
+        Integrator::Imex if armature.is_some() => {
+            return Err(RunError::Model(
+                "simulation.integrator = \"imex\" does not take robot.armature (its plant \
+                 has none); use \"rk4\""
+                    .into(),
+            ));
+        }
+        Integrator::Imex => D::imex_plant(rigid.clone(), flexible, frame, surface, &x)?,
     };
     let step = metrics::StepCheck {
         requested_s: requested,
@@ -373,13 +462,26 @@ pub fn run_observed(
     let mut min_eig = f64::INFINITY;
     let ticks = (schedule.duration() / period).round() as usize;
     let every = (rate / s.simulation.record_rate_hz).round().max(1.0) as usize;
-    let mut rec = Recording::with_capacity(ticks / every + 2);
+    let layout = record::Layout::new(n, is_flexible);
+    let c = layout.clone();
+    let mut row = vec![0.0; layout.len()];
+    let mut rec = Recording::with_capacity(
+        layout,
+        schedule.names().map(str::to_owned).collect(),
+        ticks / every + 2,
+    );
     let filter_gain = s
         .sensor
         .lowpass_hz
         .map_or(1.0, |f| 1.0 - (-std::f64::consts::TAU * f * period).exp());
 
-    let mut tau = V7::zeros();
+    // Joint-space workspaces, allocated once (the loop allocates nothing, also for `Dyn`).
+    let zeros = || OVector::<f64, D>::zeros_generic(dim, U1);
+    let mut tau = zeros();
+    let mut g_held = zeros();
+    let mut theta_before = zeros();
+    let mut dtheta = zeros();
+    let mut tmp = zeros();
     let mut filtered = Vector6::<f64>::zeros();
     let mut motor_work = 0.0;
     let mut port_work = 0.0;
@@ -406,7 +508,7 @@ pub fn run_observed(
         if !injector.is_empty() {
             plant.set_environment_active(injector.environment_present(t));
         }
-        let x = plant.joints();
+        plant.joints_into(&mut x);
         let view = plant.view();
         let push = push_at(spec.disturbances, t);
         let mut sensed = view.contact.wrench;
@@ -433,12 +535,19 @@ pub fn run_observed(
         };
         let rep = ctrl.tick(&mut state, &measurement, &reference, &mut tau);
         observer(&ctrl, &measurement, &reference, &tau);
-        // Gravity compensation held over the interval: g(q̄_k) = K(θ_k − q̄_k) (flexible).
-        let g_held: V7 = if is_flexible {
-            stiffness.component_mul(&(x.theta - state.static_equivalent()))
+        // Gravity compensation held over the interval (the motor side's g(q̄_k) for flexible
+        // joints, g(q_k) for rigid ones).
+        if is_flexible {
+            // g(q̄_k) = K(θ_k − q̄_k).
+            g_held.copy_from(&x.theta);
+            g_held -= state.static_equivalent();
+            g_held.component_mul_assign(&stiffness);
         } else {
-            gravity(&rigid, &mut gdata, &x.q).map_or_else(|_| V7::zeros(), |g| *g)
-        };
+            match gravity(rigid, &mut gdata, &x.q) {
+                Ok(g) => g_held.copy_from(g),
+                Err(_) => g_held.fill(0.0),
+            }
+        }
         let s_i = if spec.variant.has_stiffness() {
             rep.impedance_storage
         } else {
@@ -459,47 +568,56 @@ pub fn run_observed(
                         0.0
                     };
             }
-            let fd_row = if r.force {
+            // The force error is against the task's f_d also while the loop is open.
+            let fd_task = if r.force {
                 r.wrench
             } else {
                 schedule.desired()
             };
-            let mut row: Row = [0.0; NCOL];
-            row[0] = t;
-            row[1] = r.phase as f64;
-            for i in 0..7 {
-                row[2 + i] = x.q[i];
-                row[9 + i] = x.theta[i];
+            let orientation_error =
+                (reference.setpoint.rotation * rep.pose.rotation.inverse()).scaled_axis();
+            row[c.t] = t;
+            row[c.phase] = r.phase as f64;
+            for i in 0..n {
+                row[c.q + i] = x.q[i];
+                row[c.qd + i] = x.qd[i];
+                row[c.tau + i] = tau[i];
+                if let Some(th) = c.theta {
+                    row[th + i] = x.theta[i];
+                }
             }
             for i in 0..3 {
-                row[16 + i] = view.position[i];
-                row[19 + i] = r.setpoint[i];
-                row[22 + i] = sensed[i];
-                row[25 + i] = filtered[i];
-                row[28 + i] = fd_row[i];
-                row[31 + i] = filtered[i] - fd_row[i];
+                row[c.x + i] = view.position[i];
+                row[c.setpoint + i] = r.setpoint[i];
+                row[c.orientation_error + i] = orientation_error[i];
+                row[c.f_ext + i] = sensed[i];
+                row[c.f_meas + i] = filtered[i];
+                row[c.f_d + i] = r.wrench[i];
+                row[c.f_err + i] = filtered[i] - fd_task[i];
             }
-            row[34] = tank_energy;
-            row[35] = rep.rho.0;
-            row[36] = rep.alpha;
-            row[37] = rep.beta;
-            row[38] = rep.gamma;
-            row[39] = s_i;
-            row[40] = en.link_kinetic;
-            row[41] = en.gravity;
-            row[42] = en.joint_spring;
-            row[43] = en.motor_kinetic;
-            row[44] = en.environment;
-            row[45] = plant.joint_dissipation();
-            row[46] = plant.environment_dissipation();
-            row[47] = motor_work;
-            row[48] = port_work;
-            row[49] = plant.push_work();
-            row[50] = tank_in;
-            row[51] = tank_out;
-            row[52] = if view.contact.in_contact { 1.0 } else { 0.0 };
-            row[53] = setpoint_work;
-            rec.push(row);
+            row[c.tank] = tank_energy;
+            row[c.rho] = rep.rho.0;
+            row[c.alpha] = rep.alpha;
+            row[c.beta] = rep.beta;
+            row[c.gamma] = rep.gamma;
+            row[c.s_i] = s_i;
+            row[c.link_kinetic] = en.link_kinetic;
+            row[c.gravity] = en.gravity;
+            if let (Some(sp), Some(mo), Some(jd)) = (c.spring, c.motor, c.joint_dissipation) {
+                row[sp] = en.joint_spring;
+                row[mo] = en.motor_kinetic;
+                row[jd] = plant.joint_dissipation();
+            }
+            row[c.environment] = en.environment;
+            row[c.environment_dissipation] = plant.environment_dissipation();
+            row[c.motor_work] = motor_work;
+            row[c.port_work] = port_work;
+            row[c.push_work] = plant.push_work();
+            row[c.tank_in] = tank_in;
+            row[c.tank_out] = tank_out;
+            row[c.contact] = if view.contact.in_contact { 1.0 } else { 0.0 };
+            row[c.setpoint_work] = setpoint_work;
+            rec.push(&row);
         }
         if k == ticks {
             break;
@@ -531,7 +649,7 @@ pub fn run_observed(
             }
         }
         prev_pose = Some(rep.pose);
-        let theta_before = x.theta;
+        theta_before.copy_from(&x.theta);
         // A step that would leave the state non-finite is refused by the simulation (the
         // state stays the last finite one): the run has diverged.
         let mut finite = true;
@@ -542,7 +660,7 @@ pub fn run_observed(
                 break;
             }
         }
-        let x = plant.joints();
+        plant.joints_into(&mut x);
         if let Some(sf) = safety.as_mut().filter(|sf| t + 1e-12 >= sf.start_s) {
             // Counted from the fault's start: what the safe paths did about it.
             sf.all_finite &= finite && tau.iter().all(|v| v.is_finite());
@@ -561,19 +679,25 @@ pub fn run_observed(
             let p_start = *start_position.get_or_insert(view.position);
             sf.max_displacement_m = sf.max_displacement_m.max((view.position - p_start).norm());
         }
-        let dtheta = x.theta - theta_before;
+        dtheta.copy_from(&x.theta);
+        dtheta -= &theta_before;
         if spec.variant.has_stiffness() {
             // τ_m = g + J_θᵀF_K + τ_dissipative + τ_force (the tick's composition, eq. (17)).
-            let tau_el = tau - g_held - state.held_dissipative_torque() - state.held_force_torque();
+            tmp.copy_from(&tau);
+            tmp -= &g_held;
+            tmp -= state.held_dissipative_torque();
+            tmp -= state.held_force_torque();
             let work = if rep.fault.is_none() {
-                tau_el.dot(&dtheta)
+                tmp.dot(&dtheta)
             } else {
                 f64::NAN
             };
             held_spring = Some((rep.pose, reference.setpoint, work));
         }
         motor_work += tau.dot(&dtheta);
-        port_work += (tau - g_held).dot(&dtheta);
+        tmp.copy_from(&tau);
+        tmp -= &g_held;
+        port_work += tmp.dot(&dtheta);
         let far = (view.position - p0).norm() > 1.5;
         if !finite || far {
             diverged_at = Some(t);
@@ -609,13 +733,24 @@ pub fn run_observed(
         step,
     };
     let metrics = metrics::compute(&rec, &schedule, spec, p0, energies, &books, diverged_at, h);
-    Ok(RunOutput {
-        name: spec.name.clone(),
-        recording: rec,
-        metrics,
-        phase_names: schedule.names().map(str::to_owned).collect(),
-        final_state: plant.joints(),
-    })
+    plant.joints_into(&mut x);
+    let dynamic = |v: &OVector<f64, D>| DVector::from_column_slice(v.as_slice());
+    let final_state = JointState::<Dyn> {
+        q: dynamic(&x.q),
+        qd: dynamic(&x.qd),
+        theta: dynamic(&x.theta),
+        theta_d: dynamic(&x.theta_d),
+    };
+    Ok((
+        RunOutput {
+            name: spec.name.clone(),
+            recording: rec,
+            metrics,
+            phase_names: schedule.names().map(str::to_owned).collect(),
+            final_state,
+        },
+        x,
+    ))
 }
 
 /// The safe behaviours that acted in a fault run, each with its measured count.

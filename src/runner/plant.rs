@@ -555,13 +555,13 @@ impl ImexPlant {
 }
 
 impl super::diagram::RunPlant for ImexPlant {
-    fn joints(&self) -> super::diagram::JointState {
-        super::diagram::JointState {
+    fn joints_into(&self, out: &mut super::diagram::JointState) {
+        *out = super::diagram::JointState {
             q: self.x.q,
             qd: self.x.qd,
             theta: self.x.theta,
             theta_d: self.x.theta_d,
-        }
+        };
     }
     fn set_environment_active(&mut self, active: bool) {
         self.plant.set_environment_active(active, &mut self.x);

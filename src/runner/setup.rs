@@ -1,18 +1,23 @@
 //! From a validated scenario to the objects of a run: models, controller parameters, the
 //! initial state, the task-energy estimates.
 
-use nalgebra::{Isometry3, Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{
+    DefaultAllocator, Dim, Isometry3, Matrix3, Matrix6, OVector, Rotation3, UnitQuaternion,
+    Vector3, Vector6,
+};
 use phorce_control::blocks::NullSpaceParams;
 use phorce_control::{
     CartesianImpedanceParams, ContactShapingParams, CriticalDampingParams, DampingParams,
     ForcePidParams, TankParams, UnifiedParams, Variant, VelocityMode,
 };
 use phorce_dynamics::algorithms::forward_kinematics;
-use phorce_dynamics::{FixedPointOptions, FlexibleJointModel, RobotData, RobotModel, urdf};
+use phorce_dynamics::{
+    FixedPointOptions, FlexibleJointModel, JointAllocator, RobotData, RobotModel, urdf,
+};
 use phorce_tanks::{ContactStatics, Detach, Release, TaskEnergy};
 
 use super::RunError;
-use super::diagram::{Dof, JointState, V7};
+use super::diagram::{Dof, JointState};
 use crate::scenario::schema::{EnvironmentSpec, ScenarioFile, TankSpec};
 
 /// The shipped LWR-III description (`models/lwr3.urdf`).
@@ -20,9 +25,64 @@ const LWR3_URDF: &str = include_str!("../../models/lwr3.urdf");
 /// Its joint elasticity (`models/lwr3_flexible.json`).
 const LWR3_FLEXIBLE: &str = include_str!("../../models/lwr3_flexible.json");
 
+/// The robot of a run, in the dimension `D`: the links, and either the flexible joints or
+/// the rigid joints' armature.
+#[derive(Clone, Debug)]
+pub struct Robot<D: Dim>
+where
+    DefaultAllocator: JointAllocator<D>,
+{
+    /// The links.
+    pub rigid: RobotModel<D>,
+    /// The flexible-joint model (links, springs, rotors) when the joints are flexible.
+    pub flexible: Option<FlexibleJointModel<D>>,
+    /// The armature per joint \[kg·m²\] when the joints are rigid and have one.
+    pub armature: Option<Vec<f64>>,
+}
+
+impl<D: Dim> Robot<D>
+where
+    DefaultAllocator: JointAllocator<D>,
+{
+    /// The flexible-joint model when the joints are flexible.
+    pub fn flexible_joints(&self) -> Option<&FlexibleJointModel<D>> {
+        self.flexible.as_ref()
+    }
+
+    /// The armature when the joints are rigid and have one.
+    pub fn rigid_armature(&self) -> Option<&[f64]> {
+        self.armature.as_deref()
+    }
+}
+
+/// The robot of `s` in the dimension `D` (`Const<N>` with `N` its number of joints, or
+/// `Dyn`): the LWR-III, with flexible joints when `robot.kind = "flexible"`.
+///
+/// # Errors
+/// [`RunError::Model`] when the model does not have the dimension `D`.
+pub fn robot<D: Dim>(s: &ScenarioFile) -> Result<Robot<D>, RunError>
+where
+    DefaultAllocator: JointAllocator<D>,
+{
+    let (rigid, flexible) = lwr3_in::<D>()?;
+    Ok(Robot {
+        rigid,
+        flexible: (s.robot.kind == "flexible").then_some(flexible),
+        armature: None,
+    })
+}
+
 /// The rigid and flexible LWR-III models.
 pub fn lwr3() -> Result<(RobotModel<Dof>, FlexibleJointModel<Dof>), RunError> {
-    let rigid = urdf::parse_str::<Dof>(LWR3_URDF, "models/lwr3.urdf")
+    lwr3_in::<Dof>()
+}
+
+/// The rigid and flexible LWR-III models in the dimension `D` (`Const<7>` or `Dyn`).
+pub fn lwr3_in<D: Dim>() -> Result<(RobotModel<D>, FlexibleJointModel<D>), RunError>
+where
+    DefaultAllocator: JointAllocator<D>,
+{
+    let rigid = urdf::parse_str::<D>(LWR3_URDF, "models/lwr3.urdf")
         .map_err(|e| RunError::Model(e.to_string()))?;
     let flexible = FlexibleJointModel::from_json_str(rigid.clone(), LWR3_FLEXIBLE)
         .map_err(|e| RunError::Model(e.to_string()))?;
@@ -41,27 +101,48 @@ pub fn variant(name: &str) -> Variant {
 
 /// The initial plant state at rest at `q0`: motors at `θ = ζ(q0) = q0 + K⁻¹g(q0)` (joint
 /// springs holding the links against gravity, Sec. III-A).
-pub fn initial_state(
-    s: &ScenarioFile,
-    flexible: &FlexibleJointModel<Dof>,
-) -> Result<JointState, RunError> {
-    let q0 = V7::from_iterator(s.robot.q0_deg.iter().map(|d| d.to_radians()));
-    let mut theta = q0;
-    if s.robot.kind == "flexible" {
+///
+/// # Errors
+/// [`RunError::Model`] when `robot.q0_deg` has another number of entries than the robot has
+/// joints, or `ζ(q0)` cannot be computed.
+pub fn initial_state<D: Dim>(s: &ScenarioFile, robot: &Robot<D>) -> Result<JointState<D>, RunError>
+where
+    DefaultAllocator: JointAllocator<D>,
+{
+    let n = robot.rigid.nv();
+    if s.robot.q0_deg.len() != n {
+        return Err(RunError::Model(format!(
+            "robot.q0_deg has {} entries, the robot has {n} joints",
+            s.robot.q0_deg.len()
+        )));
+    }
+    let dim = D::from_usize(n);
+    let mut x = JointState::zeros(dim);
+    for (q, d) in x.q.iter_mut().zip(&s.robot.q0_deg) {
+        *q = d.to_radians();
+    }
+    x.theta.copy_from(&x.q);
+    if let Some(flexible) = robot.flexible_joints() {
         let mut data = RobotData::new(flexible.rigid());
         flexible
-            .zeta_into(&mut data, &q0, &mut theta)
+            .zeta_into(&mut data, &x.q, &mut x.theta)
             .map_err(|e| RunError::Model(e.to_string()))?;
     }
-    Ok(JointState {
-        q: q0,
-        theta,
-        ..JointState::default()
-    })
+    Ok(x)
 }
 
 /// The pose of `frame` at `q`.
-pub fn pose_at(rigid: &RobotModel<Dof>, frame: &str, q: &V7) -> Result<Isometry3<f64>, RunError> {
+///
+/// # Errors
+/// [`RunError::Model`] when the frame does not exist or the kinematics fail.
+pub fn pose_at<D: Dim>(
+    rigid: &RobotModel<D>,
+    frame: &str,
+    q: &OVector<f64, D>,
+) -> Result<Isometry3<f64>, RunError>
+where
+    DefaultAllocator: JointAllocator<D>,
+{
     let id = rigid
         .frame_id(frame)
         .map_err(|e| RunError::Model(e.to_string()))?;

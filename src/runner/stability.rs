@@ -10,7 +10,7 @@
 //! K_e = k_e J_nᵀJ_n,  D_e = d_e J_nᵀJ_n,  J_n = nᵀJ_v(q0)
 //! ```
 //!
-//! (the rigid robot: `M q̈ = −K_e q − D_e q̇`). Its state matrix `A` (28×28, or 14×14) has
+//! (the rigid robot: `M q̈ = −K_e q − D_e q̇`). Its state matrix `A` (`4n×4n`, or `2n×2n` for the rigid robot; `n` joints) has
 //! eigenvalues `λ`; RK4 is stable for a mode when `|R(hλ)| ≤ 1`, with its stability function
 //! `R(z) = 1 + z + z²/2 + z³/6 + z⁴/24` (Hairer & Wanner, *Solving ODEs II*, sec. IV.2).
 //! The limit `h_max` is the largest `h` with `|R(m h λ)| ≤ 1` for every `λ`, found by
@@ -42,11 +42,11 @@
 //! # Allocation
 //! Setup only (a dense eigenvalue problem).
 
-use nalgebra::{Complex, DMatrix, SMatrix};
+use nalgebra::{Complex, DMatrix, DVector, DefaultAllocator, Dim, OVector, Vector3};
 use phorce_dynamics::algorithms::{ReferenceFrame, crba, frame_jacobian};
-use phorce_dynamics::{FlexibleJointModel, FrameId, RobotData, RobotModel};
+use phorce_dynamics::{FlexibleJointModel, FrameId, JointAllocator, RobotData, RobotModel};
 
-use super::diagram::{Dof, Integrator, V7};
+use super::diagram::Integrator;
 
 /// Safety factor on the eigenvalues: `M(q)` changes along a run, so the step must be stable
 /// for modes up to 10 % faster than those at `q0`.
@@ -74,52 +74,76 @@ fn stable(eigs: &[Complex<f64>], h: f64) -> bool {
         .all(|l| rk4_amplification(*l * (MARGIN * h)) <= 1.0 + 1e-9)
 }
 
-/// The step limit of the plant (flexible when `flexible` is given) at `q0`, with a contact of
-/// stiffness `k_e` and damping `d_e` along `normal` at `frame`.
+/// The step limit of the plant (flexible when `flexible` is given; rigid with `M(q0) + B`
+/// for an `armature` `B`) at `q0`, with a contact of stiffness `k_e` and damping `d_e` along
+/// `normal` at `frame`, for any number of joints.
 ///
 /// `None` when the mass matrix or the eigenvalues cannot be computed (non-finite data).
-pub fn step_limit(
-    rigid: &RobotModel<Dof>,
-    flexible: Option<&FlexibleJointModel<Dof>>,
+pub fn step_limit<D: Dim>(
+    rigid: &RobotModel<D>,
+    flexible: Option<&FlexibleJointModel<D>>,
     frame: FrameId,
-    q0: &V7,
+    q0: &OVector<f64, D>,
     contact: (f64, f64),
-    normal: nalgebra::Vector3<f64>,
-) -> Option<StepLimit> {
-    let (m, jn) = mass_and_normal_jacobian(rigid, frame, q0, normal)?;
-    let jtj = jn * jn.transpose();
-    let (k_e, d_e) = (contact.0 * jtj, contact.1 * jtj);
+    normal: Vector3<f64>,
+) -> Option<StepLimit>
+where
+    DefaultAllocator: JointAllocator<D>,
+{
+    rk4_limit(rigid, flexible, None, frame, q0, contact, normal)
+}
+
+/// [`step_limit`] with the rigid joints' `armature` on `M(q0)`'s diagonal.
+fn rk4_limit<D: Dim>(
+    rigid: &RobotModel<D>,
+    flexible: Option<&FlexibleJointModel<D>>,
+    armature: Option<&[f64]>,
+    frame: FrameId,
+    q0: &OVector<f64, D>,
+    contact: (f64, f64),
+    normal: Vector3<f64>,
+) -> Option<StepLimit>
+where
+    DefaultAllocator: JointAllocator<D>,
+{
+    let (mut m, jn) = mass_and_normal_jacobian(rigid, frame, q0, normal)?;
+    for (i, a) in armature.unwrap_or(&[]).iter().enumerate() {
+        m[(i, i)] += a;
+    }
+    let jtj = &jn * jn.transpose();
+    let (k_e, d_e) = (contact.0 * &jtj, contact.1 * &jtj);
     let m_inv = m.try_inverse()?;
-    let n = 7;
+    let n = q0.len();
     let a = match flexible {
         Some(f) => {
-            let k = SMatrix::<f64, 7, 7>::from_diagonal(f.stiffness());
-            let d = SMatrix::<f64, 7, 7>::from_diagonal(
-                &f.damping().copied().unwrap_or_else(V7::zeros),
-            );
-            let b_inv = SMatrix::<f64, 7, 7>::from_diagonal(&f.motor_inertia().map(|b| 1.0 / b));
+            let k = diagonal(f.stiffness().iter().copied());
+            let d = f
+                .damping()
+                .map_or_else(|| DMatrix::zeros(n, n), |d| diagonal(d.iter().copied()));
+            let b_inv = diagonal(f.motor_inertia().iter().map(|b| 1.0 / b));
             // State (q, θ, q̇, θ̇).
             let mut a = DMatrix::<f64>::zeros(4 * n, 4 * n);
             a.view_mut((0, 2 * n), (2 * n, 2 * n))
                 .copy_from(&DMatrix::<f64>::identity(2 * n, 2 * n));
             a.view_mut((2 * n, 0), (n, n))
-                .copy_from(&(-m_inv * (k + k_e)));
-            a.view_mut((2 * n, n), (n, n)).copy_from(&(m_inv * k));
+                .copy_from(&(-&m_inv * (&k + &k_e)));
+            a.view_mut((2 * n, n), (n, n)).copy_from(&(&m_inv * &k));
             a.view_mut((2 * n, 2 * n), (n, n))
-                .copy_from(&(-m_inv * (d + d_e)));
-            a.view_mut((2 * n, 3 * n), (n, n)).copy_from(&(m_inv * d));
-            a.view_mut((3 * n, 0), (n, n)).copy_from(&(b_inv * k));
-            a.view_mut((3 * n, n), (n, n)).copy_from(&(-b_inv * k));
-            a.view_mut((3 * n, 2 * n), (n, n)).copy_from(&(b_inv * d));
-            a.view_mut((3 * n, 3 * n), (n, n)).copy_from(&(-b_inv * d));
+                .copy_from(&(-&m_inv * (&d + &d_e)));
+            a.view_mut((2 * n, 3 * n), (n, n)).copy_from(&(&m_inv * &d));
+            a.view_mut((3 * n, 0), (n, n)).copy_from(&(&b_inv * &k));
+            a.view_mut((3 * n, n), (n, n)).copy_from(&(-&b_inv * &k));
+            a.view_mut((3 * n, 2 * n), (n, n)).copy_from(&(&b_inv * &d));
+            a.view_mut((3 * n, 3 * n), (n, n))
+                .copy_from(&(-&b_inv * &d));
             a
         }
         None => {
             let mut a = DMatrix::<f64>::zeros(2 * n, 2 * n);
             a.view_mut((0, n), (n, n))
                 .copy_from(&DMatrix::<f64>::identity(n, n));
-            a.view_mut((n, 0), (n, n)).copy_from(&(-m_inv * k_e));
-            a.view_mut((n, n), (n, n)).copy_from(&(-m_inv * d_e));
+            a.view_mut((n, 0), (n, n)).copy_from(&(-&m_inv * &k_e));
+            a.view_mut((n, n), (n, n)).copy_from(&(-&m_inv * &d_e));
             a
         }
     };
@@ -134,18 +158,28 @@ pub fn step_limit(
     Some(largest_stable_step(fastest, |h| stable(&eigs, h)))
 }
 
+/// The diagonal matrix of `entries` (outside the generic functions: their allocator bounds
+/// would shadow `DMatrix`'s own).
+fn diagonal(entries: impl ExactSizeIterator<Item = f64>) -> DMatrix<f64> {
+    DMatrix::from_diagonal(&DVector::from_iterator(entries.len(), entries))
+}
+
 /// `M(q0)` and the normal row `J_n = nᵀJ_v(q0)` of the contact frame, as a column.
-fn mass_and_normal_jacobian(
-    rigid: &RobotModel<Dof>,
+fn mass_and_normal_jacobian<D: Dim>(
+    rigid: &RobotModel<D>,
     frame: FrameId,
-    q0: &V7,
-    normal: nalgebra::Vector3<f64>,
-) -> Option<(SMatrix<f64, 7, 7>, V7)> {
+    q0: &OVector<f64, D>,
+    normal: Vector3<f64>,
+) -> Option<(DMatrix<f64>, DVector<f64>)>
+where
+    DefaultAllocator: JointAllocator<D>,
+{
+    let n = q0.len();
     let mut data = RobotData::new(rigid);
-    let m: SMatrix<f64, 7, 7> = *crba(rigid, &mut data, q0).ok()?;
-    let jac: SMatrix<f64, 6, 7> =
-        *frame_jacobian(rigid, &mut data, q0, frame, ReferenceFrame::WorldAligned).ok()?;
-    Some((m, (normal.transpose() * jac.fixed_rows::<3>(0)).transpose()))
+    let m = DMatrix::from_column_slice(n, n, crba(rigid, &mut data, q0).ok()?.as_slice());
+    let jac = frame_jacobian(rigid, &mut data, q0, frame, ReferenceFrame::WorldAligned).ok()?;
+    let jv = DMatrix::from_fn(3, n, |r, c| jac[(r, c)]);
+    Some((m, (normal.transpose() * jv).transpose()))
 }
 
 /// The largest `h` with `stable(h)`, by bisection from `3 / (MARGIN |λ|)` (beyond RK4's
@@ -195,17 +229,43 @@ fn split_radius(omega2: f64, c: f64, h: f64) -> f64 {
 /// part's contact mode, see the module's documentation).
 ///
 /// `None` when the mass matrix or the eigenvalues cannot be computed (non-finite data).
-pub fn step_limit_for(
+pub fn step_limit_for<D: Dim>(
     integrator: Integrator,
-    rigid: &RobotModel<Dof>,
-    flexible: Option<&FlexibleJointModel<Dof>>,
+    rigid: &RobotModel<D>,
+    flexible: Option<&FlexibleJointModel<D>>,
     frame: FrameId,
-    q0: &V7,
+    q0: &OVector<f64, D>,
     contact: (f64, f64),
-    normal: nalgebra::Vector3<f64>,
-) -> Option<StepLimit> {
+    normal: Vector3<f64>,
+) -> Option<StepLimit>
+where
+    DefaultAllocator: JointAllocator<D>,
+{
+    step_limit_of_robot(
+        integrator, rigid, flexible, None, frame, q0, contact, normal,
+    )
+}
+
+/// [`step_limit_for`] with the rigid joints' `armature` (the drives' reflected rotor
+/// inertia, on `M(q0)`'s diagonal).
+///
+/// `None` when the mass matrix or the eigenvalues cannot be computed (non-finite data).
+#[allow(clippy::too_many_arguments)]
+pub fn step_limit_of_robot<D: Dim>(
+    integrator: Integrator,
+    rigid: &RobotModel<D>,
+    flexible: Option<&FlexibleJointModel<D>>,
+    armature: Option<&[f64]>,
+    frame: FrameId,
+    q0: &OVector<f64, D>,
+    contact: (f64, f64),
+    normal: Vector3<f64>,
+) -> Option<StepLimit>
+where
+    DefaultAllocator: JointAllocator<D>,
+{
     if integrator == Integrator::Rk4 || flexible.is_none() {
-        return step_limit(rigid, flexible, frame, q0, contact, normal);
+        return rk4_limit(rigid, flexible, armature, frame, q0, contact, normal);
     }
     let (m, jn) = mass_and_normal_jacobian(rigid, frame, q0, normal)?;
     let inv_mass = jn.dot(&m.cholesky()?.solve(&jn));

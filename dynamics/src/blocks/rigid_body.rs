@@ -2,9 +2,11 @@
 
 use std::sync::{Mutex, MutexGuard};
 
-use crate::algorithms::{aba, kinetic_energy, potential_energy};
+use crate::algorithms::{aba, crba, kinetic_energy, potential_energy, rnea};
 use crate::data::RobotData;
 use crate::dims::JointAllocator;
+use crate::error::DynamicsError;
+use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
 use crate::model::RobotModel;
 use nalgebra::{DefaultAllocator, Dim, OMatrix, OVector, U1, U6};
 use phorce_core::block::{Block, StateKind};
@@ -21,6 +23,10 @@ where
     pub(crate) q: OVector<f64, D>,
     pub(crate) v: OVector<f64, D>,
     pub(crate) tau: OVector<f64, D>,
+    /// `M(q) + diag(a)` and its Cholesky factor (blocks with an armature).
+    pub(crate) mass: OMatrix<f64, D, D>,
+    /// A zero joint vector (RNEA's acceleration for the bias `Cq̇ + g`).
+    pub(crate) zero: OVector<f64, D>,
 }
 
 impl<D: Dim> RobotWork<D>
@@ -34,6 +40,8 @@ where
             q: OVector::<f64, D>::zeros_generic(d, U1),
             v: OVector::<f64, D>::zeros_generic(d, U1),
             tau: OVector::<f64, D>::zeros_generic(d, U1),
+            mass: OMatrix::<f64, D, D>::zeros_generic(d, d),
+            zero: OVector::<f64, D>::zeros_generic(d, U1),
         }
     }
 }
@@ -81,6 +89,7 @@ where
 {
     model: RobotModel<D>,
     ports: Vec<PortSpec>,
+    armature: Option<OVector<f64, D>>,
     work: Mutex<RobotWork<D>>,
 }
 
@@ -92,6 +101,7 @@ where
         Self {
             model: self.model.clone(),
             ports: self.ports.clone(),
+            armature: self.armature.clone(),
             work: Mutex::new(RobotWork::new(&self.model)),
         }
     }
@@ -113,7 +123,41 @@ where
             work: Mutex::new(RobotWork::new(&model)),
             model,
             ports: vec![PortSpec::of::<Joint<D>>("joint", nv, Causality::EffortIn)],
+            armature: None,
         }
+    }
+
+    /// Adds the drives' reflected rotor inertia `armature` \[kg·m²\] per joint to `M(q)`'s
+    /// diagonal (see the type's `# Math`).
+    ///
+    /// # Errors
+    /// [`DynamicsError::WrongSize`] when `armature` does not have `nv` entries;
+    /// [`DynamicsError::InvalidParameter`] for an entry that is negative or not finite.
+    pub fn with_armature(mut self, armature: &[f64]) -> Result<Self, DynamicsError> {
+        self.model.check("armature", "nv", armature.len())?;
+        if let Some((index, &value)) = armature
+            .iter()
+            .enumerate()
+            .find(|(_, a)| !(a.is_finite() && **a >= 0.0))
+        {
+            return Err(DynamicsError::InvalidParameter {
+                name: "armature",
+                index,
+                value,
+                reason: "must be finite and >= 0",
+            });
+        }
+        self.armature = Some(OVector::<f64, D>::from_column_slice_generic(
+            self.model.dim(),
+            U1,
+            armature,
+        ));
+        Ok(self)
+    }
+
+    /// The armature per joint (`None` without one) \[kg·m²\].
+    pub fn armature(&self) -> Option<&OVector<f64, D>> {
+        self.armature.as_ref()
     }
 
     /// Adds the `external` port (#1).
@@ -199,7 +243,13 @@ where
         // Sizes match by construction; a failure would be a bug, reported as NaN, not a panic.
         let t = kinetic_energy(&self.model, &mut w.data, &w.q, &w.v).unwrap_or(f64::NAN);
         let v = potential_energy(&self.model, &mut w.data, &w.q).unwrap_or(f64::NAN);
-        t + v
+        match &self.armature {
+            None => t + v,
+            Some(a) => {
+                let rotors: f64 = a.iter().zip(w.v.iter()).map(|(a, v)| a * v * v).sum();
+                t + 0.5 * rotors + v
+            }
+        }
     }
 
     fn output(&self, _t: f64, x: &[f64], _u: &[f64], y: &mut [f64], _scratch: &mut [f64]) {
@@ -222,9 +272,37 @@ where
             }
         }
         dx[..nq].copy_from_slice(&x[nq..]);
-        match aba(&self.model, &mut w.data, &w.q, &w.v, &w.tau) {
-            Ok(ddq) => dx[nq..].copy_from_slice(ddq.as_slice()),
-            Err(_) => dx[nq..].fill(f64::NAN),
+        let Some(a) = &self.armature else {
+            match aba(&self.model, &mut w.data, &w.q, &w.v, &w.tau) {
+                Ok(ddq) => dx[nq..].copy_from_slice(ddq.as_slice()),
+                Err(_) => dx[nq..].fill(f64::NAN),
+            }
+            return;
+        };
+        // (M(q) + B) q̈ = τ − (Cq̇ + g).
+        let ok = match rnea(&self.model, &mut w.data, &w.q, &w.v, &w.zero) {
+            Ok(bias) => {
+                w.tau -= bias;
+                true
+            }
+            Err(_) => false,
+        };
+        let ok = ok
+            && match crba(&self.model, &mut w.data, &w.q) {
+                Ok(m) => {
+                    w.mass.copy_from(m);
+                    for (i, ai) in a.iter().enumerate() {
+                        w.mass[(i, i)] += ai;
+                    }
+                    cholesky_in_place(&mut w.mass).is_ok()
+                }
+                Err(_) => false,
+            };
+        if ok {
+            cholesky_solve_in_place(&w.mass, &mut w.tau);
+            dx[nq..].copy_from_slice(w.tau.as_slice());
+        } else {
+            dx[nq..].fill(f64::NAN);
         }
     }
 
