@@ -67,3 +67,4 @@ pub mod cli;
 pub mod report;
 pub mod runner;
 pub mod scenario;
+pub mod sweep;

@@ -36,6 +36,9 @@ enum Command {
         #[arg(long, default_value = "out")]
         out: std::path::PathBuf,
     },
+    /// Run a parameter sweep (a sweep file) on every core into DIR/<name>/; resumes.
+    #[command(after_help = cli::EXIT_CODES_HELP)]
+    Sweep(cli::sweep::SweepArgs),
     /// Summarise a robot model, or evaluate its dynamics at samples (JSON).
     #[command(after_help = cli::EXIT_CODES_HELP)]
     Model(cli::model::ModelArgs),
@@ -76,6 +79,12 @@ fn main() {
         Some(Command::List) => cli::list::run(),
         Some(Command::Demo { out }) => cli::demo::run(out),
         Some(Command::Model(args)) => cli::model::run(args),
+        Some(Command::Sweep(args)) => match cli::sweep::run(args) {
+            Ok(true) => Ok(()),
+            // Failed runs are an outcome, in the table: exit 1 without an error line.
+            Ok(false) => std::process::exit(cli::EXIT_VIOLATION),
+            Err(e) => Err(e),
+        },
         Some(Command::Audit(args)) => match cli::audit::run(args) {
             Ok(true) => Ok(()),
             // A failed audit is an outcome, reported above: exit 1 without an error line.

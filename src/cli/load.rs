@@ -137,7 +137,7 @@ pub fn scenario_hash(s: &ScenarioFile) -> String {
 }
 
 /// 64-bit FNV-1a of `bytes`.
-fn fnv1a64(bytes: &[u8]) -> u64 {
+pub(crate) fn fnv1a64(bytes: &[u8]) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for &b in bytes {
         h ^= u64::from(b);

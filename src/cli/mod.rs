@@ -2,7 +2,8 @@
 //!
 //! # Exit codes (every command)
 //! - `0`: success (for `audit`: every audit passed, the scenario is passive);
-//! - `1`: a violation found (`audit`: an audit found one);
+//! - `1`: a violation found (`audit`: an audit found one; `sweep`: a run failed a requirement
+//!   or did not run);
 //! - `2`: bad input (a file, a name, a flag, a value, a run too long to start without
 //!   `--yes`) or a failed write (an `--out` that cannot be written, checked before any work);
 //! - `3`: an internal error, a defect of phorce (a panic included): please report it.
@@ -22,6 +23,7 @@ pub mod progress;
 pub mod reproduce;
 pub mod run;
 pub mod scenarios;
+pub mod sweep;
 
 /// The exit code of a violation found (`phorce audit` on a scenario that is not passive).
 pub const EXIT_VIOLATION: i32 = 1;
@@ -31,8 +33,8 @@ pub const EXIT_BAD_INPUT: i32 = 2;
 pub const EXIT_INTERNAL: i32 = 3;
 
 /// The exit-code contract as `--help` prints it.
-pub const EXIT_CODES_HELP: &str = "Exit codes: 0 success (audit: passive); 1 a violation found \
-(audit); 2 bad input or a failed write (every --out is checked before any work); 3 an internal \
+pub const EXIT_CODES_HELP: &str = "Exit codes: 0 success (audit: passive; sweep: every run passed); 1 a violation found \
+(audit; sweep: a failed run); 2 bad input or a failed write (every --out is checked before any work); 3 an internal \
 error (a phorce defect: please report it). A closed stdout (e.g. `| head`) is not an error: the rest of the output is dropped and the \
 exit code is the command's own.";
 
