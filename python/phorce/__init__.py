@@ -11,7 +11,8 @@ out:
 - :class:`Schedule` -- the runner's phase schedule (set-point and desired wrench over time),
   for closing the loop around another simulator;
 - :func:`run` -- a scenario run by phorce's own runner: the summary and the time series;
-- :func:`audit` -- the passivity audits of ``phorce audit``.
+- :func:`audit` -- the passivity audits of ``phorce audit``;
+- :func:`sweep` -- a parameter sweep (``phorce sweep``) on local cores or a Ray cluster.
 
 Errors are the exceptions of :mod:`phorce.errors`, with the CLI's messages.
 """
@@ -32,6 +33,7 @@ from ._native import audit_json as _audit_json
 from ._native import run_json as _run_json
 from ._native import scenario_names as _scenario_names
 from .errors import BadInputError, InternalError, PhorceError, RunFailedError
+from .sweep import SweepResult, sweep
 
 __all__ = [
     "Model",
@@ -40,6 +42,8 @@ __all__ = [
     "Result",
     "run",
     "audit",
+    "sweep",
+    "SweepResult",
     "scenarios",
     "errors",
     "PhorceError",

@@ -37,3 +37,6 @@ def audit(
     cases: int = 256,
     seed: int = 0x5EED,
 ) -> dict[str, Any]: ...
+
+from .sweep import SweepResult as SweepResult
+from .sweep import sweep as sweep

@@ -9,7 +9,9 @@
 //!   controller period;
 //! - `Schedule`: the runner's phase schedule (set-point and `F_d` over time);
 //! - `run_json` and `audit_json` (behind `phorce.run` and `phorce.audit`): the scenario
-//!   runner and the passivity audits of the `phorce` command.
+//!   runner and the passivity audits of the `phorce` command;
+//! - `sweep_plan`, `sweep_open`, `sweep_batch`, `sweep_store`, `sweep_finish` (behind
+//!   `phorce.sweep`): a parameter sweep's plan, batches of its runs, and its table.
 //!
 //! # Errors
 //! Bad input raises `phorce.errors.BadInputError` (a `ValueError`) with the message the CLI
@@ -22,6 +24,7 @@ mod errors;
 mod model;
 mod run;
 mod schedule;
+mod sweep;
 
 use pyo3::prelude::*;
 
@@ -38,6 +41,11 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run::run_json, m)?)?;
     m.add_function(wrap_pyfunction!(run::audit_json, m)?)?;
     m.add_function(wrap_pyfunction!(run::scenario_names, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_plan, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_open, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_store, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_finish, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("PANDA_URDF", PANDA_URDF)?;
     Ok(())
