@@ -29,7 +29,7 @@ fn short(v: &Value) -> String {
             || n.to_string(),
             |x| {
                 let l = x.abs().log10();
-                if x != 0.0 && (l >= 4.0 || l < -2.0) {
+                if x != 0.0 && !(-2.0..4.0).contains(&l) {
                     format!("{x:.0e}")
                 } else {
                     format!("{}", (x * 1e3).round() / 1e3)
