@@ -58,8 +58,11 @@ fn safe(m: &RunMetrics) -> &SafetyMetrics {
 fn passive(m: &RunMetrics) {
     assert!(
         m.books.controller_passive,
-        "{}: controller side not passive: residual {} J, allowance {} J",
-        m.name, m.books.controller_residual_j, m.books.sampling_allowance_j
+        "{}: controller side not passive: residual {} J (sampling created {} J, the tank paid {} J)",
+        m.name,
+        m.books.controller_residual_j,
+        m.books.sampling_created_j,
+        m.books.sampling_paid_j
     );
 }
 
@@ -215,9 +218,9 @@ fn near_singular_arm_is_regularised_and_its_sampling_excess_vanishes_with_the_pe
     // and it is a sampling effect: the residual halves when the controller runs twice as fast.
     passive(m);
     assert!(
-        m.books.sampling_allowance_j > 0.002,
+        m.books.sampling_created_j > 0.002,
         "{}",
-        m.books.sampling_allowance_j
+        m.books.sampling_created_j
     );
     let r1 = m.books.controller_residual_j;
     let mut fast = s.clone();

@@ -55,11 +55,12 @@ fn shortened_paper_sim_a_regulates_and_closes_the_passivity_ledger() {
     );
     assert!(tank.min_j >= s.tank.lower_limit - 1e-12);
 
-    // The passivity ledger of the controller side: Δ(S_I + T) + W_c ≤ sampling allowance.
+    // The passivity ledger of the controller side: Δ(S_I + T) + W_c − W_s ≤ round-off, with
+    // no allowance: the tank pays what sampling creates.
     let b = &m.books;
     assert!(b.controller_passive, "{b:?}");
     assert!(
-        b.controller_residual_j <= b.sampling_allowance_j + 1e-3,
+        b.controller_residual_j <= 1e-6 * (b.controller_port_work_j.abs() + 1.0),
         "{b:?}"
     );
     // The plant's books close to the integrator's accuracy.

@@ -49,8 +49,12 @@ fn ten_minutes_of_polishing_keep_the_books_and_the_memory_flat() {
     assert!((m.duration_s - 600.0).abs() < 1e-9);
     let b = &m.books;
     println!(
-        "plant residual {:.3e} J of {:.3e} J; controller residual {:.3e} J (allowance {:.3e} J)",
-        b.plant_residual_j, b.plant_scale_j, b.controller_residual_j, b.sampling_allowance_j
+        "plant residual {:.3e} J of {:.3e} J; controller residual {:.3e} J (sampling created {:.3e} J, the tank paid {:.3e} J)",
+        b.plant_residual_j,
+        b.plant_scale_j,
+        b.controller_residual_j,
+        b.sampling_created_j,
+        b.sampling_paid_j
     );
     // The plant's books close to RK4's accuracy over 12 million steps.
     assert!(b.plant_residual_j.abs() <= 1e-8 * b.plant_scale_j);

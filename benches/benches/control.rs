@@ -348,6 +348,7 @@ where
             let input = SampledInput {
                 displacement: black_box(&displacements[i]),
                 dissipated: dissipated[i],
+                sampling: 0.0,
                 request: &requests[i],
             };
             black_box(tank.tick(&mut state, &input))

@@ -15,14 +15,15 @@
 //!    (an overdraft names the limit it broke, `tank.max_joint_speed`, and its value), and the
 //!    controller side's books `Δ(S_I + T) + W_c − W_s ≤ tol` with the small explicit
 //!    tolerance [`CONTROLLER_BOOKS_TOLERANCE`]. Sampling is not excused: the energy the held
-//!    spring creates between samples (booked exactly per interval by the runner) is inside
-//!    the residual, and is reported as its own figure ("sampling creates"); a sampled
-//!    controller passes when its own (held) damping absorbs more than its sampling creates —
-//!    the energy form of Colgate & Schenkel's `b > KT/2` (see
-//!    `phorce_verify::lti::colgate_schenkel`). When the books fail and sampling created at
-//!    least half the excess, the line names sampling as the source. A controller whose tank
-//!    keeps what its damping absorbs (the unified controller below `T^u`) absorbs nothing,
-//!    so whatever its sampling creates shows.
+//!    spring and damper create between samples (booked exactly per interval by the runner)
+//!    is inside the residual, and is reported as its own figure ("sampling creates"). A
+//!    sampled controller passes when something pays for it: its tank (the unified
+//!    controller's tank is charged what sampling creates, `phorce_tanks::SampledTank`, so
+//!    the held efforts and the tank are passive together at the sample level) or its own
+//!    held damping, absorbing more than sampling creates (the energy form of Colgate &
+//!    Schenkel's `b > KT/2`, see `phorce_verify::lti::colgate_schenkel`). When the books
+//!    fail and the unpaid part of sampling's energy is at least half the excess, the line
+//!    names sampling as the source.
 //!
 //! `--cases` below [`MIN_CASES`] is refused (exit 2). The output is written to stdout as one
 //! block; a closed stdout (`phorce audit … | head`) ends the output quietly, the exit code
@@ -56,12 +57,7 @@ use crate::say;
 /// exit code 2.
 pub const MIN_CASES: u32 = 64;
 
-/// The controller side's books must close to `relative · scale + absolute` \[J\], `scale =
-/// |Δ(S_I + T)| + |W_c| + |W_s|`: the books are sums of per-interval products of held torques
-/// and sampled displacements, exact up to round-off (`1e-6` relative leaves room for
-/// the 10⁴–10⁶ intervals of a run), and the absolute `1 µJ` guards a run without motion.
-pub const CONTROLLER_BOOKS_TOLERANCE: phorce_verify::Tolerance =
-    phorce_verify::Tolerance::new(1e-6, 1e-6);
+pub use crate::runner::metrics::CONTROLLER_BOOKS_TOLERANCE;
 
 /// Arguments of `phorce audit`.
 #[derive(Debug, clap::Args)]
@@ -277,8 +273,10 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
         + b.setpoint_work_j.abs();
     let ctrl_tol = CONTROLLER_BOOKS_TOLERANCE.at(ctrl_scale);
     let ctrl_pass = b.controller_residual_j <= ctrl_tol;
-    let sampling = b.sampling_allowance_j;
-    let absorbed = sampling - b.controller_residual_j;
+    let sampling = b.sampling_created_j;
+    let paid = b.sampling_paid_j;
+    let unpaid = sampling - paid;
+    let absorbed = unpaid - b.controller_residual_j;
     lines.push(Line {
         audit: "trajectory (controller side)",
         pass: ctrl_pass,
@@ -287,19 +285,20 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
                 "Δ(S_I+T) + W_c − W_s = {:.4e} J ≤ {:.1e} J",
                 b.controller_residual_j, ctrl_tol
             )
-        } else if sampling >= 0.5 * b.controller_residual_j {
+        } else if unpaid >= 0.5 * b.controller_residual_j {
             format!(
-                "Δ(S_I+T) + W_c − W_s = {:.4e} J > {:.1e} J: sampling creates {:.4e} J ({:.0} % of the excess), more than the controller absorbs ({:.4e} J): the sampled controller is active at this rate (its damping does not cover the held spring's KT/2)",
+                "Δ(S_I+T) + W_c − W_s = {:.4e} J > {:.1e} J: sampling creates {:.4e} J, {:.4e} J of it unpaid by a tank ({:.0} % of the excess), more than the controller absorbs ({:.4e} J): the sampled controller is active at this rate (its damping does not cover the held spring's KT/2)",
                 b.controller_residual_j,
                 ctrl_tol,
                 sampling,
-                100.0 * sampling / b.controller_residual_j,
+                unpaid,
+                100.0 * unpaid / b.controller_residual_j,
                 absorbed
             )
         } else {
             format!(
-                "Δ(S_I+T) + W_c − W_s = {:.4e} J > {:.1e} J: the controller creates energy beyond the {:.4e} J of sampling",
-                b.controller_residual_j, ctrl_tol, sampling
+                "Δ(S_I+T) + W_c − W_s = {:.4e} J > {:.1e} J: the controller creates energy beyond the {:.4e} J of sampling its tank did not pay",
+                b.controller_residual_j, ctrl_tol, unpaid
             )
         },
     });
@@ -307,8 +306,9 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
         audit: "trajectory (sampling, informational)",
         pass: true,
         detail: format!(
-            "sampling creates {:.4e} J (zero-order hold of the spring and of the damping), booked as generated; the controller absorbs {:.4e} J, the plant dissipates {:.4e} J",
+            "sampling creates {:.4e} J (zero-order hold of the spring and of the damping), the tank pays {:.4e} J, the rest is booked as generated; the controller absorbs {:.4e} J, the plant dissipates {:.4e} J",
             sampling,
+            paid,
             absorbed,
             b.joint_dissipation_j + b.environment_dissipation_j
         ),
@@ -341,6 +341,13 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
                 detail,
                 "; {} intervals exceeded tank.max_joint_speed = {} rad/s",
                 t.bound_violations, s.tank.max_joint_speed
+            );
+        }
+        if t.unpaid_sampling_j > 0.0 {
+            let _ = write!(
+                detail,
+                "; the empty tank could not pay {:.3e} J of what sampling created",
+                t.unpaid_sampling_j
             );
         }
         if t.overdraft_j > 0.0 {
@@ -409,6 +416,7 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
             "books": b,
             "controller_books_tolerance_j": ctrl_tol,
             "sampling_created_j": sampling,
+            "sampling_paid_j": paid,
         })
         .as_object()
         .cloned()

@@ -12,6 +12,16 @@ use super::schedule::Schedule;
 /// control.
 pub const REGULATION_BAND: f64 = 0.02;
 
+/// The controller side's books must close to `relative · scale + absolute` \[J\], `scale =
+/// |Δ(S_I + T)| + |W_c| + |W_s|`: the books are sums of per-interval products of held torques
+/// and sampled displacements, exact up to round-off (`1e-6` relative leaves room for the
+/// 10⁴–10⁶ intervals of a run), and the absolute `1 µJ` guards a run without motion. No
+/// allowance for sampling: what it creates is generated energy unless the controller pays it
+/// (the tank, `phorce_tanks::SampledTank`) or absorbs more (its damping). `phorce audit` and
+/// [`BooksMetrics::controller_passive`] both judge with this tolerance.
+pub const CONTROLLER_BOOKS_TOLERANCE: phorce_verify::Tolerance =
+    phorce_verify::Tolerance::new(1e-6, 1e-6);
+
 /// Inputs of the energy books that are not in the recording.
 #[derive(Clone, Debug)]
 pub(crate) struct Books {
@@ -161,8 +171,14 @@ pub struct TankMetrics {
     /// Ticks on which the force part was switched on or off (`0 <-> > 0` scale): the hard
     /// switch's chattering.
     pub switches: u64,
-    /// Energy injected into the robot by held dissipative efforts (informational) \[J\].
+    /// Energy injected into the robot by held dissipative efforts (paid by the tank, within
+    /// `charged_for_sampling_j`) \[J\].
     pub injected_by_dissipation_j: f64,
+    /// What the tank paid for sampling: the held spring's excess over its port work and the
+    /// held damping's injections (`phorce_tanks::Ledger::charged_for_sampling`) \[J\].
+    pub charged_for_sampling_j: f64,
+    /// What sampling created that the empty tank could not pay: generated energy \[J\].
+    pub unpaid_sampling_j: f64,
     /// Delivery beyond the reservation when the speed bound was violated \[J\].
     pub overdraft_j: f64,
     /// Intervals whose joint displacement exceeded the reservation's bound (`bound`).
@@ -197,16 +213,19 @@ pub struct BooksMetrics {
     pub controller_port_work_j: f64,
     /// Work of the moving set-point on the impedance spring, `W_s` \[J\] (an external source).
     pub setpoint_work_j: f64,
-    /// `Δ(S_I + T) + W_c − W_s` \[J\]: passivity asks `≤ 0` (up to the ZOH error).
+    /// `Δ(S_I + T) + W_c − W_s` \[J\]: passivity asks `≤ 0` (to round-off, with no
+    /// allowance for sampling).
     pub controller_residual_j: f64,
-    /// The sampled controller's known excess over the continuous balance: the
-    /// zero-order-hold excess of the held spring, booked exactly per interval
-    /// (`S_I(x_{k+1}, s_k) − S_I(x_k, s_k) + τ_el,kᵀΔθ_k`; `½ΔxᵀK_xΔx` after a safe path), plus
-    /// the energy held
-    /// dissipative efforts injected (the tank's `injected_by_dissipation`) \[J\].
-    pub sampling_allowance_j: f64,
-    /// Whether the controller side closed its books passively:
-    /// `residual ≤ sampling_allowance + 1 mJ + 10⁻⁴ scale`.
+    /// What sampling created over the run (informational, not excused: it is inside the
+    /// residual unless the tank paid it): the zero-order-hold excess of the held spring,
+    /// booked exactly per interval (`S_I(x_{k+1}, s_k) − S_I(x_k, s_k) + τ_el,kᵀΔθ_k`;
+    /// `½ΔxᵀK_xΔx` after a safe path), plus the energy held dissipative efforts injected (the
+    /// tank's `injected_by_dissipation`) \[J\].
+    pub sampling_created_j: f64,
+    /// The part of it the tank paid (`Ledger::charged_for_sampling`; 0 without a tank) \[J\].
+    pub sampling_paid_j: f64,
+    /// Whether the controller side closed its books passively, as `phorce audit` judges:
+    /// `residual ≤` [`CONTROLLER_BOOKS_TOLERANCE`] at `scale = |Δ(S_I + T)| + |W_c| + |W_s|`.
     pub controller_passive: bool,
 }
 
@@ -325,6 +344,8 @@ pub(crate) fn compute(
         refused_detached_j: l.refused_detached.value(),
         switches: l.switches,
         injected_by_dissipation_j: l.injected_by_dissipation.value(),
+        charged_for_sampling_j: l.charged_for_sampling.value(),
+        unpaid_sampling_j: l.unpaid_sampling.value(),
         overdraft_j: l.overdraft.value(),
         bound_violations: l.bound_violations,
         bound: t.max_joint_acceleration.map_or_else(
@@ -409,11 +430,15 @@ pub(crate) fn compute(
     let w_c = last[c.port_work];
     let w_s = last[c.setpoint_work];
     let residual = d_ctrl + w_c - w_s;
-    let scale = books.controller_initial.abs() + ctrl_end.abs() + w_c.abs() + w_s.abs();
-    let allowance = books.zoh_error
+    let created = books.zoh_error
         + books
             .tank_ledger
             .map_or(0.0, |l| l.injected_by_dissipation.value());
+    let paid = books
+        .tank_ledger
+        .map_or(0.0, |l| l.charged_for_sampling.value());
+    let passive =
+        residual <= CONTROLLER_BOOKS_TOLERANCE.at(d_ctrl.abs() + w_c.abs() + w_s.abs());
     RunMetrics {
         name: spec.name.clone(),
         controller: spec.variant.name().to_owned(),
@@ -446,13 +471,14 @@ pub(crate) fn compute(
             controller_port_work_j: w_c,
             setpoint_work_j: w_s,
             controller_residual_j: residual,
-            sampling_allowance_j: allowance,
-            controller_passive: residual <= allowance + 1e-3 + 1e-4 * scale,
+            sampling_created_j: created,
+            sampling_paid_j: paid,
+            controller_passive: passive,
         },
         controller_faults: books.faults,
         physics_step: books.step.clone(),
         safety: books.safety.clone().map(|mut sf| {
-            sf.controller_passive = residual <= allowance + 1e-3 + 1e-4 * scale;
+            sf.controller_passive = passive;
             sf
         }),
     }

@@ -48,7 +48,7 @@ impl CompensatedSum {
 /// T_k = T_0 + total_in − total_out − total_refused
 /// total_refused = refused_at_upper + refused_detached
 /// total_in  = from_dissipation + returned_by_force_part
-/// total_out = to_force_part + charged_on_fault
+/// total_out = to_force_part + charged_on_fault + charged_for_sampling
 /// ```
 ///
 /// holds to round-off because the tank updates `T` with exactly the amounts it books here.
@@ -56,8 +56,9 @@ impl CompensatedSum {
 /// tank): `withheld_at_lower` is the energy the force part *asked* for but was not released at
 /// the lower limit (eq. (15) and the reservation of the sampled tank), `injected_by_dissipation`
 /// the energy that a held (zero-order-hold) dissipative effort put *into* the robot over an
-/// interval (a negative dissipation, recorded but not charged to the tank, see
-/// [`SampledTank`](crate::SampledTank)), and `overdraft` the part of the force part's
+/// interval (a negative dissipation; the tank pays it, within `charged_for_sampling`, see
+/// [`SampledTank`](crate::SampledTank)), `unpaid_sampling` the part of what sampling created
+/// that the tank could not pay (it was empty), and `overdraft` the part of the force part's
 /// delivery that exceeded the reservation because the caller's displacement bound was violated.
 ///
 /// # Units
@@ -74,6 +75,11 @@ pub struct Ledger {
     /// Worst-case energy charged for intervals whose exchange could not be measured (a
     /// non-finite or mis-sized displacement): the tank never over-states what it holds.
     pub charged_on_fault: CompensatedSum,
+    /// Energy paid for what sampling created (see [`SampledTank`](crate::SampledTank)): the
+    /// held impedance spring's excess over its port work (`SampledInput::sampling`) and the
+    /// energy held dissipative efforts injected (`injected_by_dissipation`), so that the held
+    /// efforts and the tank together are passive at the sample level.
+    pub charged_for_sampling: CompensatedSum,
     /// Inflow refused at the upper limit `T^u` (eq. (13), `β = 0`).
     pub refused_at_upper: CompensatedSum,
     /// Inflow refused because the tank was detached ([`Detach::PaperFig4`](crate::Detach)
@@ -82,8 +88,15 @@ pub struct Ledger {
     pub refused_detached: CompensatedSum,
     /// Energy requested by the force part but withheld at the lower limit (informational).
     pub withheld_at_lower: CompensatedSum,
-    /// Energy injected into the robot by held dissipative efforts (informational).
+    /// Energy injected into the robot by held dissipative efforts (informational: it is paid
+    /// within `charged_for_sampling`).
     pub injected_by_dissipation: CompensatedSum,
+    /// What sampling created that the tank could not pay, its energy being exhausted
+    /// (informational: energy the held efforts generated, which a trajectory audit counts as
+    /// such).
+    pub unpaid_sampling: CompensatedSum,
+    /// Ticks on which part of what sampling created went unpaid.
+    pub unpaid_ticks: u64,
     /// Delivery in excess of the reservation, booked when the displacement bound was violated
     /// (already included in `to_force_part`; informational).
     pub overdraft: CompensatedSum,
@@ -115,9 +128,11 @@ impl Ledger {
         self.from_dissipation.value() + self.returned_by_force_part.value()
     }
 
-    /// Total energy booked out: `to_force_part + charged_on_fault` \[J\].
+    /// Total energy booked out: `to_force_part + charged_on_fault + charged_for_sampling` \[J\].
     pub fn total_out(&self) -> f64 {
-        self.to_force_part.value() + self.charged_on_fault.value()
+        self.to_force_part.value()
+            + self.charged_on_fault.value()
+            + self.charged_for_sampling.value()
     }
 
     /// Total inflow refused, at `T^u` and while detached \[J\].
@@ -163,12 +178,16 @@ mod tests {
         l.returned_by_force_part.add(0.5);
         l.to_force_part.add(1.0);
         l.charged_on_fault.add(0.25);
+        l.charged_for_sampling.add(0.5);
         l.refused_at_upper.add(0.125);
         l.refused_detached.add(0.0625);
+        // Informational entries do not enter the identity.
+        l.injected_by_dissipation.add(8.0);
+        l.unpaid_sampling.add(16.0);
         assert_eq!(l.total_in(), 2.5);
-        assert_eq!(l.total_out(), 1.25);
+        assert_eq!(l.total_out(), 1.75);
         assert_eq!(l.total_refused(), 0.1875);
-        assert_eq!(l.balance(1.0), 1.0 + 2.5 - 1.25 - 0.1875);
-        assert_eq!(l.magnitude(1.0), 1.0 + 2.5 + 1.25 + 0.1875);
+        assert_eq!(l.balance(1.0), 1.0 + 2.5 - 1.75 - 0.1875);
+        assert_eq!(l.magnitude(1.0), 1.0 + 2.5 + 1.75 + 0.1875);
     }
 }

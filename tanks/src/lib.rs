@@ -59,7 +59,7 @@
 //! let request = Vector6::new(0.0, 0.0, 190.0, 0.0, 0.0, 0.0); // the PID wrench of eq. (14)
 //! let report = tank.tick(
 //!     &mut state,
-//!     &SampledInput { displacement: &Vector6::zeros(), dissipated: 0.0, request: &request },
+//!     &SampledInput { displacement: &Vector6::zeros(), dissipated: 0.0, sampling: 0.0, request: &request },
 //! );
 //! assert_eq!(report.status, TankStatus::Nominal);
 //!

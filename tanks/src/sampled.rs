@@ -18,22 +18,60 @@
 //! `γ = 1`, eq. (16)): held at `d_k`, they absorb `Q_k = −d_kᵀ Δx_k` (with `d_k` the effort they
 //! apply to the robot), which under zero-order hold can be negative.
 //!
+//! **What sampling creates.** The efforts the tank does not gate (the impedance spring and
+//! damper of eq. (17)) are held too, and holding them creates energy. The held spring
+//! `τ_el,k = −∇S_I(θ_k)` does the port work `−∇S_I(θ_k)ᵀΔθ_k` over the interval while its
+//! storage changes by `S_I(θ_{k+1}) − S_I(θ_k)`, so it gives out
+//!
+//! ```text
+//! e_k = S_I(θ_{k+1}) − S_I(θ_k) − ∇S_I(θ_k)ᵀ Δθ_k  (= ½ Δx̃ᵀ K_x Δx̃ for the quadratic spring in x)
+//! ```
+//!
+//! more than its storage lost: the Taylor remainder, positive for a convex storage, the
+//! energy leak of a sampled spring (Stramigioli, Secchi, van der Schaft, Fantuzzi, "Sampled
+//! data systems passivity and discrete port-Hamiltonian systems", IEEE T-RO 21(4), 2005), and
+//! the reason behind Colgate & Schenkel's `b > KT/2`. A held damper injects `max(−Q_k, 0)`.
+//! The caller books `e_k` in [`SampledInput::sampling`] and the tank pays both, so that the
+//! held efforts and the tank together are passive at the sample level, exactly: the idea of
+//! the passivity observer/controller (Ryu & Hannaford, "Time-domain passivity control of
+//! haptic interfaces", IEEE T-RA 18(1), 2002) and of the energy-tank layer of Franken et al.
+//! ("Bilateral telemanipulation with time delays: a two-layer approach combining passivity
+//! and transparency", IEEE T-RO 27(4), 2011): the energy a discretised element creates is
+//! measured per sample and taken from a store. A negative `e_k` (the held spring absorbed
+//! energy, possible where the storage is not convex) is not credited: the tank stores only
+//! what its own channels offer, so `T_{k+1} − T_k ≤ max(Q_k, 0) − E_k` stays the bound an
+//! independent recorder checks (`phorce_verify::controller::TankTickRecorder`).
+//!
 //! **Booking.** The tank stores `T` itself (no `x_t`, no `1/x_t`). At tick `k + 1`:
 //!
 //! ```text
-//! inflow_k  = max(Q_k, 0) + max(−E_k, 0)          (dissipation, energy returned by the force part)
-//! out_k     = max(E_k, 0)                         (energy delivered by the force part)
+//! inflow_k  = max(Q_k, 0) + max(−E_k, 0)                  (dissipation, energy returned)
+//! out_k     = max(E_k, 0)                                 (energy delivered by the force part)
+//! owed_k    = max(e_k, 0) + max(−Q_k, 0)                  (what sampling created)
 //! T'        = T_k + inflow_k − out_k
-//! refused_k = max(T' − T^u, 0)                    (∈ [0, inflow_k]; eq. (13), β = 0)
-//! T_{k+1}   = T' − refused_k
+//! paid_k    = min(owed_k, max(T' − T_l, 0)),  unpaid_k = owed_k − paid_k
+//! refused_k = max(T' − paid_k − T^u, 0)                   (∈ [0, inflow_k]; eq. (13), β = 0)
+//! T_{k+1}   = T' − paid_k − refused_k
 //! ```
 //!
-//! and books each term in the [`Ledger`]. By construction `T_k = T_0 + Σ in − Σ out − Σ refused`
-//! (to round-off; the ledger uses compensated sums). A negative `Q_k` (the held damping effort
-//! *injected* energy over the interval) is recorded as `Ledger::injected_by_dissipation` and
-//! not charged to the tank: the dissipative efforts are not gated by the tank, so charging them
-//! would make `T_l` unenforceable; their zero-order-hold balance belongs to the impedance
-//! block, like the held spring's `½ Δxᵀ K_x Δx`, and is audited there. It is never hidden.
+//! and books each term in the [`Ledger`] (`charged_for_sampling` = `paid_k`). By construction
+//! `T_k = T_0 + Σ in − Σ out − Σ refused` (to round-off; the ledger uses compensated sums).
+//! A negative `Q_k` (the held damping effort *injected* energy over the interval) is also
+//! recorded as `Ledger::injected_by_dissipation`.
+//!
+//! **When the tank cannot pay.** The spring and the damper are not gated by the tank (the
+//! robot stays an impedance whatever the tank holds), so the tank cannot refuse what they
+//! create; it pays it out of what it holds above `T_l`, never below: `T_l` stays the floor
+//! of the tank (eq. (15)), so a sampling charge never detaches the force part under
+//! [`Detach::PaperFig4`] (from rest the held damping is zero over the first interval while
+//! the held spring already creates `½Δx̃ᵀK_xΔx̃`: a tank started at `T_l` would otherwise be
+//! detached for the task by a picojoule). What the tank cannot pay is booked as
+//! `Ledger::unpaid_sampling` (with `Ledger::unpaid_ticks`, and `TickReport::unpaid_sampling`):
+//! energy the sampled impedance generated, never hidden, which a trajectory audit counts as
+//! generated; the safe behaviour is the impedance's own (its damping absorbs more than its
+//! sampling creates whenever `b > KT/2`, Colgate & Schenkel) and the force part, which a tank
+//! at `T_l` releases nothing to. A detached tank stores nothing, so what it is offered pays
+//! for sampling first and only the rest is refused (`Ledger::refused_detached`).
 //!
 //! **Why a reservation.** `E_k` is known only at the end of the interval, so an α gate on
 //! `T_k` alone (eq. (15)) lets the last interval before depletion overdraw the tank by one
@@ -61,9 +99,11 @@
 //! geometrically (`A_{k+1} ≥ (1 − 1/κ) A_k`) instead of reaching it in one interval.
 //!
 //! **The guarantee.** If every displacement respects the bound, then `out_k ≤ R(w_k) ≤ A_k`,
-//! and since inflow minus refusal is non-negative, `T_{k+1} ≥ T_k − A_k = T_l` (a fault
-//! charges the reservation `R(w_k) ≤ A_k`, so the same holds). By induction
-//! (`T_0 ≥ T_l` is validated) `T_k ≥ T_l` for all `k` (to round-off), hence
+//! and since inflow minus refusal is non-negative, `T' ≥ T_k − A_k = T_l` (a fault charges
+//! the reservation `R(w_k) ≤ A_k`, so the same holds), and the sampling charge is paid only
+//! from `T' − T_l`. By induction (`T_0 ≥ T_l` is validated) `T_k ≥ T_l` for all `k` (to
+//! round-off), hence, with `out` the force part's deliveries, the charges on fault and what
+//! was paid for sampling,
 //!
 //! ```text
 //! Σ_{j<k} out_j = T_0 + Σ in − Σ refused − T_k ≤ T_0 − T_l + Σ in  <  T_0 + Σ in,
@@ -100,8 +140,11 @@
 //!
 //! **Safe path.** A non-finite or mis-sized displacement means the interval's exchange is
 //! unknown: the tank charges the worst case it had reserved (`Ledger::charged_on_fault`; by the
-//! argument above this is an upper bound when the bound held) and credits nothing. A non-finite
-//! dissipation credits nothing. A non-finite or mis-sized request releases zero. In every case
+//! argument above this is an upper bound when the bound held) and credits nothing, not even
+//! a finite dissipation of that interval (it is computed from the displacement that is
+//! unknown); what sampling created is still charged. A non-finite
+//! dissipation or sampling excess credits and charges nothing. A non-finite or mis-sized
+//! request releases zero. In every case
 //! the fault is counted, the force part is disabled for the next interval and the tick reports
 //! [`TankStatus::Fault`]; `T` is never poisoned.
 //!
@@ -150,14 +193,14 @@ use crate::status::{TankStatus, TickReport};
 /// let mut state = tank.initial_state();
 /// let report = tank.tick(
 ///     &mut state,
-///     &SampledInput { displacement: &Vector1::zeros(), dissipated: 0.0, request: &Vector1::new(10.0) },
+///     &SampledInput { displacement: &Vector1::zeros(), dissipated: 0.0, sampling: 0.0, request: &Vector1::new(10.0) },
 /// );
 /// assert_eq!(report.status, TankStatus::Nominal);
 /// assert_eq!(state.output()[0], 10.0);
 /// // Over the next interval the robot moves 0.4 mm along the force: 4 mJ delivered.
 /// let report = tank.tick(
 ///     &mut state,
-///     &SampledInput { displacement: &Vector1::new(4e-4), dissipated: 0.0, request: &Vector1::new(10.0) },
+///     &SampledInput { displacement: &Vector1::new(4e-4), dissipated: 0.0, sampling: 0.0, request: &Vector1::new(10.0) },
 /// );
 /// assert!((report.delivered - 4e-3).abs() < 1e-15);
 /// assert!((state.energy() - (1.0 - 4e-3)).abs() < 1e-15);
@@ -224,8 +267,14 @@ where
     /// the first tick).
     pub displacement: &'a OVector<f64, D>,
     /// Energy absorbed by the dissipative terms over the interval that just ended \[J\]
-    /// (e.g. `−held_work(&d_{k−1}, &Δx)`); may be negative under zero-order hold.
+    /// (e.g. `−held_work(&d_{k−1}, &Δx)`); may be negative under zero-order hold (the tank
+    /// then pays what they injected).
     pub dissipated: f64,
+    /// What the held efforts the tank does not gate created over the interval that just ended
+    /// beyond their port work \[J\]: for a held spring `e_k = S(θ_{k+1}) − S(θ_k) − ∇S(θ_k)ᵀΔθ`
+    /// (module docs), `0` for a continuous law. Charged to the tank (a negative value is not
+    /// credited).
+    pub sampling: f64,
     /// The force part's unscaled output for the next interval, `w_req` (for the paper's
     /// controller, `ω x_t` of eq. (14) with `α = 1`), as an effort applied to the robot.
     pub request: &'a OVector<f64, D>,
@@ -491,34 +540,81 @@ where
             (0.0, 0.0, state.reserved)
         };
         let q = input.dissipated;
-        let dissipation_in = if q.is_finite() {
-            if q < 0.0 {
-                state.ledger.injected_by_dissipation.add(-q);
-            }
-            q.max(0.0)
+        let (dissipation_in, injected) = if q.is_finite() {
+            (q.max(0.0), (-q).max(0.0))
+        } else {
+            fault = true;
+            (0.0, 0.0)
+        };
+        let e = input.sampling;
+        let created = if e.is_finite() {
+            e.max(0.0)
         } else {
             fault = true;
             0.0
         };
-        // A detached tank (over the whole interval just ended) stores nothing.
-        let offered = dissipation_in + returned;
-        let (inflow, refused_detached) = if state.detached {
-            (0.0, offered)
+        // A displacement fault credits nothing (the interval's exchanges are unknown); the
+        // charges stand.
+        let offered = if dx_ok {
+            dissipation_in + returned
+        } else {
+            0.0
+        };
+        let owed = injected + created;
+        // A detached tank (over the whole interval just ended) stores nothing; what it is
+        // offered pays for sampling first, the rest is refused.
+        let (inflow, covered) = if state.detached {
+            (0.0, owed.min(offered))
         } else {
             (offered, 0.0)
         };
-        let t_raw = state.energy + inflow - out - charge;
+        let refused_detached = if state.detached {
+            offered - covered
+        } else {
+            0.0
+        };
+        let t_pre = state.energy + inflow - out - charge;
+        // Paid down to T_l, never below (module docs, "When the tank cannot pay"); a tank
+        // that pays all it holds above T_l is at T_l exactly (not `t_pre − (t_pre − T_l)`).
+        let want = owed - covered;
+        let room = (t_pre - t_l).max(0.0);
+        let (paid_from_t, t_raw) = if want < room {
+            (want, t_pre - want)
+        } else if room > 0.0 {
+            (room, t_l)
+        } else {
+            (0.0, t_pre)
+        };
+        let unpaid = want - paid_from_t;
         let refused = (t_raw - t_u).max(0.0).min(inflow);
-        state.energy = t_raw - refused;
-        state.ledger.from_dissipation.add(dissipation_in);
+        // `t_raw − refused` would round `T^u` away for an inflow beyond ~2⁵² T^u; below the
+        // inflow's share `T` is `T^u` exactly.
+        state.energy = if t_raw > t_u {
+            t_u.max(t_raw - inflow)
+        } else {
+            t_raw
+        };
+        if dx_ok {
+            state.ledger.from_dissipation.add(dissipation_in);
+        }
+        if injected > 0.0 {
+            state.ledger.injected_by_dissipation.add(injected);
+        }
         state.ledger.returned_by_force_part.add(returned);
         state.ledger.to_force_part.add(out);
         state.ledger.charged_on_fault.add(charge);
+        state.ledger.charged_for_sampling.add(owed - unpaid);
+        if unpaid > 0.0 {
+            state.ledger.unpaid_sampling.add(unpaid);
+            state.ledger.unpaid_ticks += 1;
+        }
         state.ledger.refused_at_upper.add(refused);
         state.ledger.refused_detached.add(refused_detached);
         report.stored = inflow - refused;
         report.refused = refused + refused_detached;
         report.charged_on_fault = charge;
+        report.charged_for_sampling = owed - unpaid;
+        report.unpaid_sampling = unpaid;
         report.full = refused > 0.0 || state.energy >= t_u;
 
         // --- 2. Release the output for the next interval. ----------------------------------
@@ -637,6 +733,7 @@ mod tests {
             &SampledInput {
                 displacement: &Vector1::new(dx),
                 dissipated: q,
+                sampling: 0.0,
                 request: &Vector1::new(w),
             },
         )
@@ -697,13 +794,146 @@ mod tests {
         assert!((s.ledger().balance(1.9) - 2.0).abs() < 1e-15);
     }
 
+    fn tick_s(
+        tank: &SampledTank<U1>,
+        s: &mut SampledTankState<U1>,
+        (dx, q, e, w): (f64, f64, f64, f64),
+    ) -> TickReport {
+        tank.tick(
+            s,
+            &SampledInput {
+                displacement: &Vector1::new(dx),
+                dissipated: q,
+                sampling: e,
+                request: &Vector1::new(w),
+            },
+        )
+    }
+
     #[test]
-    fn negative_dissipation_is_recorded_not_charged() {
+    fn negative_dissipation_is_recorded_and_paid() {
         let tank = tank1(1.0, 0.01, 1.0);
         let mut s = tank.initial_state();
-        tick1(&tank, &mut s, 0.0, -0.2, 0.0);
-        assert_eq!(s.energy(), 1.0);
-        assert_eq!(s.ledger().injected_by_dissipation.value(), 0.2);
+        let r = tick1(&tank, &mut s, 0.0, -0.25, 0.0);
+        assert_eq!(s.energy(), 0.75);
+        assert_eq!(r.charged_for_sampling, 0.25);
+        assert_eq!(s.ledger().injected_by_dissipation.value(), 0.25);
+        assert_eq!(s.ledger().charged_for_sampling.value(), 0.25);
+        assert_eq!(s.ledger().balance(1.0), s.energy());
+    }
+
+    /// A held spring `F_k = −K x_k` over a run of displacements, its excess over the port work
+    /// computed as the controller does (storage difference plus held work) and paid by the
+    /// tank: the charge is `½KΔx²` per interval (the closed form), and spring + tank is
+    /// exactly passive, `Δ(S + T) = −Σ F_k Δx_k` (no damping, no force part) to round-off.
+    #[test]
+    fn the_held_spring_is_paid_so_spring_and_tank_are_passive() {
+        let k = 2000.0;
+        let storage = |x: f64| 0.5 * k * x * x;
+        let tank = tank1(1.0, 0.01, 1.0);
+        let mut s = tank.initial_state();
+        let xs = [0.0, 0.004, 0.009, 0.011, 0.006, -0.002, -0.007, -0.003];
+        let mut port_work = 0.0;
+        let mut charges = 0.0;
+        tick_s(&tank, &mut s, (0.0, 0.0, 0.0, 0.0));
+        for w in xs.windows(2) {
+            let (x0, x1) = (w[0], w[1]);
+            let f = -k * x0;
+            let e = storage(x1) - storage(x0) + f * (x1 - x0);
+            let want = 0.5 * k * (x1 - x0) * (x1 - x0);
+            assert!((e - want).abs() <= 1e-15, "{e} vs {want}");
+            let r = tick_s(&tank, &mut s, (x1 - x0, 0.0, e, 0.0));
+            assert_eq!((r.charged_for_sampling, r.unpaid_sampling), (e, 0.0));
+            port_work += f * (x1 - x0);
+            charges += want;
+        }
+        let d_st = storage(xs[xs.len() - 1]) - storage(xs[0]) + s.energy() - 1.0;
+        assert!((d_st + port_work).abs() <= 1e-15, "{d_st} + {port_work}");
+        assert!((s.ledger().charged_for_sampling.value() - charges).abs() <= 1e-15);
+        assert!((s.ledger().balance(1.0) - s.energy()).abs() <= 1e-15);
+        // A negative excess (a held spring that absorbed) is not credited.
+        let t = s.energy();
+        tick_s(&tank, &mut s, (0.0, 0.0, -0.5, 0.0));
+        assert_eq!(s.energy(), t);
+    }
+
+    #[test]
+    fn a_tank_at_its_lower_limit_books_what_it_cannot_pay() {
+        // T = 0.375 J (T_l = 0.1), w = 1 N held; the interval delivers 1 · 0.0078125 J and
+        // sampling created 0.5 J: the tank pays what it holds above T_l, 0.2671875 J, and
+        // books the remaining 0.2328125 J as unpaid; at T = T_l the force part is withheld.
+        let tank = tank1(0.375, 0.01, 1.0);
+        let mut s = tank.initial_state();
+        tick_s(&tank, &mut s, (0.0, 0.0, 0.0, 1.0));
+        let r = tick_s(&tank, &mut s, (0.0078125, 0.0, 0.5, 1.0));
+        assert_eq!(s.energy(), 0.1);
+        assert!((r.charged_for_sampling - 0.2671875).abs() <= 1e-16);
+        assert!((r.unpaid_sampling - 0.2328125).abs() <= 1e-16);
+        assert_eq!((r.status, r.scale, s.output()[0]), (TankStatus::Depleted, 0.0, 0.0));
+        let l = s.ledger();
+        assert_eq!(l.unpaid_ticks, 1);
+        assert_eq!(l.unpaid_sampling.value(), r.unpaid_sampling);
+        assert!((l.balance(0.375) - s.energy()).abs() <= 1e-16);
+        // Dissipation refills the tank: it pays this interval's charge first.
+        let r = tick_s(&tank, &mut s, (0.0, 0.5, 0.25, 1.0));
+        assert_eq!(r.unpaid_sampling, 0.0);
+        assert!((s.energy() - 0.35).abs() <= 1e-16);
+        assert_eq!((r.status, s.output()[0]), (TankStatus::Nominal, 1.0));
+        // Under the detach reading a tank started at T_l is not detached by a charge (from
+        // rest the held damping is zero while the held spring already creates energy): the
+        // charge goes unpaid.
+        let tank = tank1_with(0.1, Detach::PaperFig4, Release::Graded);
+        let mut s = tank.initial_state();
+        let r = tick_s(&tank, &mut s, (0.0, 0.0, 1e-12, 1.0));
+        assert_eq!((s.energy(), r.unpaid_sampling), (0.1, 1e-12));
+        assert!(!s.detached());
+    }
+
+    #[test]
+    fn a_detached_tank_pays_sampling_from_what_it_refuses() {
+        // Detached at T = 0.05 J: of 0.5 J offered by the damping, 0.125 J pays for sampling
+        // and 0.375 J is refused; T is untouched. Without inflow nothing pays: unpaid.
+        let tank = tank1_with(0.05, Detach::PaperFig4, Release::Graded);
+        let mut s = tank.initial_state();
+        let r = tick_s(&tank, &mut s, (0.01, 0.5, 0.125, 10.0));
+        assert_eq!((s.energy(), r.charged_for_sampling, r.refused), (0.05, 0.125, 0.375));
+        let r = tick_s(&tank, &mut s, (0.0, 0.0, 0.03125, 10.0));
+        assert_eq!((r.charged_for_sampling, r.unpaid_sampling), (0.0, 0.03125));
+        assert_eq!(s.energy(), 0.05);
+        let l = s.ledger();
+        assert_eq!(l.refused_detached.value(), 0.375);
+        assert_eq!(l.charged_for_sampling.value(), 0.125);
+        assert!((l.balance(0.05) - s.energy()).abs() <= 1e-15); // a few ulps of 0.5 J
+    }
+
+    /// Regression (found by issue 20's mutation tests): an inflow above ~2⁵² T^u in one tick
+    /// left `T = (T + in) − refused = 0` instead of `T^u`.
+    #[test]
+    fn a_huge_inflow_stores_exactly_the_upper_limit() {
+        let tank = tank1(1.0, 0.01, 1.0);
+        let mut s = tank.initial_state();
+        for q in [1e17, 2e16, f64::MAX / 4.0] {
+            let r = tick1(&tank, &mut s, 0.0, q, 0.0);
+            assert_eq!(s.energy(), 2.0, "inflow {q}");
+            assert!(r.full && r.refused > 0.0);
+        }
+    }
+
+    #[test]
+    fn a_displacement_fault_credits_nothing_and_charges_what_sampling_created() {
+        let tank = tank1(1.0, 0.01, 1.0);
+        let mut s = tank.initial_state();
+        tick1(&tank, &mut s, 0.0, 0.0, 10.0);
+        // Reserved 10 · 0.01 = 0.1 J; the fault charges it, the 0.5 J of dissipation is not
+        // credited, the 0.125 J sampling created is charged.
+        let r = tick_s(&tank, &mut s, (f64::NAN, 0.5, 0.125, 10.0));
+        assert_eq!(r.status, TankStatus::Fault);
+        assert!((s.energy() - (1.0 - 0.1 - 0.125)).abs() <= 1e-15);
+        assert_eq!((r.stored, s.ledger().from_dissipation.value()), (0.0, 0.0));
+        // A non-finite sampling excess is a fault that charges and credits nothing of it.
+        let t = s.energy();
+        let r = tick_s(&tank, &mut s, (0.0, 0.0, f64::INFINITY, 10.0));
+        assert_eq!((r.status, s.energy()), (TankStatus::Fault, t));
     }
 
     #[test]
@@ -758,6 +988,7 @@ mod tests {
             &SampledInput {
                 displacement: &DVector::zeros(2),
                 dissipated: 0.0,
+                sampling: 0.0,
                 request: &DVector::from_element(3, 1.0),
             },
         );
@@ -767,6 +998,7 @@ mod tests {
             &SampledInput {
                 displacement: &DVector::zeros(3),
                 dissipated: 0.0,
+                sampling: 0.0,
                 request: &DVector::from_element(4, 1.0),
             },
         );
@@ -893,6 +1125,7 @@ mod tests {
         let sin = SampledInput {
             displacement: &dx,
             dissipated: 0.0,
+            sampling: 0.0,
             request: &w,
         };
         // At rest: reservation 100 · 5e-5 = 5 mJ (the fixed 3 rad/s bound would reserve 0.3 J).
@@ -909,6 +1142,7 @@ mod tests {
         let sin = SampledInput {
             displacement: &dx,
             dissipated: 0.0,
+            sampling: 0.0,
             request: &w,
         };
         let r = tank.tick_with_flow(&mut s, &sin, &Vector1::new(0.0));

@@ -51,6 +51,12 @@ pub struct TickReport {
     pub refused: f64,
     /// Worst-case energy charged instead of a measurement (displacement fault), else `0`.
     pub charged_on_fault: f64,
+    /// Energy paid over that interval for what sampling created (the held spring's excess
+    /// and the held damping's injection, `Ledger::charged_for_sampling`).
+    pub charged_for_sampling: f64,
+    /// What sampling created over that interval that the empty tank could not pay
+    /// (`Ledger::unpaid_sampling`): generated energy, reported.
+    pub unpaid_sampling: f64,
     /// The scale `s ∈ [0, 1]` applied to the force part's request for the next interval.
     pub scale: f64,
     /// Worst-case energy reserved for the next interval, `Σᵢ |wᵢ| δᵢ` of the released output.

@@ -96,6 +96,7 @@ fn sampled_energy(t_end: f64, period: f64) -> f64 {
             &SampledInput {
                 displacement: &dx,
                 dissipated,
+                sampling: 0.0,
                 request: &force(t),
             },
         );

@@ -106,6 +106,7 @@ fn sampled_force_part_is_fed_only_through_the_gyrator() {
                     &SampledInput {
                         displacement: &dx,
                         dissipated: *q,
+                        sampling: 0.0,
                         request,
                     },
                 );
@@ -133,6 +134,7 @@ fn sampled_force_part_is_fed_only_through_the_gyrator() {
                 &SampledInput {
                     displacement: &dx,
                     dissipated: 0.0,
+                    sampling: 0.0,
                     request: &Vector6::zeros(),
                 },
             );
@@ -162,6 +164,7 @@ fn depleted_tank_gives_the_force_part_nothing() {
         &SampledInput {
             displacement: &Vector6::zeros(),
             dissipated: 0.0,
+            sampling: 0.0,
             request: &Vector6::repeat(1e3),
         },
     );

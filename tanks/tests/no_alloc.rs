@@ -33,6 +33,7 @@ fn ticks_do_not_allocate() {
                 &SampledInput {
                     displacement,
                     dissipated: 1e-4,
+                    sampling: 0.0,
                     request: &req,
                 },
             );
@@ -58,6 +59,7 @@ fn ticks_do_not_allocate() {
                 &SampledInput {
                     displacement: &dx,
                     dissipated: 1e-4,
+                    sampling: 0.0,
                     request,
                 },
             );

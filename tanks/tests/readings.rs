@@ -83,6 +83,7 @@ fn a_detached_tank_never_changes_and_the_books_close() {
                     &SampledInput {
                         displacement: &dx,
                         dissipated: q,
+                        sampling: 0.0,
                         request: &w,
                     },
                 );
@@ -135,6 +136,7 @@ fn the_measured_reserve_holds_the_lower_limit_at_any_speed() {
                     &SampledInput {
                         displacement: &dx,
                         dissipated: q,
+                        sampling: 0.0,
                         request: &w,
                     },
                     &v,

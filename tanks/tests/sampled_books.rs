@@ -132,6 +132,7 @@ fn every_booking_and_counter_of_a_scripted_run() {
             &SampledInput {
                 displacement: &Vector1::new(dx),
                 dissipated: q,
+                sampling: 0.0,
                 request: &Vector1::new(w),
             },
         );
@@ -182,9 +183,10 @@ fn every_booking_and_counter_of_a_scripted_run() {
     assert_eq!(s.x_t(), 1.375f64.sqrt()); // √(2 · 0.6875)
 }
 
-/// A fault charges the reservation it had made (here 0.5 J for w = 8 over δ), books nothing
-/// else, and counts as a fault, not as depleted; a negative dissipation is recorded as
-/// injected, never charged to the tank.
+/// A fault charges the reservation it had made (here 0.25 J for w = 4 over δ), credits
+/// nothing (not even a finite dissipation: it was computed from the unknown displacement),
+/// and counts as a fault, not as depleted; a negative dissipation is recorded as injected and
+/// paid by the tank (what the held damping created by sampling).
 #[test]
 fn a_fault_charges_the_reservation_and_only_that() {
     let tank = tank();
@@ -196,21 +198,26 @@ fn a_fault_charges_the_reservation_and_only_that() {
             &SampledInput {
                 displacement: &dx,
                 dissipated: q,
+                sampling: 0.0,
                 request: &w,
             },
         )
     };
-    // T − T_l = 0.875 ≥ κ·4·δ = 0.5: w = 4 released in full, 0.25 J reserved.
+    // The injected 0.25 J is paid: T = 0.75; T − T_l = 0.625 ≥ κ·4·δ = 0.5: w = 4 released
+    // in full, 0.25 J reserved.
     let r = tick(&mut s, input(0.0, -0.25, 4.0));
     assert_eq!((r.status, r.reserved), (TankStatus::Nominal, 0.25));
-    assert_eq!(s.energy(), T_0);
+    assert_eq!((r.charged_for_sampling, r.unpaid_sampling), (0.25, 0.0));
+    assert_eq!(s.energy(), 0.75);
     assert_eq!(s.ledger().injected_by_dissipation.value(), 0.25);
+    assert_eq!(s.ledger().charged_for_sampling.value(), 0.25);
     let r = tick(&mut s, input(f64::INFINITY, 0.5, 4.0));
     assert_eq!(r.status, TankStatus::Fault);
     assert_eq!(r.charged_on_fault, 0.25);
-    assert_eq!((r.delivered, r.stored, r.scale), (0.0, 0.5, 0.0));
-    // T = 1 − 0.25 (charged) + 0.5 (the dissipation is finite, so it is credited).
-    assert_eq!(s.energy(), 1.25);
+    assert_eq!((r.delivered, r.stored, r.scale), (0.0, 0.0, 0.0));
+    // T = 0.75 − 0.25 (charged); the 0.5 J of dissipation is not credited.
+    assert_eq!(s.energy(), 0.5);
+    assert_eq!(s.ledger().from_dissipation.value(), 0.0);
     assert_eq!(s.output()[0], 0.0);
     assert_eq!(s.ledger().charged_on_fault.value(), 0.25);
     assert_eq!(s.ledger().to_force_part.value(), 0.0);
@@ -220,11 +227,12 @@ fn a_fault_charges_the_reservation_and_only_that() {
     // A non-finite dissipation credits nothing; the displacement is still booked.
     let r = tick(&mut s, input(0.0, f64::NAN, 4.0));
     assert_eq!((r.status, r.stored), (TankStatus::Fault, 0.0));
-    assert_eq!(s.energy(), 1.25);
+    assert_eq!(s.energy(), 0.5);
     assert_eq!(s.ledger().faults, 2);
-    // Back to nominal.
+    // Back from the fault: T − T_l = 0.375 < κ·4·δ = 0.5, s = 0.75.
     let r = tick(&mut s, input(0.0, 0.0, 4.0));
-    assert_eq!((r.status, s.output()[0]), (TankStatus::Nominal, 4.0));
+    assert_eq!((r.status, s.output()[0]), (TankStatus::Limited, 3.0));
+    assert_eq!(s.ledger().balance(T_0), s.energy());
 }
 
 /// The per-axis worst case of a `Dyn` tank: `Σ|wᵢ|δᵢ` with mixed signs, and a limited scale
@@ -243,6 +251,7 @@ fn dyn_tank_reserves_the_sum_over_axes() {
         &SampledInput {
             displacement: &DVector::zeros(3),
             dissipated: 0.0,
+            sampling: 0.0,
             request: &DVector::from_vec(vec![2.0, -1.0, 1.0]),
         },
     );
@@ -257,6 +266,7 @@ fn dyn_tank_reserves_the_sum_over_axes() {
         &SampledInput {
             displacement: &DVector::from_vec(vec![0.03125, -0.0625, 0.0]),
             dissipated: 0.0,
+            sampling: 0.0,
             request: &DVector::from_element(2, 1.0),
         },
     );
@@ -270,10 +280,9 @@ fn dyn_tank_reserves_the_sum_over_axes() {
 }
 
 /// An inflow so large (1e17 J in one interval) that `T + inflow` rounds `T` away: the refusal
-/// is still reported (`full`, `refused > 0`), `T` stays within `[0, T^u]` and the books close
-/// to round-off of their magnitude. (The stored energy is then what f64 leaves of
-/// `(T + in) − refused`, not `T^u` exactly: below ~2⁵² T^u per interval the subtraction is
-/// exact and T = T^u, see the scripted run.)
+/// is still reported (`full`, `refused > 0`), `T` is `T^u` exactly (regression: it was
+/// `(T + in) − refused` in f64, which is 0 here: beyond ~2⁵² T^u per interval the
+/// subtraction rounds `T^u` away) and the books close to round-off of their magnitude.
 #[test]
 fn an_absurd_inflow_is_refused_and_reported() {
     let tank = tank();
@@ -283,12 +292,13 @@ fn an_absurd_inflow_is_refused_and_reported() {
         &SampledInput {
             displacement: &Vector1::zeros(),
             dissipated: 1e17,
+            sampling: 0.0,
             request: &Vector1::zeros(),
         },
     );
     assert!(r.full);
     assert!(r.refused > 0.0);
-    assert!((0.0..=T_U).contains(&s.energy()));
+    assert_eq!(s.energy(), T_U);
     assert_eq!(s.ledger().full_ticks, 1);
     let l = s.ledger();
     assert!((l.balance(T_0) - s.energy()).abs() <= 1e-15 * l.magnitude(T_0));

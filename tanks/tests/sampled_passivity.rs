@@ -2,7 +2,8 @@
 //!
 //! (a) the ledger identity `T_k = T_0 + in − out − refused` holds to round-off at every tick;
 //! (b) with displacements that respect the bound, `T_k ≥ T_l` (to round-off) and
-//!     `Σ out ≤ T_0 + Σ in` at every tick;
+//!     `Σ out ≤ T_0 + Σ in` at every tick (`out` includes what the tank pays for the held
+//!     damping's injections, the negative dissipations, which it pays only down to `T_l`);
 //! (c) a displacement that violates the bound is detected, booked and reported.
 //!
 //! Two kinds of run: an adversarial one (displacements drawn anywhere inside the bound, requests
@@ -113,6 +114,7 @@ fn run_adversary(a: &Adversary, ticks: usize, violate_every: usize) -> (u64, u64
             &SampledInput {
                 displacement: &dx,
                 dissipated: q,
+                sampling: 0.0,
                 request: &request,
             },
         );
@@ -269,6 +271,7 @@ fn run_contact(c: &Contact, ticks: usize) -> (Ledger, f64, u64) {
             &SampledInput {
                 displacement: &dx,
                 dissipated,
+                sampling: 0.0,
                 request: &request,
             },
         );
@@ -367,6 +370,7 @@ fn the_alpha_gate_alone_overdraws_and_the_reservation_does_not() {
                 &SampledInput {
                     displacement: &dx,
                     dissipated: 0.0,
+                    sampling: 0.0,
                     request: &Vector1::new(w),
                 },
             );

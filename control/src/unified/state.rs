@@ -123,6 +123,10 @@ where
     pub(crate) prev_position: OVector<f64, D>,
     pub(crate) displacement: OVector<f64, D>,
     pub(crate) held_dissipative: OVector<f64, D>,
+    /// The impedance spring's torque `J_θᵀF_K` and set-point held over the current interval
+    /// (for the sampling charge of the next tick).
+    pub(crate) held_elastic: OVector<f64, D>,
+    pub(crate) held_setpoint: Isometry3<f64>,
     pub(crate) tau_request: OVector<f64, D>,
     pub(crate) last_safe: OVector<f64, D>,
     pub(crate) omega: OVector<f64, D>,
@@ -156,6 +160,8 @@ where
             prev_position: zeros(),
             displacement: zeros(),
             held_dissipative: zeros(),
+            held_elastic: zeros(),
+            held_setpoint: Isometry3::identity(),
             tau_request: zeros(),
             last_safe: zeros(),
             omega: zeros(),

@@ -96,6 +96,18 @@ where
             s.displacement.fill(0.0);
         }
         let dissipated = -s.held_dissipative.dot(&s.displacement);
+        // What the held spring created over that interval beyond its port work, paid by the
+        // tank (phorce_tanks::SampledTank, "What sampling creates"): the storage it lost at
+        // the held set-point less the work of its held torque τ_el,k = J_θᵀF_K,
+        // e_k = S_I(x_{k+1}, s_k) − S_I(x_k, s_k) + τ_el,kᵀΔθ_k (½Δx̃ᵀK_xΔx̃ to second order).
+        // Unknown after a safe path (the held torque was not the law's): 0.
+        let sampling = if s.primed && !s.skip_booking && self.wiring.stiffness && s.tank.is_some()
+        {
+            self.impedance.storage(&pose, &s.held_setpoint) - s.report.impedance_storage
+                + s.held_elastic.dot(&s.displacement)
+        } else {
+            0.0
+        };
         s.skip_booking = false;
 
         // The damping design, the spring (eq. (5)) and the damper.
@@ -189,6 +201,7 @@ where
                 &SampledInput {
                     displacement: &s.displacement,
                     dissipated,
+                    sampling,
                     request: &s.tau_request,
                 },
                 Some(m.velocity),
@@ -216,6 +229,7 @@ where
         self.transformer
             .torque_into(&s.context, &dissipative, &mut s.held_dissipative);
         self.transformer.torque_into(&s.context, &elastic, tau);
+        s.held_elastic.copy_from(tau);
         *tau += &s.context.gravity;
         *tau += &s.held_dissipative;
         s.last_safe.copy_from(tau);
@@ -231,11 +245,13 @@ where
                 tau.fill(0.0);
                 s.last_safe.fill(0.0);
                 s.held_dissipative.fill(0.0);
+                s.held_elastic.fill(0.0);
             }
         } else if let Some(f) = own_fault {
             s.faults.record(f);
         }
         s.prev_position.copy_from(m.position);
+        s.held_setpoint = r.setpoint;
         s.primed = true;
         s.context.prime();
         s.report = report;
@@ -261,6 +277,7 @@ where
                 &SampledInput {
                     displacement: &s.displacement,
                     dissipated: 0.0,
+                    sampling: 0.0,
                     request: &s.tau_request,
                 },
                 None,

@@ -25,8 +25,9 @@ use crate::trajectory::{
 /// T_{k+1} − T_k ≤ E_k := −τ_f,kᵀΔθ_k + max(Q_k, 0)
 /// ```
 ///
-/// (a negative `Q_k` — energy the held damping injected — belongs to the held impedance's
-/// zero-order-hold balance and is not the tank's, see the `phorce-tanks` docs). `E_k` is
+/// (a negative `Q_k`, energy the held damping injected, and what the held spring created by
+/// sampling are paid by the tank besides, which only lowers `T_{k+1}`: see the `phorce-tanks`
+/// docs, "What sampling creates"). `E_k` is
 /// recomputed here from the recorded torques and positions, independently of the tank's
 /// own booking, so a tank that books the wrong energy fails.
 ///
