@@ -471,8 +471,12 @@ where
         match (index, self.velocity_offset()) {
             (k, _) if k < n => format!("theta[{k}]"),
             (k, Some(v)) if k < v + n => format!("theta_dot[{}]", k - v),
-            (k, _) if k < i + 6 => format!("h_i[{}]", k - i),
-            _ => "x_t".into(),
+            // The PID's integral `h_i` by wrench component, the tank's state `x_t`.
+            (k, _) if k < i + 6 => format!(
+                "pid.integral.{}",
+                ["x", "y", "z", "rx", "ry", "rz"][k - i]
+            ),
+            _ => "tank.x".into(),
         }
     }
 }
@@ -529,8 +533,11 @@ mod tests {
         }
         let mut x = vec![0.0; block.state_dim()];
         block.state_into(theta.as_slice(), &[], &Vector6::zeros(), 1.0, &mut x);
-        assert_eq!(block.state_label(7), "h_i[0]");
-        assert_eq!(block.state_label(13), "x_t");
+        assert_eq!(block.state_label(6), "theta[6]");
+        assert_eq!(block.state_label(7), "pid.integral.x");
+        assert_eq!(block.state_label(9), "pid.integral.z");
+        assert_eq!(block.state_label(12), "pid.integral.rz");
+        assert_eq!(block.state_label(13), "tank.x");
     }
 
     #[test]
