@@ -49,7 +49,7 @@
 //! out_k     = max(E_k, 0)                                 (energy delivered by the force part)
 //! owed_k    = max(e_k, 0) + max(−Q_k, 0)                  (what sampling created)
 //! T'        = T_k + inflow_k − out_k
-//! paid_k    = min(owed_k, max(T' − T_l, 0)),  unpaid_k = owed_k − paid_k
+//! paid_k    = min(owed_k, max(T', 0)),  unpaid_k = owed_k − paid_k
 //! refused_k = max(T' − paid_k − T^u, 0)                   (∈ [0, inflow_k]; eq. (13), β = 0)
 //! T_{k+1}   = T' − paid_k − refused_k
 //! ```
@@ -61,17 +61,20 @@
 //!
 //! **When the tank cannot pay.** The spring and the damper are not gated by the tank (the
 //! robot stays an impedance whatever the tank holds), so the tank cannot refuse what they
-//! create; it pays it out of what it holds above `T_l`, never below: `T_l` stays the floor
-//! of the tank (eq. (15)), so a sampling charge never detaches the force part under
-//! [`Detach::PaperFig4`] (from rest the held damping is zero over the first interval while
-//! the held spring already creates `½Δx̃ᵀK_xΔx̃`: a tank started at `T_l` would otherwise be
-//! detached for the task by a picojoule). What the tank cannot pay is booked as
+//! create: it pays from what it holds, down to `T = 0`, the floor of a storage. What it
+//! pays below `T_l` is a *sampling debt* (`SampledTankState::sampling_debt`, the part of
+//! `T_l − T` the charges took and inflow has not yet refilled): the force part is withheld
+//! meanwhile (`T − T_l ≤ 0` releases nothing, [`TankStatus::Depleted`]), and under
+//! [`Detach::PaperFig4`] the debt does not detach the tank (it detaches when
+//! `T + debt < T_l`, a deficit of the force part's making): from rest the held damping is
+//! zero over the first interval while the held spring already creates `½Δx̃ᵀK_xΔx̃`, and a
+//! tank started at `T_l` must not be detached for the task by a few microjoules that the
+//! damping repays within the next interval. What even an empty tank cannot pay is booked as
 //! `Ledger::unpaid_sampling` (with `Ledger::unpaid_ticks`, and `TickReport::unpaid_sampling`):
 //! energy the sampled impedance generated, never hidden, which a trajectory audit counts as
-//! generated; the safe behaviour is the impedance's own (its damping absorbs more than its
-//! sampling creates whenever `b > KT/2`, Colgate & Schenkel) and the force part, which a tank
-//! at `T_l` releases nothing to. A detached tank stores nothing, so what it is offered pays
-//! for sampling first and only the rest is refused (`Ledger::refused_detached`).
+//! generated. A detached tank stores nothing, so what it is offered pays for sampling first
+//! and only the rest is refused (`Ledger::refused_detached`); what that does not cover is
+//! paid from `T`.
 //!
 //! **Why a reservation.** `E_k` is known only at the end of the interval, so an α gate on
 //! `T_k` alone (eq. (15)) lets the last interval before depletion overdraw the tank by one
@@ -98,15 +101,16 @@
 //! approaches `T_l`, with no switching; with `κ > 1` the worst case approaches `T_l`
 //! geometrically (`A_{k+1} ≥ (1 − 1/κ) A_k`) instead of reaching it in one interval.
 //!
-//! **The guarantee.** If every displacement respects the bound, then `out_k ≤ R(w_k) ≤ A_k`,
-//! and since inflow minus refusal is non-negative, `T' ≥ T_k − A_k = T_l` (a fault charges
-//! the reservation `R(w_k) ≤ A_k`, so the same holds), and the sampling charge is paid only
-//! from `T' − T_l`. By induction (`T_0 ≥ T_l` is validated) `T_k ≥ T_l` for all `k` (to
-//! round-off), hence, with `out` the force part's deliveries, the charges on fault and what
-//! was paid for sampling,
+//! **The guarantee.** If every displacement respects the bound, then `out_k ≤ R(w_k) ≤ A_k`
+//! when `A_k > 0` and `out_k = 0` otherwise, and since inflow minus refusal is non-negative,
+//! the force part never takes `T` below `T_l` (a fault charges the reservation
+//! `R(w_k) ≤ A_k`, so the same holds); only sampling charges do, as a debt `d_k`. By
+//! induction (`T_0 ≥ T_l` is validated) `T_l − d_k ≤ T_k` for all `k` (to round-off), and
+//! `T_k ≥ 0` always; hence, with `out` the force part's deliveries and the charges on fault,
+//! and `paid ≥ d_k` what was paid for sampling,
 //!
 //! ```text
-//! Σ_{j<k} out_j = T_0 + Σ in − Σ refused − T_k ≤ T_0 − T_l + Σ in  <  T_0 + Σ in,
+//! Σ_{j<k} out_j = T_0 + Σ in − Σ paid − Σ refused − T_k ≤ T_0 − T_l + Σ in  <  T_0 + Σ in,
 //! ```
 //!
 //! exactly, at every tick, for any period (for [`Release::Graded`]): the force part never delivers more than the tank
@@ -295,6 +299,8 @@ where
     last: TickReport,
     /// Detached ([`Detach::PaperFig4`] below `T_l`), latched until re-initialisation.
     detached: bool,
+    /// What sampling charges took below `T_l`, not yet refilled (module docs).
+    sampling_debt: f64,
     /// The displacement bound of the current interval (the fixed one, or the one derived from
     /// the measured flow, [`AccelerationBound`]).
     interval_bound: DisplacementBound<D>,
@@ -333,6 +339,12 @@ where
     /// inflow, until a fresh state is made for a new task.
     pub fn detached(&self) -> bool {
         self.detached
+    }
+
+    /// What the sampling charges took below `T_l` and inflow has not yet refilled \[J\]
+    /// (`T ≥ T_l − debt`; see the module docs, "When the tank cannot pay").
+    pub fn sampling_debt(&self) -> f64 {
+        self.sampling_debt
     }
 
     /// The displacement bound `δ` the current interval's reservation assumes.
@@ -468,6 +480,7 @@ where
                 ..TickReport::default()
             },
             detached,
+            sampling_debt: 0.0,
             interval_bound: self.bound.clone(),
         }
     }
@@ -574,14 +587,14 @@ where
             0.0
         };
         let t_pre = state.energy + inflow - out - charge;
-        // Paid down to T_l, never below (module docs, "When the tank cannot pay"); a tank
-        // that pays all it holds above T_l is at T_l exactly (not `t_pre − (t_pre − T_l)`).
+        // Paid down to T = 0, below T_l as a debt (module docs, "When the tank cannot pay"); a
+        // tank that pays all it holds is at 0 exactly (not `t_pre − t_pre` rounded).
         let want = owed - covered;
-        let room = (t_pre - t_l).max(0.0);
-        let (paid_from_t, t_raw) = if want < room {
+        let have = t_pre.max(0.0);
+        let (paid_from_t, t_raw) = if want < have {
             (want, t_pre - want)
-        } else if room > 0.0 {
-            (room, t_l)
+        } else if have > 0.0 {
+            (have, 0.0)
         } else {
             (0.0, t_pre)
         };
@@ -614,6 +627,8 @@ where
         report.refused = refused + refused_detached;
         report.charged_on_fault = charge;
         report.charged_for_sampling = owed - unpaid;
+        // What sampling took below T_l and inflow has not yet refilled.
+        state.sampling_debt = (state.sampling_debt + paid_from_t).min((t_l - state.energy).max(0.0));
         report.unpaid_sampling = unpaid;
         report.full = refused > 0.0 || state.energy >= t_u;
 
@@ -632,8 +647,9 @@ where
             _ => state.interval_bound.copy_from(&self.bound),
         }
         let available = state.energy - t_l;
-        if self.config.detach() == Detach::PaperFig4 && available < 0.0 {
-            // Sec. III-D, Fig. 4 caption: below T_l the tank is detached, for the task.
+        if self.config.detach() == Detach::PaperFig4 && available + state.sampling_debt < 0.0 {
+            // Sec. III-D, Fig. 4 caption: below T_l the tank is detached, for the task (not
+            // for a sampling debt, which withholds the force part until inflow repays it).
             state.detached = true;
         }
         let scale = if fault || state.detached || available.is_nan() {
@@ -858,51 +874,65 @@ mod tests {
     }
 
     #[test]
-    fn a_tank_at_its_lower_limit_books_what_it_cannot_pay() {
+    fn an_empty_tank_books_what_it_cannot_pay_and_a_debt_withholds_the_force_part() {
         // T = 0.375 J (T_l = 0.1), w = 1 N held; the interval delivers 1 · 0.0078125 J and
-        // sampling created 0.5 J: the tank pays what it holds above T_l, 0.2671875 J, and
-        // books the remaining 0.2328125 J as unpaid; at T = T_l the force part is withheld.
+        // sampling created 0.5 J: the tank pays all it holds, 0.3671875 J, down to T = 0, and
+        // books the remaining 0.1328125 J as unpaid; below T_l the force part is withheld.
         let tank = tank1(0.375, 0.01, 1.0);
         let mut s = tank.initial_state();
         tick_s(&tank, &mut s, (0.0, 0.0, 0.0, 1.0));
         let r = tick_s(&tank, &mut s, (0.0078125, 0.0, 0.5, 1.0));
-        assert_eq!(s.energy(), 0.1);
-        assert!((r.charged_for_sampling - 0.2671875).abs() <= 1e-16);
-        assert!((r.unpaid_sampling - 0.2328125).abs() <= 1e-16);
+        assert_eq!(s.energy(), 0.0);
+        assert_eq!(r.charged_for_sampling, 0.3671875);
+        assert_eq!(r.unpaid_sampling, 0.1328125);
         assert_eq!((r.status, r.scale, s.output()[0]), (TankStatus::Depleted, 0.0, 0.0));
+        assert_eq!(s.sampling_debt(), 0.1);
         let l = s.ledger();
-        assert_eq!(l.unpaid_ticks, 1);
-        assert_eq!(l.unpaid_sampling.value(), r.unpaid_sampling);
-        assert!((l.balance(0.375) - s.energy()).abs() <= 1e-16);
-        // Dissipation refills the tank: it pays this interval's charge first.
+        assert_eq!((l.unpaid_sampling.value(), l.unpaid_ticks), (0.1328125, 1));
+        assert_eq!(l.balance(0.375), s.energy());
+        // Dissipation refills the tank, paying this interval's charge first: T = 0.25 J, the
+        // debt is repaid and the force part is back.
         let r = tick_s(&tank, &mut s, (0.0, 0.5, 0.25, 1.0));
-        assert_eq!(r.unpaid_sampling, 0.0);
-        assert!((s.energy() - 0.35).abs() <= 1e-16);
+        assert_eq!((s.energy(), r.unpaid_sampling, s.sampling_debt()), (0.25, 0.0, 0.0));
         assert_eq!((r.status, s.output()[0]), (TankStatus::Nominal, 1.0));
-        // Under the detach reading a tank started at T_l is not detached by a charge (from
-        // rest the held damping is zero while the held spring already creates energy): the
-        // charge goes unpaid.
-        let tank = tank1_with(0.1, Detach::PaperFig4, Release::Graded);
-        let mut s = tank.initial_state();
-        let r = tick_s(&tank, &mut s, (0.0, 0.0, 1e-12, 1.0));
-        assert_eq!((s.energy(), r.unpaid_sampling), (0.1, 1e-12));
-        assert!(!s.detached());
     }
 
     #[test]
-    fn a_detached_tank_pays_sampling_from_what_it_refuses() {
+    fn a_sampling_debt_does_not_detach_the_tank() {
+        // Detach reading, T(0) = T_l = 0.125 J: sampling takes 0.0625 J (the first interval
+        // from rest, no damping yet): T = 0.0625 J < T_l, a debt, not a detachment; the
+        // damping repays it and the force part is released again.
+        let cfg = TankConfig::try_with_detach(0.125, 2.0, 0.125, Detach::PaperFig4).unwrap();
+        let bound = DisplacementBound::try_new(Vector1::new(0.01)).unwrap();
+        let tank = SampledTank::try_new(cfg, bound, 1.0).unwrap();
+        let mut s = tank.initial_state();
+        let r = tick_s(&tank, &mut s, (0.0, 0.0, 0.0625, 1.0));
+        assert_eq!((s.energy(), s.sampling_debt()), (0.0625, 0.0625));
+        assert_eq!((r.status, s.output()[0]), (TankStatus::Depleted, 0.0));
+        assert!(!s.detached());
+        let r = tick_s(&tank, &mut s, (0.0, 0.5, 0.0, 1.0));
+        assert_eq!((s.energy(), s.sampling_debt()), (0.5625, 0.0));
+        assert_eq!((r.status, s.output()[0]), (TankStatus::Nominal, 1.0));
+        // A deficit of the force part's making still detaches: 1 N over 0.5 m (50× the
+        // bound) delivers 0.5 J, T = 0.0625 J < T_l with no debt.
+        tick_s(&tank, &mut s, (0.5, 0.0, 0.0, 1.0));
+        assert!(s.detached());
+    }
+
+    #[test]
+    fn a_detached_tank_pays_sampling_from_what_it_refuses_first() {
         // Detached at T = 0.05 J: of 0.5 J offered by the damping, 0.125 J pays for sampling
-        // and 0.375 J is refused; T is untouched. Without inflow nothing pays: unpaid.
+        // and 0.375 J is refused; T is untouched. Without inflow the charge comes from T.
         let tank = tank1_with(0.05, Detach::PaperFig4, Release::Graded);
         let mut s = tank.initial_state();
         let r = tick_s(&tank, &mut s, (0.01, 0.5, 0.125, 10.0));
         assert_eq!((s.energy(), r.charged_for_sampling, r.refused), (0.05, 0.125, 0.375));
         let r = tick_s(&tank, &mut s, (0.0, 0.0, 0.03125, 10.0));
-        assert_eq!((r.charged_for_sampling, r.unpaid_sampling), (0.0, 0.03125));
-        assert_eq!(s.energy(), 0.05);
+        assert_eq!((r.charged_for_sampling, r.unpaid_sampling), (0.03125, 0.0));
+        assert_eq!(s.energy(), 0.05 - 0.03125);
         let l = s.ledger();
         assert_eq!(l.refused_detached.value(), 0.375);
-        assert_eq!(l.charged_for_sampling.value(), 0.125);
+        assert_eq!(l.charged_for_sampling.value(), 0.15625);
         assert!((l.balance(0.05) - s.energy()).abs() <= 1e-15); // a few ulps of 0.5 J
     }
 

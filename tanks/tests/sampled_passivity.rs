@@ -1,9 +1,10 @@
 //! The sampled tank's guarantees over long random runs of a 1 kHz zero-order-hold controller:
 //!
 //! (a) the ledger identity `T_k = T_0 + in − out − refused` holds to round-off at every tick;
-//! (b) with displacements that respect the bound, `T_k ≥ T_l` (to round-off) and
-//!     `Σ out ≤ T_0 + Σ in` at every tick (`out` includes what the tank pays for the held
-//!     damping's injections, the negative dissipations, which it pays only down to `T_l`);
+//! (b) with displacements that respect the bound, `T_k ≥ T_l − d_k` (to round-off; `d_k`
+//!     the sampling debt: what the tank paid below `T_l` for the held damping's injections,
+//!     the negative dissipations, not yet refilled), `T_k ≥ 0`, `Σ out ≤ T_0 + Σ in`, and the
+//!     force part's delivery `≤ T_0 − T_l + Σ in − Σ refused` at every tick;
 //! (c) a displacement that violates the bound is detected, booked and reported.
 //!
 //! Two kinds of run: an adversarial one (displacements drawn anywhere inside the bound, requests
@@ -132,15 +133,19 @@ fn run_adversary(a: &Adversary, ticks: usize, violate_every: usize) -> (u64, u64
         );
         assert!(state.energy() <= a.t_u + tol(a.t_u));
         if injected == 0 {
-            // (b) before any violation: T ≥ T_l and Σ out ≤ T_0 + Σ in.
+            // (b) before any violation: T ≥ T_l − debt, T ≥ 0, Σ out ≤ T_0 + Σ in, and the
+            // force part never delivers more than T_0 − T_l + Σ in − Σ refused.
+            let debt = state.sampling_debt();
+            assert!(debt <= l.charged_for_sampling.value() + tol(m));
             assert!(
-                state.energy() >= a.t_l - tol(m),
-                "T = {} < T_l = {} at tick {k}",
+                state.energy() >= a.t_l - debt - tol(m) && state.energy() >= -tol(m),
+                "T = {} < T_l − debt = {} at tick {k}",
                 state.energy(),
-                a.t_l
+                a.t_l - debt
             );
             assert!(l.total_out() <= t0 + l.total_in() + tol(m));
-            assert!(l.total_out() <= t0 - a.t_l + l.total_in() - l.total_refused() + tol(m));
+            let force_part = l.to_force_part.value() + l.charged_on_fault.value();
+            assert!(force_part <= t0 - a.t_l + l.total_in() - l.total_refused() + tol(m));
         }
         // The next interval's motion: anywhere inside the bound, adversarially aligned with
         // the released output half of the time (the worst case for the tank).
