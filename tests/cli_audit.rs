@@ -63,6 +63,38 @@ fn a_passive_scenario_passes_with_exit_code_0() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// Table II's run (T(0) = T_l, 1 s): below `T^u` its tank keeps all the damping absorbs, so
+/// the controller absorbs nothing and the held spring's sampling energy (22.9 mJ) would show
+/// as generated; the tank pays it, and the books close to round-off with nothing excused.
+#[test]
+fn table_ii_passes_with_nothing_excused() {
+    let dir = std::env::temp_dir().join(format!("phorce-audit-table-ii-{}", std::process::id()));
+    let out = phorce()
+        .args(["audit", "table-ii", "--cases", "64", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{stdout}");
+    let line = stdout
+        .lines()
+        .find(|l| l.contains("trajectory (sampling, informational)"))
+        .unwrap();
+    assert!(line.contains("the tank pays"), "{line}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("table-ii/audit.json")).unwrap())
+            .unwrap();
+    let created = json["sampling_created_j"].as_f64().unwrap();
+    let paid = json["sampling_paid_j"].as_f64().unwrap();
+    // What sampling created is real (tens of mJ) and paid to round-off of the run's books.
+    assert!(created > 1e-2, "{created}");
+    assert!(
+        (created - paid).abs() <= 1e-6 * created,
+        "{created} vs {paid}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn the_unified_controller_without_tank_fails_with_exit_code_1() {
     let (dir, file) = short("unified-no-tank");

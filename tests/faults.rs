@@ -59,10 +59,7 @@ fn passive(m: &RunMetrics) {
     assert!(
         m.books.controller_passive,
         "{}: controller side not passive: residual {} J (sampling created {} J, the tank paid {} J)",
-        m.name,
-        m.books.controller_residual_j,
-        m.books.sampling_created_j,
-        m.books.sampling_paid_j
+        m.name, m.books.controller_residual_j, m.books.sampling_created_j, m.books.sampling_paid_j
     );
 }
 
@@ -200,7 +197,7 @@ fn tank_near_depletion_rations_the_force_part_and_never_goes_below_t_l() {
 }
 
 #[test]
-fn near_singular_arm_is_regularised_and_its_sampling_excess_vanishes_with_the_period() {
+fn near_singular_arm_is_regularised_and_the_tank_pays_its_sampling_excess() {
     let s = load("near-singular");
     let out = run_file(&s);
     let m = &out.metrics;
@@ -214,24 +211,27 @@ fn near_singular_arm_is_regularised_and_its_sampling_excess_vanishes_with_the_pe
     // The books: the stretched arm holds 74 N of spring force against the singular
     // direction, and the zero-order hold's excess of that spring (force times the curvature
     // of the kinematics, which a second-order estimate ½ΔxᵀK_xΔx leaves out: 0.10 mJ) is
-    // 2.6 mJ. The runner books it exactly, so the controller side closes passively at 1 kHz;
-    // and it is a sampling effect: the residual halves when the controller runs twice as fast.
+    // 2.6 mJ, booked exactly per interval. The tank pays it (phorce_tanks::SampledTank), so
+    // the controller side closes passively at 1 kHz with nothing excused; and it is a
+    // sampling effect: what sampling creates halves when the controller runs twice as fast.
     passive(m);
+    let created = |m: &RunMetrics| m.books.sampling_created_j;
+    assert!(created(m) > 0.002, "{}", created(m));
     assert!(
-        m.books.sampling_created_j > 0.002,
-        "{}",
-        m.books.sampling_created_j
+        (m.books.sampling_paid_j - created(m)).abs() <= 1e-6 * created(m),
+        "paid {} of {}",
+        m.books.sampling_paid_j,
+        created(m)
     );
-    let r1 = m.books.controller_residual_j;
     let mut fast = s.clone();
     fast.controller.rate_hz = 2000.0;
     let out2 = run_file(&fast);
-    let r2 = out2.metrics.books.controller_residual_j;
-    assert!(r1 > 0.0 && r2 > 0.0, "{r1} {r2}");
-    let ratio = r1 / r2;
+    let ratio = created(m) / created(&out2.metrics);
     assert!(
         (1.6..2.5).contains(&ratio),
-        "residual {r1} J at 1 kHz, {r2} J at 2 kHz"
+        "sampling created {} J at 1 kHz, {} J at 2 kHz",
+        created(m),
+        created(&out2.metrics)
     );
     passive(&out2.metrics);
 }

@@ -437,8 +437,7 @@ pub(crate) fn compute(
     let paid = books
         .tank_ledger
         .map_or(0.0, |l| l.charged_for_sampling.value());
-    let passive =
-        residual <= CONTROLLER_BOOKS_TOLERANCE.at(d_ctrl.abs() + w_c.abs() + w_s.abs());
+    let passive = residual <= CONTROLLER_BOOKS_TOLERANCE.at(d_ctrl.abs() + w_c.abs() + w_s.abs());
     RunMetrics {
         name: spec.name.clone(),
         controller: spec.variant.name().to_owned(),

@@ -65,8 +65,9 @@
 //! pays below `T_l` is a *sampling debt* (`SampledTankState::sampling_debt`, the part of
 //! `T_l − T` the charges took and inflow has not yet refilled): the force part is withheld
 //! meanwhile (`T − T_l ≤ 0` releases nothing, [`TankStatus::Depleted`]), and under
-//! [`Detach::PaperFig4`] the debt does not detach the tank (it detaches when
-//! `T + debt < T_l`, a deficit of the force part's making): from rest the held damping is
+//! [`Detach::PaperFig4`] the debt does not detach the tank (it detaches when the force
+//! part's exchange, before the sampling charge, leaves `T` below `T_l`, or below the lower
+//! `T` a debt has left): from rest the held damping is
 //! zero over the first interval while the held spring already creates `½Δx̃ᵀK_xΔx̃`, and a
 //! tank started at `T_l` must not be detached for the task by a few microjoules that the
 //! damping repays within the next interval. What even an empty tank cannot pay is booked as
@@ -299,8 +300,11 @@ where
     last: TickReport,
     /// Detached ([`Detach::PaperFig4`] below `T_l`), latched until re-initialisation.
     detached: bool,
-    /// What sampling charges took below `T_l`, not yet refilled (module docs).
-    sampling_debt: f64,
+    /// The tank's `T_l` (for [`SampledTankState::sampling_debt`]).
+    lower_limit: f64,
+    /// `T_l`, lowered to `T` by sampling charges below `T_l` until inflow lifts `T` back:
+    /// the level below which the force part's exchange detaches the tank (module docs).
+    floor: f64,
     /// The displacement bound of the current interval (the fixed one, or the one derived from
     /// the measured flow, [`AccelerationBound`]).
     interval_bound: DisplacementBound<D>,
@@ -341,10 +345,14 @@ where
         self.detached
     }
 
-    /// What the sampling charges took below `T_l` and inflow has not yet refilled \[J\]
-    /// (`T ≥ T_l − debt`; see the module docs, "When the tank cannot pay").
+    /// The sampling debt \[J\]: `T_l − T` while sampling charges keep `T` below `T_l`, else
+    /// 0 (see the module docs, "When the tank cannot pay").
     pub fn sampling_debt(&self) -> f64 {
-        self.sampling_debt
+        if self.floor < self.lower_limit {
+            (self.lower_limit - self.energy).max(0.0)
+        } else {
+            0.0
+        }
     }
 
     /// The displacement bound `δ` the current interval's reservation assumes.
@@ -480,7 +488,8 @@ where
                 ..TickReport::default()
             },
             detached,
-            sampling_debt: 0.0,
+            lower_limit: self.config.lower_limit(),
+            floor: self.config.lower_limit(),
             interval_bound: self.bound.clone(),
         }
     }
@@ -627,8 +636,17 @@ where
         report.refused = refused + refused_detached;
         report.charged_on_fault = charge;
         report.charged_for_sampling = owed - unpaid;
-        // What sampling took below T_l and inflow has not yet refilled.
-        state.sampling_debt = (state.sampling_debt + paid_from_t).min((t_l - state.energy).max(0.0));
+        // Sec. III-D, Fig. 4 caption: a tank the force part's exchange left below T_l (below
+        // the floor that sampling debts lowered) is detached for the task. What sampling
+        // charges took below T_l lowers the floor instead (a debt, module docs), until
+        // inflow lifts T back to T_l; comparing with the floor, not `T + debt` with `T_l`,
+        // keeps the decision exact.
+        let force_deficit = t_pre < state.floor;
+        state.floor = if state.energy >= t_l {
+            t_l
+        } else {
+            state.floor.min(state.energy)
+        };
         report.unpaid_sampling = unpaid;
         report.full = refused > 0.0 || state.energy >= t_u;
 
@@ -647,9 +665,7 @@ where
             _ => state.interval_bound.copy_from(&self.bound),
         }
         let available = state.energy - t_l;
-        if self.config.detach() == Detach::PaperFig4 && available + state.sampling_debt < 0.0 {
-            // Sec. III-D, Fig. 4 caption: below T_l the tank is detached, for the task (not
-            // for a sampling debt, which withholds the force part until inflow repays it).
+        if self.config.detach() == Detach::PaperFig4 && force_deficit {
             state.detached = true;
         }
         let scale = if fault || state.detached || available.is_nan() {
@@ -885,7 +901,10 @@ mod tests {
         assert_eq!(s.energy(), 0.0);
         assert_eq!(r.charged_for_sampling, 0.3671875);
         assert_eq!(r.unpaid_sampling, 0.1328125);
-        assert_eq!((r.status, r.scale, s.output()[0]), (TankStatus::Depleted, 0.0, 0.0));
+        assert_eq!(
+            (r.status, r.scale, s.output()[0]),
+            (TankStatus::Depleted, 0.0, 0.0)
+        );
         assert_eq!(s.sampling_debt(), 0.1);
         let l = s.ledger();
         assert_eq!((l.unpaid_sampling.value(), l.unpaid_ticks), (0.1328125, 1));
@@ -893,7 +912,10 @@ mod tests {
         // Dissipation refills the tank, paying this interval's charge first: T = 0.25 J, the
         // debt is repaid and the force part is back.
         let r = tick_s(&tank, &mut s, (0.0, 0.5, 0.25, 1.0));
-        assert_eq!((s.energy(), r.unpaid_sampling, s.sampling_debt()), (0.25, 0.0, 0.0));
+        assert_eq!(
+            (s.energy(), r.unpaid_sampling, s.sampling_debt()),
+            (0.25, 0.0, 0.0)
+        );
         assert_eq!((r.status, s.output()[0]), (TankStatus::Nominal, 1.0));
     }
 
@@ -926,7 +948,10 @@ mod tests {
         let tank = tank1_with(0.05, Detach::PaperFig4, Release::Graded);
         let mut s = tank.initial_state();
         let r = tick_s(&tank, &mut s, (0.01, 0.5, 0.125, 10.0));
-        assert_eq!((s.energy(), r.charged_for_sampling, r.refused), (0.05, 0.125, 0.375));
+        assert_eq!(
+            (s.energy(), r.charged_for_sampling, r.refused),
+            (0.05, 0.125, 0.375)
+        );
         let r = tick_s(&tank, &mut s, (0.0, 0.0, 0.03125, 10.0));
         assert_eq!((r.charged_for_sampling, r.unpaid_sampling), (0.03125, 0.0));
         assert_eq!(s.energy(), 0.05 - 0.03125);

@@ -295,7 +295,10 @@ fn gamma_switch_removed_is_caught_when_the_tank_is_full() {
         assert!(0.5 * x_t * x_t > c.tank_config().upper_limit(), "{ce:?}");
         // The state is labelled by block and component: the tank's x_t, the PID's integral.
         assert_eq!(ce.state_labels.last().map(String::as_str), Some("tank.x"));
-        assert!(ce.state_labels.iter().any(|l| l == "pid.integral.z"), "{ce:?}");
+        assert!(
+            ce.state_labels.iter().any(|l| l == "pid.integral.z"),
+            "{ce:?}"
+        );
         // With the tank accepting (β = 1) the same defect is passive: the tank pays for the
         // negative offer. The audit says so rather than crying wolf.
         let mut ranges = default_ranges(&c);

@@ -472,10 +472,9 @@ where
             (k, _) if k < n => format!("theta[{k}]"),
             (k, Some(v)) if k < v + n => format!("theta_dot[{}]", k - v),
             // The PID's integral `h_i` by wrench component, the tank's state `x_t`.
-            (k, _) if k < i + 6 => format!(
-                "pid.integral.{}",
-                ["x", "y", "z", "rx", "ry", "rz"][k - i]
-            ),
+            (k, _) if k < i + 6 => {
+                format!("pid.integral.{}", ["x", "y", "z", "rx", "ry", "rz"][k - i])
+            }
             _ => "tank.x".into(),
         }
     }

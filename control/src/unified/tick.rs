@@ -101,8 +101,7 @@ where
         // the held set-point less the work of its held torque τ_el,k = J_θᵀF_K,
         // e_k = S_I(x_{k+1}, s_k) − S_I(x_k, s_k) + τ_el,kᵀΔθ_k (½Δx̃ᵀK_xΔx̃ to second order).
         // Unknown after a safe path (the held torque was not the law's): 0.
-        let sampling = if s.primed && !s.skip_booking && self.wiring.stiffness && s.tank.is_some()
-        {
+        let sampling = if s.primed && !s.skip_booking && self.wiring.stiffness && s.tank.is_some() {
             self.impedance.storage(&pose, &s.held_setpoint) - s.report.impedance_storage
                 + s.held_elastic.dot(&s.displacement)
         } else {
