@@ -920,3 +920,53 @@ fn the_shrink_budget_is_the_one_given() {
     let u = raw.counterexample.expect("caught").u[0];
     assert!(u > 0.0 && u.log2().fract() != 0.0, "{u}");
 }
+
+/// The smallest margins of a discrete and an instantaneous audit over random cases (both
+/// depend on every case drawn).
+fn seeded_margins() -> String {
+    let law = Script::new(1, 0.0);
+    let discrete = DiscreteAudit::new(&law)
+        .with_cases(16)
+        .run(held_runs(
+            Just(vec![0.0]),
+            prop::collection::vec(-1.0..-0.001f64, 1),
+            2,
+        ))
+        .unwrap();
+    let block = Lumped::new(0.0, 1.0, 1.0);
+    let instantaneous = InstantaneousAudit::new(&block)
+        .with_cases(16)
+        .run((Just(vec![0.0]), prop::collection::vec(-1.0..1.0f64, 2)))
+        .unwrap();
+    format!(
+        "margins {:?} {:?}",
+        discrete.min_margin, instantaneous.min_margin
+    )
+}
+
+#[test]
+#[ignore = "the child process of the_cases_do_not_depend_on_proptest_s_environment"]
+fn child_prints_seeded_margins() {
+    println!("{}", seeded_margins());
+}
+
+#[test]
+fn the_cases_do_not_depend_on_proptest_s_environment() {
+    // The audits promise the same cases for the same seed on every machine: they fix the
+    // generator (ChaCha) rather than take proptest's default, which follows
+    // PROPTEST_RNG_ALGORITHM. A child process with XorShift asked for must draw the same.
+    let exe = std::env::current_exe().unwrap();
+    let out = std::process::Command::new(exe)
+        .args([
+            "--exact",
+            "child_prints_seeded_margins",
+            "--ignored",
+            "--nocapture",
+        ])
+        .env("PROPTEST_RNG_ALGORITHM", "xs")
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}");
+    assert!(stdout.contains(&seeded_margins()), "{stdout}");
+}
