@@ -821,15 +821,20 @@ fn the_structure_is_checked_on_the_first_cases_for_j_and_r_alike() {
             prop::collection::vec(-5.0..5.0f64, 1),
         )
     };
-    // R = diag(0, −0.2) with a skew J: named a structure violation on the first case.
+    // R = diag(0, −0.2) with a skew J: named a structure violation on the first case. The
+    // forces are drawn from [1, 5] (proptest shrinks them to 1, not to 0).
     let bad_r = Oscillator::new(0.0, false, -0.2);
     let r = InstantaneousAudit::for_port_hamiltonian(&bad_r)
-        .run(near())
+        .run((
+            prop::collection::vec(-0.5..0.5f64, 2),
+            prop::collection::vec(1.0..5.0f64, 1),
+        ))
         .unwrap();
     assert_eq!(r.cases, 1, "{r}");
     let c = r.counterexample.as_ref().expect("caught");
     assert_eq!(c.kind, ViolationKind::Structure, "{r}");
-    // R does not depend on the input: the final bisection takes the force to zero.
+    // R does not depend on the input: the final bisection (with the structure check) takes
+    // the force to zero.
     assert_eq!(c.u, [0.0], "{r}");
     assert!(!r.to_string().contains("∇Hᵀẋ"), "{r}");
     // J non-skew only where q > 1, at a state with p = 0 (so it creates no energy there:
