@@ -42,8 +42,9 @@
 //! margin at the result and labels by state component ([`Block::state_label`]) and by port
 //! and component ([`input_label`]). Finite-difference cases at a kink of the storage that do
 //! not fail beyond the kink bound are counted as unjudged
-//! ([`InstantaneousReport::unjudged`]); an audit whose every case is unjudged is
-//! [`Verdict::Inconclusive`].
+//! ([`InstantaneousReport::unjudged`]); an audit whose every case is unjudged, or that
+//! evaluated no case at all (`with_cases(0)` and no corner cases), is
+//! [`Verdict::Inconclusive`]: zero evidence is never a pass.
 //!
 //! # Example
 //! ```
@@ -700,7 +701,8 @@ impl<'a> InstantaneousAudit<'a> {
         let cases = evaluated.get();
         let mut report = InstantaneousReport {
             name: self.name.clone(),
-            verdict: if cases > 0 && unjudged.get() >= cases {
+            // Every evaluated case unjudged, or none evaluated (0 >= 0): no evidence, no pass.
+            verdict: if unjudged.get() >= cases {
                 Verdict::Inconclusive
             } else {
                 Verdict::Pass

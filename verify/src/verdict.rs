@@ -9,8 +9,9 @@ pub enum Verdict {
     Pass,
     /// At least one case violated it by more than its tolerance; the report says where.
     Violation,
-    /// Neither a witness of a violation nor a certificate of passivity was found (only the
-    /// LTI test can end here, when its level-set iteration does not settle).
+    /// Neither a witness of a violation nor a certificate of passivity was found: the LTI
+    /// test's level-set iteration did not settle, or an instantaneous audit judged no case
+    /// (every case at a kink of the storage, or no case evaluated at all).
     Inconclusive,
 }
 

@@ -975,3 +975,16 @@ fn the_cases_do_not_depend_on_proptest_s_environment() {
     assert!(out.status.success(), "{stdout}");
     assert!(stdout.contains(&seeded_margins()), "{stdout}");
 }
+
+#[test]
+fn an_audit_of_no_case_is_inconclusive_never_a_pass() {
+    // Regression (found by the mutation run of issue 20): `with_cases(0)` and no corner cases
+    // evaluated nothing and reported `Pass`. The same block with one case of an active input
+    // fails, so the block is not passive and a pass on zero cases is a false pass.
+    let active = Lumped::new(0.0, -1.0, -1.0);
+    let inputs = || (Just(vec![0.0]), Just(vec![0.0, 1.0]));
+    let none = InstantaneousAudit::new(&active).with_cases(0).run(inputs()).unwrap();
+    assert_eq!((none.cases, none.verdict), (0, Verdict::Inconclusive));
+    let one = InstantaneousAudit::new(&active).with_cases(1).run(inputs()).unwrap();
+    assert_eq!(one.verdict, Verdict::Violation);
+}
