@@ -58,7 +58,7 @@ pub use impedance::{
 };
 pub use shaping::{ContactShaping, ContactShapingParams, Shaping, fade};
 pub use unified::{
-    ContinuousInput, ContinuousOutput, ControlledRobot, ControllerBlock, DampingParams, ForceRoute,
-    Measurement, MotorSide, Reference, TankParams, TickReport, UnifiedController, UnifiedParams,
-    UnifiedState, Variant, VelocityMode, Wiring,
+    ContinuousInput, ContinuousOutput, ControlledRobot, ControllerBlock, ControllerWorkspace,
+    DampingParams, ForceRoute, Measurement, MotorSide, Reference, TankParams, TickReport,
+    UnifiedController, UnifiedParams, UnifiedState, Variant, VelocityMode, Wiring,
 };

@@ -1,6 +1,7 @@
 //! Evaluating the unified controller as a core block (`ControllerBlock`: output, derivative,
-//! dissipation, storage) allocates nothing, for `Const<7>` and `Dyn`, rigid and flexible
-//! joint, motors external and included.
+//! dissipation, storage) in its caller-owned workspace (`Block::workspace`, the `*_in`
+//! methods) allocates nothing, for `Const<7>` and `Dyn`, rigid and flexible joint, motors
+//! external and included.
 
 use std::f64::consts::FRAC_PI_2;
 
@@ -44,15 +45,16 @@ where
     let mut y = vec![0.0; u.len()];
     let mut dx = vec![0.0; x.len()];
     let mut scratch = vec![0.0; block.scratch_len()];
-    block.derivative(0.0, &x, &u, &mut dx, &mut scratch);
+    let mut ws = block.workspace();
+    block.derivative_in(0.0, &x, &u, &mut dx, &mut scratch, &mut ws);
     allocations(|| {
         for k in 0..20 {
             u[k % 7] += 0.01;
             x[k % 7] -= 0.01;
-            block.output(0.0, &x, &u, &mut y, &mut scratch);
-            block.derivative(0.0, &x, &u, &mut dx, &mut scratch);
-            let d = block.dissipation(0.0, &x, &u, &mut scratch);
-            let s = block.storage(&x);
+            block.output_in(0.0, &x, &u, &mut y, &mut scratch, &mut ws);
+            block.derivative_in(0.0, &x, &u, &mut dx, &mut scratch, &mut ws);
+            let d = block.dissipation_in(0.0, &x, &u, &mut scratch, &mut ws);
+            let s = block.storage_in(&x, &mut ws);
             assert!(d.is_finite() && s.is_finite());
         }
     })

@@ -29,6 +29,20 @@
 //! # Allocation
 //! Every evaluation takes a caller-owned `scratch` slice of at least [`Block::scratch_len`]
 //! values, so that no evaluation allocates.
+//!
+//! # Workspaces
+//! A block whose evaluation needs more than `f64` scratch (a robot's kinematics buffers, a
+//! factorisation) declares a typed [`Workspace`] ([`Block::workspace`]), created once and
+//! owned by the caller, in the spirit of Pinocchio's `Data` and Drake's `Context` cache: the
+//! caller passes it `&mut` to the `*_in` methods ([`Block::output_in`],
+//! [`Block::derivative_in`], …), so the block itself stays an immutable description
+//! (`Clone + Send + Sync`, `&self` methods, no lock, no cache on its inputs). Blocks without
+//! one need nothing: the default workspace is [`Workspace::none`] and every `*_in` method
+//! defaults to its plain form, so existing blocks and callers are unchanged. A
+//! [`crate::diagram::Diagram`]'s workspace holds one workspace per part.
+
+use core::any::Any;
+use core::fmt;
 
 use nalgebra::{DMatrixView, DMatrixViewMut, DVectorView, DVectorViewMut};
 
@@ -151,14 +165,8 @@ pub trait Block: Send + Sync {
         rows: &mut [crate::ledger::LedgerRow],
         first: usize,
     ) -> usize {
-        let row = &mut rows[first];
-        let mut off = 0;
-        for (k, p) in self.ports().iter().enumerate() {
-            let pw: f64 = (off..off + p.dim).map(|i| y[i] * u[i]).sum();
-            row.supplied[k] += weight * pw;
-            off += p.dim;
-        }
-        row.dissipated += weight * self.dissipation(t, x, u, scratch);
+        book_port_powers(self.ports(), u, y, weight, &mut rows[first]);
+        rows[first].dissipated += weight * self.dissipation(t, x, u, scratch);
         1
     }
 
@@ -180,6 +188,211 @@ pub trait Block: Send + Sync {
     ) -> usize {
         self.derivative(t, x, u, dx, scratch);
         self.observe(t, x, u, weight, scratch, rows, first)
+    }
+
+    /// The block's workspace for the `*_in` methods, created once per caller (see the
+    /// [module docs](self#workspaces)). The default, for blocks that need none, is
+    /// [`Workspace::none`] (which allocates nothing).
+    ///
+    /// # Allocation
+    /// Allocates the workspace; call it once, outside the hot loop.
+    fn workspace(&self) -> Workspace {
+        Workspace::none()
+    }
+
+    /// [`Block::storage`] with the caller's workspace `ws` (from [`Block::workspace`]).
+    /// Defaults to [`Block::storage`].
+    fn storage_in(&self, x: &[f64], _ws: &mut Workspace) -> f64 {
+        self.storage(x)
+    }
+
+    /// [`Block::output`] with the caller's workspace. Defaults to [`Block::output`].
+    fn output_in(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        y: &mut [f64],
+        scratch: &mut [f64],
+        _ws: &mut Workspace,
+    ) {
+        self.output(t, x, u, y, scratch);
+    }
+
+    /// [`Block::derivative`] with the caller's workspace. Defaults to [`Block::derivative`].
+    fn derivative_in(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        dx: &mut [f64],
+        scratch: &mut [f64],
+        _ws: &mut Workspace,
+    ) {
+        self.derivative(t, x, u, dx, scratch);
+    }
+
+    /// [`Block::dissipation`] with the caller's workspace. Defaults to
+    /// [`Block::dissipation`].
+    fn dissipation_in(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        scratch: &mut [f64],
+        _ws: &mut Workspace,
+    ) -> f64 {
+        self.dissipation(t, x, u, scratch)
+    }
+
+    /// [`Block::sample`] with the caller's workspace. Defaults to [`Block::sample`].
+    fn sample_in(
+        &self,
+        step: u64,
+        h: f64,
+        x: &mut [f64],
+        u: &[f64],
+        scratch: &mut [f64],
+        _ws: &mut Workspace,
+    ) {
+        self.sample(step, h, x, u, scratch);
+    }
+
+    /// [`Block::storages`] with the caller's workspace. Without one ([`Workspace::is_none`])
+    /// this is [`Block::storages`]; with one, the single row [`Block::storage_in`] (a block
+    /// with a workspace and several rows overrides this).
+    fn storages_in(&self, x: &[f64], out: &mut [f64], ws: &mut Workspace) -> usize {
+        if ws.is_none() {
+            return self.storages(x, out);
+        }
+        out[0] = self.storage_in(x, ws);
+        1
+    }
+
+    /// [`Block::observe_outputs`] with the caller's workspace. Without one this is
+    /// [`Block::observe_outputs`]; with one, the same per-port booking with
+    /// [`Block::dissipation_in`].
+    fn observe_outputs_in(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        y: &[f64],
+        weight: f64,
+        scratch: &mut [f64],
+        rows: &mut [crate::ledger::LedgerRow],
+        first: usize,
+        ws: &mut Workspace,
+    ) -> usize {
+        if ws.is_none() {
+            return self.observe_outputs(t, x, u, y, weight, scratch, rows, first);
+        }
+        book_port_powers(self.ports(), u, y, weight, &mut rows[first]);
+        rows[first].dissipated += weight * self.dissipation_in(t, x, u, scratch, ws);
+        1
+    }
+
+    /// [`Block::observe`] with the caller's workspace. Without one this is
+    /// [`Block::observe`]; with one, [`Block::output_in`] then
+    /// [`Block::observe_outputs_in`].
+    fn observe_in(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        weight: f64,
+        scratch: &mut [f64],
+        rows: &mut [crate::ledger::LedgerRow],
+        first: usize,
+        ws: &mut Workspace,
+    ) -> usize {
+        if ws.is_none() {
+            return self.observe(t, x, u, weight, scratch, rows, first);
+        }
+        let ny = port_values_len(self.ports());
+        let (y, rest) = scratch.split_at_mut(ny);
+        self.output_in(t, x, u, y, rest, ws);
+        self.observe_outputs_in(t, x, u, y, weight, rest, rows, first, ws)
+    }
+
+    /// [`Block::derivative_observed`] with the caller's workspace. Without one this is
+    /// [`Block::derivative_observed`]; with one, [`Block::derivative_in`] then
+    /// [`Block::observe_in`].
+    fn derivative_observed_in(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        dx: &mut [f64],
+        weight: f64,
+        scratch: &mut [f64],
+        rows: &mut [crate::ledger::LedgerRow],
+        first: usize,
+        ws: &mut Workspace,
+    ) -> usize {
+        if ws.is_none() {
+            return self.derivative_observed(t, x, u, dx, weight, scratch, rows, first);
+        }
+        self.derivative_in(t, x, u, dx, scratch, ws);
+        self.observe_in(t, x, u, weight, scratch, rows, first, ws)
+    }
+}
+
+/// Adds `weight ×` each port's power `yₚᵀuₚ` into `row.supplied` (ports in the order of
+/// `ports`).
+fn book_port_powers(
+    ports: &[PortSpec],
+    u: &[f64],
+    y: &[f64],
+    weight: f64,
+    row: &mut crate::ledger::LedgerRow,
+) {
+    for (k, (off, p)) in port_offsets(ports).enumerate() {
+        let pw: f64 = (off..off + p.dim).map(|i| y[i] * u[i]).sum();
+        row.supplied[k] += weight * pw;
+    }
+}
+
+/// A block's typed workspace (see the [module docs](self#workspaces)): what one evaluation of
+/// the block needs beyond `f64` scratch, created once by [`Block::workspace`] and owned by the
+/// caller, who passes it `&mut` to the block's `*_in` methods. One workspace per caller (per
+/// thread, per simulation): a block shared by two simulations has two workspaces.
+///
+/// It is `Send` (it can move to the thread that evaluates) and needs no `Sync`: it is only
+/// ever used through `&mut`. The block recovers its own type with [`Workspace::get_mut`]; a block given a workspace
+/// that is not its own (another block's, or [`Workspace::none`]) must still evaluate
+/// correctly (for example in a temporary workspace of its own) and documents what that costs.
+#[derive(Default)]
+pub struct Workspace(Option<Box<dyn Any + Send>>);
+
+impl Workspace {
+    /// No workspace (the default of [`Block::workspace`]); allocates nothing.
+    pub const fn none() -> Self {
+        Self(None)
+    }
+
+    /// A workspace holding `data`.
+    pub fn new<T: Any + Send>(data: T) -> Self {
+        Self(Some(Box::new(data)))
+    }
+
+    /// True when the workspace holds nothing.
+    pub fn is_none(&self) -> bool {
+        self.0.is_none()
+    }
+
+    /// The data, when it has type `T`.
+    pub fn get_mut<T: Any>(&mut self) -> Option<&mut T> {
+        self.0.as_mut().and_then(|b| b.downcast_mut::<T>())
+    }
+}
+
+impl fmt::Debug for Workspace {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.0 {
+            None => f.write_str("Workspace(none)"),
+            Some(_) => f.write_str("Workspace(..)"),
+        }
     }
 }
 

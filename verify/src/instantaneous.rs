@@ -74,7 +74,7 @@ use proptest::strategy::Strategy;
 use proptest::test_runner::{Config, RngAlgorithm, RngSeed, TestCaseError, TestError, TestRunner};
 
 use crate::error::{VerifyError, check_len};
-use crate::rate::storage_rate;
+use crate::rate::storage_rate_of;
 use crate::verdict::{Tolerance, Verdict};
 
 /// The number of cases (corners first) on which a port-Hamiltonian block's structure
@@ -323,6 +323,8 @@ struct Work {
     grad: Vec<f64>,
     probe: Vec<f64>,
     scratch: Vec<f64>,
+    /// The block's own workspace (`Block::workspace`), created once per run.
+    ws: phorce_core::block::Workspace,
 }
 
 /// An instantaneous passivity audit of one block (see the [module docs](self)).
@@ -448,6 +450,7 @@ impl<'a> InstantaneousAudit<'a> {
             grad: vec![0.0; nx],
             probe: vec![0.0; nx],
             scratch: vec![0.0; self.block.scratch_len()],
+            ws: self.block.workspace(),
         }
     }
 
@@ -469,9 +472,9 @@ impl<'a> InstantaneousAudit<'a> {
         check_len("the state x", b.state_dim(), x.len())?;
         check_len("the input u", w.y.len(), u.len())?;
         let t = self.time;
-        b.derivative(t, x, u, &mut w.dx, &mut w.scratch);
-        b.output(t, x, u, &mut w.y, &mut w.scratch);
-        let d = b.dissipation(t, x, u, &mut w.scratch);
+        b.derivative_in(t, x, u, &mut w.dx, &mut w.scratch, &mut w.ws);
+        b.output_in(t, x, u, &mut w.y, &mut w.scratch, &mut w.ws);
+        let d = b.dissipation_in(t, x, u, &mut w.scratch, &mut w.ws);
         let (supplied, supplied_abs) =
             w.y.iter()
                 .zip(u)
@@ -487,7 +490,14 @@ impl<'a> InstantaneousAudit<'a> {
                 Some(dot_abs(&w.grad, &w.dx))
             }
         };
-        let fd = storage_rate(b, x, &w.dx, &mut w.probe);
+        // `storage_rate_of` takes a `Fn`; the workspace is borrowed mutably per probe.
+        let ws = RefCell::new(&mut w.ws);
+        let fd = storage_rate_of(
+            &|x: &[f64]| b.storage_in(x, &mut ws.borrow_mut()),
+            x,
+            &w.dx,
+            &mut w.probe,
+        );
         let (hdot, hdot_error, grad_abs, consistency_residual, consistency_tolerance) = match exact
         {
             None => (fd.value, fd.error, 0.0, 0.0, 0.0),

@@ -2,10 +2,8 @@
 //! of the paper's passivity argument (block IV of Fig. 4, Sec. III-E), audited like any other
 //! block.
 
-use std::sync::{Mutex, MutexGuard};
-
 use nalgebra::{DefaultAllocator, Dim, OVector, Vector6};
-use phorce_core::block::{Block, StateKind};
+use phorce_core::block::{Block, StateKind, Workspace};
 use phorce_core::port::{Cartesian, Causality, Joint, PortDef, PortSpec};
 use phorce_dynamics::algorithms::potential_energy;
 use phorce_dynamics::blocks::frame_pose;
@@ -31,8 +29,12 @@ pub enum MotorSide {
     Included,
 }
 
-/// The workspace of one evaluation (behind a mutex: blocks are evaluated through `&self`).
-struct Work<D: Dim>
+/// The caller-owned workspace of a [`ControllerBlock`] (see
+/// `phorce_core::block::Workspace`): the controller's [`UnifiedState`] (its robot context)
+/// used as scratch, and the joint vectors of one evaluation. Created by [`Block::workspace`];
+/// holds no result from one evaluation to the next that changes the next one's value beyond
+/// the warm starts of `q̄(θ)` and of the damping design (both converged to their tolerances).
+pub struct ControllerWorkspace<D: Dim>
 where
     DefaultAllocator: UnifiedAllocator<D>,
 {
@@ -41,10 +43,23 @@ where
     theta_dot: OVector<f64, D>,
     tau: OVector<f64, D>,
     q_bar: OVector<f64, D>,
-    /// The `(x, u)` of the last evaluation and its result: a diagram asks for the output, the
-    /// derivative and the dissipation at the same point, and the law is evaluated once.
-    key: Vec<f64>,
-    last: Option<Evaluation>,
+}
+
+impl<D: Dim> ControllerWorkspace<D>
+where
+    DefaultAllocator: UnifiedAllocator<D>,
+{
+    fn new(controller: &UnifiedController<D>) -> Self {
+        let model = controller.robot().rigid();
+        let zeros = || OVector::<f64, D>::zeros_generic(model.dim(), nalgebra::U1);
+        Self {
+            state: UnifiedState::new(controller),
+            theta: zeros(),
+            theta_dot: zeros(),
+            tau: zeros(),
+            q_bar: zeros(),
+        }
+    }
 }
 
 /// What one evaluation gives the [`Block`] methods.
@@ -112,10 +127,20 @@ struct Evaluation {
 /// # Units
 /// rad, rad/s, N·s and N·m·s (`h_i`), √J (`x_t`); the storage in J.
 ///
+/// # Workspace
+/// The block holds parameters only (it is `Clone`, evaluated through `&self`, with no lock
+/// and no cache): what one evaluation needs (the robot context, the joint vectors) is a
+/// [`ControllerWorkspace`] the caller owns, created once by [`Block::workspace`] and passed
+/// to the `*_in` methods (`Block::output_in`, `Block::derivative_in`, …; a
+/// `phorce_core::diagram::Diagram` hands each part its own). Each method evaluates the law at
+/// its own `(x, u)`: nothing is remembered between calls.
+///
 /// # Allocation
-/// [`ControllerBlock::try_new`] allocates the workspace once; evaluations allocate nothing
-/// (the workspace sits behind an uncontended [`Mutex`], like the robot blocks of
-/// `phorce-dynamics`).
+/// The `*_in` methods with the block's own workspace allocate nothing. The plain methods
+/// (`Block::output`, …) and the `*_in` methods given a workspace that is not a
+/// [`ControllerWorkspace`] evaluate in a temporary workspace, which allocates: keep those for
+/// one-off evaluations.
+#[derive(Clone)]
 pub struct ControllerBlock<D: Dim>
 where
     DefaultAllocator: UnifiedAllocator<D>,
@@ -125,11 +150,6 @@ where
     motor: Option<OVector<f64, D>>,
     ports: Vec<PortSpec>,
     n: usize,
-    work: Mutex<Work<D>>,
-}
-
-fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
-    m.lock().unwrap_or_else(|e| e.into_inner())
 }
 
 impl<D: Dim + Send + Sync + 'static> ControllerBlock<D>
@@ -173,24 +193,12 @@ where
             PortSpec::of::<Cartesian>("wrench", 6, Causality::EffortIn),
             PortSpec::of::<Cartesian>("wrench_rate", 6, Causality::EffortIn),
         ];
-        let model = controller.robot().rigid();
-        let zeros = || OVector::<f64, D>::zeros_generic(model.dim(), nalgebra::U1);
-        let work = Mutex::new(Work {
-            state: UnifiedState::new(&controller),
-            theta: zeros(),
-            theta_dot: zeros(),
-            tau: zeros(),
-            q_bar: zeros(),
-            key: vec![f64::NAN; 3 * n + 19],
-            last: None,
-        });
         Ok(Self {
             controller,
             reference,
             motor,
             ports,
             n,
-            work,
         })
     }
 
@@ -264,15 +272,50 @@ where
     /// When `theta` has the wrong size.
     ///
     /// # Allocation
-    /// None.
+    /// Allocates a temporary workspace (see
+    /// [`ControllerBlock::potential_and_impedance_storage_in`]).
     pub fn potential_and_impedance_storage(&self, theta: &[f64]) -> (f64, f64) {
-        let mut guard = lock(&self.work);
-        let w = &mut *guard;
+        self.potential_and_impedance_storage_in(
+            theta,
+            &mut ControllerWorkspace::new(&self.controller),
+        )
+    }
+
+    /// [`ControllerBlock::potential_and_impedance_storage`] in the caller's workspace.
+    ///
+    /// # Panics
+    /// When `theta` has the wrong size.
+    ///
+    /// # Allocation
+    /// None.
+    pub fn potential_and_impedance_storage_in(
+        &self,
+        theta: &[f64],
+        w: &mut ControllerWorkspace<D>,
+    ) -> (f64, f64) {
         w.theta.as_mut_slice().copy_from_slice(theta);
         self.potentials_in(w)
     }
 
-    fn potentials_in(&self, w: &mut Work<D>) -> (f64, f64) {
+    /// The block's own workspace inside `ws`, or `None` for another block's (or none).
+    fn own(ws: &mut Workspace) -> Option<&mut ControllerWorkspace<D>> {
+        ws.get_mut::<ControllerWorkspace<D>>()
+    }
+
+    /// Runs `f` in the block's workspace inside `ws`, or in a temporary one (which allocates)
+    /// when `ws` holds none.
+    fn with_work<R>(
+        &self,
+        ws: &mut Workspace,
+        f: impl FnOnce(&mut ControllerWorkspace<D>) -> R,
+    ) -> R {
+        match Self::own(ws) {
+            Some(w) => f(w),
+            None => f(&mut ControllerWorkspace::new(&self.controller)),
+        }
+    }
+
+    fn potentials_in(&self, w: &mut ControllerWorkspace<D>) -> (f64, f64) {
         let c = &self.controller;
         let model = c.robot().rigid();
         let data = &mut w.state.context.data;
@@ -317,22 +360,7 @@ where
     }
 
     /// Evaluates the law at `(x, u)`: `τ_m` into `w.tau`, `θ̇` into `w.theta_dot`.
-    fn evaluate_in(&self, x: &[f64], u: &[f64], w: &mut Work<D>) -> Evaluation {
-        let (nx, nu) = (x.len(), u.len());
-        if let Some(e) = w.last
-            && w.key[..nx] == *x
-            && w.key[nx..nx + nu] == *u
-        {
-            return e;
-        }
-        let e = self.evaluate_uncached(x, u, w);
-        w.key[..nx].copy_from_slice(x);
-        w.key[nx..nx + nu].copy_from_slice(u);
-        w.last = Some(e);
-        e
-    }
-
-    fn evaluate_uncached(&self, x: &[f64], u: &[f64], w: &mut Work<D>) -> Evaluation {
+    fn evaluate_in(&self, x: &[f64], u: &[f64], w: &mut ControllerWorkspace<D>) -> Evaluation {
         let n = self.n;
         w.theta.as_mut_slice().copy_from_slice(&x[..n]);
         match self.velocity_offset() {
@@ -406,11 +434,32 @@ where
     }
 
     fn storage(&self, x: &[f64]) -> f64 {
+        self.storage_in(x, &mut Workspace::none())
+    }
+
+    fn output(&self, t: f64, x: &[f64], u: &[f64], y: &mut [f64], scratch: &mut [f64]) {
+        self.output_in(t, x, u, y, scratch, &mut Workspace::none());
+    }
+
+    fn derivative(&self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64], scratch: &mut [f64]) {
+        self.derivative_in(t, x, u, dx, scratch, &mut Workspace::none());
+    }
+
+    fn dissipation(&self, t: f64, x: &[f64], u: &[f64], scratch: &mut [f64]) -> f64 {
+        self.dissipation_in(t, x, u, scratch, &mut Workspace::none())
+    }
+
+    /// A [`ControllerWorkspace`].
+    fn workspace(&self) -> Workspace {
+        Workspace::new(ControllerWorkspace::new(&self.controller))
+    }
+
+    fn storage_in(&self, x: &[f64], ws: &mut Workspace) -> f64 {
         let n = self.n;
-        let mut guard = lock(&self.work);
-        let w = &mut *guard;
-        w.theta.as_mut_slice().copy_from_slice(&x[..n]);
-        let (u, s_i) = self.potentials_in(w);
+        let (u, s_i) = self.with_work(ws, |w| {
+            w.theta.as_mut_slice().copy_from_slice(&x[..n]);
+            self.potentials_in(w)
+        });
         let x_t = x[self.integral_offset() + 6];
         let kinetic = match (&self.motor, self.velocity_offset()) {
             (Some(b), Some(v)) => (0..n).map(|k| 0.5 * b[k] * x[v + k] * x[v + k]).sum(),
@@ -419,43 +468,64 @@ where
         kinetic + s_i + 0.5 * x_t * x_t - u
     }
 
-    fn output(&self, _t: f64, x: &[f64], u: &[f64], y: &mut [f64], _scratch: &mut [f64]) {
+    fn output_in(
+        &self,
+        _t: f64,
+        x: &[f64],
+        u: &[f64],
+        y: &mut [f64],
+        _scratch: &mut [f64],
+        ws: &mut Workspace,
+    ) {
         let n = self.n;
         y[n..n + 12].fill(0.0);
         match self.velocity_offset() {
             Some(v) => y[..n].copy_from_slice(&x[v..v + n]),
-            None => {
-                let mut guard = lock(&self.work);
-                let w = &mut *guard;
+            None => self.with_work(ws, |w| {
                 self.evaluate_in(x, u, w);
                 for k in 0..n {
                     y[k] = -w.tau[k];
                 }
-            }
+            }),
         }
     }
 
-    fn derivative(&self, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64], _scratch: &mut [f64]) {
+    fn derivative_in(
+        &self,
+        _t: f64,
+        x: &[f64],
+        u: &[f64],
+        dx: &mut [f64],
+        _scratch: &mut [f64],
+        ws: &mut Workspace,
+    ) {
         let n = self.n;
-        let mut guard = lock(&self.work);
-        let w = &mut *guard;
-        let e = self.evaluate_in(x, u, w);
-        dx[..n].copy_from_slice(w.theta_dot.as_slice());
-        if let (Some(b), Some(v)) = (&self.motor, self.velocity_offset()) {
-            for k in 0..n {
-                dx[v + k] = (w.tau[k] + u[k]) / b[k];
+        let tank_rate = self.with_work(ws, |w| {
+            let e = self.evaluate_in(x, u, w);
+            dx[..n].copy_from_slice(w.theta_dot.as_slice());
+            if let (Some(b), Some(v)) = (&self.motor, self.velocity_offset()) {
+                for k in 0..n {
+                    dx[v + k] = (w.tau[k] + u[k]) / b[k];
+                }
             }
-        }
+            e.tank_rate
+        });
         let i = self.integral_offset();
         for k in 0..6 {
             dx[i + k] = self.reference.wrench[k] - u[n + k];
         }
-        dx[i + 6] = e.tank_rate;
+        dx[i + 6] = tank_rate;
     }
 
-    fn dissipation(&self, _t: f64, x: &[f64], u: &[f64], _scratch: &mut [f64]) -> f64 {
-        let mut guard = lock(&self.work);
-        self.evaluate_in(x, u, &mut guard).dissipation
+    fn dissipation_in(
+        &self,
+        _t: f64,
+        x: &[f64],
+        u: &[f64],
+        _scratch: &mut [f64],
+        ws: &mut Workspace,
+    ) -> f64 {
+        self.with_work(ws, |w| self.evaluate_in(x, u, w).dissipation)
     }
 
     fn state_kinds(&self, kinds: &mut [StateKind]) {

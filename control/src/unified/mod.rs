@@ -75,7 +75,7 @@ mod state;
 mod tick;
 mod wiring;
 
-pub use block::{ControllerBlock, MotorSide};
+pub use block::{ControllerBlock, ControllerWorkspace, MotorSide};
 pub use wiring::{ForceRoute, Wiring};
 
 pub use continuous::{ContinuousInput, ContinuousOutput};

@@ -64,7 +64,7 @@ struct PendingElement {
 /// - an algebraic loop through blocks with direct feedthrough ([`CoreError::AlgebraicLoop`]);
 /// - an element that fails its numerical power check ([`CoreError::NotPowerConserving`]).
 pub struct DiagramBuilder {
-    parts: Vec<(String, Box<dyn Block>)>,
+    parts: Vec<(String, std::sync::Arc<dyn Block>)>,
     elements: Vec<PendingElement>,
     exports: Vec<(String, PortRef)>,
     errors: Vec<CoreError>,
@@ -94,7 +94,7 @@ impl DiagramBuilder {
             self.errors
                 .push(CoreError::DuplicateBlock { name: name.clone() });
         }
-        self.parts.push((name, Box::new(block)));
+        self.parts.push((name, std::sync::Arc::new(block)));
         Handle::new(self.parts.len() - 1)
     }
 

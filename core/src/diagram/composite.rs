@@ -1,6 +1,8 @@
 //! The built diagram: a block made of blocks.
 
-use crate::block::{Block, StateKind, port_values_len};
+use std::sync::Arc;
+
+use crate::block::{Block, StateKind, Workspace, port_values_len};
 use crate::error::CoreError;
 use crate::ledger::{LedgerRow, LedgerRowSpec};
 use crate::port::{Causality, PortSpec};
@@ -10,9 +12,11 @@ use super::schedule::{Schedule, Step};
 use super::{Handle, Modulation, ModulationContext};
 
 /// A block inside a diagram, with its place in the diagram's state and port-value vectors.
+/// The block is shared between clones of the diagram (blocks are immutable descriptions).
+#[derive(Clone)]
 pub(crate) struct Part {
     pub name: String,
-    pub block: Box<dyn Block>,
+    pub block: Arc<dyn Block>,
     pub x_off: usize,
     pub nx: usize,
     pub v_off: usize,
@@ -45,6 +49,7 @@ pub(crate) enum ElementKind {
     },
 }
 
+#[derive(Clone)]
 pub(crate) struct Element {
     pub name: String,
     pub kind: ElementKind,
@@ -53,6 +58,7 @@ pub(crate) struct Element {
 }
 
 /// An exported port.
+#[derive(Clone)]
 pub(crate) struct Export {
     pub spec: PortSpec,
     pub part: usize,
@@ -65,9 +71,21 @@ pub(crate) struct Export {
 /// in the order they were added; its ports are the exported ports in the order they were
 /// exported; its storage and dissipation are the sums of its blocks'.
 ///
+/// # Workspace
+/// When some part declares a [`Workspace`] ([`Block::workspace`]), the diagram's workspace
+/// holds one per part, and the `*_in` methods hand each part its own. The plain methods
+/// (without a workspace) give each part [`Workspace::none`], for which a part that needs a
+/// workspace documents its fallback.
+///
+/// # Clone
+/// A clone shares the blocks (immutable descriptions) and the modulating functions; its state
+/// lives wherever the caller keeps it, so two clones simulate independently (each simulation,
+/// audit or thread with its own [`Block::workspace`]).
+///
 /// # Allocation
 /// None per evaluation: all buffers live in the caller's scratch of
-/// [`Block::scratch_len`] values.
+/// [`Block::scratch_len`] values and the caller's workspace.
+#[derive(Clone)]
 pub struct Diagram {
     parts: Vec<Part>,
     elements: Vec<Element>,
@@ -80,6 +98,28 @@ pub struct Diagram {
     mod_len: usize,
     child_len: usize,
     offsets: Vec<(usize, usize)>,
+    /// Whether some part declares a workspace.
+    needs_workspace: bool,
+}
+
+/// The workspace of a [`Diagram`]: one per part, in the order of the parts.
+struct PartWorkspaces(Vec<Workspace>);
+
+/// The workspace of part `i`: its own in `parts`, or `none` when the diagram was given no
+/// workspace of its own.
+fn part_ws<'w>(
+    parts: &'w mut Option<&mut [Workspace]>,
+    none: &'w mut Workspace,
+    i: usize,
+) -> &'w mut Workspace {
+    match parts {
+        Some(v) => &mut v[i],
+        None => none,
+    }
+}
+
+fn part_workspaces(ws: &mut Workspace) -> Option<&mut [Workspace]> {
+    ws.get_mut::<PartWorkspaces>().map(|p| p.0.as_mut_slice())
 }
 
 struct Buffers<'a> {
@@ -105,6 +145,7 @@ impl Diagram {
             .max()
             .unwrap_or(0);
         let offsets = parts.iter().map(|p| (p.x_off, p.nx)).collect();
+        let needs_workspace = parts.iter().any(|p| !p.block.workspace().is_none());
         let ports = exports.iter().map(|e| e.spec.clone()).collect();
         Self {
             parts,
@@ -118,6 +159,7 @@ impl Diagram {
             mod_len,
             child_len,
             offsets,
+            needs_workspace,
         }
     }
 
@@ -151,17 +193,20 @@ impl Diagram {
         scratch: &mut [f64],
         rows: &mut [LedgerRow],
         first: usize,
+        ws: &mut Workspace,
     ) -> usize {
         let mut b = self.buffers(scratch);
-        self.evaluate(t, x, u, &mut b);
+        self.evaluate(t, x, u, &mut b, ws);
+        let (mut parts_ws, mut none) = (part_workspaces(ws), Workspace::none());
         let mut count = 0;
-        for p in &self.parts {
+        for (i, p) in self.parts.iter().enumerate() {
+            let wp = part_ws(&mut parts_ws, &mut none, i);
             let (xp, up) = (&x[p.x_off..p.x_off + p.nx], &b.u[p.v_off..p.v_off + p.nv]);
             if let Some(dx) = dx.as_deref_mut() {
                 p.block
-                    .derivative(t, xp, up, &mut dx[p.x_off..p.x_off + p.nx], b.child);
+                    .derivative_in(t, xp, up, &mut dx[p.x_off..p.x_off + p.nx], b.child, wp);
             }
-            count += p.block.observe_outputs(
+            count += p.block.observe_outputs_in(
                 t,
                 xp,
                 up,
@@ -170,6 +215,7 @@ impl Diagram {
                 b.child,
                 rows,
                 first + count,
+                wp,
             );
         }
         count
@@ -184,7 +230,7 @@ impl Diagram {
     }
 
     /// Computes every block input and output for `(t, x, u_e)`.
-    fn evaluate(&self, t: f64, x: &[f64], u_e: &[f64], b: &mut Buffers<'_>) {
+    fn evaluate(&self, t: f64, x: &[f64], u_e: &[f64], b: &mut Buffers<'_>, ws: &mut Workspace) {
         let mut ext = 0;
         for e in &self.exports {
             let n = e.spec.dim;
@@ -208,16 +254,18 @@ impl Diagram {
                 }
             }
         }
+        let (mut parts_ws, mut none) = (part_workspaces(ws), Workspace::none());
         for step in &self.steps {
             match *step {
                 Step::Output(pi) => {
                     let p = &self.parts[pi];
-                    p.block.output(
+                    p.block.output_in(
                         t,
                         &x[p.x_off..p.x_off + p.nx],
                         &b.u[p.v_off..p.v_off + p.nv],
                         &mut b.y[p.v_off..p.v_off + p.nv],
                         b.child,
+                        part_ws(&mut parts_ws, &mut none, pi),
                     );
                 }
                 Step::Resolve { element, member } => {
@@ -269,7 +317,7 @@ impl Diagram {
         scratch: &mut [f64],
     ) -> f64 {
         let mut b = self.buffers(scratch);
-        self.evaluate(t, x, u_e, &mut b);
+        self.evaluate(t, x, u_e, &mut b, &mut Workspace::none());
         let internal: f64 = b.u.iter().zip(b.y.iter()).map(|(a, c)| a * c).sum();
         let mut external = 0.0;
         for e in &self.exports {
@@ -346,50 +394,19 @@ impl Block for Diagram {
     }
 
     fn storage(&self, x: &[f64]) -> f64 {
-        self.parts
-            .iter()
-            .map(|p| p.block.storage(&x[p.x_off..p.x_off + p.nx]))
-            .sum()
+        self.storage_in(x, &mut Workspace::none())
     }
 
     fn output(&self, t: f64, x: &[f64], u: &[f64], y: &mut [f64], scratch: &mut [f64]) {
-        let mut b = self.buffers(scratch);
-        self.evaluate(t, x, u, &mut b);
-        let mut ext = 0;
-        for e in &self.exports {
-            let n = e.spec.dim;
-            y[ext..ext + n].copy_from_slice(&b.y[e.off..e.off + n]);
-            ext += n;
-        }
+        self.output_in(t, x, u, y, scratch, &mut Workspace::none());
     }
 
     fn derivative(&self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64], scratch: &mut [f64]) {
-        let mut b = self.buffers(scratch);
-        self.evaluate(t, x, u, &mut b);
-        for p in &self.parts {
-            p.block.derivative(
-                t,
-                &x[p.x_off..p.x_off + p.nx],
-                &b.u[p.v_off..p.v_off + p.nv],
-                &mut dx[p.x_off..p.x_off + p.nx],
-                b.child,
-            );
-        }
+        self.derivative_in(t, x, u, dx, scratch, &mut Workspace::none());
     }
 
     fn dissipation(&self, t: f64, x: &[f64], u: &[f64], scratch: &mut [f64]) -> f64 {
-        let mut b = self.buffers(scratch);
-        self.evaluate(t, x, u, &mut b);
-        let mut d = 0.0;
-        for p in &self.parts {
-            d += p.block.dissipation(
-                t,
-                &x[p.x_off..p.x_off + p.nx],
-                &b.u[p.v_off..p.v_off + p.nv],
-                b.child,
-            );
-        }
-        d
+        self.dissipation_in(t, x, u, scratch, &mut Workspace::none())
     }
 
     fn state_kinds(&self, kinds: &mut [StateKind]) {
@@ -399,26 +416,11 @@ impl Block for Diagram {
     }
 
     fn sample(&self, step: u64, h: f64, x: &mut [f64], u: &[f64], scratch: &mut [f64]) {
-        let mut b = self.buffers(scratch);
-        let t = step as f64 * h;
-        self.evaluate(t, x, u, &mut b);
-        for p in &self.parts {
-            p.block.sample(
-                step,
-                h,
-                &mut x[p.x_off..p.x_off + p.nx],
-                &b.u[p.v_off..p.v_off + p.nv],
-                b.child,
-            );
-        }
+        self.sample_in(step, h, x, u, scratch, &mut Workspace::none());
     }
 
     fn storages(&self, x: &[f64], out: &mut [f64]) -> usize {
-        let mut n = 0;
-        for p in &self.parts {
-            n += p.block.storages(&x[p.x_off..p.x_off + p.nx], &mut out[n..]);
-        }
-        n
+        self.storages_in(x, out, &mut Workspace::none())
     }
 
     fn sample_periods(&self, periods: &mut Vec<(String, f64)>) {
@@ -465,7 +467,17 @@ impl Block for Diagram {
         rows: &mut [LedgerRow],
         first: usize,
     ) -> usize {
-        self.observe_parts(t, x, u, None, weight, scratch, rows, first)
+        self.observe_parts(
+            t,
+            x,
+            u,
+            None,
+            weight,
+            scratch,
+            rows,
+            first,
+            &mut Workspace::none(),
+        )
     }
 
     fn derivative_observed(
@@ -479,7 +491,8 @@ impl Block for Diagram {
         rows: &mut [LedgerRow],
         first: usize,
     ) -> usize {
-        self.observe_parts(t, x, u, Some(dx), weight, scratch, rows, first)
+        let ws = &mut Workspace::none();
+        self.observe_parts(t, x, u, Some(dx), weight, scratch, rows, first, ws)
     }
 
     fn observe_outputs(
@@ -495,5 +508,174 @@ impl Block for Diagram {
     ) -> usize {
         // A nested diagram books per part: it needs its parts' outputs, not its exports'.
         self.observe(t, x, u, weight, scratch, rows, first)
+    }
+
+    /// One workspace per part when some part declares one ([`Workspace::none`] otherwise).
+    fn workspace(&self) -> Workspace {
+        if !self.needs_workspace {
+            return Workspace::none();
+        }
+        Workspace::new(PartWorkspaces(
+            self.parts.iter().map(|p| p.block.workspace()).collect(),
+        ))
+    }
+
+    fn storage_in(&self, x: &[f64], ws: &mut Workspace) -> f64 {
+        let (mut parts_ws, mut none) = (part_workspaces(ws), Workspace::none());
+        let mut sum = 0.0;
+        for (i, p) in self.parts.iter().enumerate() {
+            let wp = part_ws(&mut parts_ws, &mut none, i);
+            sum += p.block.storage_in(&x[p.x_off..p.x_off + p.nx], wp);
+        }
+        sum
+    }
+
+    fn output_in(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        y: &mut [f64],
+        scratch: &mut [f64],
+        ws: &mut Workspace,
+    ) {
+        let mut b = self.buffers(scratch);
+        self.evaluate(t, x, u, &mut b, ws);
+        let mut ext = 0;
+        for e in &self.exports {
+            let n = e.spec.dim;
+            y[ext..ext + n].copy_from_slice(&b.y[e.off..e.off + n]);
+            ext += n;
+        }
+    }
+
+    fn derivative_in(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        dx: &mut [f64],
+        scratch: &mut [f64],
+        ws: &mut Workspace,
+    ) {
+        let mut b = self.buffers(scratch);
+        self.evaluate(t, x, u, &mut b, ws);
+        let (mut parts_ws, mut none) = (part_workspaces(ws), Workspace::none());
+        for (i, p) in self.parts.iter().enumerate() {
+            p.block.derivative_in(
+                t,
+                &x[p.x_off..p.x_off + p.nx],
+                &b.u[p.v_off..p.v_off + p.nv],
+                &mut dx[p.x_off..p.x_off + p.nx],
+                b.child,
+                part_ws(&mut parts_ws, &mut none, i),
+            );
+        }
+    }
+
+    fn dissipation_in(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        scratch: &mut [f64],
+        ws: &mut Workspace,
+    ) -> f64 {
+        let mut b = self.buffers(scratch);
+        self.evaluate(t, x, u, &mut b, ws);
+        let (mut parts_ws, mut none) = (part_workspaces(ws), Workspace::none());
+        let mut d = 0.0;
+        for (i, p) in self.parts.iter().enumerate() {
+            d += p.block.dissipation_in(
+                t,
+                &x[p.x_off..p.x_off + p.nx],
+                &b.u[p.v_off..p.v_off + p.nv],
+                b.child,
+                part_ws(&mut parts_ws, &mut none, i),
+            );
+        }
+        d
+    }
+
+    fn sample_in(
+        &self,
+        step: u64,
+        h: f64,
+        x: &mut [f64],
+        u: &[f64],
+        scratch: &mut [f64],
+        ws: &mut Workspace,
+    ) {
+        let mut b = self.buffers(scratch);
+        let t = step as f64 * h;
+        self.evaluate(t, x, u, &mut b, ws);
+        let (mut parts_ws, mut none) = (part_workspaces(ws), Workspace::none());
+        for (i, p) in self.parts.iter().enumerate() {
+            p.block.sample_in(
+                step,
+                h,
+                &mut x[p.x_off..p.x_off + p.nx],
+                &b.u[p.v_off..p.v_off + p.nv],
+                b.child,
+                part_ws(&mut parts_ws, &mut none, i),
+            );
+        }
+    }
+
+    fn storages_in(&self, x: &[f64], out: &mut [f64], ws: &mut Workspace) -> usize {
+        let (mut parts_ws, mut none) = (part_workspaces(ws), Workspace::none());
+        let mut n = 0;
+        for (i, p) in self.parts.iter().enumerate() {
+            let wp = part_ws(&mut parts_ws, &mut none, i);
+            n += p
+                .block
+                .storages_in(&x[p.x_off..p.x_off + p.nx], &mut out[n..], wp);
+        }
+        n
+    }
+
+    fn observe_outputs_in(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        _y: &[f64],
+        weight: f64,
+        scratch: &mut [f64],
+        rows: &mut [LedgerRow],
+        first: usize,
+        ws: &mut Workspace,
+    ) -> usize {
+        // As `observe_outputs`: a nested diagram books per part.
+        self.observe_parts(t, x, u, None, weight, scratch, rows, first, ws)
+    }
+
+    fn observe_in(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        weight: f64,
+        scratch: &mut [f64],
+        rows: &mut [LedgerRow],
+        first: usize,
+        ws: &mut Workspace,
+    ) -> usize {
+        self.observe_parts(t, x, u, None, weight, scratch, rows, first, ws)
+    }
+
+    fn derivative_observed_in(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        dx: &mut [f64],
+        weight: f64,
+        scratch: &mut [f64],
+        rows: &mut [LedgerRow],
+        first: usize,
+        ws: &mut Workspace,
+    ) -> usize {
+        self.observe_parts(t, x, u, Some(dx), weight, scratch, rows, first, ws)
     }
 }

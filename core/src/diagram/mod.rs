@@ -170,11 +170,13 @@ pub type ModulationFn =
     dyn Fn(&ModulationContext<'_>, DMatrixViewMut<'_, f64>) + Send + Sync + 'static;
 
 /// The modulus of a transformer or gyrator: constant, or a function of the diagram state.
+/// Cloning shares the function (it is immutable).
+#[derive(Clone)]
 pub enum Modulation {
     /// A constant matrix, column-major, `na × nb`.
     Constant(Vec<f64>),
     /// A function of the time and the block states.
-    Modulated(Box<ModulationFn>),
+    Modulated(std::sync::Arc<ModulationFn>),
 }
 
 impl Modulation {
@@ -188,7 +190,7 @@ impl Modulation {
     where
         F: Fn(&ModulationContext<'_>, DMatrixViewMut<'_, f64>) + Send + Sync + 'static,
     {
-        Modulation::Modulated(Box::new(f))
+        Modulation::Modulated(std::sync::Arc::new(f))
     }
 }
 

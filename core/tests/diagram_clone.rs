@@ -1,0 +1,186 @@
+//! A diagram is `Clone`: clones share the (immutable) blocks, each simulation keeps its own
+//! state and workspace, so two clones simulate independently and each equals the original.
+//! And a diagram hands each part its own typed workspace (`Block::workspace`).
+
+use phorce_core::block::{Block, Workspace};
+use phorce_core::diagram::{Diagram, DiagramBuilder};
+use phorce_core::integrators::Rk4;
+use phorce_core::port::{Causality, PortDef, PortSpec, Scalar};
+use phorce_core::primitives::{Damper, Mass, Spring};
+use phorce_core::simulation::Simulation;
+
+/// A hardening spring `H = ½kx² + ¼cx⁴` (effort `kx + cx³` out for the flow in) that keeps
+/// `x²` in a workspace of its own between the parts of one evaluation, and checks that the
+/// workspace it is given is its own (the `id` it was created with) or none.
+struct HardeningSpring {
+    id: u32,
+    k: f64,
+    c: f64,
+    ports: Vec<PortSpec>,
+}
+
+/// The spring's workspace: its owner and how often it was used.
+struct SpringWork {
+    owner: u32,
+    uses: u64,
+}
+
+impl HardeningSpring {
+    const PORT: PortDef<HardeningSpring, Scalar> = PortDef::new(0);
+
+    fn new(id: u32, k: f64, c: f64) -> Self {
+        Self {
+            id,
+            k,
+            c,
+            ports: vec![PortSpec::of::<Scalar>("end", 1, Causality::FlowIn)],
+        }
+    }
+
+    /// The effort `kx + cx³`, counting a use of `ws` when it is the spring's own; panics on
+    /// another spring's workspace (what the test checks the diagram never does).
+    fn effort(&self, x: f64, ws: &mut Workspace) -> f64 {
+        if let Some(w) = ws.get_mut::<SpringWork>() {
+            assert_eq!(
+                w.owner, self.id,
+                "spring {} got another's workspace",
+                self.id
+            );
+            w.uses += 1;
+        }
+        self.k * x + self.c * x * x * x
+    }
+}
+
+impl Block for HardeningSpring {
+    fn ports(&self) -> &[PortSpec] {
+        &self.ports
+    }
+    fn state_dim(&self) -> usize {
+        1
+    }
+    fn storage(&self, x: &[f64]) -> f64 {
+        0.5 * self.k * x[0] * x[0] + 0.25 * self.c * x[0].powi(4)
+    }
+    fn output(&self, t: f64, x: &[f64], u: &[f64], y: &mut [f64], s: &mut [f64]) {
+        self.output_in(t, x, u, y, s, &mut Workspace::none());
+    }
+    fn derivative(&self, _t: f64, _x: &[f64], u: &[f64], dx: &mut [f64], _s: &mut [f64]) {
+        dx[0] = u[0];
+    }
+    fn dissipation(&self, _t: f64, _x: &[f64], _u: &[f64], _s: &mut [f64]) -> f64 {
+        0.0
+    }
+    fn workspace(&self) -> Workspace {
+        Workspace::new(SpringWork {
+            owner: self.id,
+            uses: 0,
+        })
+    }
+    fn output_in(
+        &self,
+        _t: f64,
+        x: &[f64],
+        _u: &[f64],
+        y: &mut [f64],
+        _s: &mut [f64],
+        ws: &mut Workspace,
+    ) {
+        y[0] = self.effort(x[0], ws);
+    }
+}
+
+/// Two masses on hardening springs to the ground, one damped, the other with a second,
+/// linear spring in parallel.
+fn diagram() -> Diagram {
+    let mut b = DiagramBuilder::new();
+    let m1 = b.add("m1", Mass::scalar(1.5));
+    let m2 = b.add("m2", Mass::scalar(0.7));
+    let s1 = b.add("s1", HardeningSpring::new(1, 40.0, 300.0));
+    let s2 = b.add("s2", HardeningSpring::new(2, 25.0, 150.0));
+    let s12 = b.add("s12", Spring::scalar(10.0));
+    let d = b.add("d", Damper::scalar(0.4));
+    b.one_junction(
+        "v1",
+        &[
+            m1.port(Mass::PORT),
+            s1.port(HardeningSpring::PORT),
+            d.port(Damper::PORT),
+        ],
+    );
+    b.one_junction(
+        "v2",
+        &[
+            m2.port(Mass::PORT),
+            s2.port(HardeningSpring::PORT),
+            s12.port(Spring::PORT),
+        ],
+    );
+    b.build().expect("a valid diagram")
+}
+
+/// The states of `sim` after each of `steps` steps, and the ledger's supplied/dissipated
+/// energies at the end.
+fn trajectory(d: Diagram, x0: &[f64], steps: usize) -> (Vec<Vec<f64>>, Vec<(f64, f64)>) {
+    let mut sim = Simulation::new(d, Rk4::default(), 1e-3, x0).unwrap();
+    let mut xs = Vec::with_capacity(steps);
+    for _ in 0..steps {
+        sim.step().unwrap();
+        xs.push(sim.state().to_vec());
+    }
+    let books = sim
+        .ledger()
+        .rows()
+        .iter()
+        .map(|r| (r.supplied.iter().sum(), r.dissipated))
+        .collect();
+    (xs, books)
+}
+
+#[test]
+fn two_clones_simulate_independently_and_equal_the_original() {
+    let original = diagram();
+    let (a, b) = (original.clone(), original.clone());
+    // State: p1, p2, x_s1, x_s2, x_s12 (the damper has none).
+    let xa = [0.3, -0.1, 0.05, -0.02, 0.01];
+    let xb = [-0.2, 0.4, -0.08, 0.03, 0.0];
+    // The clones run at the same time on two threads, the original after them on each state.
+    let (ra, rb) = std::thread::scope(|s| {
+        let ha = s.spawn(|| trajectory(a, &xa, 2000));
+        let hb = s.spawn(|| trajectory(b, &xb, 2000));
+        (ha.join().unwrap(), hb.join().unwrap())
+    });
+    let oa = trajectory(original.clone(), &xa, 2000);
+    let ob = trajectory(original, &xb, 2000);
+    assert_eq!(ra, oa, "clone a differs from the original");
+    assert_eq!(rb, ob, "clone b differs from the original");
+    // They moved, and differently (the comparison is not between two rest states).
+    assert_ne!(ra.0.last(), rb.0.last());
+    assert_ne!(ra.0[0], ra.0[1999]);
+}
+
+#[test]
+fn a_diagram_hands_each_part_its_own_workspace() {
+    let d = diagram();
+    let mut ws = d.workspace();
+    assert!(
+        !ws.is_none(),
+        "a part declares a workspace, so the diagram has one"
+    );
+    let x = [0.3, -0.1, 0.05, -0.02, 0.01];
+    let mut dx = [0.0; 5];
+    let mut scratch = vec![0.0; d.scratch_len()];
+    // Each spring asserts that it is given its own workspace; the results equal the plain
+    // evaluation (where each part gets none).
+    d.derivative_in(0.0, &x, &[], &mut dx, &mut scratch, &mut ws);
+    let mut plain = [0.0; 5];
+    d.derivative(0.0, &x, &[], &mut plain, &mut scratch);
+    assert_eq!(dx, plain);
+    assert_eq!(d.storage_in(&x, &mut ws), d.storage(&x));
+    // Without a part that declares one, a diagram needs no workspace.
+    let mut b = DiagramBuilder::new();
+    let m = b.add("m", Mass::scalar(1.0));
+    let k = b.add("k", Spring::scalar(1.0));
+    b.feedback("c", m.port(Mass::PORT), k.port(Spring::PORT));
+    assert!(b.build().unwrap().workspace().is_none());
+}
