@@ -16,6 +16,7 @@
 //! | [`TankBlock`] (`SampledTank`) | the energy tank, eqs. (12)-(15), sampled | [`Scalar`](phorce_core::port::Scalar) |
 //! | [`phorce_tanks::TankCoupling`] | the modulated gyrator of eq. (18) | `Joint<D>` ↔ `Scalar` |
 //! | [`NullSpacePosture`] | joint posture stiffness and damping in the task's null space (Ott 2008, ch. 3), not in the paper (its footnote 6) | `Joint<D>` |
+//! | [`VariableStiffness`] | a spring with `K(t)`, each change's `ΔS_I` paid from (or returned to) a tank ([`TankEnergy`]; Ferraguti et al. 2013), not in the paper | `Cartesian` |
 //!
 //! [`crate::unified::Wiring`] says which of them a controller has: Table II's variants are
 //! wirings defined in one place ([`crate::Variant::wiring`]). The roles [`Damper`],
@@ -31,6 +32,7 @@ mod null_space;
 mod switch;
 mod tank;
 mod transformer;
+mod variable_stiffness;
 
 pub use damper::{Damper, DamperOutput, LinearDamper};
 pub use design::DampingDesign;
@@ -39,3 +41,7 @@ pub use switch::{DerivativeSwitch, PassivitySwitch};
 pub use tank::TankBlock;
 pub(crate) use tank::TankSlot;
 pub use transformer::TaskTransformer;
+pub use variable_stiffness::{
+    StiffnessUpdate, TankEnergy, TankReserve, VariableStiffness, VariableStiffnessParams,
+    VariableStiffnessState,
+};
