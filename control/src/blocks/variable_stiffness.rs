@@ -298,6 +298,61 @@ fn law(k: &Vector6<f64>) -> CartesianImpedance {
 mod tests {
     use super::*;
     use nalgebra::{Translation3, UnitQuaternion, Vector3};
+    use proptest::prelude::*;
+    use proptest::test_runner::{Config, FileFailurePersistence, RngSeed};
+
+    fn config() -> Config {
+        Config {
+            cases: 64,
+            rng_seed: RngSeed::Fixed(0xf3_2013),
+            failure_persistence: Some(Box::new(FileFailurePersistence::SourceParallel(
+                "proptest-regressions",
+            ))),
+            ..Config::default()
+        }
+    }
+
+    proptest! {
+        #![proptest_config(config())]
+
+        /// Along any schedule of requested stiffnesses, at poses that move between samples,
+        /// a stiffness change never adds to `S_I + T`: each update changes the pair by exactly
+        /// `−dissipated` (zero unless the tank was full), checked against `S_I` recomputed by
+        /// the law at the old and the new stiffness (a second method), to
+        /// `1e-12 · (S_I + T)` for the round-off of sums of a few terms of that size.
+        #[test]
+        fn a_stiffness_change_never_adds_energy_to_spring_plus_tank(
+            steps in prop::collection::vec(
+                (
+                    prop::array::uniform6(0.0f64..3000.0),
+                    prop::array::uniform3(-0.2f64..0.2),
+                    prop::array::uniform3(-1.5f64..1.5),
+                ),
+                1..24,
+            ),
+            t0 in 0.1f64..20.0,
+        ) {
+            let vs = VariableStiffness::try_new(VariableStiffnessParams::default()).unwrap();
+            let config = TankConfig::try_new(0.1, 20.0, t0).unwrap();
+            let mut ts = ContinuousTankState { x_t: state_of_energy(t0) };
+            let mut s = vs.initial_state(&Vector6::repeat(300.0));
+            let setpoint = Isometry3::translation(0.1, -0.2, 0.5);
+            for (k, p, r) in steps {
+                let pose = Isometry3::from_parts(
+                    Translation3::new(0.1 + p[0], -0.2 + p[1], 0.5 + p[2]),
+                    UnitQuaternion::from_scaled_axis(Vector3::from(r)),
+                );
+                let before = s.impedance().storage(&pose, &setpoint) + ts.energy();
+                let mut tank = TankReserve { config: &config, state: &mut ts };
+                let u = vs.update(&mut s, &Vector6::from(k), &pose, &setpoint, &mut tank);
+                let after = s.impedance().storage(&pose, &setpoint) + ts.energy();
+                let tol = 1e-12 * (1.0 + before.abs());
+                prop_assert!(after <= before + tol, "{before} -> {after}: {u:?}");
+                prop_assert!((after - (before - u.dissipated)).abs() <= tol, "{u:?}");
+                prop_assert!(ts.energy() >= config.lower_limit() - 1e-15);
+            }
+        }
+    }
 
     fn tank(t0: f64) -> (TankConfig, ContinuousTankState) {
         let config = TankConfig::try_new(0.1, 20.0, t0).unwrap();
