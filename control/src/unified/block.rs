@@ -610,6 +610,64 @@ mod tests {
     }
 
     #[test]
+    fn the_block_is_a_shareable_description_and_its_workspace_changes_no_value() {
+        fn shareable<T: Clone + Send + Sync>(_: &T) {}
+        let f = flexible();
+        let ctrl = UnifiedController::try_new(
+            ControlledRobot::Flexible(f),
+            "lwr3_ee",
+            UnifiedParams::default(),
+        )
+        .unwrap();
+        let reference = Reference::constant(
+            Isometry3::translation(-0.4, 0.0, 0.5),
+            Vector6::new(0.0, 0.0, 5.0, 0.0, 0.0, 0.0),
+        );
+        let block = ControllerBlock::try_new(ctrl, reference, MotorSide::External).unwrap();
+        shareable(&block);
+        let copy = block.clone();
+        let theta = [0.1, 0.4, -0.2, -1.4, 0.1, 1.3, 0.2];
+        let mut x = vec![0.0; block.state_dim()];
+        block.state_into(&theta, &[], &Vector6::repeat(0.2), 1.5, &mut x);
+        let u: Vec<f64> = (0..block.ports().iter().map(|p| p.dim).sum::<usize>())
+            .map(|i| 0.05 * (i as f64 - 9.0))
+            .collect();
+        let (mut y1, mut y2) = (vec![0.0; u.len()], vec![0.0; u.len()]);
+        let (mut d1, mut d2) = (vec![0.0; x.len()], vec![0.0; x.len()]);
+        let mut scratch = vec![0.0; block.scratch_len()];
+        // The clone, each call in a fresh temporary workspace (cold start of q̄(θ) and the
+        // damping design), against the block in one workspace used again and again (warm
+        // starts): the same values to the solvers' convergence (1e-12 relative).
+        let mut ws = block.workspace();
+        for _ in 0..3 {
+            block.output_in(0.0, &x, &u, &mut y1, &mut scratch, &mut ws);
+            block.derivative_in(0.0, &x, &u, &mut d1, &mut scratch, &mut ws);
+        }
+        copy.output(0.0, &x, &u, &mut y2, &mut scratch);
+        copy.derivative(0.0, &x, &u, &mut d2, &mut scratch);
+        let close = |a: &[f64], b: &[f64]| {
+            a.iter()
+                .zip(b)
+                .all(|(p, q)| (p - q).abs() <= 1e-12 * (1.0 + p.abs().max(q.abs())))
+        };
+        assert!(close(&y1, &y2), "{y1:?} vs {y2:?}");
+        assert!(close(&d1, &d2), "{d1:?} vs {d2:?}");
+        assert!(
+            y1[..7].iter().any(|v| v.abs() > 1e-3),
+            "a torque is produced"
+        );
+        let s1 = block.storage_in(&x, &mut ws);
+        assert_eq!(
+            s1,
+            copy.storage(&x),
+            "the storage is a cold solve either way"
+        );
+        let e1 = block.dissipation_in(0.0, &x, &u, &mut scratch, &mut ws);
+        let e2 = copy.dissipation(0.0, &x, &u, &mut scratch);
+        assert!((e1 - e2).abs() <= 1e-12 * (1.0 + e1.abs()), "{e1} vs {e2}");
+    }
+
+    #[test]
     fn the_motor_can_only_be_included_for_a_flexible_robot() {
         let f = flexible();
         let ctrl = UnifiedController::try_new(
