@@ -82,7 +82,7 @@ fn spec<'a>(s: &'a ScenarioFile, run: &str) -> RunSpec<'a> {
 fn controller(spec: &RunSpec<'_>, initial_energy: f64) -> UnifiedController<Const<7>> {
     let s = spec.scenario;
     let (rigid, flexible) = setup::lwr3().unwrap();
-    let robot = if s.robot.kind == "flexible" {
+    let robot = if s.robot.joints == phorce::scenario::schema::Joints::Flexible {
         ControlledRobot::Flexible(flexible)
     } else {
         ControlledRobot::Rigid(rigid)

@@ -432,8 +432,9 @@ fn sane(s: &ScenarioFile) -> Result<(), TestCaseError> {
                 .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
     );
     prop_assert_eq!(s.robot.model.as_str(), "lwr3");
-    prop_assert!(["flexible", "rigid"].contains(&s.robot.kind.as_str()));
-    prop_assert_eq!(s.robot.q0_deg.len(), 7);
+    // The robot's files were read and checked: one q0 entry per joint of its URDF.
+    let robot = s.robot.resolved.as_ref();
+    prop_assert_eq!(robot.map(|r| r.joints), Some(s.robot.q0_deg.len()));
     finite("robot.q0_deg", &s.robot.q0_deg)?;
 
     let c = &s.controller;

@@ -152,3 +152,47 @@ fn the_rigid_panda_closes_its_books_in_contact() {
         books(&panda, None, "panda_hand_tcp", &q0, 1e-4),
     );
 }
+
+/// A shipped scenario with contact, cut to `duration` seconds, run by the runner: its plant
+/// books (`books.plant_residual_j`, recomputed from the recorded storages against the motor
+/// work `Σ τᵀΔθ`, the pushes' work and the ledger's dissipations) close to RK4's accuracy,
+/// 10⁻⁶ of the energy turned over (`books.plant_scale_j`), and the end effector touched.
+fn scenario_books(file: &str, duration: f64) -> phorce::runner::RunMetrics {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
+    let mut s = phorce::scenario::ScenarioFile::load(&path).unwrap();
+    s.variants.clear();
+    let mut left = duration;
+    for p in &mut s.phases {
+        p.duration = p.duration.min(left);
+        left -= p.duration;
+    }
+    s.phases.retain(|p| p.duration > 0.0);
+    let out = phorce::runner::run(&phorce::runner::RunSpec::main(&s), &mut |_| {}).unwrap();
+    let m = out.metrics;
+    let b = &m.books;
+    println!(
+        "{file}: plant residual {:.3e} J of {:.3e} J, first contact {:?} s",
+        b.plant_residual_j, b.plant_scale_j, m.first_contact_s
+    );
+    assert_eq!(m.diverged_at_s, None, "{file}");
+    assert!(m.first_contact_s.is_some(), "{file}: no contact");
+    assert!(
+        b.plant_residual_j.abs() < 1e-6 * b.plant_scale_j,
+        "{file}: books residual {:e} J of {:e} J",
+        b.plant_residual_j,
+        b.plant_scale_j
+    );
+    m
+}
+
+/// One test per robot the runner ships a scenario for, each run through `[robot]`: the
+/// flexible LWR-III (Fig. 7(a)), the rigid LWR-III with its armature, the rigid Panda with
+/// its armature (`Const<7>`) and the 6-joint UR5 (`Dyn`), 0.6 s each (contact is made at
+/// 0.1-0.3 s).
+#[test]
+fn every_robot_closes_its_books_in_a_scenario_with_contact() {
+    scenario_books("scenarios/paper-sim-a.toml", 0.6);
+    scenario_books("scenarios/robots/lwr3-rigid-fig7.toml", 0.6);
+    scenario_books("scenarios/robots/panda-fig7.toml", 0.6);
+    scenario_books("scenarios/robots/ur5-fig7.toml", 0.6);
+}

@@ -123,7 +123,10 @@ impl Controller {
             None => {
                 let (rigid, _) =
                     setup::lwr3().map_err(|e| bad_input(format!("robot model: {e}")))?;
-                if scenario.is_some_and(|s| s.robot.kind == "flexible") && flexible_json.is_none() {
+                if scenario
+                    .is_some_and(|s| s.robot.joints == phorce::scenario::schema::Joints::Flexible)
+                    && flexible_json.is_none()
+                {
                     // The scenario's LWR-III with its shipped joint elasticity.
                     let f = FlexibleJointModel::from_json_str(
                         rigid.to_dyn(),

@@ -60,9 +60,9 @@ pub fn run_json<'py>(
                 suite::run_all(&specs, threads, &|_, _| {})
             })
             .map_err(|e| match e {
-                runner::RunError::PhysicsStep { .. } | runner::RunError::Subdivision { .. } => {
-                    bad_input(e.to_string())
-                }
+                runner::RunError::PhysicsStep { .. }
+                | runner::RunError::Subdivision { .. }
+                | runner::RunError::SampledLoop { .. } => bad_input(e.to_string()),
                 _ => failed(e.to_string()),
             })?;
         let summary = match &out {

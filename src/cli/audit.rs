@@ -124,10 +124,18 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
     report::ensure_writable(&dir).map_err(CliError::WriteFailed)?;
     let s = &loaded.file;
     let failed = |e: &dyn std::fmt::Display| CliError::BadInput(format!("{}: {e}", loaded.shown));
+    if let Some(urdf) = &s.robot.urdf {
+        // The audit's plant and trajectory checks are written for the shipped LWR-III.
+        return Err(CliError::BadInput(format!(
+            "{}: robot.urdf = \"{urdf}\": phorce audit audits the shipped LWR-III only \
+             (leave robot.urdf out); `phorce run` runs any robot",
+            loaded.shown
+        )));
+    }
     let (rigid, flexible) = setup::lwr3().map_err(|e| failed(&e))?;
     let variant = setup::variant(&s.controller.variant);
     let params = setup::params(s, variant, false, s.tank.lower_limit);
-    let robot = if s.robot.kind == "flexible" {
+    let robot = if s.robot.joints == crate::scenario::schema::Joints::Flexible {
         ControlledRobot::Flexible(flexible.clone())
     } else {
         ControlledRobot::Rigid(rigid.clone())
@@ -176,7 +184,7 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
     // 3. The plant's blocks: the robot (links, joint springs, motors) and the environment.
     let fail = |e: phorce_verify::VerifyError| failed(&e);
     let plant_cases = (args.cases / 4).max(16);
-    let robot_report = if s.robot.kind == "flexible" {
+    let robot_report = if s.robot.joints == crate::scenario::schema::Joints::Flexible {
         let fj = FlexibleJointDiagram::try_new(&flexible).map_err(|e| failed(&e))?;
         let n = fj.joints();
         let limits = JointLimits::from_model(&rigid, std::f64::consts::PI, 2.0).map_err(fail)?;

@@ -35,13 +35,13 @@ pub mod suite;
 pub mod world;
 
 use nalgebra::{
-    Const, DVector, DefaultAllocator, Dim, Dyn, Isometry3, OMatrix, OVector, U1, U6, Vector3,
-    Vector6,
+    Const, DVector, DefaultAllocator, Dim, Dyn, Isometry3, Matrix3, Matrix6, OMatrix, OVector, U1,
+    U6, Vector3, Vector6,
 };
 use phorce_control::unified::UnifiedAllocator;
 use phorce_control::{
-    ControlledRobot, DampingStatus, Measurement, Reference, UnifiedController, UnifiedState,
-    Variant,
+    ControlledRobot, CriticalDamping, DampingParams, DampingStatus, Measurement, Reference,
+    UnifiedController, UnifiedState, Variant,
 };
 use phorce_dynamics::algorithms::gravity;
 use phorce_dynamics::{FlexibleJointModel, FrameId, RobotData, RobotModel};
@@ -85,6 +85,25 @@ pub enum RunError {
         limit: f64,
         /// The fastest mode's modulus [1/s].
         fastest: f64,
+    },
+    /// The sampled controller's impedance loop is unstable at `q0`: its discrete damping
+    /// `D h/m` (of the fastest task-space mode) is too large for the controller period, a
+    /// limit that no physics step lifts (`runner::stability::sampled_loop`).
+    #[error(
+        "controller.rate_hz = {rate} Hz: the sampled impedance loop is unstable at q0 (spectral \
+         radius {radius:.3} of one controller period > 1; discrete damping D h/m = \
+         {damping:.2} of its fastest task-space mode, stable below 2): the end effector's \
+         inertia is too light for these gains at this rate; raise controller.rate_hz, lower \
+         controller.translational_stiffness / rotational_stiffness or the damping, or give the \
+         rigid drives their armature (robot.armature)"
+    )]
+    SampledLoop {
+        /// The controller rate [Hz].
+        rate: f64,
+        /// The spectral radius of one period.
+        radius: f64,
+        /// The largest discrete damping `D h/m`.
+        damping: f64,
     },
     /// Subdividing the physics step to the plant's stability limit would take more than
     /// [`crate::scenario::MAX_SUBSTEPS_PER_PERIOD`] steps per controller period (a run that
@@ -253,7 +272,7 @@ fn push_at(ds: &[DisturbanceSpec], t: f64) -> Vector3<f64> {
 /// [`RunError`] when the models or the controller cannot be built; a simulation that
 /// diverges stops early and says so in [`RunMetrics::diverged_at_s`].
 pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutput, RunError> {
-    if setup::robot::<Dyn>(spec.scenario)?.rigid.nv() == 7 {
+    if setup::resolved(spec.scenario)?.joints == 7 {
         run_in::<Const<7>>(spec, progress, &mut |_, _, _, _| {}).map(|(o, _)| o)
     } else {
         run_in::<Dyn>(spec, progress, &mut |_, _, _, _| {}).map(|(o, _)| o)
@@ -279,6 +298,42 @@ pub fn run_observed(
     run_in::<Const<7>>(spec, progress, observer).map(|(o, _)| o)
 }
 
+/// The sampled impedance loop at `q0` ([`stability::sampled_loop`]): the plant's task-space
+/// inertia from `M(q0)` plus the rotors (flexible joints) or the armature (rigid drives), the
+/// controller's critical damping designed, as the controller designs it, from `M(q0)` plus
+/// the rotors (a rigid robot's controller does not know the armature).
+fn sampled_loop<D: Dim>(
+    rigid: &RobotModel<D>,
+    flexible: Option<&FlexibleJointModel<D>>,
+    armature: Option<&[f64]>,
+    frame: FrameId,
+    q0: &OVector<f64, D>,
+    (k_t, k_r, damping): (Matrix3<f64>, Matrix3<f64>, DampingParams),
+    period: f64,
+) -> Option<stability::SampledLoop>
+where
+    DefaultAllocator: RunAllocator<D>,
+{
+    let rotors = flexible.map(|f| f.motor_inertia().as_slice());
+    let plant = stability::task_inverse_inertia(rigid, frame, q0, rotors.or(armature))?;
+    let mut k_x = Matrix6::zeros();
+    k_x.fixed_view_mut::<3, 3>(0, 0).copy_from(&k_t);
+    k_x.fixed_view_mut::<3, 3>(3, 3).copy_from(&k_r);
+    let d_x = match damping {
+        DampingParams::Constant(d) => d,
+        DampingParams::Critical(p) => {
+            let model = stability::task_inverse_inertia(rigid, frame, q0, rotors)?;
+            let mut d = Matrix6::zeros();
+            CriticalDamping::try_new(p)
+                .ok()?
+                .design_from_inverse_inertia_into(&k_x, &model, &mut d)
+                .is_designed()
+                .then_some(d)?
+        }
+    };
+    stability::sampled_loop(&plant, &k_x, &d_x, period)
+}
+
 /// The run over `D` joints (one code path for `Const<7>` and `Dyn`), with its final state.
 #[allow(clippy::too_many_lines)]
 fn run_in<D: RunDim>(
@@ -298,7 +353,7 @@ where
     let flexible = robot.flexible_joints();
     let is_flexible = flexible.is_some();
     let armature = robot.rigid_armature();
-    let mut x = setup::initial_state(s, &robot)?;
+    let mut x = setup::initial_state_of(s, &robot)?;
     let n = x.q.len();
     let dim = x.q.shape_generic().0;
     if let Some(settle) = spec.settle_with_impedance {
@@ -354,6 +409,12 @@ where
         spec.without_shaping,
         initial_energy,
     );
+    // What the sampled-loop check needs of the controller (its parameters move into it).
+    let gains = (
+        params.impedance.translational_stiffness,
+        params.impedance.rotational_stiffness,
+        params.damping,
+    );
     let controlled = match flexible {
         Some(f) => ControlledRobot::Flexible(f.clone()),
         None => ControlledRobot::Rigid(rigid.clone()),
@@ -397,6 +458,16 @@ where
         contact,
         Vector3::new(0.0, 0.0, 1.0),
     );
+    if spec.variant.has_stiffness()
+        && let Some(l) = sampled_loop(rigid, flexible, armature, frame, &x.q, gains, period)
+        && l.spectral_radius > 1.0 + 1e-9
+    {
+        return Err(RunError::SampledLoop {
+            rate,
+            radius: l.spectral_radius,
+            damping: l.discrete_damping,
+        });
+    }
     let mut substeps = (period / requested).round().max(1.0) as usize;
     let mut subdivided = false;
     if let Some(l) = &limit

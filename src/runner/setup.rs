@@ -20,10 +20,8 @@ use super::RunError;
 use super::diagram::{Dof, JointState};
 use crate::scenario::schema::{EnvironmentSpec, ScenarioFile, TankSpec};
 
-/// The shipped LWR-III description (`models/lwr3.urdf`).
-const LWR3_URDF: &str = include_str!("../../models/lwr3.urdf");
-/// Its joint elasticity (`models/lwr3_flexible.json`).
-const LWR3_FLEXIBLE: &str = include_str!("../../models/lwr3_flexible.json");
+use crate::scenario::robot::{LWR3_FLEXIBLE, LWR3_URDF, ResolvedRobot};
+use crate::scenario::schema::Joints;
 
 /// The robot of a run, in the dimension `D`: the links, and either the flexible joints or
 /// the rigid joints' armature.
@@ -55,20 +53,55 @@ where
     }
 }
 
-/// The robot of `s` in the dimension `D` (`Const<N>` with `N` its number of joints, or
-/// `Dyn`): the LWR-III, with flexible joints when `robot.kind = "flexible"`.
+/// The robot of `s` as read and checked at load time (read now if `s` was built without
+/// loading).
 ///
 /// # Errors
-/// [`RunError::Model`] when the model does not have the dimension `D`.
+/// [`RunError::Model`] naming the field and the file.
+pub fn resolved(s: &ScenarioFile) -> Result<std::sync::Arc<ResolvedRobot>, RunError> {
+    match &s.robot.resolved {
+        Some(r) => Ok(std::sync::Arc::clone(r)),
+        None => crate::scenario::robot::resolve(&s.robot)
+            .map(std::sync::Arc::new)
+            .map_err(|(field, message)| RunError::Model(format!("{field}: {message}"))),
+    }
+}
+
+/// The robot of `s` in the dimension `D` (`Const<N>` with `N` its number of joints, or
+/// `Dyn`).
+///
+/// # Errors
+/// [`RunError::Model`] when the robot's files do not make a robot of dimension `D`, or the
+/// joints are flexible without flexible-joint data.
 pub fn robot<D: Dim>(s: &ScenarioFile) -> Result<Robot<D>, RunError>
 where
     DefaultAllocator: JointAllocator<D>,
 {
-    let (rigid, flexible) = lwr3_in::<D>()?;
-    Ok(Robot {
-        rigid,
-        flexible: (s.robot.kind == "flexible").then_some(flexible),
-        armature: None,
+    let r = resolved(s)?;
+    let rigid = r.rigid::<D>().map_err(RunError::Model)?;
+    Ok(match s.robot.joints {
+        Joints::Flexible => {
+            let flexible = r
+                .flexible(&rigid)
+                .map_err(RunError::Model)?
+                .ok_or_else(|| {
+                    RunError::Model(format!(
+                        "robot.flexible: flexible joints of {} need their stiffness and motor \
+                     inertia",
+                        r.urdf_name
+                    ))
+                })?;
+            Robot {
+                rigid,
+                flexible: Some(flexible),
+                armature: None,
+            }
+        }
+        Joints::Rigid => Robot {
+            rigid,
+            flexible: None,
+            armature: r.armature.clone(),
+        },
     })
 }
 
@@ -99,13 +132,36 @@ pub fn variant(name: &str) -> Variant {
     }
 }
 
+/// [`initial_state_of`] for the scenario's joints on the model `flexible` (its links alone
+/// when the joints are rigid).
+///
+/// # Errors
+/// As [`initial_state_of`].
+pub fn initial_state<D: Dim>(
+    s: &ScenarioFile,
+    flexible: &FlexibleJointModel<D>,
+) -> Result<JointState<D>, RunError>
+where
+    DefaultAllocator: JointAllocator<D>,
+{
+    let robot = Robot {
+        rigid: flexible.rigid().clone(),
+        flexible: (s.robot.joints == Joints::Flexible).then(|| flexible.clone()),
+        armature: None,
+    };
+    initial_state_of(s, &robot)
+}
+
 /// The initial plant state at rest at `q0`: motors at `θ = ζ(q0) = q0 + K⁻¹g(q0)` (joint
 /// springs holding the links against gravity, Sec. III-A).
 ///
 /// # Errors
 /// [`RunError::Model`] when `robot.q0_deg` has another number of entries than the robot has
 /// joints, or `ζ(q0)` cannot be computed.
-pub fn initial_state<D: Dim>(s: &ScenarioFile, robot: &Robot<D>) -> Result<JointState<D>, RunError>
+pub fn initial_state_of<D: Dim>(
+    s: &ScenarioFile,
+    robot: &Robot<D>,
+) -> Result<JointState<D>, RunError>
 where
     DefaultAllocator: JointAllocator<D>,
 {

@@ -1,4 +1,5 @@
-//! Is the physics step small enough? The plant's fastest modes against RK4's stability region.
+//! Is the physics step small enough? The plant's fastest modes against RK4's stability region,
+//! and the sampled controller's loop against the unit circle.
 //!
 //! # Math
 //! Linearised about the initial configuration `q0` at rest, without gravity and controller
@@ -39,10 +40,15 @@
 //! which slows the contact mode, so the bound is conservative. `tests/imex.rs` checks it on
 //! a 1e7 N/m wall: stable below the limit and at 1.5 times it, diverging at 3 times.
 //!
+//! The sampled controller adds a second limit that no physics step can lift: its impedance
+//! acts on the state sampled at the controller rate and holds its force over the period, so
+//! the discrete damping `D h/m` of the fastest task-space mode must stay below 2 (see
+//! [`sampled_loop`]); the runner refuses a scenario whose loop is unstable at `q0`.
+//!
 //! # Allocation
 //! Setup only (a dense eigenvalue problem).
 
-use nalgebra::{Complex, DMatrix, DVector, DefaultAllocator, Dim, OVector, Vector3};
+use nalgebra::{Complex, DMatrix, DVector, DefaultAllocator, Dim, Matrix6, OVector, Vector3};
 use phorce_dynamics::algorithms::{ReferenceFrame, crba, frame_jacobian};
 use phorce_dynamics::{FlexibleJointModel, FrameId, JointAllocator, RobotData, RobotModel};
 
@@ -285,6 +291,102 @@ where
     }))
 }
 
+/// The sampled controller's impedance loop at `q0`: the spectral radius of one controller
+/// period of the plant under the held task-space force `F = −K_x Δx − D_x ẋ`.
+///
+/// # Math
+/// Over a period `h` the controller holds `F_k = −K_x e_k − D_x ė_k` (zero-order hold) and
+/// the end effector, with the plant's task-space inverse inertia `A = J M_p⁻¹ Jᵀ` at `q0`
+/// (`M_p = M(q0) + B`: the armature of rigid drives, or the rotors of flexible joints, which
+/// move with the links below the joint resonance), moves exactly as a mass under a constant
+/// force:
+///
+/// ```text
+/// e_{k+1} = e_k + h ė_k + ½h² A F_k,   ė_{k+1} = ė_k + h A F_k,
+/// Φ = [I − ½h²AK_x   hI − ½h²AD_x;  −hAK_x   I − hAD_x]
+/// ```
+///
+/// (12×12). The loop is stable when the spectral radius `ρ(Φ) ≤ 1`. For one mode of mass
+/// `m`, stiffness `K` and damping `D` (`a = h²K/m`, `b = hD/m`) the 2×2 block has trace
+/// `2 − a/2 − b` and determinant `1 − b + a/2`, and Jury's conditions reduce to
+/// `b < 2` and `a < 2b`: the discrete damping `D h/m` must stay below 2 (without a spring,
+/// `ė_{k+1} = (1 − D h/m) ė_k`); a critically damped spring (`D = 2√(Km)`) needs `ω h < 1`
+/// (`ω² = K/m`). `D_x` is the one the controller designs at
+/// `q0` (critical damping from its own inertia model, which may differ from the plant's: a
+/// rigid robot's controller does not know the armature).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SampledLoop {
+    /// `ρ(Φ)`.
+    pub spectral_radius: f64,
+    /// The largest eigenvalue of `h A D_x` (the discrete damping `D h / m` of the fastest
+    /// mode; `< 2` is necessary).
+    pub discrete_damping: f64,
+}
+
+/// The sampled loop of [`SampledLoop`] for the plant's task-space inverse inertia
+/// `inverse_inertia` (`A`), the stiffness `stiffness` (`K_x`), the damping `damping` (`D_x`)
+/// and the controller period `h` \[s\]; `None` for non-finite data.
+pub fn sampled_loop(
+    inverse_inertia: &Matrix6<f64>,
+    stiffness: &Matrix6<f64>,
+    damping: &Matrix6<f64>,
+    h: f64,
+) -> Option<SampledLoop> {
+    let ak = inverse_inertia * stiffness;
+    let ad = inverse_inertia * damping;
+    let i = Matrix6::<f64>::identity();
+    let mut phi = DMatrix::<f64>::zeros(12, 12);
+    phi.view_mut((0, 0), (6, 6))
+        .copy_from(&(i - ak * (0.5 * h * h)));
+    phi.view_mut((0, 6), (6, 6))
+        .copy_from(&(i * h - ad * (0.5 * h * h)));
+    phi.view_mut((6, 0), (6, 6)).copy_from(&(-ak * h));
+    phi.view_mut((6, 6), (6, 6)).copy_from(&(i - ad * h));
+    if !phi.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let spectral_radius = phi
+        .complex_eigenvalues()
+        .iter()
+        .map(|l| l.norm())
+        .fold(0.0, f64::max);
+    let discrete_damping = (ad * h)
+        .complex_eigenvalues()
+        .iter()
+        .map(|l| l.re)
+        .fold(0.0, f64::max);
+    Some(SampledLoop {
+        spectral_radius,
+        discrete_damping,
+    })
+}
+
+/// The task-space inverse inertia `J M⁻¹ Jᵀ` of `frame` at `q0` (world-aligned Jacobian),
+/// with `extra` added to `M(q0)`'s diagonal (an armature, or the rotors of flexible joints);
+/// `None` when `M` is not positive definite or the data are not finite.
+pub fn task_inverse_inertia<D: Dim>(
+    rigid: &RobotModel<D>,
+    frame: FrameId,
+    q0: &OVector<f64, D>,
+    extra: Option<&[f64]>,
+) -> Option<Matrix6<f64>>
+where
+    DefaultAllocator: JointAllocator<D>,
+{
+    let n = q0.len();
+    let mut data = RobotData::new(rigid);
+    let mut m = DMatrix::from_column_slice(n, n, crba(rigid, &mut data, q0).ok()?.as_slice());
+    for (i, a) in extra.unwrap_or(&[]).iter().enumerate() {
+        m[(i, i)] += a;
+    }
+    let jac = frame_jacobian(rigid, &mut data, q0, frame, ReferenceFrame::WorldAligned).ok()?;
+    let j = DMatrix::from_fn(6, n, |r, c| jac[(r, c)]);
+    let m_inv_jt = m.cholesky()?.solve(&j.transpose());
+    let a = &j * m_inv_jt;
+    let out = Matrix6::from_fn(|r, c| 0.5 * (a[(r, c)] + a[(c, r)]));
+    out.iter().all(|v| v.is_finite()).then_some(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -296,6 +398,27 @@ mod tests {
         assert!(rk4_amplification(Complex::new(-2.80, 0.0)) > 1.0);
         assert!(rk4_amplification(Complex::new(0.0, 2.8)) < 1.0);
         assert!(rk4_amplification(Complex::new(0.0, 2.9)) > 1.0);
+    }
+
+    /// One mode of mass `m`, stiffness `K`, damping `D`: Jury's conditions give stability
+    /// exactly for `D h/m < 2` (and `h²K/m < 2 D h/m`), the closed form of the module docs.
+    #[test]
+    fn the_sampled_loop_is_stable_exactly_below_the_discrete_damping_bound() {
+        let (m, h) = (2e-4, 1e-3);
+        let diag = |v: f64| Matrix6::from_diagonal_element(v);
+        for (b, stable) in [(1.9, true), (1.99, true), (2.01, false), (2.2, false)] {
+            // Critically damped: b = hD/m = 2ωh, a = h²K/m = (ωh)² < 2b.
+            let omega = b / (2.0 * h);
+            let (k, d) = (omega * omega * m, b * m / h);
+            let l = sampled_loop(&diag(1.0 / m), &diag(k), &diag(d), h).unwrap();
+            assert!((l.discrete_damping - b).abs() < 1e-9, "{l:?}");
+            assert_eq!(l.spectral_radius < 1.0, stable, "b = {b}: {l:?}");
+        }
+        // No spring: the velocity contracts by |1 − Dh/m|, the position is marginal (ρ = 1).
+        let l = sampled_loop(&diag(1.0 / m), &diag(0.0), &diag(2.5 * m / h), h).unwrap();
+        assert!((l.spectral_radius - 1.5).abs() < 1e-9, "{l:?}");
+        let l = sampled_loop(&diag(1.0 / m), &diag(0.0), &diag(0.5 * m / h), h).unwrap();
+        assert!((l.spectral_radius - 1.0).abs() < 1e-9, "{l:?}");
     }
 
     #[test]

@@ -27,6 +27,7 @@
 //! that is not UTF-8 text is refused with the offset of its first invalid byte.
 
 mod error;
+pub mod robot;
 pub mod schema;
 mod set;
 mod validate;
@@ -111,7 +112,10 @@ impl ScenarioFile {
         match base {
             None => {
                 let text = read(path)?;
-                Self::from_toml_str(&text, &name)
+                let mut file: ScenarioFile =
+                    toml::from_str(&text).map_err(|e| syntax(&e, &text, &name))?;
+                robot::rebase_spec(&mut file.robot, path.parent().unwrap_or(Path::new("")));
+                checked(file, &name)
             }
             Some(base) => {
                 let file: ScenarioFile =
@@ -236,12 +240,17 @@ fn parse_table(text: &str, source_name: &str) -> Result<toml::Table, ScenarioErr
         .map_err(|e| syntax(&e, text, source_name))
 }
 
-fn checked(file: ScenarioFile, source_name: &str) -> Result<ScenarioFile, ScenarioError> {
-    validate::scenario(&file).map_err(|(field, message)| ScenarioError::Invalid {
+fn checked(mut file: ScenarioFile, source_name: &str) -> Result<ScenarioFile, ScenarioError> {
+    let invalid = |(field, message)| ScenarioError::Invalid {
         source_name: source_name.to_owned(),
         field,
         message,
-    })?;
+    };
+    validate::scenario(&file).map_err(invalid)?;
+    // The robot's files are read and checked here, once (see `robot`).
+    file.robot.resolved = Some(std::sync::Arc::new(
+        robot::resolve(&file.robot).map_err(invalid)?,
+    ));
     Ok(file)
 }
 
@@ -251,6 +260,8 @@ fn load_merged(path: &Path, depth: usize) -> Result<(toml::Table, Option<String>
     let name = path.display().to_string();
     let text = read(path)?;
     let mut table = parse_table(&text, &name)?;
+    // The robot's files are named relative to the file that names them.
+    robot::rebase_table(&mut table, path.parent().unwrap_or(Path::new("")));
     let Some(base) = table.remove(BASE) else {
         return Ok((table, None));
     };

@@ -50,19 +50,99 @@ pub struct ScenarioFile {
 }
 
 /// The robot.
+///
+/// Paths (`urdf`, `flexible.file`, `armature.file`) are relative to the scenario file that
+/// names them (for an overlay's base, the base's file); after loading they are relative to
+/// the working directory. The files are read and checked when the scenario is loaded
+/// ([`super::robot`]): a frame that does not exist, a wrong number of joints, a NaN or a
+/// non-positive-definite inertia is refused there, naming the file and the field.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RobotSpec {
-    /// The robot model; `lwr3` (the shipped `models/lwr3.urdf` + `models/lwr3_flexible.json`).
+    /// The shipped model used when `urdf` is not given; `lwr3` (`models/lwr3.urdf`, with
+    /// `models/lwr3_flexible.json` for flexible joints).
+    #[serde(default = "default_model")]
     pub model: String,
-    /// `flexible` (eqs. (2)-(4)) or `rigid` (eq. (1)).
-    pub kind: String,
-    /// The controlled frame.
+    /// A URDF file describing the robot (any serial chain of revolute and prismatic joints).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub urdf: Option<String>,
+    /// `flexible` (eqs. (2)-(4)) or `rigid` (eq. (1)). (`kind` is accepted as the old name.)
+    #[serde(alias = "kind")]
+    pub joints: Joints,
+    /// The controlled frame (a link or a fixed-joint frame of the URDF).
     #[serde(default = "default_frame")]
     pub frame: String,
     /// Initial joint positions \[deg\] (the plant starts at rest, motors at the static
-    /// equilibrium `θ = q + K⁻¹g(q)`).
+    /// equilibrium `θ = q + K⁻¹g(q)`), one per joint.
     pub q0_deg: Vec<f64>,
+    /// The flexible joints' stiffness, motor inertia and damping (`joints = "flexible"`;
+    /// the LWR-III's `models/lwr3_flexible.json` by default for the shipped model).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flexible: Option<FlexibleSpec>,
+    /// The rigid joints' armature, the drives' reflected rotor inertia added to `M(q)`'s
+    /// diagonal (`joints = "rigid"`; none by default).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub armature: Option<ArmatureSpec>,
+    /// The robot files as read and checked at load time (not part of the file).
+    #[serde(skip)]
+    pub resolved: Option<std::sync::Arc<super::robot::ResolvedRobot>>,
+}
+
+/// Rigid or flexible joints.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Joints {
+    /// Rigid joints (eq. (1)), with an optional armature.
+    Rigid,
+    /// Flexible joints (eqs. (2)-(4)): links, joint springs and dampers, rotors.
+    Flexible,
+}
+
+impl Joints {
+    /// The name as written in a scenario.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Rigid => "rigid",
+            Self::Flexible => "flexible",
+        }
+    }
+}
+
+/// Flexible-joint data: a file (`{"joints": [{"name", "stiffness", "motor_inertia",
+/// "damping"}]}`, matched by joint name, as `models/lwr3_flexible.json`) or the values inline,
+/// one per joint in the URDF's joint order.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct FlexibleSpec {
+    /// The JSON file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
+    /// Joint stiffness `K` \[N·m/rad\].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stiffness: Option<Vec<f64>>,
+    /// Reflected motor inertia `B` \[kg·m²\].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motor_inertia: Option<Vec<f64>>,
+    /// Joint damping `D` \[N·m·s/rad\] (optional).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damping: Option<Vec<f64>>,
+}
+
+/// Armature data: a file (`{"joints": [{"name", "armature"}]}`, matched by joint name) or
+/// the values inline, one per joint in the URDF's joint order \[kg·m²\].
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArmatureSpec {
+    /// The JSON file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
+    /// The values \[kg·m²\].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub values: Option<Vec<f64>>,
+}
+
+fn default_model() -> String {
+    "lwr3".into()
 }
 
 fn default_frame() -> String {

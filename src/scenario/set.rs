@@ -217,7 +217,7 @@ mod tests {
         let s = Set::parse("tank.lower_limit=0.5").unwrap();
         assert_eq!(s.value, toml::Value::Float(0.5));
         assert_eq!(s.path(), "tank.lower_limit");
-        let s = Set::parse("robot.kind=rigid").unwrap();
+        let s = Set::parse("robot.joints=rigid").unwrap();
         assert_eq!(s.value, toml::Value::String("rigid".into()));
         let s = Set::parse("task.desired_force=[0.0, 0.0, -5.0]").unwrap();
         assert_eq!(s.value.as_array().map(Vec::len), Some(3));

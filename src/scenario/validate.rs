@@ -413,17 +413,8 @@ pub(crate) fn scenario(s: &ScenarioFile) -> Result<(), Refusal> {
             ),
         ));
     }
-    one_of("robot.model", &s.robot.model, &["lwr3"])?;
-    one_of("robot.kind", &s.robot.kind, &["flexible", "rigid"])?;
-    if s.robot.q0_deg.len() != 7 {
-        return Err((
-            "robot.q0_deg".into(),
-            format!(
-                "must have 7 entries for lwr3 (got {})",
-                s.robot.q0_deg.len()
-            ),
-        ));
-    }
+    // The robot's files (model, frame, joint count, joint data) are checked when they are
+    // read (`super::robot`), after these checks.
     all("robot.q0_deg", &s.robot.q0_deg, finite)?;
 
     let c = &s.controller;
