@@ -162,6 +162,37 @@ pub trait Block: Send + Sync {
         1
     }
 
+    /// Whether the block declares a stiff linear part ([`Block::linear_part`]); `false` (the
+    /// default) means "none": an IMEX integrator ([`crate::integrators::Imex`]) then treats
+    /// the whole block explicitly.
+    fn has_linear_part(&self) -> bool {
+        false
+    }
+
+    /// The length of the scratch slice [`Block::linear_part`] needs (0 by default).
+    fn linear_scratch_len(&self) -> usize {
+        0
+    }
+
+    /// Writes the block's stiff linear part at `(t, x)` into `part` (whose matrices the caller
+    /// has zeroed): the Jacobians of the part of its dynamics and outputs that an IMEX
+    /// integrator takes implicitly, and the Hessian of its storage in which that part is
+    /// passive (see [`LinearPart`]). Called only when [`Block::has_linear_part`] is true; the
+    /// default writes nothing. `scratch` holds at least [`Block::linear_scratch_len`] values.
+    ///
+    /// A block that declares a linear part declares all of its dissipation in it: an IMEX
+    /// integrator books that block's dissipation from the implicit substeps.
+    fn linear_part(&self, _t: f64, _x: &[f64], _part: LinearPart<'_>, _scratch: &mut [f64]) {}
+
+    /// Marks, for each of the block's ledger rows ([`Block::ledger_rows`]) from `flags[0]`,
+    /// whether it belongs to a block that declares a linear part; returns the number of rows
+    /// written. The default marks its one row with [`Block::has_linear_part`]; a diagram
+    /// marks its parts' rows.
+    fn linear_rows(&self, flags: &mut [bool]) -> usize {
+        flags[0] = self.has_linear_part();
+        1
+    }
+
     /// [`Block::derivative`] and [`Block::observe`] at the same `(t, x, u)` in one call, for
     /// integrators that book the ledger at their stages: the same values as the two calls
     /// one after the other (the default), but a composite evaluates its interconnection
@@ -191,6 +222,56 @@ pub fn port_values_len(ports: &[PortSpec]) -> usize {
 /// The scratch a block needs for [`Block::observe`] in addition to its own scratch.
 pub fn observe_scratch_len(block: &dyn Block) -> usize {
     port_values_len(block.ports()) + block.scratch_len()
+}
+
+/// A block's stiff linear part, written by [`Block::linear_part`] into caller-owned,
+/// column-major, zeroed storage (`nx` the block's state dimension, `nu` the number of its
+/// port values).
+///
+/// # Math
+/// Near the state `x₀` at which it is declared, the stiff part of the block reads
+///
+/// ```text
+/// δẋ = A δx + B δu,     δy = C δx + D δu,
+/// ```
+///
+/// the Jacobians of the block's derivative and output restricted to what it calls stiff (a
+/// rigid body declares its inertia with `M(q₀)` frozen and leaves gravity and Coriolis
+/// terms out, a joint spring its stiffness and damping). `Q` is the Hessian of a quadratic
+/// storage `½xᵀQx` in which that linear part is passive (`Ḣ ≤ yᵀu`): for a linear
+/// port-Hamiltonian block `A = (J − R)Q`, `B = G`, `C = GᵀQ` (van der Schaft & Jeltsema
+/// 2014, eq. (2.53)); a resistive block has `nx = 0` and only `D`. The IMEX integrator
+/// composes the parts of a diagram through its (frozen) Dirac structure into the closed-loop
+/// `L` and books the dissipation of the implicit substeps in that storage.
+pub struct LinearPart<'a> {
+    /// `A` (`nx × nx`).
+    pub a: &'a mut [f64],
+    /// `B` (`nx × nu`).
+    pub b: &'a mut [f64],
+    /// `C` (`nu × nx`).
+    pub c: &'a mut [f64],
+    /// `D` (`nu × nu`).
+    pub d: &'a mut [f64],
+    /// `Q` (`nx × nx`), symmetric positive semi-definite.
+    pub q: &'a mut [f64],
+}
+
+impl LinearPart<'_> {
+    /// The number of values a linear part of a block with `nx` states and `nu` port values
+    /// takes: `2nx² + 2 nx nu + nu²`.
+    pub fn len(nx: usize, nu: usize) -> usize {
+        2 * nx * nx + 2 * nx * nu + nu * nu
+    }
+
+    /// Splits `buf` (at least [`LinearPart::len`] values) into the five matrices.
+    pub fn split(buf: &mut [f64], nx: usize, nu: usize) -> LinearPart<'_> {
+        let (a, rest) = buf.split_at_mut(nx * nx);
+        let (b, rest) = rest.split_at_mut(nx * nu);
+        let (c, rest) = rest.split_at_mut(nu * nx);
+        let (d, rest) = rest.split_at_mut(nu * nu);
+        let (q, _) = rest.split_at_mut(nx * nx);
+        LinearPart { a, b, c, d, q }
+    }
 }
 
 /// A block in input-state-output port-Hamiltonian form (see the [module docs](self)).
@@ -256,6 +337,19 @@ pub trait PortHamiltonian: Send + Sync {
     /// The kinds of the state components (see [`Block::state_kinds`]).
     fn state_kinds(&self, kinds: &mut [StateKind]) {
         kinds.fill(StateKind::Momentum);
+    }
+
+    /// Whether the block is linear (constant `J`, `R`, `G` and a quadratic `H = ½xᵀQx`), so
+    /// that its whole dynamics is a stiff linear part an IMEX integrator may take implicitly
+    /// ([`Block::linear_part`]). `false` by default.
+    fn is_linear(&self) -> bool {
+        false
+    }
+
+    /// Writes the Hessian `Q` of the storage (used when [`PortHamiltonian::is_linear`]);
+    /// the default writes zeros.
+    fn hessian(&self, _x: &[f64], mut q: DMatrixViewMut<'_, f64>) {
+        q.fill(0.0);
     }
 }
 
@@ -355,6 +449,33 @@ impl<P: PortHamiltonian> Block for P {
 
     fn state_kinds(&self, kinds: &mut [StateKind]) {
         PortHamiltonian::state_kinds(self, kinds);
+    }
+
+    fn has_linear_part(&self) -> bool {
+        self.is_linear()
+    }
+
+    fn linear_scratch_len(&self) -> usize {
+        Block::scratch_len(self)
+    }
+
+    fn linear_part(&self, _t: f64, x: &[f64], part: LinearPart<'_>, scratch: &mut [f64]) {
+        let nx = PortHamiltonian::state_dim(self);
+        let nu = ph_input_dim(self);
+        let s = ph_parts(nx, nu, scratch);
+        self.hessian(x, DMatrixViewMut::from_slice(part.q, nx, nx));
+        self.structure(x, DMatrixViewMut::from_slice(s.j, nx, nx));
+        self.dissipation_matrix(x, DMatrixViewMut::from_slice(s.r, nx, nx));
+        self.input_matrix(x, DMatrixViewMut::from_slice(part.b, nx, nu));
+        for (jv, rv) in s.j.iter_mut().zip(s.r.iter()) {
+            *jv -= *rv;
+        }
+        let q = DMatrixView::from_slice(part.q, nx, nx);
+        let jr = DMatrixView::from_slice(s.j, nx, nx);
+        let g = DMatrixView::from_slice(part.b, nx, nu);
+        // A = (J − R)Q, C = GᵀQ (B = G is written above, D = 0).
+        DMatrixViewMut::from_slice(part.a, nx, nx).gemm(1.0, &jr, &q, 0.0);
+        DMatrixViewMut::from_slice(part.c, nu, nx).gemm_tr(1.0, &g, &q, 0.0);
     }
 }
 

@@ -1,6 +1,6 @@
 //! The built diagram: a block made of blocks.
 
-use crate::block::{Block, StateKind, port_values_len};
+use crate::block::{Block, LinearPart, StateKind, port_values_len};
 use crate::error::CoreError;
 use crate::ledger::{LedgerRow, LedgerRowSpec};
 use crate::port::{Causality, PortSpec};
@@ -69,15 +69,15 @@ pub(crate) struct Export {
 /// None per evaluation: all buffers live in the caller's scratch of
 /// [`Block::scratch_len`] values.
 pub struct Diagram {
-    parts: Vec<Part>,
-    elements: Vec<Element>,
-    exports: Vec<Export>,
-    ports: Vec<PortSpec>,
-    steps: Vec<Step>,
+    pub(crate) parts: Vec<Part>,
+    pub(crate) elements: Vec<Element>,
+    pub(crate) exports: Vec<Export>,
+    pub(crate) ports: Vec<PortSpec>,
+    pub(crate) steps: Vec<Step>,
     feedthrough: bool,
-    nx: usize,
-    nv: usize,
-    mod_len: usize,
+    pub(crate) nx: usize,
+    pub(crate) nv: usize,
+    pub(crate) mod_len: usize,
     child_len: usize,
     offsets: Vec<(usize, usize)>,
 }
@@ -183,14 +183,8 @@ impl Diagram {
         Buffers { u, y, mods, child }
     }
 
-    /// Computes every block input and output for `(t, x, u_e)`.
-    fn evaluate(&self, t: f64, x: &[f64], u_e: &[f64], b: &mut Buffers<'_>) {
-        let mut ext = 0;
-        for e in &self.exports {
-            let n = e.spec.dim;
-            b.u[e.off..e.off + n].copy_from_slice(&u_e[ext..ext + n]);
-            ext += n;
-        }
+    /// Computes the moduli of the modulated Dirac elements at `(t, x)` into `mods`.
+    pub(crate) fn modulations(&self, t: f64, x: &[f64], mods: &mut [f64]) {
         let ctx = ModulationContext {
             t,
             x,
@@ -199,7 +193,7 @@ impl Diagram {
         for el in &self.elements {
             if let (ElementKind::TwoPort { na, nb, mod_off }, Some(m)) = (&el.kind, &el.modulation)
             {
-                let dst = &mut b.mods[*mod_off..*mod_off + na * nb];
+                let dst = &mut mods[*mod_off..*mod_off + na * nb];
                 match m {
                     Modulation::Constant(v) => dst.copy_from_slice(v),
                     Modulation::Modulated(f) => {
@@ -208,6 +202,17 @@ impl Diagram {
                 }
             }
         }
+    }
+
+    /// Computes every block input and output for `(t, x, u_e)`.
+    fn evaluate(&self, t: f64, x: &[f64], u_e: &[f64], b: &mut Buffers<'_>) {
+        let mut ext = 0;
+        for e in &self.exports {
+            let n = e.spec.dim;
+            b.u[e.off..e.off + n].copy_from_slice(&u_e[ext..ext + n]);
+            ext += n;
+        }
+        self.modulations(t, x, b.mods);
         for step in &self.steps {
             match *step {
                 Step::Output(pi) => {
@@ -282,7 +287,7 @@ impl Diagram {
 }
 
 /// Resolves the input of member `m` of `el` from the outputs `y`.
-fn resolve(el: &Element, m: usize, y: &[f64], u: &mut [f64], mods: &[f64]) {
+pub(crate) fn resolve(el: &Element, m: usize, y: &[f64], u: &mut [f64], mods: &[f64]) {
     let mem = &el.members[m];
     match &el.kind {
         ElementKind::Feedback { effort_in } => {
@@ -390,6 +395,26 @@ impl Block for Diagram {
             );
         }
         d
+    }
+
+    fn has_linear_part(&self) -> bool {
+        self.any_linear()
+    }
+
+    fn linear_scratch_len(&self) -> usize {
+        self.linear_len()
+    }
+
+    fn linear_part(&self, t: f64, x: &[f64], part: LinearPart<'_>, scratch: &mut [f64]) {
+        self.linear_into(t, x, part, scratch);
+    }
+
+    fn linear_rows(&self, flags: &mut [bool]) -> usize {
+        let mut n = 0;
+        for p in &self.parts {
+            n += p.block.linear_rows(&mut flags[n..]);
+        }
+        n
     }
 
     fn state_kinds(&self, kinds: &mut [StateKind]) {

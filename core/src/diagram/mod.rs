@@ -40,6 +40,7 @@
 
 mod builder;
 mod composite;
+mod linear;
 mod schedule;
 
 pub use builder::DiagramBuilder;

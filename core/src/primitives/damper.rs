@@ -4,7 +4,7 @@ use core::marker::PhantomData;
 
 use nalgebra::{DMatrix, DimName};
 
-use crate::block::Block;
+use crate::block::{Block, LinearPart};
 use crate::error::CoreError;
 use crate::port::{Causality, PortDef, PortSpace, PortSpec};
 
@@ -98,6 +98,13 @@ impl<S: PortSpace> Block for Damper<S> {
         }
     }
     fn derivative(&self, _t: f64, _x: &[f64], _u: &[f64], _dx: &mut [f64], _s: &mut [f64]) {}
+    fn has_linear_part(&self) -> bool {
+        true
+    }
+    fn linear_part(&self, _t: f64, _x: &[f64], part: LinearPart<'_>, _scratch: &mut [f64]) {
+        // y = D u: no state, only the feedthrough.
+        part.d.copy_from_slice(self.d.as_slice());
+    }
     fn dissipation(&self, _t: f64, _x: &[f64], u: &[f64], _scratch: &mut [f64]) -> f64 {
         let n = self.d.nrows();
         let mut d = 0.0;

@@ -115,6 +115,13 @@ impl<S: PortSpace> PortHamiltonian for Mass<S> {
     fn state_kinds(&self, kinds: &mut [StateKind]) {
         kinds.fill(StateKind::Momentum);
     }
+    fn is_linear(&self) -> bool {
+        true
+    }
+    fn hessian(&self, _x: &[f64], mut q: DMatrixViewMut<'_, f64>) {
+        q.fill_with_identity();
+        q /= self.m;
+    }
 }
 
 /// A general inertia: a symmetric positive definite inertia matrix `M` (e.g. a rigid body's
@@ -189,5 +196,11 @@ impl<S: PortSpace> PortHamiltonian for Inertia<S> {
     }
     fn state_kinds(&self, kinds: &mut [StateKind]) {
         kinds.fill(StateKind::Momentum);
+    }
+    fn is_linear(&self) -> bool {
+        true
+    }
+    fn hessian(&self, _x: &[f64], mut q: DMatrixViewMut<'_, f64>) {
+        q.copy_from(&self.inv);
     }
 }

@@ -113,4 +113,10 @@ impl<S: PortSpace> PortHamiltonian for Spring<S> {
     fn state_kinds(&self, kinds: &mut [StateKind]) {
         kinds.fill(StateKind::Displacement);
     }
+    fn is_linear(&self) -> bool {
+        true
+    }
+    fn hessian(&self, _x: &[f64], mut q: DMatrixViewMut<'_, f64>) {
+        q.copy_from(&self.k);
+    }
 }

@@ -1,0 +1,392 @@
+//! The IMEX Strang splitting: the stiff linear part implicit (L-stable SDIRK2), the rest by an
+//! explicit RK4 kick.
+
+use crate::block::{Block, LinearPart, port_values_len};
+use crate::error::CoreError;
+use crate::ledger::{EnergyLedger, LedgerRow};
+
+use super::lu::{lu_in_place, lu_solve};
+use super::{Integrator, Rk4};
+
+/// `γ = 1 − 1/√2` of the two-stage L-stable SDIRK (Alexander 1977).
+const GAMMA: f64 = 1.0 - core::f64::consts::FRAC_1_SQRT_2;
+
+/// A Strang splitting `A(h/2) B(h) A(h/2)` of a block's vector field into the stiff linear
+/// part its blocks declare ([`Block::linear_part`]) and the rest.
+///
+/// # Math
+/// At the step's start `x₀` the system's declared linear part gives the closed-loop Jacobian
+/// `L` (for a diagram, its parts' declarations composed through its Dirac structure frozen at
+/// `x₀`, see [`crate::diagram::Diagram`]) and the storage Hessian `Q`; with `f₀ = f(x₀)` the
+/// field is split exactly, `f = f_A + f_B`,
+///
+/// ```text
+/// f_A(x) = f₀ + L(x − x₀),     f_B(x) = f(x) − f₀ − L(x − x₀),
+/// ```
+///
+/// both frozen over the step. `A` is affine: the stiff linear dynamics driven by everything
+/// else held at its value at `x₀` (for the flexible-joint robot: joint springs and dampers
+/// between rotors and links with `M(q₀)` frozen, driven by the held motor torque and the
+/// links' gravity, Coriolis and contact torques at `x₀`); it is solved by the two-stage,
+/// stiffly accurate, L-stable SDIRK of order 2 (Alexander, "Diagonally implicit Runge–Kutta
+/// methods for stiff O.D.E.'s", *SIAM J. Numer. Anal.* 14, 1977; Hairer & Wanner, *Solving
+/// ODEs II*, sec. IV.6), `γ = 1 − 1/√2`, whose two stages share one LU factorisation of
+/// `I − (h/2)γL` (restricted to the states `L` touches), used by both half-steps. `B` is the
+/// remainder, small where `L` is the true stiff Jacobian (the change of the non-stiff forces
+/// over the step); it is integrated by one classical RK4 step ([`Rk4`]). Strang splitting is
+/// second order (Strang, "On the construction and comparison of difference schemes", *SIAM
+/// J. Numer. Anal.* 5, 1968; Hairer, Lubich & Wanner, *Geometric Numerical Integration*,
+/// 2006, sec. II.5), and so is the step.
+///
+/// A static equilibrium (`f₀ = 0`) is an exact fixed point: every increment is computed
+/// relative to `x₀`, `A`'s right-hand sides vanish and `B`'s stages see `f(x₀) − f₀ = 0`, so
+/// the step returns `x₀` bit for bit. For a linear system whose whole field is declared,
+/// `f_B = 0` and the step is SDIRK2 with steps `h/2`: L-stable (`R(z) → 0` as `z → −∞`).
+///
+/// # Books
+/// `A` is passive in `S(x) = ½xᵀQx` and is driven by the constant `c = f₀ − Lx₀`, whose
+/// work over a substep is booked by the method's own quadrature `W = Δt Σᵢ bᵢ Yᵢᵀ Q c`
+/// (`b = (1 − γ, γ)`, the stages `Yᵢ`). The substep's dissipation is booked as
+/// `W − ΔS`, exact to round-off: the physical dissipation of the linear part plus the
+/// method's numerical dissipation, which is not negative because SDIRK2 with `γ ≥ 1/4` is
+/// algebraically stable (Burrage & Butcher, *SIAM J. Numer. Anal.* 16, 1979). It goes to the
+/// ledger rows of the blocks that declare a linear part, in proportion to the dissipation
+/// their rows show at the kick's stages (all to the first such row when those are zero).
+/// The ports' supplied powers and the dissipation of the other blocks are booked at the
+/// kick's RK4 stages with RK4's weights (the kick's stages sit at the step's midpoint
+/// positions: a second-order quadrature). The ledger's residual is then the splitting
+/// error, not the implicit part's.
+///
+/// A system that declares no linear part is integrated by [`Rk4`].
+///
+/// # Errors
+/// [`CoreError::SingularMatrix`] when `I − (h/2)γL` is singular (a declared part that is not
+/// passive).
+///
+/// # Allocation
+/// Buffers are sized by [`Integrator::prepare`]; a step allocates nothing.
+///
+/// # Example
+/// A stiff spring (`k = 10⁸`) with a damper, at a step two thousand times its period: the
+/// step stays stable and the books close.
+/// ```
+/// use phorce_core::diagram::DiagramBuilder;
+/// use phorce_core::integrators::Imex;
+/// use phorce_core::primitives::{Damper, Mass, Spring};
+/// use phorce_core::simulation::Simulation;
+///
+/// let mut b = DiagramBuilder::new();
+/// let m = b.add("mass", Mass::scalar(1.0));
+/// let k = b.add("spring", Spring::scalar(1e8));
+/// let d = b.add("damper", Damper::scalar(10.0));
+/// b.one_junction("j", &[m.port(Mass::PORT), k.port(Spring::PORT), d.port(Damper::PORT)]);
+/// let mut sim = Simulation::new(b.build()?, Imex::default(), 1.0, &[1.0, 0.0])?;
+/// sim.run_for(10.0)?;
+/// assert!(sim.state().iter().all(|v| v.abs() < 1e-6));
+/// assert!(sim.ledger().residual().abs() < 1e-12);
+/// # Ok::<(), phorce_core::CoreError>(())
+/// ```
+#[derive(Clone, Debug, Default)]
+pub struct Imex {
+    x0: Vec<f64>,
+    f0: Vec<f64>,
+    fx: Vec<f64>,
+    delta: Vec<f64>,
+    z: Vec<f64>,
+    y1: Vec<f64>,
+    base: Vec<f64>,
+    k: Vec<f64>,
+    acc: Vec<f64>,
+    qc: Vec<f64>,
+    work: Vec<f64>,
+    rhs: Vec<f64>,
+    part: Vec<f64>,
+    lin_scratch: Vec<f64>,
+    stiff: Vec<usize>,
+    ns: usize,
+    stored: Vec<usize>,
+    nq: usize,
+    q_off: usize,
+    lu: Vec<f64>,
+    perm: Vec<usize>,
+    kick: Option<EnergyLedger>,
+    linear_rows: Vec<bool>,
+    explicit: Rk4,
+}
+
+impl Imex {
+    /// `L[i, j]` (column-major, `n × n`, the first matrix of the linear part).
+    #[inline]
+    fn l(&self, n: usize, i: usize, j: usize) -> f64 {
+        self.part[j * n + i]
+    }
+
+    /// `½(x₀ + δ)ᵀQ(x₀ + δ)` over the states with storage.
+    fn storage_of(&self, n: usize, delta: &[f64]) -> f64 {
+        let q = &self.part[self.q_off..];
+        let mut s = 0.0;
+        for &j in &self.stored[..self.nq] {
+            let xj = self.x0[j] + delta[j];
+            let mut col = 0.0;
+            for &i in &self.stored[..self.nq] {
+                col += q[j * n + i] * (self.x0[i] + delta[i]);
+            }
+            s += xj * col;
+        }
+        0.5 * s
+    }
+
+    /// `(x₀ + δ)ᵀ Q c` over the states with storage.
+    fn forcing_power(&self, delta: &[f64]) -> f64 {
+        self.stored[..self.nq]
+            .iter()
+            .map(|&i| (self.x0[i] + delta[i]) * self.qc[i])
+            .sum()
+    }
+
+    /// Solves `(I − dtγL) y = r` in place (the stiff rows through the LU factors, the others
+    /// are `y = r`).
+    fn solve(&mut self, r: &mut [f64]) {
+        let ns = self.ns;
+        for (k, &i) in self.stiff[..ns].iter().enumerate() {
+            self.rhs[k] = r[i];
+        }
+        lu_solve(
+            &self.lu[..ns * ns],
+            ns,
+            &self.perm[..ns],
+            &mut self.rhs[..ns],
+            &mut self.work[..ns],
+        );
+        for (k, &i) in self.stiff[..ns].iter().enumerate() {
+            r[i] = self.rhs[k];
+        }
+    }
+
+    /// Subsystem `A` over `dt` by SDIRK2 on the increment `δ = x − x₀` in `self.delta`;
+    /// returns its booked dissipation `W − ΔS` (0 unless `book`).
+    fn half(&mut self, n: usize, dt: f64, book: bool) -> f64 {
+        let hg = GAMMA * dt;
+        let before = if book {
+            self.storage_of(n, &self.delta)
+        } else {
+            0.0
+        };
+        // Stage 1: (I − hγL)(Y₁ − x₀) = (Z − x₀) + hγ f₀, with Z the substep's start.
+        self.z.copy_from_slice(&self.delta);
+        let mut y1 = core::mem::take(&mut self.y1);
+        for i in 0..n {
+            y1[i] = self.z[i] + hg * self.f0[i];
+        }
+        self.solve(&mut y1);
+        // Stage 2 from Z₂ = Z + (1 − γ)/γ (Y₁ − Z).
+        let c = (1.0 - GAMMA) / GAMMA;
+        let mut y2 = core::mem::take(&mut self.delta);
+        for i in 0..n {
+            y2[i] = self.z[i] + c * (y1[i] - self.z[i]) + hg * self.f0[i];
+        }
+        self.solve(&mut y2);
+        self.delta = y2;
+        let booked = if book {
+            let w = dt
+                * ((1.0 - GAMMA) * self.forcing_power(&y1)
+                    + GAMMA * self.forcing_power(&self.delta));
+            w - (self.storage_of(n, &self.delta) - before)
+        } else {
+            0.0
+        };
+        self.y1 = y1;
+        booked
+    }
+}
+
+impl Integrator for Imex {
+    fn prepare(&mut self, system: &dyn Block) {
+        let n = system.state_dim();
+        let nu = port_values_len(system.ports());
+        for v in [
+            &mut self.x0,
+            &mut self.f0,
+            &mut self.fx,
+            &mut self.delta,
+            &mut self.z,
+            &mut self.y1,
+            &mut self.base,
+            &mut self.k,
+            &mut self.acc,
+            &mut self.qc,
+            &mut self.work,
+            &mut self.rhs,
+        ] {
+            *v = vec![0.0; n];
+        }
+        self.part = vec![0.0; LinearPart::len(n, nu)];
+        self.q_off = n * n + 2 * n * nu + nu * nu;
+        self.lin_scratch = vec![0.0; system.linear_scratch_len()];
+        self.stiff = vec![0; n];
+        self.stored = vec![0; n];
+        self.lu = vec![0.0; n * n];
+        self.perm = vec![0; n];
+        let mut specs = Vec::new();
+        system.ledger_rows("", &mut specs);
+        self.linear_rows = vec![false; specs.len()];
+        system.linear_rows(&mut self.linear_rows);
+        self.kick = Some(EnergyLedger::new(&specs));
+        self.explicit.prepare(system);
+    }
+
+    fn step(
+        &mut self,
+        system: &dyn Block,
+        t: f64,
+        h: f64,
+        x: &mut [f64],
+        u: &[f64],
+        scratch: &mut [f64],
+        rows: Option<&mut [LedgerRow]>,
+    ) -> Result<(), CoreError> {
+        if !system.has_linear_part() {
+            return self.explicit.step(system, t, h, x, u, scratch, rows);
+        }
+        let n = x.len();
+        let nu = port_values_len(system.ports());
+        self.x0.copy_from_slice(x);
+        system.derivative(t, x, u, &mut self.f0, scratch);
+        self.part.fill(0.0);
+        {
+            let part = LinearPart::split(&mut self.part, n, nu);
+            system.linear_part(t, x, part, &mut self.lin_scratch);
+        }
+        // The states L touches, and those with storage.
+        self.ns = 0;
+        for i in 0..n {
+            if (0..n).any(|j| self.l(n, i, j) != 0.0 || self.l(n, j, i) != 0.0) {
+                self.stiff[self.ns] = i;
+                self.ns += 1;
+            }
+        }
+        let q_off = self.q_off;
+        self.nq = 0;
+        for i in 0..n {
+            if (0..n).any(|j| self.part[q_off + j * n + i] != 0.0) {
+                self.stored[self.nq] = i;
+                self.nq += 1;
+            }
+        }
+        // One LU of I − (h/2)γL on the stiff states, for both half-steps.
+        let (dt, ns) = (0.5 * h, self.ns);
+        for (c, &j) in self.stiff[..ns].iter().enumerate() {
+            for (r, &i) in self.stiff[..ns].iter().enumerate() {
+                let id = if r == c { 1.0 } else { 0.0 };
+                self.lu[c * ns + r] = id - dt * GAMMA * self.part[j * n + i];
+            }
+        }
+        if let Err(pivot) = lu_in_place(&mut self.lu[..ns * ns], ns, &mut self.perm[..ns]) {
+            return Err(CoreError::SingularMatrix { time: t, pivot });
+        }
+        let book = rows.is_some();
+        if book {
+            // Q c with c = f₀ − L x₀.
+            for i in 0..n {
+                let lx: f64 = (0..n).map(|j| self.part[j * n + i] * self.x0[j]).sum();
+                self.acc[i] = self.f0[i] - lx;
+            }
+            for &i in &self.stored[..self.nq] {
+                self.qc[i] = self.stored[..self.nq]
+                    .iter()
+                    .map(|&j| self.part[q_off + j * n + i] * self.acc[j])
+                    .sum();
+            }
+        }
+        self.delta.fill(0.0);
+        let mut implicit = self.half(n, dt, book);
+        // The kick: RK4 on f_B from the half-step's state.
+        const C: [f64; 4] = [0.0, 0.5, 0.5, 1.0];
+        const W: [f64; 4] = [1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0];
+        self.base.copy_from_slice(&self.delta);
+        self.acc.fill(0.0);
+        let mut kick = self.kick.take();
+        for s in 0..4 {
+            for i in 0..n {
+                self.delta[i] = self.base[i] + C[s] * h * self.k[i];
+                self.z[i] = self.x0[i] + self.delta[i];
+            }
+            let ts = t + C[s] * h;
+            match (book, kick.as_mut()) {
+                (true, Some(l)) => {
+                    system.derivative_observed(
+                        ts,
+                        &self.z,
+                        u,
+                        &mut self.fx,
+                        W[s] * h,
+                        scratch,
+                        l.rows_mut(),
+                        0,
+                    );
+                }
+                _ => system.derivative(ts, &self.z, u, &mut self.fx, scratch),
+            }
+            for i in 0..n {
+                self.k[i] = self.fx[i] - self.f0[i];
+            }
+            for &i in &self.stiff[..ns] {
+                let ld: f64 = self.stiff[..ns]
+                    .iter()
+                    .map(|&j| self.part[j * n + i] * self.delta[j])
+                    .sum();
+                self.k[i] -= ld;
+            }
+            for i in 0..n {
+                self.acc[i] += W[s] * self.k[i];
+            }
+        }
+        self.k.fill(0.0);
+        for i in 0..n {
+            self.delta[i] = self.base[i] + h * self.acc[i];
+        }
+        implicit += self.half(n, dt, book);
+        for i in 0..n {
+            x[i] = self.x0[i] + self.delta[i];
+        }
+        if let (Some(rows), Some(l)) = (rows, kick.as_mut()) {
+            merge(l.rows_mut(), rows, &self.linear_rows, implicit);
+        }
+        self.kick = kick;
+        Ok(())
+    }
+
+    fn name(&self) -> &'static str {
+        "imex"
+    }
+}
+
+/// Adds the kick's quadrature (`kick`) into `rows`, the implicit substeps' dissipation
+/// `implicit` to the rows of the blocks that declare a linear part (`linear`) in proportion
+/// to the dissipation the kick saw in them, and clears `kick`.
+fn merge(kick: &mut [LedgerRow], rows: &mut [LedgerRow], linear: &[bool], implicit: f64) {
+    let weight: f64 = kick
+        .iter()
+        .zip(linear)
+        .filter(|(_, l)| **l)
+        .map(|(r, _)| r.dissipated)
+        .sum();
+    let proportional = weight > 0.0 && weight.is_finite();
+    let first = linear.iter().position(|l| *l);
+    for (i, (k, r)) in kick.iter_mut().zip(rows.iter_mut()).enumerate() {
+        for (s, ks) in r.supplied.iter_mut().zip(k.supplied.iter_mut()) {
+            *s += *ks;
+            *ks = 0.0;
+        }
+        if linear[i] {
+            if proportional {
+                r.dissipated += implicit * (k.dissipated / weight);
+            } else if Some(i) == first {
+                r.dissipated += implicit;
+            }
+        } else {
+            r.dissipated += k.dissipated;
+        }
+        k.dissipated = 0.0;
+    }
+}

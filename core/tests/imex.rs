@@ -1,0 +1,259 @@
+//! The IMEX splitting ([`Imex`]) against closed forms: the stability function of SDIRK2,
+//! L-stability, exact booking of the implicit part's dissipation, second order on a smooth
+//! forced oscillator, a static equilibrium as a bit-exact fixed point, and the diagram's
+//! composed linear part against a finite-difference Jacobian.
+
+use phorce_core::block::{Block, LinearPart};
+use phorce_core::diagram::{Diagram, DiagramBuilder};
+use phorce_core::integrators::{Imex, Integrator};
+use phorce_core::port::Scalar;
+use phorce_core::primitives::{Damper, EffortSource, Mass, Spring};
+use phorce_core::simulation::Simulation;
+
+const GAMMA: f64 = 1.0 - std::f64::consts::FRAC_1_SQRT_2;
+
+/// The stability function of Alexander's two-stage SDIRK (stiffly accurate, so `R = s₂`):
+/// `R(z) = (1 + (1 − 2γ)z) / (1 − γz)²`, derived from its tableau
+/// `A = [[γ, 0], [1 − γ, γ]]`, `b = (1 − γ, γ)`.
+fn sdirk2(z: f64) -> f64 {
+    (1.0 + (1.0 - 2.0 * GAMMA) * z) / (1.0 - GAMMA * z).powi(2)
+}
+
+/// A mass `m` on a 1-junction with a spring `k` (when given), a damper `c` (when given) and
+/// a force `force(t)` (when given).
+fn oscillator(m: f64, k: Option<f64>, c: Option<f64>, force: Option<fn(f64) -> f64>) -> Diagram {
+    let mut b = DiagramBuilder::new();
+    let mass = b.add("mass", Mass::scalar(m));
+    let mut ports = vec![mass.port(Mass::PORT)];
+    if let Some(k) = k {
+        ports.push(b.add("spring", Spring::scalar(k)).port(Spring::PORT));
+    }
+    if let Some(c) = c {
+        ports.push(b.add("damper", Damper::scalar(c)).port(Damper::PORT));
+    }
+    if let Some(f) = force {
+        let s = b.add(
+            "force",
+            EffortSource::<Scalar, _>::new(1, move |t, y: &mut [f64]| y[0] = f(t)),
+        );
+        ports.push(s.port(phorce_core::port::PortDef::<_, Scalar>::new(0)));
+    }
+    b.one_junction("j", &ports);
+    b.build().unwrap()
+}
+
+/// A mass on a damper, `ṗ = −(c/m) p`, fully declared: one step is two SDIRK2 steps of
+/// `h/2`, `p₁ = R(λh/2)² p₀` with `λ = −c/m`, for `|λh|` from 10⁻² to 10¹²; `R → 0` as
+/// `λh → −∞` (L-stability) so the stiff limit lands on the equilibrium.
+#[test]
+fn one_step_is_the_sdirk2_stability_function_and_l_stable() {
+    for lh in [1e-2, 1.0, 1e2, 1e4, 1e8, 1e12] {
+        let (m, c) = (2.0, 3.0);
+        let h = lh * m / c;
+        let mut sim = Simulation::new(
+            oscillator(m, None, Some(c), None),
+            Imex::default(),
+            h,
+            &[1.5],
+        )
+        .unwrap();
+        sim.step().unwrap();
+        let expected = 1.5 * sdirk2(-0.5 * lh).powi(2);
+        let got = sim.state()[0];
+        // Two linear solves of a 1×1 system whose right-hand sides are of the size of p₀:
+        // a few ulps of p₀ (the result itself is far smaller for a stiff step).
+        assert!(
+            (got - expected).abs() <= 8.0 * f64::EPSILON * (expected.abs() + 1.5),
+            "λh = {lh}: {got} vs {expected}"
+        );
+    }
+    // R(z) ~ (1 − 2γ)/(γ²z): a million times the step, a million times less left.
+    let r = |lh: f64| sdirk2(-0.5 * lh).powi(2);
+    assert!(r(1e12) / r(1e6) < 1e-11);
+}
+
+/// A stiff mass-spring-damper (`ω = 10⁴ rad/s`, `ζ = 0.05`) at steps from `ωh = 0.1` to
+/// `ωh = 10⁴`: the ledger's dissipation equals the storage the state lost, recomputed in
+/// closed form `p²/2m + kx²/2` from the state (an independent value), to round-off, and it
+/// never goes negative.
+#[test]
+fn the_implicit_dissipation_is_booked_exactly() {
+    let (m, k): (f64, f64) = (1.0, 1e8);
+    let c = 2.0 * 0.05 * (k * m).sqrt();
+    let energy = |x: &[f64]| x[0] * x[0] / (2.0 * m) + 0.5 * k * x[1] * x[1];
+    for wh in [0.1, 1.0, 10.0, 1e4] {
+        let h = wh / (k / m).sqrt();
+        let x0 = [3.0, 2e-4];
+        let mut sim = Simulation::new(
+            oscillator(m, Some(k), Some(c), None),
+            Imex::default(),
+            h,
+            &x0,
+        )
+        .unwrap();
+        let mut last = 0.0;
+        for _ in 0..50 {
+            sim.step().unwrap();
+            let d = sim.ledger().row("damper").unwrap().dissipated;
+            assert!(
+                d >= last - 1e-15 * energy(&x0),
+                "ωh = {wh}: dissipation fell"
+            );
+            last = d;
+        }
+        let lost = energy(&x0) - energy(sim.state());
+        let booked = sim.ledger().dissipated();
+        assert!(
+            (booked - lost).abs() < 1e-13 * energy(&x0),
+            "ωh = {wh}: booked {booked} vs lost {lost}"
+        );
+        // Only the damper dissipates; mass and spring book none.
+        assert_eq!(sim.ledger().row("mass").unwrap().dissipated, 0.0);
+        assert_eq!(sim.ledger().row("spring").unwrap().dissipated, 0.0);
+    }
+}
+
+/// A forced oscillator `m ẍ + k x = F sin(Ωt)` (smooth, not stiff) against its closed form:
+/// the force is not declared (it is in the explicit kick), so the splitting is exercised;
+/// halving the step divides the error at `t = 5 s` by about four (second order: at least
+/// 3.5, and at most 4.5 so that a higher-order accident would fail too).
+#[test]
+fn second_order_on_a_smooth_forced_oscillator() {
+    let (m, k, f, om): (f64, f64, f64, f64) = (1.0, 4.0, 1.0, 1.3);
+    let w0 = (k / m).sqrt();
+    let (x0, v0) = (0.2, -0.1);
+    // x = A cos ω₀t + B sin ω₀t + X sin Ωt, X = F/(k − mΩ²).
+    let amp = f / (k - m * om * om);
+    let (a, b) = (x0, (v0 - amp * om) / w0);
+    let exact = |t: f64| {
+        let x = a * (w0 * t).cos() + b * (w0 * t).sin() + amp * (om * t).sin();
+        let v = w0 * (-a * (w0 * t).sin() + b * (w0 * t).cos()) + amp * om * (om * t).cos();
+        [m * v, x]
+    };
+    let error = |h: f64| {
+        let d = oscillator(m, Some(k), None, Some(|t| (1.3 * t).sin()));
+        let mut sim = Simulation::new(d, Imex::default(), h, &[m * v0, x0]).unwrap();
+        sim.run_for(5.0).unwrap();
+        let e = exact(sim.time());
+        (sim.state()[0] - e[0])
+            .abs()
+            .max((sim.state()[1] - e[1]).abs())
+    };
+    let (e1, e2, e3) = (error(0.02), error(0.01), error(0.005));
+    for ratio in [e1 / e2, e2 / e3] {
+        assert!((3.5..4.5).contains(&ratio), "{e1:e} {e2:e} {e3:e}");
+    }
+}
+
+/// A mass hanging on a spring under a constant force, at rest where `kx = F` holds exactly
+/// in floating point (`F = 2`, `k = 4`, `x = 0.5`): a thousand stiff steps leave the state
+/// bit for bit where it was.
+#[test]
+fn a_static_equilibrium_stays_put_bit_exactly() {
+    let d = oscillator(1.0, Some(4.0), Some(0.5), Some(|_| 2.0));
+    let x0 = [0.0, 0.5];
+    let mut sim = Simulation::new(d, Imex::default(), 10.0, &x0).unwrap();
+    for _ in 0..1000 {
+        sim.step().unwrap();
+    }
+    assert_eq!(sim.state(), &x0);
+}
+
+/// The diagram's composed linear part of a fully linear diagram (mass, spring, damper with
+/// feedthrough on a 1-junction, and a second damper on an exported port) equals its Jacobians by central differences of
+/// the diagram's own derivative and output (exact for a linear system up to round-off).
+#[test]
+fn the_diagram_linear_part_is_its_jacobian() {
+    let mut b = DiagramBuilder::new();
+    let mass = b.add("mass", Mass::scalar(2.0));
+    let spring = b.add("spring", Spring::scalar(30.0));
+    let damper = b.add("damper", Damper::scalar(0.7));
+    b.one_junction(
+        "j",
+        &[
+            mass.port(Mass::PORT),
+            spring.port(Spring::PORT),
+            damper.port(Damper::PORT),
+        ],
+    );
+    // An exported port with feedthrough: a second damper, flow in, force out.
+    let free = b.add("free-damper", Damper::scalar(1.9));
+    b.export("v", free.port(Damper::PORT));
+    let d = b.build().unwrap();
+    assert!(d.has_linear_part(), "every part declares");
+    let (n, nu) = (d.state_dim(), 1);
+    let mut buf = vec![0.0; LinearPart::len(n, nu)];
+    let mut scratch = vec![0.0; d.linear_scratch_len().max(d.scratch_len())];
+    d.linear_part(
+        0.0,
+        &[0.3, -0.1],
+        LinearPart::split(&mut buf, n, nu),
+        &mut scratch,
+    );
+    let lp = LinearPart::split(&mut buf, n, nu);
+    let x = [0.3, -0.1];
+    let u = [0.4];
+    let mut sc = vec![0.0; d.scratch_len()];
+    let eps = 1e-6;
+    for j in 0..n + nu {
+        let (mut xp, mut xm, mut up, mut um) = (x, x, u, u);
+        if j < n {
+            xp[j] += eps;
+            xm[j] -= eps;
+        } else {
+            up[0] += eps;
+            um[0] -= eps;
+        }
+        let (mut fp, mut fm, mut yp, mut ym) = ([0.0; 2], [0.0; 2], [0.0], [0.0]);
+        d.derivative(0.0, &xp, &up, &mut fp, &mut sc);
+        d.derivative(0.0, &xm, &um, &mut fm, &mut sc);
+        d.output(0.0, &xp, &up, &mut yp, &mut sc);
+        d.output(0.0, &xm, &um, &mut ym, &mut sc);
+        for i in 0..n {
+            let fd = (fp[i] - fm[i]) / (2.0 * eps);
+            let got = if j < n { lp.a[j * n + i] } else { lp.b[i] };
+            assert!((fd - got).abs() < 1e-7 * fd.abs().max(1.0), "A/B[{i},{j}]");
+        }
+        let fd = (yp[0] - ym[0]) / (2.0 * eps);
+        let got = if j < n { lp.c[j] } else { lp.d[0] };
+        assert!((fd - got).abs() < 1e-7 * fd.abs().max(1.0), "C/D[{j}]");
+    }
+    // Q = diag(1/m, k): the storage p²/2m + kx²/2.
+    assert_eq!(lp.q, &[0.5, 0.0, 0.0, 30.0]);
+}
+
+/// `ẋ = −x³`, a block that declares no linear part.
+struct Cubic;
+
+impl Block for Cubic {
+    fn ports(&self) -> &[phorce_core::port::PortSpec] {
+        &[]
+    }
+    fn state_dim(&self) -> usize {
+        1
+    }
+    fn storage(&self, x: &[f64]) -> f64 {
+        0.5 * x[0] * x[0]
+    }
+    fn output(&self, _t: f64, _x: &[f64], _u: &[f64], _y: &mut [f64], _s: &mut [f64]) {}
+    fn derivative(&self, _t: f64, x: &[f64], _u: &[f64], dx: &mut [f64], _s: &mut [f64]) {
+        dx[0] = -x[0] * x[0] * x[0];
+    }
+    fn dissipation(&self, _t: f64, x: &[f64], _u: &[f64], _s: &mut [f64]) -> f64 {
+        x[0].powi(4)
+    }
+}
+
+/// A system without a declared linear part is integrated by RK4: the same states bit for
+/// bit, and the same books.
+#[test]
+fn without_a_linear_part_imex_is_rk4() {
+    use phorce_core::integrators::Rk4;
+    let mut a = Simulation::new(Cubic, Imex::default(), 0.1, &[0.9]).unwrap();
+    let mut b = Simulation::new(Cubic, Rk4::default(), 0.1, &[0.9]).unwrap();
+    a.run_for(3.0).unwrap();
+    b.run_for(3.0).unwrap();
+    assert_eq!(a.state(), b.state());
+    assert_eq!(a.ledger().dissipated(), b.ledger().dissipated());
+    assert_eq!(a.integrator().name(), "imex");
+}
