@@ -421,3 +421,51 @@ proptest! {
         check_balance(&d, &x, &[])?;
     }
 }
+
+/// The flexible-joint robot's declared linear part (links with `M(q₀)` frozen, joint springs
+/// and dampers, rotors, composed by the diagram) against central differences of the
+/// diagram's own derivative at rest (`q̇ = θ̇ = 0`, where the Coriolis terms have no
+/// first-order part): the columns of `φ`, `q̇`, `θ`, `θ̇` agree, and the `q` columns of the
+/// linear part are zero (gravity and `∂M/∂q` are left to the explicit part).
+#[test]
+fn the_flexible_robot_declares_its_joint_springs_and_inertias() {
+    use phorce_core::block::LinearPart;
+    let f = FlexibleJointDiagram::<Dyn>::try_new(&flexible()).unwrap();
+    let d = &f.diagram;
+    assert!(d.has_linear_part());
+    let n = 7;
+    let mut x = vec![0.0; 5 * n];
+    let theta: Vec<f64> = q0().iter().map(|q| q + 1e-3).collect();
+    f.state_into(&q0(), &[0.0; 7], &theta, &[0.0; 7], &mut x);
+    let (nx, nu) = (5 * n, n);
+    let mut buf = vec![0.0; LinearPart::len(nx, nu)];
+    let mut scratch = vec![0.0; d.linear_scratch_len()];
+    d.linear_part(0.0, &x, LinearPart::split(&mut buf, nx, nu), &mut scratch);
+    let a = buf[..nx * nx].to_vec();
+    let mut sc = vec![0.0; observe_scratch_len(d)];
+    let u = [0.0; 7];
+    let mut worst = 0.0_f64;
+    for j in n..nx {
+        let eps = 1e-6;
+        let (mut xp, mut xm) = (x.clone(), x.clone());
+        xp[j] += eps;
+        xm[j] -= eps;
+        let (mut fp, mut fm) = (vec![0.0; nx], vec![0.0; nx]);
+        d.derivative(0.0, &xp, &u, &mut fp, &mut sc);
+        d.derivative(0.0, &xm, &u, &mut fm, &mut sc);
+        for i in 0..nx {
+            let fd = (fp[i] - fm[i]) / (2.0 * eps);
+            let l = a[j * nx + i];
+            // Central differences of a field linear in these directions: round-off of
+            // ε·|f| / eps, with |f| up to ~1e5 (the stiff wrist): 1e-4 relative.
+            worst = worst.max((fd - l).abs() / fd.abs().max(1.0));
+        }
+    }
+    assert!(worst < 1e-4, "worst relative difference {worst:e}");
+    for j in 0..n {
+        assert!(
+            a[j * nx..(j + 1) * nx].iter().all(|v| *v == 0.0),
+            "q column {j}"
+        );
+    }
+}

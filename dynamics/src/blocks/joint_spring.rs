@@ -3,7 +3,7 @@
 use crate::error::DynamicsError;
 use core::marker::PhantomData;
 use nalgebra::Dim;
-use phorce_core::block::{Block, StateKind};
+use phorce_core::block::{Block, LinearPart, StateKind};
 use phorce_core::port::{Causality, Joint, PortDef, PortSpec};
 
 /// The joint torque `τ_J = K(θ − q) + D(θ̇ − q̇)` of the flexible-joint robot (the paper's
@@ -169,6 +169,37 @@ impl<D: Dim + Send + Sync + 'static> Block for JointSpringBlock<D> {
 
     fn state_kinds(&self, kinds: &mut [StateKind]) {
         kinds.fill(StateKind::Displacement);
+    }
+
+    /// The whole block is linear: `φ̇ = θ̇ − q̇` (`B = [I, −I]`), `τ_J = Kφ + D(θ̇ − q̇)` at
+    /// the motor port and `−τ_J` at the link port (`C = [K; −K]`,
+    /// `D = [[D, −D], [−D, D]]`), storage Hessian `Q = K`: the stiff part of the
+    /// flexible-joint robot (eq. (4)) that an IMEX integrator takes implicitly.
+    fn has_linear_part(&self) -> bool {
+        true
+    }
+
+    fn linear_part(&self, _t: f64, _x: &[f64], part: LinearPart<'_>, _scratch: &mut [f64]) {
+        let n = self.stiffness.len();
+        let nu = 2 * n;
+        for i in 0..n {
+            let (k, d) = (
+                self.stiffness[i],
+                self.damping.as_ref().map_or(0.0, |d| d[i]),
+            );
+            // B (n × 2n): column i (θ̇ᵢ) and n + i (q̇ᵢ).
+            part.b[i * n + i] = 1.0;
+            part.b[(n + i) * n + i] = -1.0;
+            // C (2n × n): column i.
+            part.c[i * nu + i] = k;
+            part.c[i * nu + n + i] = -k;
+            // D (2n × 2n).
+            part.d[i * nu + i] = d;
+            part.d[i * nu + n + i] = -d;
+            part.d[(n + i) * nu + i] = -d;
+            part.d[(n + i) * nu + n + i] = d;
+            part.q[i * n + i] = k;
+        }
     }
 
     fn state_label(&self, index: usize) -> String {

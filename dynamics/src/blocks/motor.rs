@@ -3,7 +3,7 @@
 use crate::error::DynamicsError;
 use core::marker::PhantomData;
 use nalgebra::Dim;
-use phorce_core::block::{Block, StateKind};
+use phorce_core::block::{Block, LinearPart, StateKind};
 use phorce_core::port::{Causality, Joint, PortDef, PortSpec};
 
 /// The motor side `Bθ̈ = τ_m − τ_J` of the flexible-joint robot (the paper's eq. (3)) as a
@@ -110,6 +110,26 @@ impl<D: Dim + Send + Sync + 'static> Block for MotorBlock<D> {
         let n = self.inertia.len();
         kinds[..n].fill(StateKind::Displacement);
         kinds[n..].fill(StateKind::Momentum);
+    }
+
+    /// The whole block is linear: `θ̇ = θ̇` (`A`), `θ̈ = B⁻¹(u_drive + u_spring)` (`B`),
+    /// `y = (θ̇, θ̇)` (`C`), storage Hessian `Q = diag(0, B)` (eq. (3)).
+    fn has_linear_part(&self) -> bool {
+        true
+    }
+
+    fn linear_part(&self, _t: f64, _x: &[f64], part: LinearPart<'_>, _scratch: &mut [f64]) {
+        let n = self.inertia.len();
+        let (nx, nu) = (2 * n, 2 * n);
+        for i in 0..n {
+            let inv = 1.0 / self.inertia[i];
+            part.a[(n + i) * nx + i] = 1.0;
+            part.b[i * nx + n + i] = inv;
+            part.b[(n + i) * nx + n + i] = inv;
+            part.c[(n + i) * nu + i] = 1.0;
+            part.c[(n + i) * nu + n + i] = 1.0;
+            part.q[(n + i) * nx + n + i] = self.inertia[i];
+        }
     }
 
     fn state_label(&self, index: usize) -> String {

@@ -2,12 +2,13 @@
 
 use std::sync::{Mutex, MutexGuard};
 
-use crate::algorithms::{aba, kinetic_energy, potential_energy};
+use crate::algorithms::{aba, crba, kinetic_energy, potential_energy};
 use crate::data::RobotData;
 use crate::dims::JointAllocator;
+use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
 use crate::model::RobotModel;
 use nalgebra::{DefaultAllocator, Dim, OMatrix, OVector, U1, U6};
-use phorce_core::block::{Block, StateKind};
+use phorce_core::block::{Block, LinearPart, StateKind};
 use phorce_core::port::{Causality, Joint, PortDef, PortSpec};
 
 /// The preallocated workspace of a robot block: the algorithms' data and the joint vectors
@@ -21,6 +22,8 @@ where
     pub(crate) q: OVector<f64, D>,
     pub(crate) v: OVector<f64, D>,
     pub(crate) tau: OVector<f64, D>,
+    /// `M(q)` and then its Cholesky factor, for the declared linear part.
+    pub(crate) chol: OMatrix<f64, D, D>,
 }
 
 impl<D: Dim> RobotWork<D>
@@ -34,6 +37,7 @@ where
             q: OVector::<f64, D>::zeros_generic(d, U1),
             v: OVector::<f64, D>::zeros_generic(d, U1),
             tau: OVector::<f64, D>::zeros_generic(d, U1),
+            chol: OMatrix::<f64, D, D>::zeros_generic(d, d),
         }
     }
 }
@@ -236,6 +240,57 @@ where
         let nq = self.model.nq();
         kinds[..nq].fill(StateKind::Displacement);
         kinds[nq..].fill(StateKind::Momentum);
+    }
+
+    /// The links' inertia with `M(q₀)` frozen: `q̇ = q̇` (`A`), `q̈ = M(q₀)⁻¹ Σₖ uₖ` (`B`,
+    /// the same `M⁻¹` for every port), `yₖ = q̇` (`C`), storage Hessian `Q = diag(0, M(q₀))`.
+    /// Gravity and the Coriolis and centrifugal terms are left to the explicit part. Declared
+    /// when `nq = nv` (no quaternion joints).
+    ///
+    /// # Allocation
+    /// None: `M` and its factor live in the block's workspace.
+    fn has_linear_part(&self) -> bool {
+        self.model.nq() == self.model.nv()
+    }
+
+    fn linear_part(&self, _t: f64, x: &[f64], part: LinearPart<'_>, _scratch: &mut [f64]) {
+        let (nq, nv) = (self.model.nq(), self.model.nv());
+        let (nx, nu) = (nq + nv, nv * self.ports.len());
+        let mut guard = lock(&self.work);
+        let w = &mut *guard;
+        w.q.as_mut_slice().copy_from_slice(&x[..nq]);
+        let ok = match crba(&self.model, &mut w.data, &w.q) {
+            Ok(m) => {
+                w.chol.copy_from(m);
+                true
+            }
+            Err(_) => false,
+        };
+        for j in 0..nv {
+            part.a[(nq + j) * nx + j] = 1.0;
+            for i in 0..nv {
+                part.q[(nq + j) * nx + nq + i] = w.chol[(i, j)];
+            }
+            for k in 0..self.ports.len() {
+                part.c[(nq + j) * nu + k * nv + j] = 1.0;
+            }
+        }
+        // A mass matrix that is not positive definite is a bug or bad data: NaN in B makes
+        // the integrator refuse the step rather than panic.
+        let ok = ok && cholesky_in_place(&mut w.chol).is_ok();
+        for j in 0..nv {
+            w.tau.fill(0.0);
+            w.tau[j] = 1.0;
+            if ok {
+                cholesky_solve_in_place(&w.chol, &mut w.tau);
+            } else {
+                w.tau.fill(f64::NAN);
+            }
+            for k in 0..self.ports.len() {
+                let col = &mut part.b[(k * nv + j) * nx..(k * nv + j + 1) * nx];
+                col[nq..].copy_from_slice(w.tau.as_slice());
+            }
+        }
     }
 
     fn state_label(&self, index: usize) -> String {
