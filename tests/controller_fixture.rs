@@ -22,7 +22,7 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Const, Isometry3, Quaternion, Translation3, UnitQuaternion, Vector6};
 use phorce::control::{ControlledRobot, Measurement, Reference, UnifiedController, UnifiedState};
-use phorce::runner::plant::V7;
+use phorce::runner::diagram::V7;
 use phorce::runner::suite::specs;
 use phorce::runner::{RunSpec, run_observed, setup};
 use phorce::scenario::ScenarioFile;

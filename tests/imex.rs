@@ -1,13 +1,14 @@
-//! The `imex` integrator (`simulation.integrator = "imex"`: Strang splitting with the joint
-//! springs and dampers implicit, see `runner::plant::Plant::step_imex`) against RK4.
+//! The `imex` integrator (`simulation.integrator = "imex"`: core's Strang splitting
+//! `phorce_core::integrators::Imex` with the joint springs and dampers, rotors and link
+//! inertia implicit, on the runner's plant diagram) against RK4 on the same diagram.
 
 use nalgebra::Vector3;
-use phorce::runner::plant::{Plant, PlantState, V7};
+use phorce::runner::diagram::{JointState, PlantDiagram, V7};
 use phorce::runner::record::col;
 use phorce::runner::{RunOutput, RunSpec, run, setup, stability};
 use phorce::scenario::ScenarioFile;
 use phorce::scenario::schema::Integrator;
-use phorce_dynamics::environment::FreeSpace;
+use phorce_dynamics::environment::{Environment, FreeSpace};
 
 const PAPER_SIM_A: &str = include_str!("../scenarios/paper-sim-a.toml");
 
@@ -88,60 +89,83 @@ fn imex_at_one_millisecond_tracks_rk4_at_fifty_microseconds_on_paper_sim_a() {
     }
 }
 
-fn plant_at_rest() -> (Plant, PlantState, V7) {
+/// The flexible LWR-III's plant diagram in `environment` from `x0` with step `h`.
+fn plant(
+    integrator: Integrator,
+    environment: Box<dyn Environment>,
+    x0: &JointState,
+    h: f64,
+) -> PlantDiagram {
     let (rigid, flexible) = setup::lwr3().unwrap();
-    let s = ScenarioFile::from_toml_str(PAPER_SIM_A, "paper-sim-a.toml").unwrap();
-    let x0 = PlantState::from(setup::initial_state(&s, &flexible).unwrap());
     let frame = rigid.frame_id("lwr3_ee").unwrap();
-    // The motors hold the links: τ_m = K(θ − q) = g(q0).
-    let tau = flexible.stiffness().component_mul(&(x0.theta - x0.q));
-    let plant = Plant::new(rigid, Some(flexible), frame, Box::new(FreeSpace));
-    (plant, x0, tau)
+    PlantDiagram::with_integrator(
+        rigid,
+        Some(&flexible),
+        frame,
+        environment,
+        true,
+        x0,
+        h,
+        integrator,
+    )
+    .unwrap()
 }
 
-/// A static equilibrium is a fixed point of the split step (`τ̃ = τ_m`, `A` and `B` each
-/// leave it alone), to round-off.
+/// Paper-sim-a's initial state at rest and the motor torque that holds it.
+fn rest() -> (JointState, V7) {
+    let (_, flexible) = setup::lwr3().unwrap();
+    let s = ScenarioFile::from_toml_str(PAPER_SIM_A, "paper-sim-a.toml").unwrap();
+    let x0 = setup::initial_state(&s, &flexible).unwrap();
+    // The motors hold the links: τ_m = K(θ − q) = g(q0).
+    let tau = flexible.stiffness().component_mul(&(x0.theta - x0.q));
+    (x0, tau)
+}
+
+/// A static equilibrium stays put under the split step (`A` and `B` each leave it alone up
+/// to the round-off of `K(θ − q) − g(q)`, which is not exactly zero in floating point).
 #[test]
 fn a_static_equilibrium_is_a_fixed_point_of_the_split_step() {
-    let (mut plant, x0, tau) = plant_at_rest();
-    let mut x = x0;
+    let (x0, tau) = rest();
+    let mut p = plant(Integrator::Imex, Box::new(FreeSpace), &x0, 1e-3);
     for _ in 0..1000 {
-        plant.step_imex(&mut x, &tau, &Vector3::zeros(), 1e-3);
+        p.step(&tau, &Vector3::zeros()).unwrap();
     }
+    let x = p.joints();
     let drift = (x.q - x0.q).amax().max((x.theta - x0.theta).amax());
     assert!(drift < 1e-10, "drift {drift} rad");
     assert!(x.qd.amax() < 1e-9 && x.theta_d.amax() < 1e-9);
 }
 
-/// The plant's books over a wrist nudge (the stiff mode) and a push: the implicit part books
-/// its dissipation exactly, the rest is RK4's and the splitting's error.
+/// The plant's books from the ledger over a wrist nudge (the stiff mode) and a push: the
+/// implicit part books its dissipation exactly, the rest is the splitting's error.
 #[test]
 fn the_plant_books_close_under_imex() {
-    let (mut plant, x0, tau) = plant_at_rest();
-    let mut x = x0;
-    x.theta[6] += 1e-3;
-    x.theta[3] += 1e-3;
-    let h0 = plant.energy(&x, 0.0).total();
+    let (mut x0, tau) = rest();
+    x0.theta[6] += 1e-3;
+    x0.theta[3] += 1e-3;
+    let mut p = plant(Integrator::Imex, Box::new(FreeSpace), &x0, 1e-3);
+    let h0 = p.energy().total();
     let mut motor_work = 0.0;
     let push = Vector3::new(2.0, 0.0, -3.0);
     let tau = tau + V7::from_element(0.5);
+    let mut last = 0.0;
     for _ in 0..500 {
-        let before = x.theta;
-        plant.step_imex(&mut x, &tau, &push, 1e-3);
-        motor_work += tau.dot(&(x.theta - before));
-        assert!(x.joint_dissipation >= 0.0);
+        let before = p.joints().theta;
+        p.step(&tau, &push).unwrap();
+        motor_work += tau.dot(&(p.joints().theta - before));
+        assert!(p.joint_dissipation() >= last, "the joint dissipation fell");
+        last = p.joint_dissipation();
     }
-    let h1 = plant.energy(&x, 0.0).total();
-    let residual = (h1 - h0) - (motor_work + x.push_work - x.joint_dissipation);
-    let scale = h0.abs() + h1.abs() + motor_work.abs() + x.push_work.abs() + x.joint_dissipation;
+    let h1 = p.energy().total();
+    let (w_push, e_joint) = (p.push_work(), p.joint_dissipation());
+    let residual = (h1 - h0) - (motor_work + w_push - e_joint);
+    let scale = h0.abs() + h1.abs() + motor_work.abs() + w_push.abs() + e_joint;
     println!(
-        "ΔH = {:.6e} J, W_m = {motor_work:.6e} J, W_push = {:.6e} J, E_joint = {:.6e} J, \
-         residual {residual:.3e} J (scale {scale:.3e} J)",
+        "ΔH = {:.6e} J, W_m = {motor_work:.6e} J, W_push = {w_push:.6e} J, \
+         E_joint = {e_joint:.6e} J, residual {residual:.3e} J (scale {scale:.3e} J)",
         h1 - h0,
-        x.push_work,
-        x.joint_dissipation
     );
-    assert!(x.joint_dissipation > 0.0);
+    assert!(e_joint > 0.0);
     assert!(residual.abs() < 1e-5 * scale, "residual {residual} J");
 }
 
@@ -149,24 +173,27 @@ fn the_plant_books_close_under_imex() {
 /// nudge away and ends where RK4 at 50 µs does.
 #[test]
 fn imex_is_stable_at_one_millisecond_where_rk4_diverges() {
-    let (mut plant, x0, tau) = plant_at_rest();
-    let nudged = |plant: &mut Plant, integrator: Integrator, h: f64| {
+    let (x0, tau) = rest();
+    let nudged = |integrator: Integrator, h: f64| {
         let mut x = x0;
         x.theta[6] += 1e-3;
         x.theta[4] += 1e-3;
+        let mut p = plant(integrator, Box::new(FreeSpace), &x, h);
         for _ in 0..(0.2 / h).round() as usize {
-            plant.advance(integrator, &mut x, &tau, &Vector3::zeros(), h);
+            if p.step(&tau, &Vector3::zeros()).is_err() {
+                return None;
+            }
         }
-        x
+        Some(p.joints())
     };
-    let x = nudged(&mut plant, Integrator::Rk4, 1e-3);
-    assert!(
-        !x.is_finite() || (x.theta - x.q - (x0.theta - x0.q)).amax() > 1.0,
-        "RK4 at 1 ms should diverge"
-    );
-    let x = nudged(&mut plant, Integrator::Imex, 1e-3);
-    let reference = nudged(&mut plant, Integrator::Rk4, 5e-5);
-    assert!(x.is_finite());
+    if let Some(x) = nudged(Integrator::Rk4, 1e-3) {
+        assert!(
+            (x.theta - x.q - (x0.theta - x0.q)).amax() > 1.0,
+            "RK4 at 1 ms should diverge"
+        );
+    }
+    let x = nudged(Integrator::Imex, 1e-3).expect("imex stays finite");
+    let reference = nudged(Integrator::Rk4, 5e-5).unwrap();
     let left = (x.theta - x.q - (x0.theta - x0.q)).amax();
     let dq = (x.q - reference.q).amax();
     let de = (x.theta - x.q - (reference.theta - reference.q)).amax();
@@ -184,8 +211,7 @@ fn imex_is_stable_at_one_millisecond_where_rk4_diverges() {
 #[test]
 fn the_step_check_covers_only_the_explicit_part_under_imex() {
     let (rigid, flexible) = setup::lwr3().unwrap();
-    let s = ScenarioFile::from_toml_str(PAPER_SIM_A, "paper-sim-a.toml").unwrap();
-    let x0 = PlantState::from(setup::initial_state(&s, &flexible).unwrap());
+    let (x0, _) = rest();
     let frame = rigid.frame_id("lwr3_ee").unwrap();
     let limit = |integrator, contact| {
         stability::step_limit_for(
@@ -223,16 +249,15 @@ fn the_step_check_covers_only_the_explicit_part_under_imex() {
 
 /// The explicit part's limit on the coupled plant pressed into a stiff wall (1e7 N/m, the
 /// limit is then about 1 ms): stable below it; the joint springs attach the motors and slow
-/// the contact mode, so the check is conservative (1.5 times the limit still runs), but not
-/// vacuous (3 times diverges).
+/// the contact mode, and the splitting holds the step-start contact force in its implicit
+/// part, so the check is conservative (1.5 times the limit still runs; measured: 3 and 6
+/// times too, peak |q̇| 1.2 and 6.3 rad/s), but not vacuous (12 times diverges).
 #[test]
 fn the_imex_step_limit_holds_on_a_stiff_wall() {
     use phorce_dynamics::environment::Wall;
     let (rigid, flexible) = setup::lwr3().unwrap();
-    let s = ScenarioFile::from_toml_str(PAPER_SIM_A, "paper-sim-a.toml").unwrap();
-    let x0 = PlantState::from(setup::initial_state(&s, &flexible).unwrap());
+    let (x0, tau) = rest();
     let frame = rigid.frame_id("lwr3_ee").unwrap();
-    let tau = flexible.stiffness().component_mul(&(x0.theta - x0.q));
     let k_e = 1e7;
     let limit = stability::step_limit_for(
         Integrator::Imex,
@@ -248,11 +273,13 @@ fn the_imex_step_limit_holds_on_a_stiff_wall() {
     let peak = |h: f64| {
         // The end effector starts 0.1 mm deep in the wall.
         let wall = Wall::try_new(Vector3::new(0.0, 0.0, 0.7101), Vector3::z(), k_e, 0.0).unwrap();
-        let mut plant = Plant::new(rigid.clone(), Some(flexible.clone()), frame, Box::new(wall));
-        let mut x = x0;
+        let mut p = plant(Integrator::Imex, Box::new(wall), &x0, h);
         let mut peak: f64 = 0.0;
         for _ in 0..(0.2 / h) as usize {
-            plant.step_imex(&mut x, &tau, &Vector3::zeros(), h);
+            if p.step(&tau, &Vector3::zeros()).is_err() {
+                return f64::INFINITY;
+            }
+            let x = p.joints();
             if !x.is_finite() {
                 return f64::INFINITY;
             }
@@ -260,7 +287,7 @@ fn the_imex_step_limit_holds_on_a_stiff_wall() {
         }
         peak
     };
-    let (below, beyond, far) = (peak(0.9 * edge), peak(1.5 * edge), peak(3.0 * edge));
+    let (below, beyond, far) = (peak(0.9 * edge), peak(1.5 * edge), peak(12.0 * edge));
     println!("limit {edge:.3e} s: peak |q̇| {below:.3e}, {beyond:.3e}, {far:.3e} rad/s");
     assert!(below < 2.0, "{below}");
     assert!(beyond < 2.0, "{beyond}");

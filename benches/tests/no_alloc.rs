@@ -1,8 +1,9 @@
 //! The compositions the benches time allocate nothing per call, `Const<7>` and `Dyn`: the
 //! Pinocchio-comparable impedance tick, the rigid and flexible impedance controller ticks, the
 //! RK4 steps of the runner's plant diagram (`phorce::runner::diagram::PlantDiagram`, flexible
-//! and rigid, against a wall the end effector touches, with a push), and closed-loop periods
-//! with the unified controller along a moving path. (The pieces have
+//! and rigid, against a wall the end effector touches, with a push), its `imex` steps (core's
+//! `Imex` on the same diagram, flexible, 1 ms), and closed-loop periods with the unified
+//! controller along a moving path (RK4 and `imex` plants). (The pieces have
 //! their own counting-allocator tests in `dynamics/tests/allocation.rs`,
 //! `control/tests/no_alloc.rs`, `control/tests/unified_no_alloc.rs`,
 //! `tanks/tests/no_alloc.rs` and `core/tests/allocation.rs`; the counting allocator is
@@ -10,6 +11,7 @@
 
 use nalgebra::{Const, DefaultAllocator, Dim, Dyn, OMatrix, OVector, U1, U6, Vector3, Vector6};
 use phorce::runner::diagram::{JointState, PlantDiagram};
+use phorce::scenario::schema::Integrator;
 use phorce_benches::tick::{ImpedanceController, TickAllocator, TickWorkspace, impedance_tick};
 use phorce_benches::{Inputs, Robot, SEED, Trajectory};
 use phorce_control::unified::{
@@ -72,6 +74,17 @@ where
     };
     let mut plant = plant_of(true, 5e-5);
     let mut rigid = plant_of(false, 1e-4);
+    let mut imex = PlantDiagram::with_integrator(
+        model.clone(),
+        Some(&flexible),
+        frame,
+        wall(),
+        true,
+        &x,
+        1e-3,
+        Integrator::Imex,
+    )
+    .unwrap();
     assert!(plant.view().contact.in_contact && rigid.view().contact.in_contact);
     let push = Vector3::new(0.0, 1.0, 0.0);
     let tau = OVector::<f64, D>::zeros_generic(model.dim(), U1);
@@ -86,8 +99,11 @@ where
                 .unwrap();
             plant.step(&tau, &push).unwrap();
             rigid.step(&tau, &push).unwrap();
+            imex.step(&tau, &push).unwrap();
             plant.joints_into(&mut x);
+            imex.joints_into(&mut x);
             let _ = (plant.view(), plant.energy(), rigid.view(), rigid.energy());
+            let _ = (imex.view(), imex.energy());
         }
     });
     assert_eq!(
@@ -125,6 +141,7 @@ where
         for k in 1..50 {
             tick(k, &mut tau);
             plant.step(&tau, &push).unwrap();
+            imex.step(&tau, &push).unwrap();
         }
     });
     assert_eq!(

@@ -1,8 +1,10 @@
 //! The plant of a run as a diagram of phorce blocks: the robot (rigid, eq. (1), or flexible,
 //! eqs. (2)-(4) with joint damping) from `phorce_dynamics::blocks`, the environment through
 //! the frame Jacobian `J(q)`, and the scheduled pushes as an effort source through a second
-//! `J(q)`, assembled with [`DiagramBuilder`] and integrated by core's [`Rk4`] through
-//! [`Simulation`], whose energy ledger keeps the plant's books.
+//! `J(q)`, assembled with [`DiagramBuilder`] and integrated through [`Simulation`] by one of
+//! core's integrators ([`PlantIntegrator`]: [`Rk4`] or the IMEX splitting [`Imex`], chosen by
+//! `simulation.integrator`), whose energy ledger keeps the plant's books. One plant: the
+//! same diagram runs under either integrator.
 //!
 //! # Math
 //! The diagram (block names are the ledger's row names):
@@ -25,7 +27,10 @@
 //! `½θ̇ᵀBθ̇` (motor), `S_env` (environment); dissipated `∫φ̇ᵀDφ̇` (spring), `∫d_env`
 //! (environment); the push's work `−∫d_push` (a source's "dissipation" is minus the power it
 //! delivers). Booked by RK4 at its stages, so the plant's residual
-//! `ΔH − (W_motor + W_push − E_joint − E_env)` is RK4's error.
+//! `ΔH − (W_motor + W_push − E_joint − E_env)` is RK4's error; under `imex` the joint
+//! dissipation is booked exactly by the implicit substeps (links with `M(q₀)` frozen, joint
+//! springs and dampers, rotors: the blocks' declared linear parts) and the residual is the
+//! splitting error (see [`Imex`]).
 //!
 //! # Allocation
 //! Building allocates; [`PlantDiagram::step`] and the reads allocate nothing.
@@ -38,7 +43,8 @@ use nalgebra::{
 };
 use phorce_core::CoreError;
 use phorce_core::diagram::{Diagram, DiagramBuilder, Handle};
-use phorce_core::integrators::Rk4;
+use phorce_core::integrators::{Imex, Integrator as CoreIntegrator, Rk4};
+use phorce_core::ledger::LedgerRow;
 use phorce_core::port::{Cartesian, PortDef};
 use phorce_core::primitives::EffortSource;
 use phorce_core::simulation::Simulation;
@@ -199,13 +205,66 @@ struct Rows {
     push: Option<usize>,
 }
 
-/// The plant of a run: its diagram in a [`Simulation`] with [`Rk4`], and what the runner
-/// reads from it. Generic over the number of joints (`Const<N>` or `Dyn`, one code path).
+/// The integrators a plant runs under, one per `simulation.integrator` ([`Integrator`]).
+#[derive(Clone, Debug)]
+pub enum PlantIntegrator {
+    /// Classical RK4 on the whole diagram.
+    Rk4(Rk4),
+    /// The Strang splitting with the declared stiff linear part (joint springs and dampers,
+    /// rotors, links with `M(q₀)` frozen) implicit.
+    Imex(Imex),
+}
+
+impl PlantIntegrator {
+    /// The core integrator for a scenario's `integrator`.
+    pub fn new(integrator: Integrator) -> Self {
+        match integrator {
+            Integrator::Rk4 => Self::Rk4(Rk4::default()),
+            Integrator::Imex => Self::Imex(Imex::default()),
+        }
+    }
+}
+
+impl CoreIntegrator for PlantIntegrator {
+    fn prepare(&mut self, system: &dyn phorce_core::block::Block) {
+        match self {
+            Self::Rk4(i) => i.prepare(system),
+            Self::Imex(i) => i.prepare(system),
+        }
+    }
+
+    fn step(
+        &mut self,
+        system: &dyn phorce_core::block::Block,
+        t: f64,
+        h: f64,
+        x: &mut [f64],
+        u: &[f64],
+        scratch: &mut [f64],
+        rows: Option<&mut [LedgerRow]>,
+    ) -> Result<(), CoreError> {
+        match self {
+            Self::Rk4(i) => i.step(system, t, h, x, u, scratch, rows),
+            Self::Imex(i) => i.step(system, t, h, x, u, scratch, rows),
+        }
+    }
+
+    fn name(&self) -> &'static str {
+        match self {
+            Self::Rk4(i) => i.name(),
+            Self::Imex(i) => i.name(),
+        }
+    }
+}
+
+/// The plant of a run: its diagram in a [`Simulation`] with a [`PlantIntegrator`], and what
+/// the runner reads from it. Generic over the number of joints (`Const<N>` or `Dyn`, one
+/// code path).
 pub struct PlantDiagram<D: Dim = Dof>
 where
     DefaultAllocator: JointAllocator<D>,
 {
-    sim: Simulation<Diagram, Rk4>,
+    sim: Simulation<Diagram, PlantIntegrator>,
     rigid: RobotModel<D>,
     data: RobotData<D>,
     frame: FrameId,
@@ -238,7 +297,8 @@ where
     OMatrix<f64, U6, D>: Send + Sync,
 {
     /// The plant of `rigid` (with `flexible` joints if given) touching `environment` at
-    /// `frame`, with a push source when `pushes`, from `x0`, integrated with step `h` \[s\].
+    /// `frame`, with a push source when `pushes`, from `x0`, integrated by RK4 with step `h`
+    /// \[s\] (see [`Self::with_integrator`]).
     ///
     /// # Errors
     /// [`RunError::Model`] when the diagram or the simulation refuses (a frame that does not
@@ -251,6 +311,33 @@ where
         pushes: bool,
         x0: &JointState<D>,
         h: f64,
+    ) -> Result<Self, RunError> {
+        Self::with_integrator(
+            rigid,
+            flexible,
+            frame,
+            environment,
+            pushes,
+            x0,
+            h,
+            Integrator::Rk4,
+        )
+    }
+
+    /// As [`Self::new`], integrated by `integrator` (the same diagram either way).
+    ///
+    /// # Errors
+    /// As [`Self::new`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn with_integrator(
+        rigid: RobotModel<D>,
+        flexible: Option<&FlexibleJointModel<D>>,
+        frame: FrameId,
+        environment: Box<dyn Environment>,
+        pushes: bool,
+        x0: &JointState<D>,
+        h: f64,
+        integrator: Integrator,
     ) -> Result<Self, RunError> {
         let n = rigid.nv();
         if rigid.nq() != n || x0.q.len() != n {
@@ -341,7 +428,8 @@ where
             environment: row("environment").ok_or_else(|| model_err("no environment row"))?,
             push: row("push"),
         };
-        let mut sim = Simulation::new(diagram, Rk4::default(), h, &x).map_err(model_err)?;
+        let mut sim =
+            Simulation::new(diagram, PlantIntegrator::new(integrator), h, &x).map_err(model_err)?;
         // The runner reads the storages at its recording instants only.
         sim.set_storage_tracking(false);
         Ok(Self {
@@ -374,7 +462,7 @@ where
     }
 
     /// The simulation (its diagram, state and ledger).
-    pub fn simulation(&self) -> &Simulation<Diagram, Rk4> {
+    pub fn simulation(&self) -> &Simulation<Diagram, PlantIntegrator> {
         &self.sim
     }
 
@@ -557,61 +645,5 @@ where
     /// The link block's ledger row index (for reports).
     pub fn link_row(&self) -> usize {
         self.rows.link
-    }
-}
-
-/// What the runner needs of a plant: its joint state, the contact view, one held step, the
-/// storages and the books. [`PlantDiagram`] (RK4 on the diagram) and, for
-/// `simulation.integrator = "imex"`, [`super::plant::ImexPlant`].
-pub trait RunPlant {
-    /// The joint state now.
-    fn joints(&self) -> JointState;
-    /// Takes the environment away (`false`) or puts it back (`true`), booking the storage
-    /// jump as external work.
-    fn set_environment_active(&mut self, active: bool);
-    /// The contact frame's position, twist and contact now.
-    fn view(&mut self) -> ContactView;
-    /// One physics step of length `h` with `tau_m` and `push` held; `false` when the state
-    /// would become non-finite (the run has diverged).
-    fn step(&mut self, tau_m: &V7, push: &Vector3<f64>, h: f64) -> bool;
-    /// The storages of the plant's blocks now.
-    fn energy(&mut self) -> PlantEnergy;
-    /// Energy dissipated by the joint dampers so far \[J\].
-    fn joint_dissipation(&self) -> f64;
-    /// Energy dissipated by the environment so far \[J\].
-    fn environment_dissipation(&self) -> f64;
-    /// Work of the pushes and of moving the environment so far \[J\].
-    fn push_work(&self) -> f64;
-}
-
-impl RunPlant for PlantDiagram<Dof> {
-    fn joints(&self) -> JointState {
-        PlantDiagram::joints(self)
-    }
-    fn set_environment_active(&mut self, active: bool) {
-        PlantDiagram::set_environment_active(self, active);
-    }
-    fn view(&mut self) -> ContactView {
-        PlantDiagram::view(self)
-    }
-    fn step(&mut self, tau_m: &V7, push: &Vector3<f64>, h: f64) -> bool {
-        debug_assert_eq!(
-            h,
-            self.step_size(),
-            "the diagram's step is fixed at construction"
-        );
-        PlantDiagram::step(self, tau_m, push).is_ok()
-    }
-    fn energy(&mut self) -> PlantEnergy {
-        PlantDiagram::energy(self)
-    }
-    fn joint_dissipation(&self) -> f64 {
-        PlantDiagram::joint_dissipation(self)
-    }
-    fn environment_dissipation(&self) -> f64 {
-        PlantDiagram::environment_dissipation(self)
-    }
-    fn push_work(&self) -> f64 {
-        PlantDiagram::push_work(self)
     }
 }

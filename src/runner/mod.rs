@@ -1,6 +1,6 @@
 //! The scenario runner: the plant, a diagram of `phorce-dynamics` blocks ([`diagram`])
-//! integrated by core's RK4 through `Simulation` at a fixed physics step (or, with
-//! `simulation.integrator = "imex"`, the Strang splitting of [`plant`]), the unified
+//! integrated through `Simulation` at a fixed physics step by core's RK4 (or, with
+//! `simulation.integrator = "imex"`, core's IMEX Strang splitting on the same diagram), the unified
 //! controller sampled at its rate with zero-order hold, the phase schedule, the `F_ext`
 //! sensor (ideal or a first-order low-pass as the paper's observer), and a recording of every
 //! signal and every block's energy (the plant's from its energy ledger).
@@ -26,7 +26,6 @@
 pub mod diagram;
 pub mod faults;
 pub mod metrics;
-pub mod plant;
 pub mod record;
 pub mod schedule;
 pub mod setup;
@@ -43,7 +42,7 @@ use phorce_dynamics::RobotData;
 use phorce_dynamics::algorithms::gravity;
 
 use crate::scenario::schema::Integrator;
-use diagram::{JointState, PlantDiagram, RunPlant, V7};
+use diagram::{JointState, PlantDiagram, V7};
 pub use metrics::RunMetrics;
 use record::{NCOL, Recording, Row};
 use schedule::Schedule;
@@ -333,24 +332,16 @@ pub fn run_observed(
         subdivided = true;
     }
     let h = period / substeps as f64;
-    let mut plant: Box<dyn RunPlant> = match integrator {
-        Integrator::Rk4 => Box::new(PlantDiagram::new(
-            rigid.clone(),
-            is_flexible.then_some(&flexible),
-            frame,
-            surface,
-            !spec.disturbances.is_empty(),
-            &x,
-            h,
-        )?),
-        Integrator::Imex => Box::new(plant::ImexPlant::new(
-            rigid.clone(),
-            is_flexible.then_some(&flexible),
-            frame,
-            surface,
-            &x,
-        )),
-    };
+    let mut plant = PlantDiagram::with_integrator(
+        rigid.clone(),
+        is_flexible.then_some(&flexible),
+        frame,
+        surface,
+        !spec.disturbances.is_empty(),
+        &x,
+        h,
+        integrator,
+    )?;
     let step = metrics::StepCheck {
         requested_s: requested,
         limit_s: limit.as_ref().map(|l| l.h_max),
@@ -537,7 +528,7 @@ pub fn run_observed(
         let mut finite = true;
         for j in 0..substeps {
             let push = push_at(spec.disturbances, t + j as f64 * h);
-            if !plant.step(&tau, &push, h) {
+            if plant.step(&tau, &push).is_err() {
                 finite = false;
                 break;
             }

@@ -17,22 +17,21 @@
 //! bisection, with a margin `m` ([`MARGIN`]) for the configuration dependence of `M(q)` along
 //! the run. A step beyond `h_max` is refused or subdivided to `period / ⌈period / h_max⌉`.
 //!
-//! With `simulation.integrator = "imex"` (the flexible plant's Strang splitting, see
-//! [`super::plant::Plant::step_imex`]) the joint springs and dampers are integrated by an
-//! L-stable implicit method and set no limit: the limit comes from the explicit part alone,
-//! the linearisation above with `K = D = 0` (links and contact; the motors are then free,
-//! `λ = 0`). `K_e, D_e` have rank one, so that part has one mode,
-//! `ẍ = −ω²x − c ẋ` with `ω² = k_e J_n M⁻¹J_nᵀ`, `c = d_e J_n M⁻¹J_nᵀ`; the splitting moves
-//! its position in the drift of `A(h/2)` and its velocity in the RK4 kick `B(h)` at frozen
-//! position, so one step maps `(x, ẋ)` by
-//!
-//! ```text
-//! S(h) = [1 h/2; 0 1] · [1 0; −hω²φ(−ch) R(−ch)] · [1 h/2; 0 1],   φ(z) = 1 + z/2 + z²/6 + z³/24
-//! ```
-//!
-//! (`φ` is RK4's weight on a constant forcing), and the limit is the largest `h` with
-//! spectral radius `ρ(S(m h)) ≤ 1` (the Störmer–Verlet bound `hω ≤ 2` without damping,
-//! RK4's `ch ≤ 2.785` without stiffness). Why the explicit part alone: the joint springs and
+//! With `simulation.integrator = "imex"` (core's Strang splitting [`phorce_core::integrators::Imex`]
+//! on the same diagram) the joint springs and dampers, the rotors and the links' inertia
+//! (the blocks' declared linear parts) are integrated by an L-stable implicit method and set
+//! no limit: the limit comes from the explicit part alone, the contact, the linearisation
+//! above with `K = D = 0` (the motors are then free, `λ = 0`). `K_e, D_e` have rank one, so
+//! that part has one mode, `ẍ = −ω²x − c ẋ` with `ω² = k_e J_n M⁻¹J_nᵀ`,
+//! `c = d_e J_n M⁻¹J_nᵀ`. The splitting holds the step-start acceleration
+//! `a₀ = −ω²x₀ − cẋ₀` in `A(h/2)`, which moves the position with the current velocity
+//! (`x += τẋ + τ²a₀/2`, `ẋ += τa₀`, exact for SDIRK2 of order 2), and gives the RK4 kick
+//! `B(h)` at frozen position the change `−ω²(x − x₀) − c(ẋ − ẋ₀)`: with `w = ẋ − ẋ₀`,
+//! `w ← R(−ch) w − hφ(−ch) ω²(x − x₀)`, `φ(z) = 1 + z/2 + z²/6 + z³/24` (RK4's weight on a
+//! constant forcing). One step is a linear map `S(h)` of `(x₀, ẋ₀)` ([`split_radius`]
+//! composes it), and the limit is the largest `h` with spectral radius `ρ(S(m h)) ≤ 1`
+//! (undamped: `hω ≤ 2`, the Störmer–Verlet bound; without stiffness: `ch(1 + R(−ch)) ≤ 4`,
+//! `ch ≤ 2.47`). Why the explicit part alone: the joint springs and
 //! dampers are integrated by an A-stable method, and no mode of the coupled plant sees more
 //! explicit stiffness than this one (with mass-normalised modes `φ_i`,
 //! `Σ_i (J_nφ_i)² = J_n M⁻¹J_nᵀ`); the joint springs attach the heavier motors to the links,
@@ -178,9 +177,15 @@ fn split_radius(omega2: f64, c: f64, h: f64) -> f64 {
     let z = -c * h;
     let r = 1.0 + z * (1.0 + z * (0.5 + z * (1.0 / 6.0 + z / 24.0)));
     let phi = 1.0 + z * (0.5 + z * (1.0 / 6.0 + z / 24.0));
-    let drift = nalgebra::Matrix2::new(1.0, 0.5 * h, 0.0, 1.0);
-    let kick = nalgebra::Matrix2::new(1.0, 0.0, -h * omega2 * phi, r);
-    let s = drift * kick * drift;
+    // One split step of (x₀, ẋ₀), column by column (see the module's documentation).
+    let step = |x0: f64, v0: f64| {
+        let a0 = -omega2 * x0 - c * v0;
+        let (x1, v1) = (x0 + 0.5 * h * v0 + 0.125 * h * h * a0, v0 + 0.5 * h * a0);
+        let v2 = v0 + r * (v1 - v0) - h * phi * omega2 * (x1 - x0);
+        (x1 + 0.5 * h * v2 + 0.125 * h * h * a0, v2 + 0.5 * h * a0)
+    };
+    let ((a, c1), (b, d)) = (step(1.0, 0.0), step(0.0, 1.0));
+    let s = nalgebra::Matrix2::new(a, b, c1, d);
     let (tr, det) = (s.trace(), s.determinant());
     let disc = tr * tr - 4.0 * det;
     if disc >= 0.0 {
@@ -190,9 +195,9 @@ fn split_radius(omega2: f64, c: f64, h: f64) -> f64 {
     }
 }
 
-/// The step limit of the plant integrated by `integrator` (for [`Integrator::Rk4`], or a
-/// rigid robot: [`step_limit`]; for [`Integrator::Imex`] on the flexible robot: the explicit
-/// part's contact mode, see the module's documentation).
+/// The step limit of the plant integrated by `integrator` (for [`Integrator::Rk4`]:
+/// [`step_limit`]; for [`Integrator::Imex`], rigid or flexible: the explicit part's contact
+/// mode, see the module's documentation; the links' inertia is declared implicit in both).
 ///
 /// `None` when the mass matrix or the eigenvalues cannot be computed (non-finite data).
 pub fn step_limit_for(
@@ -204,7 +209,7 @@ pub fn step_limit_for(
     contact: (f64, f64),
     normal: nalgebra::Vector3<f64>,
 ) -> Option<StepLimit> {
-    if integrator == Integrator::Rk4 || flexible.is_none() {
+    if integrator == Integrator::Rk4 {
         return step_limit(rigid, flexible, frame, q0, contact, normal);
     }
     let (m, jn) = mass_and_normal_jacobian(rigid, frame, q0, normal)?;
@@ -243,7 +248,9 @@ mod tests {
         // Undamped: the Störmer–Verlet bound hω = 2; pure damping: RK4's real edge.
         assert!(split_radius(1.0, 0.0, 1.99) <= 1.0 + 1e-12);
         assert!(split_radius(1.0, 0.0, 2.01) > 1.0);
-        assert!(split_radius(0.0, 1.0, 2.78) <= 1.0 + 1e-12);
-        assert!(split_radius(0.0, 1.0, 2.80) > 1.0);
+        // Without stiffness the velocity's factor is 1 − (z/2)(1 + R(−z)), z = ch, which
+        // reaches −1 at z(1 + R(−z)) = 4: between 2.46 (3.96) and 2.48 (4.04).
+        assert!(split_radius(0.0, 1.0, 2.46) <= 1.0 + 1e-12);
+        assert!(split_radius(0.0, 1.0, 2.48) > 1.0);
     }
 }

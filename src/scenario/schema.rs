@@ -273,22 +273,23 @@ pub struct SimulationSpec {
 /// - `rk4` (default): classical RK4 on the whole state, every mode explicit. The flexible
 ///   LWR-III's joint dampers on the light wrist give a real mode near `−4.5e4 1/s`, so RK4
 ///   needs steps of about 50 µs.
-/// - `imex`: Strang splitting (Strang 1968) of the flexible plant into the stiff joint
-///   subsystem (joint springs and dampers with the motor torque, link drift, mass matrix
-///   frozen), solved implicitly by the two-stage L-stable SDIRK of order 2 (Alexander 1977),
-///   and the rest (gravity, Coriolis, environment, pushes, motor torque on the links) as an
-///   RK4 kick at frozen positions: `A(h/2) B(h) A(h/2)`, second order, 1-2 steps per 1 ms
-///   controller period (`physics_step = 1e-3` or `5e-4`). On `paper-sim-a` at 1 ms it stays
-///   within 2.2 µm and 0.54 mN of RK4 at 50 µs (`tests/imex.rs`). The step check then
-///   covers the explicit part only (the contact mode). For the rigid robot nothing is stiff
-///   and `imex` is RK4. See `runner::plant::Plant::step_imex`.
+/// - `imex`: core's Strang splitting (Strang 1968, `phorce_core::integrators::Imex`) of the
+///   same plant diagram into the stiff linear part its blocks declare (joint springs and
+///   dampers, rotors, the links' inertia with the mass matrix frozen), solved implicitly by
+///   the two-stage L-stable SDIRK of order 2 (Alexander 1977) with everything else held at
+///   the step's start, and the rest (the change over the step of gravity, Coriolis,
+///   environment and pushes) as an RK4 kick at frozen positions: `A(h/2) B(h) A(h/2)`,
+///   second order, 1-2 steps per 1 ms controller period (`physics_step = 1e-3` or `5e-4`).
+///   On `paper-sim-a` at 1 ms it stays within a few µm and mN of RK4 at 50 µs
+///   (`tests/imex.rs`). The step check then covers the explicit part only (the contact
+///   mode), for rigid and flexible robots.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Integrator {
     /// Classical RK4 on the whole state.
     #[default]
     Rk4,
-    /// Strang splitting: implicit joint spring-damper, explicit RK4 for the rest.
+    /// Strang splitting: the declared stiff linear part implicit, explicit RK4 for the rest.
     Imex,
 }
 
