@@ -41,7 +41,7 @@ use common::narrate;
 use std::f64::consts::FRAC_PI_2;
 use std::sync::Arc;
 
-use nalgebra::{Const, Isometry3, SVector, Translation3, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{Const, Isometry3, SVector, Translation3, Vector3, Vector6};
 use phorce::control::{
     ControlledRobot, Measurement, Reference, UnifiedController, UnifiedParams, UnifiedState,
     Variant,
@@ -52,7 +52,8 @@ use phorce::core::integrators::Imex;
 use phorce::core::simulation::Simulation;
 use phorce::dynamics::algorithms::{ReferenceFrame, frame_jacobian, gravity};
 use phorce::dynamics::blocks::{
-    MotorBlock, RigidBodyBlock, add_flexible_joint_robot_with_externals, wire_environment,
+    MotorBlock, RigidBodyBlock, add_flexible_joint_robot_with_externals, frame_pose,
+    wire_environment,
 };
 use phorce::dynamics::environment::{Environment, EnvironmentBlock, Wall};
 use phorce::dynamics::{FlexibleJointModel, RobotData, urdf};
@@ -118,8 +119,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let q = V7::from([0.0, 0.0, 0.0, -FRAC_PI_2, 0.0, FRAC_PI_2, 0.0]);
     let g0 = *gravity(&model, &mut data, &q)?;
     let theta = q + g0.component_div(&k);
-    frame_jacobian(&model, &mut data, &q, ee, ReferenceFrame::WorldAligned)?;
-    let x0 = *data.frame_placement(ee);
+    let x0 = frame_pose(&model, &mut data, &q, ee)?;
     // The diagram's state: links (q, q̇), spring deflections θ − q, motors (θ, θ̇), the
     // wall block's copy of the contact frame's pose.
     let mut x = vec![0.0; plant.state_dim()];
@@ -141,10 +141,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "The set-point: 0.21 m below the start, keeping the start's orientation, and the desired wrench: 5 N from the wall on the robot (F_d; Sec. IV).",
     );
     let reference = Reference::constant(
-        Isometry3::from_parts(
-            Translation3::new(-0.39, 0.0, 0.5),
-            UnitQuaternion::from_matrix(&x0.rotation),
-        ),
+        Isometry3::from_parts(Translation3::new(-0.39, 0.0, 0.5), x0.rotation),
         Vector6::new(0.0, 0.0, 5.0, 0.0, 0.0, 0.0),
     );
     let (mut theta, mut theta_d) = (V7::zeros(), V7::zeros());
