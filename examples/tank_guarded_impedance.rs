@@ -145,7 +145,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Vector6::new(0.0, 0.0, 5.0, 0.0, 0.0, 0.0),
     );
     let (mut theta, mut theta_d) = (V7::zeros(), V7::zeros());
-    let mut f_ext = Vector6::zeros();
     let mut tau = V7::zeros();
     let mut motor_work = 0.0;
     println!(
@@ -164,7 +163,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
         let twist = *frame_jacobian(&model, &mut data, &q, ee, ReferenceFrame::WorldAligned)? * qd;
         let pose = EnvironmentBlock::<Arc<Wall>>::pose_from_state(&s[env.clone()]);
-        f_ext = wall.contact(&pose, &twist).wrench;
+        let f_ext = wall.contact(&pose, &twist).wrench;
         let m = Measurement {
             position: &theta,
             velocity: &theta_d,

@@ -211,8 +211,9 @@ pub enum PlantIntegrator {
     /// Classical RK4 on the whole diagram.
     Rk4(Rk4),
     /// The Strang splitting with the declared stiff linear part (joint springs and dampers,
-    /// rotors, links with `M(q₀)` frozen) implicit.
-    Imex(Imex),
+    /// rotors, links with `M(q₀)` frozen) implicit (boxed: its buffers' handles are larger
+    /// than RK4's).
+    Imex(Box<Imex>),
 }
 
 impl PlantIntegrator {
@@ -220,7 +221,7 @@ impl PlantIntegrator {
     pub fn new(integrator: Integrator) -> Self {
         match integrator {
             Integrator::Rk4 => Self::Rk4(Rk4::default()),
-            Integrator::Imex => Self::Imex(Imex::default()),
+            Integrator::Imex => Self::Imex(Box::default()),
         }
     }
 }
