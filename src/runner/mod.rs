@@ -1,6 +1,6 @@
 //! The scenario runner: the plant, a diagram of `phorce-dynamics` blocks ([`diagram`])
-//! integrated by core's RK4 through `Simulation` at a fixed physics step (or, with
-//! `simulation.integrator = "imex"`, the Strang splitting of [`plant`]), the unified
+//! integrated through `Simulation` at a fixed physics step by core's RK4 (or, with
+//! `simulation.integrator = "imex"`, core's IMEX Strang splitting on the same diagram), the unified
 //! controller sampled at its rate with zero-order hold, the phase schedule, the `F_ext`
 //! sensor (ideal or a first-order low-pass as the paper's observer), and a recording of every
 //! signal and every block's energy (the plant's from its energy ledger).
@@ -26,7 +26,6 @@
 pub mod diagram;
 pub mod faults;
 pub mod metrics;
-pub mod plant;
 pub mod record;
 pub mod schedule;
 pub mod setup;
@@ -47,7 +46,7 @@ use phorce_dynamics::algorithms::gravity;
 use phorce_dynamics::{FlexibleJointModel, FrameId, RobotData, RobotModel};
 
 use crate::scenario::schema::Integrator;
-use diagram::{JointState, PlantDiagram, RunPlant};
+use diagram::{JointState, PlantDiagram};
 pub use metrics::RunMetrics;
 use record::Recording;
 use schedule::Schedule;
@@ -203,58 +202,17 @@ pub trait RunAllocator<D: Dim>: UnifiedAllocator<D> {}
 impl<D: Dim> RunAllocator<D> for DefaultAllocator where DefaultAllocator: UnifiedAllocator<D> {}
 
 /// A joint dimension the runner runs: `Const<7>` (the LWR-III, the Panda) and `Dyn` (any
-/// other number of joints). One code path; the dimension only picks the storage.
+/// other number of joints). One code path; the dimension only picks the storage. Both
+/// integrators (`rk4`, `imex`) run the same plant diagram for either.
 pub trait RunDim: Dim + Send + Sync + 'static
 where
     DefaultAllocator: RunAllocator<Self>,
 {
-    /// The `simulation.integrator = "imex"` plant (the Strang splitting of [`plant`]), which
-    /// exists for seven joints only.
-    ///
-    /// # Errors
-    /// [`RunError::Model`] for another number of joints.
-    fn imex_plant(
-        rigid: RobotModel<Self>,
-        flexible: Option<&FlexibleJointModel<Self>>,
-        frame: FrameId,
-        environment: Box<dyn phorce_dynamics::environment::Environment>,
-        x0: &JointState<Self>,
-    ) -> Result<Box<dyn RunPlant<Self>>, RunError>;
 }
 
-impl RunDim for Const<7> {
-    fn imex_plant(
-        rigid: RobotModel<Self>,
-        flexible: Option<&FlexibleJointModel<Self>>,
-        frame: FrameId,
-        environment: Box<dyn phorce_dynamics::environment::Environment>,
-        x0: &JointState<Self>,
-    ) -> Result<Box<dyn RunPlant<Self>>, RunError> {
-        Ok(Box::new(plant::ImexPlant::new(
-            rigid,
-            flexible,
-            frame,
-            environment,
-            x0,
-        )))
-    }
-}
+impl RunDim for Const<7> {}
 
-impl RunDim for Dyn {
-    fn imex_plant(
-        rigid: RobotModel<Self>,
-        _flexible: Option<&FlexibleJointModel<Self>>,
-        _frame: FrameId,
-        _environment: Box<dyn phorce_dynamics::environment::Environment>,
-        _x0: &JointState<Self>,
-    ) -> Result<Box<dyn RunPlant<Self>>, RunError> {
-        Err(RunError::Model(format!(
-            "simulation.integrator = \"imex\" runs seven-joint robots only (this one has {}); \
-             use \"rk4\"",
-            rigid.nv()
-        )))
-    }
-}
+impl RunDim for Dyn {}
 
 fn push_at(ds: &[DisturbanceSpec], t: f64) -> Vector3<f64> {
     let mut f = Vector3::zeros();
@@ -493,24 +451,15 @@ where
         subdivided = true;
     }
     let h = period / substeps as f64;
-    let mut plant: Box<dyn RunPlant<D>> = match integrator {
-        Integrator::Rk4 => Box::new(PlantDiagram::of_robot(
-            &robot,
-            frame,
-            surface,
-            !spec.disturbances.is_empty(),
-            &x,
-            h,
-        )?),
-        Integrator::Imex if armature.is_some() => {
-            return Err(RunError::Model(
-                "simulation.integrator = \"imex\" does not take robot.armature (its plant \
-                 has none); use \"rk4\""
-                    .into(),
-            ));
-        }
-        Integrator::Imex => D::imex_plant(rigid.clone(), flexible, frame, surface, &x)?,
-    };
+    let mut plant = PlantDiagram::of_robot(
+        &robot,
+        frame,
+        surface,
+        !spec.disturbances.is_empty(),
+        &x,
+        h,
+        integrator,
+    )?;
     let step = metrics::StepCheck {
         requested_s: requested,
         limit_s: limit.as_ref().map(|l| l.h_max),
@@ -726,7 +675,7 @@ where
         let mut finite = true;
         for j in 0..substeps {
             let push = push_at(spec.disturbances, t + j as f64 * h);
-            if !plant.step(&tau, &push, h) {
+            if plant.step(&tau, &push).is_err() {
                 finite = false;
                 break;
             }

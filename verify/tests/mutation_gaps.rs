@@ -983,8 +983,14 @@ fn an_audit_of_no_case_is_inconclusive_never_a_pass() {
     // fails, so the block is not passive and a pass on zero cases is a false pass.
     let active = Lumped::new(0.0, -1.0, -1.0);
     let inputs = || (Just(vec![0.0]), Just(vec![0.0, 1.0]));
-    let none = InstantaneousAudit::new(&active).with_cases(0).run(inputs()).unwrap();
+    let none = InstantaneousAudit::new(&active)
+        .with_cases(0)
+        .run(inputs())
+        .unwrap();
     assert_eq!((none.cases, none.verdict), (0, Verdict::Inconclusive));
-    let one = InstantaneousAudit::new(&active).with_cases(1).run(inputs()).unwrap();
+    let one = InstantaneousAudit::new(&active)
+        .with_cases(1)
+        .run(inputs())
+        .unwrap();
     assert_eq!(one.verdict, Verdict::Violation);
 }

@@ -9,7 +9,7 @@ use crate::error::DynamicsError;
 use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
 use crate::model::RobotModel;
 use nalgebra::{DefaultAllocator, Dim, OMatrix, OVector, U1, U6};
-use phorce_core::block::{Block, StateKind};
+use phorce_core::block::{Block, LinearPart, StateKind};
 use phorce_core::port::{Causality, Joint, PortDef, PortSpec};
 
 /// The preallocated workspace of a robot block: the algorithms' data and the joint vectors
@@ -23,7 +23,8 @@ where
     pub(crate) q: OVector<f64, D>,
     pub(crate) v: OVector<f64, D>,
     pub(crate) tau: OVector<f64, D>,
-    /// `M(q) + diag(a)` and its Cholesky factor (blocks with an armature).
+    /// `M(q) + diag(a)` and its Cholesky factor (blocks with an armature, and the declared
+    /// linear part).
     pub(crate) mass: OMatrix<f64, D, D>,
     /// A zero joint vector (RNEA's acceleration for the bias `Cq̇ + g`).
     pub(crate) zero: OVector<f64, D>,
@@ -314,6 +315,64 @@ where
         let nq = self.model.nq();
         kinds[..nq].fill(StateKind::Displacement);
         kinds[nq..].fill(StateKind::Momentum);
+    }
+
+    /// The links' inertia with `M(q₀)` frozen: `q̇ = q̇` (`A`), `q̈ = M(q₀)⁻¹ Σₖ uₖ` (`B`,
+    /// the same `M⁻¹` for every port), `yₖ = q̇` (`C`), storage Hessian `Q = diag(0, M(q₀))`.
+    /// Gravity and the Coriolis and centrifugal terms are left to the explicit part. Declared
+    /// when `nq = nv` (no quaternion joints).
+    ///
+    /// # Allocation
+    /// None: `M` and its factor live in the block's workspace.
+    fn has_linear_part(&self) -> bool {
+        self.model.nq() == self.model.nv()
+    }
+
+    fn linear_part(&self, _t: f64, x: &[f64], part: LinearPart<'_>, _scratch: &mut [f64]) {
+        let (nq, nv) = (self.model.nq(), self.model.nv());
+        let (nx, nu) = (nq + nv, nv * self.ports.len());
+        let mut guard = lock(&self.work);
+        let w = &mut *guard;
+        w.q.as_mut_slice().copy_from_slice(&x[..nq]);
+        let ok = match crba(&self.model, &mut w.data, &w.q) {
+            Ok(m) => {
+                w.mass.copy_from(m);
+                true
+            }
+            Err(_) => false,
+        };
+        // The drives' reflected rotor inertia belongs to the link inertia (`M(q) + diag(a)`,
+        // as the dynamics this block integrates).
+        if let Some(a) = &self.armature {
+            for (i, &ai) in a.iter().enumerate() {
+                w.mass[(i, i)] += ai;
+            }
+        }
+        for j in 0..nv {
+            part.a[(nq + j) * nx + j] = 1.0;
+            for i in 0..nv {
+                part.q[(nq + j) * nx + nq + i] = w.mass[(i, j)];
+            }
+            for k in 0..self.ports.len() {
+                part.c[(nq + j) * nu + k * nv + j] = 1.0;
+            }
+        }
+        // A mass matrix that is not positive definite is a bug or bad data: NaN in B makes
+        // the integrator refuse the step rather than panic.
+        let ok = ok && cholesky_in_place(&mut w.mass).is_ok();
+        for j in 0..nv {
+            w.tau.fill(0.0);
+            w.tau[j] = 1.0;
+            if ok {
+                cholesky_solve_in_place(&w.mass, &mut w.tau);
+            } else {
+                w.tau.fill(f64::NAN);
+            }
+            for k in 0..self.ports.len() {
+                let col = &mut part.b[(k * nv + j) * nx..(k * nv + j + 1) * nx];
+                col[nq..].copy_from_slice(w.tau.as_slice());
+            }
+        }
     }
 
     fn state_label(&self, index: usize) -> String {
