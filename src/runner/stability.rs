@@ -354,20 +354,39 @@ pub fn sampled_loop(
     if !phi.iter().all(|v| v.is_finite()) {
         return None;
     }
-    let spectral_radius = phi
-        .complex_eigenvalues()
-        .iter()
-        .map(|l| l.norm())
-        .fold(0.0, f64::max);
-    let discrete_damping = (ad * h)
-        .complex_eigenvalues()
-        .iter()
-        .map(|l| l.re)
-        .fold(0.0, f64::max);
+    let spectral_radius = gelfand_radius(phi);
+    // The eigenvalues of `h Λ⁻¹ D` are real and non-negative (a product of a positive
+    // definite and a positive semi-definite matrix), so the largest is its spectral radius.
+    let discrete_damping = gelfand_radius(DMatrix::from_column_slice(6, 6, (ad * h).as_slice()));
     Some(SampledLoop {
         spectral_radius,
         discrete_damping,
     })
+}
+
+/// The spectral radius `ρ(A) = lim ‖Aᵏ‖^(1/k)` (Gelfand's formula), from `k = 2⁶⁴` by repeated
+/// squaring with the scale kept apart in a logarithm (`A^(2ʲ) = e^(c_j) A_j`, `A_j` normalised
+/// before each squaring, so nothing overflows). No eigensolver: nalgebra's QR iteration does
+/// not terminate on some defective matrices of this loop (the one-period map without a
+/// spring has a Jordan block at 1), and a step check must never hang. The estimate
+/// approaches `ρ` from above; its error is `ln(κ)/2⁶⁴` for a matrix whose powers grow like
+/// `κ ρᵏ` (polynomially in `k` for Jordan blocks), far below round-off.
+fn gelfand_radius(mut a: DMatrix<f64>) -> f64 {
+    let mut log_scale = 0.0;
+    for _ in 0..64 {
+        let s = a.norm();
+        if s == 0.0 {
+            return 0.0;
+        }
+        a /= s;
+        a = &a * &a;
+        log_scale = 2.0 * (log_scale + s.ln());
+    }
+    let s = a.norm();
+    if s == 0.0 {
+        return 0.0;
+    }
+    ((log_scale + s.ln()) / 2f64.powi(64)).exp()
 }
 
 /// The task-space inverse inertia `J M⁻¹ Jᵀ` of `frame` at `q0` (world-aligned Jacobian),
