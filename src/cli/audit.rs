@@ -273,19 +273,40 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
         detail: summary(&env_report),
     });
 
-    // 4. Trajectory: the main run's books.
-    let out = runner::run(&RunSpec::main(s), &mut |_| {}).map_err(|e| failed(&e))?;
-    let b = &out.metrics.books;
-    let ctrl_scale = b.controller_storage_change_j.abs()
-        + b.controller_port_work_j.abs()
-        + b.setpoint_work_j.abs();
-    let ctrl_tol = CONTROLLER_BOOKS_TOLERANCE.at(ctrl_scale);
-    let ctrl_pass = b.controller_residual_j <= ctrl_tol;
-    let sampling = b.sampling_created_j;
-    let paid = b.sampling_paid_j;
-    let unpaid = sampling - paid;
-    let absorbed = unpaid - b.controller_residual_j;
-    lines.push(Line {
+    // 4. Trajectory: the main run's books. A run the step check refuses because its sampled
+    // loop grows (one period's spectral radius above 1: the held impedance creates energy
+    // faster than anything absorbs it) is the audit's finding, not bad input: a violation
+    // that names sampling.
+    let trajectory = 'trajectory: {
+        let out = match runner::run(&RunSpec::main(s), &mut |_| {}) {
+            Ok(out) => out,
+            Err(runner::RunError::SampledLoop {
+                rate,
+                radius,
+                damping,
+            }) => {
+                lines.push(Line {
+                audit: "trajectory (controller side)",
+                pass: false,
+                detail: format!(
+                    "not run: sampling creates energy faster than the loop absorbs it (the held impedance loop's one-period map at {rate} Hz has spectral radius {radius:.6} > 1; largest discrete damping D h/m = {damping:.3e}): the sampled controller is active at this rate"
+                ),
+            });
+                break 'trajectory None;
+            }
+            Err(e) => return Err(failed(&e)),
+        };
+        let b = &out.metrics.books;
+        let ctrl_scale = b.controller_storage_change_j.abs()
+            + b.controller_port_work_j.abs()
+            + b.setpoint_work_j.abs();
+        let ctrl_tol = CONTROLLER_BOOKS_TOLERANCE.at(ctrl_scale);
+        let ctrl_pass = b.controller_residual_j <= ctrl_tol;
+        let sampling = b.sampling_created_j;
+        let paid = b.sampling_paid_j;
+        let unpaid = sampling - paid;
+        let absorbed = unpaid - b.controller_residual_j;
+        lines.push(Line {
         audit: "trajectory (controller side)",
         pass: ctrl_pass,
         detail: if ctrl_pass {
@@ -310,7 +331,7 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
             )
         },
     });
-    lines.push(Line {
+        lines.push(Line {
         audit: "trajectory (sampling, informational)",
         pass: true,
         detail: format!(
@@ -321,59 +342,61 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
             b.joint_dissipation_j + b.environment_dissipation_j
         ),
     });
-    // The plant's books close to the integrator's accuracy, not to round-off: RK4 at the
-    // scenarios' 50 µs leaves ~1e-10 of the energy turned over; the imex splitting at 1 ms
-    // leaves 1.6e-6, set at impacts whose onset inside a step it does not locate (5.3e-7 at
-    // 0.5 ms; tests/imex.rs), so its tolerance is ten times RK4's.
-    let rel = match s.simulation.integrator {
-        crate::scenario::schema::Integrator::Rk4 => 1e-6,
-        crate::scenario::schema::Integrator::Imex => 1e-5,
-    };
-    let plant_ok = b.plant_residual_j.abs() <= rel * b.plant_scale_j.max(1.0);
-    lines.push(Line {
-        audit: "trajectory (plant books)",
-        pass: plant_ok,
-        detail: format!(
-            "residual {:.3e} J of {:.3e} J",
-            b.plant_residual_j, b.plant_scale_j
-        ),
-    });
-    if let Some(t) = &out.metrics.tank {
-        let closes = t.ledger_residual_j.abs() <= 1e-9 * (1.0 + t.from_dissipation_j.abs());
-        let mut detail = format!(
-            "residual {:.2e} J, overdraft {:.2e} J",
-            t.ledger_residual_j, t.overdraft_j
-        );
-        if t.bound_violations > 0 {
-            let _ = write!(
-                detail,
-                "; {} intervals exceeded tank.max_joint_speed = {} rad/s",
-                t.bound_violations, s.tank.max_joint_speed
-            );
-        }
-        if t.unpaid_sampling_j > 0.0 {
-            let _ = write!(
-                detail,
-                "; the empty tank could not pay {:.3e} J of what sampling created",
-                t.unpaid_sampling_j
-            );
-        }
-        if t.overdraft_j > 0.0 {
-            let _ = write!(
-                detail,
-                ": the tank delivered {:.3e} J beyond its reservation (raise tank.max_joint_speed or slow the motion)",
-                t.overdraft_j
-            );
-        }
-        if !closes {
-            let _ = write!(detail, ": the ledger does not close");
-        }
+        // The plant's books close to the integrator's accuracy, not to round-off: RK4 at the
+        // scenarios' 50 µs leaves ~1e-10 of the energy turned over; the imex splitting at 1 ms
+        // leaves 1.6e-6, set at impacts whose onset inside a step it does not locate (5.3e-7 at
+        // 0.5 ms; tests/imex.rs), so its tolerance is ten times RK4's.
+        let rel = match s.simulation.integrator {
+            crate::scenario::schema::Integrator::Rk4 => 1e-6,
+            crate::scenario::schema::Integrator::Imex => 1e-5,
+        };
+        let plant_ok = b.plant_residual_j.abs() <= rel * b.plant_scale_j.max(1.0);
         lines.push(Line {
-            audit: "trajectory (tank ledger)",
-            pass: closes && t.overdraft_j == 0.0,
-            detail,
+            audit: "trajectory (plant books)",
+            pass: plant_ok,
+            detail: format!(
+                "residual {:.3e} J of {:.3e} J",
+                b.plant_residual_j, b.plant_scale_j
+            ),
         });
-    }
+        if let Some(t) = &out.metrics.tank {
+            let closes = t.ledger_residual_j.abs() <= 1e-9 * (1.0 + t.from_dissipation_j.abs());
+            let mut detail = format!(
+                "residual {:.2e} J, overdraft {:.2e} J",
+                t.ledger_residual_j, t.overdraft_j
+            );
+            if t.bound_violations > 0 {
+                let _ = write!(
+                    detail,
+                    "; {} intervals exceeded tank.max_joint_speed = {} rad/s",
+                    t.bound_violations, s.tank.max_joint_speed
+                );
+            }
+            if t.unpaid_sampling_j > 0.0 {
+                let _ = write!(
+                    detail,
+                    "; the empty tank could not pay {:.3e} J of what sampling created",
+                    t.unpaid_sampling_j
+                );
+            }
+            if t.overdraft_j > 0.0 {
+                let _ = write!(
+                    detail,
+                    ": the tank delivered {:.3e} J beyond its reservation (raise tank.max_joint_speed or slow the motion)",
+                    t.overdraft_j
+                );
+            }
+            if !closes {
+                let _ = write!(detail, ": the ledger does not close");
+            }
+            lines.push(Line {
+                audit: "trajectory (tank ledger)",
+                pass: closes && t.overdraft_j == 0.0,
+                detail,
+            });
+        }
+        Some((json!(b), ctrl_tol, sampling, paid))
+    };
 
     // Report.
     let passive = lines.iter().all(|l| l.pass);
@@ -421,10 +444,10 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
                     "tolerance_w": c.tolerance,
                 })),
             },
-            "books": b,
-            "controller_books_tolerance_j": ctrl_tol,
-            "sampling_created_j": sampling,
-            "sampling_paid_j": paid,
+            "books": trajectory.as_ref().map(|t| &t.0),
+            "controller_books_tolerance_j": trajectory.as_ref().map(|t| t.1),
+            "sampling_created_j": trajectory.as_ref().map(|t| t.2),
+            "sampling_paid_j": trajectory.as_ref().map(|t| t.3),
         })
         .as_object()
         .cloned()
