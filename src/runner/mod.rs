@@ -97,7 +97,7 @@ pub enum RunError {
          rigid drives their armature (robot.armature)"
     )]
     SampledLoop {
-        /// The controller rate [Hz].
+        /// The controller rate \[Hz\].
         rate: f64,
         /// The spectral radius of one period.
         radius: f64,

@@ -29,7 +29,7 @@
 //! (`x += τẋ + τ²a₀/2`, `ẋ += τa₀`, exact for SDIRK2 of order 2), and gives the RK4 kick
 //! `B(h)` at frozen position the change `−ω²(x − x₀) − c(ẋ − ẋ₀)`: with `w = ẋ − ẋ₀`,
 //! `w ← R(−ch) w − hφ(−ch) ω²(x − x₀)`, `φ(z) = 1 + z/2 + z²/6 + z³/24` (RK4's weight on a
-//! constant forcing). One step is a linear map `S(h)` of `(x₀, ẋ₀)` ([`split_radius`]
+//! constant forcing). One step is a linear map `S(h)` of `(x₀, ẋ₀)` (`split_radius`
 //! composes it), and the limit is the largest `h` with spectral radius `ρ(S(m h)) ≤ 1`
 //! (undamped: `hω ≤ 2`, the Störmer–Verlet bound; without stiffness: `ch(1 + R(−ch)) ≤ 4`,
 //! `ch ≤ 2.47`). Why the explicit part alone: the joint springs and

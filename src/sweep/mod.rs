@@ -1,7 +1,7 @@
 //! Parameter sweeps and audit campaigns: one base scenario, parameters over any of its keys,
 //! every combination run, one row per run in a results table.
 //!
-//! - [`SweepFile`] is the file (TOML, see [`file`]), validated with the paths of its fields;
+//! - [`SweepFile`] is the file (TOML, see [`file`](mod@file)), validated with the paths of its fields;
 //! - [`Plan`] is the file resolved: the base scenario as TOML and each parameter's levels as
 //!   `--set` arguments, so that every run is the base scenario with settings, loaded and
 //!   validated exactly as `phorce run BASE --set ...` would load it (one path), and a run's
