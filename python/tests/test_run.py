@@ -96,14 +96,14 @@ def test_schedule_is_the_runners(sim_a):
     """phorce.Schedule of the scenario gives the set-point and phase the runner recorded (the
     runner's own schedule, read through the binding), at every recorded instant."""
     r = sim_a
-    start = [r["setpoint_x"][0], r["setpoint_y"][0], r["setpoint_z"][0]]
+    start = [r["setpoint.position.x"][0], r["setpoint.position.y"][0], r["setpoint.position.z"][0]]
     s = phorce.Schedule.from_scenario("paper-sim-a", start)
     assert s.duration == pytest.approx(r["t"][-1], abs=1e-9)
     for k in range(0, len(r["t"]), 7):
         ref = s.at(r["t"][k])
-        assert ref["phase"] == r["phase"][k]
+        assert ref["phase"] == r["schedule.phase"][k]
         np.testing.assert_allclose(
-            ref["setpoint"], [r["setpoint_x"][k], r["setpoint_y"][k], r["setpoint_z"][k]], rtol=0, atol=1e-12
+            ref["setpoint"], [r["setpoint.position.x"][k], r["setpoint.position.y"][k], r["setpoint.position.z"][k]], rtol=0, atol=1e-12
         )
 
 
