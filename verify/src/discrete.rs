@@ -288,10 +288,16 @@ impl<'a> DiscreteAudit<'a> {
         if let Some(err) = error.into_inner() {
             return Err(err);
         }
+        let cases = failed_at.get().unwrap_or(evaluated.get());
         let mut report = DiscreteReport {
             name: self.name.clone(),
-            verdict: Verdict::Pass,
-            cases: failed_at.get().unwrap_or(evaluated.get()),
+            // No case evaluated (`with_cases(0)`): no evidence, never a pass.
+            verdict: if cases == 0 {
+                Verdict::Inconclusive
+            } else {
+                Verdict::Pass
+            },
+            cases,
             seed: self.seed,
             min_margin: min_margin.get(),
             counterexample: None,

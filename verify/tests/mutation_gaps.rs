@@ -445,6 +445,13 @@ fn the_discrete_audit_runs_the_cases_and_seed_it_is_given() {
     assert_eq!(a, b);
     let c = audit(8).run(runs()).unwrap();
     assert_ne!(a.min_margin, c.min_margin, "{a} / {c}");
+    // Regression: zero cases evaluated nothing and reported a pass; now no evidence, no pass.
+    let none = DiscreteAudit::new(&law).with_cases(0).run(runs()).unwrap();
+    assert_eq!(
+        (none.cases, none.verdict),
+        (0, Verdict::Inconclusive),
+        "{none}"
+    );
 }
 
 // ---------------------------------------------------------------------------------------
