@@ -10,8 +10,9 @@ pub enum Verdict {
     /// At least one case violated it by more than its tolerance; the report says where.
     Violation,
     /// Neither a witness of a violation nor a certificate of passivity was found: the LTI
-    /// test's level-set iteration did not settle, or an instantaneous audit judged no case
-    /// (every case at a kink of the storage, or no case evaluated at all).
+    /// test's level-set iteration did not settle, an instantaneous audit judged no case
+    /// (every case at a kink of the storage, or none evaluated), or a discrete audit
+    /// evaluated none.
     Inconclusive,
 }
 
