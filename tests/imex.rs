@@ -36,9 +36,9 @@ fn max_diff(a: &RunOutput, b: &RunOutput, c: usize) -> f64 {
 /// step-halving error is < 1e-8).
 ///
 /// Tolerances: 10 µm on the end-effector position (the approach is 6 cm, the wall gives 2 cm
-/// per 5 N; measured 2.2 µm at 1 ms, 0.56 µm at 0.5 ms) and 2.5 mN on the contact force (a
-/// fortieth of the 2 % regulation band of 0.1 N; measured 0.54 mN at 1 ms, 0.13 mN at
-/// 0.5 ms). The splitting is second order: halving the step must shrink both by at least 3.
+/// per 5 N; measured with core's Imex 1.87 µm at 1 ms, 0.46 µm at 0.5 ms) and 2.5 mN on the
+/// contact force (a fortieth of the 2 % regulation band of 0.1 N; measured 1.03 mN at 1 ms,
+/// 0.26 mN at 0.5 ms). The splitting is second order: halving the step must shrink both by at least 3.
 #[test]
 fn imex_at_one_millisecond_tracks_rk4_at_fifty_microseconds_on_paper_sim_a() {
     let reference = paper_sim_a(Integrator::Rk4, 5e-5);

@@ -111,10 +111,7 @@ fn rk4_limit<D: Dim>(
 where
     DefaultAllocator: JointAllocator<D>,
 {
-    let (mut m, jn) = mass_and_normal_jacobian(rigid, frame, q0, normal)?;
-    for (i, a) in armature.unwrap_or(&[]).iter().enumerate() {
-        m[(i, i)] += a;
-    }
+    let (m, jn) = mass_and_normal_jacobian(rigid, armature, frame, q0, normal)?;
     let jtj = &jn * jn.transpose();
     let (k_e, d_e) = (contact.0 * &jtj, contact.1 * &jtj);
     let m_inv = m.try_inverse()?;
@@ -169,9 +166,11 @@ fn diagonal(entries: impl ExactSizeIterator<Item = f64>) -> DMatrix<f64> {
     DMatrix::from_diagonal(&DVector::from_iterator(entries.len(), entries))
 }
 
-/// `M(q0)` and the normal row `J_n = nᵀJ_v(q0)` of the contact frame, as a column.
+/// `M(q0) + diag(armature)` and the normal row `J_n = nᵀJ_v(q0)` of the contact frame, as a
+/// column.
 fn mass_and_normal_jacobian<D: Dim>(
     rigid: &RobotModel<D>,
+    armature: Option<&[f64]>,
     frame: FrameId,
     q0: &OVector<f64, D>,
     normal: Vector3<f64>,
@@ -181,7 +180,11 @@ where
 {
     let n = q0.len();
     let mut data = RobotData::new(rigid);
-    let m = DMatrix::from_column_slice(n, n, crba(rigid, &mut data, q0).ok()?.as_slice());
+    let mut m = DMatrix::from_column_slice(n, n, crba(rigid, &mut data, q0).ok()?.as_slice());
+    // The rigid drives' armature is link inertia too (`M(q0) + diag(a)`).
+    for (i, a) in armature.unwrap_or(&[]).iter().enumerate() {
+        m[(i, i)] += a;
+    }
     let jac = frame_jacobian(rigid, &mut data, q0, frame, ReferenceFrame::WorldAligned).ok()?;
     let jv = DMatrix::from_fn(3, n, |r, c| jac[(r, c)]);
     Some((m, (normal.transpose() * jv).transpose()))
@@ -278,11 +281,7 @@ where
     if integrator == Integrator::Rk4 {
         return rk4_limit(rigid, flexible, armature, frame, q0, contact, normal);
     }
-    let (mut m, jn) = mass_and_normal_jacobian(rigid, frame, q0, normal)?;
-    // The rigid drives' armature is link inertia too (`M(q0) + diag(a)`).
-    for (i, a) in armature.unwrap_or(&[]).iter().enumerate() {
-        m[(i, i)] += a;
-    }
+    let (m, jn) = mass_and_normal_jacobian(rigid, armature, frame, q0, normal)?;
     let inv_mass = jn.dot(&m.cholesky()?.solve(&jn));
     let (omega2, c) = (contact.0 * inv_mass, contact.1 * inv_mass);
     if !(omega2.is_finite() && c.is_finite()) {
