@@ -118,25 +118,22 @@ impl Controller {
         flexible_json: Option<PathBuf>,
         scenario: Option<&ScenarioFile>,
     ) -> PyResult<ControlledRobot<Dyn>> {
-        let rigid: RobotModel<Dyn> = match &urdf_path {
-            Some(p) => urdf::load_file::<Dyn>(p).map_err(bad_input)?,
-            None => {
-                let (rigid, _) =
-                    setup::lwr3().map_err(|e| bad_input(format!("robot model: {e}")))?;
-                if scenario
-                    .is_some_and(|s| s.robot.joints == phorce::scenario::schema::Joints::Flexible)
-                    && flexible_json.is_none()
-                {
-                    // The scenario's LWR-III with its shipped joint elasticity.
-                    let f = FlexibleJointModel::from_json_str(
-                        rigid.to_dyn(),
-                        include_str!("../../models/lwr3_flexible.json"),
-                    )
-                    .map_err(bad_input)?;
-                    return Ok(ControlledRobot::Flexible(f));
+        let rigid: RobotModel<Dyn> = match (&urdf_path, scenario) {
+            (Some(p), _) => urdf::load_file::<Dyn>(p).map_err(bad_input)?,
+            (None, Some(s)) => {
+                // The scenario's own robot (`[robot]`: the LWR-III by default, or its URDF),
+                // as the runner builds it; a rigid robot's controller is built without the
+                // drives' armature, as the runner's is.
+                let robot = setup::robot::<Dyn>(s).map_err(|e| bad_input(e.to_string()))?;
+                match (robot.flexible, &flexible_json) {
+                    (Some(f), None) => return Ok(ControlledRobot::Flexible(f)),
+                    _ => robot.rigid,
                 }
-                rigid.to_dyn()
             }
+            (None, None) => setup::lwr3()
+                .map_err(|e| bad_input(format!("robot model: {e}")))?
+                .0
+                .to_dyn(),
         };
         match flexible_json {
             Some(p) => {
@@ -358,7 +355,9 @@ impl Controller {
     /// scenario, see `phorce.scenarios()`), with its gains, rate and tank exactly as the
     /// runner builds them; `variant` overrides the scenario's. With `urdf` (and `ee_frame`) the
     /// gains drive another robot (rigid, or flexible with `flexible`); without, the scenario's
-    /// LWR-III. The initial tank energy is the scenario's `tank.initial_energy`, or
+    /// own robot (its `[robot]`: the LWR-III unless it names a URDF, rigid or flexible as it
+    /// says, the controller of a rigid robot without the drives' armature, as the runner
+    /// builds it). The initial tank energy is the scenario's `tank.initial_energy`, or
     /// `T_l + E_T` when the scenario derives it from the task energy (Sec. III-G, from the
     /// scenario's set-point), else `T_l`.
     #[staticmethod]
@@ -376,11 +375,12 @@ impl Controller {
             let initial = match (&s.tank.initial_energy, &s.tank.initial_from_task_energy) {
                 (Some(e), _) => *e,
                 (None, Some(m)) => {
-                    let (rigid, _) = setup::lwr3().map_err(bad_input)?;
-                    let q0 = nalgebra::SVector::<f64, 7>::from_iterator(
-                        s.robot.q0_deg.iter().map(|d| d.to_radians()),
-                    );
-                    let p0 = setup::pose_at(&rigid, &s.robot.frame, &q0)
+                    // The set-point defaults to the start pose of the scenario's own robot.
+                    let robot = setup::robot::<Dyn>(&s).map_err(|e| bad_input(e.to_string()))?;
+                    let q0 = setup::initial_state_of(&s, &robot)
+                        .map_err(|e| bad_input(e.to_string()))?
+                        .q;
+                    let p0 = setup::pose_at(&robot.rigid, &s.robot.frame, &q0)
                         .map_err(bad_input)?
                         .translation
                         .vector;

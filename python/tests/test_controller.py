@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import phorce
-from conftest import PANDA
+from conftest import PANDA, ROOT
 
 RNG = np.random.default_rng(17)
 
@@ -65,6 +65,24 @@ def test_flexible_scenario_controller_python_equals_rust():
     np.testing.assert_allclose(taus, b.replay(q, qd, f, theta=th, theta_d=thd), rtol=0, atol=1e-12)
     with pytest.raises(phorce.BadInputError, match="pass theta= and theta_d="):
         a.tick(q[0], qd[0], f[0])
+
+
+@pytest.mark.parametrize(
+    "scenario, nv, flexible",
+    [("robots/ur5-fig7", 6, False), ("robots/panda-fig7", 7, False), ("paper-sim-a", 7, True)],
+)
+def test_from_scenario_drives_the_scenario_s_own_robot(scenario, nv, flexible):
+    """A scenario whose [robot] names a URDF gets a controller for that robot (the UR5 has
+    six joints, the LWR-III seven), rigid or flexible as the scenario says; the default
+    [robot] stays the flexible LWR-III."""
+    path = ROOT / "scenarios" / f"{scenario}.toml"
+    c = phorce.Controller.from_scenario(str(path))
+    assert (c.nv, c.flexible) == (nv, flexible)
+    # A tick reads and writes the scenario robot's size (at q = 0 the UR5 is stretched out,
+    # near-singular: the controller's documented safe path still gives a finite torque).
+    if not flexible:
+        tau = c.tick(np.zeros(nv), np.zeros(nv), np.zeros(6))
+        assert tau.shape == (nv,) and np.all(np.isfinite(tau))
 
 
 def test_at_rest_on_the_setpoint_the_torque_is_gravity():

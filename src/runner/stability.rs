@@ -99,6 +99,8 @@ where
 }
 
 /// [`step_limit`] with the rigid joints' `armature` on `M(q0)`'s diagonal.
+///
+/// `None` also when the eigenvalue iteration does not converge (faer's `EvdError`).
 fn rk4_limit<D: Dim>(
     rigid: &RobotModel<D>,
     flexible: Option<&FlexibleJointModel<D>>,
@@ -152,7 +154,12 @@ where
     if !a.iter().all(|v| v.is_finite()) {
         return None;
     }
-    let eigs: Vec<Complex<f64>> = a.complex_eigenvalues().iter().copied().collect();
+    // faer's Schur (QR) iteration returns `EvdError::NoConvergence` at its iteration limit;
+    // nalgebra's `complex_eigenvalues` has no limit and can loop on a matrix it cannot reduce
+    // (one such QR hung the sampled loop's check, which now uses no eigensolver).
+    let eigs: Vec<Complex<f64>> = faer::Mat::<f64>::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)])
+        .eigenvalues()
+        .ok()?;
     let fastest = eigs
         .iter()
         .copied()
