@@ -44,7 +44,11 @@ try:
         out[f"ray_batch{b}_s"] = time.perf_counter() - t; out[f"ray_batch{b}_tasks"] = r.tasks
         assert Path(r.table).read_text() == (tmp / "local" / "ovh" / "results.csv").read_text()
     out["runs"] = N
-    out["overhead_per_task_ms"] = 1e3 * (out["ray_batch1_s"] - out[f"ray_batch{N}_s"]) / (N - 1)
+    # The N one-run tasks run on the head's 2 CPUs at once, so their wall time is not a sum:
+    # 2 x that wall time is what the workers spent at most, less the runs' own time (the
+    # local single-thread figure) is the overhead; per task, an upper bound.
+    out["sweep_call_overhead_s"] = out[f"ray_batch{N}_s"] - out["local_1_thread_s"]
+    out["task_overhead_bound_ms"] = 1e3 * (2 * out["ray_batch1_s"] - out["local_1_thread_s"]) / N
     print(json.dumps(out, indent=1))
 finally:
     ray.shutdown()
