@@ -192,6 +192,15 @@ pub trait Block: Send + Sync {
     /// integrator books that block's dissipation from the implicit substeps.
     fn linear_part(&self, _t: f64, _x: &[f64], _part: LinearPart<'_>, _scratch: &mut [f64]) {}
 
+    /// [`Block::linear_part`] for a caller that reads only `A` and `Q` (an IMEX integrator,
+    /// [`crate::integrators::Imex`]): `A` and `Q` as [`Block::linear_part`] writes them,
+    /// while `B`, `C` and `D` may be left as the caller zeroed them. The default writes the
+    /// whole part; a diagram skips the columns of its exported inputs, which only `B` and
+    /// `D` need.
+    fn linear_state_part(&self, t: f64, x: &[f64], part: LinearPart<'_>, scratch: &mut [f64]) {
+        self.linear_part(t, x, part, scratch);
+    }
+
     /// Marks, for each of the block's ledger rows ([`Block::ledger_rows`]) from `flags[0]`,
     /// whether it belongs to a block that declares a linear part; returns the number of rows
     /// written. The default marks its one row with [`Block::has_linear_part`]; a diagram

@@ -5,7 +5,7 @@ use crate::block::{Block, LinearPart, port_values_len};
 use crate::error::CoreError;
 use crate::ledger::{EnergyLedger, LedgerRow};
 
-use super::lu::{lu_in_place, lu_solve};
+use super::sparse_lu::SparseLu;
 use super::{Integrator, Rk4};
 
 /// `γ = 1 − 1/√2` of the two-stage L-stable SDIRK (Alexander 1977).
@@ -98,69 +98,61 @@ pub struct Imex {
     k: Vec<f64>,
     acc: Vec<f64>,
     qc: Vec<f64>,
-    work: Vec<f64>,
-    rhs: Vec<f64>,
     part: Vec<f64>,
     lin_scratch: Vec<f64>,
-    stiff: Vec<usize>,
-    ns: usize,
+    /// The structural nonzeros of `L` and of `Q` seen so far (column-major `n × n`): the
+    /// union over the steps, so a value that is zero at one state stays in the structure.
+    l_pattern: Vec<bool>,
+    q_pattern: Vec<bool>,
+    /// The same as `(row, column)` lists.
+    l_nz: Vec<(usize, usize)>,
+    q_nz: Vec<(usize, usize)>,
+    /// The states with storage (a nonzero row of `Q`).
     stored: Vec<usize>,
-    nq: usize,
     q_off: usize,
-    lu: Vec<f64>,
-    perm: Vec<usize>,
+    /// `I − (h/2)γL`, factored over `L`'s structure.
+    lu: SparseLu,
     kick: Option<EnergyLedger>,
     linear_rows: Vec<bool>,
     explicit: Rk4,
 }
 
 impl Imex {
-    /// `L[i, j]` (column-major, `n × n`, the first matrix of the linear part).
-    #[inline]
-    fn l(&self, n: usize, i: usize, j: usize) -> f64 {
-        self.part[j * n + i]
-    }
-
-    /// `½(x₀ + δ)ᵀQ(x₀ + δ)` over the states with storage.
+    /// `½(x₀ + δ)ᵀQ(x₀ + δ)` over `Q`'s structure.
     fn storage_of(&self, n: usize, delta: &[f64]) -> f64 {
         let q = &self.part[self.q_off..];
         let mut s = 0.0;
-        for &j in &self.stored[..self.nq] {
-            let xj = self.x0[j] + delta[j];
-            let mut col = 0.0;
-            for &i in &self.stored[..self.nq] {
-                col += q[j * n + i] * (self.x0[i] + delta[i]);
-            }
-            s += xj * col;
+        for &(i, j) in &self.q_nz {
+            s += (self.x0[i] + delta[i]) * q[j * n + i] * (self.x0[j] + delta[j]);
         }
         0.5 * s
     }
 
     /// `(x₀ + δ)ᵀ Q c` over the states with storage.
     fn forcing_power(&self, delta: &[f64]) -> f64 {
-        self.stored[..self.nq]
+        self.stored
             .iter()
             .map(|&i| (self.x0[i] + delta[i]) * self.qc[i])
             .sum()
     }
 
-    /// Solves `(I − dtγL) y = r` in place (the stiff rows through the LU factors, the others
-    /// are `y = r`).
-    fn solve(&mut self, r: &mut [f64]) {
-        let ns = self.ns;
-        for (k, &i) in self.stiff[..ns].iter().enumerate() {
-            self.rhs[k] = r[i];
+    /// Merges the nonzeros of the `n × n` matrix at `m` into `pattern` and rebuilds `nz`
+    /// when it grew; returns whether it did.
+    fn grow(m: &[f64], n: usize, pattern: &mut [bool], nz: &mut Vec<(usize, usize)>) -> bool {
+        let mut grown = false;
+        for (v, s) in m[..n * n].iter().zip(pattern.iter_mut()) {
+            if *v != 0.0 && !*s {
+                *s = true;
+                grown = true;
+            }
         }
-        lu_solve(
-            &self.lu[..ns * ns],
-            ns,
-            &self.perm[..ns],
-            &mut self.rhs[..ns],
-            &mut self.work[..ns],
-        );
-        for (k, &i) in self.stiff[..ns].iter().enumerate() {
-            r[i] = self.rhs[k];
+        if grown {
+            nz.clear();
+            for (pos, _) in pattern.iter().enumerate().filter(|(_, s)| **s) {
+                nz.push((pos % n, pos / n));
+            }
         }
+        grown
     }
 
     /// Subsystem `A` over `dt` by SDIRK2 on the increment `δ = x − x₀` in `self.delta`;
@@ -178,14 +170,14 @@ impl Imex {
         for i in 0..n {
             y1[i] = self.z[i] + hg * self.f0[i];
         }
-        self.solve(&mut y1);
+        self.lu.solve(&mut y1);
         // Stage 2 from Z₂ = Z + (1 − γ)/γ (Y₁ − Z).
         let c = (1.0 - GAMMA) / GAMMA;
         let mut y2 = core::mem::take(&mut self.delta);
         for i in 0..n {
             y2[i] = self.z[i] + c * (y1[i] - self.z[i]) + hg * self.f0[i];
         }
-        self.solve(&mut y2);
+        self.lu.solve(&mut y2);
         self.delta = y2;
         let booked = if book {
             let w = dt
@@ -215,18 +207,18 @@ impl Integrator for Imex {
             &mut self.k,
             &mut self.acc,
             &mut self.qc,
-            &mut self.work,
-            &mut self.rhs,
         ] {
             *v = vec![0.0; n];
         }
         self.part = vec![0.0; LinearPart::len(n, nu)];
         self.q_off = n * n + 2 * n * nu + nu * nu;
         self.lin_scratch = vec![0.0; system.linear_scratch_len()];
-        self.stiff = vec![0; n];
-        self.stored = vec![0; n];
-        self.lu = vec![0.0; n * n];
-        self.perm = vec![0; n];
+        self.l_pattern = vec![false; n * n];
+        self.q_pattern = vec![false; n * n];
+        self.l_nz = Vec::with_capacity(n * n);
+        self.q_nz = Vec::with_capacity(n * n);
+        self.stored = Vec::with_capacity(n);
+        self.lu = SparseLu::with_capacity(n);
         let mut specs = Vec::new();
         system.ledger_rows("", &mut specs);
         self.linear_rows = vec![false; specs.len()];
@@ -255,47 +247,49 @@ impl Integrator for Imex {
         self.part.fill(0.0);
         {
             let part = LinearPart::split(&mut self.part, n, nu);
-            system.linear_part(t, x, part, &mut self.lin_scratch);
+            system.linear_state_part(t, x, part, &mut self.lin_scratch);
         }
-        // The states L touches, and those with storage.
-        self.ns = 0;
-        for i in 0..n {
-            if (0..n).any(|j| self.l(n, i, j) != 0.0 || self.l(n, j, i) != 0.0) {
-                self.stiff[self.ns] = i;
-                self.ns += 1;
-            }
-        }
+        // The structures of L and Q (grown by what this state shows), and L's symbolic
+        // factorisation when L's changed.
         let q_off = self.q_off;
-        self.nq = 0;
-        for i in 0..n {
-            if (0..n).any(|j| self.part[q_off + j * n + i] != 0.0) {
-                self.stored[self.nq] = i;
-                self.nq += 1;
+        if Self::grow(&self.part, n, &mut self.l_pattern, &mut self.l_nz) || !self.lu.is_analysed()
+        {
+            self.lu.analyse(&self.l_pattern);
+        }
+        if Self::grow(
+            &self.part[q_off..],
+            n,
+            &mut self.q_pattern,
+            &mut self.q_nz,
+        ) {
+            self.stored.clear();
+            for i in 0..n {
+                if (0..n).any(|j| self.q_pattern[j * n + i]) {
+                    self.stored.push(i);
+                }
             }
         }
-        // One LU of I − (h/2)γL on the stiff states, for both half-steps.
-        let (dt, ns) = (0.5 * h, self.ns);
-        for (c, &j) in self.stiff[..ns].iter().enumerate() {
-            for (r, &i) in self.stiff[..ns].iter().enumerate() {
-                let id = if r == c { 1.0 } else { 0.0 };
-                self.lu[c * ns + r] = id - dt * GAMMA * self.part[j * n + i];
-            }
-        }
-        if let Err(pivot) = lu_in_place(&mut self.lu[..ns * ns], ns, &mut self.perm[..ns]) {
+        // One LU of I − (h/2)γL, for both half-steps.
+        let (dt, hg) = (0.5 * h, 0.5 * h * GAMMA);
+        let part = &self.part;
+        if let Err(pivot) = self.lu.factor_with(|pos| {
+            let id = if pos % (n + 1) == 0 { 1.0 } else { 0.0 };
+            id - hg * part[pos]
+        }) {
             return Err(CoreError::SingularMatrix { time: t, pivot });
         }
         let book = rows.is_some();
         if book {
             // Q c with c = f₀ − L x₀.
-            for i in 0..n {
-                let lx: f64 = (0..n).map(|j| self.part[j * n + i] * self.x0[j]).sum();
-                self.acc[i] = self.f0[i] - lx;
+            self.acc.copy_from_slice(&self.f0);
+            for &(i, j) in &self.l_nz {
+                self.acc[i] -= self.part[j * n + i] * self.x0[j];
             }
-            for &i in &self.stored[..self.nq] {
-                self.qc[i] = self.stored[..self.nq]
-                    .iter()
-                    .map(|&j| self.part[q_off + j * n + i] * self.acc[j])
-                    .sum();
+            for &i in &self.stored {
+                self.qc[i] = 0.0;
+            }
+            for &(i, j) in &self.q_nz {
+                self.qc[i] += self.part[q_off + j * n + i] * self.acc[j];
             }
         }
         self.delta.fill(0.0);
@@ -330,12 +324,8 @@ impl Integrator for Imex {
             for i in 0..n {
                 self.k[i] = self.fx[i] - self.f0[i];
             }
-            for &i in &self.stiff[..ns] {
-                let ld: f64 = self.stiff[..ns]
-                    .iter()
-                    .map(|&j| self.part[j * n + i] * self.delta[j])
-                    .sum();
-                self.k[i] -= ld;
+            for &(i, j) in &self.l_nz {
+                self.k[i] -= self.part[j * n + i] * self.delta[j];
             }
             for i in 0..n {
                 self.acc[i] += W[s] * self.k[i];

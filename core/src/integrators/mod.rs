@@ -20,6 +20,7 @@ mod imex;
 mod lu;
 mod midpoint;
 mod rk4;
+mod sparse_lu;
 mod symplectic;
 
 pub use imex::Imex;

@@ -1,0 +1,446 @@
+//! A small sparse LU factorisation with a fixed symbolic structure, on buffers sized once.
+//!
+//! # Math
+//! For a square matrix `A` whose nonzeros lie in a given pattern (the diagonal always
+//! included), [`SparseLu::analyse`] chooses once a symmetric elimination order by the
+//! Markowitz criterion restricted to diagonal pivots (at each step the remaining state `p`
+//! with the least `(r_p − 1)(c_p − 1)`, `r_p`, `c_p` the structural nonzeros of its row and
+//! column in the remaining submatrix, ties to the lowest index; Markowitz 1957; Davis,
+//! *Direct Methods for Sparse Linear Systems*, SIAM 2006, sec. 7.1) and records the fill it
+//! causes, until the remaining submatrix is full: that trailing block is
+//! factored dense, with partial pivoting (Golub & Van Loan, Algorithm 3.4.1). For the states
+//! of a mechanical diagram this eliminates first the states whose columns are empty (the
+//! kinematic rows `q̇ = v`, whose only entry is the velocity), then the springs and rotors,
+//! and leaves a dense block on the link velocities.
+//!
+//! [`SparseLu::factor_with`] then eliminates over the recorded pattern only, with the
+//! static (diagonal) pivots, each accepted when it passes the threshold test of threshold
+//! pivoting (`τ = 0.1`, Duff, Erisman & Reid, *Direct Methods for Sparse Matrices*, 2nd ed.
+//! 2017, sec. 5.4) in its column (`|a_pp| ≥ τ|a_ip|`, bounded multipliers) *or* in its row
+//! (`|a_pp| ≥ τ|a_pj|`, bounded `U/u_pp`): either bounds the growth of one elimination step
+//! by `1 + 1/τ`, as partial threshold pivoting does (`|a_ij − a_ip a_pj/a_pp| ≤ |a_ij| +
+//! max|a|/τ`; Higham, *Accuracy and Stability of Numerical Algorithms*, 2nd ed. 2002, sec.
+//! 9.3, for the growth factor in the backward error). When a pivot fails both tests (or
+//! is zero or not finite), the whole matrix is factored dense with partial pivoting instead,
+//! so the result is never less stable than the dense LU. Entries of the pattern that are
+//! zero in a particular matrix are kept as stored zeros: the structure does not depend on
+//! the values.
+//!
+//! # Allocation
+//! Buffers are sized by [`SparseLu::with_capacity`]; analysis, factorisation and solves
+//! allocate nothing.
+
+use super::lu::{lu_in_place, lu_solve};
+
+/// The threshold `τ` of the static-pivot test.
+const TAU: f64 = 0.1;
+
+/// A sparse LU with a fixed symbolic structure (see the [module docs](self)).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct SparseLu {
+    n: usize,
+    /// Whether [`Self::analyse`] has run for the current pattern.
+    analysed: bool,
+    /// The structure during analysis, then the filled pattern (column-major `n × n`).
+    filled: Vec<bool>,
+    /// The positions (`j n + i`) of the filled pattern, for [`Self::factor_with`].
+    entries: Vec<usize>,
+    /// The elimination order of the sparse phase (`order[k]`: the `k`-th pivot).
+    order: Vec<usize>,
+    /// The number of sparse pivots; the rest (`dense`) is factored dense.
+    nsparse: usize,
+    /// For pivot `k`: `col[col_ptr[k]..col_ptr[k + 1]]` the later rows with a nonzero in its
+    /// column, `row[row_ptr[k]..row_ptr[k + 1]]` the later columns with a nonzero in its row.
+    col_ptr: Vec<usize>,
+    col: Vec<usize>,
+    row_ptr: Vec<usize>,
+    row: Vec<usize>,
+    /// The states of the trailing dense block.
+    dense: Vec<usize>,
+    /// Whether `done` (analysis work flags).
+    done: Vec<bool>,
+    /// The values (column-major `n × n`, only the filled pattern is read).
+    a: Vec<f64>,
+    /// The trailing dense block (or the whole matrix when `fallback`) and its permutation.
+    block: Vec<f64>,
+    perm: Vec<usize>,
+    work: Vec<f64>,
+    fallback: bool,
+}
+
+impl SparseLu {
+    /// Buffers for matrices of dimension up to `n`.
+    pub(crate) fn with_capacity(n: usize) -> Self {
+        Self {
+            n,
+            analysed: false,
+            filled: vec![false; n * n],
+            entries: Vec::with_capacity(n * n),
+            order: Vec::with_capacity(n),
+            nsparse: 0,
+            col_ptr: Vec::with_capacity(n + 1),
+            col: Vec::with_capacity(n * n),
+            row_ptr: Vec::with_capacity(n + 1),
+            row: Vec::with_capacity(n * n),
+            dense: Vec::with_capacity(n),
+            done: vec![false; n],
+            a: vec![0.0; n * n],
+            block: vec![0.0; n * n],
+            perm: vec![0; n],
+            work: vec![0.0; 2 * n],
+            fallback: false,
+        }
+    }
+
+    /// Whether a pattern has been analysed.
+    pub(crate) fn is_analysed(&self) -> bool {
+        self.analysed
+    }
+
+    /// The symbolic analysis of `pattern` (column-major `n × n`, `true` where the matrices
+    /// to factor may be nonzero; the diagonal is always taken as structural).
+    pub(crate) fn analyse(&mut self, pattern: &[bool]) {
+        let n = self.n;
+        debug_assert_eq!(pattern.len(), n * n, "pattern is n × n");
+        self.filled.copy_from_slice(&pattern[..n * n]);
+        for i in 0..n {
+            self.filled[i * n + i] = true;
+        }
+        self.done.fill(false);
+        self.order.clear();
+        self.col_ptr.clear();
+        self.row_ptr.clear();
+        self.col.clear();
+        self.row.clear();
+        self.dense.clear();
+        self.col_ptr.push(0);
+        self.row_ptr.push(0);
+        let mut remaining = n;
+        while remaining > 0 {
+            // The remaining submatrix's nonzeros and the Markowitz-cheapest pivot.
+            let (mut nnz, mut best, mut best_cost) = (0, usize::MAX, usize::MAX);
+            for p in (0..n).filter(|&p| !self.done[p]) {
+                let (mut r, mut c) = (0, 0);
+                for k in (0..n).filter(|&k| !self.done[k]) {
+                    r += usize::from(self.filled[k * n + p]);
+                    c += usize::from(self.filled[p * n + k]);
+                }
+                nnz += r;
+                let cost = (r - 1) * (c - 1);
+                if cost < best_cost {
+                    (best, best_cost) = (p, cost);
+                }
+            }
+            if remaining > 1 && nnz == remaining * remaining {
+                break;
+            }
+            let p = best;
+            self.done[p] = true;
+            remaining -= 1;
+            self.order.push(p);
+            for k in (0..n).filter(|&k| !self.done[k]) {
+                if self.filled[p * n + k] {
+                    self.col.push(k);
+                }
+                if self.filled[k * n + p] {
+                    self.row.push(k);
+                }
+            }
+            let (c0, r0) = (self.col_ptr[self.col_ptr.len() - 1], self.row_ptr[self.row_ptr.len() - 1]);
+            // The fill: every later row of the column meets every later column of the row.
+            for &j in &self.row[r0..] {
+                for &i in &self.col[c0..] {
+                    self.filled[j * n + i] = true;
+                }
+            }
+            self.col_ptr.push(self.col.len());
+            self.row_ptr.push(self.row.len());
+        }
+        self.nsparse = self.order.len();
+        for p in (0..n).filter(|&p| !self.done[p]) {
+            self.dense.push(p);
+        }
+        // The dense block is stored full.
+        for &j in &self.dense {
+            for &i in &self.dense {
+                self.filled[j * n + i] = true;
+            }
+        }
+        self.entries.clear();
+        for pos in 0..n * n {
+            if self.filled[pos] {
+                self.entries.push(pos);
+            }
+        }
+        self.analysed = true;
+    }
+
+    /// Factorises the matrix whose entry at position `pos = j n + i` (column-major) is
+    /// `value(pos)`, read at the filled pattern's positions only (the matrix's nonzeros must
+    /// lie in the analysed pattern). Returns the index of a zero pivot of the dense
+    /// factorisation when the matrix is singular.
+    pub(crate) fn factor_with(&mut self, value: impl Fn(usize) -> f64) -> Result<(), usize> {
+        let n = self.n;
+        debug_assert!(self.analysed, "analyse before factor");
+        for &pos in &self.entries {
+            self.a[pos] = value(pos);
+        }
+        self.fallback = false;
+        if !self.eliminate_sparse() {
+            // A static pivot failed its test: the dense LU of the whole matrix.
+            self.fallback = true;
+            self.block.fill(0.0);
+            for &pos in &self.entries {
+                self.block[pos] = value(pos);
+            }
+            return lu_in_place(&mut self.block[..n * n], n, &mut self.perm[..n]);
+        }
+        let m = self.dense.len();
+        for (c, &j) in self.dense.iter().enumerate() {
+            for (r, &i) in self.dense.iter().enumerate() {
+                self.block[c * m + r] = self.a[j * n + i];
+            }
+        }
+        lu_in_place(&mut self.block[..m * m], m, &mut self.perm[..m])
+    }
+
+    /// The sparse phase with static pivots; `false` when a pivot fails its test.
+    fn eliminate_sparse(&mut self) -> bool {
+        let n = self.n;
+        let a = &mut self.a;
+        for k in 0..self.nsparse {
+            let p = self.order[k];
+            let (cols, rows) = (
+                &self.col[self.col_ptr[k]..self.col_ptr[k + 1]],
+                &self.row[self.row_ptr[k]..self.row_ptr[k + 1]],
+            );
+            let d = a[p * n + p];
+            let col_max = cols.iter().fold(0.0f64, |m, &i| m.max(a[p * n + i].abs()));
+            let row_max = rows.iter().fold(0.0f64, |m, &j| m.max(a[j * n + p].abs()));
+            let ad = d.abs();
+            if !(ad.is_finite() && ad > 0.0 && (ad >= TAU * col_max || ad >= TAU * row_max)) {
+                return false;
+            }
+            for &i in cols {
+                a[p * n + i] /= d;
+            }
+            for &j in rows {
+                let f = a[j * n + p];
+                if f != 0.0 {
+                    for &i in cols {
+                        a[j * n + i] -= a[p * n + i] * f;
+                    }
+                }
+            }
+        }
+        true
+    }
+
+    /// Solves `A z = b` in place in `b` with the last factors of [`Self::factor_with`].
+    pub(crate) fn solve(&mut self, b: &mut [f64]) {
+        let n = self.n;
+        if self.fallback {
+            let (w, _) = self.work.split_at_mut(n);
+            lu_solve(&self.block[..n * n], n, &self.perm[..n], b, w);
+            return;
+        }
+        let a = &self.a;
+        // Forward: the sparse pivots' multipliers.
+        for k in 0..self.nsparse {
+            let p = self.order[k];
+            let z = b[p];
+            if z != 0.0 {
+                for &i in &self.col[self.col_ptr[k]..self.col_ptr[k + 1]] {
+                    b[i] -= a[p * n + i] * z;
+                }
+            }
+        }
+        // The dense block.
+        let m = self.dense.len();
+        if m > 0 {
+            let (rhs, rest) = self.work.split_at_mut(m);
+            for (r, &i) in self.dense.iter().enumerate() {
+                rhs[r] = b[i];
+            }
+            lu_solve(&self.block[..m * m], m, &self.perm[..m], rhs, &mut rest[..m]);
+            for (r, &i) in self.dense.iter().enumerate() {
+                b[i] = rhs[r];
+            }
+        }
+        // Backward over the sparse pivots.
+        for k in (0..self.nsparse).rev() {
+            let p = self.order[k];
+            let mut s = b[p];
+            for &j in &self.row[self.row_ptr[k]..self.row_ptr[k + 1]] {
+                s -= a[j * n + p] * b[j];
+            }
+            b[p] = s / a[p * n + p];
+        }
+    }
+}
+
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::SplitMix64;
+
+    /// `A x` for the column-major `n × n` matrix `a`.
+    fn mul(a: &[f64], n: usize, x: &[f64]) -> Vec<f64> {
+        (0..n)
+            .map(|i| (0..n).map(|j| a[j * n + i] * x[j]).sum())
+            .collect()
+    }
+
+    /// The dense partial-pivoting solution of `A z = b` (the reference).
+    fn dense(a: &[f64], n: usize, b: &[f64]) -> Vec<f64> {
+        let (mut f, mut perm, mut z, mut w) = (a.to_vec(), vec![0; n], b.to_vec(), vec![0.0; n]);
+        lu_in_place(&mut f, n, &mut perm).expect("the reference matrix is regular");
+        lu_solve(&f, n, &perm, &mut z, &mut w);
+        z
+    }
+
+    fn sparse(a: &[f64], n: usize, pattern: &[bool], b: &[f64]) -> Result<Vec<f64>, usize> {
+        let mut lu = SparseLu::with_capacity(n);
+        lu.analyse(pattern);
+        lu.factor_with(|pos| a[pos])?;
+        let mut z = b.to_vec();
+        lu.solve(&mut z);
+        Ok(z)
+    }
+
+    /// A random `n × n` pattern of density `density` and a matrix on it: the identity plus
+    /// entries in `[−s, s]` (a large `s` makes static pivots fail their test).
+    fn random(rng: &mut SplitMix64, n: usize, density: f64, s: f64) -> (Vec<bool>, Vec<f64>) {
+        let mut pattern = vec![false; n * n];
+        let mut a = vec![0.0; n * n];
+        for j in 0..n {
+            for i in 0..n {
+                if i == j || rng.unit() < density {
+                    pattern[j * n + i] = true;
+                    a[j * n + i] = f64::from(u8::from(i == j)) + rng.uniform(-s, s);
+                }
+            }
+        }
+        (pattern, a)
+    }
+
+    /// The largest `|x − y|` relative to `max |y|`.
+    fn rel(x: &[f64], y: &[f64]) -> f64 {
+        let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        x.iter().zip(y).fold(0.0f64, |m, (a, b)| m.max((a - b).abs())) / scale
+    }
+
+    #[test]
+    fn agrees_with_the_dense_lu_on_random_sparse_patterns() {
+        let mut rng = SplitMix64::new(13);
+        let mut fallbacks = 0;
+        for trial in 0..400 {
+            let n = 1 + trial % 14;
+            let density = [0.05, 0.15, 0.4][trial % 3];
+            let s = [0.3, 3.0][trial % 2];
+            let (pattern, a) = random(&mut rng, n, density, s);
+            let x: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
+            let b = mul(&a, n, &x);
+            let mut lu = SparseLu::with_capacity(n);
+            lu.analyse(&pattern);
+            lu.factor_with(|pos| a[pos]).expect("regular");
+            fallbacks += usize::from(lu.fallback);
+            let mut z = b.clone();
+            lu.solve(&mut z);
+            let reference = dense(&a, n, &b);
+            // Both are backward stable with growth bounded (threshold or partial pivoting);
+            // the residual of each is of order n ε ‖A‖‖x‖, and the two solutions differ by
+            // the condition number times that. Small random matrices around I with entries
+            // up to 3 have condition numbers below ~10⁴: 14 · 2.2e-16 · 10⁴ · 10 < 1e-9.
+            let cond_free = rel(&mul(&a, n, &z), &b);
+            assert!(cond_free < 1e-12, "trial {trial}: residual {cond_free:e}");
+            assert!(rel(&z, &reference) < 1e-9, "trial {trial}: {z:?} vs {reference:?}");
+        }
+        // Both paths ran: the large entries make some static pivots fail their test.
+        assert!(fallbacks > 0 && fallbacks < 400, "{fallbacks} fallbacks");
+    }
+
+    #[test]
+    fn a_pattern_entry_that_is_zero_in_the_matrix_is_kept() {
+        // The pattern of a 4-chain with feedback; the matrix has a zero at the structural
+        // (3, 0) entry and at (1, 2), whose fill would matter if it were not zero.
+        let n = 4;
+        let mut pattern = vec![false; n * n];
+        for &(i, j) in &[(0, 1), (1, 2), (2, 3), (3, 0), (1, 0)] {
+            pattern[j * n + i] = true;
+        }
+        let mut a = vec![0.0; n * n];
+        for i in 0..n {
+            a[i * n + i] = 2.0 + i as f64;
+        }
+        for &(i, j, v) in &[(0, 1, 1.0), (1, 2, 0.0), (2, 3, -1.5), (3, 0, 0.0), (1, 0, 0.5)] {
+            a[j * n + i] = v;
+        }
+        let x = [1.0, -2.0, 0.5, 3.0];
+        let b = mul(&a, n, &x);
+        let z = sparse(&a, n, &pattern, &b).unwrap();
+        assert!(rel(&z, &dense(&a, n, &b)) < 1e-15, "{z:?}");
+        // The same factorisation object, refactored with those entries nonzero.
+        let mut lu = SparseLu::with_capacity(n);
+        lu.analyse(&pattern);
+        lu.factor_with(|pos| a[pos]).unwrap();
+        a[2 * n + 1] = 0.7;
+        a[3] = -0.9;
+        lu.factor_with(|pos| a[pos]).unwrap();
+        let b = mul(&a, n, &x);
+        let mut z = b.clone();
+        lu.solve(&mut z);
+        assert!(rel(&z, &x) < 1e-14, "{z:?}");
+    }
+
+    #[test]
+    fn a_failed_static_pivot_falls_back_to_the_dense_lu() {
+        // A 3-cycle whose first (cheapest, lowest-index) pivot is 1e-12 next to entries 1:
+        // both tests fail, and the dense LU pivots.
+        let n = 3;
+        let a = [1e-12, 0.0, 1.0, 1.0, 1.0, 0.0, 0.0, 1.0, 1.0];
+        let pattern: Vec<bool> = a.iter().map(|v| *v != 0.0).collect();
+        let mut lu = SparseLu::with_capacity(n);
+        lu.analyse(&pattern);
+        assert_eq!(lu.order.first(), Some(&0));
+        lu.factor_with(|pos| a[pos]).unwrap();
+        assert!(lu.fallback);
+        let x = [0.25, -1.0, 2.0];
+        let mut z = mul(&a, n, &x);
+        lu.solve(&mut z);
+        assert!(rel(&z, &x) < 1e-12, "{z:?}");
+    }
+
+    #[test]
+    fn eliminates_the_kinematic_rows_first_and_leaves_the_coupled_block_dense() {
+        // q̇ = v, v̇ = −M⁻¹K q − c v with a full 3 × 3 coupling: the q are eliminated first
+        // (empty columns), the v form the dense block.
+        let (m, n) = (3, 6);
+        let mut pattern = vec![false; n * n];
+        for i in 0..m {
+            pattern[(m + i) * n + i] = true;
+            for j in 0..m {
+                pattern[j * n + m + i] = true;
+                pattern[(m + j) * n + m + i] = true;
+            }
+        }
+        let mut lu = SparseLu::with_capacity(n);
+        lu.analyse(&pattern);
+        assert_eq!(lu.order, [0, 1, 2]);
+        assert_eq!(lu.dense, [3, 4, 5]);
+    }
+
+    #[test]
+    fn a_singular_matrix_is_reported() {
+        let n = 3;
+        // Rows 1 and 2 equal.
+        let a = [1.0, 0.0, 0.0, 2.0, 1.0, 1.0, 0.0, 3.0, 3.0];
+        let pattern: Vec<bool> = a.iter().map(|v| *v != 0.0).collect();
+        assert!(sparse(&a, n, &pattern, &[1.0, 1.0, 1.0]).is_err());
+        // A zero row.
+        let a = [1.0, 0.0, 0.0, 2.0, 0.0, 1.0, 0.0, 0.0, 3.0];
+        let pattern = vec![true; 9];
+        assert!(sparse(&a, n, &pattern, &[1.0, 1.0, 1.0]).is_err());
+    }
+}
