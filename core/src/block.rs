@@ -193,11 +193,15 @@ pub trait Block: Send + Sync {
     fn linear_part(&self, _t: f64, _x: &[f64], _part: LinearPart<'_>, _scratch: &mut [f64]) {}
 
     /// [`Block::linear_part`] for a caller that reads only `A` and `Q` (an IMEX integrator,
-    /// [`crate::integrators::Imex`]): `A` and `Q` as [`Block::linear_part`] writes them,
-    /// while `B`, `C` and `D` may be left as the caller zeroed them. The default writes the
-    /// whole part; a diagram skips the columns of its exported inputs, which only `B` and
-    /// `D` need.
+    /// [`crate::integrators::Imex`]): writes `A` and `Q` (zeroed by the caller) as
+    /// [`Block::linear_part`] does, and uses `B`, `C` and `D` as scratch (their values on
+    /// entry and on return are unspecified). The default zeroes `B`, `C`, `D` and writes the
+    /// whole part; a diagram skips the columns of its exported inputs, which only `B` and `D`
+    /// need, and leaves `B`, `C`, `D` untouched.
     fn linear_state_part(&self, t: f64, x: &[f64], part: LinearPart<'_>, scratch: &mut [f64]) {
+        part.b.fill(0.0);
+        part.c.fill(0.0);
+        part.d.fill(0.0);
         self.linear_part(t, x, part, scratch);
     }
 

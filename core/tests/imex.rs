@@ -257,3 +257,56 @@ fn without_a_linear_part_imex_is_rk4() {
     assert_eq!(a.ledger().dissipated(), b.ledger().dissipated());
     assert_eq!(a.integrator().name(), "imex");
 }
+
+/// `linear_state_part` (what `Imex` reads) is `linear_part`'s `A` and `Q`, verified against
+/// the finite-difference Jacobian above, with `B`, `C`, `D` left zero; the state of a part
+/// that declares no linear part (`Cubic`, beside the oscillator of the test above) gives a
+/// zero row and column, although its own field `−x³` has the slope `−3x² ≠ 0` there.
+#[test]
+fn the_state_part_is_the_linear_part_without_the_input_columns() {
+    let mut b = DiagramBuilder::new();
+    let cubic = b.add("cubic", Cubic);
+    let mass = b.add("mass", Mass::scalar(2.0));
+    let spring = b.add("spring", Spring::scalar(30.0));
+    let damper = b.add("damper", Damper::scalar(0.7));
+    b.one_junction(
+        "j",
+        &[
+            mass.port(Mass::PORT),
+            spring.port(Spring::PORT),
+            damper.port(Damper::PORT),
+        ],
+    );
+    let free = b.add("free-damper", Damper::scalar(1.9));
+    b.export("v", free.port(Damper::PORT));
+    let d = b.build().unwrap();
+    let (n, nu) = (d.state_dim(), 1);
+    assert_eq!(n, 3);
+    let x = [0.8, 0.3, -0.1];
+    let mut scratch = vec![0.0; d.linear_scratch_len()];
+    let mut full = vec![0.0; LinearPart::len(n, nu)];
+    d.linear_part(0.0, &x, LinearPart::split(&mut full, n, nu), &mut scratch);
+    let mut state = vec![0.0; LinearPart::len(n, nu)];
+    d.linear_state_part(0.0, &x, LinearPart::split(&mut state, n, nu), &mut scratch);
+    let (f, s) = (
+        LinearPart::split(&mut full, n, nu),
+        LinearPart::split(&mut state, n, nu),
+    );
+    assert_eq!(f.a, s.a);
+    assert_eq!(f.q, s.q);
+    assert!(s.b.iter().chain(s.c.iter()).chain(s.d.iter()).all(|v| *v == 0.0));
+    // The full part does have the input columns (the exported damper's feedthrough).
+    assert_eq!(f.d, &[1.9]);
+    // The cubic's state (index 0) is not in the declared part.
+    let r = d.state_range(cubic);
+    assert_eq!(r, 0..1);
+    for k in 0..n {
+        assert_eq!(s.a[k], 0.0, "column 0, row {k}");
+        assert_eq!(s.a[k * n], 0.0, "row 0, column {k}");
+    }
+    // The oscillator's block is the one of the test above: A = [[−c/m, −k], [1/m, 0]] in
+    // (p, x), here at rows and columns 1, 2.
+    assert_eq!(s.a[n + 1], -0.7 / 2.0);
+    assert_eq!(s.a[n + 2], 0.5);
+    assert_eq!(s.a[2 * n + 1], -30.0);
+}

@@ -100,6 +100,12 @@ pub struct Diagram {
     offsets: Vec<(usize, usize)>,
     /// Whether some part declares a workspace.
     needs_workspace: bool,
+    /// Per part, the offset of its linear part's matrices in the scratch of
+    /// [`Diagram::linear_into`] (`None`: it declares none), and their total length.
+    pub(crate) linear_offsets: Vec<Option<usize>>,
+    pub(crate) linear_mats: usize,
+    /// Per part, whether its outputs depend on its inputs (its `D` can be nonzero).
+    pub(crate) feedthrough_parts: Vec<bool>,
 }
 
 /// The workspace of a [`Diagram`]: one per part, in the order of the parts.
@@ -147,6 +153,18 @@ impl Diagram {
         let offsets = parts.iter().map(|p| (p.x_off, p.nx)).collect();
         let needs_workspace = parts.iter().any(|p| !p.block.workspace().is_none());
         let ports = exports.iter().map(|e| e.spec.clone()).collect();
+        let mut linear_mats = 0;
+        let linear_offsets = parts
+            .iter()
+            .map(|p| {
+                p.block.has_linear_part().then(|| {
+                    let off = linear_mats;
+                    linear_mats += LinearPart::len(p.nx, p.nv);
+                    off
+                })
+            })
+            .collect();
+        let feedthrough_parts = parts.iter().map(|p| p.block.has_feedthrough()).collect();
         Self {
             parts,
             elements,
@@ -160,6 +178,9 @@ impl Diagram {
             child_len,
             offsets,
             needs_workspace,
+            linear_offsets,
+            linear_mats,
+            feedthrough_parts,
         }
     }
 
@@ -423,7 +444,11 @@ impl Block for Diagram {
     }
 
     fn linear_part(&self, t: f64, x: &[f64], part: LinearPart<'_>, scratch: &mut [f64]) {
-        self.linear_into(t, x, part, scratch);
+        self.linear_into(t, x, part, scratch, true);
+    }
+
+    fn linear_state_part(&self, t: f64, x: &[f64], part: LinearPart<'_>, scratch: &mut [f64]) {
+        self.linear_into(t, x, part, scratch, false);
     }
 
     fn linear_rows(&self, flags: &mut [bool]) -> usize {

@@ -19,7 +19,7 @@
 
 use crate::block::{LinearPart, port_values_len};
 
-use super::composite::Diagram;
+use super::composite::{Diagram, Element, ElementKind};
 use super::schedule::Step;
 
 /// `y[..rows] += M[.., col] · s` for the column-major `rows × cols` matrix `m`.
@@ -41,139 +41,190 @@ fn add_mul(y: &mut [f64], m: &[f64], rows: usize, v: &[f64]) {
     }
 }
 
+/// Whether every output that member `m` of `el` reads is zero (see
+/// [`super::schedule::reads`]), so that its resolved input is zero.
+fn reads_zero(el: &Element, m: usize, y: &[f64]) -> bool {
+    let zero = |k: usize| {
+        let mem = &el.members[k];
+        y[mem.off..mem.off + mem.dim].iter().all(|v| *v == 0.0)
+    };
+    match &el.kind {
+        ElementKind::Feedback { .. } | ElementKind::TwoPort { .. } => zero(1 - m),
+        ElementKind::Junction { determining, .. } => {
+            if m == *determining {
+                (0..el.members.len()).all(|k| k == m || zero(k))
+            } else {
+                zero(*determining)
+            }
+        }
+    }
+}
+
+/// The buffers of [`Diagram::linear_into`]: the parts' matrices, the moduli, the propagated
+/// inputs and outputs.
+struct Propagation<'a> {
+    mats: &'a [f64],
+    mods: &'a [f64],
+    u: &'a mut [f64],
+    y: &'a mut [f64],
+}
+
 impl Diagram {
     /// Whether any part declares a linear part.
     pub(crate) fn any_linear(&self) -> bool {
-        self.parts.iter().any(|p| p.block.has_linear_part())
+        self.linear_offsets.iter().any(Option::is_some)
     }
 
     /// The scratch [`Self::linear_into`] needs.
     pub(crate) fn linear_len(&self) -> usize {
-        let mut matrices = 0;
-        let mut child = 0;
-        for p in self.parts.iter().filter(|p| p.block.has_linear_part()) {
-            matrices += LinearPart::len(p.nx, p.nv);
-            child = child.max(p.block.linear_scratch_len());
-        }
-        self.mod_len + matrices + 2 * self.nv + child
+        let child = self
+            .parts
+            .iter()
+            .filter(|p| p.block.has_linear_part())
+            .map(|p| p.block.linear_scratch_len())
+            .max()
+            .unwrap_or(0);
+        self.mod_len + self.linear_mats + 2 * self.nv + child
     }
 
-    /// Writes the closed-loop linear part at `(t, x)` into `out` (zeroed by the caller).
-    pub(crate) fn linear_into(&self, t: f64, x: &[f64], out: LinearPart<'_>, scratch: &mut [f64]) {
+    /// Writes the closed-loop linear part at `(t, x)` into `out` (zeroed by the caller): `A`
+    /// and `Q`, and with `inputs` also `B`, `C` and `D` (without, those are not touched:
+    /// the columns of the exported inputs are not propagated).
+    ///
+    /// A unit state of a part that declares no linear part gives a zero column (the part
+    /// contributes `δy = 0`, `δẋ = 0`): it is skipped.
+    pub(crate) fn linear_into(
+        &self,
+        t: f64,
+        x: &[f64],
+        out: LinearPart<'_>,
+        scratch: &mut [f64],
+        inputs: bool,
+    ) {
         let (mods, rest) = scratch.split_at_mut(self.mod_len);
         self.modulations(t, x, mods);
-        let mut matrices = 0;
-        for p in self.parts.iter().filter(|p| p.block.has_linear_part()) {
-            matrices += LinearPart::len(p.nx, p.nv);
-        }
-        let (mats, rest) = rest.split_at_mut(matrices);
+        let (mats, rest) = rest.split_at_mut(self.linear_mats);
         let (u, rest) = rest.split_at_mut(self.nv);
         let (y, child) = rest.split_at_mut(self.nv);
-        // Each declaring part's matrices, at its offset in `mats` (`usize::MAX`: none).
-        mats.fill(0.0);
-        let mut off = 0;
-        for p in self.parts.iter().filter(|p| p.block.has_linear_part()) {
-            let len = LinearPart::len(p.nx, p.nv);
-            let part = LinearPart::split(&mut mats[off..off + len], p.nx, p.nv);
-            p.block
-                .linear_part(t, &x[p.x_off..p.x_off + p.nx], part, child);
-            off += len;
-        }
-        let offsets = |pi: usize| -> Option<usize> {
-            if !self.parts[pi].block.has_linear_part() {
-                return None;
+        // Each declaring part's matrices, at its offset in `mats`.
+        for (p, off) in self.parts.iter().zip(&self.linear_offsets) {
+            if let Some(o) = *off {
+                let len = LinearPart::len(p.nx, p.nv);
+                mats[o..o + len].fill(0.0);
+                let part = LinearPart::split(&mut mats[o..o + len], p.nx, p.nv);
+                p.block
+                    .linear_part(t, &x[p.x_off..p.x_off + p.nx], part, child);
             }
-            Some(
-                self.parts[..pi]
-                    .iter()
-                    .filter(|p| p.block.has_linear_part())
-                    .map(|p| LinearPart::len(p.nx, p.nv))
-                    .sum(),
-            )
-        };
+        }
         let (nx, ne) = (self.nx, port_values_len(&self.ports));
         // Q = diag(Q_p).
-        for (pi, p) in self.parts.iter().enumerate() {
-            if let Some(o) = offsets(pi) {
+        for (p, off) in self.parts.iter().zip(&self.linear_offsets) {
+            if let Some(o) = *off {
                 let q = &mats[o + p.nx * p.nx + 2 * p.nx * p.nv + p.nv * p.nv..][..p.nx * p.nx];
                 for c in 0..p.nx {
-                    for r in 0..p.nx {
-                        out.q[(p.x_off + c) * nx + p.x_off + r] = q[c * p.nx + r];
+                    let dst = (p.x_off + c) * nx + p.x_off;
+                    out.q[dst..dst + p.nx].copy_from_slice(&q[c * p.nx..(c + 1) * p.nx]);
+                }
+            }
+        }
+        // The outputs of the parts without a linear part stay zero; every member's input is
+        // written by its resolution in each column, the exported inputs are set per column.
+        u.fill(0.0);
+        y.fill(0.0);
+        let mut prop = Propagation { mats, mods, u, y };
+        for (home, p) in self.parts.iter().enumerate() {
+            if self.linear_offsets[home].is_none() {
+                continue;
+            }
+            for local in 0..p.nx {
+                let col = p.x_off + local;
+                self.propagate(&mut prop, Some((home, local)), None);
+                self.write_column(&prop, Some((home, local)), &mut out.a[col * nx..(col + 1) * nx]);
+                if inputs {
+                    self.write_exports(&prop, &mut out.c[col * ne..(col + 1) * ne]);
+                }
+            }
+        }
+        if inputs {
+            for k in 0..ne {
+                self.propagate(&mut prop, None, Some(k));
+                self.write_column(&prop, None, &mut out.b[k * nx..(k + 1) * nx]);
+                self.write_exports(&prop, &mut out.d[k * ne..(k + 1) * ne]);
+            }
+        }
+    }
+
+    /// Propagates the unit state `state = (part, local index)` or the unit exported input
+    /// `input` through the schedule: the parts' outputs `y` and inputs `u`.
+    fn propagate(&self, b: &mut Propagation<'_>, state: Option<(usize, usize)>, input: Option<usize>) {
+        let mut k = input.unwrap_or(usize::MAX);
+        for e in &self.exports {
+            b.u[e.off..e.off + e.spec.dim].fill(0.0);
+            if k < e.spec.dim {
+                b.u[e.off + k] = 1.0;
+            }
+            k = k.wrapping_sub(e.spec.dim);
+        }
+        for step in &self.steps {
+            match *step {
+                Step::Output(pi) => {
+                    let Some(o) = self.linear_offsets[pi] else {
+                        continue;
+                    };
+                    let p = &self.parts[pi];
+                    let (nxp, nvp) = (p.nx, p.nv);
+                    let yp = &mut b.y[p.v_off..p.v_off + nvp];
+                    match state {
+                        Some((home, local)) if home == pi => {
+                            let c = &b.mats[o + nxp * nxp + nxp * nvp..][..nvp * nxp];
+                            yp.copy_from_slice(&c[local * nvp..(local + 1) * nvp]);
+                        }
+                        _ => yp.fill(0.0),
+                    }
+                    // Without feedthrough `D = 0`, and the inputs may not be resolved yet.
+                    if self.feedthrough_parts[pi] {
+                        let d = &b.mats[o + nxp * nxp + 2 * nxp * nvp..][..nvp * nvp];
+                        add_mul(yp, d, nvp, &b.u[p.v_off..p.v_off + nvp]);
+                    }
+                }
+                Step::Resolve { element, member } => {
+                    let el = &self.elements[element];
+                    if reads_zero(el, member, b.y) {
+                        // A linear relation of zero outputs: a zero input.
+                        let mem = &el.members[member];
+                        for v in &mut b.u[mem.off..mem.off + mem.dim] {
+                            *v = 0.0;
+                        }
+                    } else {
+                        super::composite::resolve(el, member, b.y, b.u, b.mods);
                     }
                 }
             }
         }
-        for col in 0..nx + ne {
-            u.fill(0.0);
-            y.fill(0.0);
-            // The unit state (in part `home`, local index `local`) or unit exported input.
-            let (home, local) = if col < nx {
-                let pi = self
-                    .parts
-                    .iter()
-                    .position(|p| (p.x_off..p.x_off + p.nx).contains(&col))
-                    .unwrap_or(usize::MAX);
-                (
-                    pi,
-                    col.wrapping_sub(self.parts.get(pi).map_or(0, |p| p.x_off)),
-                )
-            } else {
-                let mut k = col - nx;
-                for e in &self.exports {
-                    if k < e.spec.dim {
-                        u[e.off + k] = 1.0;
-                        break;
-                    }
-                    k -= e.spec.dim;
-                }
-                (usize::MAX, 0)
-            };
-            for step in &self.steps {
-                match *step {
-                    Step::Output(pi) => {
-                        let Some(o) = offsets(pi) else { continue };
-                        let p = &self.parts[pi];
-                        let (nxp, nvp) = (p.nx, p.nv);
-                        let c = &mats[o + nxp * nxp + nxp * nvp..][..nvp * nxp];
-                        let d = &mats[o + nxp * nxp + 2 * nxp * nvp..][..nvp * nvp];
-                        let yp = &mut y[p.v_off..p.v_off + nvp];
-                        if pi == home {
-                            add_column(yp, c, nvp, local, 1.0);
-                        }
-                        add_mul(yp, d, nvp, &u[p.v_off..p.v_off + nvp]);
-                    }
-                    Step::Resolve { element, member } => {
-                        super::composite::resolve(&self.elements[element], member, y, u, mods);
-                    }
-                }
+    }
+
+    /// `dst = Σ_p (A_p e + B_p u_p)` (the column of `A` or `B`) after [`Self::propagate`];
+    /// `dst` is zero on entry.
+    fn write_column(&self, b: &Propagation<'_>, state: Option<(usize, usize)>, dst: &mut [f64]) {
+        for (pi, (p, off)) in self.parts.iter().zip(&self.linear_offsets).enumerate() {
+            let Some(o) = *off else { continue };
+            let (nxp, nvp) = (p.nx, p.nv);
+            let d = &mut dst[p.x_off..p.x_off + nxp];
+            if let Some((home, local)) = state
+                && home == pi
+            {
+                add_column(d, &b.mats[o..o + nxp * nxp], nxp, local, 1.0);
             }
-            for (pi, p) in self.parts.iter().enumerate() {
-                let Some(o) = offsets(pi) else { continue };
-                let (nxp, nvp) = (p.nx, p.nv);
-                let a = &mats[o..o + nxp * nxp];
-                let b = &mats[o + nxp * nxp..][..nxp * nvp];
-                let dst = if col < nx {
-                    &mut out.a[col * nx + p.x_off..col * nx + p.x_off + nxp]
-                } else {
-                    &mut out.b[(col - nx) * nx + p.x_off..(col - nx) * nx + p.x_off + nxp]
-                };
-                if pi == home {
-                    add_column(dst, a, nxp, local, 1.0);
-                }
-                add_mul(dst, b, nxp, &u[p.v_off..p.v_off + nvp]);
-            }
-            let mut k = 0;
-            for e in &self.exports {
-                for i in 0..e.spec.dim {
-                    let v = y[e.off + i];
-                    if col < nx {
-                        out.c[col * ne + k] = v;
-                    } else {
-                        out.d[(col - nx) * ne + k] = v;
-                    }
-                    k += 1;
-                }
-            }
+            add_mul(d, &b.mats[o + nxp * nxp..][..nxp * nvp], nxp, &b.u[p.v_off..p.v_off + nvp]);
+        }
+    }
+
+    /// The exported outputs after [`Self::propagate`] (a column of `C` or `D`).
+    fn write_exports(&self, b: &Propagation<'_>, dst: &mut [f64]) {
+        let mut k = 0;
+        for e in &self.exports {
+            dst[k..k + e.spec.dim].copy_from_slice(&b.y[e.off..e.off + e.spec.dim]);
+            k += e.spec.dim;
         }
     }
 }

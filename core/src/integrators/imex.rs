@@ -110,6 +110,9 @@ pub struct Imex {
     /// The states with storage (a nonzero row of `Q`).
     stored: Vec<usize>,
     q_off: usize,
+    /// Whether `part`'s `A` and `Q` may hold values outside the structures (after `prepare`
+    /// they are zero).
+    dirty: bool,
     /// `I − (h/2)γL`, factored over `L`'s structure.
     lu: SparseLu,
     kick: Option<EnergyLedger>,
@@ -139,12 +142,18 @@ impl Imex {
     /// Merges the nonzeros of the `n × n` matrix at `m` into `pattern` and rebuilds `nz`
     /// when it grew; returns whether it did.
     fn grow(m: &[f64], n: usize, pattern: &mut [bool], nz: &mut Vec<(usize, usize)>) -> bool {
+        // The common case first: no nonzero outside the structure (as many nonzeros in the
+        // whole matrix as at the structure's positions; a count that vectorises).
+        let total = m[..n * n].iter().filter(|v| **v != 0.0).count();
+        let known = nz.iter().filter(|&&(i, j)| m[j * n + i] != 0.0).count();
+        if total == known {
+            return false;
+        }
         let mut grown = false;
         for (v, s) in m[..n * n].iter().zip(pattern.iter_mut()) {
-            if *v != 0.0 && !*s {
-                *s = true;
-                grown = true;
-            }
+            let nonzero = *v != 0.0;
+            grown |= nonzero & !*s;
+            *s |= nonzero;
         }
         if grown {
             nz.clear();
@@ -211,6 +220,7 @@ impl Integrator for Imex {
             *v = vec![0.0; n];
         }
         self.part = vec![0.0; LinearPart::len(n, nu)];
+        self.dirty = false;
         self.q_off = n * n + 2 * n * nu + nu * nu;
         self.lin_scratch = vec![0.0; system.linear_scratch_len()];
         self.l_pattern = vec![false; n * n];
@@ -244,7 +254,12 @@ impl Integrator for Imex {
         let nu = port_values_len(system.ports());
         self.x0.copy_from_slice(x);
         system.derivative(t, x, u, &mut self.f0, scratch);
-        self.part.fill(0.0);
+        // The part's buffer is zero but for the structures' entries of the last step, which
+        // are cleared after use (the whole buffer after a step that returned early).
+        if self.dirty {
+            self.part.fill(0.0);
+        }
+        self.dirty = true;
         {
             let part = LinearPart::split(&mut self.part, n, nu);
             system.linear_state_part(t, x, part, &mut self.lin_scratch);
@@ -343,6 +358,15 @@ impl Integrator for Imex {
             merge(l.rows_mut(), rows, &self.linear_rows, implicit);
         }
         self.kick = kick;
+        // Clear what `linear_state_part` wrote into A and Q: every nonzero lies in the
+        // structures (B, C, D are its scratch).
+        for &(i, j) in &self.l_nz {
+            self.part[j * n + i] = 0.0;
+        }
+        for &(i, j) in &self.q_nz {
+            self.part[q_off + j * n + i] = 0.0;
+        }
+        self.dirty = false;
         Ok(())
     }
 
