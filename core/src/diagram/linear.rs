@@ -92,7 +92,8 @@ impl Diagram {
     /// the columns of the exported inputs are not propagated).
     ///
     /// A unit state of a part that declares no linear part gives a zero column (the part
-    /// contributes `δy = 0`, `δẋ = 0`): it is skipped.
+    /// contributes `δy = 0`, `δẋ = 0`), and so does one whose columns of its part's `A` and
+    /// `C` are zero (a position that only its velocity moves): both are skipped.
     pub(crate) fn linear_into(
         &self,
         t: f64,
@@ -133,11 +134,19 @@ impl Diagram {
         y.fill(0.0);
         let mut prop = Propagation { mats, mods, u, y };
         for (home, p) in self.parts.iter().enumerate() {
-            if self.linear_offsets[home].is_none() {
+            let Some(o) = self.linear_offsets[home] else {
                 continue;
-            }
+            };
+            let (nxp, nvp) = (p.nx, p.nv);
             for local in 0..p.nx {
                 let col = p.x_off + local;
+                // A unit state that its part's `A` and `C` do not see changes nothing (the
+                // exported inputs are zero in a state column): a zero column.
+                let a_col = &prop.mats[o + local * nxp..o + (local + 1) * nxp];
+                let c_col = &prop.mats[o + nxp * nxp + nxp * nvp + local * nvp..][..nvp];
+                if a_col.iter().chain(c_col).all(|v| *v == 0.0) {
+                    continue;
+                }
                 self.propagate(&mut prop, Some((home, local)), None);
                 self.write_column(&prop, Some((home, local)), &mut out.a[col * nx..(col + 1) * nx]);
                 if inputs {

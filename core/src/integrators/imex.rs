@@ -176,15 +176,15 @@ impl Imex {
         // Stage 1: (I − hγL)(Y₁ − x₀) = (Z − x₀) + hγ f₀, with Z the substep's start.
         self.z.copy_from_slice(&self.delta);
         let mut y1 = core::mem::take(&mut self.y1);
-        for i in 0..n {
-            y1[i] = self.z[i] + hg * self.f0[i];
+        for ((y, z), f0) in y1.iter_mut().zip(&self.z).zip(&self.f0) {
+            *y = z + hg * f0;
         }
         self.lu.solve(&mut y1);
         // Stage 2 from Z₂ = Z + (1 − γ)/γ (Y₁ − Z).
         let c = (1.0 - GAMMA) / GAMMA;
         let mut y2 = core::mem::take(&mut self.delta);
-        for i in 0..n {
-            y2[i] = self.z[i] + c * (y1[i] - self.z[i]) + hg * self.f0[i];
+        for (((y, z), f0), y1) in y2.iter_mut().zip(&self.z).zip(&self.f0).zip(&y1) {
+            *y = z + c * (y1 - z) + hg * f0;
         }
         self.lu.solve(&mut y2);
         self.delta = y2;
@@ -316,9 +316,16 @@ impl Integrator for Imex {
         self.acc.fill(0.0);
         let mut kick = self.kick.take();
         for s in 0..4 {
-            for i in 0..n {
-                self.delta[i] = self.base[i] + C[s] * h * self.k[i];
-                self.z[i] = self.x0[i] + self.delta[i];
+            let ch = C[s] * h;
+            for (((d, z), b), (k, x0)) in self
+                .delta
+                .iter_mut()
+                .zip(self.z.iter_mut())
+                .zip(&self.base)
+                .zip(self.k.iter().zip(&self.x0))
+            {
+                *d = b + ch * k;
+                *z = x0 + *d;
             }
             let ts = t + C[s] * h;
             match (book, kick.as_mut()) {
@@ -336,23 +343,24 @@ impl Integrator for Imex {
                 }
                 _ => system.derivative(ts, &self.z, u, &mut self.fx, scratch),
             }
-            for i in 0..n {
-                self.k[i] = self.fx[i] - self.f0[i];
+            for ((k, fx), f0) in self.k.iter_mut().zip(&self.fx).zip(&self.f0) {
+                *k = fx - f0;
             }
+            let l = &self.part[..n * n];
             for &(i, j) in &self.l_nz {
-                self.k[i] -= self.part[j * n + i] * self.delta[j];
+                self.k[i] -= l[j * n + i] * self.delta[j];
             }
-            for i in 0..n {
-                self.acc[i] += W[s] * self.k[i];
+            for (a, k) in self.acc.iter_mut().zip(&self.k) {
+                *a += W[s] * k;
             }
         }
         self.k.fill(0.0);
-        for i in 0..n {
-            self.delta[i] = self.base[i] + h * self.acc[i];
+        for ((d, b), a) in self.delta.iter_mut().zip(&self.base).zip(&self.acc) {
+            *d = b + h * a;
         }
         implicit += self.half(n, dt, book);
-        for i in 0..n {
-            x[i] = self.x0[i] + self.delta[i];
+        for ((xi, x0), d) in x.iter_mut().zip(&self.x0).zip(&self.delta) {
+            *xi = x0 + d;
         }
         if let (Some(rows), Some(l)) = (rows, kick.as_mut()) {
             merge(l.rows_mut(), rows, &self.linear_rows, implicit);
