@@ -31,7 +31,7 @@ const GAMMA: f64 = 1.0 - core::f64::consts::FRAC_1_SQRT_2;
 /// stiffly accurate, L-stable SDIRK of order 2 (Alexander, "Diagonally implicit Runge–Kutta
 /// methods for stiff O.D.E.'s", *SIAM J. Numer. Anal.* 14, 1977; Hairer & Wanner, *Solving
 /// ODEs II*, sec. IV.6), `γ = 1 − 1/√2`, whose two stages share one LU factorisation of
-/// `I − (h/2)γL` (restricted to the states `L` touches), used by both half-steps. `B` is the
+/// `I − (h/2)γL`, used by both half-steps. `B` is the
 /// remainder, small where `L` is the true stiff Jacobian (the change of the non-stiff forces
 /// over the step); it is integrated by one classical RK4 step ([`Rk4`]). Strang splitting is
 /// second order (Strang, "On the construction and comparison of difference schemes", *SIAM
@@ -58,6 +58,17 @@ const GAMMA: f64 = 1.0 - core::f64::consts::FRAC_1_SQRT_2;
 /// error, not the implicit part's.
 ///
 /// A system that declares no linear part is integrated by [`Rk4`].
+///
+/// # Sparsity
+/// The structure of `L` (and of `Q`) is the union of the nonzeros seen at the steps so far:
+/// an entry that is zero at one state (a coupling of `M(q)⁻¹` at a symmetric pose) stays in
+/// it. The LU is sparse over that structure (see `sparse_lu.rs`: a Markowitz order chosen
+/// once per structure, static pivots that pass a threshold test, the dense partial-pivoting
+/// LU when one does not); for the flexible-joint robot it eliminates the positions, rotor
+/// angles, spring deflections and rotor velocities without fill and leaves a dense block on
+/// the link velocities. The kick's `L δ`, `c = f₀ − L x₀`, `Q c` and the storages run over
+/// the structures' nonzeros. The field is read through [`Block::linear_state_part`] (no
+/// columns for the exported inputs).
 ///
 /// # Errors
 /// [`CoreError::SingularMatrix`] when `I − (h/2)γL` is singular (a declared part that is not
