@@ -294,7 +294,12 @@ fn the_state_part_is_the_linear_part_without_the_input_columns() {
     );
     assert_eq!(f.a, s.a);
     assert_eq!(f.q, s.q);
-    assert!(s.b.iter().chain(s.c.iter()).chain(s.d.iter()).all(|v| *v == 0.0));
+    assert!(
+        s.b.iter()
+            .chain(s.c.iter())
+            .chain(s.d.iter())
+            .all(|v| *v == 0.0)
+    );
     // The full part does have the input columns (the exported damper's feedthrough).
     assert_eq!(f.d, &[1.9]);
     // The cubic's state (index 0) is not in the declared part.

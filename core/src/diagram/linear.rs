@@ -148,7 +148,11 @@ impl Diagram {
                     continue;
                 }
                 self.propagate(&mut prop, Some((home, local)), None);
-                self.write_column(&prop, Some((home, local)), &mut out.a[col * nx..(col + 1) * nx]);
+                self.write_column(
+                    &prop,
+                    Some((home, local)),
+                    &mut out.a[col * nx..(col + 1) * nx],
+                );
                 if inputs {
                     self.write_exports(&prop, &mut out.c[col * ne..(col + 1) * ne]);
                 }
@@ -165,7 +169,12 @@ impl Diagram {
 
     /// Propagates the unit state `state = (part, local index)` or the unit exported input
     /// `input` through the schedule: the parts' outputs `y` and inputs `u`.
-    fn propagate(&self, b: &mut Propagation<'_>, state: Option<(usize, usize)>, input: Option<usize>) {
+    fn propagate(
+        &self,
+        b: &mut Propagation<'_>,
+        state: Option<(usize, usize)>,
+        input: Option<usize>,
+    ) {
         let mut k = input.unwrap_or(usize::MAX);
         for e in &self.exports {
             b.u[e.off..e.off + e.spec.dim].fill(0.0);
@@ -224,7 +233,12 @@ impl Diagram {
             {
                 add_column(d, &b.mats[o..o + nxp * nxp], nxp, local, 1.0);
             }
-            add_mul(d, &b.mats[o + nxp * nxp..][..nxp * nvp], nxp, &b.u[p.v_off..p.v_off + nvp]);
+            add_mul(
+                d,
+                &b.mats[o + nxp * nxp..][..nxp * nvp],
+                nxp,
+                &b.u[p.v_off..p.v_off + nvp],
+            );
         }
     }
 

@@ -282,12 +282,7 @@ impl Integrator for Imex {
         {
             self.lu.analyse(&self.l_pattern);
         }
-        if Self::grow(
-            &self.part[q_off..],
-            n,
-            &mut self.q_pattern,
-            &mut self.q_nz,
-        ) {
+        if Self::grow(&self.part[q_off..], n, &mut self.q_pattern, &mut self.q_nz) {
             self.stored.clear();
             for i in 0..n {
                 if (0..n).any(|j| self.q_pattern[j * n + i]) {

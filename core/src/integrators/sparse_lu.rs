@@ -146,7 +146,10 @@ impl SparseLu {
                     self.row.push(k);
                 }
             }
-            let (c0, r0) = (self.col_ptr[self.col_ptr.len() - 1], self.row_ptr[self.row_ptr.len() - 1]);
+            let (c0, r0) = (
+                self.col_ptr[self.col_ptr.len() - 1],
+                self.row_ptr[self.row_ptr.len() - 1],
+            );
             // The fill: every later row of the column meets every later column of the row.
             for &j in &self.row[r0..] {
                 for &i in &self.col[c0..] {
@@ -262,7 +265,13 @@ impl SparseLu {
             for (r, &i) in self.dense.iter().enumerate() {
                 rhs[r] = b[i];
             }
-            lu_solve(&self.block[..m * m], m, &self.perm[..m], rhs, &mut rest[..m]);
+            lu_solve(
+                &self.block[..m * m],
+                m,
+                &self.perm[..m],
+                rhs,
+                &mut rest[..m],
+            );
             for (r, &i) in self.dense.iter().enumerate() {
                 b[i] = rhs[r];
             }
@@ -278,7 +287,6 @@ impl SparseLu {
         }
     }
 }
-
 
 #[cfg(test)]
 mod tests {
@@ -328,7 +336,10 @@ mod tests {
     /// The largest `|x − y|` relative to `max |y|`.
     fn rel(x: &[f64], y: &[f64]) -> f64 {
         let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        x.iter().zip(y).fold(0.0f64, |m, (a, b)| m.max((a - b).abs())) / scale
+        x.iter()
+            .zip(y)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
+            / scale
     }
 
     #[test]
@@ -355,7 +366,10 @@ mod tests {
             // up to 3 have condition numbers below ~10⁴: 14 · 2.2e-16 · 10⁴ · 10 < 1e-9.
             let cond_free = rel(&mul(&a, n, &z), &b);
             assert!(cond_free < 1e-12, "trial {trial}: residual {cond_free:e}");
-            assert!(rel(&z, &reference) < 1e-9, "trial {trial}: {z:?} vs {reference:?}");
+            assert!(
+                rel(&z, &reference) < 1e-9,
+                "trial {trial}: {z:?} vs {reference:?}"
+            );
         }
         // Both paths ran: the large entries make some static pivots fail their test.
         assert!(fallbacks > 0 && fallbacks < 400, "{fallbacks} fallbacks");
@@ -374,7 +388,13 @@ mod tests {
         for i in 0..n {
             a[i * n + i] = 2.0 + i as f64;
         }
-        for &(i, j, v) in &[(0, 1, 1.0), (1, 2, 0.0), (2, 3, -1.5), (3, 0, 0.0), (1, 0, 0.5)] {
+        for &(i, j, v) in &[
+            (0, 1, 1.0),
+            (1, 2, 0.0),
+            (2, 3, -1.5),
+            (3, 0, 0.0),
+            (1, 0, 0.5),
+        ] {
             a[j * n + i] = v;
         }
         let x = [1.0, -2.0, 0.5, 3.0];
