@@ -5,7 +5,7 @@ use crate::block::{Block, LinearPart, port_values_len};
 use crate::error::CoreError;
 use crate::ledger::{EnergyLedger, LedgerRow};
 
-use super::lu::{lu_in_place, lu_solve};
+use super::sparse_lu::SparseLu;
 use super::{Integrator, Rk4};
 
 /// `γ = 1 − 1/√2` of the two-stage L-stable SDIRK (Alexander 1977).
@@ -31,7 +31,7 @@ const GAMMA: f64 = 1.0 - core::f64::consts::FRAC_1_SQRT_2;
 /// stiffly accurate, L-stable SDIRK of order 2 (Alexander, "Diagonally implicit Runge–Kutta
 /// methods for stiff O.D.E.'s", *SIAM J. Numer. Anal.* 14, 1977; Hairer & Wanner, *Solving
 /// ODEs II*, sec. IV.6), `γ = 1 − 1/√2`, whose two stages share one LU factorisation of
-/// `I − (h/2)γL` (restricted to the states `L` touches), used by both half-steps. `B` is the
+/// `I − (h/2)γL`, used by both half-steps. `B` is the
 /// remainder, small where `L` is the true stiff Jacobian (the change of the non-stiff forces
 /// over the step); it is integrated by one classical RK4 step ([`Rk4`]). Strang splitting is
 /// second order (Strang, "On the construction and comparison of difference schemes", *SIAM
@@ -58,6 +58,17 @@ const GAMMA: f64 = 1.0 - core::f64::consts::FRAC_1_SQRT_2;
 /// error, not the implicit part's.
 ///
 /// A system that declares no linear part is integrated by [`Rk4`].
+///
+/// # Sparsity
+/// The structure of `L` (and of `Q`) is the union of the nonzeros seen at the steps so far:
+/// an entry that is zero at one state (a coupling of `M(q)⁻¹` at a symmetric pose) stays in
+/// it. The LU is sparse over that structure (see `sparse_lu.rs`: a Markowitz order chosen
+/// once per structure, static pivots that pass a threshold test, the dense partial-pivoting
+/// LU when one does not); for the flexible-joint robot it eliminates the positions, rotor
+/// angles, spring deflections and rotor velocities without fill and leaves a dense block on
+/// the link velocities. The kick's `L δ`, `c = f₀ − L x₀`, `Q c` and the storages run over
+/// the structures' nonzeros. The field is read through [`Block::linear_state_part`] (no
+/// columns for the exported inputs).
 ///
 /// # Errors
 /// [`CoreError::SingularMatrix`] when `I − (h/2)γL` is singular (a declared part that is not
@@ -98,69 +109,70 @@ pub struct Imex {
     k: Vec<f64>,
     acc: Vec<f64>,
     qc: Vec<f64>,
-    work: Vec<f64>,
-    rhs: Vec<f64>,
     part: Vec<f64>,
     lin_scratch: Vec<f64>,
-    stiff: Vec<usize>,
-    ns: usize,
+    /// The structural nonzeros of `L` and of `Q` seen so far (column-major `n × n`): the
+    /// union over the steps, so a value that is zero at one state stays in the structure.
+    l_pattern: Vec<bool>,
+    q_pattern: Vec<bool>,
+    /// The same as `(row, column)` lists.
+    l_nz: Vec<(usize, usize)>,
+    q_nz: Vec<(usize, usize)>,
+    /// The states with storage (a nonzero row of `Q`).
     stored: Vec<usize>,
-    nq: usize,
     q_off: usize,
-    lu: Vec<f64>,
-    perm: Vec<usize>,
+    /// Whether `part`'s `A` and `Q` may hold values outside the structures (after `prepare`
+    /// they are zero).
+    dirty: bool,
+    /// `I − (h/2)γL`, factored over `L`'s structure.
+    lu: SparseLu,
     kick: Option<EnergyLedger>,
     linear_rows: Vec<bool>,
     explicit: Rk4,
 }
 
 impl Imex {
-    /// `L[i, j]` (column-major, `n × n`, the first matrix of the linear part).
-    #[inline]
-    fn l(&self, n: usize, i: usize, j: usize) -> f64 {
-        self.part[j * n + i]
-    }
-
-    /// `½(x₀ + δ)ᵀQ(x₀ + δ)` over the states with storage.
+    /// `½(x₀ + δ)ᵀQ(x₀ + δ)` over `Q`'s structure.
     fn storage_of(&self, n: usize, delta: &[f64]) -> f64 {
         let q = &self.part[self.q_off..];
         let mut s = 0.0;
-        for &j in &self.stored[..self.nq] {
-            let xj = self.x0[j] + delta[j];
-            let mut col = 0.0;
-            for &i in &self.stored[..self.nq] {
-                col += q[j * n + i] * (self.x0[i] + delta[i]);
-            }
-            s += xj * col;
+        for &(i, j) in &self.q_nz {
+            s += (self.x0[i] + delta[i]) * q[j * n + i] * (self.x0[j] + delta[j]);
         }
         0.5 * s
     }
 
     /// `(x₀ + δ)ᵀ Q c` over the states with storage.
     fn forcing_power(&self, delta: &[f64]) -> f64 {
-        self.stored[..self.nq]
+        self.stored
             .iter()
             .map(|&i| (self.x0[i] + delta[i]) * self.qc[i])
             .sum()
     }
 
-    /// Solves `(I − dtγL) y = r` in place (the stiff rows through the LU factors, the others
-    /// are `y = r`).
-    fn solve(&mut self, r: &mut [f64]) {
-        let ns = self.ns;
-        for (k, &i) in self.stiff[..ns].iter().enumerate() {
-            self.rhs[k] = r[i];
+    /// Merges the nonzeros of the `n × n` matrix at `m` into `pattern` and rebuilds `nz`
+    /// when it grew; returns whether it did.
+    fn grow(m: &[f64], n: usize, pattern: &mut [bool], nz: &mut Vec<(usize, usize)>) -> bool {
+        // The common case first: no nonzero outside the structure (as many nonzeros in the
+        // whole matrix as at the structure's positions; a count that vectorises).
+        let total = m[..n * n].iter().filter(|v| **v != 0.0).count();
+        let known = nz.iter().filter(|&&(i, j)| m[j * n + i] != 0.0).count();
+        if total == known {
+            return false;
         }
-        lu_solve(
-            &self.lu[..ns * ns],
-            ns,
-            &self.perm[..ns],
-            &mut self.rhs[..ns],
-            &mut self.work[..ns],
-        );
-        for (k, &i) in self.stiff[..ns].iter().enumerate() {
-            r[i] = self.rhs[k];
+        let mut grown = false;
+        for (v, s) in m[..n * n].iter().zip(pattern.iter_mut()) {
+            let nonzero = *v != 0.0;
+            grown |= nonzero & !*s;
+            *s |= nonzero;
         }
+        if grown {
+            nz.clear();
+            for (pos, _) in pattern.iter().enumerate().filter(|(_, s)| **s) {
+                nz.push((pos % n, pos / n));
+            }
+        }
+        grown
     }
 
     /// Subsystem `A` over `dt` by SDIRK2 on the increment `δ = x − x₀` in `self.delta`;
@@ -175,17 +187,17 @@ impl Imex {
         // Stage 1: (I − hγL)(Y₁ − x₀) = (Z − x₀) + hγ f₀, with Z the substep's start.
         self.z.copy_from_slice(&self.delta);
         let mut y1 = core::mem::take(&mut self.y1);
-        for i in 0..n {
-            y1[i] = self.z[i] + hg * self.f0[i];
+        for ((y, z), f0) in y1.iter_mut().zip(&self.z).zip(&self.f0) {
+            *y = z + hg * f0;
         }
-        self.solve(&mut y1);
+        self.lu.solve(&mut y1);
         // Stage 2 from Z₂ = Z + (1 − γ)/γ (Y₁ − Z).
         let c = (1.0 - GAMMA) / GAMMA;
         let mut y2 = core::mem::take(&mut self.delta);
-        for i in 0..n {
-            y2[i] = self.z[i] + c * (y1[i] - self.z[i]) + hg * self.f0[i];
+        for (((y, z), f0), y1) in y2.iter_mut().zip(&self.z).zip(&self.f0).zip(&y1) {
+            *y = z + c * (y1 - z) + hg * f0;
         }
-        self.solve(&mut y2);
+        self.lu.solve(&mut y2);
         self.delta = y2;
         let booked = if book {
             let w = dt
@@ -215,18 +227,19 @@ impl Integrator for Imex {
             &mut self.k,
             &mut self.acc,
             &mut self.qc,
-            &mut self.work,
-            &mut self.rhs,
         ] {
             *v = vec![0.0; n];
         }
         self.part = vec![0.0; LinearPart::len(n, nu)];
+        self.dirty = false;
         self.q_off = n * n + 2 * n * nu + nu * nu;
         self.lin_scratch = vec![0.0; system.linear_scratch_len()];
-        self.stiff = vec![0; n];
-        self.stored = vec![0; n];
-        self.lu = vec![0.0; n * n];
-        self.perm = vec![0; n];
+        self.l_pattern = vec![false; n * n];
+        self.q_pattern = vec![false; n * n];
+        self.l_nz = Vec::with_capacity(n * n);
+        self.q_nz = Vec::with_capacity(n * n);
+        self.stored = Vec::with_capacity(n);
+        self.lu = SparseLu::with_capacity(n);
         let mut specs = Vec::new();
         system.ledger_rows("", &mut specs);
         self.linear_rows = vec![false; specs.len()];
@@ -252,50 +265,52 @@ impl Integrator for Imex {
         let nu = port_values_len(system.ports());
         self.x0.copy_from_slice(x);
         system.derivative(t, x, u, &mut self.f0, scratch);
-        self.part.fill(0.0);
+        // The part's buffer is zero but for the structures' entries of the last step, which
+        // are cleared after use (the whole buffer after a step that returned early).
+        if self.dirty {
+            self.part.fill(0.0);
+        }
+        self.dirty = true;
         {
             let part = LinearPart::split(&mut self.part, n, nu);
-            system.linear_part(t, x, part, &mut self.lin_scratch);
+            system.linear_state_part(t, x, part, &mut self.lin_scratch);
         }
-        // The states L touches, and those with storage.
-        self.ns = 0;
-        for i in 0..n {
-            if (0..n).any(|j| self.l(n, i, j) != 0.0 || self.l(n, j, i) != 0.0) {
-                self.stiff[self.ns] = i;
-                self.ns += 1;
-            }
-        }
+        // The structures of L and Q (grown by what this state shows), and L's symbolic
+        // factorisation when L's changed.
         let q_off = self.q_off;
-        self.nq = 0;
-        for i in 0..n {
-            if (0..n).any(|j| self.part[q_off + j * n + i] != 0.0) {
-                self.stored[self.nq] = i;
-                self.nq += 1;
+        if Self::grow(&self.part, n, &mut self.l_pattern, &mut self.l_nz) || !self.lu.is_analysed()
+        {
+            self.lu.analyse(&self.l_pattern);
+        }
+        if Self::grow(&self.part[q_off..], n, &mut self.q_pattern, &mut self.q_nz) {
+            self.stored.clear();
+            for i in 0..n {
+                if (0..n).any(|j| self.q_pattern[j * n + i]) {
+                    self.stored.push(i);
+                }
             }
         }
-        // One LU of I − (h/2)γL on the stiff states, for both half-steps.
-        let (dt, ns) = (0.5 * h, self.ns);
-        for (c, &j) in self.stiff[..ns].iter().enumerate() {
-            for (r, &i) in self.stiff[..ns].iter().enumerate() {
-                let id = if r == c { 1.0 } else { 0.0 };
-                self.lu[c * ns + r] = id - dt * GAMMA * self.part[j * n + i];
-            }
-        }
-        if let Err(pivot) = lu_in_place(&mut self.lu[..ns * ns], ns, &mut self.perm[..ns]) {
+        // One LU of I − (h/2)γL, for both half-steps.
+        let (dt, hg) = (0.5 * h, 0.5 * h * GAMMA);
+        let part = &self.part;
+        if let Err(pivot) = self.lu.factor_with(|pos| {
+            let id = if pos % (n + 1) == 0 { 1.0 } else { 0.0 };
+            id - hg * part[pos]
+        }) {
             return Err(CoreError::SingularMatrix { time: t, pivot });
         }
         let book = rows.is_some();
         if book {
             // Q c with c = f₀ − L x₀.
-            for i in 0..n {
-                let lx: f64 = (0..n).map(|j| self.part[j * n + i] * self.x0[j]).sum();
-                self.acc[i] = self.f0[i] - lx;
+            self.acc.copy_from_slice(&self.f0);
+            for &(i, j) in &self.l_nz {
+                self.acc[i] -= self.part[j * n + i] * self.x0[j];
             }
-            for &i in &self.stored[..self.nq] {
-                self.qc[i] = self.stored[..self.nq]
-                    .iter()
-                    .map(|&j| self.part[q_off + j * n + i] * self.acc[j])
-                    .sum();
+            for &i in &self.stored {
+                self.qc[i] = 0.0;
+            }
+            for &(i, j) in &self.q_nz {
+                self.qc[i] += self.part[q_off + j * n + i] * self.acc[j];
             }
         }
         self.delta.fill(0.0);
@@ -307,9 +322,16 @@ impl Integrator for Imex {
         self.acc.fill(0.0);
         let mut kick = self.kick.take();
         for s in 0..4 {
-            for i in 0..n {
-                self.delta[i] = self.base[i] + C[s] * h * self.k[i];
-                self.z[i] = self.x0[i] + self.delta[i];
+            let ch = C[s] * h;
+            for (((d, z), b), (k, x0)) in self
+                .delta
+                .iter_mut()
+                .zip(self.z.iter_mut())
+                .zip(&self.base)
+                .zip(self.k.iter().zip(&self.x0))
+            {
+                *d = b + ch * k;
+                *z = x0 + *d;
             }
             let ts = t + C[s] * h;
             match (book, kick.as_mut()) {
@@ -327,32 +349,38 @@ impl Integrator for Imex {
                 }
                 _ => system.derivative(ts, &self.z, u, &mut self.fx, scratch),
             }
-            for i in 0..n {
-                self.k[i] = self.fx[i] - self.f0[i];
+            for ((k, fx), f0) in self.k.iter_mut().zip(&self.fx).zip(&self.f0) {
+                *k = fx - f0;
             }
-            for &i in &self.stiff[..ns] {
-                let ld: f64 = self.stiff[..ns]
-                    .iter()
-                    .map(|&j| self.part[j * n + i] * self.delta[j])
-                    .sum();
-                self.k[i] -= ld;
+            let l = &self.part[..n * n];
+            for &(i, j) in &self.l_nz {
+                self.k[i] -= l[j * n + i] * self.delta[j];
             }
-            for i in 0..n {
-                self.acc[i] += W[s] * self.k[i];
+            for (a, k) in self.acc.iter_mut().zip(&self.k) {
+                *a += W[s] * k;
             }
         }
         self.k.fill(0.0);
-        for i in 0..n {
-            self.delta[i] = self.base[i] + h * self.acc[i];
+        for ((d, b), a) in self.delta.iter_mut().zip(&self.base).zip(&self.acc) {
+            *d = b + h * a;
         }
         implicit += self.half(n, dt, book);
-        for i in 0..n {
-            x[i] = self.x0[i] + self.delta[i];
+        for ((xi, x0), d) in x.iter_mut().zip(&self.x0).zip(&self.delta) {
+            *xi = x0 + d;
         }
         if let (Some(rows), Some(l)) = (rows, kick.as_mut()) {
             merge(l.rows_mut(), rows, &self.linear_rows, implicit);
         }
         self.kick = kick;
+        // Clear what `linear_state_part` wrote into A and Q: every nonzero lies in the
+        // structures (B, C, D are its scratch).
+        for &(i, j) in &self.l_nz {
+            self.part[j * n + i] = 0.0;
+        }
+        for &(i, j) in &self.q_nz {
+            self.part[q_off + j * n + i] = 0.0;
+        }
+        self.dirty = false;
         Ok(())
     }
 
