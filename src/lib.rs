@@ -64,6 +64,7 @@ pub use phorce_verify as verify;
 #[doc(hidden)]
 pub mod cli;
 
+pub mod audit;
 pub mod report;
 pub mod runner;
 pub mod scenario;

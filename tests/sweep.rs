@@ -1,6 +1,8 @@
 //! Sweeps (issue 19): the same table from one worker and many, resume after a real kill,
 //! overlays as parameters equal to the loader's own merge, failing runs written out and
-//! rerunnable, and the sweep file's refusals naming their field.
+//! rerunnable, and the sweep file's refusals naming their field; the campaign's Panda axis
+//! against the Panda's own scenario, robot files found from any directory, the audit's
+//! verdict as a figure against `phorce audit`, and per-run noise seeds.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -260,6 +262,11 @@ fn the_sweep_file_is_refused_naming_the_field() {
         ),
         ("samples = 1", "samples = 0", "samples must be at least 1"),
         (
+            "seed = 3",
+            "seed = 3\nfault_seed = \"per-rum\"",
+            "unknown variant `per-rum`",
+        ),
+        (
             "low = 10.0",
             "low = -1.0",
             "parameters[2].low must be > 0 for log-uniform",
@@ -393,4 +400,264 @@ fn a_killed_sweep_resumes_keeping_what_it_wrote_and_gives_the_same_table() {
     let resumed = std::fs::read_to_string(out.join("small/results.csv")).unwrap();
     let fresh = run_local(&plan_of(&text), &tmp("kill-fresh"), 2);
     assert_eq!(resumed, fresh);
+}
+
+/// The shipped campaign's plan.
+fn campaign() -> Plan {
+    Plan::load(&root().join("scenarios/sweeps/wall-stiffness.toml")).unwrap()
+}
+
+#[test]
+fn the_campaign_puts_the_same_situation_on_the_panda_under_every_fault() {
+    // The Panda's robot, physics step, table and set-points are panda-polishing.toml's (a
+    // second source: the scenario of the Panda's own polishing task), composed with every
+    // fault overlay: contact-loss's longer hold and sensor-noise's fault survive the case.
+    let plan = campaign();
+    assert_eq!(plan.len(), 90);
+    assert_eq!(
+        plan.columns,
+        ["environment.stiffness", "robot", "fault", "tank"]
+    );
+    let panda = ScenarioFile::load(&root().join("scenarios/robots/panda-polishing.toml")).unwrap();
+    let base = ScenarioFile::load(&root().join("scenarios/faults/base.toml")).unwrap();
+    let loss = ScenarioFile::load(&root().join("scenarios/faults/contact-loss.toml")).unwrap();
+    let noise = ScenarioFile::load(&root().join("scenarios/faults/sensor-noise.toml")).unwrap();
+    let mut seen = 0;
+    for i in 0..plan.len() {
+        let p = plan.point(i);
+        let s = plan.scenario(i).unwrap();
+        let fault = p.parameters[2].as_str().unwrap();
+        let want = match fault {
+            "none" => &base,
+            "contact-loss" => &loss,
+            "sensor-noise" => &noise,
+            other => panic!("{other}"),
+        };
+        // The fault's own phases' durations and faults (kinds and starts), on either robot.
+        let durations = |s: &ScenarioFile| s.phases.iter().map(|p| p.duration).collect::<Vec<_>>();
+        assert_eq!(durations(&s), durations(want), "run {i}");
+        assert_eq!(s.faults.len(), want.faults.len(), "run {i}");
+        for (a, b) in s.faults.iter().zip(&want.faults) {
+            assert_eq!((&a.kind, a.start, a.duration), (&b.kind, b.start, b.duration));
+        }
+        assert_eq!(s.environment.stiffness, p.parameters[0].as_f64().unwrap());
+        if p.parameters[1] == "panda" {
+            seen += 1;
+            assert!(s.robot.urdf.is_some());
+            for (mine, theirs) in [
+                (&s.robot.urdf, &panda.robot.urdf),
+                (
+                    &s.robot.armature.as_ref().and_then(|a| a.file.clone()),
+                    &panda.robot.armature.as_ref().and_then(|a| a.file.clone()),
+                ),
+            ] {
+                // The same file, named from another directory.
+                let a = std::fs::canonicalize(mine.as_ref().unwrap()).unwrap();
+                let b = std::fs::canonicalize(theirs.as_ref().unwrap()).unwrap();
+                assert_eq!(a, b, "run {i}");
+            }
+            assert_eq!(s.robot.joints, panda.robot.joints);
+            assert_eq!(s.robot.frame, panda.robot.frame);
+            assert_eq!(s.robot.q0_deg, panda.robot.q0_deg);
+            assert_eq!(s.simulation.physics_step, panda.simulation.physics_step);
+            assert_eq!(s.environment.height, panda.environment.height);
+            assert_eq!(s.environment.edge_x, panda.environment.edge_x);
+            for k in 0..2 {
+                assert_eq!(s.phases[k].setpoint_to, panda.phases[k].setpoint_to, "run {i}");
+            }
+        } else {
+            assert_eq!(s.robot.urdf, None);
+            assert_eq!(s.simulation.physics_step, base.simulation.physics_step);
+            assert_eq!(s.environment.height, base.environment.height);
+            for k in 0..2 {
+                assert_eq!(s.phases[k].setpoint_to, base.phases[k].setpoint_to, "run {i}");
+            }
+        }
+    }
+    assert_eq!(seen, 45);
+}
+
+/// Copies the Panda's model files into `d/models/` and writes `d/sweeps/panda.toml`: the
+/// Panda (named relative to the sweep file) on Fig. 7(a)'s task cut to 0.02 s.
+fn panda_sweep(d: &Path) -> PathBuf {
+    std::fs::create_dir_all(d.join("models")).unwrap();
+    std::fs::create_dir_all(d.join("sweeps")).unwrap();
+    for f in ["panda.urdf", "panda_armature.json"] {
+        std::fs::copy(root().join("models").join(f), d.join("models").join(f)).unwrap();
+    }
+    let file = d.join("sweeps/panda.toml");
+    std::fs::write(
+        &file,
+        format!(
+            r#"
+name = "panda"
+base = "{base}"
+[[parameters]]
+kind = "cases"
+name = "robot"
+cases = [
+  {{ name = "panda", set = {{ robot = {{ urdf = "../models/panda.urdf", joints = "rigid", frame = "panda_hand_tcp", armature = {{ file = "../models/panda_armature.json" }}, q0_deg = [0.0, -45.0, 0.0, -135.0, 0.0, 90.0, 45.0] }}, "simulation.physics_step" = 1e-4, "phases[0].duration" = 0.02 }} }},
+]
+[collect]
+figures = ["regulated", "books.controller_passive"]
+require = ["regulated"]
+"#,
+            base = root().join("scenarios/paper-sim-a.toml").display()
+        ),
+    )
+    .unwrap();
+    file
+}
+
+#[test]
+fn a_case_names_the_robot_files_relative_to_the_sweep_file_from_any_directory() {
+    let d = tmp("anywhere");
+    let file = panda_sweep(&d);
+    let elsewhere = d.join("elsewhere");
+    std::fs::create_dir_all(&elsewhere).unwrap();
+    // From a third directory, the sweep file named relatively.
+    let out = phorce()
+        .current_dir(&elsewhere)
+        .args(["sweep", "../sweeps/panda.toml", "--jobs", "1", "--out", "out"])
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&out.stdout).into_owned()
+        + &String::from_utf8_lossy(&out.stderr);
+    // 0.02 s does not regulate: the run fails (exit 1), it does not error.
+    assert_eq!(out.status.code(), Some(1), "{said}");
+    let table = std::fs::read_to_string(elsewhere.join("out/panda/results.csv")).unwrap();
+    let row = table.lines().nth(1).unwrap();
+    assert!(row.contains(",fail,false,true,"), "{table}");
+    // The failing run's file reruns alone from yet another directory.
+    let failing = elsewhere.join("out/panda/failing/panda-000000.toml");
+    let rerun = phorce()
+        .current_dir(std::env::temp_dir())
+        .args(["run", failing.to_str().unwrap(), "--out"])
+        .arg(d.join("rerun"))
+        .output()
+        .unwrap();
+    assert!(
+        rerun.status.success(),
+        "{}",
+        String::from_utf8_lossy(&rerun.stderr)
+    );
+    let again = ScenarioFile::load(&failing).unwrap();
+    assert_eq!(
+        std::fs::canonicalize(again.robot.urdf.unwrap()).unwrap(),
+        std::fs::canonicalize(d.join("models/panda.urdf")).unwrap()
+    );
+}
+
+#[test]
+fn collect_audit_gives_the_verdict_phorce_audit_gives() {
+    // Fig. 7(a) cut to 0.05 s with the unified controller (passive, tests/cli_audit.rs) and
+    // without its tank (eq. (9): not passive); the second method is `phorce audit` on each
+    // run's scenario (exit 0 passive, 1 not).
+    let text = format!(
+        r#"
+name = "audited"
+base = "{base}"
+[[parameters]]
+kind = "list"
+key = "controller.variant"
+values = ["unified", "unified-no-tank"]
+[[parameters]]
+kind = "list"
+key = "phases[0].duration"
+values = [0.05]
+[collect]
+figures = ["books.controller_passive", "audit.verdict", "audit.passive", "audit.failed"]
+audit = true
+"#,
+        base = root().join("scenarios/paper-sim-a.toml").display()
+    );
+    let plan = plan_of(&text);
+    let d = tmp("audit");
+    let table = run_local(&plan, &d.join("out"), 2);
+    let rows: Vec<Vec<String>> = table
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(str::to_owned).collect())
+        .collect();
+    assert_eq!(
+        table.lines().next().unwrap(),
+        "index,name,controller.variant,phases[0].duration,status,books.controller_passive,\
+         audit.verdict,audit.passive,audit.failed,scenario_hash,reason"
+    );
+    assert_eq!(rows[0][6], "passive", "{table}");
+    assert_eq!(rows[0][7], "true");
+    assert_eq!(rows[1][6], "violation", "{table}");
+    assert_eq!(rows[1][7], "false");
+    assert!(rows[1][8].contains("instantaneous (controller block)"), "{table}");
+    for (i, row) in rows.iter().enumerate() {
+        let file = d.join(format!("run{i}.toml"));
+        std::fs::write(&file, toml::to_string(&plan.scenario(i).unwrap()).unwrap()).unwrap();
+        let out = phorce()
+            .args(["audit", file.to_str().unwrap(), "--out"])
+            .arg(d.join("audit"))
+            .output()
+            .unwrap();
+        let code = if row[6] == "passive" { 0 } else { 1 };
+        assert_eq!(
+            out.status.code(),
+            Some(code),
+            "{}",
+            String::from_utf8_lossy(&out.stdout)
+        );
+    }
+    // Without collect.audit, an audit figure is refused naming it.
+    let e = SweepFile::from_toml_str(&text.replace("audit = true", ""), "audited.toml")
+        .and_then(|f| Plan::resolve(&f, &root(), "audited.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("collect.figures[1]") && e.contains("collect.audit = true"),
+        "{e}"
+    );
+}
+
+#[test]
+fn per_run_fault_seeds_give_each_run_its_noise_and_the_same_table_from_any_worker_count() {
+    // Fig. 7(a) cut to 0.1 s with white wrench noise from t = 0 (seed 42 in the file), two
+    // draws at the one grid point: with the file's seed they are the same run, with per-run
+    // seeds they differ in the noise and so in the force error.
+    let text = |fault_seed: &str| {
+        format!(
+            r#"
+name = "noisy"
+base = "{base}"
+seed = 5
+samples = 2
+fault_seed = "{fault_seed}"
+[[parameters]]
+kind = "cases"
+name = "noise"
+cases = [
+  {{ name = "white", set = {{ faults = [{{ kind = "sensor-noise", start = 0.0, noise_std = [1.0, 1.0, 1.0, 0.1, 0.1, 0.1], seed = 42 }}], "phases[0].duration" = 0.1 }} }},
+]
+[collect]
+figures = ["phases[0].rms_force_error_n"]
+"#,
+            base = root().join("scenarios/paper-sim-a.toml").display()
+        )
+    };
+    let figure = |table: &str| -> Vec<String> {
+        table
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(4).unwrap().to_owned())
+            .collect()
+    };
+    let same = run_local(&plan_of(&text("file")), &tmp("seed-file"), 1);
+    let f = figure(&same);
+    assert_eq!(f[0], f[1], "{same}");
+    let plan = plan_of(&text("per-run"));
+    let seeds: Vec<u64> = (0..2).map(|i| plan.scenario(i).unwrap().faults[0].seed).collect();
+    // Not the file's seed, and one per run.
+    assert!(seeds[0] != 42 && seeds[1] != 42 && seeds[0] != seeds[1], "{seeds:?}");
+    let one = run_local(&plan, &tmp("seed-one"), 1);
+    let two = run_local(&plan, &tmp("seed-two"), 2);
+    assert_eq!(one, two);
+    let f = figure(&one);
+    assert_ne!(f[0], f[1], "{one}");
 }

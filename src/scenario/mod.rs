@@ -137,6 +137,17 @@ impl ScenarioFile {
     }
 }
 
+/// The TOML document `text` with `sets` applied (not yet checked against the schema): what a
+/// sweep reads to find the faults of a run's scenario before loading it.
+///
+/// # Errors
+/// As [`ScenarioFile::from_toml_str_with`] for the syntax and the settings.
+pub(crate) fn settings_applied(text: &str, sets: &[Set]) -> Result<toml::Table, ScenarioError> {
+    let mut table = parse_table(text, "<settings>")?;
+    set::apply(&mut table, sets, "<settings>")?;
+    Ok(table)
+}
+
 /// The top-level key that makes a file an overlay.
 const BASE: &str = "base";
 /// How many overlays may stack (a cycle of bases ends here too).

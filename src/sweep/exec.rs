@@ -85,6 +85,22 @@ fn summary_of(s: &crate::scenario::ScenarioFile, out: &runner::RunOutput) -> Val
     v
 }
 
+/// The figures of `phorce audit` on run `s` (its run `out` read, not run again), under
+/// `audit.` (`crate::audit::Audit::figures`). A scenario the audit cannot judge (a robot
+/// it is not written for, a plant it cannot set up) is `inconclusive`, with the reason.
+fn audit_figures(s: &crate::scenario::ScenarioFile, out: &runner::RunOutput) -> Value {
+    match crate::audit::audit(s, &crate::audit::AuditOptions::default(), Some(out)) {
+        Ok(a) => a.figures(),
+        Err(e) => serde_json::json!({
+            "verdict": crate::audit::AuditVerdict::Inconclusive.as_str(),
+            "passive": Value::Null,
+            "failed": "",
+            "reason": format!("not audited: {e}"),
+            "instantaneous_min_margin_w": Value::Null,
+        }),
+    }
+}
+
 /// Runs run `index` of `plan` (its main run, as `phorce run` runs it), reporting the
 /// fraction done to `progress`.
 ///
@@ -122,7 +138,12 @@ pub fn run_one(
             return Ok(record);
         }
     };
-    let summary = summary_of(&s, &out);
+    let mut summary = summary_of(&s, &out);
+    if plan.audit
+        && let Value::Object(m) = &mut summary
+    {
+        m.insert("audit".into(), audit_figures(&s, &out));
+    }
     for (slot, f) in record.figures.iter_mut().zip(&plan.figures) {
         *slot = lookup(&summary, f)
             .cloned()

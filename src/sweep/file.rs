@@ -7,6 +7,8 @@
 //! base = "../faults/base.toml"     # a scenario file (relative to this file) or a built-in name
 //! seed = 7                         # the seed of the random parameters
 //! samples = 1                      # draws of the random parameters per grid point
+//! fault_seed = "per-run"           # each run's noise seed from (seed, index); "file" (the
+//!                                  # default) keeps the seeds the scenario's faults give
 //!
 //! [[parameters]]                   # a grid: `steps` values from `from` to `to`
 //! kind = "grid"
@@ -41,9 +43,13 @@
 //! ]
 //!
 //! [collect]
-//! figures = ["regulated", "min_tank_energy_j", "books.controller_passive"]
+//! figures = ["regulated", "min_tank_energy_j", "books.controller_passive", "audit.verdict"]
 //! require = ["books.controller_passive"]   # boolean figures a run must have true to pass
+//! audit = true                     # also the full `phorce audit` of each run (`audit.*`)
 //! ```
+//!
+//! A case's `robot` keys (`robot = { urdf = "...", ... }`, `"robot.urdf" = "..."`) name
+//! their files relative to the sweep file, as an overlay's do relative to the overlay.
 
 use serde::{Deserialize, Serialize};
 
@@ -65,6 +71,10 @@ pub struct SweepFile {
     /// How many draws of the random parameters per point of the grid (1 by default).
     #[serde(default = "one")]
     pub samples: usize,
+    /// The seeds of the runs' `sensor-noise` faults: as the scenario gives them (`"file"`,
+    /// the default: every run draws the same noise), or one per run (`"per-run"`).
+    #[serde(default)]
+    pub fault_seed: FaultSeed,
     /// The parameters, in order: the first varies slowest in the run index.
     #[serde(default)]
     pub parameters: Vec<ParameterSpec>,
@@ -139,6 +149,19 @@ pub enum ParameterSpec {
     },
 }
 
+/// Where the seed of a run's `sensor-noise` fault comes from.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FaultSeed {
+    /// The seed the scenario (its overlay) writes: every run draws the same noise.
+    #[default]
+    File,
+    /// Fault `j` of run `index` gets the seed [`crate::sweep::plan::fault_seed`]`(seed,
+    /// index, j)` (SplitMix64, as the random parameters' draws), so that runs differ in noise
+    /// and the table stays a function of the sweep file and the index.
+    PerRun,
+}
+
 /// The spacing of a grid.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "kebab-case")]
@@ -171,6 +194,13 @@ pub struct CollectSpec {
     /// scenario is written out.
     #[serde(default)]
     pub require: Vec<String>,
+    /// Also audit every run as `phorce audit` does (its instantaneous, structural and plant
+    /// audits on top of the run's books; `AuditOptions::default()`'s cases and seed): the
+    /// figures `audit.verdict` (`passive`, `violation`, `inconclusive`), `audit.passive`,
+    /// `audit.failed` (the audits that found a violation) and `audit.reason` become
+    /// collectable. Off by default: it costs the instantaneous audits' cases per run.
+    #[serde(default)]
+    pub audit: bool,
 }
 
 impl ParameterSpec {
@@ -315,6 +345,14 @@ pub(crate) fn validate(f: &SweepFile) -> Result<(), (String, String)> {
             "collect.figures".into(),
             "must list at least one figure (a key of the run's summary.json)".into(),
         );
+    }
+    for (i, g) in f.collect.figures.iter().enumerate() {
+        if !f.collect.audit && (g == "audit" || g.starts_with("audit.")) {
+            return bad(
+                format!("collect.figures[{i}]"),
+                format!("`{g}` is the audit's verdict: set collect.audit = true to collect it"),
+            );
+        }
     }
     for (i, r) in f.collect.require.iter().enumerate() {
         if !f.collect.figures.contains(r) {

@@ -7,13 +7,20 @@
 //! order, the first varying slowest) times `samples` draws of the random parameters:
 //! `index = ((l₀ n₁ + l₁) n₂ + …) · samples + s`. A random parameter's value at `index` is
 //! drawn from `(seed, index, parameter)` alone, so a run's scenario depends only on the sweep
-//! file and its index, never on which worker ran it or in which order.
+//! file and its index, never on which worker ran it or in which order. With
+//! `fault_seed = "per-run"`, the seed of every `sensor-noise` fault of run `index` is
+//! [`fault_seed`]`(seed, index, j)` too, set last (`faults[j].seed=...`).
+//!
+//! # Files
+//! The sweep file's directory is made absolute, and the robot's files named by an overlay
+//! (relative to the overlay) or by a case (relative to the sweep file) are rebased onto it,
+//! so the plan, its workers and its failing runs' files find them from any directory.
 
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use super::SweepError;
-use super::file::{ParameterSpec, Scale, SweepFile};
+use super::file::{FaultSeed, ParameterSpec, Scale, SweepFile};
 use crate::scenario::{ScenarioFile, Set};
 
 /// The resolved sweep (see the module docs); serialisable, so that a cluster's workers
@@ -42,6 +49,12 @@ pub struct Plan {
     pub figures: Vec<String>,
     /// The boolean figures a run must have `true` to pass.
     pub require: Vec<String>,
+    /// Where the runs' noise seeds come from.
+    #[serde(default)]
+    pub fault_seed: FaultSeed,
+    /// Whether each run is also audited (`collect.audit`).
+    #[serde(default)]
+    pub audit: bool,
 }
 
 /// One grid axis: its column and its levels.
@@ -103,6 +116,43 @@ pub fn splitmix64(x: u64) -> u64 {
 pub fn unit_draw(seed: u64, index: u64, k: u64) -> f64 {
     let x = splitmix64(splitmix64(seed ^ splitmix64(index)) ^ k);
     (x >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}
+
+/// The seed of fault `j` of run `index` under `fault_seed = "per-run"`: SplitMix64 of the
+/// sweep's seed, the index and `j` on a stream apart from the random parameters' (the top
+/// bit of the stream number set), cut to 63 bits (a TOML integer is signed).
+pub fn fault_seed(seed: u64, index: u64, j: u64) -> u64 {
+    splitmix64(splitmix64(seed ^ splitmix64(index)) ^ (j | 1 << 63)) >> 1
+}
+
+/// A case's setting `key = v` with the robot's files rebased onto `dir` as the scenario
+/// loader rebases a file's (`crate::scenario::robot::rebase_table`): `robot = {..}`,
+/// `robot.urdf`, `robot.armature` / `robot.flexible` (a table with `file`) and their `.file`.
+fn rebased_setting(key: &str, v: &toml::Value, dir: &std::path::Path) -> toml::Value {
+    let path: Vec<&str> = key.split('.').collect();
+    if path.first() != Some(&"robot") || key.contains('[') {
+        return v.clone();
+    }
+    let mut nested = v.clone();
+    for k in path.iter().rev() {
+        let mut t = toml::Table::new();
+        t.insert((*k).to_owned(), nested);
+        nested = toml::Value::Table(t);
+    }
+    if let toml::Value::Table(t) = &mut nested {
+        crate::scenario::robot::rebase_table(t, dir);
+    }
+    let mut here = nested;
+    for k in &path {
+        here = match here {
+            toml::Value::Table(mut t) => match t.remove(*k) {
+                Some(v) => v,
+                None => return v.clone(),
+            },
+            _ => return v.clone(),
+        };
+    }
+    here
 }
 
 /// `v` as `--set` takes it (TOML).
@@ -189,6 +239,12 @@ impl Plan {
             field,
             message,
         })?;
+        // Absolute, so that the robot files it names resolve from any directory.
+        let absolute = std::path::absolute(dir).map_err(|e| SweepError::Io {
+            path: dir.display().to_string(),
+            message: e.to_string(),
+        })?;
+        let dir = absolute.as_path();
         let base_arg = {
             let p = dir.join(&file.base);
             if p.is_file() {
@@ -231,6 +287,8 @@ impl Plan {
             randoms: Vec::new(),
             figures: file.collect.figures.clone(),
             require: file.collect.require.clone(),
+            fault_seed: file.fault_seed,
+            audit: file.collect.audit,
         };
         // The base as written and as the plan carries it must be the same scenario.
         let again = plan.scenario_with(&[])?;
@@ -299,11 +357,16 @@ impl Plan {
                                     ),
                                     message,
                                 })?;
-                        let over: toml::Table =
+                        let mut over: toml::Table =
                             text.parse().map_err(|e: toml::de::Error| SweepError::Io {
                                 path: format!("{} (parameters[{i}].files[{j}])", path.display()),
                                 message: e.message().trim().to_owned(),
                             })?;
+                        // Its robot files are named relative to it.
+                        crate::scenario::robot::rebase_table(
+                            &mut over,
+                            path.parent().unwrap_or(dir),
+                        );
                         let label = path
                             .file_stem()
                             .map_or_else(|| f.clone(), |s| s.to_string_lossy().into_owned());
@@ -321,7 +384,7 @@ impl Plan {
                         sets: c
                             .set
                             .iter()
-                            .map(|(k, v)| format!("{k}={}", toml_text(v)))
+                            .map(|(k, v)| format!("{k}={}", toml_text(&rebased_setting(k, v, dir))))
                             .collect(),
                     })
                     .collect(),
@@ -420,12 +483,44 @@ impl Plan {
         later.sort_by_key(|(c, _)| *c);
         let mut sets = first;
         sets.extend(later.into_iter().flat_map(|(_, s)| s));
+        if self.fault_seed == FaultSeed::PerRun {
+            sets.extend(self.noise_seeds(index, &sets));
+        }
         sets.push(format!(
             "name={}",
             toml_text(&toml::Value::String(self.run_name(index)))
         ));
         sets.push("variants=[]".into());
         Point { parameters, sets }
+    }
+
+    /// The settings `faults[j].seed=...` that give every `sensor-noise` fault of the base
+    /// with `sets` applied its per-run seed ([`fault_seed`]); none when `sets` do not apply
+    /// (the run's scenario is then refused with the loader's message).
+    fn noise_seeds(&self, index: usize, sets: &[String]) -> Vec<String> {
+        let Ok(parsed) = sets.iter().map(|s| Set::parse(s)).collect::<Result<Vec<_>, _>>()
+        else {
+            return Vec::new();
+        };
+        let Ok(table) = crate::scenario::settings_applied(&self.base_toml, &parsed) else {
+            return Vec::new();
+        };
+        let Some(toml::Value::Array(faults)) = table.get("faults") else {
+            return Vec::new();
+        };
+        faults
+            .iter()
+            .enumerate()
+            .filter(|(_, f)| {
+                f.get("kind").and_then(toml::Value::as_str) == Some("sensor-noise")
+            })
+            .map(|(j, _)| {
+                format!(
+                    "faults[{j}].seed={}",
+                    fault_seed(self.seed, index as u64, j as u64)
+                )
+            })
+            .collect()
     }
 
     /// The base scenario with `sets` applied, validated as `phorce run --set` validates.
