@@ -513,12 +513,14 @@ require = ["regulated"]
 fn a_case_names_the_robot_files_relative_to_the_sweep_file_from_any_directory() {
     let d = tmp("anywhere");
     let file = panda_sweep(&d);
-    let elsewhere = d.join("elsewhere");
+    // From a directory at another depth (`../models` from it is not the models' folder),
+    // the sweep file named relatively.
+    let elsewhere = d.join("a/b");
     std::fs::create_dir_all(&elsewhere).unwrap();
-    // From a third directory, the sweep file named relatively.
+    assert!(file.is_file() && !elsewhere.join("../models").exists());
     let out = phorce()
         .current_dir(&elsewhere)
-        .args(["sweep", "../sweeps/panda.toml", "--jobs", "1", "--out", "out"])
+        .args(["sweep", "../../sweeps/panda.toml", "--jobs", "1", "--out", "out"])
         .output()
         .unwrap();
     let said = String::from_utf8_lossy(&out.stdout).into_owned()
