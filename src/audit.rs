@@ -393,21 +393,21 @@ pub fn audit(
                     ran = out;
                     &ran
                 }
-            Err(runner::RunError::SampledLoop {
-                rate,
-                radius,
-                damping,
-            }) => {
-                lines.push(AuditLine {
+                Err(runner::RunError::SampledLoop {
+                    rate,
+                    radius,
+                    damping,
+                }) => {
+                    lines.push(AuditLine {
                 audit: "trajectory (controller side)",
                 verdict: Verdict::Violation,
                 detail: format!(
                     "not run: sampling creates energy faster than the loop absorbs it (the held impedance loop's one-period map at {rate} Hz has spectral radius {radius:.6} > 1; largest discrete damping D h/m = {damping:.3e}): the sampled controller is active at this rate"
                 ),
             });
-                break 'trajectory None;
-            }
-            Err(e) => return Err(failed(&e)),
+                    break 'trajectory None;
+                }
+                Err(e) => return Err(failed(&e)),
             },
         };
         let b = &out.metrics.books;

@@ -438,7 +438,10 @@ fn the_campaign_puts_the_same_situation_on_the_panda_under_every_fault() {
         assert_eq!(durations(&s), durations(want), "run {i}");
         assert_eq!(s.faults.len(), want.faults.len(), "run {i}");
         for (a, b) in s.faults.iter().zip(&want.faults) {
-            assert_eq!((&a.kind, a.start, a.duration), (&b.kind, b.start, b.duration));
+            assert_eq!(
+                (&a.kind, a.start, a.duration),
+                (&b.kind, b.start, b.duration)
+            );
         }
         assert_eq!(s.environment.stiffness, p.parameters[0].as_f64().unwrap());
         if p.parameters[1] == "panda" {
@@ -463,14 +466,20 @@ fn the_campaign_puts_the_same_situation_on_the_panda_under_every_fault() {
             assert_eq!(s.environment.height, panda.environment.height);
             assert_eq!(s.environment.edge_x, panda.environment.edge_x);
             for k in 0..2 {
-                assert_eq!(s.phases[k].setpoint_to, panda.phases[k].setpoint_to, "run {i}");
+                assert_eq!(
+                    s.phases[k].setpoint_to, panda.phases[k].setpoint_to,
+                    "run {i}"
+                );
             }
         } else {
             assert_eq!(s.robot.urdf, None);
             assert_eq!(s.simulation.physics_step, base.simulation.physics_step);
             assert_eq!(s.environment.height, base.environment.height);
             for k in 0..2 {
-                assert_eq!(s.phases[k].setpoint_to, base.phases[k].setpoint_to, "run {i}");
+                assert_eq!(
+                    s.phases[k].setpoint_to, base.phases[k].setpoint_to,
+                    "run {i}"
+                );
             }
         }
     }
@@ -520,11 +529,18 @@ fn a_case_names_the_robot_files_relative_to_the_sweep_file_from_any_directory() 
     assert!(file.is_file() && !elsewhere.join("../models").exists());
     let out = phorce()
         .current_dir(&elsewhere)
-        .args(["sweep", "../../sweeps/panda.toml", "--jobs", "1", "--out", "out"])
+        .args([
+            "sweep",
+            "../../sweeps/panda.toml",
+            "--jobs",
+            "1",
+            "--out",
+            "out",
+        ])
         .output()
         .unwrap();
-    let said = String::from_utf8_lossy(&out.stdout).into_owned()
-        + &String::from_utf8_lossy(&out.stderr);
+    let said =
+        String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
     // 0.02 s does not regulate: the run fails (exit 1), it does not error.
     assert_eq!(out.status.code(), Some(1), "{said}");
     let table = std::fs::read_to_string(elsewhere.join("out/panda/results.csv")).unwrap();
@@ -590,7 +606,10 @@ audit = true
     assert_eq!(rows[0][7], "true");
     assert_eq!(rows[1][6], "violation", "{table}");
     assert_eq!(rows[1][7], "false");
-    assert!(rows[1][8].contains("instantaneous (controller block)"), "{table}");
+    assert!(
+        rows[1][8].contains("instantaneous (controller block)"),
+        "{table}"
+    );
     for (i, row) in rows.iter().enumerate() {
         let file = d.join(format!("run{i}.toml"));
         std::fs::write(&file, toml::to_string(&plan.scenario(i).unwrap()).unwrap()).unwrap();
@@ -654,9 +673,14 @@ figures = ["phases[0].rms_force_error_n"]
     let f = figure(&same);
     assert_eq!(f[0], f[1], "{same}");
     let plan = plan_of(&text("per-run"));
-    let seeds: Vec<u64> = (0..2).map(|i| plan.scenario(i).unwrap().faults[0].seed).collect();
+    let seeds: Vec<u64> = (0..2)
+        .map(|i| plan.scenario(i).unwrap().faults[0].seed)
+        .collect();
     // Not the file's seed, and one per run.
-    assert!(seeds[0] != 42 && seeds[1] != 42 && seeds[0] != seeds[1], "{seeds:?}");
+    assert!(
+        seeds[0] != 42 && seeds[1] != 42 && seeds[0] != seeds[1],
+        "{seeds:?}"
+    );
     let one = run_local(&plan, &tmp("seed-one"), 1);
     let two = run_local(&plan, &tmp("seed-two"), 2);
     assert_eq!(one, two);

@@ -70,7 +70,10 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
 
     // Report.
     let passive = a.verdict == AuditVerdict::Passive;
-    let mut table = format!("audit of `{}` (controller `{}`)\n", a.scenario, a.controller);
+    let mut table = format!(
+        "audit of `{}` (controller `{}`)\n",
+        a.scenario, a.controller
+    );
     for l in &a.lines {
         let _ = writeln!(
             table,
@@ -90,7 +93,8 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
         match a.verdict {
             AuditVerdict::Passive => "passive",
             AuditVerdict::Violation => "NOT passive",
-            AuditVerdict::Inconclusive => "inconclusive (no violation found, not every audit judged a case)",
+            AuditVerdict::Inconclusive =>
+                "inconclusive (no violation found, not every audit judged a case)",
         }
     );
     super::output::text(&table);

@@ -498,7 +498,10 @@ impl Plan {
     /// with `sets` applied its per-run seed ([`fault_seed`]); none when `sets` do not apply
     /// (the run's scenario is then refused with the loader's message).
     fn noise_seeds(&self, index: usize, sets: &[String]) -> Vec<String> {
-        let Ok(parsed) = sets.iter().map(|s| Set::parse(s)).collect::<Result<Vec<_>, _>>()
+        let Ok(parsed) = sets
+            .iter()
+            .map(|s| Set::parse(s))
+            .collect::<Result<Vec<_>, _>>()
         else {
             return Vec::new();
         };
@@ -511,9 +514,7 @@ impl Plan {
         faults
             .iter()
             .enumerate()
-            .filter(|(_, f)| {
-                f.get("kind").and_then(toml::Value::as_str) == Some("sensor-noise")
-            })
+            .filter(|(_, f)| f.get("kind").and_then(toml::Value::as_str) == Some("sensor-noise"))
             .map(|(j, _)| {
                 format!(
                     "faults[{j}].seed={}",
