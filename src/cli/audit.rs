@@ -96,10 +96,147 @@ fn summary(r: &InstantaneousReport) -> String {
 }
 
 /// One line of the audit table.
-struct Line {
-    audit: &'static str,
-    pass: bool,
-    detail: String,
+#[derive(Clone, Debug, PartialEq)]
+pub struct AuditLine {
+    /// What was audited (`trajectory (controller side)`, ...).
+    pub audit: &'static str,
+    /// Whether it passed.
+    pub pass: bool,
+    /// The figures behind the verdict.
+    pub detail: String,
+}
+
+/// The trajectory audit of one run's books (audit 4 of the [module docs](self)): its lines
+/// and the figures of the controller side.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrajectoryAudit {
+    /// The controller side (`Δ(S_I + T) + W_c − W_s ≤ tol`), sampling (informational), the
+    /// plant's books, and the tank's ledger when the run has one.
+    pub lines: Vec<AuditLine>,
+    /// The controller side's tolerance [`CONTROLLER_BOOKS_TOLERANCE`] at the run's scale \[J\].
+    pub controller_books_tolerance_j: f64,
+    /// What sampling created \[J\].
+    pub sampling_created_j: f64,
+    /// What a tank paid of it \[J\].
+    pub sampling_paid_j: f64,
+}
+
+impl TrajectoryAudit {
+    /// Whether every line passed.
+    pub fn passive(&self) -> bool {
+        self.lines.iter().all(|l| l.pass)
+    }
+}
+
+/// Audits the books of `out`, a run of scenario `s` (the built-in controller's or a user's
+/// from [`crate::runner::run_with`]): the same trajectory lines `phorce audit` prints.
+pub fn trajectory(s: &crate::scenario::ScenarioFile, out: &runner::RunOutput) -> TrajectoryAudit {
+    let mut lines = Vec::new();
+    let b = &out.metrics.books;
+    let ctrl_scale = b.controller_storage_change_j.abs()
+        + b.controller_port_work_j.abs()
+        + b.setpoint_work_j.abs();
+    let ctrl_tol = CONTROLLER_BOOKS_TOLERANCE.at(ctrl_scale);
+    let ctrl_pass = b.controller_residual_j <= ctrl_tol;
+    let sampling = b.sampling_created_j;
+    let paid = b.sampling_paid_j;
+    let unpaid = sampling - paid;
+    let absorbed = unpaid - b.controller_residual_j;
+    lines.push(AuditLine {
+    audit: "trajectory (controller side)",
+    pass: ctrl_pass,
+    detail: if ctrl_pass {
+        format!(
+            "Δ(S_I+T) + W_c − W_s = {:.4e} J ≤ {:.1e} J",
+            b.controller_residual_j, ctrl_tol
+        )
+    } else if unpaid >= 0.5 * b.controller_residual_j {
+        format!(
+            "Δ(S_I+T) + W_c − W_s = {:.4e} J > {:.1e} J: sampling creates {:.4e} J, {:.4e} J of it unpaid by a tank ({:.0} % of the excess), more than the controller absorbs ({:.4e} J): the sampled controller is active at this rate (its damping does not cover the held spring's KT/2)",
+            b.controller_residual_j,
+            ctrl_tol,
+            sampling,
+            unpaid,
+            100.0 * unpaid / b.controller_residual_j,
+            absorbed
+        )
+    } else {
+        format!(
+            "Δ(S_I+T) + W_c − W_s = {:.4e} J > {:.1e} J: the controller creates energy beyond the {:.4e} J of sampling its tank did not pay",
+            b.controller_residual_j, ctrl_tol, unpaid
+        )
+    },
+});
+    lines.push(AuditLine {
+    audit: "trajectory (sampling, informational)",
+    pass: true,
+    detail: format!(
+        "sampling creates {:.4e} J (zero-order hold of the spring and of the damping), the tank pays {:.4e} J, the rest is booked as generated; the controller absorbs {:.4e} J, the plant dissipates {:.4e} J",
+        sampling,
+        paid,
+        absorbed,
+        b.joint_dissipation_j + b.environment_dissipation_j
+    ),
+});
+    // The plant's books close to the integrator's accuracy, not to round-off: RK4 at the
+    // scenarios' 50 µs leaves ~1e-10 of the energy turned over; the imex splitting at 1 ms
+    // leaves 1.6e-6, set at impacts whose onset inside a step it does not locate (5.3e-7 at
+    // 0.5 ms; tests/imex.rs), so its tolerance is ten times RK4's.
+    let rel = match s.simulation.integrator {
+        crate::scenario::schema::Integrator::Rk4 => 1e-6,
+        crate::scenario::schema::Integrator::Imex => 1e-5,
+    };
+    let plant_ok = b.plant_residual_j.abs() <= rel * b.plant_scale_j.max(1.0);
+    lines.push(AuditLine {
+        audit: "trajectory (plant books)",
+        pass: plant_ok,
+        detail: format!(
+            "residual {:.3e} J of {:.3e} J",
+            b.plant_residual_j, b.plant_scale_j
+        ),
+    });
+    if let Some(t) = &out.metrics.tank {
+        let closes = t.ledger_residual_j.abs() <= 1e-9 * (1.0 + t.from_dissipation_j.abs());
+        let mut detail = format!(
+            "residual {:.2e} J, overdraft {:.2e} J",
+            t.ledger_residual_j, t.overdraft_j
+        );
+        if t.bound_violations > 0 {
+            let _ = write!(
+                detail,
+                "; {} intervals exceeded tank.max_joint_speed = {} rad/s",
+                t.bound_violations, s.tank.max_joint_speed
+            );
+        }
+        if t.unpaid_sampling_j > 0.0 {
+            let _ = write!(
+                detail,
+                "; the empty tank could not pay {:.3e} J of what sampling created",
+                t.unpaid_sampling_j
+            );
+        }
+        if t.overdraft_j > 0.0 {
+            let _ = write!(
+                detail,
+                ": the tank delivered {:.3e} J beyond its reservation (raise tank.max_joint_speed or slow the motion)",
+                t.overdraft_j
+            );
+        }
+        if !closes {
+            let _ = write!(detail, ": the ledger does not close");
+        }
+        lines.push(AuditLine {
+            audit: "trajectory (tank ledger)",
+            pass: closes && t.overdraft_j == 0.0,
+            detail,
+        });
+    }
+    TrajectoryAudit {
+        lines,
+        controller_books_tolerance_j: ctrl_tol,
+        sampling_created_j: sampling,
+        sampling_paid_j: paid,
+    }
 }
 
 /// Runs `phorce audit`; returns whether every audit passed.
@@ -149,7 +286,7 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
     let ranges = ControllerCaseRanges::around(q0.as_slice(), &controller);
     let inst = audit_controller(&controller, &reference, &ranges, args.cases, args.seed)
         .map_err(|e| failed(&e))?;
-    lines.push(Line {
+    lines.push(AuditLine {
         audit: "instantaneous (controller block)",
         pass: inst.verdict.is_pass(),
         detail: summary(&inst),
@@ -160,7 +297,7 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
     let m = mass_matrix(&rigid, &mut data, &q0).map_err(|e| failed(&e))?;
     let v = SVector::<f64, 7>::from_element(0.3);
     let c = coriolis_skew(&rigid, &mut data, &q0, &v).map_err(|e| failed(&e))?;
-    lines.push(Line {
+    lines.push(AuditLine {
         audit: "structural M(q0) SPD",
         pass: m.verdict.is_pass(),
         detail: format!(
@@ -168,7 +305,7 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
             m.min_eigenvalue, m.max_eigenvalue
         ),
     });
-    lines.push(Line {
+    lines.push(AuditLine {
         audit: "structural Ṁ − 2C skew",
         pass: c.verdict.is_pass(),
         detail: format!(
@@ -222,7 +359,7 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
             .run(cases)
             .map_err(fail)?
     };
-    lines.push(Line {
+    lines.push(AuditLine {
         audit: "instantaneous (robot plant)",
         pass: robot_report.verdict.is_pass(),
         detail: summary(&robot_report),
@@ -267,7 +404,7 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
         .with_balance(true)
         .run(env_cases)
         .map_err(fail)?;
-    lines.push(Line {
+    lines.push(AuditLine {
         audit: "instantaneous (environment)",
         pass: env_report.verdict.is_pass(),
         detail: summary(&env_report),
@@ -285,7 +422,7 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
                 radius,
                 damping,
             }) => {
-                lines.push(Line {
+                lines.push(AuditLine {
                 audit: "trajectory (controller side)",
                 pass: false,
                 detail: format!(
@@ -296,106 +433,14 @@ pub fn run(args: &AuditArgs) -> Result<bool, CliError> {
             }
             Err(e) => return Err(failed(&e)),
         };
-        let b = &out.metrics.books;
-        let ctrl_scale = b.controller_storage_change_j.abs()
-            + b.controller_port_work_j.abs()
-            + b.setpoint_work_j.abs();
-        let ctrl_tol = CONTROLLER_BOOKS_TOLERANCE.at(ctrl_scale);
-        let ctrl_pass = b.controller_residual_j <= ctrl_tol;
-        let sampling = b.sampling_created_j;
-        let paid = b.sampling_paid_j;
-        let unpaid = sampling - paid;
-        let absorbed = unpaid - b.controller_residual_j;
-        lines.push(Line {
-        audit: "trajectory (controller side)",
-        pass: ctrl_pass,
-        detail: if ctrl_pass {
-            format!(
-                "Δ(S_I+T) + W_c − W_s = {:.4e} J ≤ {:.1e} J",
-                b.controller_residual_j, ctrl_tol
-            )
-        } else if unpaid >= 0.5 * b.controller_residual_j {
-            format!(
-                "Δ(S_I+T) + W_c − W_s = {:.4e} J > {:.1e} J: sampling creates {:.4e} J, {:.4e} J of it unpaid by a tank ({:.0} % of the excess), more than the controller absorbs ({:.4e} J): the sampled controller is active at this rate (its damping does not cover the held spring's KT/2)",
-                b.controller_residual_j,
-                ctrl_tol,
-                sampling,
-                unpaid,
-                100.0 * unpaid / b.controller_residual_j,
-                absorbed
-            )
-        } else {
-            format!(
-                "Δ(S_I+T) + W_c − W_s = {:.4e} J > {:.1e} J: the controller creates energy beyond the {:.4e} J of sampling its tank did not pay",
-                b.controller_residual_j, ctrl_tol, unpaid
-            )
-        },
-    });
-        lines.push(Line {
-        audit: "trajectory (sampling, informational)",
-        pass: true,
-        detail: format!(
-            "sampling creates {:.4e} J (zero-order hold of the spring and of the damping), the tank pays {:.4e} J, the rest is booked as generated; the controller absorbs {:.4e} J, the plant dissipates {:.4e} J",
-            sampling,
-            paid,
-            absorbed,
-            b.joint_dissipation_j + b.environment_dissipation_j
-        ),
-    });
-        // The plant's books close to the integrator's accuracy, not to round-off: RK4 at the
-        // scenarios' 50 µs leaves ~1e-10 of the energy turned over; the imex splitting at 1 ms
-        // leaves 1.6e-6, set at impacts whose onset inside a step it does not locate (5.3e-7 at
-        // 0.5 ms; tests/imex.rs), so its tolerance is ten times RK4's.
-        let rel = match s.simulation.integrator {
-            crate::scenario::schema::Integrator::Rk4 => 1e-6,
-            crate::scenario::schema::Integrator::Imex => 1e-5,
-        };
-        let plant_ok = b.plant_residual_j.abs() <= rel * b.plant_scale_j.max(1.0);
-        lines.push(Line {
-            audit: "trajectory (plant books)",
-            pass: plant_ok,
-            detail: format!(
-                "residual {:.3e} J of {:.3e} J",
-                b.plant_residual_j, b.plant_scale_j
-            ),
-        });
-        if let Some(t) = &out.metrics.tank {
-            let closes = t.ledger_residual_j.abs() <= 1e-9 * (1.0 + t.from_dissipation_j.abs());
-            let mut detail = format!(
-                "residual {:.2e} J, overdraft {:.2e} J",
-                t.ledger_residual_j, t.overdraft_j
-            );
-            if t.bound_violations > 0 {
-                let _ = write!(
-                    detail,
-                    "; {} intervals exceeded tank.max_joint_speed = {} rad/s",
-                    t.bound_violations, s.tank.max_joint_speed
-                );
-            }
-            if t.unpaid_sampling_j > 0.0 {
-                let _ = write!(
-                    detail,
-                    "; the empty tank could not pay {:.3e} J of what sampling created",
-                    t.unpaid_sampling_j
-                );
-            }
-            if t.overdraft_j > 0.0 {
-                let _ = write!(
-                    detail,
-                    ": the tank delivered {:.3e} J beyond its reservation (raise tank.max_joint_speed or slow the motion)",
-                    t.overdraft_j
-                );
-            }
-            if !closes {
-                let _ = write!(detail, ": the ledger does not close");
-            }
-            lines.push(Line {
-                audit: "trajectory (tank ledger)",
-                pass: closes && t.overdraft_j == 0.0,
-                detail,
-            });
-        }
-        Some((json!(b), ctrl_tol, sampling, paid))
+        let t = trajectory(s, &out);
+        lines.extend(t.lines);
+        Some((
+            json!(out.metrics.books),
+            t.controller_books_tolerance_j,
+            t.sampling_created_j,
+            t.sampling_paid_j,
+        ))
     };
 
     // Report.

@@ -66,3 +66,29 @@ pub fn ensure_writable(out: &Path) -> Result<(), String> {
     let _ = std::fs::remove_file(&probe);
     Ok(())
 }
+
+/// Writes the outputs of one run of scenario `s` — `timeseries.csv`, the plots (PNG and SVG,
+/// when `plots`), `summary.json` (the run's metrics and books) and `scenario.json` — into
+/// `<out>/<s.name>/` (a run named `s.name` writes there; `s.name/NAME` into its `NAME`
+/// sub-directory), as `phorce run` writes a built-in run: the writer of a user's run from
+/// [`crate::runner::run_with`]. The JSON files start with [`summary::provenance`]'s keys.
+/// Returns the directory written.
+///
+/// # Errors
+/// A message naming the file or directory that could not be written.
+pub fn write_run(
+    out: &Path,
+    s: &crate::scenario::ScenarioFile,
+    run: &crate::runner::RunOutput,
+    plots: bool,
+) -> Result<PathBuf, String> {
+    ensure_writable(out)?;
+    scenario::write(
+        out,
+        s,
+        std::slice::from_ref(run),
+        plots,
+        &summary::provenance(),
+    )?;
+    Ok(out.join(&s.name))
+}

@@ -25,6 +25,10 @@ pub const CONTROLLER_BOOKS_TOLERANCE: phorce_verify::Tolerance =
 /// Inputs of the energy books that are not in the recording.
 #[derive(Clone, Debug)]
 pub(crate) struct Books {
+    /// The controller's name (`SampledController::name`).
+    pub controller: String,
+    /// Whether its tank's energy enters the controller's storage.
+    pub has_tank: bool,
     pub plant_initial: f64,
     pub controller_initial: f64,
     pub zoh_error: f64,
@@ -322,7 +326,7 @@ pub(crate) fn compute(
         }
         None => (None, last[c.f_err + 2], f64::NAN),
     };
-    let has_tank = spec.variant.has_tank();
+    let has_tank = books.has_tank;
     let min_tank = rec.rows().map(|r| r[c.tank]).fold(f64::INFINITY, f64::min);
     let t = spec.tank;
     let tank = books.tank_ledger.map(|l| TankMetrics {
@@ -440,7 +444,7 @@ pub(crate) fn compute(
     let passive = residual <= CONTROLLER_BOOKS_TOLERANCE.at(d_ctrl.abs() + w_c.abs() + w_s.abs());
     RunMetrics {
         name: spec.name.clone(),
-        controller: spec.variant.name().to_owned(),
+        controller: books.controller.clone(),
         shaping: !spec.without_shaping && spec.scenario.controller.shaping.is_some(),
         physics_step_s: h,
         duration_s: t_end,

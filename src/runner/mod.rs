@@ -5,6 +5,11 @@
 //! sensor (ideal or a first-order low-pass as the paper's observer), and a recording of every
 //! signal and every block's energy (the plant's from its energy ledger).
 //!
+//! The controller is any [`SampledController`] ([`controller`]: the interface and its
+//! contract): [`run`] runs the built-in unified controller of the scenario through it,
+//! [`run_with`] a controller you compose, on the same plant, schedule, sensor and books (one
+//! code path, generic over the controller: no `dyn` on the tick).
+//!
 //! # Math
 //! Per controller period `h_c` (the plant takes `h_c / h` RK4 steps of `h` meanwhile):
 //! read `θ, θ̇` and the sensed wrench, tick the controller, hold `τ_m`, integrate. The
@@ -23,6 +28,7 @@
 //! Setup allocates (models, controller state, the recording's capacity); the per-step loop
 //! allocates nothing.
 
+pub mod controller;
 pub mod diagram;
 pub mod faults;
 pub mod metrics;
@@ -40,12 +46,12 @@ use nalgebra::{
 use phorce_control::unified::UnifiedAllocator;
 use phorce_control::{
     ControlledRobot, CriticalDamping, DampingParams, DampingStatus, Measurement, Reference,
-    UnifiedController, UnifiedState, Variant,
+    UnifiedController, UnifiedParams, Variant,
 };
-use phorce_dynamics::algorithms::gravity;
-use phorce_dynamics::{FlexibleJointModel, FrameId, RobotData, RobotModel};
+use phorce_dynamics::{FlexibleJointModel, FrameId, RobotModel};
 
 use crate::scenario::schema::Integrator;
+pub use controller::SampledController;
 use diagram::{JointState, PlantDiagram};
 pub use metrics::RunMetrics;
 use record::Recording;
@@ -231,10 +237,81 @@ fn push_at(ds: &[DisturbanceSpec], t: f64) -> Vector3<f64> {
 /// diverges stops early and says so in [`RunMetrics::diverged_at_s`].
 pub fn run(spec: &RunSpec<'_>, progress: &mut dyn FnMut(f64)) -> Result<RunOutput, RunError> {
     if setup::resolved(spec.scenario)?.joints == 7 {
-        run_in::<Const<7>>(spec, progress, &mut |_, _, _, _| {}).map(|(o, _)| o)
+        run_in::<Const<7>, _>(spec, builtin, progress, &mut |_, _, _, _| {}).map(|(o, _)| o)
     } else {
-        run_in::<Dyn>(spec, progress, &mut |_, _, _, _| {}).map(|(o, _)| o)
+        run_in::<Dyn, _>(spec, builtin, progress, &mut |_, _, _, _| {}).map(|(o, _)| o)
     }
+}
+
+/// What a controller factory of [`run_with`] gets: the robot model the plant is built from,
+/// the regulated frame, the controller period and the parameters the built-in controller
+/// would take from the scenario (its gains, and the tank with the initial energy the
+/// scenario's `[tank]` resolves to).
+#[derive(Debug)]
+pub struct ControllerSetup<'a, D: Dim>
+where
+    DefaultAllocator: RunAllocator<D>,
+{
+    /// The scenario.
+    pub scenario: &'a ScenarioFile,
+    /// The robot as the controller sees it (rigid or flexible joints), the plant's model.
+    pub robot: &'a ControlledRobot<D>,
+    /// The regulated frame's name (`robot.frame`).
+    pub frame: &'a str,
+    /// The controller period `h_c = 1 / controller.rate_hz` \[s\].
+    pub period: f64,
+    /// The built-in unified controller's parameters for this run (`tank.initial_energy` is
+    /// the resolved initial tank energy \[J\]).
+    pub params: &'a UnifiedParams,
+}
+
+/// The built-in controller of a run: the unified controller of `setup.params`.
+fn builtin<D: RunDim>(setup: &ControllerSetup<'_, D>) -> Result<UnifiedController<D>, RunError>
+where
+    DefaultAllocator: RunAllocator<D>,
+{
+    UnifiedController::try_new(setup.robot.clone(), setup.frame, setup.params.clone())
+        .map_err(|e| RunError::Controller(e.to_string()))
+}
+
+/// Runs `spec` with a controller of your own: `make` builds it from the run's
+/// [`ControllerSetup`], the runner runs it through [`SampledController`] on the scenario's
+/// plant, schedule, sensor, faults and pushes, and returns the same [`RunOutput`] (recording,
+/// metrics with the energy books and `books.controller_passive`) as a built-in run. Write it
+/// with [`crate::report::write_run`]; audit its books with
+/// [`crate::cli::audit::trajectory`]. `spec.variant` and `spec.without_shaping` only shape
+/// the parameters handed to `make` (and the settling pre-run of `settle_with_impedance`,
+/// which runs the built-in impedance controller).
+///
+/// `D` is the robot's joint dimension: `Const<7>` for the LWR-III and the Panda, `Dyn` for
+/// any robot.
+///
+/// # Errors
+/// As [`run`]; [`RunError::Model`] when the scenario's robot does not have `D`'s number of
+/// joints; whatever `make` returns.
+pub fn run_with<D, C, F>(
+    spec: &RunSpec<'_>,
+    make: F,
+    progress: &mut dyn FnMut(f64),
+) -> Result<RunOutput, RunError>
+where
+    D: RunDim,
+    C: SampledController<D>,
+    F: FnOnce(&ControllerSetup<'_, D>) -> Result<C, RunError>,
+    DefaultAllocator: RunAllocator<D>,
+    OVector<f64, D>: Send + Sync,
+    OMatrix<f64, D, D>: Send + Sync,
+    OMatrix<f64, U6, D>: Send + Sync,
+{
+    let joints = setup::resolved(spec.scenario)?.joints;
+    if let Some(n) = D::try_to_usize()
+        && n != joints
+    {
+        return Err(RunError::Model(format!(
+            "the controller is for {n} joints, the scenario's robot has {joints}"
+        )));
+    }
+    run_in::<D, C>(spec, make, progress, &mut |_, _, _, _| {}).map(|(o, _)| o)
 }
 
 /// What [`run_observed`] shows its observer after every controller tick: the controller, the
@@ -253,7 +330,7 @@ pub fn run_observed(
     progress: &mut dyn FnMut(f64),
     observer: &mut TickObserver<'_>,
 ) -> Result<RunOutput, RunError> {
-    run_in::<Const<7>>(spec, progress, observer).map(|(o, _)| o)
+    run_in::<Const<7>, _>(spec, builtin, progress, observer).map(|(o, _)| o)
 }
 
 /// The sampled impedance loop at `q0` ([`stability::sampled_loop`]): the plant's task-space
@@ -292,12 +369,14 @@ where
     stability::sampled_loop(&plant, &k_x, &d_x, period)
 }
 
-/// The run over `D` joints (one code path for `Const<7>` and `Dyn`), with its final state.
+/// The run over `D` joints (one code path for `Const<7>` and `Dyn`, for the built-in
+/// controller and a user's), with its final state.
 #[allow(clippy::too_many_lines)]
-fn run_in<D: RunDim>(
+fn run_in<D: RunDim, C: SampledController<D>>(
     spec: &RunSpec<'_>,
+    make: impl FnOnce(&ControllerSetup<'_, D>) -> Result<C, RunError>,
     progress: &mut dyn FnMut(f64),
-    observer: &mut TickObserver<'_, D>,
+    observer: &mut dyn FnMut(&C, &Measurement<'_, D>, &Reference, &OVector<f64, D>),
 ) -> Result<(RunOutput, JointState<D>), RunError>
 where
     DefaultAllocator: RunAllocator<D>,
@@ -332,7 +411,7 @@ where
             settle_with_impedance: None,
             ..spec.clone()
         };
-        let (_, settled) = run_in::<D>(&pre, &mut |_| {}, &mut |_, _, _, _| {})?;
+        let (_, settled) = run_in::<D, _>(&pre, builtin::<D>, &mut |_| {}, &mut |_, _, _, _| {})?;
         x = settled;
         x.qd.fill(0.0);
         x.theta_d.fill(0.0);
@@ -377,18 +456,20 @@ where
         Some(f) => ControlledRobot::Flexible(f.clone()),
         None => ControlledRobot::Rigid(rigid.clone()),
     };
-    let ctrl = UnifiedController::try_new(controlled, &s.robot.frame, params)
-        .map_err(|e| RunError::Controller(e.to_string()))?;
-    let mut state = UnifiedState::new(&ctrl);
+    let ctrl = make(&ControllerSetup {
+        scenario: s,
+        robot: &controlled,
+        frame: &s.robot.frame,
+        period: 1.0 / s.controller.rate_hz,
+        params: &params,
+    })?;
+    let mut state = ctrl.new_state();
+    let has_spring = ctrl.has_spring();
+    let has_tank = ctrl.has_tank();
     let frame = rigid
         .frame_id(&s.robot.frame)
         .map_err(|e| RunError::Model(e.to_string()))?;
     let surface = world::build(spec.environment).map_err(RunError::Model)?;
-    let stiffness = flexible.map_or_else(
-        || OVector::<f64, D>::zeros_generic(dim, U1),
-        |f| f.stiffness().clone(),
-    );
-    let mut gdata = RobotData::new(rigid);
 
     let schedule = Schedule::new(
         spec.phases,
@@ -416,7 +497,7 @@ where
         contact,
         Vector3::new(0.0, 0.0, 1.0),
     );
-    if spec.variant.has_stiffness()
+    if has_spring
         && let Some(l) = sampled_loop(rigid, flexible, armature, frame, &x.q, gains, period)
         && l.spectral_radius > 1.0 + 1e-9
     {
@@ -557,26 +638,16 @@ where
         observer(&ctrl, &measurement, &reference, &tau);
         // Gravity compensation held over the interval (the motor side's g(q̄_k) for flexible
         // joints, g(q_k) for rigid ones).
-        if is_flexible {
-            // g(q̄_k) = K(θ_k − q̄_k).
-            g_held.copy_from(&x.theta);
-            g_held -= state.static_equivalent();
-            g_held.component_mul_assign(&stiffness);
-        } else {
-            match gravity(rigid, &mut gdata, &x.q) {
-                Ok(g) => g_held.copy_from(g),
-                Err(_) => g_held.fill(0.0),
-            }
-        }
-        let s_i = if spec.variant.has_stiffness() {
+        ctrl.gravity_compensation_into(&state, &measurement, &mut g_held);
+        let s_i = if has_spring {
             rep.impedance_storage
         } else {
             0.0
         };
         let tank_energy = rep.tank_energy;
-        let (tank_in, tank_out) = state.tank().map_or((0.0, 0.0), |tk| {
-            (tk.ledger().total_in(), tk.ledger().total_out())
-        });
+        let (tank_in, tank_out) = ctrl
+            .tank_ledger(&state)
+            .map_or((0.0, 0.0), |l| (l.total_in(), l.total_out()));
         if k % every == 0 || k == ticks {
             let en = plant.energy();
             if e_plant0.is_none() {
@@ -645,18 +716,18 @@ where
         if k % report_every == 0 {
             progress(k as f64 / ticks as f64);
         }
-        if spec.variant.has_stiffness() {
+        if has_spring {
             // Storage the moving set-point puts into the spring at the held pose.
             let next = schedule.at(t + period).setpoint + injector.setpoint_offset(t + period);
             let next = Isometry3::from_parts(next.into(), orientation);
-            setpoint_work += ctrl.impedance().storage(&rep.pose, &next)
-                - ctrl.impedance().storage(&rep.pose, &reference.setpoint);
+            setpoint_work += ctrl.spring_storage(&state, &rep.pose, &next)
+                - ctrl.spring_storage(&state, &rep.pose, &reference.setpoint);
         }
-        if let (Some(pp), true) = (prev_pose, spec.variant.has_stiffness()) {
+        if let (Some(pp), true) = (prev_pose, has_spring) {
             match held_spring {
                 Some((x_k, s_k, work)) if work.is_finite() => {
-                    zoh_error += ctrl.impedance().storage(&rep.pose, &s_k)
-                        - ctrl.impedance().storage(&x_k, &s_k)
+                    zoh_error += ctrl.previous_spring_storage(&state, &rep.pose, &s_k)
+                        - ctrl.previous_spring_storage(&state, &x_k, &s_k)
                         + work;
                 }
                 _ => {
@@ -685,8 +756,8 @@ where
             // Counted from the fault's start: what the safe paths did about it.
             sf.all_finite &= finite && tau.iter().all(|v| v.is_finite());
             sf.controller_fault_ticks += u64::from(rep.fault.is_some());
-            sf.tank_detached_ticks += u64::from(spec.variant.has_tank() && rep.alpha == 0.0);
-            sf.tank_rationed_ticks += u64::from(spec.variant.has_tank() && rep.tank_scale < 1.0);
+            sf.tank_detached_ticks += u64::from(has_tank && rep.alpha == 0.0);
+            sf.tank_rationed_ticks += u64::from(has_tank && rep.tank_scale < 1.0);
             sf.shaping_active_ticks += u64::from(r.force && rep.rho.0 < 0.999);
             match rep.damping {
                 DampingStatus::Regularised { min_eigenvalue, .. } => {
@@ -701,12 +772,12 @@ where
         }
         dtheta.copy_from(&x.theta);
         dtheta -= &theta_before;
-        if spec.variant.has_stiffness() {
+        if has_spring {
             // τ_m = g + J_θᵀF_K + τ_dissipative + τ_force (the tick's composition, eq. (17)).
             tmp.copy_from(&tau);
             tmp -= &g_held;
-            tmp -= state.held_dissipative_torque();
-            tmp -= state.held_force_torque();
+            tmp -= ctrl.held_dissipative_torque(&state);
+            tmp -= ctrl.held_force_torque(&state);
             let work = if rep.fault.is_none() {
                 tmp.dot(&dtheta)
             } else {
@@ -737,18 +808,16 @@ where
         sf.min_inverse_inertia_eigenvalue = min_eig.is_finite().then_some(min_eig);
         sf.safe_behaviour = safe_behaviours(sf, &injector.counts(), &step, h, substeps);
     }
-    let tank_ledger = state.tank().map(|t| *t.ledger());
+    let tank_ledger = ctrl.tank_ledger(&state).copied();
     let books = metrics::Books {
+        controller: ctrl.name().to_owned(),
+        has_tank,
         plant_initial: e_plant0.unwrap_or(0.0),
         controller_initial: storage0,
         zoh_error,
         tank_initial: initial_energy,
         tank_ledger,
-        faults: state.faults().measurement
-            + state.faults().state
-            + state.faults().kinematics
-            + state.faults().output
-            + state.faults().reference,
+        faults: ctrl.faults(&state),
         safety,
         step,
     };
