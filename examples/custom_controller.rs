@@ -201,8 +201,10 @@ impl TankGuardedVariableStiffness {
         let dissipated = -s.dissipative.dot(&dtheta);
         // The held spring's excess over its port work: the storage it lost less the work its
         // held torque did, at the set-point s_{k+1} the runner's set-point work is taken at.
-        let excess =
-            s.previous.storage(pose, sp) - s.previous.storage(&s.pose, sp) + s.elastic.dot(&dtheta);
+        // (The law held over the interval is the one in force, K_k: this tick has not changed
+        // it yet.)
+        let held = s.spring.impedance();
+        let excess = held.storage(pose, sp) - held.storage(&s.pose, sp) + s.elastic.dot(&dtheta);
         for e in [-dissipated, excess] {
             if !e.is_finite() {
                 continue;
