@@ -25,6 +25,16 @@
 //!    fail and the unpaid part of sampling's energy is at least half the excess, the line
 //!    names sampling as the source.
 //!
+//! **A controller of your own** ([`crate::runner::run_with`], any
+//! [`SampledController`](crate::runner::SampledController)) gets audit 4 as `phorce audit`
+//! runs it, from [`trajectory`] on its run: the controller side's books (the same
+//! `books.controller_passive`, tolerance and figures), sampling, the plant's books and, when
+//! it reports a ledger, its tank's. It does not get audit 1: the instantaneous audit needs
+//! the controller's continuous form as a port-Hamiltonian block, which the runner's
+//! interface does not ask for (audit it yourself with `phorce_verify`'s
+//! `InstantaneousAudit`, as `examples/audit_your_controller.rs` does); audits 2 and 3 are
+//! the plant's and do not depend on the controller (`phorce audit` on the scenario runs them).
+//!
 //! `--cases` below [`MIN_CASES`] is refused (exit 2). The output is written to stdout as one
 //! block; a closed stdout (`phorce audit … | head`) ends the output quietly, the exit code
 //! unchanged.
