@@ -270,7 +270,7 @@ fn builtin<D: RunDim>(setup: &ControllerSetup<'_, D>) -> Result<UnifiedControlle
 where
     DefaultAllocator: RunAllocator<D>,
 {
-    UnifiedController::try_new(setup.robot.clone(), setup.frame, setup.params.clone())
+    UnifiedController::try_new(setup.robot.clone(), setup.frame, *setup.params)
         .map_err(|e| RunError::Controller(e.to_string()))
 }
 
@@ -316,8 +316,8 @@ where
 
 /// What [`run_observed`] shows its observer after every controller tick: the controller, the
 /// tick's measurement and reference, and the motor torque it returned.
-pub type TickObserver<'o, D = Const<7>> =
-    dyn FnMut(&UnifiedController<D>, &Measurement<'_, D>, &Reference, &OVector<f64, D>) + 'o;
+pub type TickObserver<'o, D = Const<7>, C = UnifiedController<D>> =
+    dyn FnMut(&C, &Measurement<'_, D>, &Reference, &OVector<f64, D>) + 'o;
 
 /// As [`run`] for a seven-joint robot, calling `observer` after every controller tick of the
 /// run (not of its settling pre-run): the hook of the controller fixture's recorder
@@ -376,7 +376,7 @@ fn run_in<D: RunDim, C: SampledController<D>>(
     spec: &RunSpec<'_>,
     make: impl FnOnce(&ControllerSetup<'_, D>) -> Result<C, RunError>,
     progress: &mut dyn FnMut(f64),
-    observer: &mut dyn FnMut(&C, &Measurement<'_, D>, &Reference, &OVector<f64, D>),
+    observer: &mut TickObserver<'_, D, C>,
 ) -> Result<(RunOutput, JointState<D>), RunError>
 where
     DefaultAllocator: RunAllocator<D>,
