@@ -1,7 +1,8 @@
 //! # Your own controller in a scenario: a variable stiffness guarded by a tank
 //!
-//! Run with `cargo run --example custom_controller` (CI runs it; about half a minute in the
-//! dev profile, which builds the phorce crates optimised).
+//! Run with `cargo run --example custom_controller` (CI runs it: a few seconds in the dev
+//! profile, which builds the phorce crates optimised; 5.6 s measured on a loaded 2-core
+//! machine).
 //!
 //! phorce's scenario runner does not care which controller it closes the loop with: it
 //! asks a [`SampledController`] for a motor torque once per controller period, holds it
@@ -24,7 +25,13 @@
 //! - an **energy tank** (a [`TankReserve`] over the limits of the scenario's `[tank]`): the
 //!   damper's dissipation fills it; every stiffness increase is paid from it (and refused,
 //!   `K` staying, when the tank cannot pay); a decrease returns its energy to it; and it pays
-//!   what the zero-order hold of the spring creates between samples.
+//!   what the zero-order hold of the spring creates between samples,
+//!   `e_k = S_I(x_{k+1}, s_{k+1}) − S_I(x_k, s_{k+1}) + τ_el,kᵀΔθ_k` with the stiffness `K_k`
+//!   held over the interval (at the set-point `s_{k+1}`, where the runner takes the set-point
+//!   work `W_s`, so that the books close to round-off; the runner's informational "sampling
+//!   creates" figure takes it at `s_k`, as the built-in tank does, and differs from what this
+//!   tank pays by `Σ Δx_kᵀ K Δs_k`, second order in the period, largest while the set-point
+//!   moves).
 //!
 //! The port-based reading: the spring, the damper and the tank exchange energy only through
 //! power ports (the spring's and damper's wrench at the twist `ẋ`, the Jacobian transformer
