@@ -122,6 +122,25 @@ pub struct Trajectory {
     pub sampling_paid_j: f64,
 }
 
+/// The trajectory audit of one run (audit 4 of the [module docs](self)): its lines and its
+/// figures. [`trajectory`] makes it from any run, the built-in controller's or a user's
+/// ([`crate::runner::run_with`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrajectoryAudit {
+    /// The controller side (`Δ(S_I + T) + W_c − W_s ≤ tol`), sampling (informational), the
+    /// plant's books, and the tank's ledger when the run has one.
+    pub lines: Vec<AuditLine>,
+    /// The figures behind them.
+    pub figures: Trajectory,
+}
+
+impl TrajectoryAudit {
+    /// Whether every line passed.
+    pub fn passive(&self) -> bool {
+        self.lines.iter().all(|l| l.verdict.is_pass())
+    }
+}
+
 /// The audit of a scenario (see the module docs).
 #[derive(Debug, Clone)]
 pub struct Audit {
@@ -410,17 +429,46 @@ pub fn audit(
                 Err(e) => return Err(failed(&e)),
             },
         };
-        let b = &out.metrics.books;
-        let ctrl_scale = b.controller_storage_change_j.abs()
-            + b.controller_port_work_j.abs()
-            + b.setpoint_work_j.abs();
-        let ctrl_tol = CONTROLLER_BOOKS_TOLERANCE.at(ctrl_scale);
-        let ctrl_pass = b.controller_residual_j <= ctrl_tol;
-        let sampling = b.sampling_created_j;
-        let paid = b.sampling_paid_j;
-        let unpaid = sampling - paid;
-        let absorbed = unpaid - b.controller_residual_j;
-        lines.push(AuditLine {
+        let t = trajectory(s, out);
+        lines.extend(t.lines);
+        Some(t.figures)
+    };
+
+    let verdict = if lines.iter().any(|l| l.verdict.is_violation()) {
+        AuditVerdict::Violation
+    } else if lines.iter().all(|l| l.verdict.is_pass()) {
+        AuditVerdict::Passive
+    } else {
+        AuditVerdict::Inconclusive
+    };
+    Ok(Audit {
+        scenario: s.name.clone(),
+        controller: variant.name().to_string(),
+        verdict,
+        lines,
+        instantaneous: inst,
+        robot: robot_report,
+        environment: env_report,
+        trajectory,
+    })
+}
+
+/// Audits the books of `out`, a run of scenario `s` (the built-in controller's or a user's
+/// from [`crate::runner::run_with`]): audit 4 of the [module docs](self), the trajectory
+/// lines `phorce audit` prints.
+pub fn trajectory(s: &ScenarioFile, out: &RunOutput) -> TrajectoryAudit {
+    let mut lines = Vec::new();
+    let b = &out.metrics.books;
+    let ctrl_scale = b.controller_storage_change_j.abs()
+        + b.controller_port_work_j.abs()
+        + b.setpoint_work_j.abs();
+    let ctrl_tol = CONTROLLER_BOOKS_TOLERANCE.at(ctrl_scale);
+    let ctrl_pass = b.controller_residual_j <= ctrl_tol;
+    let sampling = b.sampling_created_j;
+    let paid = b.sampling_paid_j;
+    let unpaid = sampling - paid;
+    let absorbed = unpaid - b.controller_residual_j;
+    lines.push(AuditLine {
         audit: "trajectory (controller side)",
         verdict: judged(ctrl_pass),
         detail: if ctrl_pass {
@@ -445,7 +493,7 @@ pub fn audit(
             )
         },
     });
-        lines.push(AuditLine {
+    lines.push(AuditLine {
         audit: "trajectory (sampling, informational)",
         verdict: Verdict::Pass,
         detail: format!(
@@ -456,82 +504,66 @@ pub fn audit(
             b.joint_dissipation_j + b.environment_dissipation_j
         ),
     });
-        // The plant's books close to the integrator's accuracy, not to round-off: RK4 at the
-        // scenarios' 50 µs leaves ~1e-10 of the energy turned over; the imex splitting at 1 ms
-        // leaves 1.6e-6, set at impacts whose onset inside a step it does not locate (5.3e-7 at
-        // 0.5 ms; tests/imex.rs), so its tolerance is ten times RK4's.
-        let rel = match s.simulation.integrator {
-            crate::scenario::schema::Integrator::Rk4 => 1e-6,
-            crate::scenario::schema::Integrator::Imex => 1e-5,
-        };
-        let plant_ok = b.plant_residual_j.abs() <= rel * b.plant_scale_j.max(1.0);
-        lines.push(AuditLine {
-            audit: "trajectory (plant books)",
-            verdict: judged(plant_ok),
-            detail: format!(
-                "residual {:.3e} J of {:.3e} J",
-                b.plant_residual_j, b.plant_scale_j
-            ),
-        });
-        if let Some(t) = &out.metrics.tank {
-            let closes = t.ledger_residual_j.abs() <= 1e-9 * (1.0 + t.from_dissipation_j.abs());
-            let mut detail = format!(
-                "residual {:.2e} J, overdraft {:.2e} J",
-                t.ledger_residual_j, t.overdraft_j
-            );
-            if t.bound_violations > 0 {
-                let _ = write!(
-                    detail,
-                    "; {} intervals exceeded tank.max_joint_speed = {} rad/s",
-                    t.bound_violations, s.tank.max_joint_speed
-                );
-            }
-            if t.unpaid_sampling_j > 0.0 {
-                let _ = write!(
-                    detail,
-                    "; the empty tank could not pay {:.3e} J of what sampling created",
-                    t.unpaid_sampling_j
-                );
-            }
-            if t.overdraft_j > 0.0 {
-                let _ = write!(
-                    detail,
-                    ": the tank delivered {:.3e} J beyond its reservation (raise tank.max_joint_speed or slow the motion)",
-                    t.overdraft_j
-                );
-            }
-            if !closes {
-                let _ = write!(detail, ": the ledger does not close");
-            }
-            lines.push(AuditLine {
-                audit: "trajectory (tank ledger)",
-                verdict: judged(closes && t.overdraft_j == 0.0),
+    // The plant's books close to the integrator's accuracy, not to round-off: RK4 at the
+    // scenarios' 50 µs leaves ~1e-10 of the energy turned over; the imex splitting at 1 ms
+    // leaves 1.6e-6, set at impacts whose onset inside a step it does not locate (5.3e-7 at
+    // 0.5 ms; tests/imex.rs), so its tolerance is ten times RK4's.
+    let rel = match s.simulation.integrator {
+        crate::scenario::schema::Integrator::Rk4 => 1e-6,
+        crate::scenario::schema::Integrator::Imex => 1e-5,
+    };
+    let plant_ok = b.plant_residual_j.abs() <= rel * b.plant_scale_j.max(1.0);
+    lines.push(AuditLine {
+        audit: "trajectory (plant books)",
+        verdict: judged(plant_ok),
+        detail: format!(
+            "residual {:.3e} J of {:.3e} J",
+            b.plant_residual_j, b.plant_scale_j
+        ),
+    });
+    if let Some(t) = &out.metrics.tank {
+        let closes = t.ledger_residual_j.abs() <= 1e-9 * (1.0 + t.from_dissipation_j.abs());
+        let mut detail = format!(
+            "residual {:.2e} J, overdraft {:.2e} J",
+            t.ledger_residual_j, t.overdraft_j
+        );
+        if t.bound_violations > 0 {
+            let _ = write!(
                 detail,
-            });
+                "; {} intervals exceeded tank.max_joint_speed = {} rad/s",
+                t.bound_violations, s.tank.max_joint_speed
+            );
         }
-        Some(Trajectory {
+        if t.unpaid_sampling_j > 0.0 {
+            let _ = write!(
+                detail,
+                "; the empty tank could not pay {:.3e} J of what sampling created",
+                t.unpaid_sampling_j
+            );
+        }
+        if t.overdraft_j > 0.0 {
+            let _ = write!(
+                detail,
+                ": the tank delivered {:.3e} J beyond its reservation (raise tank.max_joint_speed or slow the motion)",
+                t.overdraft_j
+            );
+        }
+        if !closes {
+            let _ = write!(detail, ": the ledger does not close");
+        }
+        lines.push(AuditLine {
+            audit: "trajectory (tank ledger)",
+            verdict: judged(closes && t.overdraft_j == 0.0),
+            detail,
+        });
+    }
+    TrajectoryAudit {
+        lines,
+        figures: Trajectory {
             books: json!(b),
             controller_books_tolerance_j: ctrl_tol,
             sampling_created_j: sampling,
             sampling_paid_j: paid,
-        })
-    };
-
-    let verdict = if lines.iter().any(|l| l.verdict.is_violation()) {
-        AuditVerdict::Violation
-    } else if lines.iter().all(|l| l.verdict.is_pass()) {
-        AuditVerdict::Passive
-    } else {
-        AuditVerdict::Inconclusive
-    };
-    Ok(Audit {
-        scenario: s.name.clone(),
-        controller: variant.name().to_string(),
-        verdict,
-        lines,
-        instantaneous: inst,
-        robot: robot_report,
-        environment: env_report,
-        trajectory,
-    })
+        },
+    }
 }
