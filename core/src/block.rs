@@ -696,12 +696,17 @@ impl<P: PortHamiltonian> Block for P {
         for (jv, rv) in s.j.iter_mut().zip(s.r.iter()) {
             *jv -= *rv;
         }
-        let q = DMatrixView::from_slice(part.q, nx, nx);
-        let jr = DMatrixView::from_slice(s.j, nx, nx);
-        let g = DMatrixView::from_slice(part.b, nx, nu);
-        // A = (J − R)Q, C = GᵀQ (B = G is written above, D = 0).
-        DMatrixViewMut::from_slice(part.a, nx, nx).gemm(1.0, &jr, &q, 0.0);
-        DMatrixViewMut::from_slice(part.c, nu, nx).gemm_tr(1.0, &g, &q, 0.0);
+        // A = (J − R)Q, C = GᵀQ (B = G is written above, D = 0), column-major, by loops:
+        // nalgebra's dynamic-size `gemm` packs its operands into a heap buffer.
+        for c in 0..nx {
+            let qc = &part.q[c * nx..(c + 1) * nx];
+            for r in 0..nx {
+                part.a[c * nx + r] = (0..nx).map(|k| s.j[k * nx + r] * qc[k]).sum();
+            }
+            for r in 0..nu {
+                part.c[c * nu + r] = (0..nx).map(|k| part.b[r * nx + k] * qc[k]).sum();
+            }
+        }
     }
 }
 

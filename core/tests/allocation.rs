@@ -3,7 +3,7 @@
 use nalgebra::DMatrix;
 use phorce_core::block::Block;
 use phorce_core::diagram::{DiagramBuilder, Modulation};
-use phorce_core::integrators::{ImplicitMidpoint, Integrator, Rk4, SemiImplicitEuler};
+use phorce_core::integrators::{Imex, ImplicitMidpoint, Integrator, Rk4, SemiImplicitEuler};
 use phorce_core::port::{Cartesian, Joint};
 use phorce_core::primitives::{Damper, EffortSource, Inertia, Mass, Spring};
 use phorce_core::simulation::Simulation;
@@ -85,6 +85,45 @@ fn stepping_a_composite_allocates_nothing() {
     check(Rk4::default());
     check(SemiImplicitEuler::default());
     check(ImplicitMidpoint::default());
+    check(Imex::default());
+}
+
+/// A mass and a spring coupled through a transformer whose modulus is the time: the
+/// coupling in `L` is zero at the first step and appears at the second, so `Imex` grows its
+/// structure and analyses it again inside the counted steps.
+#[test]
+fn imex_grows_its_structure_without_allocating() {
+    let mut b = DiagramBuilder::new();
+    let m = b.add("m", Mass::scalar(1.0));
+    let k = b.add("k", Spring::scalar(1e4));
+    let c = b.add("c", Damper::scalar(0.5));
+    b.one_junction(
+        "v",
+        &[
+            m.port(Mass::PORT),
+            k.port(Spring::PORT),
+            c.port(Damper::PORT),
+        ],
+    );
+    let m2 = b.add("m2", Mass::scalar(2.0));
+    let k2 = b.add("k2", Spring::scalar(1e4));
+    b.transformer(
+        "t",
+        k2.port(Spring::PORT),
+        m2.port(Mass::PORT),
+        Modulation::modulated(|ctx, mut t| t[(0, 0)] = ctx.t),
+    );
+    let d = b.build().unwrap();
+    let x0 = [0.3, 0.01, -0.2, 0.02];
+    let mut sim = Simulation::new(d, Imex::default(), 1e-3, &x0).unwrap();
+    sim.step().unwrap();
+    let n = allocations(|| {
+        for _ in 0..100 {
+            sim.step().unwrap();
+        }
+    });
+    assert_eq!(n, 0, "100 imex steps allocated {n} times");
+    assert!(sim.state().iter().all(|v| v.is_finite()));
 }
 
 #[test]

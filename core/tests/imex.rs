@@ -315,3 +315,63 @@ fn the_state_part_is_the_linear_part_without_the_input_columns() {
     assert_eq!(s.a[n + 2], 0.5);
     assert_eq!(s.a[2 * n + 1], -30.0);
 }
+
+/// A structure that grows between steps (a transformer whose modulus is the time, so the
+/// coupling of `m2` and `k2` in `L` is zero at `t = 0`) gives the same step as an integrator
+/// that sees the whole structure at its first step; without the new analysis the coupling
+/// would leave the implicit solve for the explicit kick (a change of order `h²k₂/m₂ = 1e-2`
+/// relative here). Both analyse the same structure, so they agree to round-off (1e-14 of the
+/// state's scale, ~0.3).
+#[test]
+fn a_grown_structure_steps_as_a_fresh_one() {
+    use phorce_core::block::observe_scratch_len;
+    use phorce_core::diagram::Modulation;
+    let mut b = DiagramBuilder::new();
+    let m = b.add("m", Mass::scalar(2.0));
+    let k = b.add("k", Spring::scalar(1e4));
+    let c = b.add("c", Damper::scalar(3.0));
+    b.one_junction(
+        "v",
+        &[
+            m.port(Mass::PORT),
+            k.port(Spring::PORT),
+            c.port(Damper::PORT),
+        ],
+    );
+    let m2 = b.add("m2", Mass::scalar(0.5));
+    let k2 = b.add("k2", Spring::scalar(5e3));
+    b.transformer(
+        "t",
+        k2.port(Spring::PORT),
+        m2.port(Mass::PORT),
+        Modulation::modulated(|ctx, mut t| t[(0, 0)] = 1e3 * ctx.t),
+    );
+    let d = b.build().unwrap();
+    let h = 1e-3;
+    let mut scratch = vec![0.0; observe_scratch_len(&d)];
+    let x0 = [0.3, 0.01, -0.2, 0.02];
+    let (mut grown, mut fresh) = (Imex::default(), Imex::default());
+    grown.prepare(&d);
+    fresh.prepare(&d);
+    let mut x1 = x0;
+    grown
+        .step(&d, 0.0, h, &mut x1, &[], &mut scratch, None)
+        .unwrap();
+    let (mut xa, mut xb) = (x1, x1);
+    grown
+        .step(&d, h, h, &mut xa, &[], &mut scratch, None)
+        .unwrap();
+    fresh
+        .step(&d, h, h, &mut xb, &[], &mut scratch, None)
+        .unwrap();
+    for i in 0..4 {
+        assert!(
+            (xa[i] - xb[i]).abs() < 1e-14,
+            "x[{i}]: {} vs {}",
+            xa[i],
+            xb[i]
+        );
+    }
+    // The coupling acts at the second step: the transformer moves the second pair.
+    assert!((xa[2] - x1[2]).abs() > 1e-6 || (xa[3] - x1[3]).abs() > 1e-6);
+}
