@@ -217,14 +217,15 @@ fn near_singular_arm_is_regularised_and_the_tank_pays_its_sampling_excess() {
     passive(m);
     let created = |m: &RunMetrics| m.books.sampling_created_j;
     assert!(created(m) > 0.002, "{}", created(m));
-    // The tank pays all of it (at least what was created, to 1e-6). It pays slightly more
-    // since the merge of the generic runner and the core IMEX (issue 13, session 5): 4.7e-8 J
-    // of 2.6 mJ, 1.8e-5 relative, cause not yet traced (the held damping's injections, which
-    // the tank also pays, are the first suspect); the upper bound 1e-4 holds that figure and
-    // no more, and is an open item of issue 16, not a tolerance chosen to pass.
+    // The tank pays exactly what was created: the runner's books (an independent sum of
+    // max(e_k, 0) from the held torque it reconstructs, src/runner/mod.rs) and the tank's
+    // charges agree per interval to round-off of the storage differences (~1e-15 J of the
+    // ~1.8 J S_I each, 3000 intervals: ~3e-12 J, 1e-9 of the 2.6 mJ; measured 7.5e-15
+    // relative). Regression: until issue 16 the runner did not book the last interval, which
+    // the controller's last tick charges (4.7e-8 J here, 1.8e-5 relative).
     let paid = m.books.sampling_paid_j;
     assert!(
-        paid >= (1.0 - 1e-6) * created(m) && paid <= (1.0 + 1e-4) * created(m),
+        (paid - created(m)).abs() <= 1e-8 * created(m),
         "paid {} of {}",
         m.books.sampling_paid_j,
         created(m)

@@ -218,9 +218,11 @@ pub struct BooksMetrics {
     pub controller_residual_j: f64,
     /// What sampling created over the run (informational, not excused: it is inside the
     /// residual unless the tank paid it): the zero-order-hold excess of the held spring,
-    /// booked exactly per interval (`S_I(x_{k+1}, s_k) − S_I(x_k, s_k) + τ_el,kᵀΔθ_k`;
-    /// `½ΔxᵀK_xΔx` after a safe path), plus the energy held dissipative efforts injected (the
-    /// tank's `injected_by_dissipation`) \[J\].
+    /// booked exactly per interval, every interval including the last
+    /// (`e_k = S_I(x_{k+1}, s_k) − S_I(x_k, s_k) + τ_el,kᵀΔθ_k`, summed as `max(e_k, 0)`: an
+    /// interval where the held spring absorbed energy is not netted against the others, as the
+    /// tank does not credit it; `½ΔxᵀK_xΔx` after a safe path), plus the energy held
+    /// dissipative efforts injected (the tank's `injected_by_dissipation`) \[J\].
     pub sampling_created_j: f64,
     /// The part of it the tank paid (`Ledger::charged_for_sampling`; 0 without a tank) \[J\].
     pub sampling_paid_j: f64,

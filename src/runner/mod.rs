@@ -639,6 +639,29 @@ where
             row[c.setpoint_work] = setpoint_work;
             rec.push(&row);
         }
+        // What the held spring created over the interval just integrated (booked before the
+        // last tick's break: the controller's tick at k = ticks booked that interval too).
+        if let (Some(pp), true) = (prev_pose, spec.variant.has_stiffness()) {
+            match held_spring {
+                Some((x_k, s_k, work)) if work.is_finite() => {
+                    // An interval on which the held spring gave out less than its storage
+                    // lost (e_k < 0: S_I is not convex in θ there, e.g. near a singularity)
+                    // created nothing; it is not netted against the others, as the tank
+                    // credits nothing for it either (phorce_tanks::SampledTank).
+                    let e_k = ctrl.impedance().storage(&rep.pose, &s_k)
+                        - ctrl.impedance().storage(&x_k, &s_k)
+                        + work;
+                    zoh_error += e_k.max(0.0);
+                }
+                _ => {
+                    let dp = rep.pose.translation.vector - pp.translation.vector;
+                    let dr = (rep.pose.rotation * pp.rotation.inverse()).scaled_axis();
+                    for i in 0..3 {
+                        zoh_error += 0.5 * (k_t[i] * dp[i] * dp[i] + k_r[i] * dr[i] * dr[i]);
+                    }
+                }
+            }
+        }
         if k == ticks {
             break;
         }
@@ -651,22 +674,6 @@ where
             let next = Isometry3::from_parts(next.into(), orientation);
             setpoint_work += ctrl.impedance().storage(&rep.pose, &next)
                 - ctrl.impedance().storage(&rep.pose, &reference.setpoint);
-        }
-        if let (Some(pp), true) = (prev_pose, spec.variant.has_stiffness()) {
-            match held_spring {
-                Some((x_k, s_k, work)) if work.is_finite() => {
-                    zoh_error += ctrl.impedance().storage(&rep.pose, &s_k)
-                        - ctrl.impedance().storage(&x_k, &s_k)
-                        + work;
-                }
-                _ => {
-                    let dp = rep.pose.translation.vector - pp.translation.vector;
-                    let dr = (rep.pose.rotation * pp.rotation.inverse()).scaled_axis();
-                    for i in 0..3 {
-                        zoh_error += 0.5 * (k_t[i] * dp[i] * dp[i] + k_r[i] * dr[i] * dr[i]);
-                    }
-                }
-            }
         }
         prev_pose = Some(rep.pose);
         theta_before.copy_from(&x.theta);
