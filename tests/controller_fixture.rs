@@ -1,6 +1,11 @@
 //! The controller's recorded oracle (issue 14): every paper scenario's controller ticks, recorded
 //! once at commit f7a4b46 (before the controller became a composition of blocks), replayed on
-//! today's controller.
+//! today's controller. The five runs with a tank were re-recorded for issue 16 (the sampled
+//! tank pays what sampling creates), on the controller of main e0c614e, after
+//! [`the_f7a4b46_tank_runs_differ_only_by_the_sampling_charge`] had shown that the f7a4b46
+//! torques of those runs are reproduced to 2e-16 relative by today's controller with a tank
+//! that is not charged for sampling: what moved is the sampling charge and nothing else. The
+//! runs without a tank keep their f7a4b46 recording.
 //!
 //! **Recorder** (`record_controller_fixture`, ignored; run by hand with
 //! `cargo test --release --test controller_fixture -- --ignored record`): runs each run of
@@ -21,11 +26,17 @@
 use std::path::{Path, PathBuf};
 
 use nalgebra::{Const, Isometry3, Quaternion, Translation3, UnitQuaternion, Vector6};
+use phorce::control::blocks::TankBlock;
 use phorce::control::{ControlledRobot, Measurement, Reference, UnifiedController, UnifiedState};
 use phorce::runner::diagram::V7;
 use phorce::runner::suite::specs;
 use phorce::runner::{RunSpec, run_observed, setup};
 use phorce::scenario::ScenarioFile;
+use phorce::tanks::{
+    AccelerationBound, DisplacementBound, SampledInput, SampledTank, SampledTankState, TankConfig,
+    TickReport,
+};
+use std::sync::Arc;
 
 /// Ticks recorded per run (the whole run if shorter).
 const TICKS: usize = 10_000;
@@ -296,22 +307,11 @@ fn record_controller_fixture() {
 /// hundred times), measured against the largest torque of the tick.
 const REL_TOL: f64 = 1e-12;
 
-/// Replays one recorded run; `false` (nothing compared) for a run whose variant has a tank.
-///
-/// Since the sampled tank pays what sampling creates (issue 16, session 5: the held spring's
-/// excess `e_k` is withdrawn from the tank each tick), a tank's energy, and so the force
-/// part it grants, differ from the oracle's from the first ticks (paper-sim-a tick 2:
-/// 2.6e-4 relative). That is the intended change, not a defect of the composition; the
-/// oracle for tank runs must be re-recorded at a commit whose controller is trusted (the
-/// recorder below) once the tank change is reviewed. The runs without a tank
-/// (`unified-no-tank`, Table II's impedance and force variants) still replay to `REL_TOL`.
+/// Replays one recorded run (`true` once compared).
 fn check_fixture(path: &Path) -> bool {
     let f = Fixture::decode(&std::fs::read(path).unwrap());
     let s = scenario(&f.scenario);
     let spec = spec(&s, &f.run);
-    if spec.variant.has_tank() {
-        return false;
-    }
     let c = controller(&spec, f.initial_energy);
     assert_eq!(c.params().tank.initial_energy, f.initial_energy);
     let mut worst = 0.0f64;
@@ -334,12 +334,106 @@ fn check_fixture(path: &Path) -> bool {
     true
 }
 
+/// The tank of `c` (its limits, bound, reserve factor, release and measured reserve, as
+/// `UnifiedController::try_new` builds it) swapped for one that is never charged for
+/// sampling: the sampled tank as it was before issue 16 made it pay what sampling creates.
+#[derive(Debug)]
+struct NoSamplingCharge(SampledTank<Const<7>>);
+
+impl NoSamplingCharge {
+    fn of(c: &UnifiedController<Const<7>>) -> Self {
+        let t = c.params().tank;
+        let bound =
+            DisplacementBound::from_flow_limits(V7::repeat(t.max_joint_speed), c.period()).unwrap();
+        let mut tank = SampledTank::try_new(*c.tank_config(), bound, t.reserve_factor)
+            .unwrap()
+            .with_release(t.release);
+        if let Some(a) = t.max_joint_acceleration {
+            tank = tank
+                .with_measured_reserve(
+                    AccelerationBound::try_new(V7::repeat(a), c.period()).unwrap(),
+                )
+                .unwrap();
+        }
+        Self(tank)
+    }
+}
+
+impl TankBlock<Const<7>> for NoSamplingCharge {
+    fn name(&self) -> &'static str {
+        "no-sampling-charge"
+    }
+
+    fn config(&self) -> &TankConfig {
+        self.0.config()
+    }
+
+    fn initial_state(&self) -> SampledTankState<Const<7>> {
+        self.0.initial_state()
+    }
+
+    fn tick(
+        &self,
+        state: &mut SampledTankState<Const<7>>,
+        input: &SampledInput<'_, Const<7>>,
+        flow: Option<&V7>,
+    ) -> TickReport {
+        let input = SampledInput {
+            sampling: 0.0,
+            ..*input
+        };
+        match flow {
+            Some(f) => self.0.tick_with_flow(state, &input, f),
+            None => self.0.tick(state, &input),
+        }
+    }
+}
+
+/// How the tank runs' oracle was checked before it was re-recorded (issue 16): the f7a4b46
+/// recording of a tank run, replayed on today's controller with its tank swapped for
+/// [`NoSamplingCharge`], must match to [`REL_TOL`]; then everything that moved in those runs
+/// is the sampling charge. Reads the old recording from `PHORCE_F7A4B46_FIXTURES` (a
+/// directory of the `.bin` files as committed in b75f8f5, e.g. `git show
+/// b75f8f5:tests/fixtures/controller/paper-sim-a.bin`); ignored, run by hand. Measured
+/// (issue 16): worst relative errors 3.3e-19 (paper-sim-a, -b), 5.2e-18 (-c), 1.8e-16
+/// (contact-loss), 1.7e-16 (polishing).
+#[test]
+#[ignore = "needs the f7a4b46 recordings (PHORCE_F7A4B46_FIXTURES); run by hand before re-recording"]
+fn the_f7a4b46_tank_runs_differ_only_by_the_sampling_charge() {
+    let dir = PathBuf::from(std::env::var_os("PHORCE_F7A4B46_FIXTURES").unwrap());
+    for (_, run) in RUNS {
+        let path = dir.join(format!("{}.bin", run.replace('/', "--")));
+        let f = Fixture::decode(&std::fs::read(&path).unwrap());
+        let s = scenario(&f.scenario);
+        let spec = spec(&s, &f.run);
+        if !spec.variant.has_tank() {
+            continue;
+        }
+        let c = controller(&spec, f.initial_energy);
+        let c = {
+            let t = NoSamplingCharge::of(&c);
+            c.with_tank(Arc::new(t)).unwrap()
+        };
+        let mut worst = 0.0f64;
+        replay(&c, &f.inputs, |k, tau| {
+            let want = V7::from(f.torques[k]);
+            let err = (tau - want).amax() / want.amax().max(1e-300);
+            worst = worst.max(err);
+            assert!(err <= REL_TOL, "{} tick {k}: relative {err:e}", f.run);
+        });
+        println!(
+            "{}: {} ticks without the sampling charge, worst relative error {worst:e}",
+            f.run,
+            f.inputs.len()
+        );
+    }
+}
+
 #[test]
 fn the_controller_reproduces_the_recorded_torques_of_every_paper_scenario() {
     let compared = RUNS
         .iter()
         .filter(|(_, run)| check_fixture(&fixture_path(run)))
         .count();
-    // unified-no-tank, table-ii impedance and force: three runs without a tank.
-    assert_eq!(compared, 3, "runs without a tank replayed");
+    assert_eq!(compared, RUNS.len(), "runs replayed");
 }
