@@ -66,3 +66,45 @@ fn shortened_paper_sim_a_regulates_and_closes_the_passivity_ledger() {
     // The plant's books close to the integrator's accuracy.
     assert!(b.plant_residual_j.abs() < 1e-6 * b.plant_scale_j, "{b:?}");
 }
+
+/// Table II's free-motion/unified run is not passive, and its summary says why (issue 16):
+/// the controller side's residual, from the runner's recording, equals what the tank's ledger
+/// booked as unpaid sampling, and the explanation names that figure. With `K_d = 0` the same
+/// run pays all sampling and is passive: the held derivative term is the cause.
+#[test]
+fn table_ii_free_motion_unified_is_not_passive_and_the_summary_says_why() {
+    let text = include_str!("../scenarios/table-ii.toml");
+    let s = ScenarioFile::from_toml_str(text, "table-ii.toml").unwrap();
+    let run_of = |s: &ScenarioFile| {
+        let spec = phorce::runner::suite::specs(s)
+            .into_iter()
+            .find(|r| r.name == "table-ii/free-motion/unified")
+            .unwrap();
+        run(&spec, &mut |_| {}).unwrap().metrics
+    };
+    let m = run_of(&s);
+    let b = &m.books;
+    let unpaid = m.tank.as_ref().unwrap().unpaid_sampling_j;
+    assert!(!b.controller_passive, "{b:?}");
+    // Measured 1.0975 J on one tick (docs/reproduction.md, Table II).
+    assert!(unpaid > 1.0, "{unpaid}");
+    // Two sums: the recording's Δ(S_I + T) + W_c − W_s against the ledger's unpaid charge;
+    // everything else the tank books is balanced, so they agree to round-off (sums of 4000
+    // per-interval terms of at most a few J: ~1e-12 J; 1e-9 J per joule leaves room).
+    assert!(
+        (b.controller_residual_j - unpaid).abs() <= 1e-9 * (1.0 + unpaid),
+        "residual {} J, unpaid {unpaid} J",
+        b.controller_residual_j
+    );
+    let why = b.sampling_explained.as_deref().unwrap();
+    assert!(
+        why.contains(&format!("could not pay {unpaid:.4e} J")) && why.contains("not passive"),
+        "{why}"
+    );
+    let mut no_kd = s.clone();
+    no_kd.controller.force.kd = 0.0;
+    let m = run_of(&no_kd);
+    assert!(m.books.controller_passive, "{:?}", m.books);
+    assert_eq!(m.tank.as_ref().unwrap().unpaid_sampling_j, 0.0);
+    assert!(m.books.sampling_explained.is_none());
+}
