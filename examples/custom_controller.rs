@@ -454,7 +454,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         println!(
             "  {:<36} {:<9} {}",
             l.audit,
-            if l.verdict.is_pass() { "pass" } else { "VIOLATION" },
+            if l.verdict.is_pass() {
+                "pass"
+            } else {
+                "VIOLATION"
+            },
             l.detail
         );
     }
