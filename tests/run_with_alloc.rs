@@ -40,10 +40,14 @@ fn allocations_of_a_run(s: &ScenarioFile, duration: f64) -> usize {
 }
 
 /// A run of 0.35 s (350 ticks, 71 recorded rows) and one of 0.6 s (600 ticks, 121 rows)
-/// make the same number of allocations: setup and the metrics do not depend on the length
-/// (the recording's capacity is reserved once; the metrics' vectors over all rows grow
-/// through the same capacities, both row counts lying in (64, 128]), so any allocation in
-/// the loop — per tick of the controller, the books or the plant — would show as 250 more.
+/// make the same number of allocations up to the run's explanation strings: setup and the
+/// metrics' vectors do not depend on the length (the recording's capacity is reserved once;
+/// the metrics' vectors over all rows grow through the same capacities, both row counts lying
+/// in (64, 128]), but the summary's explanations (`books.sampling_explained`,
+/// `tank.bound_violations_explained`, `regulated_reason`) are formatted once per run only
+/// when that run's books call for them, which depends on where the run stops (one
+/// `format!` each, at most two allocations with its argument). Any allocation in the loop —
+/// per tick of the controller, the books or the plant — would show as 250 more.
 #[test]
 fn a_longer_run_makes_no_more_allocations() {
     let s = ScenarioFile::from_toml_str(
@@ -54,8 +58,10 @@ fn a_longer_run_makes_no_more_allocations() {
     let short = allocations_of_a_run(&s, 0.35);
     let long = allocations_of_a_run(&s, 0.6);
     assert!(short > 0, "the counting allocator is not installed");
-    assert_eq!(
-        short, long,
+    // Three explanations of at most two allocations each (see above).
+    const EXPLANATIONS: usize = 6;
+    assert!(
+        short.abs_diff(long) <= EXPLANATIONS,
         "{short} allocations in 350 ticks, {long} in 600"
     );
 }
