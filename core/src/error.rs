@@ -143,9 +143,14 @@ pub enum CoreError {
         /// The final residual norm.
         residual: f64,
     },
-    /// The Newton matrix of the implicit integrator is singular.
-    #[error("singular Newton matrix in implicit midpoint at t = {time} s (pivot {pivot})")]
+    /// The matrix of an implicit integrator's solve is singular (implicit midpoint's Newton
+    /// matrix, `Imex`'s `I − (h/2)γL`).
+    #[error(
+        "singular matrix in the {integrator} integrator's implicit solve at t = {time} s (pivot {pivot})"
+    )]
     SingularMatrix {
+        /// The integrator (`implicit-midpoint`, `imex`).
+        integrator: &'static str,
         /// The time of the step.
         time: f64,
         /// The pivot index.

@@ -236,7 +236,20 @@ fn midpoint_reports_a_singular_newton_matrix() {
     let mut sim = Simulation::new(bad, ImplicitMidpoint::default(), 0.1, &[1.0]).unwrap();
     let err = sim.step().unwrap_err();
     assert!(
-        matches!(err, CoreError::SingularMatrix { pivot: 0, .. }),
+        matches!(
+            err,
+            CoreError::SingularMatrix {
+                integrator: "implicit-midpoint",
+                pivot: 0,
+                ..
+            }
+        ),
+        "{err}"
+    );
+    // The message names the integrator (Imex raises the same error for its own solve).
+    assert!(
+        err.to_string()
+            .starts_with("singular matrix in the implicit-midpoint integrator's implicit solve"),
         "{err}"
     );
 }

@@ -297,7 +297,11 @@ impl Integrator for Imex {
             let id = if pos % (n + 1) == 0 { 1.0 } else { 0.0 };
             id - hg * part[pos]
         }) {
-            return Err(CoreError::SingularMatrix { time: t, pivot });
+            return Err(CoreError::SingularMatrix {
+                integrator: "imex",
+                time: t,
+                pivot,
+            });
         }
         let book = rows.is_some();
         if book {

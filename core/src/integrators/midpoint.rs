@@ -112,7 +112,11 @@ impl Integrator for ImplicitMidpoint {
             }
         }
         if let Err(pivot) = lu_in_place(&mut self.jac, n, &mut self.perm) {
-            return Err(CoreError::SingularMatrix { time: t, pivot });
+            return Err(CoreError::SingularMatrix {
+                integrator: "implicit-midpoint",
+                time: t,
+                pivot,
+            });
         }
         let mut last = f64::INFINITY;
         let mut converged = false;
