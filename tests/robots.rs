@@ -237,5 +237,19 @@ fn a_sampled_loop_that_would_diverge_is_refused() {
     let s = ScenarioFile::load(&path).unwrap();
     let mut short = s.clone();
     short.phases[0].duration = 0.01;
-    assert!(run(&RunSpec::main(&short), &mut |_| {}).is_ok());
+    let out = run(&RunSpec::main(&short), &mut |_| {}).unwrap();
+    // The accepted run reports its loop in the summary (`physics_step`): stable, so a
+    // spectral radius below 1, and a discrete damping below the necessary bound 2.
+    let step = &out.metrics.physics_step;
+    let (radius, damping) = (
+        step.sampled_loop_spectral_radius.unwrap(),
+        step.sampled_loop_discrete_damping.unwrap(),
+    );
+    assert!(radius > 0.0 && radius <= 1.0 + 1e-9, "{radius}");
+    assert!(damping > 0.0 && damping < 2.0, "{damping}");
+    // A controller without a spring (force control) has no sampled impedance loop to report.
+    let mut force = short.clone();
+    force.controller.variant = "force".into();
+    let out = run(&RunSpec::main(&force), &mut |_| {}).unwrap();
+    assert_eq!(out.metrics.physics_step.sampled_loop_spectral_radius, None);
 }

@@ -54,6 +54,12 @@ pub struct StepCheck {
     pub fastest_mode_per_s: Option<f64>,
     /// Whether the runner subdivided the requested step (it then ran at `physics_step_s`).
     pub subdivided: bool,
+    /// The sampled impedance loop's spectral radius over one controller period at `q0`
+    /// (`stability::sampled_loop`; the run is refused above 1); `None` for a controller
+    /// without a spring or when it could not be computed.
+    pub sampled_loop_spectral_radius: Option<f64>,
+    /// That loop's largest discrete damping `D h / m` (`< 2` is necessary); `None` as above.
+    pub sampled_loop_discrete_damping: Option<f64>,
 }
 
 /// What a fault scenario measured against what it promises (`[safety]`).

@@ -497,8 +497,12 @@ where
         contact,
         Vector3::new(0.0, 0.0, 1.0),
     );
-    if has_spring
-        && let Some(l) = sampled_loop(rigid, flexible, armature, frame, &x.q, gains, period)
+    let sampled = if has_spring {
+        sampled_loop(rigid, flexible, armature, frame, &x.q, gains, period)
+    } else {
+        None
+    };
+    if let Some(l) = &sampled
         && l.spectral_radius > 1.0 + 1e-9
     {
         return Err(RunError::SampledLoop {
@@ -550,6 +554,8 @@ where
             Integrator::Rk4 => "rk4",
             Integrator::Imex => "imex",
         },
+        sampled_loop_spectral_radius: sampled.as_ref().map(|l| l.spectral_radius),
+        sampled_loop_discrete_damping: sampled.as_ref().map(|l| l.discrete_damping),
     };
     let mut injector = faults::Injector::new(&s.faults);
     let mut safety = s.safety.as_ref().map(|sf| metrics::SafetyMetrics {
