@@ -46,7 +46,9 @@ fn allocations_of_a_run(s: &ScenarioFile, duration: f64) -> usize {
 /// in (64, 128]), but the summary's explanations (`books.sampling_explained`,
 /// `tank.bound_violations_explained`, `regulated_reason`) are formatted once per run only
 /// when that run's books call for them, which depends on where the run stops (one
-/// `format!` each, at most two allocations with its argument). Any allocation in the loop —
+/// `format!` each; measured at 98c6594: 6471 allocations for the short run, 6470 for the long,
+/// a difference of one, attributed to these strings, not traced). The bound allows two per
+/// explanation. Any allocation in the loop —
 /// per tick of the controller, the books or the plant — would show as 250 more.
 #[test]
 fn a_longer_run_makes_no_more_allocations() {
