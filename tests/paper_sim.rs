@@ -1,6 +1,11 @@
 //! A shortened `paper-sim-a` (Fig. 7(a)): the force is regulated and the energy books close.
 
-use phorce::runner::{RunSpec, run};
+use std::sync::Arc;
+
+use nalgebra::Const;
+use phorce::control::UnifiedController;
+use phorce::control::blocks::{DerivativeSwitch, PassivitySwitch};
+use phorce::runner::{RunError, RunSpec, run, run_with};
 use phorce::scenario::ScenarioFile;
 
 #[test]
@@ -43,11 +48,13 @@ fn shortened_paper_sim_a_regulates_and_closes_the_passivity_ledger() {
         "{}",
         tank.from_dissipation_j
     );
-    assert!(
-        tank.net_drain_by_force_part_j > 4.0,
-        "{}",
-        tank.net_drain_by_force_part_j
-    );
+    // The proportional and integral parts drain it (8.84 J over the full 4 s); the
+    // derivative term, through the tank under zero-order hold, returns what it absorbs
+    // (−8.12 J over 4 s).
+    let pi = tank.drain_without_derivative_j.unwrap();
+    let d = tank.derivative_work_j.unwrap();
+    assert!(pi > 4.0, "{pi}");
+    assert!(d < -1.0, "{d}");
     assert!(
         tank.ledger_residual_j.abs() < 1e-9,
         "{}",
@@ -67,24 +74,55 @@ fn shortened_paper_sim_a_regulates_and_closes_the_passivity_ledger() {
     assert!(b.plant_residual_j.abs() < 1e-6 * b.plant_scale_j, "{b:?}");
 }
 
-/// Table II's free-motion/unified run is not passive, and its summary says why (issue 16):
-/// the controller side's residual, from the runner's recording, equals what the tank's ledger
-/// booked as unpaid sampling, and the explanation names that figure. With `K_d = 0` the same
-/// run pays all sampling and is passive: the held derivative term is the cause.
+/// Eq. (16)'s switch evaluated at the tick and held: the sampled law this crate shipped before
+/// issue 16's decision (`sampled_gamma` = eq. (16)'s `γ` at `t_k`), which routes the derivative
+/// term around the tank whenever its power at the tick is dissipative.
+#[derive(Debug)]
+struct Eq16AtTheTick;
+
+impl DerivativeSwitch for Eq16AtTheTick {
+    fn name(&self) -> &'static str {
+        "eq16-at-the-tick"
+    }
+    fn gamma(&self, derivative_power: f64) -> f64 {
+        PassivitySwitch.gamma(derivative_power)
+    }
+    fn sampled_gamma(&self, derivative_power: f64) -> f64 {
+        PassivitySwitch.gamma(derivative_power)
+    }
+}
+
+/// Table II's free-motion/unified run (issue 16). With the shipped law (the derivative through
+/// the tank in the sampled tick) the tank pays all that sampling creates and the controller
+/// side is passive. With eq. (16) held from the tick, the same run is not passive, and its
+/// summary says why: the controller side's residual, from the runner's recording, equals what
+/// the tank's ledger booked as unpaid sampling, and the explanation names that figure.
 #[test]
-fn table_ii_free_motion_unified_is_not_passive_and_the_summary_says_why() {
+fn table_ii_free_motion_unified_pays_for_sampling_and_eq16_held_from_the_tick_does_not() {
     let text = include_str!("../scenarios/table-ii.toml");
     let s = ScenarioFile::from_toml_str(text, "table-ii.toml").unwrap();
-    let run_of = |s: &ScenarioFile| {
-        let spec = phorce::runner::suite::specs(s)
-            .into_iter()
-            .find(|r| r.name == "table-ii/free-motion/unified")
-            .unwrap();
-        run(&spec, &mut |_| {}).unwrap().metrics
-    };
-    let m = run_of(&s);
-    let b = &m.books;
-    let unpaid = m.tank.as_ref().unwrap().unpaid_sampling_j;
+    let spec = phorce::runner::suite::specs(&s)
+        .into_iter()
+        .find(|r| r.name == "table-ii/free-motion/unified")
+        .unwrap();
+    let m = run(&spec, &mut |_| {}).unwrap().metrics;
+    assert!(m.books.controller_passive, "{:?}", m.books);
+    assert_eq!(m.tank.as_ref().unwrap().unpaid_sampling_j, 0.0);
+    assert!(m.books.sampling_explained.is_none());
+
+    let held = run_with::<Const<7>, _, _>(
+        &spec,
+        |setup| {
+            UnifiedController::try_new(setup.robot.clone(), setup.frame, *setup.params)
+                .and_then(|c| c.with_derivative_switch(Arc::new(Eq16AtTheTick)))
+                .map_err(|e| RunError::Controller(e.to_string()))
+        },
+        &mut |_| {},
+    )
+    .unwrap()
+    .metrics;
+    let b = &held.books;
+    let unpaid = held.tank.as_ref().unwrap().unpaid_sampling_j;
     assert!(!b.controller_passive, "{b:?}");
     // Measured 1.0975 J on one tick (docs/reproduction.md, Table II).
     assert!(unpaid > 1.0, "{unpaid}");
@@ -101,10 +139,4 @@ fn table_ii_free_motion_unified_is_not_passive_and_the_summary_says_why() {
         why.contains(&format!("could not pay {unpaid:.4e} J")) && why.contains("not passive"),
         "{why}"
     );
-    let mut no_kd = s.clone();
-    no_kd.controller.force.kd = 0.0;
-    let m = run_of(&no_kd);
-    assert!(m.books.controller_passive, "{:?}", m.books);
-    assert_eq!(m.tank.as_ref().unwrap().unpaid_sampling_j, 0.0);
-    assert!(m.books.sampling_explained.is_none());
 }

@@ -22,6 +22,9 @@
 //! (eq. (16), [`ForcePidTerms::derivative_power`]); with γ = 1 the term `−d` is dissipative
 //! and its power `ẋᵀd ≥ 0` is fed to the tank (eq. (12)). The part routed through the tank is
 //! `ω x_t = −p − (1 − γ) d − i`, which is what makes eq. (17) equal to eq. (9) when α = 1.
+//! (That is the continuous form; the sampled tick of the unified controller takes `γ_k = 0`,
+//! the whole `d` through the tank, since a held `d` can do positive work within an interval
+//! whatever the sign of `ẋᵀd` at the tick: `DerivativeSwitch::sampled_gamma`.)
 //! Note that eq. (14) as printed has `+(1 − γ) K_d (Ḟ_d − Ḟ_ext)`, i.e. `+(1 − γ) d`: with
 //! that sign (17) would not reduce to (9) for γ = 0; we read it as a sign slip.
 //!

@@ -329,3 +329,106 @@ fn the_newton_started_static_equivalent_equals_the_fixed_point() {
         "gravity passes per warm tick: {most_passes}"
     );
 }
+
+/// The unified controller with the force gains `(kp, kd, ki)` on every axis and a tank
+/// starting at `t0` of 2000 J (a speed bound far above the scripted motion).
+fn controller_with_gains(kp: f64, kd: f64, ki: f64, t0: f64) -> UnifiedController<Const<7>> {
+    let mut params = UnifiedParams {
+        variant: Variant::UnifiedWithTank,
+        ..UnifiedParams::default()
+    };
+    params.force.proportional = Vector6::repeat(kp);
+    params.force.derivative = Vector6::repeat(kd);
+    params.force.integral = Vector6::repeat(ki);
+    params.tank.upper_limit = 2000.0;
+    params.tank.initial_energy = t0;
+    params.tank.max_joint_speed = 100.0;
+    UnifiedController::try_new(flexible(), "lwr3_ee", params).unwrap()
+}
+
+/// Runs `ctrl` open loop over a scripted 1 kHz measurement (a joint motion and a sensed
+/// wrench that both oscillate, so every PID term does work of both signs); returns the
+/// state after the last tick.
+fn scripted_run(ctrl: &UnifiedController<Const<7>>) -> UnifiedState<Const<7>> {
+    let mut s = UnifiedState::new(ctrl);
+    let mut tau = V7::zeros();
+    let h = 1e-3;
+    for k in 0..400 {
+        let t = k as f64 * h;
+        let (sin, cos) = (2.0 * std::f64::consts::PI * 3.0 * t).sin_cos();
+        let amp = V7::from([0.02, -0.03, 0.01, 0.04, -0.02, 0.03, 0.01]);
+        let theta = V7::from(Q0) + amp * sin;
+        let theta_dot = amp * (2.0 * std::f64::consts::PI * 3.0 * cos);
+        let w = Vector6::new(
+            0.5 * cos,
+            -0.3 * sin,
+            4.0 + 2.0 * sin,
+            0.1 * cos,
+            0.0,
+            -0.05 * sin,
+        );
+        ctrl.tick(
+            &mut s,
+            &Measurement {
+                position: &theta,
+                velocity: &theta_dot,
+                wrench: &w,
+            },
+            &reference(),
+            &mut tau,
+        );
+    }
+    s
+}
+
+fn net_drain(s: &UnifiedState<Const<7>>) -> f64 {
+    let l = s.tank().expect("a tank").ledger();
+    l.to_force_part.value() - l.returned_by_force_part.value()
+}
+
+#[test]
+fn the_derivative_work_is_the_derivative_share_of_the_tank_drain() {
+    // Open loop, the measurement does not depend on the gains, and each PID term depends on
+    // its own gain only (the integral on K_i, the filtered difference on the wrench), so the
+    // force part's work splits by terms. The second method: the tank's own books of a
+    // controller with the derivative term alone (its released torque times Δθ, summed by
+    // the tank ledger) must equal the split that the full controller reports, and the rest
+    // of the full controller's drain that of the controller without the derivative.
+    let full = scripted_run(&controller_with_gains(10.0, 1.0, 40.0, 1000.0));
+    let d_only = scripted_run(&controller_with_gains(0.0, 1.0, 0.0, 1000.0));
+    let no_d = scripted_run(&controller_with_gains(10.0, 0.0, 40.0, 1000.0));
+    assert_eq!(full.last_report().tank_scale, 1.0);
+    let w = full.derivative_work();
+    // Sums of 400 terms of size up to ~0.1 J: 1e-12 relative of the largest is round-off.
+    let tol = 1e-12 * (net_drain(&d_only).abs() + net_drain(&no_d).abs() + 1.0);
+    assert!(w.abs() > 1e-4, "the derivative term did work: {w}");
+    assert!(
+        (w - net_drain(&d_only)).abs() < tol,
+        "{w} vs {}",
+        net_drain(&d_only)
+    );
+    assert!(
+        (net_drain(&full) - w - net_drain(&no_d)).abs() < tol,
+        "{} - {w} vs {}",
+        net_drain(&full),
+        net_drain(&no_d)
+    );
+    assert_eq!(no_d.derivative_work(), 0.0);
+    // The sampled tick routes the derivative through the tank: γ_k = 0 whatever its power.
+    assert_eq!(full.last_report().gamma, 0.0);
+
+    // A tank that rations (T(0) just above T_l): the derivative's share is what the tank
+    // released of it, so with the derivative alone it is the whole drain, rationed or not.
+    let rationed = scripted_run(&controller_with_gains(0.0, 1.0, 0.0, 2e-3));
+    let l = rationed.tank().unwrap().ledger();
+    assert!(
+        l.withheld_at_lower.value() != 0.0,
+        "the tank rationed the force part"
+    );
+    let w = rationed.derivative_work();
+    assert!(
+        (w - net_drain(&rationed)).abs() < 1e-12 * (net_drain(&d_only).abs() + 1e-3),
+        "{w} vs {}",
+        net_drain(&rationed)
+    );
+}

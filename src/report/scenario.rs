@@ -157,7 +157,13 @@ pub fn scenario_summary(s: &ScenarioFile, runs: &[RunOutput]) -> Value {
             json!({
                 "paper_eq25_j": num(paper),
                 "physical_estimate_j": num(physical),
-                "measured_drain_j": num(tank.net_drain_by_force_part_j),
+                // The drain eqs. (24)-(25) estimate: the force part's, less its derivative
+                // term's work (which under zero-order hold goes through the tank too).
+                "measured_drain_j": num(tank
+                    .drain_without_derivative_j
+                    .unwrap_or(tank.net_drain_by_force_part_j)),
+                "net_drain_by_force_part_j": num(tank.net_drain_by_force_part_j),
+                "derivative_work_j": tank.derivative_work_j.map_or(Value::Null, num),
                 "tank_initial_j": num(tank.initial_j),
                 "tank_from_dissipation_j": num(tank.from_dissipation_j),
             }),

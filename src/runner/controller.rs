@@ -53,6 +53,9 @@
 //! - [`SampledController::tank_ledger`]: the tank's ledger (its `total_in`, `total_out` are
 //!   recorded; `balance(T_0)` must equal `tank_energy` for the tank ledger audit), `None`
 //!   without one.
+//! - [`SampledController::derivative_work`] (provided, `None`): the net work of a force
+//!   part's derivative term so far, which the task-energy comparison separates from the
+//!   proportional and integral parts' drain.
 //!
 //! # Allocation and cost
 //! The runner calls the methods once per tick through a generic parameter (monomorphised, no
@@ -139,6 +142,14 @@ where
 
     /// The bad-data ticks handled so far.
     fn faults(&self, state: &Self::State) -> u64;
+
+    /// The net work the force part's derivative term did on the robot so far \[J\], when the
+    /// controller has such a term (the default: `None`). The summary's task-energy figures
+    /// subtract it from the tank's net drain, so that the drain compared with eqs. (24)-(25)
+    /// is that of the proportional and integral parts.
+    fn derivative_work(&self, _state: &Self::State) -> Option<f64> {
+        None
+    }
 }
 
 /// The built-in unified controller (Table II's variants) as the runner runs it.
@@ -212,6 +223,10 @@ where
 
     fn tank_ledger<'s>(&self, state: &'s UnifiedState<D>) -> Option<&'s Ledger> {
         state.tank().map(|t| t.ledger())
+    }
+
+    fn derivative_work(&self, state: &UnifiedState<D>) -> Option<f64> {
+        self.wiring().force.map(|_| state.derivative_work())
     }
 
     fn faults(&self, state: &UnifiedState<D>) -> u64 {

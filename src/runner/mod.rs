@@ -830,6 +830,7 @@ where
         zoh_error,
         tank_initial: initial_energy,
         tank_ledger,
+        derivative_work: ctrl.derivative_work(&state),
         faults: ctrl.faults(&state),
         safety,
         step,

@@ -86,7 +86,9 @@ pub struct Ledger {
     /// below `T_l`): the dissipative terms still dissipate in the robot, the tank does not
     /// store it.
     pub refused_detached: CompensatedSum,
-    /// Energy requested by the force part but withheld at the lower limit (informational).
+    /// The work the force part's withheld share would have done (informational):
+    /// `Σ (request_k − released_k)ᵀΔθ_k` over the ticks the tank rationed. Negative when the
+    /// withheld share would have returned energy (a damping-like term in the request).
     pub withheld_at_lower: CompensatedSum,
     /// Energy injected into the robot by held dissipative efforts (informational: it is paid
     /// within `charged_for_sampling`).

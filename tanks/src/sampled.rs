@@ -14,8 +14,9 @@
 //! ```
 //!
 //! held effort times the displacement of the conjugate flow; it is known at tick `k + 1`. The
-//! same holds for the dissipative terms of eq. (12) (`D_x ẋ`, and `K_d(Ḟ_d − Ḟ_ext)` when
-//! `γ = 1`, eq. (16)): held at `d_k`, they absorb `Q_k = −d_kᵀ Δx_k` (with `d_k` the effort they
+//! same holds for the dissipative terms of eq. (12) (`D_x ẋ`, and `K_d(Ḟ_d − Ḟ_ext)` when a
+//! switch routes it around the tank, `γ = 1` in eq. (16); the unified controller's sampled
+//! tick routes it through the tank, `γ_k = 0`): held at `d_k`, they absorb `Q_k = −d_kᵀ Δx_k` (with `d_k` the effort they
 //! apply to the robot), which under zero-order hold can be negative.
 //!
 //! **What sampling creates.** The efforts the tank does not gate (the impedance spring and

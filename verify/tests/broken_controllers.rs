@@ -75,6 +75,10 @@ impl DerivativeSwitch for AlwaysBypass {
     fn gamma(&self, _derivative_power: f64) -> f64 {
         1.0
     }
+
+    fn sampled_gamma(&self, _derivative_power: f64) -> f64 {
+        1.0
+    }
 }
 
 /// A tank that books the force part's delivered energy with the wrong sign: it hands the

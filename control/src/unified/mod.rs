@@ -19,7 +19,12 @@
 //! shaping function of eqs. (21)-(23) ([`crate::ContactShaping`]). The signs follow eq. (9);
 //! eq. (14) as printed has `+(1 − γ)K_d(…)`, which does not reduce (17) to (9) for `γ = 0`:
 //! the minus sign here does (a test checks it). With `α = 1`, `γ` either way and `ρ = 1` the
-//! law is eq. (9).
+//! law is eq. (9). The sampled tick takes `γ_k` from the switch's
+//! [`sampled_gamma`](crate::blocks::DerivativeSwitch::sampled_gamma), `0` for the paper's
+//! switch: under zero-order hold eq. (16)'s sign at the tick does not make the held
+//! derivative term dissipate over the interval, so it goes through the tank (reserved like
+//! the rest of the force part; what it dissipates returns to the tank); the continuous form
+//! keeps eq. (16).
 //!
 //! **Controlled coordinates.** For a rigid robot, `θ ≡ q`, `J_θ = J(q)` and the gravity
 //! compensation is `g(q)`. For a flexible-joint robot (eqs. (2)-(4)) the position feedback
@@ -39,7 +44,8 @@
 //! modulus `ω_k = s_k w_req / x_t,k` computed from that granted power, gives the force part its
 //! effort `ω_k x_t,k` — the force part has no other source of energy. Each tick books, for the interval that just ended, the energy
 //! the force part delivered (`τ_fᵀΔθ`, exact under zero-order hold) and the energy absorbed by
-//! the held dissipative terms (`D_x ẋ` and `γ K_d(Ḟ_d − Ḟ_ext)`), see
+//! the held dissipative terms (`D_x ẋ`, and `γ_k K_d(Ḟ_d − Ḟ_ext)` if a switch routes a share
+//! of the derivative around the tank), see
 //! [`phorce_tanks::SampledTank`]. The continuous form of the same law, with the tank state
 //! `x_t` (eq. (12)), is [`UnifiedController::evaluate_continuous`], for analysis and the
 //! passivity property tests.
@@ -411,7 +417,9 @@ where
         self
     }
 
-    /// The controller with `switch` in the place of the derivative switch `γ` of eq. (16).
+    /// The controller with `switch` in the place of the derivative switch `γ` of eq. (16)
+    /// (its [`gamma`](DerivativeSwitch::gamma) in the continuous form, its
+    /// [`sampled_gamma`](DerivativeSwitch::sampled_gamma) in the sampled tick).
     ///
     /// # Errors
     /// [`ControlError::NotWired`] when the wiring does not route the force part through a

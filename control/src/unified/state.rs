@@ -2,7 +2,7 @@
 
 use nalgebra::{DefaultAllocator, Dim, Isometry3, Matrix6, OVector, Vector6};
 use phorce_core::port::{Effort, Flow, Joint, Scalar};
-use phorce_tanks::{SampledTankState, TankStatus};
+use phorce_tanks::{CompensatedSum, SampledTankState, TankStatus};
 
 use super::{UnifiedAllocator, UnifiedController};
 use crate::blocks::{NullSpaceScratch, TankBlock};
@@ -69,7 +69,8 @@ pub struct TickReport {
     pub alpha: f64,
     /// `β` of eq. (13): whether the tank accepts dissipated energy.
     pub beta: f64,
-    /// `γ` of eq. (16).
+    /// `γ` of eq. (16) in the continuous form; in the sampled tick the switch's
+    /// `sampled_gamma` (`0` for the paper's switch: the derivative goes through the tank).
     pub gamma: f64,
     /// How `D_x` was obtained this tick.
     pub damping: DampingStatus,
@@ -127,6 +128,11 @@ where
     /// (for the sampling charge of the next tick).
     pub(crate) held_elastic: OVector<f64, D>,
     pub(crate) held_setpoint: Isometry3<f64>,
+    /// The derivative term's share of the force part's torque held over the current
+    /// interval, as released (`s_k J_θᵀ(−(1 − γ_k) ρ ⊙ K_d(Ḟ_d − Ḟ_ext))` through the tank).
+    pub(crate) held_derivative: OVector<f64, D>,
+    /// The work of the held derivative shares so far, `Σ τ_D,kᵀΔθ_k` \[J\].
+    pub(crate) derivative_work: CompensatedSum,
     pub(crate) tau_request: OVector<f64, D>,
     pub(crate) last_safe: OVector<f64, D>,
     pub(crate) omega: OVector<f64, D>,
@@ -162,6 +168,8 @@ where
             held_dissipative: zeros(),
             held_elastic: zeros(),
             held_setpoint: Isometry3::identity(),
+            held_derivative: zeros(),
+            derivative_work: CompensatedSum::default(),
             tau_request: zeros(),
             last_safe: zeros(),
             omega: zeros(),
@@ -233,6 +241,18 @@ where
     /// torque of eq. (9)). Part of the tick's output `τ_m` unless the tick took a safe path.
     pub fn held_force_torque(&self) -> &OVector<f64, D> {
         &self.tau_request
+    }
+
+    /// The work the force part's derivative term `K_d(Ḟ_d − Ḟ_ext)` (eq. (8)) did on the robot
+    /// so far through the force part's port \[J\]: `Σ_k τ_D,kᵀΔθ_k` over the intervals booked,
+    /// with `τ_D,k` the derivative's share of the held, released force torque. It is part of
+    /// what the tank books as delivered to or returned by the force part (the force torque is
+    /// linear in the PID's terms, so the split is exact); negative when the derivative
+    /// absorbed energy, which then returned to the tank. The proportional, integral (and
+    /// null-space) parts did the rest. What eq. (16) routes around the tank (`γ_k > 0`, not
+    /// the paper switch's sampled default) is not in it.
+    pub fn derivative_work(&self) -> f64 {
+        self.derivative_work.value()
     }
 
     /// The null-space posture block's posture `θ₀` (set on the first good tick; `None` without

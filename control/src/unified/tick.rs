@@ -96,6 +96,10 @@ where
             s.displacement.fill(0.0);
         }
         let dissipated = -s.held_dissipative.dot(&s.displacement);
+        // The derivative's share of the force part's work over that interval (exact: the held
+        // force torque is linear in the PID's terms); zero displacement when nothing is booked.
+        s.derivative_work
+            .add(s.held_derivative.dot(&s.displacement));
         // What the held spring created over that interval beyond its port work, paid by the
         // tank (phorce_tanks::SampledTank, "What sampling creates"): the storage it lost at
         // the held set-point less the work of its held torque τ_el,k = J_θᵀF_K,
@@ -126,6 +130,7 @@ where
         let mut rho = (1.0, 1.0);
         let mut dissipative = damper.wrench;
         let mut routed = Vector6::zeros();
+        let mut derivative_wrench = Vector6::zeros();
         if let Some(route) = self.wiring.force {
             let terms = self
                 .pid
@@ -141,17 +146,25 @@ where
             routed = match route {
                 ForceRoute::ThroughTank => {
                     // Fig. 4 caption: a detached tank (Detach::PaperFig4) has γ = 0 as well.
+                    // Otherwise the switch's sampled γ_k, by default 0: under zero-order hold
+                    // eq. (16)'s sign at t_k does not bound the held term's work over the
+                    // interval, so the derivative goes through the tank, whose reservation
+                    // covers it (DerivativeSwitch::sampled_gamma).
                     let detached = s.tank.as_ref().is_some_and(|t| t.detached());
                     gamma = if detached {
                         0.0
                     } else {
-                        self.switch.gamma(terms.derivative_power(&twist))
+                        self.switch.sampled_gamma(terms.derivative_power(&twist))
                     };
                     dissipative -= terms.derivative * gamma;
+                    derivative_wrench = -(terms.derivative * (1.0 - gamma)).component_mul(&rho_v);
                     -(terms.proportional + terms.derivative * (1.0 - gamma) + terms.integral)
                         .component_mul(&rho_v)
                 }
-                ForceRoute::Direct => -terms.sum().component_mul(&rho_v),
+                ForceRoute::Direct => {
+                    derivative_wrench = -terms.derivative.component_mul(&rho_v);
+                    -terms.sum().component_mul(&rho_v)
+                }
             };
         }
 
@@ -224,6 +237,12 @@ where
             report.beta = if tr.full { 0.0 } else { 1.0 };
         }
 
+        // The derivative's share of what the force part holds: the same transformer, scaled
+        // by the tank's grant s_k (1 without a tank).
+        self.transformer
+            .torque_into(&s.context, &derivative_wrench, &mut s.held_derivative);
+        s.held_derivative *= report.tank_scale;
+
         // τ_m = g(q̄) + J_θᵀ F_K + J_θᵀ(−D_x ẋ − γ K_d(Ḟ_d − Ḟ_ext)) + τ_f.
         self.transformer
             .torque_into(&s.context, &dissipative, &mut s.held_dissipative);
@@ -238,6 +257,7 @@ where
             // safe output.
             report.fault = Some(Fault::NonFiniteOutput);
             s.faults.record(Fault::NonFiniteOutput);
+            s.held_derivative.fill(0.0);
             if all_finite(s.last_safe.as_slice()) {
                 tau.copy_from(&s.last_safe);
             } else {
@@ -289,6 +309,7 @@ where
         }
         s.skip_booking = true;
         s.held_dissipative.fill(0.0);
+        s.held_derivative.fill(0.0);
         let report = TickReport {
             fault: Some(fault),
             tank_energy: s.tank.as_ref().map_or(f64::NAN, |t| t.energy()),
