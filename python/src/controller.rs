@@ -651,7 +651,9 @@ impl Controller {
     /// `from_dissipation`, `returned_by_force_part`, `to_force_part`, `charged_on_fault`,
     /// `refused_at_upper`, `withheld_at_lower`, `injected_by_dissipation`, `overdraft`,
     /// `total_in`, `total_out`, `balance` (the ledger's `T(0) + in − out − refused` less
-    /// `T`: zero to round-off), and the counts `ticks`, `depleted_ticks`, `limited_ticks`,
+    /// `T`: zero to round-off), `derivative_work` (the part of `to_force_part −
+    /// returned_by_force_part` done by the PID's derivative term, which the sampled tick
+    /// routes through the tank), and the counts `ticks`, `depleted_ticks`, `limited_ticks`,
     /// `full_ticks`, `bound_violations`, `faults`. `None` for a variant without tank.
     #[getter]
     fn books<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
@@ -674,6 +676,7 @@ impl Controller {
         d.set_item("total_in", l.total_in())?;
         d.set_item("total_out", l.total_out())?;
         d.set_item("balance", l.balance(t0) - t.energy())?;
+        d.set_item("derivative_work", self.state.derivative_work())?;
         d.set_item("ticks", l.ticks)?;
         d.set_item("depleted_ticks", l.depleted_ticks)?;
         d.set_item("limited_ticks", l.limited_ticks)?;

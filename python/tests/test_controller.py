@@ -127,6 +127,28 @@ def test_tank_books_balance_and_status():
     assert panda_controller(variant="impedance").books is None
 
 
+def test_the_derivative_work_is_the_derivative_share_of_the_drain():
+    """Open loop (the same measured trajectory for every controller), each PID term depends on
+    its own gain only, so with a tank that never rations the force part's drain splits by
+    terms: the derivative's work that the full controller books equals the whole drain of a
+    controller with the derivative term alone (the tank's own books, a second method)."""
+    q, qd, f = trajectory(600, 7, Q0)
+
+    def run(**gains):
+        c = panda_controller(tank_initial=500.0, tank_upper=1000.0, **gains)
+        c.set_reference(wrench=[0, 0, 10, 0, 0, 0])
+        for k in range(len(q)):
+            c.tick(q[k], qd[k], f[k])
+        return c.books
+
+    full = run(kp=10.0, kd=1.0, ki=40.0)
+    d_only = run(kp=0.0, kd=1.0, ki=0.0)
+    drain = d_only["to_force_part"] - d_only["returned_by_force_part"]
+    assert abs(full["derivative_work"]) > 1e-6
+    assert full["derivative_work"] == pytest.approx(drain, rel=1e-9, abs=1e-12)
+    assert run(kp=10.0, kd=0.0, ki=40.0)["derivative_work"] == 0.0
+
+
 def test_bad_measurement_takes_the_safe_path():
     """A NaN wrench disables the force part for that tick (the torque is the impedance-only
     one, finite), a NaN position holds the last impedance-only torque: counted, never an

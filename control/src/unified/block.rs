@@ -31,9 +31,16 @@ pub enum MotorSide {
 
 /// The caller-owned workspace of a [`ControllerBlock`] (see
 /// `phorce_core::block::Workspace`): the controller's [`UnifiedState`] (its robot context)
-/// used as scratch, and the joint vectors of one evaluation. Created by [`Block::workspace`];
-/// holds no result from one evaluation to the next that changes the next one's value beyond
-/// the warm starts of `q̄(θ)` and of the damping design (both converged to their tolerances).
+/// used as scratch, the joint vectors of one evaluation, and the last evaluation of the law
+/// with the `(x, u)` it was made at. Created by [`Block::workspace`]; holds no result from
+/// one evaluation to the next that changes the next one's value beyond the warm starts of
+/// `q̄(θ)` and of the damping design (both converged to their tolerances).
+///
+/// **The last evaluation.** `output_in`, `derivative_in` and `dissipation_in` at the same
+/// `(x, u)` (bit for bit) share one evaluation of the law, as Drake's cache entries share a
+/// computation between output ports of one context: a diagram's `derivative_in` resolves the
+/// controller's output and then takes its derivative at the same point, and an audit asks
+/// for all three. Any other `(x, u)` evaluates anew.
 pub struct ControllerWorkspace<D: Dim>
 where
     DefaultAllocator: UnifiedAllocator<D>,
@@ -43,6 +50,10 @@ where
     theta_dot: OVector<f64, D>,
     tau: OVector<f64, D>,
     q_bar: OVector<f64, D>,
+    /// `(x, u)` of the evaluation whose results `tau`, `theta_dot` and `last` hold.
+    last_x: Vec<f64>,
+    last_u: Vec<f64>,
+    last: Option<Evaluation>,
 }
 
 impl<D: Dim> ControllerWorkspace<D>
@@ -58,7 +69,28 @@ where
             theta_dot: zeros(),
             tau: zeros(),
             q_bar: zeros(),
+            last_x: Vec::new(),
+            last_u: Vec::new(),
+            last: None,
         }
+    }
+
+    /// True when `tau`, `theta_dot` and `last` are the law's at `(x, u)`, bit for bit.
+    fn holds(&self, x: &[f64], u: &[f64]) -> bool {
+        let same = |a: &[f64], b: &[f64]| {
+            a.len() == b.len() && a.iter().zip(b).all(|(p, q)| p.to_bits() == q.to_bits())
+        };
+        self.last.is_some() && same(&self.last_x, x) && same(&self.last_u, u)
+    }
+
+    /// Records that `e` (with `tau`, `theta_dot`) is the law's at `(x, u)` (no allocation in
+    /// a workspace from [`Block::workspace`], which reserves the sizes).
+    fn remember(&mut self, x: &[f64], u: &[f64], e: Evaluation) {
+        self.last_x.clear();
+        self.last_x.extend_from_slice(x);
+        self.last_u.clear();
+        self.last_u.extend_from_slice(u);
+        self.last = Some(e);
     }
 }
 
@@ -132,8 +164,9 @@ struct Evaluation {
 /// and no cache): what one evaluation needs (the robot context, the joint vectors) is a
 /// [`ControllerWorkspace`] the caller owns, created once by [`Block::workspace`] and passed
 /// to the `*_in` methods (`Block::output_in`, `Block::derivative_in`, …; a
-/// `phorce_core::diagram::Diagram` hands each part its own). Each method evaluates the law at
-/// its own `(x, u)`: nothing is remembered between calls.
+/// `phorce_core::diagram::Diagram` hands each part its own). Methods called at the same
+/// `(x, u)` share one evaluation of the law, which the workspace remembers with its `(x, u)`
+/// ([`ControllerWorkspace`]); the block itself remembers nothing.
 ///
 /// # Allocation
 /// The `*_in` methods with the block's own workspace allocate nothing. The plain methods
@@ -359,8 +392,19 @@ where
         (v_g + spring, s_i)
     }
 
-    /// Evaluates the law at `(x, u)`: `τ_m` into `w.tau`, `θ̇` into `w.theta_dot`.
+    /// Evaluates the law at `(x, u)`: `τ_m` into `w.tau`, `θ̇` into `w.theta_dot`; at the
+    /// `(x, u)` of the workspace's last evaluation, returns that one.
     fn evaluate_in(&self, x: &[f64], u: &[f64], w: &mut ControllerWorkspace<D>) -> Evaluation {
+        if let Some(e) = w.last.filter(|_| w.holds(x, u)) {
+            return e;
+        }
+        let e = self.evaluate_anew(x, u, w);
+        w.remember(x, u, e);
+        e
+    }
+
+    /// Evaluates the law at `(x, u)`: `τ_m` into `w.tau`, `θ̇` into `w.theta_dot`.
+    fn evaluate_anew(&self, x: &[f64], u: &[f64], w: &mut ControllerWorkspace<D>) -> Evaluation {
         let n = self.n;
         w.theta.as_mut_slice().copy_from_slice(&x[..n]);
         match self.velocity_offset() {
@@ -451,7 +495,10 @@ where
 
     /// A [`ControllerWorkspace`].
     fn workspace(&self) -> Workspace {
-        Workspace::new(ControllerWorkspace::new(&self.controller))
+        let mut w = ControllerWorkspace::new(&self.controller);
+        w.last_x.reserve_exact(self.state_dim());
+        w.last_u.reserve_exact(self.ports.iter().map(|p| p.dim).sum());
+        Workspace::new(w)
     }
 
     fn storage_in(&self, x: &[f64], ws: &mut Workspace) -> f64 {
@@ -665,6 +712,67 @@ mod tests {
         let e1 = block.dissipation_in(0.0, &x, &u, &mut scratch, &mut ws);
         let e2 = copy.dissipation(0.0, &x, &u, &mut scratch);
         assert!((e1 - e2).abs() <= 1e-12 * (1.0 + e1.abs()), "{e1} vs {e2}");
+    }
+
+    #[test]
+    fn the_workspace_shares_an_evaluation_only_at_the_same_point() {
+        // Output, derivative and dissipation at one (x, u) share one evaluation; at any other
+        // point (one input or one state component moved) the law is evaluated anew: each value
+        // against the block evaluated in a fresh temporary workspace (the plain methods).
+        let ctrl = UnifiedController::try_new(
+            ControlledRobot::Flexible(flexible()),
+            "lwr3_ee",
+            UnifiedParams::default(),
+        )
+        .unwrap();
+        let reference = Reference::constant(
+            Isometry3::translation(-0.4, 0.0, 0.5),
+            Vector6::new(0.0, 0.0, 5.0, 0.0, 0.0, 0.0),
+        );
+        let block = ControllerBlock::try_new(ctrl, reference, MotorSide::External).unwrap();
+        let theta = [0.1, 0.4, -0.2, -1.4, 0.1, 1.3, 0.2];
+        let mut x = vec![0.0; block.state_dim()];
+        block.state_into(&theta, &[], &Vector6::repeat(0.2), 1.5, &mut x);
+        let nu = block.ports().iter().map(|p| p.dim).sum::<usize>();
+        let u: Vec<f64> = (0..nu).map(|i| 0.05 * (i as f64 - 9.0)).collect();
+        let mut scratch = vec![0.0; block.scratch_len()];
+        let mut ws = block.workspace();
+        let close = |a: &[f64], b: &[f64]| {
+            a.iter()
+                .zip(b)
+                .all(|(p, q)| (p - q).abs() <= 1e-12 * (1.0 + p.abs().max(q.abs())))
+        };
+        // The sensed wrench's z moved by 1 N (a different torque), a joint velocity moved,
+        // the PID integral moved (a state component), and back to the first point.
+        let mut u_f = u.clone();
+        u_f[7 + 2] += 1.0;
+        let mut u_v = u.clone();
+        u_v[3] += 0.1;
+        let mut x_i = x.clone();
+        x_i[7] += 0.3;
+        let points = [(&x, &u), (&x, &u_f), (&x, &u_v), (&x_i, &u), (&x, &u)];
+        let mut outputs = Vec::new();
+        for (xp, up) in points {
+            let (mut y1, mut y2) = (vec![0.0; nu], vec![0.0; nu]);
+            let (mut d1, mut d2) = (vec![0.0; x.len()], vec![0.0; x.len()]);
+            block.output_in(0.0, xp, up, &mut y1, &mut scratch, &mut ws);
+            block.derivative_in(0.0, xp, up, &mut d1, &mut scratch, &mut ws);
+            let e1 = block.dissipation_in(0.0, xp, up, &mut scratch, &mut ws);
+            block.output(0.0, xp, up, &mut y2, &mut scratch);
+            block.derivative(0.0, xp, up, &mut d2, &mut scratch);
+            let e2 = block.dissipation(0.0, xp, up, &mut scratch);
+            assert!(close(&y1, &y2), "{y1:?} vs {y2:?}");
+            assert!(close(&d1, &d2), "{d1:?} vs {d2:?}");
+            assert!((e1 - e2).abs() <= 1e-12 * (1.0 + e1.abs()), "{e1} vs {e2}");
+            outputs.push(y1);
+        }
+        // The moved points give other torques (so a stale evaluation would have been seen).
+        for k in 1..4 {
+            assert!(
+                !close(&outputs[0], &outputs[k]),
+                "point {k} gives the first torque"
+            );
+        }
     }
 
     #[test]
