@@ -9,7 +9,7 @@
 //! Tolerance: 10⁻⁶ of the energy turned over (`phorce audit`'s bound for RK4, see
 //! `docs/reproduction.md`).
 
-use nalgebra::{DefaultAllocator, Dim, Dyn, OMatrix, OVector, U6, Vector3};
+use nalgebra::{DefaultAllocator, Dim, Dyn, OVector, Vector3};
 use phorce::runner::diagram::{JointState, PlantDiagram};
 use phorce::runner::setup;
 use phorce_dynamics::algorithms::{gravity, kinetic_energy, potential_energy};
@@ -27,11 +27,8 @@ fn books<D>(
     h: f64,
 ) -> (f64, f64, bool)
 where
-    D: Dim + Send + Sync + 'static,
+    D: Dim,
     DefaultAllocator: JointAllocator<D>,
-    OVector<f64, D>: Send + Sync,
-    OMatrix<f64, D, D>: Send + Sync,
-    OMatrix<f64, U6, D>: Send + Sync,
 {
     let frame = rigid.frame_id(frame).unwrap();
     let mut data = RobotData::new(rigid);

@@ -32,7 +32,7 @@
 mod common;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use nalgebra::{Const, DefaultAllocator, Dim, Dyn, OMatrix, OVector, U1, U6};
+use nalgebra::{Const, DefaultAllocator, Dim, Dyn, OVector, U1};
 use nalgebra::{Vector3, Vector6};
 use phorce::runner::diagram::{JointState as FlexibleState, PlantDiagram};
 use phorce_benches::tick::{ImpedanceController, TickAllocator};
@@ -56,12 +56,9 @@ fn flexible_substeps(robot: Robot) -> usize {
     }
 }
 
-fn robot_benches<D: Dim + Send + Sync + 'static>(c: &mut Criterion, robot: Robot, tag: &str)
+fn robot_benches<D: Dim>(c: &mut Criterion, robot: Robot, tag: &str)
 where
     DefaultAllocator: TickAllocator<D>,
-    OVector<f64, D>: Send + Sync,
-    OMatrix<f64, D, D>: Send + Sync,
-    OMatrix<f64, U6, D>: Send + Sync,
 {
     let flexible = robot.flexible_model::<D>();
     let model = flexible.rigid().clone();

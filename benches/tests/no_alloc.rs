@@ -9,7 +9,7 @@
 //! `tanks/tests/no_alloc.rs` and `core/tests/allocation.rs`; the counting allocator is
 //! `phorce_core::testing`'s.)
 
-use nalgebra::{Const, DefaultAllocator, Dim, Dyn, OMatrix, OVector, U1, U6, Vector3, Vector6};
+use nalgebra::{Const, DefaultAllocator, Dim, Dyn, OVector, U1, Vector3, Vector6};
 use phorce::runner::diagram::{JointState, PlantDiagram};
 use phorce::scenario::schema::Integrator;
 use phorce_benches::tick::{ImpedanceController, TickAllocator, TickWorkspace, impedance_tick};
@@ -25,12 +25,9 @@ use phorce_dynamics::environment::Wall;
 #[global_allocator]
 static ALLOCATOR: CountingAllocator = CountingAllocator;
 
-fn check<D: Dim + Send + Sync + 'static>(robot: Robot, tag: &str)
+fn check<D: Dim>(robot: Robot, tag: &str)
 where
     DefaultAllocator: TickAllocator<D>,
-    OVector<f64, D>: Send + Sync,
-    OMatrix<f64, D, D>: Send + Sync,
-    OMatrix<f64, U6, D>: Send + Sync,
 {
     let flexible = robot.flexible_model::<D>();
     let model = flexible.rigid().clone();

@@ -86,13 +86,22 @@ use crate::error::ControlError;
 use crate::faults::{Fault, all_finite};
 use crate::validate;
 
-/// The allocator bounds of the joint-space damping design, bundled (one bound to write).
+/// The allocator bounds of the joint-space damping design, bundled (one bound to write), with
+/// `f64` buffers that can be sent and shared between threads (implied where the bound is, as
+/// for `phorce_dynamics::JointAllocator`).
 ///
 /// Implemented for `DefaultAllocator` for every `D: Dim` (`Const<N>` and `Dyn`).
-pub trait DampingAllocator<D: Dim>: Allocator<U6, D> + Allocator<D, D> + Allocator<D, U6> {}
+pub trait DampingAllocator<D: Dim>:
+    Allocator<U6, D, Buffer<f64>: Send + Sync>
+    + Allocator<D, D, Buffer<f64>: Send + Sync>
+    + Allocator<D, U6, Buffer<f64>: Send + Sync>
+{
+}
 
 impl<D: Dim, A> DampingAllocator<D> for A where
-    A: Allocator<U6, D> + Allocator<D, D> + Allocator<D, U6>
+    A: Allocator<U6, D, Buffer<f64>: Send + Sync>
+        + Allocator<D, D, Buffer<f64>: Send + Sync>
+        + Allocator<D, U6, Buffer<f64>: Send + Sync>
 {
 }
 

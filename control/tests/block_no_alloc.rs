@@ -5,11 +5,10 @@
 
 use std::f64::consts::FRAC_PI_2;
 
-use nalgebra::{Const, Dim, Dyn, Isometry3, OVector, Vector6};
+use nalgebra::{Const, Dim, Dyn, Isometry3, Vector6};
 use phorce_control::unified::UnifiedAllocator;
 use phorce_control::{
     ControlledRobot, ControllerBlock, MotorSide, Reference, UnifiedController, UnifiedParams,
-    UnifiedState,
 };
 use phorce_core::block::{Block, port_values_len};
 use phorce_core::testing::{CountingAllocator, allocations};
@@ -25,12 +24,9 @@ where
     urdf::load_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../models/lwr3.urdf")).unwrap()
 }
 
-fn run<D: Dim + Send + Sync + 'static>(robot: ControlledRobot<D>, motor: MotorSide) -> usize
+fn run<D: Dim>(robot: ControlledRobot<D>, motor: MotorSide) -> usize
 where
     nalgebra::DefaultAllocator: UnifiedAllocator<D>,
-    UnifiedController<D>: Send + Sync,
-    UnifiedState<D>: Send,
-    OVector<f64, D>: Send + Sync,
 {
     let ctrl = UnifiedController::try_new(robot, "lwr3_ee", UnifiedParams::default()).unwrap();
     let reference = Reference::constant(

@@ -40,8 +40,8 @@ pub mod suite;
 pub mod world;
 
 use nalgebra::{
-    Const, DVector, DefaultAllocator, Dim, Dyn, Isometry3, Matrix3, Matrix6, OMatrix, OVector, U1,
-    U6, Vector3, Vector6,
+    Const, DVector, DefaultAllocator, Dim, Dyn, Isometry3, Matrix3, Matrix6, OVector, U1, Vector3,
+    Vector6,
 };
 use phorce_control::unified::UnifiedAllocator;
 use phorce_control::{
@@ -210,7 +210,7 @@ impl<D: Dim> RunAllocator<D> for DefaultAllocator where DefaultAllocator: Unifie
 /// A joint dimension the runner runs: `Const<7>` (the LWR-III, the Panda) and `Dyn` (any
 /// other number of joints). One code path; the dimension only picks the storage. Both
 /// integrators (`rk4`, `imex`) run the same plant diagram for either.
-pub trait RunDim: Dim + Send + Sync + 'static
+pub trait RunDim: Dim
 where
     DefaultAllocator: RunAllocator<Self>,
 {
@@ -299,9 +299,6 @@ where
     C: SampledController<D>,
     F: FnOnce(&ControllerSetup<'_, D>) -> Result<C, RunError>,
     DefaultAllocator: RunAllocator<D>,
-    OVector<f64, D>: Send + Sync,
-    OMatrix<f64, D, D>: Send + Sync,
-    OMatrix<f64, U6, D>: Send + Sync,
 {
     let joints = setup::resolved(spec.scenario)?.joints;
     if let Some(n) = D::try_to_usize()
@@ -380,9 +377,6 @@ fn run_in<D: RunDim, C: SampledController<D>>(
 ) -> Result<(RunOutput, JointState<D>), RunError>
 where
     DefaultAllocator: RunAllocator<D>,
-    OVector<f64, D>: Send + Sync,
-    OMatrix<f64, D, D>: Send + Sync,
-    OMatrix<f64, U6, D>: Send + Sync,
 {
     let s = spec.scenario;
     let robot = setup::robot::<D>(s)?;

@@ -185,7 +185,7 @@ where
     n: usize,
 }
 
-impl<D: Dim + Send + Sync + 'static> ControllerBlock<D>
+impl<D: Dim> ControllerBlock<D>
 where
     DefaultAllocator: UnifiedAllocator<D>,
 {
@@ -456,12 +456,9 @@ where
     }
 }
 
-impl<D: Dim + Send + Sync + 'static> Block for ControllerBlock<D>
+impl<D: Dim> Block for ControllerBlock<D>
 where
     DefaultAllocator: UnifiedAllocator<D>,
-    UnifiedController<D>: Send + Sync,
-    UnifiedState<D>: Send,
-    OVector<f64, D>: Send + Sync,
 {
     fn ports(&self) -> &[PortSpec] {
         &self.ports
@@ -497,7 +494,8 @@ where
     fn workspace(&self) -> Workspace {
         let mut w = ControllerWorkspace::new(&self.controller);
         w.last_x.reserve_exact(self.state_dim());
-        w.last_u.reserve_exact(self.ports.iter().map(|p| p.dim).sum());
+        w.last_u
+            .reserve_exact(self.ports.iter().map(|p| p.dim).sum());
         Workspace::new(w)
     }
 

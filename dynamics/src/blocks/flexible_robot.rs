@@ -4,7 +4,7 @@ use super::{JointSpringBlock, MotorBlock, RigidBodyBlock};
 use crate::dims::JointAllocator;
 use crate::error::DynamicsError;
 use crate::flexible::FlexibleJointModel;
-use nalgebra::{DefaultAllocator, Dim, OMatrix, OVector, U6};
+use nalgebra::{DefaultAllocator, Dim};
 use phorce_core::diagram::{Diagram, DiagramBuilder, ExportedPort, Handle};
 use phorce_core::port::Joint;
 
@@ -52,11 +52,8 @@ pub fn add_flexible_joint_robot<D>(
     external_port: bool,
 ) -> Result<FlexibleJointHandles<D>, DynamicsError>
 where
-    D: Dim + Send + Sync + 'static,
+    D: Dim,
     DefaultAllocator: JointAllocator<D>,
-    OVector<f64, D>: Send + Sync,
-    OMatrix<f64, D, D>: Send + Sync,
-    OMatrix<f64, U6, D>: Send + Sync,
 {
     add_flexible_joint_robot_with_externals(b, prefix, model, usize::from(external_port))
 }
@@ -74,11 +71,8 @@ pub fn add_flexible_joint_robot_with_externals<D>(
     externals: usize,
 ) -> Result<FlexibleJointHandles<D>, DynamicsError>
 where
-    D: Dim + Send + Sync + 'static,
+    D: Dim,
     DefaultAllocator: JointAllocator<D>,
-    OVector<f64, D>: Send + Sync,
-    OMatrix<f64, D, D>: Send + Sync,
-    OMatrix<f64, U6, D>: Send + Sync,
 {
     let mut spring = JointSpringBlock::<D>::try_new(model.stiffness().as_slice())?;
     if let Some(d) = model.damping() {
@@ -137,11 +131,8 @@ impl<D: Dim> core::fmt::Debug for FlexibleJointDiagram<D> {
 
 impl<D> FlexibleJointDiagram<D>
 where
-    D: Dim + Send + Sync + 'static,
+    D: Dim,
     DefaultAllocator: JointAllocator<D>,
-    OVector<f64, D>: Send + Sync,
-    OMatrix<f64, D, D>: Send + Sync,
-    OMatrix<f64, U6, D>: Send + Sync,
 {
     /// Builds the diagram for `model`.
     ///

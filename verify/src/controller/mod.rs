@@ -21,7 +21,7 @@ pub use tank_ticks::{TankTickRecorder, audit_tank_ticks};
 
 use nalgebra::{DefaultAllocator, Dim, OVector, Vector6};
 use phorce_control::unified::UnifiedAllocator;
-use phorce_control::{ControllerBlock, MotorSide, Reference, UnifiedController, UnifiedState};
+use phorce_control::{ControllerBlock, MotorSide, Reference, UnifiedController};
 use phorce_core::block::Block;
 use proptest::prelude::*;
 
@@ -89,11 +89,8 @@ pub fn controller_cases<D>(
     ranges: &ControllerCaseRanges,
 ) -> Result<impl Strategy<Value = (Vec<f64>, Vec<f64>)> + Clone, VerifyError>
 where
-    D: Dim + Send + Sync + 'static,
+    D: Dim,
     DefaultAllocator: UnifiedAllocator<D>,
-    UnifiedController<D>: Send + Sync,
-    UnifiedState<D>: Send,
-    OVector<f64, D>: Send + Sync,
 {
     let n = block.controller().robot().rigid().nv();
     crate::error::check_len("the nominal configuration", n, ranges.nominal.len())?;
@@ -139,11 +136,8 @@ struct CaseLayout {
 impl CaseLayout {
     fn of<D>(block: &ControllerBlock<D>, ranges: &ControllerCaseRanges) -> Self
     where
-        D: Dim + Send + Sync + 'static,
+        D: Dim,
         DefaultAllocator: UnifiedAllocator<D>,
-        UnifiedController<D>: Send + Sync,
-        UnifiedState<D>: Send,
-        OVector<f64, D>: Send + Sync,
     {
         Self {
             n: block.controller().robot().rigid().nv(),
@@ -202,11 +196,8 @@ pub fn controller_corners<D>(
     ranges: &ControllerCaseRanges,
 ) -> Result<Vec<crate::instantaneous::Case>, VerifyError>
 where
-    D: Dim + Send + Sync + 'static,
+    D: Dim,
     DefaultAllocator: UnifiedAllocator<D>,
-    UnifiedController<D>: Send + Sync,
-    UnifiedState<D>: Send,
-    OVector<f64, D>: Send + Sync,
 {
     // The same checks of the ranges as the random cases.
     let _ = controller_cases(block, ranges)?;
@@ -274,11 +265,8 @@ pub fn audit_controller<D>(
     seed: u64,
 ) -> Result<InstantaneousReport, VerifyError>
 where
-    D: Dim + Send + Sync + 'static,
+    D: Dim,
     DefaultAllocator: UnifiedAllocator<D>,
-    UnifiedController<D>: Send + Sync,
-    UnifiedState<D>: Send,
-    OVector<f64, D>: Send + Sync,
 {
     let block = ControllerBlock::try_new(controller.clone(), *reference, MotorSide::External)?;
     audit_controller_block(&block, ranges, cases, seed)
@@ -295,11 +283,8 @@ pub fn audit_controller_block<D>(
     seed: u64,
 ) -> Result<InstantaneousReport, VerifyError>
 where
-    D: Dim + Send + Sync + 'static,
+    D: Dim,
     DefaultAllocator: UnifiedAllocator<D>,
-    UnifiedController<D>: Send + Sync,
-    UnifiedState<D>: Send,
-    OVector<f64, D>: Send + Sync,
 {
     let strategy = controller_cases(block, ranges)?;
     let corners = controller_corners(block, ranges)?;
