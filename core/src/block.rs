@@ -190,7 +190,18 @@ pub trait Block: Send + Sync {
     ///
     /// A block that declares a linear part declares all of its dissipation in it: an IMEX
     /// integrator books that block's dissipation from the implicit substeps.
-    fn linear_part(&self, _t: f64, _x: &[f64], _part: LinearPart<'_>, _scratch: &mut [f64]) {}
+    ///
+    /// `ws` is the caller's workspace from [`Block::workspace`] (a block that needs none
+    /// ignores it; one given a workspace that is not its own evaluates in a temporary one).
+    fn linear_part(
+        &self,
+        _t: f64,
+        _x: &[f64],
+        _part: LinearPart<'_>,
+        _scratch: &mut [f64],
+        _ws: &mut Workspace,
+    ) {
+    }
 
     /// [`Block::linear_part`] for a caller that reads only `A` and `Q` (an IMEX integrator,
     /// [`crate::integrators::Imex`]): writes `A` and `Q` (zeroed by the caller) as
@@ -198,11 +209,18 @@ pub trait Block: Send + Sync {
     /// entry and on return are unspecified). The default zeroes `B`, `C`, `D` and writes the
     /// whole part; a diagram skips the columns of its exported inputs, which only `B` and `D`
     /// need, and leaves `B`, `C`, `D` untouched.
-    fn linear_state_part(&self, t: f64, x: &[f64], part: LinearPart<'_>, scratch: &mut [f64]) {
+    fn linear_state_part(
+        &self,
+        t: f64,
+        x: &[f64],
+        part: LinearPart<'_>,
+        scratch: &mut [f64],
+        ws: &mut Workspace,
+    ) {
         part.b.fill(0.0);
         part.c.fill(0.0);
         part.d.fill(0.0);
-        self.linear_part(t, x, part, scratch);
+        self.linear_part(t, x, part, scratch, ws);
     }
 
     /// Marks, for each of the block's ledger rows ([`Block::ledger_rows`]) from `flags[0]`,
@@ -685,7 +703,14 @@ impl<P: PortHamiltonian> Block for P {
         Block::scratch_len(self)
     }
 
-    fn linear_part(&self, _t: f64, x: &[f64], part: LinearPart<'_>, scratch: &mut [f64]) {
+    fn linear_part(
+        &self,
+        _t: f64,
+        x: &[f64],
+        part: LinearPart<'_>,
+        scratch: &mut [f64],
+        _ws: &mut Workspace,
+    ) {
         let nx = PortHamiltonian::state_dim(self);
         let nu = ph_input_dim(self);
         let s = ph_parts(nx, nu, scratch);

@@ -1,6 +1,6 @@
 //! Running a block: fixed physics step, sampled parts, energy ledger, finite-state check.
 
-use crate::block::{Block, observe_scratch_len, port_values_len};
+use crate::block::{Block, Workspace, observe_scratch_len, port_values_len};
 use crate::error::CoreError;
 use crate::integrators::Integrator;
 use crate::ledger::EnergyLedger;
@@ -13,6 +13,13 @@ use crate::ledger::EnergyLedger;
 /// with the external input held, booking the supplied and dissipated energies, (3) the state
 /// is checked to be finite and the ledger's storages are brought up to date (unless storage
 /// tracking is off, see [`set_storage_tracking`](Self::set_storage_tracking)).
+///
+/// # Workspace
+/// The simulation owns the system's workspace ([`Block::workspace`], created once by
+/// [`new`](Self::new)) and passes it to every evaluation: the integrator's steps, the
+/// sampled parts' events, the ledger's storages and [`outputs`](Self::outputs). So the
+/// system's blocks hold parameters only; two simulations of one (cloned) system have a
+/// workspace each.
 ///
 /// # Allocation
 /// Everything is allocated by [`new`](Self::new); a step allocates nothing.
@@ -45,6 +52,7 @@ pub struct Simulation<B, I> {
     storages: Vec<f64>,
     sampled: bool,
     track_storages: bool,
+    ws: Workspace,
 }
 
 impl<B: Block, I: Integrator> Simulation<B, I> {
@@ -98,7 +106,8 @@ impl<B: Block, I: Integrator> Simulation<B, I> {
         }
         let mut ledger = EnergyLedger::new(&specs);
         let mut storages = vec![0.0; specs.len()];
-        system.storages(x0, &mut storages);
+        let mut ws = system.workspace();
+        system.storages_in(x0, &mut storages, &mut ws);
         for (row, s) in ledger.rows_mut().iter_mut().zip(&storages) {
             row.storage = *s;
             row.storage_initial = *s;
@@ -115,6 +124,7 @@ impl<B: Block, I: Integrator> Simulation<B, I> {
             storages,
             sampled,
             track_storages: true,
+            ws,
         })
     }
 
@@ -134,7 +144,8 @@ impl<B: Block, I: Integrator> Simulation<B, I> {
 
     /// Brings the ledger's storages up to date with the current state.
     pub fn refresh_storages(&mut self) {
-        self.system.storages(&self.x, &mut self.storages);
+        self.system
+            .storages_in(&self.x, &mut self.storages, &mut self.ws);
         for (row, s) in self.ledger.rows_mut().iter_mut().zip(&self.storages) {
             row.storage = *s;
         }
@@ -169,9 +180,16 @@ impl<B: Block, I: Integrator> Simulation<B, I> {
             if !self.track_storages {
                 self.refresh_storages();
             }
+            self.system.sample_in(
+                self.steps,
+                self.h,
+                &mut self.x,
+                &self.u,
+                &mut self.scratch,
+                &mut self.ws,
+            );
             self.system
-                .sample(self.steps, self.h, &mut self.x, &self.u, &mut self.scratch);
-            self.system.storages(&self.x, &mut self.storages);
+                .storages_in(&self.x, &mut self.storages, &mut self.ws);
             for (row, s) in self.ledger.rows_mut().iter_mut().zip(&self.storages) {
                 row.dissipated += row.storage - *s;
                 row.storage = *s;
@@ -186,6 +204,7 @@ impl<B: Block, I: Integrator> Simulation<B, I> {
             &self.u,
             &mut self.scratch,
             Some(self.ledger.rows_mut()),
+            &mut self.ws,
         )?;
         self.steps += 1;
         // (3) Check and book storages.
@@ -253,8 +272,14 @@ impl<B: Block, I: Integrator> Simulation<B, I> {
                 found: y.len(),
             });
         }
-        self.system
-            .output(self.time(), &self.x, &self.u, y, &mut self.scratch);
+        self.system.output_in(
+            self.time(),
+            &self.x,
+            &self.u,
+            y,
+            &mut self.scratch,
+            &mut self.ws,
+        );
         Ok(())
     }
 

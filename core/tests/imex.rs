@@ -3,7 +3,7 @@
 //! forced oscillator, a static equilibrium as a bit-exact fixed point, and the diagram's
 //! composed linear part against a finite-difference Jacobian.
 
-use phorce_core::block::{Block, LinearPart};
+use phorce_core::block::{Block, LinearPart, Workspace};
 use phorce_core::diagram::{Diagram, DiagramBuilder};
 use phorce_core::integrators::{Imex, Integrator};
 use phorce_core::port::Scalar;
@@ -189,6 +189,7 @@ fn the_diagram_linear_part_is_its_jacobian() {
         &[0.3, -0.1],
         LinearPart::split(&mut buf, n, nu),
         &mut scratch,
+        &mut Workspace::none(),
     );
     let lp = LinearPart::split(&mut buf, n, nu);
     let x = [0.3, -0.1];
@@ -285,9 +286,22 @@ fn the_state_part_is_the_linear_part_without_the_input_columns() {
     let x = [0.8, 0.3, -0.1];
     let mut scratch = vec![0.0; d.linear_scratch_len()];
     let mut full = vec![0.0; LinearPart::len(n, nu)];
-    d.linear_part(0.0, &x, LinearPart::split(&mut full, n, nu), &mut scratch);
+    let ws = &mut Workspace::none();
+    d.linear_part(
+        0.0,
+        &x,
+        LinearPart::split(&mut full, n, nu),
+        &mut scratch,
+        ws,
+    );
     let mut state = vec![0.0; LinearPart::len(n, nu)];
-    d.linear_state_part(0.0, &x, LinearPart::split(&mut state, n, nu), &mut scratch);
+    d.linear_state_part(
+        0.0,
+        &x,
+        LinearPart::split(&mut state, n, nu),
+        &mut scratch,
+        ws,
+    );
     let (f, s) = (
         LinearPart::split(&mut full, n, nu),
         LinearPart::split(&mut state, n, nu),
@@ -355,14 +369,41 @@ fn a_grown_structure_steps_as_a_fresh_one() {
     fresh.prepare(&d);
     let mut x1 = x0;
     grown
-        .step(&d, 0.0, h, &mut x1, &[], &mut scratch, None)
+        .step(
+            &d,
+            0.0,
+            h,
+            &mut x1,
+            &[],
+            &mut scratch,
+            None,
+            &mut Workspace::none(),
+        )
         .unwrap();
     let (mut xa, mut xb) = (x1, x1);
     grown
-        .step(&d, h, h, &mut xa, &[], &mut scratch, None)
+        .step(
+            &d,
+            h,
+            h,
+            &mut xa,
+            &[],
+            &mut scratch,
+            None,
+            &mut Workspace::none(),
+        )
         .unwrap();
     fresh
-        .step(&d, h, h, &mut xb, &[], &mut scratch, None)
+        .step(
+            &d,
+            h,
+            h,
+            &mut xb,
+            &[],
+            &mut scratch,
+            None,
+            &mut Workspace::none(),
+        )
         .unwrap();
     for i in 0..4 {
         assert!(

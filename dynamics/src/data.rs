@@ -96,6 +96,14 @@ where
         }
     }
 
+    /// Whether this data has the sizes of `model`'s (bodies, frames, joints), so the
+    /// algorithms can run on it.
+    pub(crate) fn fits(&self, model: &RobotModel<D>) -> bool {
+        self.li_m_i.len() == model.bodies.len()
+            && self.o_m_f.len() == model.frames.len()
+            && self.tau.len() == model.nv()
+    }
+
     /// Joint torques of the last [`crate::algorithms::rnea`].
     pub fn tau(&self) -> &OVector<f64, D> {
         &self.tau

@@ -501,7 +501,13 @@ fn the_flexible_robot_declares_its_joint_springs_and_inertias() {
     let (nx, nu) = (5 * n, n);
     let mut buf = vec![0.0; LinearPart::len(nx, nu)];
     let mut scratch = vec![0.0; d.linear_scratch_len()];
-    d.linear_part(0.0, &x, LinearPart::split(&mut buf, nx, nu), &mut scratch);
+    d.linear_part(
+        0.0,
+        &x,
+        LinearPart::split(&mut buf, nx, nu),
+        &mut scratch,
+        &mut d.workspace(),
+    );
     let a = buf[..nx * nx].to_vec();
     let mut sc = vec![0.0; observe_scratch_len(d)];
     let u = [0.0; 7];

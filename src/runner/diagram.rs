@@ -244,10 +244,11 @@ impl CoreIntegrator for PlantIntegrator {
         u: &[f64],
         scratch: &mut [f64],
         rows: Option<&mut [LedgerRow]>,
+        ws: &mut phorce_core::block::Workspace,
     ) -> Result<(), CoreError> {
         match self {
-            Self::Rk4(i) => i.step(system, t, h, x, u, scratch, rows),
-            Self::Imex(i) => i.step(system, t, h, x, u, scratch, rows),
+            Self::Rk4(i) => i.step(system, t, h, x, u, scratch, rows, ws),
+            Self::Imex(i) => i.step(system, t, h, x, u, scratch, rows, ws),
         }
     }
 

@@ -108,24 +108,48 @@ pub struct Diagram {
     pub(crate) feedthrough_parts: Vec<bool>,
 }
 
-/// The workspace of a [`Diagram`]: one per part, in the order of the parts.
-struct PartWorkspaces(Vec<Workspace>);
+/// The workspace of a [`Diagram`]: one per part, in the order of the parts, and one per
+/// element (a modulation's, [`Modulation::modulated_with`]; [`Workspace::none`] for the
+/// others), in the order of the elements.
+struct DiagramWorkspace {
+    parts: Vec<Workspace>,
+    elements: Vec<Workspace>,
+}
 
-/// The workspace of part `i`: its own in `parts`, or `none` when the diagram was given no
-/// workspace of its own.
-fn part_ws<'w>(
-    parts: &'w mut Option<&mut [Workspace]>,
+/// The workspace of part (or element) `i`: its own in `list`, or `none` when the diagram
+/// was given no workspace of its own.
+pub(crate) fn part_ws<'w>(
+    list: &'w mut Option<&mut [Workspace]>,
     none: &'w mut Workspace,
     i: usize,
 ) -> &'w mut Workspace {
-    match parts {
+    match list {
         Some(v) => &mut v[i],
         None => none,
     }
 }
 
-fn part_workspaces(ws: &mut Workspace) -> Option<&mut [Workspace]> {
-    ws.get_mut::<PartWorkspaces>().map(|p| p.0.as_mut_slice())
+/// The parts' workspaces in a diagram's workspace (`None` when `ws` is not one).
+pub(crate) fn part_workspaces(ws: &mut Workspace) -> Option<&mut [Workspace]> {
+    ws.get_mut::<DiagramWorkspace>()
+        .map(|w| w.parts.as_mut_slice())
+}
+
+/// The parts' and the elements' workspaces in a diagram's workspace.
+fn split_workspaces(ws: &mut Workspace) -> (Option<&mut [Workspace]>, Option<&mut [Workspace]>) {
+    match ws.get_mut::<DiagramWorkspace>() {
+        Some(w) => (
+            Some(w.parts.as_mut_slice()),
+            Some(w.elements.as_mut_slice()),
+        ),
+        None => (None, None),
+    }
+}
+
+/// The elements' workspaces in a diagram's workspace.
+pub(crate) fn element_workspaces(ws: &mut Workspace) -> Option<&mut [Workspace]> {
+    ws.get_mut::<DiagramWorkspace>()
+        .map(|w| w.elements.as_mut_slice())
 }
 
 struct Buffers<'a> {
@@ -151,7 +175,16 @@ impl Diagram {
             .max()
             .unwrap_or(0);
         let offsets = parts.iter().map(|p| (p.x_off, p.nx)).collect();
-        let needs_workspace = parts.iter().any(|p| !p.block.workspace().is_none());
+        let needs_workspace = parts.iter().any(|p| !p.block.workspace().is_none())
+            || elements.iter().any(|el| {
+                matches!(
+                    el.modulation,
+                    Some(Modulation::Modulated {
+                        workspace: Some(_),
+                        ..
+                    })
+                )
+            });
         let ports = exports.iter().map(|e| e.spec.clone()).collect();
         let mut linear_mats = 0;
         let linear_offsets = parts
@@ -250,22 +283,33 @@ impl Diagram {
         Buffers { u, y, mods, child }
     }
 
-    /// Computes the moduli of the modulated Dirac elements at `(t, x)` into `mods`.
-    pub(crate) fn modulations(&self, t: f64, x: &[f64], mods: &mut [f64]) {
+    /// Computes the moduli of the modulated Dirac elements at `(t, x)` into `mods`, each
+    /// modulating function with its workspace in `elements` (the elements' workspaces of the
+    /// diagram's workspace; `None`: each is given [`Workspace::none`]).
+    pub(crate) fn modulations(
+        &self,
+        t: f64,
+        x: &[f64],
+        mods: &mut [f64],
+        mut elements: Option<&mut [Workspace]>,
+    ) {
         let ctx = ModulationContext {
             t,
             x,
             offsets: &self.offsets,
         };
-        for el in &self.elements {
+        let mut none = Workspace::none();
+        for (ei, el) in self.elements.iter().enumerate() {
             if let (ElementKind::TwoPort { na, nb, mod_off }, Some(m)) = (&el.kind, &el.modulation)
             {
                 let dst = &mut mods[*mod_off..*mod_off + na * nb];
                 match m {
                     Modulation::Constant(v) => dst.copy_from_slice(v),
-                    Modulation::Modulated(f) => {
-                        f(&ctx, nalgebra::DMatrixViewMut::from_slice(dst, *na, *nb))
-                    }
+                    Modulation::Modulated { f, .. } => f(
+                        &ctx,
+                        part_ws(&mut elements, &mut none, ei),
+                        nalgebra::DMatrixViewMut::from_slice(dst, *na, *nb),
+                    ),
                 }
             }
         }
@@ -279,8 +323,9 @@ impl Diagram {
             b.u[e.off..e.off + n].copy_from_slice(&u_e[ext..ext + n]);
             ext += n;
         }
-        self.modulations(t, x, b.mods);
-        let (mut parts_ws, mut none) = (part_workspaces(ws), Workspace::none());
+        let (mut parts_ws, elements_ws) = split_workspaces(ws);
+        self.modulations(t, x, b.mods, elements_ws);
+        let mut none = Workspace::none();
         for step in &self.steps {
             match *step {
                 Step::Output(pi) => {
@@ -443,12 +488,26 @@ impl Block for Diagram {
         self.linear_len()
     }
 
-    fn linear_part(&self, t: f64, x: &[f64], part: LinearPart<'_>, scratch: &mut [f64]) {
-        self.linear_into(t, x, part, scratch, true);
+    fn linear_part(
+        &self,
+        t: f64,
+        x: &[f64],
+        part: LinearPart<'_>,
+        scratch: &mut [f64],
+        ws: &mut Workspace,
+    ) {
+        self.linear_into(t, x, part, scratch, true, ws);
     }
 
-    fn linear_state_part(&self, t: f64, x: &[f64], part: LinearPart<'_>, scratch: &mut [f64]) {
-        self.linear_into(t, x, part, scratch, false);
+    fn linear_state_part(
+        &self,
+        t: f64,
+        x: &[f64],
+        part: LinearPart<'_>,
+        scratch: &mut [f64],
+        ws: &mut Workspace,
+    ) {
+        self.linear_into(t, x, part, scratch, false, ws);
     }
 
     fn linear_rows(&self, flags: &mut [bool]) -> usize {
@@ -565,9 +624,18 @@ impl Block for Diagram {
         if !self.needs_workspace {
             return Workspace::none();
         }
-        Workspace::new(PartWorkspaces(
-            self.parts.iter().map(|p| p.block.workspace()).collect(),
-        ))
+        Workspace::new(DiagramWorkspace {
+            parts: self.parts.iter().map(|p| p.block.workspace()).collect(),
+            elements: self
+                .elements
+                .iter()
+                .map(|el| {
+                    el.modulation
+                        .as_ref()
+                        .map_or_else(Workspace::none, Modulation::workspace)
+                })
+                .collect(),
+        })
     }
 
     fn storage_in(&self, x: &[f64], ws: &mut Workspace) -> f64 {

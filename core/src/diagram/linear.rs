@@ -17,9 +17,11 @@
 //! None: the parts' matrices and the propagated vectors live in the caller's scratch of
 //! [`crate::block::Block::linear_scratch_len`] values.
 
-use crate::block::{LinearPart, port_values_len};
+use crate::block::{LinearPart, Workspace, port_values_len};
 
-use super::composite::{Diagram, Element, ElementKind};
+use super::composite::{
+    Diagram, Element, ElementKind, element_workspaces, part_workspaces, part_ws,
+};
 use super::schedule::Step;
 
 /// `y[..rows] += M[.., col] · s` for the column-major `rows × cols` matrix `m`.
@@ -101,20 +103,23 @@ impl Diagram {
         out: LinearPart<'_>,
         scratch: &mut [f64],
         inputs: bool,
+        ws: &mut Workspace,
     ) {
         let (mods, rest) = scratch.split_at_mut(self.mod_len);
-        self.modulations(t, x, mods);
+        self.modulations(t, x, mods, element_workspaces(ws));
         let (mats, rest) = rest.split_at_mut(self.linear_mats);
         let (u, rest) = rest.split_at_mut(self.nv);
         let (y, child) = rest.split_at_mut(self.nv);
         // Each declaring part's matrices, at its offset in `mats`.
-        for (p, off) in self.parts.iter().zip(&self.linear_offsets) {
+        let (mut parts_ws, mut none) = (part_workspaces(ws), Workspace::none());
+        for (i, (p, off)) in self.parts.iter().zip(&self.linear_offsets).enumerate() {
             if let Some(o) = *off {
                 let len = LinearPart::len(p.nx, p.nv);
                 mats[o..o + len].fill(0.0);
                 let part = LinearPart::split(&mut mats[o..o + len], p.nx, p.nv);
+                let wp = part_ws(&mut parts_ws, &mut none, i);
                 p.block
-                    .linear_part(t, &x[p.x_off..p.x_off + p.nx], part, child);
+                    .linear_part(t, &x[p.x_off..p.x_off + p.nx], part, child, wp);
             }
         }
         let (nx, ne) = (self.nx, port_values_len(&self.ports));

@@ -51,6 +51,7 @@ use core::marker::PhantomData;
 
 use nalgebra::DMatrixViewMut;
 
+use crate::block::Workspace;
 use crate::port::{PortDef, PortSpace};
 
 /// A handle to a block added to a [`DiagramBuilder`], typed by the block's type.
@@ -166,9 +167,14 @@ impl<'a> ModulationContext<'a> {
     }
 }
 
-/// A modulating function: writes the modulus (`na × nb`, column-major) for the context.
+/// A modulating function: writes the modulus (`na × nb`, column-major) for the context,
+/// with the caller's workspace of the modulation ([`Modulation::modulated_with`]; a
+/// modulation without one is given [`Workspace::none`]).
 pub type ModulationFn =
-    dyn Fn(&ModulationContext<'_>, DMatrixViewMut<'_, f64>) + Send + Sync + 'static;
+    dyn Fn(&ModulationContext<'_>, &mut Workspace, DMatrixViewMut<'_, f64>) + Send + Sync + 'static;
+
+/// Creates the workspace of a modulating function (see [`Modulation::modulated_with`]).
+pub type ModulationWorkspaceFn = dyn Fn() -> Workspace + Send + Sync + 'static;
 
 /// The modulus of a transformer or gyrator: constant, or a function of the diagram state.
 /// Cloning shares the function (it is immutable).
@@ -177,7 +183,13 @@ pub enum Modulation {
     /// A constant matrix, column-major, `na × nb`.
     Constant(Vec<f64>),
     /// A function of the time and the block states.
-    Modulated(std::sync::Arc<ModulationFn>),
+    Modulated {
+        /// The modulating function.
+        f: std::sync::Arc<ModulationFn>,
+        /// Creates the function's workspace (`None`: it needs none). A diagram's workspace
+        /// ([`crate::block::Block::workspace`]) holds one per modulation that has this.
+        workspace: Option<std::sync::Arc<ModulationWorkspaceFn>>,
+    },
 }
 
 impl Modulation {
@@ -191,7 +203,46 @@ impl Modulation {
     where
         F: Fn(&ModulationContext<'_>, DMatrixViewMut<'_, f64>) + Send + Sync + 'static,
     {
-        Modulation::Modulated(std::sync::Arc::new(f))
+        Modulation::Modulated {
+            f: std::sync::Arc::new(move |ctx, _ws, out| f(ctx, out)),
+            workspace: None,
+        }
+    }
+
+    /// A modulus computed by `f` from the diagram state with a workspace of its own (what
+    /// the function needs beyond the state: a robot's kinematics buffers), created once per
+    /// diagram workspace by `workspace` and owned by the diagram's caller, so the function
+    /// itself holds no lock and no cache.
+    ///
+    /// `f` must still compute the modulus when it is given a workspace that is not the one
+    /// `workspace` makes ([`Workspace::none`]: the diagram was evaluated through its plain
+    /// methods, without a workspace), for example in a temporary one, and its documentation
+    /// says what that costs.
+    pub fn modulated_with<W, F>(workspace: W, f: F) -> Self
+    where
+        W: Fn() -> Workspace + Send + Sync + 'static,
+        F: Fn(&ModulationContext<'_>, &mut Workspace, DMatrixViewMut<'_, f64>)
+            + Send
+            + Sync
+            + 'static,
+    {
+        Modulation::Modulated {
+            f: std::sync::Arc::new(f),
+            workspace: Some(std::sync::Arc::new(workspace)),
+        }
+    }
+
+    /// The modulation's workspace ([`Workspace::none`] for one that needs none).
+    ///
+    /// # Allocation
+    /// Allocates the workspace; call it once, outside the hot loop.
+    pub fn workspace(&self) -> Workspace {
+        match self {
+            Modulation::Modulated {
+                workspace: Some(w), ..
+            } => w(),
+            _ => Workspace::none(),
+        }
     }
 }
 
@@ -199,7 +250,7 @@ impl fmt::Debug for Modulation {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Modulation::Constant(v) => write!(f, "Constant({v:?})"),
-            Modulation::Modulated(_) => f.write_str("Modulated(..)"),
+            Modulation::Modulated { .. } => f.write_str("Modulated(..)"),
         }
     }
 }

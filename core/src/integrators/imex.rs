@@ -1,7 +1,7 @@
 //! The IMEX Strang splitting: the stiff linear part implicit (L-stable SDIRK2), the rest by an
 //! explicit RK4 kick.
 
-use crate::block::{Block, LinearPart, port_values_len};
+use crate::block::{Block, LinearPart, Workspace, port_values_len};
 use crate::error::CoreError;
 use crate::ledger::{EnergyLedger, LedgerRow};
 
@@ -257,14 +257,15 @@ impl Integrator for Imex {
         u: &[f64],
         scratch: &mut [f64],
         rows: Option<&mut [LedgerRow]>,
+        ws: &mut Workspace,
     ) -> Result<(), CoreError> {
         if !system.has_linear_part() {
-            return self.explicit.step(system, t, h, x, u, scratch, rows);
+            return self.explicit.step(system, t, h, x, u, scratch, rows, ws);
         }
         let n = x.len();
         let nu = port_values_len(system.ports());
         self.x0.copy_from_slice(x);
-        system.derivative(t, x, u, &mut self.f0, scratch);
+        system.derivative_in(t, x, u, &mut self.f0, scratch, ws);
         // The part's buffer is zero but for the structures' entries of the last step, which
         // are cleared after use (the whole buffer after a step that returned early).
         if self.dirty {
@@ -273,7 +274,7 @@ impl Integrator for Imex {
         self.dirty = true;
         {
             let part = LinearPart::split(&mut self.part, n, nu);
-            system.linear_state_part(t, x, part, &mut self.lin_scratch);
+            system.linear_state_part(t, x, part, &mut self.lin_scratch, ws);
         }
         // The structures of L and Q (grown by what this state shows), and L's symbolic
         // factorisation when L's changed.
@@ -340,7 +341,7 @@ impl Integrator for Imex {
             let ts = t + C[s] * h;
             match (book, kick.as_mut()) {
                 (true, Some(l)) => {
-                    system.derivative_observed(
+                    system.derivative_observed_in(
                         ts,
                         &self.z,
                         u,
@@ -349,9 +350,10 @@ impl Integrator for Imex {
                         scratch,
                         l.rows_mut(),
                         0,
+                        ws,
                     );
                 }
-                _ => system.derivative(ts, &self.z, u, &mut self.fx, scratch),
+                _ => system.derivative_in(ts, &self.z, u, &mut self.fx, scratch, ws),
             }
             for ((k, fx), f0) in self.k.iter_mut().zip(&self.fx).zip(&self.f0) {
                 *k = fx - f0;

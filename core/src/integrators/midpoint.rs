@@ -1,6 +1,6 @@
 //! The implicit midpoint rule: the energy-consistent integrator for port-Hamiltonian blocks.
 
-use crate::block::Block;
+use crate::block::{Block, Workspace};
 use crate::error::CoreError;
 use crate::ledger::LedgerRow;
 
@@ -86,12 +86,13 @@ impl Integrator for ImplicitMidpoint {
         u: &[f64],
         scratch: &mut [f64],
         rows: Option<&mut [LedgerRow]>,
+        ws: &mut Workspace,
     ) -> Result<(), CoreError> {
         let n = x.len();
         let tm = t + 0.5 * h;
         self.x0.copy_from_slice(x);
         // Predictor: explicit Euler.
-        system.derivative(t, &self.x0, u, &mut self.f0, scratch);
+        system.derivative_in(t, &self.x0, u, &mut self.f0, scratch, ws);
         for i in 0..n {
             x[i] = self.x0[i] + h * self.f0[i];
         }
@@ -99,12 +100,12 @@ impl Integrator for ImplicitMidpoint {
         for i in 0..n {
             self.mid[i] = 0.5 * (self.x0[i] + x[i]);
         }
-        system.derivative(tm, &self.mid, u, &mut self.f0, scratch);
+        system.derivative_in(tm, &self.mid, u, &mut self.f0, scratch, ws);
         for j in 0..n {
             let xj = self.mid[j];
             let dj = f64::EPSILON.sqrt() * xj.abs().max(1.0);
             self.mid[j] = xj + dj;
-            system.derivative(tm, &self.mid, u, &mut self.f1, scratch);
+            system.derivative_in(tm, &self.mid, u, &mut self.f1, scratch, ws);
             self.mid[j] = xj;
             for i in 0..n {
                 let d = (self.f1[i] - self.f0[i]) / dj;
@@ -124,7 +125,7 @@ impl Integrator for ImplicitMidpoint {
             for i in 0..n {
                 self.mid[i] = 0.5 * (self.x0[i] + x[i]);
             }
-            system.derivative(tm, &self.mid, u, &mut self.f0, scratch);
+            system.derivative_in(tm, &self.mid, u, &mut self.f0, scratch, ws);
             for i in 0..n {
                 self.res[i] = -(x[i] - self.x0[i] - h * self.f0[i]);
             }
@@ -159,7 +160,7 @@ impl Integrator for ImplicitMidpoint {
             for i in 0..n {
                 self.mid[i] = 0.5 * (self.x0[i] + x[i]);
             }
-            system.observe(tm, &self.mid, u, h, scratch, r, 0);
+            system.observe_in(tm, &self.mid, u, h, scratch, r, 0, ws);
         }
         Ok(())
     }

@@ -8,13 +8,15 @@
 //! | [`Imex`] | 2 | Strang splitting: the declared stiff linear part by L-stable SDIRK2 (its dissipation booked exactly), the rest by RK4 |
 //!
 //! The input `u` is held constant over a step (zero-order hold). Each integrator books the
-//! supplied and dissipated energies into the ledger rows by calling [`Block::observe`] at its
+//! supplied and dissipated energies into the ledger rows by calling [`Block::observe_in`] at its
 //! own quadrature points with its own weights, so that the books agree with the integrated
 //! storage to the integrator's accuracy — to round-off for [`ImplicitMidpoint`] on quadratic
 //! storage.
 //!
 //! # Allocation
-//! Buffers are sized once by [`Integrator::prepare`]; a step allocates nothing.
+//! Buffers are sized once by [`Integrator::prepare`]; the system's workspace
+//! ([`Block::workspace`]) is the caller's, passed to every step and from there to every
+//! evaluation; a step allocates nothing.
 
 mod imex;
 mod lu;
@@ -28,7 +30,7 @@ pub use midpoint::ImplicitMidpoint;
 pub use rk4::Rk4;
 pub use symplectic::SemiImplicitEuler;
 
-use crate::block::Block;
+use crate::block::{Block, Workspace};
 use crate::error::CoreError;
 use crate::ledger::LedgerRow;
 
@@ -39,7 +41,9 @@ pub trait Integrator: Send {
 
     /// Advances `x` from `t` to `t + h` with the input `u` held, booking energies into
     /// `rows` (the system's ledger rows) when given. `scratch` holds at least
-    /// [`crate::block::observe_scratch_len`] values.
+    /// [`crate::block::observe_scratch_len`] values; `ws` is the system's workspace
+    /// ([`Block::workspace`], created once by the caller and kept across steps:
+    /// [`crate::simulation::Simulation`] keeps one), passed to every evaluation.
     ///
     /// # Errors
     /// [`CoreError::NoConvergence`] or [`CoreError::SingularMatrix`] from implicit schemes.
@@ -52,6 +56,7 @@ pub trait Integrator: Send {
         u: &[f64],
         scratch: &mut [f64],
         rows: Option<&mut [LedgerRow]>,
+        ws: &mut Workspace,
     ) -> Result<(), CoreError>;
 
     /// The integrator's name, for reports.

@@ -1,6 +1,6 @@
 //! The classical fourth-order Runge–Kutta method.
 
-use crate::block::Block;
+use crate::block::{Block, Workspace};
 use crate::error::CoreError;
 use crate::ledger::LedgerRow;
 
@@ -39,6 +39,7 @@ impl Integrator for Rk4 {
         u: &[f64],
         scratch: &mut [f64],
         mut rows: Option<&mut [LedgerRow]>,
+        ws: &mut Workspace,
     ) -> Result<(), CoreError> {
         const C: [f64; 4] = [0.0, 0.5, 0.5, 1.0];
         const W: [f64; 4] = [1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0];
@@ -55,9 +56,19 @@ impl Integrator for Rk4 {
             let ts = t + C[s] * h;
             match rows.as_deref_mut() {
                 Some(r) => {
-                    system.derivative_observed(ts, stage, u, &mut k[s], W[s] * h, scratch, r, 0);
+                    system.derivative_observed_in(
+                        ts,
+                        stage,
+                        u,
+                        &mut k[s],
+                        W[s] * h,
+                        scratch,
+                        r,
+                        0,
+                        ws,
+                    );
                 }
-                None => system.derivative(ts, stage, u, &mut k[s], scratch),
+                None => system.derivative_in(ts, stage, u, &mut k[s], scratch, ws),
             }
         }
         for i in 0..x.len() {

@@ -1,6 +1,6 @@
 //! Semi-implicit (symplectic) Euler.
 
-use crate::block::{Block, StateKind};
+use crate::block::{Block, StateKind, Workspace};
 use crate::error::CoreError;
 use crate::ledger::LedgerRow;
 
@@ -37,17 +37,18 @@ impl Integrator for SemiImplicitEuler {
         u: &[f64],
         scratch: &mut [f64],
         rows: Option<&mut [LedgerRow]>,
+        ws: &mut Workspace,
     ) -> Result<(), CoreError> {
         if let Some(r) = rows {
-            system.observe(t, x, u, h, scratch, r, 0);
+            system.observe_in(t, x, u, h, scratch, r, 0, ws);
         }
-        system.derivative(t, x, u, &mut self.dx, scratch);
+        system.derivative_in(t, x, u, &mut self.dx, scratch, ws);
         for i in 0..x.len() {
             if self.kinds[i] == StateKind::Momentum {
                 x[i] += h * self.dx[i];
             }
         }
-        system.derivative(t, x, u, &mut self.dx, scratch);
+        system.derivative_in(t, x, u, &mut self.dx, scratch, ws);
         for i in 0..x.len() {
             if self.kinds[i] == StateKind::Displacement {
                 x[i] += h * self.dx[i];

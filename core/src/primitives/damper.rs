@@ -4,7 +4,7 @@ use core::marker::PhantomData;
 
 use nalgebra::{DMatrix, DimName};
 
-use crate::block::{Block, LinearPart};
+use crate::block::{Block, LinearPart, Workspace};
 use crate::error::CoreError;
 use crate::port::{Causality, PortDef, PortSpace, PortSpec};
 
@@ -101,7 +101,14 @@ impl<S: PortSpace> Block for Damper<S> {
     fn has_linear_part(&self) -> bool {
         true
     }
-    fn linear_part(&self, _t: f64, _x: &[f64], part: LinearPart<'_>, _scratch: &mut [f64]) {
+    fn linear_part(
+        &self,
+        _t: f64,
+        _x: &[f64],
+        part: LinearPart<'_>,
+        _scratch: &mut [f64],
+        _ws: &mut Workspace,
+    ) {
         // y = D u: no state, only the feedthrough.
         part.d.copy_from_slice(self.d.as_slice());
     }

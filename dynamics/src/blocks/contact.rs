@@ -1,8 +1,6 @@
 //! Wiring an environment to a robot: the frame Jacobian as a modulated transformer.
 
-use std::sync::Mutex;
-
-use super::rigid_body::{RigidBodyBlock, RobotWork, lock};
+use super::rigid_body::{RigidBodyBlock, RobotWork};
 use crate::algorithms::{ReferenceFrame, forward_kinematics, frame_jacobian};
 use crate::data::RobotData;
 use crate::dims::JointAllocator;
@@ -13,6 +11,7 @@ use nalgebra::{
     DefaultAllocator, Dim, Isometry3, OMatrix, OVector, Rotation3, Storage, Translation3, U6,
     UnitQuaternion, Vector,
 };
+use phorce_core::block::Workspace;
 use phorce_core::diagram::{DiagramBuilder, Handle, Modulation};
 use phorce_core::port::{Joint, PortDef};
 
@@ -31,8 +30,12 @@ use phorce_core::port::{Joint, PortDef};
 /// [`DynamicsError::InvalidFrameId`] when `frame` is not a frame of `model`.
 ///
 /// # Allocation
-/// The closure owns a copy of the model and its own [`RobotData`] (in a mutex); evaluating it
-/// allocates nothing. A failure inside (impossible after the checks here) writes NaN.
+/// The closure owns a copy of the model (parameters only); its [`RobotData`] is the
+/// modulation's workspace ([`Modulation::modulated_with`]), which the diagram's workspace
+/// holds, so evaluating it with the diagram's workspace allocates nothing. Evaluated without
+/// one (a diagram's plain methods) it computes `J(q)` in a temporary workspace, which
+/// allocates (a [`RobotData`] and the joint vectors, every call). A failure inside
+/// (impossible after the checks here) writes NaN.
 pub fn frame_jacobian_modulation<D>(
     model: &RobotModel<D>,
     frame: FrameId,
@@ -47,29 +50,32 @@ where
 {
     model.frame(frame)?;
     let model = model.clone();
-    let work = Mutex::new(RobotWork::new(&model));
-    Ok(Modulation::modulated(move |ctx, mut out| {
-        let nq = model.nq();
-        let mut guard = lock(&work);
-        let w = &mut *guard;
-        w.q.as_mut_slice().copy_from_slice(&ctx.state(robot)[..nq]);
-        match frame_jacobian(
-            &model,
-            &mut w.data,
-            &w.q,
-            frame,
-            ReferenceFrame::WorldAligned,
-        ) {
-            Ok(j) => {
-                for c in 0..j.ncols() {
-                    for r in 0..6 {
-                        out[(r, c)] = j[(r, c)];
+    let for_workspace = model.clone();
+    Ok(Modulation::modulated_with(
+        move || Workspace::new(RobotWork::new(&for_workspace)),
+        move |ctx, ws: &mut Workspace, mut out| {
+            let nq = model.nq();
+            RobotWork::with(&model, ws, |w| {
+                w.q.as_mut_slice().copy_from_slice(&ctx.state(robot)[..nq]);
+                match frame_jacobian(
+                    &model,
+                    &mut w.data,
+                    &w.q,
+                    frame,
+                    ReferenceFrame::WorldAligned,
+                ) {
+                    Ok(j) => {
+                        for c in 0..j.ncols() {
+                            for r in 0..6 {
+                                out[(r, c)] = j[(r, c)];
+                            }
+                        }
                     }
+                    Err(_) => out.fill(f64::NAN),
                 }
-            }
-            Err(_) => out.fill(f64::NAN),
-        }
-    }))
+            })
+        },
+    ))
 }
 
 /// The pose of `frame` at `q` (world frame), for the initial state of an

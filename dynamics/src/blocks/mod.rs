@@ -18,10 +18,15 @@
 //! same links enter through the rigid body's second port (`external`), a built-in 1-junction.
 //!
 //! # Allocation
-//! Blocks are evaluated through `&self`; the robot blocks keep their preallocated
-//! [`crate::RobotData`] in a [`std::sync::Mutex`] (an uncontended lock does not allocate), so
-//! no evaluation allocates after construction. The alternative — passing the data through
-//! core's `scratch` slice — would need `RobotData` to be a flat `[f64]`, which it is not.
+//! Blocks are immutable descriptions evaluated through `&self` and hold parameters only.
+//! What the rigid body needs beyond them (a [`crate::RobotData`], joint vectors, `M(q)` and
+//! its factor) is its typed workspace ([`phorce_core::block::Block::workspace`]), and the
+//! frame Jacobian's data is its modulation's workspace
+//! ([`phorce_core::diagram::Modulation::modulated_with`]); the caller (a
+//! [`phorce_core::simulation::Simulation`], an audit) creates the diagram's workspace once,
+//! which holds both, and passes it to every evaluation, so no evaluation allocates. Evaluated
+//! without it (a diagram's plain methods) they compute in temporary workspaces, which
+//! allocate on every call.
 
 //! # Example
 //! A pendulum pressed against a floor: the environment reaches the robot through `J(q)`.

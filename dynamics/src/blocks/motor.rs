@@ -3,7 +3,7 @@
 use crate::error::DynamicsError;
 use core::marker::PhantomData;
 use nalgebra::Dim;
-use phorce_core::block::{Block, LinearPart, StateKind};
+use phorce_core::block::{Block, LinearPart, StateKind, Workspace};
 use phorce_core::port::{Causality, Joint, PortDef, PortSpec};
 
 /// The motor side `Bθ̈ = τ_m − τ_J` of the flexible-joint robot (the paper's eq. (3)) as a
@@ -118,7 +118,14 @@ impl<D: Dim + Send + Sync + 'static> Block for MotorBlock<D> {
         true
     }
 
-    fn linear_part(&self, _t: f64, _x: &[f64], part: LinearPart<'_>, _scratch: &mut [f64]) {
+    fn linear_part(
+        &self,
+        _t: f64,
+        _x: &[f64],
+        part: LinearPart<'_>,
+        _scratch: &mut [f64],
+        _ws: &mut Workspace,
+    ) {
         let n = self.inertia.len();
         let (nx, nu) = (2 * n, 2 * n);
         for i in 0..n {

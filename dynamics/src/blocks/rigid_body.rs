@@ -1,7 +1,5 @@
 //! The rigid robot (links) as a block with effort-in joint ports.
 
-use std::sync::{Mutex, MutexGuard};
-
 use crate::algorithms::{aba, crba, kinetic_energy, potential_energy, rnea};
 use crate::data::RobotData;
 use crate::dims::JointAllocator;
@@ -9,11 +7,14 @@ use crate::error::DynamicsError;
 use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
 use crate::model::RobotModel;
 use nalgebra::{DefaultAllocator, Dim, OMatrix, OVector, U1, U6};
-use phorce_core::block::{Block, LinearPart, StateKind};
+use phorce_core::block::{Block, LinearPart, StateKind, Workspace};
 use phorce_core::port::{Causality, Joint, PortDef, PortSpec};
 
-/// The preallocated workspace of a robot block: the algorithms' data and the joint vectors
-/// the block copies its slices into.
+/// The workspace of a robot block (and of the frame-Jacobian modulation,
+/// [`super::frame_jacobian_modulation`]): the algorithms' data and the joint vectors the
+/// block copies its slices into, preallocated once by [`Block::workspace`] and owned by the
+/// caller (a [`phorce_core::simulation::Simulation`], an audit), who passes it to every
+/// evaluation.
 #[derive(Debug)]
 pub(crate) struct RobotWork<D: Dim>
 where
@@ -47,10 +48,24 @@ where
     }
 }
 
-/// Locks a workspace; a poisoned lock (a panic in another thread while it held the lock) is
-/// taken over, since the workspace holds no invariant across calls.
-pub(crate) fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
-    m.lock().unwrap_or_else(|e| e.into_inner())
+impl<D: Dim + 'static> RobotWork<D>
+where
+    DefaultAllocator: JointAllocator<D>,
+    RobotWork<D>: Send,
+{
+    /// Runs `f` with the robot workspace in `ws` when it is one ([`Block::workspace`] of a
+    /// block of this model's sizes), else with a temporary one (which allocates: a
+    /// [`RobotData`], about thirty buffers, and the joint vectors).
+    pub(crate) fn with<R>(
+        model: &RobotModel<D>,
+        ws: &mut Workspace,
+        f: impl FnOnce(&mut RobotWork<D>) -> R,
+    ) -> R {
+        match ws.get_mut::<RobotWork<D>>() {
+            Some(w) if w.data.fits(model) && w.q.len() == model.nq() => f(w),
+            _ => f(&mut RobotWork::new(model)),
+        }
+    }
 }
 
 /// The rigid robot `M(q)q̈ + C(q, q̇)q̇ + g(q) = τ` (the paper's eq. (1); the link side (2) of
@@ -78,12 +93,22 @@ pub(crate) fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
 ///   [`phorce_core::dirac::Transformer`]), returns `q̇`. Both ports share the flow `q̇`: the
 ///   block is an inertia with a built-in 1-junction.
 ///
+/// # Workspace
+/// The block holds parameters only (the model, its ports, the armature). What an evaluation
+/// needs beyond them (a [`RobotData`], the joint vectors, `M(q) + diag(a)` and its factor)
+/// is its workspace ([`Block::workspace`]), created once and owned by the caller, who
+/// passes it to the `*_in` methods and to [`Block::linear_part`]: a
+/// [`phorce_core::simulation::Simulation`] and the integrators do, and a
+/// [`phorce_core::diagram::Diagram`] hands each part its own.
+///
 /// # Allocation
-/// None after construction: the [`RobotData`] and the joint vectors live in a
-/// [`std::sync::Mutex`] inside the block (blocks are evaluated through `&self`); an
-/// uncontended lock does not allocate. Evaluating one block from several threads at once
-/// serialises them; clone the block for parallel simulations (a clone has its own workspace).
-#[derive(Debug)]
+/// None per evaluation with the block's workspace. Without it (the plain
+/// [`Block::storage`] and [`Block::derivative`], a diagram's plain methods, or a workspace
+/// that is not this block's) the evaluation builds a temporary workspace, which allocates
+/// (a [`RobotData`], about thirty buffers, and the joint vectors, every call): correct, but for one-off
+/// evaluations, not for a loop. [`Block::output`] and [`Block::dissipation`] need no
+/// workspace.
+#[derive(Clone, Debug)]
 pub struct RigidBodyBlock<D: Dim>
 where
     DefaultAllocator: JointAllocator<D>,
@@ -91,21 +116,6 @@ where
     model: RobotModel<D>,
     ports: Vec<PortSpec>,
     armature: Option<OVector<f64, D>>,
-    work: Mutex<RobotWork<D>>,
-}
-
-impl<D: Dim> Clone for RigidBodyBlock<D>
-where
-    DefaultAllocator: JointAllocator<D>,
-{
-    fn clone(&self) -> Self {
-        Self {
-            model: self.model.clone(),
-            ports: self.ports.clone(),
-            armature: self.armature.clone(),
-            work: Mutex::new(RobotWork::new(&self.model)),
-        }
-    }
 }
 
 impl<D: Dim + Send + Sync + 'static> RigidBodyBlock<D>
@@ -121,7 +131,6 @@ where
     pub fn new(model: RobotModel<D>) -> Self {
         let nv = model.nv();
         Self {
-            work: Mutex::new(RobotWork::new(&model)),
             model,
             ports: vec![PortSpec::of::<Joint<D>>("joint", nv, Causality::EffortIn)],
             armature: None,
@@ -220,25 +229,13 @@ where
     }
 }
 
-impl<D: Dim + Send + Sync + 'static> Block for RigidBodyBlock<D>
+impl<D: Dim> RigidBodyBlock<D>
 where
     DefaultAllocator: JointAllocator<D>,
-    OVector<f64, D>: Send + Sync,
-    OMatrix<f64, D, D>: Send + Sync,
-    OMatrix<f64, U6, D>: Send + Sync,
 {
-    fn ports(&self) -> &[PortSpec] {
-        &self.ports
-    }
-
-    fn state_dim(&self) -> usize {
-        self.model.nq() + self.model.nv()
-    }
-
-    fn storage(&self, x: &[f64]) -> f64 {
+    /// [`Block::storage`] in the workspace `w`.
+    fn storage_with(&self, x: &[f64], w: &mut RobotWork<D>) -> f64 {
         let nq = self.model.nq();
-        let mut guard = lock(&self.work);
-        let w = &mut *guard;
         w.q.as_mut_slice().copy_from_slice(&x[..nq]);
         w.v.as_mut_slice().copy_from_slice(&x[nq..]);
         // Sizes match by construction; a failure would be a bug, reported as NaN, not a panic.
@@ -253,17 +250,9 @@ where
         }
     }
 
-    fn output(&self, _t: f64, x: &[f64], _u: &[f64], y: &mut [f64], _scratch: &mut [f64]) {
+    /// [`Block::derivative`] in the workspace `w`.
+    fn derivative_with(&self, x: &[f64], u: &[f64], dx: &mut [f64], w: &mut RobotWork<D>) {
         let (nq, nv) = (self.model.nq(), self.model.nv());
-        for chunk in y.chunks_exact_mut(nv) {
-            chunk.copy_from_slice(&x[nq..nq + nv]);
-        }
-    }
-
-    fn derivative(&self, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64], _scratch: &mut [f64]) {
-        let (nq, nv) = (self.model.nq(), self.model.nv());
-        let mut guard = lock(&self.work);
-        let w = &mut *guard;
         w.q.as_mut_slice().copy_from_slice(&x[..nq]);
         w.v.as_mut_slice().copy_from_slice(&x[nq..]);
         w.tau.fill(0.0);
@@ -307,32 +296,10 @@ where
         }
     }
 
-    fn dissipation(&self, _t: f64, _x: &[f64], _u: &[f64], _scratch: &mut [f64]) -> f64 {
-        0.0
-    }
-
-    fn state_kinds(&self, kinds: &mut [StateKind]) {
-        let nq = self.model.nq();
-        kinds[..nq].fill(StateKind::Displacement);
-        kinds[nq..].fill(StateKind::Momentum);
-    }
-
-    /// The links' inertia with `M(q₀)` frozen: `q̇ = q̇` (`A`), `q̈ = M(q₀)⁻¹ Σₖ uₖ` (`B`,
-    /// the same `M⁻¹` for every port), `yₖ = q̇` (`C`), storage Hessian `Q = diag(0, M(q₀))`.
-    /// Gravity and the Coriolis and centrifugal terms are left to the explicit part. Declared
-    /// when `nq = nv` (no quaternion joints).
-    ///
-    /// # Allocation
-    /// None: `M` and its factor live in the block's workspace.
-    fn has_linear_part(&self) -> bool {
-        self.model.nq() == self.model.nv()
-    }
-
-    fn linear_part(&self, _t: f64, x: &[f64], part: LinearPart<'_>, _scratch: &mut [f64]) {
+    /// [`Block::linear_part`] in the workspace `w`.
+    fn linear_part_with(&self, x: &[f64], part: LinearPart<'_>, w: &mut RobotWork<D>) {
         let (nq, nv) = (self.model.nq(), self.model.nv());
         let (nx, nu) = (nq + nv, nv * self.ports.len());
-        let mut guard = lock(&self.work);
-        let w = &mut *guard;
         w.q.as_mut_slice().copy_from_slice(&x[..nq]);
         let ok = match crba(&self.model, &mut w.data, &w.q) {
             Ok(m) => {
@@ -373,6 +340,90 @@ where
                 col[nq..].copy_from_slice(w.tau.as_slice());
             }
         }
+    }
+}
+
+impl<D: Dim + Send + Sync + 'static> Block for RigidBodyBlock<D>
+where
+    DefaultAllocator: JointAllocator<D>,
+    OVector<f64, D>: Send + Sync,
+    OMatrix<f64, D, D>: Send + Sync,
+    OMatrix<f64, U6, D>: Send + Sync,
+{
+    fn ports(&self) -> &[PortSpec] {
+        &self.ports
+    }
+
+    fn state_dim(&self) -> usize {
+        self.model.nq() + self.model.nv()
+    }
+
+    fn storage(&self, x: &[f64]) -> f64 {
+        self.storage_in(x, &mut Workspace::none())
+    }
+
+    fn output(&self, _t: f64, x: &[f64], _u: &[f64], y: &mut [f64], _scratch: &mut [f64]) {
+        let (nq, nv) = (self.model.nq(), self.model.nv());
+        for chunk in y.chunks_exact_mut(nv) {
+            chunk.copy_from_slice(&x[nq..nq + nv]);
+        }
+    }
+
+    fn derivative(&self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64], scratch: &mut [f64]) {
+        self.derivative_in(t, x, u, dx, scratch, &mut Workspace::none());
+    }
+
+    fn dissipation(&self, _t: f64, _x: &[f64], _u: &[f64], _scratch: &mut [f64]) -> f64 {
+        0.0
+    }
+
+    /// A robot workspace (see the type's `# Workspace`).
+    fn workspace(&self) -> Workspace {
+        Workspace::new(RobotWork::new(&self.model))
+    }
+
+    fn storage_in(&self, x: &[f64], ws: &mut Workspace) -> f64 {
+        RobotWork::with(&self.model, ws, |w| self.storage_with(x, w))
+    }
+
+    fn derivative_in(
+        &self,
+        _t: f64,
+        x: &[f64],
+        u: &[f64],
+        dx: &mut [f64],
+        _scratch: &mut [f64],
+        ws: &mut Workspace,
+    ) {
+        RobotWork::with(&self.model, ws, |w| self.derivative_with(x, u, dx, w));
+    }
+    fn state_kinds(&self, kinds: &mut [StateKind]) {
+        let nq = self.model.nq();
+        kinds[..nq].fill(StateKind::Displacement);
+        kinds[nq..].fill(StateKind::Momentum);
+    }
+
+    /// The links' inertia with `M(q₀)` frozen: `q̇ = q̇` (`A`), `q̈ = M(q₀)⁻¹ Σₖ uₖ` (`B`,
+    /// the same `M⁻¹` for every port), `yₖ = q̇` (`C`), storage Hessian `Q = diag(0, M(q₀))`.
+    /// Gravity and the Coriolis and centrifugal terms are left to the explicit part. Declared
+    /// when `nq = nv` (no quaternion joints).
+    ///
+    /// # Allocation
+    /// None with the block's workspace (`M` and its factor live there); a temporary one
+    /// without it (see the type's `# Allocation`).
+    fn has_linear_part(&self) -> bool {
+        self.model.nq() == self.model.nv()
+    }
+
+    fn linear_part(
+        &self,
+        _t: f64,
+        x: &[f64],
+        part: LinearPart<'_>,
+        _scratch: &mut [f64],
+        ws: &mut Workspace,
+    ) {
+        RobotWork::with(&self.model, ws, |w| self.linear_part_with(x, part, w));
     }
 
     fn state_label(&self, index: usize) -> String {
