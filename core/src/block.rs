@@ -28,18 +28,26 @@
 //!
 //! # Allocation
 //! Every evaluation takes a caller-owned `scratch` slice of at least [`Block::scratch_len`]
-//! values, so that no evaluation allocates.
+//! values and the caller's workspace (below), so that no evaluation allocates.
 //!
 //! # Workspaces
 //! A block whose evaluation needs more than `f64` scratch (a robot's kinematics buffers, a
 //! factorisation) declares a typed [`Workspace`] ([`Block::workspace`]), created once and
 //! owned by the caller, in the spirit of Pinocchio's `Data` and Drake's `Context` cache: the
 //! caller passes it `&mut` to the `*_in` methods ([`Block::output_in`],
-//! [`Block::derivative_in`], …), so the block itself stays an immutable description
-//! (`Clone + Send + Sync`, `&self` methods, no lock, no cache on its inputs). Blocks without
-//! one need nothing: the default workspace is [`Workspace::none`] and every `*_in` method
-//! defaults to its plain form, so existing blocks and callers are unchanged. A
-//! [`crate::diagram::Diagram`]'s workspace holds one workspace per part.
+//! [`Block::derivative_in`], …) and to [`Block::linear_part`], so the block itself stays an
+//! immutable description (`Clone + Send + Sync`, `&self` methods, no lock, no cache on its
+//! inputs). Blocks without one need nothing: the default workspace is [`Workspace::none`]
+//! and every `*_in` method defaults to its plain form. A [`crate::diagram::Diagram`]'s
+//! workspace holds one workspace per part and one per modulation that declares one
+//! ([`crate::diagram::Modulation::modulated_with`]).
+//!
+//! [`crate::simulation::Simulation`] creates the system's workspace once and passes it to
+//! every evaluation: each integrator step ([`crate::integrators::Integrator::step`] takes
+//! it), the sampled parts' events and the ledger's storages. A block that has a workspace
+//! and is evaluated through a plain method (without one) must still be correct; it says in
+//! its docs what that costs (the robot blocks of `phorce-dynamics` build a temporary one:
+//! an allocation per call).
 
 use core::any::Any;
 use core::fmt;

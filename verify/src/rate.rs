@@ -83,7 +83,9 @@ pub struct Rate {
 /// If `dx` or `work` is shorter than `x`.
 ///
 /// # Allocation
-/// None.
+/// None for a block that needs no workspace ([`Block::workspace`]); one that does evaluates
+/// its plain [`Block::storage`] in a temporary workspace (see its docs): for such a block,
+/// call [`storage_rate_of`] with its [`Block::storage_in`] and a workspace created once.
 pub fn storage_rate(block: &dyn Block, x: &[f64], dx: &[f64], work: &mut [f64]) -> Rate {
     storage_rate_of(&|v: &[f64]| block.storage(v), x, dx, work)
 }

@@ -3,7 +3,7 @@
 //! [`ControllerBlock`].
 
 use core::ops::Range;
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
 use nalgebra::{DefaultAllocator, Dim, OMatrix, OVector, U6, Vector6};
 use phorce_control::unified::UnifiedAllocator;
@@ -170,7 +170,6 @@ where
         let n = self.n;
         crate::error::check_len("the nominal configuration", n, ranges.nominal.len())?;
         let rigid = Arc::new(model.rigid().clone());
-        let data = Arc::new(Mutex::new(RobotData::new(&rigid)));
         let layout = ClosedLoop::<D> {
             diagram: DiagramBuilder::new().build()?,
             n,
@@ -196,11 +195,10 @@ where
                     nalgebra::U1,
                     &q,
                 );
-                let pose = {
-                    let mut d = data.lock().unwrap_or_else(|e| e.into_inner());
-                    frame_pose(&rigid, &mut d, &qv, frame)
-                        .unwrap_or(nalgebra::Isometry3::identity())
-                };
+                // The case generator's own kinematics buffer, one per case (a case allocates
+                // its state vectors anyway): no lock shared between the strategy's clones.
+                let pose = frame_pose(&rigid, &mut RobotData::new(&rigid), &qv, frame)
+                    .unwrap_or(nalgebra::Isometry3::identity());
                 let mut x = vec![0.0; nx];
                 let x_t = (2.0 * lo * (hi / lo).powf(a)).sqrt();
                 layout.state_into(

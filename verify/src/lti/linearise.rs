@@ -52,10 +52,12 @@ pub fn linearise(
     let mut u = u0.to_vec();
     let mut dx = vec![0.0; n];
     let mut y = vec![0.0; m];
+    // The block's workspace, once for all evaluations.
+    let mut ws = block.workspace();
     // f = (ẋ, y) stacked.
     let mut eval = |x: &[f64], u: &[f64], out: &mut [f64]| {
-        block.derivative(t, x, u, &mut dx, &mut scratch);
-        block.output(t, x, u, &mut y, &mut scratch);
+        block.derivative_in(t, x, u, &mut dx, &mut scratch, &mut ws);
+        block.output_in(t, x, u, &mut y, &mut scratch, &mut ws);
         out[..n].copy_from_slice(&dx);
         out[n..].copy_from_slice(&y);
     };
@@ -115,6 +117,7 @@ pub fn storage_hessian(block: &dyn Block, x0: &[f64]) -> Result<Mat<f64>, Verify
     let mut x = x0.to_vec();
     let h: Vec<f64> = x0.iter().map(|v| 1e-4 * v.abs().max(1.0)).collect();
     let mut p = Mat::<f64>::zeros(n, n);
+    let mut ws = block.workspace();
     for i in 0..n {
         for j in 0..=i {
             let mut acc = 0.0;
@@ -126,7 +129,7 @@ pub fn storage_hessian(block: &dyn Block, x0: &[f64]) -> Result<Mat<f64>, Verify
             ] {
                 x[i] += si * h[i];
                 x[j] += sj * h[j];
-                acc += w * block.storage(&x);
+                acc += w * block.storage_in(&x, &mut ws);
                 x[i] = x0[i];
                 x[j] = x0[j];
             }
