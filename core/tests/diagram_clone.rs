@@ -184,3 +184,86 @@ fn a_diagram_hands_each_part_its_own_workspace() {
     b.feedback("c", m.port(Mass::PORT), k.port(Spring::PORT));
     assert!(b.build().unwrap().workspace().is_none());
 }
+
+/// What the modulated transformer below counts: workspaces created, evaluations with its own
+/// workspace and evaluations without one.
+#[derive(Default)]
+struct Counts {
+    created: std::sync::atomic::AtomicUsize,
+    own: std::sync::atomic::AtomicUsize,
+    without: std::sync::atomic::AtomicUsize,
+}
+
+/// The modulation's workspace (a marker).
+struct RatioWork;
+
+/// A mass on a spring through a transformer whose ratio `2 + 0.5 x_spring` is a function of
+/// the state; with `counts`, the ratio is [`Modulation::modulated_with`] and counts how it is
+/// evaluated, without, plain [`Modulation::modulated`] with the same ratio.
+fn levered(counts: Option<std::sync::Arc<Counts>>) -> Diagram {
+    use phorce_core::diagram::Modulation;
+    use std::sync::atomic::Ordering::Relaxed;
+    let mut b = DiagramBuilder::new();
+    let m = b.add("m", Mass::scalar(0.8));
+    let k = b.add("k", Spring::scalar(30.0));
+    let ratio = move |x: &[f64]| 2.0 + 0.5 * x[0];
+    let modulus = match counts {
+        Some(c) => {
+            let made = c.clone();
+            Modulation::modulated_with(
+                move || {
+                    made.created.fetch_add(1, Relaxed);
+                    Workspace::new(RatioWork)
+                },
+                move |ctx, ws: &mut Workspace, mut t| {
+                    let counter = if ws.get_mut::<RatioWork>().is_some() {
+                        &c.own
+                    } else {
+                        &c.without
+                    };
+                    counter.fetch_add(1, Relaxed);
+                    t[(0, 0)] = ratio(ctx.state(k));
+                },
+            )
+        }
+        None => Modulation::modulated(move |ctx, mut t| t[(0, 0)] = ratio(ctx.state(k))),
+    };
+    b.transformer("lever", k.port(Spring::PORT), m.port(Mass::PORT), modulus);
+    b.build().expect("a valid diagram")
+}
+
+/// A simulation creates its system's workspace once and passes it to every evaluation, with
+/// RK4 and with IMEX (whose linear part evaluates the moduli too): the modulation never runs
+/// without its workspace, and the trajectory is the one of the same ratio without a
+/// workspace. The plain methods give it none (the counter can fail).
+#[test]
+fn a_simulation_passes_its_workspace_to_every_evaluation() {
+    use phorce_core::integrators::{Imex, Integrator};
+    use std::sync::Arc;
+    use std::sync::atomic::Ordering::Relaxed;
+    fn run<I: Integrator>(d: Diagram, integrator: I) -> Vec<f64> {
+        // State: the mass's momentum, the spring's elongation.
+        let mut sim = Simulation::new(d, integrator, 1e-3, &[0.2, 0.05]).unwrap();
+        sim.run_for(0.5).unwrap();
+        sim.state().to_vec()
+    }
+    for imex in [false, true] {
+        let counts = Arc::new(Counts::default());
+        let d = levered(Some(counts.clone()));
+        let (with, plain) = if imex {
+            (run(d, Imex::default()), run(levered(None), Imex::default()))
+        } else {
+            (run(d, Rk4::default()), run(levered(None), Rk4::default()))
+        };
+        assert_eq!(with, plain, "imex {imex}: the workspace changed the trajectory");
+        assert_ne!(with, [0.2, 0.05], "imex {imex}: it moved");
+        assert_eq!(counts.created.load(Relaxed), 1, "imex {imex}: one workspace");
+        assert_eq!(counts.without.load(Relaxed), 0, "imex {imex}: always passed");
+        assert!(counts.own.load(Relaxed) >= 500 * 4, "imex {imex}: evaluated each stage");
+    }
+    let counts = Arc::new(Counts::default());
+    let d = levered(Some(counts.clone()));
+    let (mut dx, mut scratch) = ([0.0; 2], vec![0.0; d.scratch_len()]);
+    d.derivative(0.0, &[0.2, 0.05], &[], &mut dx, &mut scratch);
+    assert_eq!(counts.without.load(Relaxed), 1);
+}

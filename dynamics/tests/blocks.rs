@@ -536,3 +536,76 @@ fn the_flexible_robot_declares_its_joint_springs_and_inertias() {
         );
     }
 }
+
+/// The rigid body keeps nothing between evaluations and needs its own workspace only for
+/// speed: with a fresh workspace of its own, with one that an evaluation at another state
+/// left behind, with a 1-joint pendulum's (whose sizes do not fit: a temporary one is used)
+/// and with none (the plain path) its storage, derivative and linear part are the same bit
+/// for bit. Against independent values: the storage is `½q̇ᵀ(M + diag a)q̇ + V_g` from CRBA
+/// and the potential energy (agreement to round-off, 1e-12 relative), and the acceleration
+/// satisfies inverse dynamics, `RNEA(q, q̇, q̈) + a∘q̈ = τ` (to 1e-9 relative to `|τ|`: one
+/// Cholesky solve of a matrix with condition number ~1e3).
+#[test]
+fn rigid_body_evaluates_the_same_with_any_workspace() {
+    use nalgebra::Matrix3;
+    use phorce_core::block::{LinearPart, Workspace};
+    use phorce_dynamics::algorithms::{crba, potential_energy, rnea};
+    use phorce_dynamics::ModelBuilder;
+    use phorce_dynamics::spatial::{Inertia, Se3};
+    let armature = [0.3, 0.25, 0.2, 0.2, 0.1, 0.1, 0.05];
+    let model = lwr3::<Dyn>();
+    let robot = RigidBodyBlock::new(model.clone())
+        .with_armature(&armature)
+        .unwrap();
+    let rod = Inertia::new(1.0, Vector3::new(0.0, 0.0, -0.25), Matrix3::identity() * 0.01);
+    let pendulum = RigidBodyBlock::new(
+        ModelBuilder::new("pendulum")
+            .link("base", Inertia::zero())
+            .link("rod", rod)
+            .revolute("hinge", "base", "rod", Se3::identity(), Vector3::y())
+            .build::<Dyn>()
+            .unwrap(),
+    );
+    let mut x = vec![0.0; 14];
+    robot.state_into(&q0(), &QD0, &mut x);
+    let tau = [3.0, -20.0, 1.5, 8.0, -0.5, 1.0, 0.2];
+    let (nx, nu) = (14, 7);
+    let eval = |ws: &mut Workspace| {
+        let mut dx = vec![0.0; nx];
+        robot.derivative_in(0.0, &x, &tau, &mut dx, &mut [], ws);
+        let h = robot.storage_in(&x, ws);
+        let mut part = vec![0.0; LinearPart::len(nx, nu)];
+        robot.linear_part(0.0, &x, LinearPart::split(&mut part, nx, nu), &mut [], ws);
+        (h, dx, part)
+    };
+    let fresh = eval(&mut robot.workspace());
+    let mut dirty = robot.workspace();
+    let mut other = x.clone();
+    other[3] += 0.7;
+    other[10] -= 2.0;
+    robot.derivative_in(0.0, &other, &[0.0; 7], &mut [0.0; 14], &mut [], &mut dirty);
+    assert_eq!(eval(&mut dirty), fresh, "a used workspace");
+    assert_eq!(eval(&mut pendulum.workspace()), fresh, "another robot's workspace");
+    assert_eq!(eval(&mut Workspace::none()), fresh, "no workspace");
+    let mut plain = vec![0.0; nx];
+    robot.derivative(0.0, &x, &tau, &mut plain, &mut []);
+    assert_eq!((robot.storage(&x), plain), (fresh.0, fresh.1.clone()));
+    // Independent values.
+    let mut data = RobotData::new(&model);
+    let q = DVector::from_column_slice(&x[..7]);
+    let qd = DVector::from_column_slice(&x[7..]);
+    let m = crba(&model, &mut data, &q).unwrap().clone();
+    let mut kinetic = 0.5 * qd.dot(&(&m * &qd));
+    for i in 0..7 {
+        kinetic += 0.5 * armature[i] * qd[i] * qd[i];
+    }
+    let h = kinetic + potential_energy(&model, &mut data, &q).unwrap();
+    assert!((fresh.0 - h).abs() <= 1e-12 * h.abs(), "{} vs {h}", fresh.0);
+    let qdd = DVector::from_column_slice(&fresh.1[7..]);
+    let inverse = rnea(&model, &mut data, &q, &qd, &qdd).unwrap().clone();
+    let scale = tau.iter().fold(0.0_f64, |a, t| a.max(t.abs()));
+    for i in 0..7 {
+        let r = inverse[i] + armature[i] * qdd[i] - tau[i];
+        assert!(r.abs() <= 1e-9 * scale, "joint {i}: residual {r}");
+    }
+}
