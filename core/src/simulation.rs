@@ -289,9 +289,19 @@ impl<B: Block, I: Integrator> Simulation<B, I> {
         &self.ledger
     }
 
-    /// The simulated system.
+    /// The simulated system. Its plain methods evaluate without the simulation's workspace
+    /// (a block that needs one then builds a temporary one, see [`Block::workspace`]); to
+    /// evaluate it in the simulation's, use
+    /// [`system_with_workspace`](Self::system_with_workspace).
     pub fn system(&self) -> &B {
         &self.system
+    }
+
+    /// The simulated system with the simulation's workspace, for evaluating it through the
+    /// `*_in` methods (e.g. [`Block::storage_in`]) without allocating. What an evaluation
+    /// leaves in the workspace does not matter to the simulation: it holds buffers, no state.
+    pub fn system_with_workspace(&mut self) -> (&B, &mut Workspace) {
+        (&self.system, &mut self.ws)
     }
 
     /// The integrator.

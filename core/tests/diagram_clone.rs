@@ -255,11 +255,25 @@ fn a_simulation_passes_its_workspace_to_every_evaluation() {
         } else {
             (run(d, Rk4::default()), run(levered(None), Rk4::default()))
         };
-        assert_eq!(with, plain, "imex {imex}: the workspace changed the trajectory");
+        assert_eq!(
+            with, plain,
+            "imex {imex}: the workspace changed the trajectory"
+        );
         assert_ne!(with, [0.2, 0.05], "imex {imex}: it moved");
-        assert_eq!(counts.created.load(Relaxed), 1, "imex {imex}: one workspace");
-        assert_eq!(counts.without.load(Relaxed), 0, "imex {imex}: always passed");
-        assert!(counts.own.load(Relaxed) >= 500 * 4, "imex {imex}: evaluated each stage");
+        assert_eq!(
+            counts.created.load(Relaxed),
+            1,
+            "imex {imex}: one workspace"
+        );
+        assert_eq!(
+            counts.without.load(Relaxed),
+            0,
+            "imex {imex}: always passed"
+        );
+        assert!(
+            counts.own.load(Relaxed) >= 500 * 4,
+            "imex {imex}: evaluated each stage"
+        );
     }
     let counts = Arc::new(Counts::default());
     let d = levered(Some(counts.clone()));

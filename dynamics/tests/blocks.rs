@@ -47,7 +47,9 @@ fn max_energy_error<I: Integrator>(integrator: I, h: f64, duration: f64) -> (f64
     let mut worst = 0.0_f64;
     for _ in 0..(duration / h).round() as usize {
         sim.step().unwrap();
-        let e = sim.system().storage(sim.state());
+        let x = sim.state().to_vec();
+        let (system, ws) = sim.system_with_workspace();
+        let e = system.storage_in(&x, ws);
         worst = worst.max((e - h0).abs());
         // The ledger books nothing in (no input, no dissipation): its residual is the drift.
         assert!((sim.ledger().residual() - (e - h0)).abs() <= 1e-12 * (1.0 + h0.abs()));
@@ -549,15 +551,19 @@ fn the_flexible_robot_declares_its_joint_springs_and_inertias() {
 fn rigid_body_evaluates_the_same_with_any_workspace() {
     use nalgebra::Matrix3;
     use phorce_core::block::{LinearPart, Workspace};
-    use phorce_dynamics::algorithms::{crba, potential_energy, rnea};
     use phorce_dynamics::ModelBuilder;
+    use phorce_dynamics::algorithms::{crba, potential_energy, rnea};
     use phorce_dynamics::spatial::{Inertia, Se3};
     let armature = [0.3, 0.25, 0.2, 0.2, 0.1, 0.1, 0.05];
     let model = lwr3::<Dyn>();
     let robot = RigidBodyBlock::new(model.clone())
         .with_armature(&armature)
         .unwrap();
-    let rod = Inertia::new(1.0, Vector3::new(0.0, 0.0, -0.25), Matrix3::identity() * 0.01);
+    let rod = Inertia::new(
+        1.0,
+        Vector3::new(0.0, 0.0, -0.25),
+        Matrix3::identity() * 0.01,
+    );
     let pendulum = RigidBodyBlock::new(
         ModelBuilder::new("pendulum")
             .link("base", Inertia::zero())
@@ -585,7 +591,11 @@ fn rigid_body_evaluates_the_same_with_any_workspace() {
     other[10] -= 2.0;
     robot.derivative_in(0.0, &other, &[0.0; 7], &mut [0.0; 14], &mut [], &mut dirty);
     assert_eq!(eval(&mut dirty), fresh, "a used workspace");
-    assert_eq!(eval(&mut pendulum.workspace()), fresh, "another robot's workspace");
+    assert_eq!(
+        eval(&mut pendulum.workspace()),
+        fresh,
+        "another robot's workspace"
+    );
     assert_eq!(eval(&mut Workspace::none()), fresh, "no workspace");
     let mut plain = vec![0.0; nx];
     robot.derivative(0.0, &x, &tau, &mut plain, &mut []);

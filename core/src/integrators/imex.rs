@@ -75,7 +75,9 @@ const GAMMA: f64 = 1.0 - core::f64::consts::FRAC_1_SQRT_2;
 /// passive).
 ///
 /// # Allocation
-/// Buffers are sized by [`Integrator::prepare`]; a step allocates nothing.
+/// Buffers are sized by [`Integrator::prepare`]; the system's workspace is the caller's
+/// ([`Integrator::step`]), passed to the derivatives, the kick's observations and the linear
+/// part; a step allocates nothing.
 ///
 /// # Example
 /// A stiff spring (`k = 10⁸`) with a damper, at a step two thousand times its period: the

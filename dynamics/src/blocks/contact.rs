@@ -64,11 +64,11 @@ where
                     frame,
                     ReferenceFrame::WorldAligned,
                 ) {
+                    // `out` is `6 × nv` (the transformer's shape, checked at build); by
+                    // columns, without a bounds check per entry.
                     Ok(j) => {
-                        for c in 0..j.ncols() {
-                            for r in 0..6 {
-                                out[(r, c)] = j[(r, c)];
-                            }
+                        for (mut o, c) in out.column_iter_mut().zip(j.column_iter()) {
+                            o.copy_from(&c);
                         }
                     }
                     Err(_) => out.fill(f64::NAN),
