@@ -72,10 +72,13 @@ pub(crate) struct Export {
 /// exported; its storage and dissipation are the sums of its blocks'.
 ///
 /// # Workspace
-/// When some part declares a [`Workspace`] ([`Block::workspace`]), the diagram's workspace
-/// holds one per part, and the `*_in` methods hand each part its own. The plain methods
-/// (without a workspace) give each part [`Workspace::none`], for which a part that needs a
-/// workspace documents its fallback.
+/// When some part declares a [`Workspace`] ([`Block::workspace`]) or some modulation does
+/// ([`Modulation::modulated_with`], e.g. a frame Jacobian's kinematics buffers), the
+/// diagram's workspace holds one per part and one per element, and the `*_in` methods and
+/// [`Block::linear_part`] hand each part and each modulating function its own. The plain
+/// methods (without a workspace) give each [`Workspace::none`], for which a part or a
+/// modulation that needs a workspace documents its fallback (the robot blocks allocate a
+/// temporary one per call).
 ///
 /// # Clone
 /// A clone shares the blocks (immutable descriptions) and the modulating functions; its state

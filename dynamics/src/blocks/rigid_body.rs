@@ -99,15 +99,16 @@ where
 /// is its workspace ([`Block::workspace`]), created once and owned by the caller, who
 /// passes it to the `*_in` methods and to [`Block::linear_part`]: a
 /// [`phorce_core::simulation::Simulation`] and the integrators do, and a
-/// [`phorce_core::diagram::Diagram`] hands each part its own.
+/// [`phorce_core::diagram::Diagram`] hands each part its own. One block (shared by clones
+/// of a diagram) can be evaluated from several threads at once, each with its workspace.
 ///
 /// # Allocation
 /// None per evaluation with the block's workspace. Without it (the plain
 /// [`Block::storage`] and [`Block::derivative`], a diagram's plain methods, or a workspace
 /// that is not this block's) the evaluation builds a temporary workspace, which allocates
-/// (a [`RobotData`], about thirty buffers, and the joint vectors, every call): correct, but for one-off
-/// evaluations, not for a loop. [`Block::output`] and [`Block::dissipation`] need no
-/// workspace.
+/// (a [`RobotData`], about thirty buffers, and the joint vectors, every call): correct, but
+/// for one-off evaluations, not for a loop. [`Block::output`] and [`Block::dissipation`]
+/// need no workspace.
 #[derive(Clone, Debug)]
 pub struct RigidBodyBlock<D: Dim>
 where
