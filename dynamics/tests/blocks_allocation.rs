@@ -33,8 +33,24 @@ fn lwr3<D: nalgebra::Dim>() -> RobotModel<D> {
 
 const Q0: [f64; 7] = [0.0, 0.3, 0.0, -1.5, 0.0, 1.5, 0.0];
 
-/// Evaluates every method of the block's hot path once.
+/// Evaluates every method of the block's hot path once, with the block's workspace
+/// ([`Block::workspace`], created outside the count as a simulation creates it once).
 fn exercise(block: &dyn Block, x: &[f64], u: &[f64]) -> usize {
+    let mut scratch = vec![0.0; observe_scratch_len(block)];
+    let mut dx = vec![0.0; x.len()];
+    let mut y = vec![0.0; u.len()];
+    let mut ws = block.workspace();
+    allocations(|| {
+        let h = block.storage_in(x, &mut ws);
+        block.output_in(0.0, x, u, &mut y, &mut scratch, &mut ws);
+        block.derivative_in(0.0, x, u, &mut dx, &mut scratch, &mut ws);
+        let d = block.dissipation_in(0.0, x, u, &mut scratch, &mut ws);
+        std::hint::black_box((h, d));
+    })
+}
+
+/// The same evaluations through the plain methods (no workspace).
+fn exercise_plain(block: &dyn Block, x: &[f64], u: &[f64]) -> usize {
     let mut scratch = vec![0.0; observe_scratch_len(block)];
     let mut dx = vec![0.0; x.len()];
     let mut y = vec![0.0; u.len()];
@@ -61,8 +77,16 @@ fn robot_blocks_do_not_allocate() {
         0,
         "RigidBodyBlock<Const<7>>"
     );
+    // Without its workspace the rigid body evaluates in a temporary one (its documented
+    // cost: allocations on every call); the blocks without a workspace allocate nothing
+    // either way.
+    assert!(
+        exercise_plain(&rigid, &x, &tau[..7]) > 0,
+        "the plain path's temporary"
+    );
     let motor = MotorBlock::<Dyn>::try_new(&[0.3; 7]).unwrap();
     assert_eq!(exercise(&motor, &x, &tau), 0, "MotorBlock");
+    assert_eq!(exercise_plain(&motor, &x, &tau), 0, "MotorBlock, plain");
     let spring = JointSpringBlock::<Dyn>::try_new(&[1e4; 7])
         .unwrap()
         .with_damping(&[5.0; 7])
