@@ -28,18 +28,26 @@
 //!
 //! # Allocation
 //! Every evaluation takes a caller-owned `scratch` slice of at least [`Block::scratch_len`]
-//! values, so that no evaluation allocates.
+//! values and the caller's workspace (below), so that no evaluation allocates.
 //!
 //! # Workspaces
 //! A block whose evaluation needs more than `f64` scratch (a robot's kinematics buffers, a
 //! factorisation) declares a typed [`Workspace`] ([`Block::workspace`]), created once and
 //! owned by the caller, in the spirit of Pinocchio's `Data` and Drake's `Context` cache: the
 //! caller passes it `&mut` to the `*_in` methods ([`Block::output_in`],
-//! [`Block::derivative_in`], …), so the block itself stays an immutable description
-//! (`Clone + Send + Sync`, `&self` methods, no lock, no cache on its inputs). Blocks without
-//! one need nothing: the default workspace is [`Workspace::none`] and every `*_in` method
-//! defaults to its plain form, so existing blocks and callers are unchanged. A
-//! [`crate::diagram::Diagram`]'s workspace holds one workspace per part.
+//! [`Block::derivative_in`], …) and to [`Block::linear_part`], so the block itself stays an
+//! immutable description (`Clone + Send + Sync`, `&self` methods, no lock, no cache on its
+//! inputs). Blocks without one need nothing: the default workspace is [`Workspace::none`]
+//! and every `*_in` method defaults to its plain form. A [`crate::diagram::Diagram`]'s
+//! workspace holds one workspace per part and one per modulation that declares one
+//! ([`crate::diagram::Modulation::modulated_with`]).
+//!
+//! [`crate::simulation::Simulation`] creates the system's workspace once and passes it to
+//! every evaluation: each integrator step ([`crate::integrators::Integrator::step`] takes
+//! it), the sampled parts' events and the ledger's storages. A block that has a workspace
+//! and is evaluated through a plain method (without one) must still be correct; it says in
+//! its docs what that costs (the robot blocks of `phorce-dynamics` build a temporary one:
+//! an allocation per call).
 
 use core::any::Any;
 use core::fmt;
@@ -190,7 +198,18 @@ pub trait Block: Send + Sync {
     ///
     /// A block that declares a linear part declares all of its dissipation in it: an IMEX
     /// integrator books that block's dissipation from the implicit substeps.
-    fn linear_part(&self, _t: f64, _x: &[f64], _part: LinearPart<'_>, _scratch: &mut [f64]) {}
+    ///
+    /// `ws` is the caller's workspace from [`Block::workspace`] (a block that needs none
+    /// ignores it; one given a workspace that is not its own evaluates in a temporary one).
+    fn linear_part(
+        &self,
+        _t: f64,
+        _x: &[f64],
+        _part: LinearPart<'_>,
+        _scratch: &mut [f64],
+        _ws: &mut Workspace,
+    ) {
+    }
 
     /// [`Block::linear_part`] for a caller that reads only `A` and `Q` (an IMEX integrator,
     /// [`crate::integrators::Imex`]): writes `A` and `Q` (zeroed by the caller) as
@@ -198,11 +217,18 @@ pub trait Block: Send + Sync {
     /// entry and on return are unspecified). The default zeroes `B`, `C`, `D` and writes the
     /// whole part; a diagram skips the columns of its exported inputs, which only `B` and `D`
     /// need, and leaves `B`, `C`, `D` untouched.
-    fn linear_state_part(&self, t: f64, x: &[f64], part: LinearPart<'_>, scratch: &mut [f64]) {
+    fn linear_state_part(
+        &self,
+        t: f64,
+        x: &[f64],
+        part: LinearPart<'_>,
+        scratch: &mut [f64],
+        ws: &mut Workspace,
+    ) {
         part.b.fill(0.0);
         part.c.fill(0.0);
         part.d.fill(0.0);
-        self.linear_part(t, x, part, scratch);
+        self.linear_part(t, x, part, scratch, ws);
     }
 
     /// Marks, for each of the block's ledger rows ([`Block::ledger_rows`]) from `flags[0]`,
@@ -685,7 +711,14 @@ impl<P: PortHamiltonian> Block for P {
         Block::scratch_len(self)
     }
 
-    fn linear_part(&self, _t: f64, x: &[f64], part: LinearPart<'_>, scratch: &mut [f64]) {
+    fn linear_part(
+        &self,
+        _t: f64,
+        x: &[f64],
+        part: LinearPart<'_>,
+        scratch: &mut [f64],
+        _ws: &mut Workspace,
+    ) {
         let nx = PortHamiltonian::state_dim(self);
         let nu = ph_input_dim(self);
         let s = ph_parts(nx, nu, scratch);
