@@ -3,16 +3,21 @@
 //! [`Audit`] (the verdict, one [`AuditLine`] per audit with its figures, the instantaneous
 //! reports and the trajectory's books) that the CLI prints and writes as `audit.json`.
 //!
+//! The robot is the runner's ([`crate::runner::setup::robot`]): the shipped LWR-III or a
+//! `robot.urdf`, flexible joints or rigid joints with the drives' armature, any number of
+//! joints (`Const<7>` or `Dyn`, one code path).
+//!
 //! Four groups of audits, each a verdict, never an error:
 //!
 //! 1. **instantaneous** — the scenario's controller in its continuous form, as a
 //!    port-Hamiltonian block ("block IV" without the motor, Sec. III-E), on random states,
 //!    measured wrenches, PID integrals and tank energies around the scenario's start
 //!    (phorce-verify's `audit_controller`): `Ṡ ≤ yᵀu` at its joint port;
-//! 2. **structural** — the robot's `M(q)` symmetric positive definite and `Ṁ − 2C` skew at
-//!    the start configuration;
+//! 2. **structural** — the links' `M(q)` (without armature) symmetric positive definite and
+//!    `Ṁ − 2C` skew at the start configuration;
 //! 3. **the plant's blocks** — the robot (links, joint springs and motors as composed by
-//!    phorce-dynamics) on random states within the joint limits, and the scenario's
+//!    phorce-dynamics; rigid links with their armature on `M(q)`'s diagonal, as the runner's
+//!    plant) on random states within the joint limits, and the scenario's
 //!    environment on random poses and twists near the contact (instantaneous audits);
 //! 4. **trajectory** — the scenario's main run: the plant's energy books, the tank's ledger
 //!    (an overdraft names the limit it broke, `tank.max_joint_speed`, and its value), and the
@@ -33,8 +38,11 @@
 
 use std::fmt::Write as _;
 
-use nalgebra::{Isometry3, SVector, Translation3, Vector3, Vector6};
-use phorce_control::{ControlledRobot, UnifiedController};
+use nalgebra::{
+    Const, DefaultAllocator, Dyn, Isometry3, OMatrix, OVector, Translation3, U1, U6, Vector3,
+    Vector6,
+};
+use phorce_control::{UnifiedController, UnifiedState};
 use phorce_dynamics::RobotData;
 use phorce_dynamics::blocks::{FlexibleJointDiagram, RigidBodyBlock};
 use phorce_dynamics::environment::{ENVIRONMENT_STATE_DIM, EnvironmentBlock};
@@ -46,7 +54,7 @@ use phorce_verify::strategies::{JointLimits, JointState, joint_state, unit_quate
 use phorce_verify::structural::{coriolis_skew, mass_matrix};
 use serde_json::{Value, json};
 
-use crate::runner::{self, RunOutput, RunSpec, setup};
+use crate::runner::{self, RunAllocator, RunDim, RunOutput, RunSpec, setup};
 use crate::scenario::ScenarioFile;
 
 pub use crate::runner::metrics::CONTROLLER_BOOKS_TOLERANCE;
@@ -201,12 +209,6 @@ pub enum AuditError {
         "--cases {0}: an audit needs at least {MIN_CASES} random cases (a pass on fewer means little)"
     )]
     TooFewCases(u32),
-    /// The scenario's robot is not one the audit's plant checks are written for.
-    #[error(
-        "robot.urdf = \"{0}\": phorce audit audits the shipped LWR-III only (leave robot.urdf \
-         out); `phorce run` runs any robot"
-    )]
-    UnsupportedRobot(String),
     /// The controller, the plant, the environment or the run could not be set up.
     #[error("{0}")]
     Setup(String),
@@ -238,9 +240,14 @@ fn judged(pass: bool) -> Verdict {
 /// Audits scenario `s` (see the module docs). The trajectory audit reads `run`, the main run
 /// of `s` (`RunSpec::main(s)`) when the caller has it, else runs it.
 ///
+/// Any robot the runner simulates: the robot is the runner's ([`setup::robot`]: the shipped
+/// LWR-III or a `robot.urdf`, rigid joints with their armature or flexible joints), in
+/// `Const<7>` for seven joints and `Dyn` for any other number (one code path, as the
+/// runner's).
+///
 /// # Errors
-/// [`AuditError::TooFewCases`], [`AuditError::UnsupportedRobot`] for a `robot.urdf`,
-/// [`AuditError::Setup`] for a scenario whose controller, plant or run cannot be set up.
+/// [`AuditError::TooFewCases`], [`AuditError::Setup`] for a scenario whose robot, controller,
+/// plant or run cannot be set up.
 pub fn audit(
     s: &ScenarioFile,
     opts: &AuditOptions,
@@ -249,28 +256,47 @@ pub fn audit(
     if opts.cases < MIN_CASES {
         return Err(AuditError::TooFewCases(opts.cases));
     }
-    if let Some(urdf) = &s.robot.urdf {
-        // The audit's plant and trajectory checks are written for the shipped LWR-III.
-        return Err(AuditError::UnsupportedRobot(urdf.clone()));
+    let joints = setup::resolved(s)
+        .map_err(|e| AuditError::Setup(e.to_string()))?
+        .joints;
+    if joints == 7 {
+        audit_in::<Const<7>>(s, opts, run)
+    } else {
+        audit_in::<Dyn>(s, opts, run)
     }
+}
+
+/// [`audit`] over `D` joints.
+#[allow(clippy::too_many_lines)]
+fn audit_in<D: RunDim>(
+    s: &ScenarioFile,
+    opts: &AuditOptions,
+    run: Option<&RunOutput>,
+) -> Result<Audit, AuditError>
+where
+    DefaultAllocator: RunAllocator<D>,
+    OVector<f64, D>: Send + Sync,
+    OMatrix<f64, D, D>: Send + Sync,
+    OMatrix<f64, U6, D>: Send + Sync,
+    UnifiedController<D>: Send + Sync,
+    UnifiedState<D>: Send,
+{
     let failed = |e: &dyn std::fmt::Display| AuditError::Setup(e.to_string());
-    let (rigid, flexible) = setup::lwr3().map_err(|e| failed(&e))?;
+    let robot = setup::robot::<D>(s).map_err(|e| failed(&e))?;
+    let rigid = &robot.rigid;
     let variant = setup::variant(&s.controller.variant);
     let params = setup::params(s, variant, false, s.tank.lower_limit);
-    let robot = if s.robot.joints == crate::scenario::schema::Joints::Flexible {
-        ControlledRobot::Flexible(flexible.clone())
-    } else {
-        ControlledRobot::Rigid(rigid.clone())
-    };
-    let controller = UnifiedController::try_new(robot, &s.robot.frame, params)
+    let controller = UnifiedController::try_new(robot.controlled(), &s.robot.frame, params)
         .map_err(|e| AuditError::Setup(format!("{}: controller: {e}", s.name)))?;
-    let q0: SVector<f64, 7> = SVector::from_iterator(s.robot.q0_deg.iter().map(|d| d.to_radians()));
+    let x0 = setup::initial_state_of(s, &robot).map_err(|e| failed(&e))?;
+    let q0 = &x0.q;
+    let n = q0.len();
     let desired = Vector3::from(s.task.desired_force);
     let wrench = Vector6::new(desired.x, desired.y, desired.z, 0.0, 0.0, 0.0);
     let mut lines = Vec::new();
 
     // 1. Instantaneous.
-    let reference = reference_near(&controller, &q0, Vector3::new(0.0, 0.0, -0.05), wrench)
+    let reference = reference_near(&controller, q0, Vector3::new(0.0, 0.0, -0.05), wrench)
         .map_err(|e| failed(&e))?;
     let ranges = ControllerCaseRanges::around(q0.as_slice(), &controller);
     let inst = audit_controller(&controller, &reference, &ranges, opts.cases, opts.seed)
@@ -282,10 +308,10 @@ pub fn audit(
     });
 
     // 2. Structural.
-    let mut data = RobotData::new(&rigid);
-    let m = mass_matrix(&rigid, &mut data, &q0).map_err(|e| failed(&e))?;
-    let v = SVector::<f64, 7>::from_element(0.3);
-    let c = coriolis_skew(&rigid, &mut data, &q0, &v).map_err(|e| failed(&e))?;
+    let mut data = RobotData::new(rigid);
+    let m = mass_matrix(rigid, &mut data, q0).map_err(|e| failed(&e))?;
+    let v = OVector::<f64, D>::from_element_generic(q0.shape_generic().0, U1, 0.3);
+    let c = coriolis_skew(rigid, &mut data, q0, &v).map_err(|e| failed(&e))?;
     lines.push(AuditLine {
         audit: "structural M(q0) SPD",
         verdict: m.verdict,
@@ -306,11 +332,10 @@ pub fn audit(
     // 3. The plant's blocks: the robot (links, joint springs, motors) and the environment.
     let fail = |e: phorce_verify::VerifyError| failed(&e);
     let plant_cases = (opts.cases / 4).max(16);
-    let robot_report = if s.robot.joints == crate::scenario::schema::Joints::Flexible {
-        let fj = FlexibleJointDiagram::try_new(&flexible).map_err(|e| failed(&e))?;
-        let n = fj.joints();
-        let limits = JointLimits::from_model(&rigid, std::f64::consts::PI, 2.0).map_err(fail)?;
-        let layout = FlexibleJointDiagram::try_new(&flexible).map_err(|e| failed(&e))?;
+    let limits = JointLimits::from_model(rigid, std::f64::consts::PI, 2.0).map_err(fail)?;
+    let robot_report = if let Some(flexible) = robot.flexible_joints() {
+        let fj = FlexibleJointDiagram::try_new(flexible).map_err(|e| failed(&e))?;
+        let layout = FlexibleJointDiagram::try_new(flexible).map_err(|e| failed(&e))?;
         let cases = (
             joint_state(&limits),
             prop::collection::vec(-0.02..0.02f64, n),
@@ -333,14 +358,17 @@ pub fn audit(
             .run(cases)
             .map_err(fail)?
     } else {
-        let robot = RigidBodyBlock::new(rigid.clone());
-        let limits = JointLimits::from_model(&rigid, std::f64::consts::PI, 2.0).map_err(fail)?;
+        // The runner's rigid plant: the links with the drives' armature on M(q)'s diagonal.
+        let mut body = RigidBodyBlock::new(rigid.clone());
+        if let Some(a) = robot.rigid_armature() {
+            body = body.with_armature(a).map_err(|e| failed(&e))?;
+        }
         let cases = (
             joint_state(&limits),
-            phorce_verify::strategies::mixed(7, 100.0),
+            phorce_verify::strategies::mixed(n, 100.0),
         )
             .prop_map(|(st, tau)| (st.stacked(), tau));
-        InstantaneousAudit::new(&robot)
+        InstantaneousAudit::new(&body)
             .with_name("rigid robot")
             .with_cases(plant_cases)
             .with_seed(opts.seed)

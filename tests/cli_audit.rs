@@ -205,3 +205,94 @@ fn a_closed_stdout_ends_the_output_quietly() {
     assert_eq!(out.status.code(), Some(1), "{stderr}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A copy of the shipped robot scenario `scenarios/robots/{name}.toml` in a temp dir as `tag`:
+/// its robot files (`../../models/...`) resolved to the checkout's `models/`, every phase
+/// 0.2 s long, with the text replacements `edits`.
+fn robot_copy(name: &str, tag: &str, edits: &[(&str, &str)]) -> (PathBuf, PathBuf) {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let shipped = std::fs::read_to_string(format!("{root}/scenarios/robots/{name}.toml")).unwrap();
+    assert!(
+        shipped.contains("\"../../models/"),
+        "{name}: its robot files moved"
+    );
+    let mut text: String = shipped
+        .replace("\"../../models/", &format!("\"{root}/models/"))
+        .lines()
+        .map(|l| {
+            if l.starts_with("duration = ") {
+                "duration = 0.2".to_string()
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    for (from, to) in edits {
+        assert!(text.contains(from), "{from}");
+        text = text.replace(from, to);
+    }
+    let dir = std::env::temp_dir().join(format!("phorce-audit-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join(format!("{name}.toml"));
+    std::fs::write(&file, text).unwrap();
+    (dir, file)
+}
+
+/// Every robot scenario that ships (`scenarios/robots/*.toml`: the rigid Panda, the UR5e, the
+/// rigid LWR-III, ...) is audited as the runner simulates it (its URDF, its joint count, its
+/// rigid joints with their armature) and passes: the unified controller with tank is passive
+/// on any robot (Sec. III-F), and these runs are the ones `docs/robots.md` reports stable.
+#[test]
+fn every_shipped_robot_scenario_is_audited_and_passes() {
+    let dir = format!("{}/scenarios/robots", env!("CARGO_MANIFEST_DIR"));
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| {
+            let p = e.unwrap().path();
+            (p.extension()? == "toml").then(|| p.file_stem().unwrap().to_string_lossy().into())
+        })
+        .collect();
+    names.sort();
+    assert!(names.len() >= 4, "{names:?}");
+    for name in &names {
+        let (tmp, file) = robot_copy(name, name, &[]);
+        let out = audit(&file, &tmp);
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{name}: {stdout}\n{stderr}");
+        assert!(stdout.contains("verdict: passive"), "{name}: {stdout}");
+        // The plant's audit is the robot's: rigid joints audited as the rigid plant.
+        assert!(stdout.contains("instantaneous (robot plant)"), "{stdout}");
+        let json = std::fs::read_to_string(tmp.join(format!("{name}/audit.json"))).unwrap();
+        assert!(json.contains("\"passive\": true"), "{name}: {json}");
+        std::fs::remove_dir_all(&tmp).unwrap();
+    }
+}
+
+/// The no-tank wiring (eq. (9)) on the Panda (a URDF robot, rigid joints with armature) is
+/// not passive, as on the LWR-III (Sec. III-C): the controller audit finds a counterexample
+/// and `phorce audit` exits 1.
+#[test]
+fn the_no_tank_wiring_on_the_panda_fails_with_exit_code_1() {
+    let (tmp, file) = robot_copy(
+        "panda-fig7",
+        "panda-no-tank",
+        &[("variant = \"unified\"", "variant = \"unified-no-tank\"")],
+    );
+    let out = audit(&file, &tmp);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stdout}\n{stderr}");
+    let line = stdout
+        .lines()
+        .find(|l| l.contains("instantaneous (controller block)"))
+        .unwrap();
+    assert!(
+        line.contains("VIOLATION") && line.contains("counterexample"),
+        "{line}"
+    );
+    assert!(stdout.contains("verdict: NOT passive"), "{stdout}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    std::fs::remove_dir_all(&tmp).unwrap();
+}

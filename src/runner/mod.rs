@@ -452,10 +452,7 @@ where
         params.impedance.rotational_stiffness,
         params.damping,
     );
-    let controlled = match flexible {
-        Some(f) => ControlledRobot::Flexible(f.clone()),
-        None => ControlledRobot::Rigid(rigid.clone()),
-    };
+    let controlled = robot.controlled();
     let ctrl = make(&ControllerSetup {
         scenario: s,
         robot: &controlled,

@@ -7,8 +7,8 @@ use nalgebra::{
 };
 use phorce_control::blocks::NullSpaceParams;
 use phorce_control::{
-    CartesianImpedanceParams, ContactShapingParams, CriticalDampingParams, DampingParams,
-    ForcePidParams, TankParams, UnifiedParams, Variant, VelocityMode,
+    CartesianImpedanceParams, ContactShapingParams, ControlledRobot, CriticalDampingParams,
+    DampingParams, ForcePidParams, TankParams, UnifiedParams, Variant, VelocityMode,
 };
 use phorce_dynamics::algorithms::forward_kinematics;
 use phorce_dynamics::{
@@ -50,6 +50,14 @@ where
     /// The armature when the joints are rigid and have one.
     pub fn rigid_armature(&self) -> Option<&[f64]> {
         self.armature.as_deref()
+    }
+
+    /// The robot as the controller sees it: its flexible joints, or its rigid links.
+    pub fn controlled(&self) -> ControlledRobot<D> {
+        match &self.flexible {
+            Some(f) => ControlledRobot::Flexible(f.clone()),
+            None => ControlledRobot::Rigid(self.rigid.clone()),
+        }
     }
 }
 

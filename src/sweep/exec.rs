@@ -86,8 +86,8 @@ fn summary_of(s: &crate::scenario::ScenarioFile, out: &runner::RunOutput) -> Val
 }
 
 /// The figures of `phorce audit` on run `s` (its run `out` read, not run again), under
-/// `audit.` (`crate::audit::Audit::figures`). A scenario the audit cannot judge (a robot
-/// it is not written for, a plant it cannot set up) is `inconclusive`, with the reason.
+/// `audit.` (`crate::audit::Audit::figures`). A scenario the audit cannot set up (its
+/// robot, controller or plant) is `inconclusive`, with the reason.
 fn audit_figures(s: &crate::scenario::ScenarioFile, out: &runner::RunOutput) -> Value {
     match crate::audit::audit(s, &crate::audit::AuditOptions::default(), Some(out)) {
         Ok(a) => a.figures(),
