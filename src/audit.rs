@@ -286,7 +286,8 @@ where
     let rigid = &robot.rigid;
     let variant = setup::variant(&s.controller.variant);
     let params = setup::params(s, variant, false, s.tank.lower_limit);
-    let controller = UnifiedController::try_new(robot.controlled(), &s.robot.frame, params)
+    let controlled = robot.controlled().map_err(|e| failed(&e))?;
+    let controller = UnifiedController::try_new(controlled, &s.robot.frame, params)
         .map_err(|e| AuditError::Setup(format!("{}: controller: {e}", s.name)))?;
     let x0 = setup::initial_state_of(s, &robot).map_err(|e| failed(&e))?;
     let q0 = &x0.q;

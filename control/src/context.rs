@@ -16,7 +16,9 @@
 //! ```
 //!
 //! For a rigid robot `θ ≡ q`, `q̄ = q`, `J_θ = J(q)`, the gravity `g(q)` and the inertia
-//! `M(q)`.
+//! `M(q)`, or `M(q) + diag(a)` when its drives' armature `a` is given
+//! ([`ControlledRobot::RigidWithArmature`]: the plant's inertia, eq. (1) with the drives'
+//! reflected rotor inertia).
 //!
 //! # Allocation
 //! [`RobotContext::new`] allocates once; [`RobotContext::update`] and
@@ -146,9 +148,9 @@ where
         &self.data
     }
 
-    /// The inertia the motor-side controller moves, `M(q̄) + B` (flexible joints) or `M(q)`
-    /// (rigid), from this tick's body placements: computed on the first call of a tick, read
-    /// back after.
+    /// The inertia the motor-side controller moves, `M(q̄) + B` (flexible joints), `M(q) +
+    /// diag(a)` (rigid joints with the drives' armature `a`) or `M(q)` (bare rigid links), from
+    /// this tick's body placements: computed on the first call of a tick, read back after.
     ///
     /// # Allocation
     /// None.
@@ -158,9 +160,10 @@ where
             self.inertia
                 .copy_from(crba_from_placements(model, &mut self.data));
             // For a flexible-joint robot the motor-side controller moves link and rotor
-            // inertia together at low frequency: M(q̄) + B.
-            if let ControlledRobot::Flexible(f) = robot {
-                for (i, b) in f.motor_inertia().iter().enumerate() {
+            // inertia together at low frequency: M(q̄) + B; rigid drives add their
+            // armature: M(q) + diag(a).
+            if let Some(added) = robot.added_inertia() {
+                for (i, b) in added.iter().enumerate() {
                     self.inertia[(i, i)] += b;
                 }
             }
@@ -169,7 +172,8 @@ where
         &self.inertia
     }
 
-    /// The lower Cholesky factor `L` of [`RobotContext::inertia`] (`L Lᵀ = M(q̄) + B`),
+    /// The lower Cholesky factor `L` of [`RobotContext::inertia`] (`L Lᵀ = M(q̄) + B`, or the
+    /// rigid robot's inertia),
     /// computed on the first call of a tick; `None` when a pivot is not positive (a
     /// non-finite or degenerate inertia).
     ///
@@ -240,7 +244,9 @@ where
         // Whether the body placements are those at the new q̄.
         let mut placements_at_q_bar = false;
         match robot {
-            ControlledRobot::Rigid(_) => self.q_bar.copy_from(position),
+            ControlledRobot::Rigid(_) | ControlledRobot::RigidWithArmature(_) => {
+                self.q_bar.copy_from(position);
+            }
             ControlledRobot::Flexible(f) => {
                 self.q_bar_prev.copy_from(&self.q_bar);
                 if !self.primed {

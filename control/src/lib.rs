@@ -59,6 +59,6 @@ pub use impedance::{
 pub use shaping::{ContactShaping, ContactShapingParams, Shaping, fade};
 pub use unified::{
     ContinuousInput, ContinuousOutput, ControlledRobot, ControllerBlock, ControllerWorkspace,
-    DampingParams, ForceRoute, Measurement, MotorSide, Reference, TankParams, TickReport,
-    UnifiedController, UnifiedParams, UnifiedState, Variant, VelocityMode, Wiring,
+    DampingParams, ForceRoute, Measurement, MotorSide, Reference, RigidWithArmature, TankParams,
+    TickReport, UnifiedController, UnifiedParams, UnifiedState, Variant, VelocityMode, Wiring,
 };

@@ -163,7 +163,9 @@ fn block_iv_balance(ctrl: &UnifiedController<Const<7>>, c: &Case) -> (f64, f64) 
                 .unwrap();
             *algorithms::gravity(model, &mut data, &q_bar).unwrap()
         }
-        ControlledRobot::Rigid(_) => *algorithms::gravity(model, &mut data, &c.theta).unwrap(),
+        ControlledRobot::Rigid(_) | ControlledRobot::RigidWithArmature(_) => {
+            *algorithms::gravity(model, &mut data, &c.theta).unwrap()
+        }
     };
     let eps = 1e-6;
     let mut tmp = V7::zeros();

@@ -122,13 +122,13 @@ impl Controller {
             (Some(p), _) => urdf::load_file::<Dyn>(p).map_err(bad_input)?,
             (None, Some(s)) => {
                 // The scenario's own robot (`[robot]`: the LWR-III by default, or its URDF),
-                // as the runner builds it; a rigid robot's controller is built without the
-                // drives' armature, as the runner's is.
+                // as the runner builds its controller's: flexible joints, or rigid links with
+                // the drives' armature (the controller designs with `M(q) + diag(a)`).
                 let robot = setup::robot::<Dyn>(s).map_err(|e| bad_input(e.to_string()))?;
-                match (robot.flexible, &flexible_json) {
-                    (Some(f), None) => return Ok(ControlledRobot::Flexible(f)),
-                    _ => robot.rigid,
+                if flexible_json.is_none() {
+                    return robot.controlled().map_err(|e| bad_input(e.to_string()));
                 }
+                robot.rigid
             }
             (None, None) => setup::lwr3()
                 .map_err(|e| bad_input(format!("robot model: {e}")))?
@@ -356,8 +356,8 @@ impl Controller {
     /// runner builds them; `variant` overrides the scenario's. With `urdf` (and `ee_frame`) the
     /// gains drive another robot (rigid, or flexible with `flexible`); without, the scenario's
     /// own robot (its `[robot]`: the LWR-III unless it names a URDF, rigid or flexible as it
-    /// says, the controller of a rigid robot without the drives' armature, as the runner
-    /// builds it). The initial tank energy is the scenario's `tank.initial_energy`, or
+    /// says, the controller of a rigid robot with the drives' armature, as the runner builds
+    /// it). The initial tank energy is the scenario's `tank.initial_energy`, or
     /// `T_l + E_T` when the scenario derives it from the task energy (Sec. III-G, from the
     /// scenario's set-point), else `T_l`.
     #[staticmethod]

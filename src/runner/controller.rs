@@ -189,7 +189,9 @@ where
                 *g -= state.static_equivalent();
                 g.component_mul_assign(f.stiffness());
             }
-            ControlledRobot::Rigid(_) => g.copy_from(state.context().gravity()),
+            ControlledRobot::Rigid(_) | ControlledRobot::RigidWithArmature(_) => {
+                g.copy_from(state.context().gravity());
+            }
         }
     }
 

@@ -334,9 +334,9 @@ pub fn run_observed(
 }
 
 /// The sampled impedance loop at `q0` ([`stability::sampled_loop`]): the plant's task-space
-/// inertia from `M(q0)` plus the rotors (flexible joints) or the armature (rigid drives), the
-/// controller's critical damping designed, as the controller designs it, from `M(q0)` plus
-/// the rotors (a rigid robot's controller does not know the armature).
+/// inertia from `M(q0)` plus the rotors (flexible joints) or the armature (rigid drives), and
+/// the controller's critical damping designed, as the controller designs it
+/// ([`setup::Robot::controlled`]), from the same inertia.
 fn sampled_loop<D: Dim>(
     rigid: &RobotModel<D>,
     flexible: Option<&FlexibleJointModel<D>>,
@@ -350,18 +350,18 @@ where
     DefaultAllocator: RunAllocator<D>,
 {
     let rotors = flexible.map(|f| f.motor_inertia().as_slice());
-    let plant = stability::task_inverse_inertia(rigid, frame, q0, rotors.or(armature))?;
+    let added = rotors.or(armature);
+    let plant = stability::task_inverse_inertia(rigid, frame, q0, added)?;
     let mut k_x = Matrix6::zeros();
     k_x.fixed_view_mut::<3, 3>(0, 0).copy_from(&k_t);
     k_x.fixed_view_mut::<3, 3>(3, 3).copy_from(&k_r);
     let d_x = match damping {
         DampingParams::Constant(d) => d,
         DampingParams::Critical(p) => {
-            let model = stability::task_inverse_inertia(rigid, frame, q0, rotors)?;
             let mut d = Matrix6::zeros();
             CriticalDamping::try_new(p)
                 .ok()?
-                .design_from_inverse_inertia_into(&k_x, &model, &mut d)
+                .design_from_inverse_inertia_into(&k_x, &plant, &mut d)
                 .is_designed()
                 .then_some(d)?
         }
@@ -452,7 +452,7 @@ where
         params.impedance.rotational_stiffness,
         params.damping,
     );
-    let controlled = robot.controlled();
+    let controlled = robot.controlled()?;
     let ctrl = make(&ControllerSetup {
         scenario: s,
         robot: &controlled,

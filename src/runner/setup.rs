@@ -52,12 +52,21 @@ where
         self.armature.as_deref()
     }
 
-    /// The robot as the controller sees it: its flexible joints, or its rigid links.
-    pub fn controlled(&self) -> ControlledRobot<D> {
-        match &self.flexible {
-            Some(f) => ControlledRobot::Flexible(f.clone()),
-            None => ControlledRobot::Rigid(self.rigid.clone()),
-        }
+    /// The robot as the controller sees it, with the plant's inertia: its flexible joints
+    /// (links and rotors), or its rigid links with the drives' armature when they have one
+    /// ([`ControlledRobot::RigidWithArmature`]: the controller's inertia-based designs use
+    /// `M(q) + diag(a)`, the plant's inertia), else the bare links.
+    ///
+    /// # Errors
+    /// [`RunError::Model`] for an armature the controller refuses (wrong length, negative or
+    /// not finite; the scenario's loader checks it first).
+    pub fn controlled(&self) -> Result<ControlledRobot<D>, RunError> {
+        Ok(match (&self.flexible, &self.armature) {
+            (Some(f), _) => ControlledRobot::Flexible(f.clone()),
+            (None, Some(a)) => ControlledRobot::rigid_with_armature(self.rigid.clone(), a)
+                .map_err(|e| RunError::Model(format!("robot.armature: {e}")))?,
+            (None, None) => ControlledRobot::Rigid(self.rigid.clone()),
+        })
     }
 }
 

@@ -327,8 +327,8 @@ where
 /// `b < 2` and `a < 2b`: the discrete damping `D h/m` must stay below 2 (without a spring,
 /// `ė_{k+1} = (1 − D h/m) ė_k`); a critically damped spring (`D = 2√(Km)`) needs `ω h < 1`
 /// (`ω² = K/m`). `D_x` is the one the controller designs at
-/// `q0` (critical damping from its own inertia model, which may differ from the plant's: a
-/// rigid robot's controller does not know the armature).
+/// `q0` (critical damping from its own inertia model, which the runner gives the plant's:
+/// `M(q0) + B` with the rotors or the armature, `phorce_control::ControlledRobot`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct SampledLoop {
     /// `ρ(Φ)`.

@@ -347,9 +347,13 @@ fn sampled_run(
             fj.state_into(&Q0, &[0.0; 7], &Q0, &[0.0; 7], &mut x);
             (fj.diagram, x, 21)
         }
-        ControlledRobot::Rigid(m) => {
+        robot @ (ControlledRobot::Rigid(_) | ControlledRobot::RigidWithArmature(_)) => {
             let mut b = phorce_core::diagram::DiagramBuilder::new();
-            let r = b.add("robot", RigidBodyBlock::new(m.clone()));
+            let mut body = RigidBodyBlock::new(robot.rigid().clone());
+            if let Some(a) = robot.added_inertia() {
+                body = body.with_armature(a.as_slice()).unwrap();
+            }
+            let r = b.add("robot", body);
             b.export("tau", r.port(RigidBodyBlock::JOINT));
             let mut x = vec![0.0; 14];
             x[..7].copy_from_slice(&Q0);

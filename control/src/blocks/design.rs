@@ -8,8 +8,8 @@ use crate::{ConstantDamping, CriticalDamping, DampingScratch, DampingStatus};
 
 /// The damping design block: a constant `D_x`, or critical damping designed each tick from the
 /// Cartesian inertia at the context's configuration (the double diagonalisation of
-/// [`CriticalDamping`], with `M(q̄) + B` for a flexible-joint robot, read from
-/// [`RobotContext::inertia`]).
+/// [`CriticalDamping`], with `M(q̄) + B` for a flexible-joint robot and `M(q) + diag(a)` for
+/// rigid drives with armature `a`, read from [`RobotContext::inertia`]).
 // A plain parameter: a 6×6 matrix inline is cheaper than a box.
 #[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug)]

@@ -176,7 +176,10 @@ where
         let motor = match (motor, controller.robot()) {
             (MotorSide::External, _) => None,
             (MotorSide::Included, ControlledRobot::Flexible(f)) => Some(f.motor_inertia().clone()),
-            (MotorSide::Included, ControlledRobot::Rigid(_)) => {
+            (
+                MotorSide::Included,
+                ControlledRobot::Rigid(_) | ControlledRobot::RigidWithArmature(_),
+            ) => {
                 return Err(ControlError::NotFlexible {
                     what: "a controller block with the motor inertia included",
                 });
@@ -320,7 +323,7 @@ where
         let model = c.robot().rigid();
         let data = &mut w.state.context.data;
         let spring = match c.robot() {
-            ControlledRobot::Rigid(_) => {
+            ControlledRobot::Rigid(_) | ControlledRobot::RigidWithArmature(_) => {
                 w.q_bar.copy_from(&w.theta);
                 0.0
             }

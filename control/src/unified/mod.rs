@@ -83,7 +83,7 @@ pub use state::{Measurement, Reference, TickReport, UnifiedState};
 
 use std::sync::Arc;
 
-use nalgebra::{DefaultAllocator, Dim, Matrix6, OVector};
+use nalgebra::{DefaultAllocator, Dim, Matrix6, OVector, U1};
 use phorce_dynamics::{FixedPointOptions, FlexibleJointModel, FrameId, JointAllocator, RobotModel};
 use phorce_tanks::{
     AccelerationBound, Detach, DisplacementBound, Release, SampledTank, TankConfig,
@@ -278,21 +278,117 @@ pub enum ControlledRobot<D: Dim>
 where
     DefaultAllocator: JointAllocator<D>,
 {
-    /// A rigid robot (eq. (1)): the controller measures `q`, `q̇`.
+    /// A rigid robot (eq. (1)): the controller measures `q`, `q̇`; its inertia is the links'
+    /// `M(q)`.
     Rigid(RobotModel<D>),
+    /// A rigid robot whose drives add their reflected rotor inertia (armature) to `M(q)`'s
+    /// diagonal, as the plant of a real drive has it (eq. (1) with `M(q) + diag(a)`): the
+    /// controller measures `q`, `q̇`, and its inertia-based designs (critical damping, the
+    /// null-space projector) use `M(q) + diag(a)`. Build it with
+    /// [`ControlledRobot::rigid_with_armature`].
+    RigidWithArmature(RigidWithArmature<D>),
     /// A flexible-joint robot (eqs. (2)-(4)): the controller measures `θ`, `θ̇`.
     Flexible(FlexibleJointModel<D>),
+}
+
+/// The links of a rigid robot and its drives' armature `a` \[kg·m²\] per joint (see
+/// [`ControlledRobot::RigidWithArmature`]).
+#[derive(Clone, Debug)]
+pub struct RigidWithArmature<D: Dim>
+where
+    DefaultAllocator: JointAllocator<D>,
+{
+    links: RobotModel<D>,
+    armature: OVector<f64, D>,
+}
+
+impl<D: Dim> RigidWithArmature<D>
+where
+    DefaultAllocator: JointAllocator<D>,
+{
+    /// The links' model.
+    pub fn links(&self) -> &RobotModel<D> {
+        &self.links
+    }
+
+    /// The armature per joint \[kg·m²\].
+    pub fn armature(&self) -> &OVector<f64, D> {
+        &self.armature
+    }
 }
 
 impl<D: Dim> ControlledRobot<D>
 where
     DefaultAllocator: JointAllocator<D>,
 {
+    /// A rigid robot `links` whose drives add `armature` \[kg·m²\] per joint to `M(q)`'s
+    /// diagonal ([`ControlledRobot::RigidWithArmature`]).
+    ///
+    /// # Errors
+    /// [`ControlError::Robot`] (`DynamicsError::WrongSize`) when `armature` does not have one
+    /// entry per joint (`nv`); [`ControlError::NonFinite`], [`ControlError::Negative`] for an
+    /// entry that is not finite or negative (field `robot.armature`).
+    pub fn rigid_with_armature(
+        links: RobotModel<D>,
+        armature: &[f64],
+    ) -> Result<Self, ControlError> {
+        let n = links.nv();
+        if armature.len() != n {
+            return Err(ControlError::Robot(
+                phorce_dynamics::DynamicsError::WrongSize {
+                    argument: "armature",
+                    dimension: "nv",
+                    expected: n,
+                    found: armature.len(),
+                },
+            ));
+        }
+        for (index, &value) in armature.iter().enumerate() {
+            if !value.is_finite() {
+                return Err(ControlError::NonFinite {
+                    field: "robot.armature",
+                    index,
+                    value,
+                });
+            }
+            if value < 0.0 {
+                return Err(ControlError::Negative {
+                    field: "robot.armature",
+                    index,
+                    value,
+                });
+            }
+        }
+        let armature = OVector::<f64, D>::from_column_slice_generic(links.dim(), U1, armature);
+        Ok(ControlledRobot::RigidWithArmature(RigidWithArmature {
+            links,
+            armature,
+        }))
+    }
+
     /// The rigid-body model (of the links).
     pub fn rigid(&self) -> &RobotModel<D> {
         match self {
             ControlledRobot::Rigid(m) => m,
+            ControlledRobot::RigidWithArmature(r) => &r.links,
             ControlledRobot::Flexible(f) => f.rigid(),
+        }
+    }
+
+    /// Whether the joints are flexible (the controller measures the motors' `θ`, `θ̇`).
+    pub fn is_flexible(&self) -> bool {
+        matches!(self, ControlledRobot::Flexible(_))
+    }
+
+    /// What the controller adds to the links' `M(q̄)` diagonal for the inertia it designs
+    /// with: the rotor inertias `B` of flexible joints (Sec. III-A: the motor-side
+    /// controller moves link and rotor together), the armature of rigid drives, `None` for
+    /// bare rigid links.
+    pub fn added_inertia(&self) -> Option<&OVector<f64, D>> {
+        match self {
+            ControlledRobot::Rigid(_) => None,
+            ControlledRobot::RigidWithArmature(r) => Some(&r.armature),
+            ControlledRobot::Flexible(f) => Some(f.motor_inertia()),
         }
     }
 }
