@@ -45,6 +45,9 @@ from phorce import mujoco as pmj
 
 ROOT = Path(__file__).resolve().parents[2]
 PANDA = ROOT / "models" / "panda.urdf"
+#: phorce's runner on the same situation and robot (the Panda, rigid, with Menagerie's armature
+#: in its plant and in its controller's inertia), for ``--compare-runner``.
+RUNNER_SCENARIO = ROOT / "scenarios" / "robots" / "panda-polishing.toml"
 
 #: The table's distance below the start, the approach height and the press depth, from
 #: scenarios/polishing.toml (start 0.656 m, table 0.60 m, set-points 0.62 m and 0.595 m).
@@ -240,18 +243,26 @@ RUNNER_COLUMNS = {
 
 
 def runner_metrics() -> dict:
-    """The same metrics of phorce's own runner on the scenario ``polishing`` (the flexible-
-    joint LWR-III on its own plant: the runner does not drive the Panda yet)."""
-    result = phorce.run("polishing")
-    sched = phorce.Schedule.from_scenario("polishing", result.summary["p0_m"])
-    tank = result.summary["runs"]["polishing"]["tank"]
+    """The same metrics of phorce's own runner on ``scenarios/robots/panda-polishing.toml``:
+    the same Panda (``models/panda.urdf``, rigid) on phorce's own plant, with the same
+    controller gains, tank, sensor and phases; its table (a spring-damper with Coulomb and
+    viscous friction) and the armature of its drives are the scenario's."""
+    import tomllib  # Python 3.11 (the package supports 3.10; --compare-runner is run by hand)
+
+    scenario = str(RUNNER_SCENARIO)
+    result = phorce.run(scenario)
+    sched = phorce.Schedule.from_scenario(scenario, result.summary["p0_m"])
+    tank = result.summary["runs"]["panda-polishing"]["tank"]
+    table = tomllib.loads(RUNNER_SCENARIO.read_text())["environment"]["height"]
     r = {ours: result[theirs] for ours, theirs in RUNNER_COLUMNS.items()}
-    out = metrics(r, sched, 0.60, tank)
+    out = metrics(r, sched, table, tank)
     out["rms_contact_force_error_by_phase_n"] = {
         name: float(np.sqrt(np.mean((r["f_ext_z"] - r["f_d_z"])[r["phase"] == i] ** 2)))
         for i, name in enumerate(sched.names)
         if sched.span(i)[2]
     }
+    contact = r["in_contact"] > 0
+    out["first_contact_s"] = float(r["t"][np.argmax(contact)]) if contact.any() else None
     return out, r
 
 
@@ -302,7 +313,7 @@ def plot(run: dict, path: Path) -> bool:
 
 
 def plot_comparison(run: dict, runner, path: Path) -> bool:
-    """Force and tank energy of the MuJoCo run (Panda) beside phorce's runner (LWR-III)."""
+    """Force and tank energy of the MuJoCo run beside phorce's runner, both on the Panda."""
     plt = _pyplot()
     if plt is None:
         return False
@@ -312,7 +323,7 @@ def plot_comparison(run: dict, runner, path: Path) -> bool:
     for col, (title, t, fz, fd, tank) in enumerate(
         [
             ("MuJoCo: Panda (rigid), phorce's controller", rows[:, 0], rows[:, c["f_meas_z"]], rows[:, c["f_d_z"]], rows[:, c["tank_energy"]]),
-            ("phorce's runner: LWR-III (flexible), own plant", runner["t"], runner["f_meas_z"], runner["f_d_z"], runner["tank_energy"]),
+            ("phorce's runner: Panda (rigid), own plant (robots/panda-polishing)", runner["t"], runner["f_meas_z"], runner["f_d_z"], runner["tank_energy"]),
         ]
     ):
         ax[0, col].plot(t, fz, label="measured F_z (10 Hz low-pass)")
@@ -324,7 +335,7 @@ def plot_comparison(run: dict, runner, path: Path) -> bool:
     ax[0, 0].set_ylabel("force [N]")
     ax[1, 0].set_ylabel("tank energy T [J]")
     ax[0, 0].legend(loc="lower right")
-    fig.suptitle("Polishing (Fig. 9): the same controller and phases on two plants")
+    fig.suptitle("Polishing (Fig. 9) on the Panda: the same controller and phases on two simulators")
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
@@ -346,7 +357,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--compare-runner",
         action="store_true",
-        help="also run phorce's runner on the scenario polishing and write comparison.json",
+        help="also run phorce's runner on scenarios/robots/panda-polishing.toml (the same Panda) "
+        "and write comparison.json and comparison.png",
     )
     args = ap.parse_args(argv)
     run = simulate(
@@ -382,7 +394,7 @@ def main(argv: list[str] | None = None) -> int:
         theirs, runner = runner_metrics()
         if not args.no_plots:
             plot_comparison(run, runner, args.out / "comparison.png")
-        (args.out / "comparison.json").write_text(json.dumps({"mujoco_panda": summary, "phorce_runner_lwr3": theirs}, indent=2) + "\n")
+        (args.out / "comparison.json").write_text(json.dumps({"mujoco_panda": summary, "phorce_runner_panda": theirs}, indent=2) + "\n")
     print(json.dumps({k: summary[k] for k in ("rms_force_error_by_phase_n", "max_force_error_final_second_n", "regulated", "tracking_error_in_plane_rms_m", "tank")}, indent=2))
     print(f"wrote {args.out}")
     return 0 if summary["completed"] else 1
