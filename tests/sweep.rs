@@ -687,3 +687,59 @@ figures = ["phases[0].rms_force_error_n"]
     let f = figure(&one);
     assert_ne!(f[0], f[1], "{one}");
 }
+
+/// The Panda sweep of [`panda_sweep`] resolved in `d` (its plan holds the robot's files by
+/// absolute paths under `d`).
+fn panda_plan(d: &Path) -> Plan {
+    let file = panda_sweep(d);
+    let text = std::fs::read_to_string(&file).unwrap();
+    let sweep = SweepFile::from_toml_str(&text, "panda.toml").unwrap();
+    Plan::resolve(&sweep, file.parent().unwrap(), "panda.toml").unwrap()
+}
+
+/// Issue 19's follow-up: the same sweep in two checkouts at different paths (a moved checkout)
+/// has the same plan hash, so its output directory resumes, and its runs the same
+/// `scenario_hash`: the robot's files enter by their contents. Another URDF content changes
+/// both (the hash still names the robot).
+#[test]
+fn two_checkouts_at_different_paths_give_the_same_hashes() {
+    let (a, b) = (tmp("checkout-a"), tmp("checkout-b").join("deeper/than/a"));
+    let (pa, pb) = (panda_plan(&a), panda_plan(&b));
+    // The plans do name their own checkouts' files.
+    let sa = pa.scenario(0).unwrap();
+    let sb = pb.scenario(0).unwrap();
+    let (ua, ub) = (
+        sa.robot.urdf.clone().unwrap(),
+        sb.robot.urdf.clone().unwrap(),
+    );
+    assert!(ua.starts_with(&*a.to_string_lossy()), "{ua}");
+    assert!(ub.starts_with(&*b.to_string_lossy()), "{ub}");
+    assert_ne!(ua, ub);
+    assert_eq!(pa.hash(), pb.hash());
+    assert_eq!(scenario_hash(&sa), scenario_hash(&sb));
+    // The output directory made in one checkout resumes in the other.
+    let out = tmp("checkout-out");
+    Store::open(&out, &pa).unwrap();
+    Store::open(&out, &pb).unwrap();
+
+    // One byte more in b's URDF: another robot, other hashes.
+    let urdf = b.join("models/panda.urdf");
+    let mut text = std::fs::read_to_string(&urdf).unwrap();
+    text.push('\n');
+    std::fs::write(&urdf, text).unwrap();
+    let pb = Plan::resolve(
+        &SweepFile::from_toml_str(
+            &std::fs::read_to_string(b.join("sweeps/panda.toml")).unwrap(),
+            "panda.toml",
+        )
+        .unwrap(),
+        &b.join("sweeps"),
+        "panda.toml",
+    )
+    .unwrap();
+    assert_ne!(pa.hash(), pb.hash());
+    assert_ne!(scenario_hash(&sa), scenario_hash(&pb.scenario(0).unwrap()));
+    for d in [&a, &b, &out] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}

@@ -129,11 +129,56 @@ pub fn scenario(what: &str, set: &[String]) -> Result<Loaded, CliError> {
 
 /// The hash of a scenario as it runs (after overlays and `--set`): `fnv1a64:` and the 64-bit
 /// FNV-1a hash (Fowler, Noll & Vo; offset basis 0xcbf29ce484222325, prime 0x100000001b3) of
-/// its compact JSON serialisation in schema order, as 16 hex digits. Two runs with the same
-/// hash ran the same scenario, whatever file, overlay or setting produced it.
+/// its compact JSON serialisation in schema order, as 16 hex digits, with the robot's files
+/// (`robot.urdf`, `robot.armature.file`, `robot.flexible.file`) named by the hash of their
+/// contents ([`file_id`]) rather than by their paths. Two runs with the same hash ran the
+/// same scenario, whatever file, overlay or setting produced it, and from whatever checkout
+/// or directory.
 pub fn scenario_hash(s: &ScenarioFile) -> String {
-    let text = serde_json::to_string(s).unwrap_or_default();
+    let mut c = s.clone();
+    let id = |p: &mut String| *p = file_id(p).unwrap_or_else(|| p.clone());
+    c.robot.urdf.as_mut().map(id);
+    if let Some(f) = c.robot.armature.as_mut().and_then(|a| a.file.as_mut()) {
+        id(f);
+    }
+    if let Some(f) = c.robot.flexible.as_mut().and_then(|a| a.file.as_mut()) {
+        id(f);
+    }
+    let text = serde_json::to_string(&c).unwrap_or_default();
     format!("fnv1a64:{:016x}", fnv1a64(text.as_bytes()))
+}
+
+/// `fnv1a64:` and the FNV-1a hash of the bytes of the file at `path` (`None` when it cannot
+/// be read): what a hash keeps of a file a scenario names, so that moving a checkout leaves
+/// the hash alone.
+pub(crate) fn file_id(path: &str) -> Option<String> {
+    std::fs::read(path)
+        .ok()
+        .map(|b| format!("fnv1a64:{:016x}", fnv1a64(&b)))
+}
+
+/// `text` with every quoted absolute path of a readable file in it (between `"` or `\"`, as
+/// JSON writes a string and a string inside a string) replaced by its [`file_id`].
+pub(crate) fn files_by_content(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for (i, part) in text.split('"').enumerate() {
+        if i > 0 {
+            out.push('"');
+        }
+        // A segment before an escaped quote ends with its backslash.
+        let (path, escape) = part.strip_suffix('\\').map_or((part, ""), |p| (p, "\\"));
+        match Some(path)
+            .filter(|p| std::path::Path::new(p).is_absolute())
+            .and_then(file_id)
+        {
+            Some(id) => {
+                out.push_str(&id);
+                out.push_str(escape);
+            }
+            None => out.push_str(part),
+        }
+    }
+    out
 }
 
 /// 64-bit FNV-1a of `bytes`.

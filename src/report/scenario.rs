@@ -19,8 +19,9 @@ fn sub_dir<'a>(scenario: &str, run: &'a str) -> &'a str {
 
 /// Why a run with force control is not `regulated` (`None` when it is, or has no force
 /// control): the divergence, or the largest force error over the final second of force
-/// control against the band of [`REGULATION_BAND`] `· |f_d|`, and an emptied tank when there
-/// was one.
+/// control against the band of [`REGULATION_BAND`] `· |f_d|`, and an empty tank when there
+/// was one: during force control it withheld the force part; outside it (the first ticks of a
+/// run that starts at `T(0) = T_l`, before the force loop closes) it rationed nothing.
 pub fn regulation_reason(s: &ScenarioFile, m: &RunMetrics) -> Option<String> {
     if m.regulated != Some(false) {
         return None;
@@ -39,13 +40,27 @@ pub fn regulation_reason(s: &ScenarioFile, m: &RunMetrics) -> Option<String> {
     } else {
         "the force error over the final second of force control is not finite".to_owned()
     };
-    if let Some(t) = &m.tank
-        && t.depleted_ticks > 0
-    {
-        why.push_str(&format!(
-            "; the tank was at its lower limit on {} ticks, rationing the force part",
-            t.depleted_ticks
-        ));
+    if let Some(t) = &m.tank {
+        let during = t.depleted_in_force_control_ticks;
+        let outside = t.depleted_ticks.saturating_sub(during);
+        if during > 0 {
+            why.push_str(&format!(
+                "; the tank was at its lower limit on {during} ticks of force control, \
+                 withholding the force part"
+            ));
+        }
+        if outside > 0 {
+            let at_start = if t.initial_j <= t.lower_limit_j {
+                " (T(0) = T_l)"
+            } else {
+                ""
+            };
+            why.push_str(&format!(
+                "; {}the tank was at its lower limit on {outside} ticks outside force \
+                 control{at_start}, with the force part off (nothing withheld)",
+                if during > 0 { "and " } else { "" }
+            ));
+        }
     }
     Some(why)
 }

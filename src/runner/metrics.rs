@@ -34,6 +34,8 @@ pub(crate) struct Books {
     pub zoh_error: f64,
     pub tank_initial: f64,
     pub tank_ledger: Option<Ledger>,
+    /// The ledger's depleted ticks with the force part switched on.
+    pub depleted_in_force: u64,
     pub faults: u64,
     pub safety: Option<SafetyMetrics>,
     pub step: StepCheck,
@@ -194,8 +196,12 @@ pub struct TankMetrics {
     pub withheld_at_lower_j: f64,
     /// The measured drain: `to_force_part − returned_by_force_part` \[J\].
     pub net_drain_by_force_part_j: f64,
-    /// Ticks with `α = 0`.
+    /// Ticks with `α = 0` (the tank at `T_l`, attached, no fault), over the whole run.
     pub depleted_ticks: u64,
+    /// Those of [`TankMetrics::depleted_ticks`] while the force part was switched on (a phase
+    /// with `force = true`): the ticks on which the empty tank withheld the force part. The
+    /// others are outside force control, e.g. the first ticks of a run with `T(0) = T_l`.
+    pub depleted_in_force_control_ticks: u64,
     /// Ticks with the tank detached (`paper-fig4` below `T_l`): no output, no inflow.
     pub detached_ticks: u64,
     /// Inflow refused while detached \[J\].
@@ -378,6 +384,7 @@ pub(crate) fn compute(
         withheld_at_lower_j: l.withheld_at_lower.value(),
         net_drain_by_force_part_j: l.to_force_part.value() - l.returned_by_force_part.value(),
         depleted_ticks: l.depleted_ticks,
+        depleted_in_force_control_ticks: books.depleted_in_force,
         detached_ticks: l.detached_ticks,
         refused_detached_j: l.refused_detached.value(),
         switches: l.switches,

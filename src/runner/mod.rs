@@ -606,6 +606,10 @@ where
     let mut storage0 = 0.0;
     let report_every = (ticks / 50).max(1);
     let orientation = pose0.rotation;
+    // The tank's depleted ticks (its ledger's count) so far, and those with the force part
+    // switched on (the phase's `force`): the ticks on which the empty tank withheld it.
+    let mut depleted_so_far = 0;
+    let mut depleted_in_force = 0;
 
     for k in 0..=ticks {
         let t = k as f64 * period;
@@ -648,9 +652,13 @@ where
             0.0
         };
         let tank_energy = rep.tank_energy;
-        let (tank_in, tank_out) = ctrl
-            .tank_ledger(&state)
-            .map_or((0.0, 0.0), |l| (l.total_in(), l.total_out()));
+        let (tank_in, tank_out, depleted) = ctrl.tank_ledger(&state).map_or((0.0, 0.0, 0), |l| {
+            (l.total_in(), l.total_out(), l.depleted_ticks)
+        });
+        if r.force && depleted > depleted_so_far {
+            depleted_in_force += depleted - depleted_so_far;
+        }
+        depleted_so_far = depleted;
         if k % every == 0 || k == ticks {
             let en = plant.energy();
             if e_plant0.is_none() {
@@ -827,6 +835,7 @@ where
         zoh_error,
         tank_initial: initial_energy,
         tank_ledger,
+        depleted_in_force,
         faults: ctrl.faults(&state),
         safety,
         step,

@@ -14,7 +14,9 @@
 //! # Files
 //! The sweep file's directory is made absolute, and the robot's files named by an overlay
 //! (relative to the overlay) or by a case (relative to the sweep file) are rebased onto it,
-//! so the plan, its workers and its failing runs' files find them from any directory.
+//! so the plan, its workers and its failing runs' files find them from any directory. The
+//! plan's hash ([`Plan::hash`]) and the runs' `scenario_hash` take those files by their
+//! contents, so a moved checkout keeps both.
 
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -547,9 +549,13 @@ impl Plan {
     }
 
     /// The plan's hash (FNV-1a 64 of its JSON, as `scenario_hash`): two sweeps with the same
-    /// hash run the same scenarios and collect the same figures.
+    /// hash run the same scenarios and collect the same figures. The files the plan names by
+    /// absolute paths (the base scenario, the robots' files of cases and overlays) enter by
+    /// the hash of their contents, not by their paths: the same sweep in a checkout moved
+    /// elsewhere has the same hash, and its output directory resumes.
     pub fn hash(&self) -> String {
-        let text = serde_json::to_string(self).unwrap_or_default();
+        let text =
+            crate::cli::load::files_by_content(&serde_json::to_string(self).unwrap_or_default());
         format!(
             "fnv1a64:{:016x}",
             crate::cli::load::fnv1a64(text.as_bytes())
