@@ -36,6 +36,8 @@ pub(crate) struct Books {
     pub tank_ledger: Option<Ledger>,
     /// `SampledController::derivative_work` at the end of the run.
     pub derivative_work: Option<f64>,
+    /// The ledger's depleted ticks with the force part switched on.
+    pub depleted_in_force: u64,
     pub faults: u64,
     pub safety: Option<SafetyMetrics>,
     pub step: StepCheck,
@@ -204,8 +206,12 @@ pub struct TankMetrics {
     /// block's): `net_drain_by_force_part − derivative_work`, what eqs. (24)-(25) estimate
     /// \[J\].
     pub drain_without_derivative_j: Option<f64>,
-    /// Ticks with `α = 0`.
+    /// Ticks with `α = 0` (the tank at `T_l`, attached, no fault), over the whole run.
     pub depleted_ticks: u64,
+    /// Those of [`TankMetrics::depleted_ticks`] while the force part was switched on (a phase
+    /// with `force = true`): the ticks on which the empty tank withheld the force part. The
+    /// others are outside force control, e.g. the first ticks of a run with `T(0) = T_l`.
+    pub depleted_in_force_control_ticks: u64,
     /// Ticks with the tank detached (`paper-fig4` below `T_l`): no output, no inflow.
     pub detached_ticks: u64,
     /// Inflow refused while detached \[J\].
@@ -392,6 +398,7 @@ pub(crate) fn compute(
             .derivative_work
             .map(|w| l.to_force_part.value() - l.returned_by_force_part.value() - w),
         depleted_ticks: l.depleted_ticks,
+        depleted_in_force_control_ticks: books.depleted_in_force,
         detached_ticks: l.detached_ticks,
         refused_detached_j: l.refused_detached.value(),
         switches: l.switches,

@@ -331,9 +331,9 @@ pub fn run_observed(
 }
 
 /// The sampled impedance loop at `q0` ([`stability::sampled_loop`]): the plant's task-space
-/// inertia from `M(q0)` plus the rotors (flexible joints) or the armature (rigid drives), the
-/// controller's critical damping designed, as the controller designs it, from `M(q0)` plus
-/// the rotors (a rigid robot's controller does not know the armature).
+/// inertia from `M(q0)` plus the rotors (flexible joints) or the armature (rigid drives), and
+/// the controller's critical damping designed, as the controller designs it
+/// ([`setup::Robot::controlled`]), from the same inertia.
 fn sampled_loop<D: Dim>(
     rigid: &RobotModel<D>,
     flexible: Option<&FlexibleJointModel<D>>,
@@ -347,18 +347,18 @@ where
     DefaultAllocator: RunAllocator<D>,
 {
     let rotors = flexible.map(|f| f.motor_inertia().as_slice());
-    let plant = stability::task_inverse_inertia(rigid, frame, q0, rotors.or(armature))?;
+    let added = rotors.or(armature);
+    let plant = stability::task_inverse_inertia(rigid, frame, q0, added)?;
     let mut k_x = Matrix6::zeros();
     k_x.fixed_view_mut::<3, 3>(0, 0).copy_from(&k_t);
     k_x.fixed_view_mut::<3, 3>(3, 3).copy_from(&k_r);
     let d_x = match damping {
         DampingParams::Constant(d) => d,
         DampingParams::Critical(p) => {
-            let model = stability::task_inverse_inertia(rigid, frame, q0, rotors)?;
             let mut d = Matrix6::zeros();
             CriticalDamping::try_new(p)
                 .ok()?
-                .design_from_inverse_inertia_into(&k_x, &model, &mut d)
+                .design_from_inverse_inertia_into(&k_x, &plant, &mut d)
                 .is_designed()
                 .then_some(d)?
         }
@@ -446,10 +446,7 @@ where
         params.impedance.rotational_stiffness,
         params.damping,
     );
-    let controlled = match flexible {
-        Some(f) => ControlledRobot::Flexible(f.clone()),
-        None => ControlledRobot::Rigid(rigid.clone()),
-    };
+    let controlled = robot.controlled()?;
     let ctrl = make(&ControllerSetup {
         scenario: s,
         robot: &controlled,
@@ -603,6 +600,10 @@ where
     let mut storage0 = 0.0;
     let report_every = (ticks / 50).max(1);
     let orientation = pose0.rotation;
+    // The tank's depleted ticks (its ledger's count) so far, and those with the force part
+    // switched on (the phase's `force`): the ticks on which the empty tank withheld it.
+    let mut depleted_so_far = 0;
+    let mut depleted_in_force = 0;
 
     for k in 0..=ticks {
         let t = k as f64 * period;
@@ -645,9 +646,13 @@ where
             0.0
         };
         let tank_energy = rep.tank_energy;
-        let (tank_in, tank_out) = ctrl
-            .tank_ledger(&state)
-            .map_or((0.0, 0.0), |l| (l.total_in(), l.total_out()));
+        let (tank_in, tank_out, depleted) = ctrl.tank_ledger(&state).map_or((0.0, 0.0, 0), |l| {
+            (l.total_in(), l.total_out(), l.depleted_ticks)
+        });
+        if r.force && depleted > depleted_so_far {
+            depleted_in_force += depleted - depleted_so_far;
+        }
+        depleted_so_far = depleted;
         if k % every == 0 || k == ticks {
             let en = plant.energy();
             if e_plant0.is_none() {
@@ -825,6 +830,7 @@ where
         tank_initial: initial_energy,
         tank_ledger,
         derivative_work: ctrl.derivative_work(&state),
+        depleted_in_force,
         faults: ctrl.faults(&state),
         safety,
         step,
