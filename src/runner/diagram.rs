@@ -38,9 +38,7 @@
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
-use nalgebra::{
-    Const, DefaultAllocator, Dim, Isometry3, OMatrix, OVector, SVector, U1, U6, Vector3, Vector6,
-};
+use nalgebra::{Const, DefaultAllocator, Dim, Isometry3, OVector, SVector, U1, Vector3, Vector6};
 use phorce_core::CoreError;
 use phorce_core::diagram::{Diagram, DiagramBuilder, Handle};
 use phorce_core::integrators::{Imex, Integrator as CoreIntegrator, Rk4};
@@ -295,11 +293,8 @@ fn model_err(e: impl std::fmt::Display) -> RunError {
 
 impl<D> PlantDiagram<D>
 where
-    D: Dim + Send + Sync + 'static,
+    D: Dim,
     DefaultAllocator: JointAllocator<D>,
-    OVector<f64, D>: Send + Sync,
-    OMatrix<f64, D, D>: Send + Sync,
-    OMatrix<f64, U6, D>: Send + Sync,
 {
     /// The plant of `rigid` (with `flexible` joints if given) touching `environment` at
     /// `frame`, with a push source when `pushes`, from `x0`, integrated by RK4 with step `h`

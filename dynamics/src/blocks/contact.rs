@@ -8,8 +8,7 @@ use crate::environment::{Environment, EnvironmentBlock};
 use crate::error::DynamicsError;
 use crate::model::{FrameId, RobotModel};
 use nalgebra::{
-    DefaultAllocator, Dim, Isometry3, OMatrix, OVector, Rotation3, Storage, Translation3, U6,
-    UnitQuaternion, Vector,
+    DefaultAllocator, Dim, Isometry3, Rotation3, Storage, Translation3, UnitQuaternion, Vector,
 };
 use phorce_core::block::Workspace;
 use phorce_core::diagram::{DiagramBuilder, Handle, Modulation};
@@ -42,11 +41,8 @@ pub fn frame_jacobian_modulation<D>(
     robot: Handle<RigidBodyBlock<D>>,
 ) -> Result<Modulation, DynamicsError>
 where
-    D: Dim + Send + Sync + 'static,
+    D: Dim,
     DefaultAllocator: JointAllocator<D>,
-    OVector<f64, D>: Send + Sync,
-    OMatrix<f64, D, D>: Send + Sync,
-    OMatrix<f64, U6, D>: Send + Sync,
 {
     model.frame(frame)?;
     let model = model.clone();
@@ -126,12 +122,9 @@ pub fn wire_environment<D, E>(
     frame: FrameId,
 ) -> Result<Handle<EnvironmentBlock<E>>, DynamicsError>
 where
-    D: Dim + Send + Sync + 'static,
+    D: Dim,
     E: Environment + 'static,
     DefaultAllocator: JointAllocator<D>,
-    OVector<f64, D>: Send + Sync,
-    OMatrix<f64, D, D>: Send + Sync,
-    OMatrix<f64, U6, D>: Send + Sync,
 {
     let modulus = frame_jacobian_modulation(model, frame, robot)?;
     let h = b.add(name, env);

@@ -56,7 +56,7 @@ fn check(name: &'static str, v: &[f64], allow_zero: bool) -> Result<(), Dynamics
     Ok(())
 }
 
-impl<D: Dim + Send + Sync + 'static> JointSpringBlock<D> {
+impl<D: Dim> JointSpringBlock<D> {
     /// The port towards the motors.
     pub const MOTOR: PortDef<JointSpringBlock<D>, Joint<D>> = PortDef::new(0);
     /// The port towards the links.
@@ -118,7 +118,7 @@ impl<D: Dim + Send + Sync + 'static> JointSpringBlock<D> {
     }
 }
 
-impl<D: Dim + Send + Sync + 'static> Block for JointSpringBlock<D> {
+impl<D: Dim> Block for JointSpringBlock<D> {
     fn ports(&self) -> &[PortSpec] {
         &self.ports
     }

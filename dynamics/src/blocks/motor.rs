@@ -31,7 +31,7 @@ pub struct MotorBlock<D: Dim> {
     _dim: PhantomData<D>,
 }
 
-impl<D: Dim + Send + Sync + 'static> MotorBlock<D> {
+impl<D: Dim> MotorBlock<D> {
     /// The motor-torque port.
     pub const DRIVE: PortDef<MotorBlock<D>, Joint<D>> = PortDef::new(0);
     /// The port towards the joint spring.
@@ -70,7 +70,7 @@ impl<D: Dim + Send + Sync + 'static> MotorBlock<D> {
     }
 }
 
-impl<D: Dim + Send + Sync + 'static> Block for MotorBlock<D> {
+impl<D: Dim> Block for MotorBlock<D> {
     fn ports(&self) -> &[PortSpec] {
         &self.ports
     }

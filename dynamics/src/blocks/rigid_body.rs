@@ -6,7 +6,7 @@ use crate::dims::JointAllocator;
 use crate::error::DynamicsError;
 use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
 use crate::model::RobotModel;
-use nalgebra::{DefaultAllocator, Dim, OMatrix, OVector, U1, U6};
+use nalgebra::{DefaultAllocator, Dim, OMatrix, OVector, U1};
 use phorce_core::block::{Block, LinearPart, StateKind, Workspace};
 use phorce_core::port::{Causality, Joint, PortDef, PortSpec};
 
@@ -119,7 +119,7 @@ where
     armature: Option<OVector<f64, D>>,
 }
 
-impl<D: Dim + Send + Sync + 'static> RigidBodyBlock<D>
+impl<D: Dim> RigidBodyBlock<D>
 where
     DefaultAllocator: JointAllocator<D>,
 {
@@ -344,12 +344,9 @@ where
     }
 }
 
-impl<D: Dim + Send + Sync + 'static> Block for RigidBodyBlock<D>
+impl<D: Dim> Block for RigidBodyBlock<D>
 where
     DefaultAllocator: JointAllocator<D>,
-    OVector<f64, D>: Send + Sync,
-    OMatrix<f64, D, D>: Send + Sync,
-    OMatrix<f64, U6, D>: Send + Sync,
 {
     fn ports(&self) -> &[PortSpec] {
         &self.ports

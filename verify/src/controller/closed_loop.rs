@@ -5,9 +5,9 @@
 use core::ops::Range;
 use std::sync::Arc;
 
-use nalgebra::{DefaultAllocator, Dim, OMatrix, OVector, U6, Vector6};
+use nalgebra::{DefaultAllocator, Dim, OVector, Vector6};
 use phorce_control::unified::UnifiedAllocator;
-use phorce_control::{ControllerBlock, MotorSide, Reference, UnifiedController, UnifiedState};
+use phorce_control::{ControllerBlock, MotorSide, Reference, UnifiedController};
 use phorce_core::diagram::{Diagram, DiagramBuilder};
 use phorce_dynamics::blocks::{
     MotorBlock, RigidBodyBlock, add_flexible_joint_robot, frame_pose, wire_environment,
@@ -57,14 +57,9 @@ pub fn flexible_closed_loop<D, E>(
     env: E,
 ) -> Result<ClosedLoop<D>, VerifyError>
 where
-    D: Dim + Send + Sync + 'static,
+    D: Dim,
     E: Environment + 'static,
     DefaultAllocator: UnifiedAllocator<D>,
-    UnifiedController<D>: Send + Sync,
-    UnifiedState<D>: Send,
-    OVector<f64, D>: Send + Sync,
-    OMatrix<f64, D, D>: Send + Sync,
-    OMatrix<f64, U6, D>: Send + Sync,
 {
     let n = model.rigid().nv();
     if controller.robot().rigid().nv() != n {
@@ -164,7 +159,6 @@ where
         deflection: f64,
     ) -> Result<impl Strategy<Value = (Vec<f64>, Vec<f64>)> + Clone + use<D>, VerifyError>
     where
-        OVector<f64, D>: Send + Sync,
         RobotData<D>: Send,
     {
         let n = self.n;
