@@ -933,6 +933,53 @@ fn the_shrink_budget_is_the_one_given() {
     assert!(u > 0.0 && u.log2().fract() != 0.0, "{u}");
 }
 
+#[test]
+fn the_final_bisection_walks_each_component_to_its_threshold_in_two_passes() {
+    // `Region` with the tolerance 0·scale + 0.09 W: Ḣ = 0 exactly (a still state, so the
+    // finite difference has no reach), yᵀu = −u², so the case fails iff x > 1 and u² > 0.09,
+    // i.e. u > 0.3. From (x, u) = (3, 1), with the nominal state 0, the documented shrink
+    // (module docs: each component toward its target, 10 halvings, two passes) goes, by hand:
+    // pass 1, u: the target 0 passes; mids 1/2 F, 1/4 p, 3/8 F, 5/16 F, 9/32 p, 19/64 p,
+    //   39/128 F, 77/256 F, 153/512 p, 307/1024 p (F fails: bad = mid; p: good = mid) → 77/256;
+    // pass 1, x: the target 0 passes (outside the region); mids 3/2 F, 3/4 p, 9/8 F, 15/16 p,
+    //   33/32 F, 63/64 p, 129/128 F, 255/256 p, 513/512 F, 1023/1024 p → 513/512;
+    // pass 2, u from 77/256 toward 0: the first eight mids 77/512 … 19635/65536 all pass (each
+    //   below 0.3), 39347/131072 fails (0.300194²), 78617/262144 passes → 39347/131072;
+    // pass 2, x from 513/512 toward 0: nine mids below 1 pass, the tenth, 524799/524288 (the
+    //   mean of 513/512 and 262143/262144), fails → 524799/524288.
+    // Every mid is a dyadic rational of a few bits, so the float arithmetic is exact and the
+    // values are compared with ==; no u² lies within 1e-3 relative of 0.09.
+    let block = Region {
+        ports: vec![PortSpec::of::<Scalar>("v", 1, Causality::FlowIn)],
+    };
+    let case = || (Just(vec![3.0]), Just(vec![1.0]));
+    let audit = || InstantaneousAudit::new(&block).with_tolerance(Tolerance::new(0.0, 0.09));
+    let report = audit().with_nominal_state(vec![0.0]).run(case()).unwrap();
+    let c = report
+        .counterexample
+        .as_ref()
+        .expect("the first case fails");
+    assert_eq!(c.kind, ViolationKind::SupplyRate);
+    assert_eq!(c.u, vec![39347.0 / 131072.0], "{report}");
+    assert_eq!(c.x, vec![524799.0 / 524288.0], "{report}");
+    // The reported case is the bisected one: yᵀu = −u², margin −u², tolerance 0.09.
+    let u2 = (39347.0_f64 / 131072.0).powi(2);
+    assert_eq!((c.hdot, c.supplied, c.margin), (0.0, -u2, -u2));
+    assert_eq!(c.tolerance, 0.09);
+    // Without a nominal state only the input is bisected (module docs): x stays at 3, and u
+    // takes the same two passes (whether the case fails depends on x only through x > 1).
+    let report = audit().run(case()).unwrap();
+    let c = report
+        .counterexample
+        .as_ref()
+        .expect("the first case fails");
+    assert_eq!(
+        (&c.x, &c.u),
+        (&vec![3.0], &vec![39347.0 / 131072.0]),
+        "{report}"
+    );
+}
+
 /// The smallest margins of a discrete and an instantaneous audit over random cases (both
 /// depend on every case drawn).
 fn seeded_margins() -> String {
