@@ -13,7 +13,7 @@
 
 use nalgebra::{DVector, Dyn, U1, Vector1};
 use phorce_tanks::{
-    DisplacementBound, SampledInput, SampledTank, TankConfig, TankStatus, TickReport,
+    Detach, DisplacementBound, SampledInput, SampledTank, TankConfig, TankStatus, TickReport,
 };
 
 const T_L: f64 = 0.125;
@@ -64,6 +64,27 @@ fn the_initial_state_and_accessors() {
     );
     assert_eq!(s.ledger().ticks, 0);
     assert_eq!(s.ledger().balance(T_0), T_0);
+}
+
+#[test]
+fn a_tank_started_below_its_lower_limit_reports_itself_detached_from_the_start() {
+    // Under Detach::PaperFig4 a tank with T(0) = T_l/2 < T_l starts detached (config docs,
+    // `starts_detached`: T_0 < T_l); its initial report, before any tick, says so in both the
+    // flag and the status, and carries T(0) (found by the mutation run of session 7: the
+    // `detached` field of the initial report could be dropped and no test failed).
+    let cfg = TankConfig::try_with_detach(T_L, T_U, T_L / 2.0, Detach::PaperFig4).unwrap();
+    let bound = DisplacementBound::try_new(Vector1::new(DELTA)).unwrap();
+    let tank = SampledTank::try_new(cfg, bound, KAPPA).unwrap();
+    let s = tank.initial_state();
+    assert_eq!(
+        *s.last_report(),
+        TickReport {
+            energy: T_L / 2.0,
+            detached: true,
+            status: TankStatus::Detached,
+            ..TickReport::default()
+        }
+    );
 }
 
 #[test]
