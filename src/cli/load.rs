@@ -131,7 +131,7 @@ pub fn scenario(what: &str, set: &[String]) -> Result<Loaded, CliError> {
 /// FNV-1a hash (Fowler, Noll & Vo; offset basis 0xcbf29ce484222325, prime 0x100000001b3) of
 /// its compact JSON serialisation in schema order, as 16 hex digits, with the robot's files
 /// (`robot.urdf`, `robot.armature.file`, `robot.flexible.file`) named by the hash of their
-/// contents ([`file_id`]) rather than by their paths. Two runs with the same hash ran the
+/// contents (`file_id`) rather than by their paths. Two runs with the same hash ran the
 /// same scenario, whatever file, overlay or setting produced it, and from whatever checkout
 /// or directory.
 pub fn scenario_hash(s: &ScenarioFile) -> String {
