@@ -5,8 +5,8 @@ use std::f64::consts::FRAC_PI_2;
 
 use nalgebra::{Const, DVector, Dyn, Isometry3, SVector, Translation3, UnitQuaternion, Vector6};
 use phorce_control::{
-    ContactShapingParams, ControlError, ControlledRobot, Measurement, Reference, UnifiedController,
-    UnifiedParams, UnifiedState, Variant,
+    ContactShapingParams, ContinuousInput, ControlError, ControlledRobot, Measurement, Reference,
+    UnifiedController, UnifiedParams, UnifiedState, Variant,
 };
 use phorce_dynamics::{FlexibleJointModel, RobotModel, urdf};
 
@@ -431,4 +431,58 @@ fn the_derivative_work_is_the_derivative_share_of_the_tank_drain() {
         "{w} vs {}",
         net_drain(&rationed)
     );
+}
+
+#[test]
+fn the_first_sampled_tick_is_the_continuous_law_at_the_same_state() {
+    // A second method for the tick's torque: the continuous form of eq. (17)
+    // (`evaluate_continuous`, its own code path) at the state the tick saw. On the first tick
+    // the PID's filtered derivative is zero (not primed) and the reference is constant, so
+    // `Ḟ_ext = 0` in the continuous input; the integral is the one the tick used (after its
+    // update, `h_i = h (F_d − F_ext)`); the tank holds T(0) = 1 J, far above T_l, so both
+    // forms release the whole request (α = 1, scale 1) and γ only routes the (zero)
+    // derivative term. Tolerance: the two sum the same terms in different orders and the
+    // damping design runs cold in both, 1e-12 of the torque.
+    for variant in [
+        Variant::UnifiedWithTank,
+        Variant::UnifiedWithoutTank,
+        Variant::ImpedanceOnly,
+    ] {
+        let ctrl = controller(variant);
+        let mut s = UnifiedState::new(&ctrl);
+        let w = Vector6::new(0.3, -0.2, 2.0, 0.05, -0.02, 0.01);
+        let t_tick = tick(&ctrl, &mut s, w);
+        if variant == Variant::UnifiedWithTank {
+            assert_eq!(s.last_report().tank_scale, 1.0);
+        }
+        let theta = V7::from(Q0);
+        let theta_dot = V7::from_element(0.05);
+        let mut fresh = UnifiedState::new(&ctrl);
+        let mut t_cont = V7::zeros();
+        let out = ctrl.evaluate_continuous(
+            &mut fresh,
+            &ContinuousInput {
+                position: &theta,
+                velocity: &theta_dot,
+                wrench: w,
+                wrench_rate: Vector6::zeros(),
+                integral: *s.pid().integral(),
+                tank_state: (2.0 * 1.0_f64).sqrt(),
+                reference: reference(),
+            },
+            &mut t_cont,
+        );
+        assert!(out.fault.is_none());
+        assert!(
+            (t_tick - t_cont).norm() <= 1e-12 * t_cont.norm(),
+            "{variant:?}: tick {t_tick} vs continuous {t_cont}"
+        );
+        // The tick's report carries what the law computed.
+        let r = s.last_report();
+        assert_eq!(s.ticks(), 1);
+        assert_eq!(r.force_error, w - reference().wrench);
+        assert_eq!(r.rho, out.rho);
+        assert_eq!(r.gamma, 0.0);
+        assert!(r.fault.is_none());
+    }
 }
