@@ -414,6 +414,26 @@ fn the_derivative_work_is_the_derivative_share_of_the_tank_drain() {
         net_drain(&no_d)
     );
     assert_eq!(no_d.derivative_work(), 0.0);
+    assert_eq!(full.ticks(), 400);
+    // The tank's other books on the same run, against their orders in h: the held damper
+    // dissipates `h ẋᵀD_xẋ` per interval (first order; measured 13.5 J) and injects only
+    // where the flow reverses within an interval (measured 1.3e-6 J); the held spring's
+    // sampling charge is `½Δx̃ᵀK_xΔx̃` per interval (second order; measured 0.050 J, 0.37 %
+    // of the dissipation), positive.
+    let l = full.tank().unwrap().ledger();
+    let (q, inj, e) = (
+        l.from_dissipation.value(),
+        l.injected_by_dissipation.value(),
+        l.charged_for_sampling.value(),
+    );
+    assert!(
+        q > 1.0 && inj < 1e-3 * q,
+        "dissipated {q} J, injected {inj} J"
+    );
+    assert!(
+        e > 0.0 && e < 0.02 * q,
+        "sampling {e} J against dissipation {q} J"
+    );
     // The sampled tick routes the derivative through the tank: γ_k = 0 whatever its power.
     assert_eq!(full.last_report().gamma, 0.0);
 
@@ -485,4 +505,71 @@ fn the_first_sampled_tick_is_the_continuous_law_at_the_same_state() {
         assert_eq!(r.gamma, 0.0);
         assert!(r.fault.is_none());
     }
+}
+
+/// A switch that routes half of the derivative term around the tank in the sampled tick.
+#[derive(Debug)]
+struct HalfAround;
+
+impl phorce_control::blocks::DerivativeSwitch for HalfAround {
+    fn name(&self) -> &'static str {
+        "half-around"
+    }
+    fn gamma(&self, _derivative_power: f64) -> f64 {
+        0.5
+    }
+    fn sampled_gamma(&self, _derivative_power: f64) -> f64 {
+        0.5
+    }
+}
+
+#[test]
+fn a_switch_share_around_the_tank_moves_the_derivative_work_into_the_held_dissipation() {
+    // Open loop with the derivative term alone and no shaping (ρ = 1), so the term's torque
+    // is linear in its share: with γ_k = 0.5 the tank carries half of what it carries with
+    // γ_k = 0, and the other half is held as a dissipative effort, whose booked absorption
+    // (`from_dissipation − injected`) grows by minus that half's work:
+    // Q(½) − Q(0) = −½ W_D(0), W_D the derivative's work through the tank.
+    let make = |switch: bool| {
+        let mut params = UnifiedParams {
+            variant: Variant::UnifiedWithTank,
+            shaping: None,
+            ..UnifiedParams::default()
+        };
+        params.force.proportional = Vector6::zeros();
+        params.force.integral = Vector6::zeros();
+        params.tank.upper_limit = 2000.0;
+        params.tank.initial_energy = 1000.0;
+        params.tank.max_joint_speed = 100.0;
+        let c = UnifiedController::try_new(flexible(), "lwr3_ee", params).unwrap();
+        if switch {
+            c.with_derivative_switch(std::sync::Arc::new(HalfAround))
+                .unwrap()
+        } else {
+            c
+        }
+    };
+    let zero = scripted_run(&make(false));
+    let half = scripted_run(&make(true));
+    let absorbed = |s: &UnifiedState<Const<7>>| {
+        let l = s.tank().unwrap().ledger();
+        l.from_dissipation.value() - l.injected_by_dissipation.value()
+    };
+    let w0 = zero.derivative_work();
+    assert!(w0.abs() > 1e-4, "{w0}");
+    assert_eq!(half.last_report().gamma, 0.5);
+    // Sums of 400 terms: round-off.
+    let tol = 1e-12 * (w0.abs() + absorbed(&zero).abs());
+    assert!(
+        (half.derivative_work() - 0.5 * w0).abs() < tol,
+        "{} vs {w0}",
+        half.derivative_work()
+    );
+    assert!(
+        ((absorbed(&half) - absorbed(&zero)) + 0.5 * w0).abs() < tol,
+        "{} - {} vs {}",
+        absorbed(&half),
+        absorbed(&zero),
+        -0.5 * w0
+    );
 }
