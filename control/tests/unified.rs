@@ -124,6 +124,11 @@ fn a_nan_state_holds_the_last_safe_output_and_books_no_credit() {
     assert!(tau.iter().all(|v| v.is_finite()));
     assert!(report.fault.is_some());
     assert_eq!(s.faults().state, 1);
+    // The safe path's report: the tank's own state after its fault tick, nothing released.
+    let t = s.tank().unwrap();
+    assert_eq!(report.tank_energy, t.energy());
+    assert_eq!(report.tank_status, Some(t.last_report().status));
+    assert_eq!((report.tank_scale, report.alpha), (0.0, 0.0));
     assert!(
         s.tank().unwrap().energy() <= energy,
         "no credit on a faulty tick"
@@ -350,6 +355,14 @@ fn controller_with_gains(kp: f64, kd: f64, ki: f64, t0: f64) -> UnifiedControlle
 /// wrench that both oscillate, so every PID term does work of both signs); returns the
 /// state after the last tick.
 fn scripted_run(ctrl: &UnifiedController<Const<7>>) -> UnifiedState<Const<7>> {
+    scripted_run_observed(ctrl, |_, _| {})
+}
+
+/// As [`scripted_run`], calling `observe(state, θ_k)` after every tick.
+fn scripted_run_observed(
+    ctrl: &UnifiedController<Const<7>>,
+    mut observe: impl FnMut(&UnifiedState<Const<7>>, &V7),
+) -> UnifiedState<Const<7>> {
     let mut s = UnifiedState::new(ctrl);
     let mut tau = V7::zeros();
     let h = 1e-3;
@@ -377,8 +390,34 @@ fn scripted_run(ctrl: &UnifiedController<Const<7>>) -> UnifiedState<Const<7>> {
             &reference(),
             &mut tau,
         );
+        observe(&s, &theta);
     }
     s
+}
+
+#[test]
+fn without_a_tank_the_derivative_work_is_the_force_parts_work() {
+    // The Direct route (eq. (9), no tank) with the derivative term alone: its work is the
+    // force part's, which the test sums itself from the held force torque and the next
+    // tick's displacement, Σ τ_f,kᵀ(θ_{k+1} − θ_k).
+    let mut params = UnifiedParams {
+        variant: Variant::UnifiedWithoutTank,
+        ..UnifiedParams::default()
+    };
+    params.force.proportional = Vector6::zeros();
+    params.force.integral = Vector6::zeros();
+    let ctrl = UnifiedController::try_new(flexible(), "lwr3_ee", params).unwrap();
+    let (mut work, mut held, mut last): (f64, V7, Option<V7>) = (0.0, V7::zeros(), None);
+    let s = scripted_run_observed(&ctrl, |s, theta| {
+        if let Some(prev) = last {
+            work += held.dot(&(theta - prev));
+        }
+        held = *s.held_force_torque();
+        last = Some(*theta);
+    });
+    let w = s.derivative_work();
+    assert!(w.abs() > 1e-4, "{w}");
+    assert!((w - work).abs() < 1e-12 * (w.abs() + 1.0), "{w} vs {work}");
 }
 
 fn net_drain(s: &UnifiedState<Const<7>>) -> f64 {
