@@ -588,8 +588,12 @@ fn a_switch_share_around_the_tank_moves_the_derivative_work_into_the_held_dissip
             c
         }
     };
-    let zero = scripted_run(&make(false));
-    let half = scripted_run(&make(true));
+    let (plain, swapped) = (make(false), make(true));
+    // The swapped block is the one in place, by name (the reports name the blocks).
+    assert_eq!(plain.block_names().1, "eq16");
+    assert_eq!(swapped.block_names().1, "half-around");
+    let zero = scripted_run(&plain);
+    let half = scripted_run(&swapped);
     let absorbed = |s: &UnifiedState<Const<7>>| {
         let l = s.tank().unwrap().ledger();
         l.from_dissipation.value() - l.injected_by_dissipation.value()
