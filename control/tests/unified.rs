@@ -473,6 +473,9 @@ fn the_derivative_work_is_the_derivative_share_of_the_tank_drain() {
         e > 0.0 && e < 0.02 * q,
         "sampling {e} J against dissipation {q} J"
     );
+    // Nothing is booked before the first interval: the first tick has no displacement, so
+    // the tank's speed bound (100 rad/s here) is never exceeded.
+    assert_eq!(l.bound_violations, 0);
     // The sampled tick routes the derivative through the tank: γ_k = 0 whatever its power.
     assert_eq!(full.last_report().gamma, 0.0);
 
