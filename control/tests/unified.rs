@@ -86,6 +86,10 @@ fn a_nan_wrench_disables_the_force_part_for_that_tick() {
     let mut w = Vector6::zeros();
     w[2] = f64::NAN;
     let tau = tick(&ctrl, &mut s, w);
+    assert!(
+        s.last_report().fault.is_some(),
+        "the tick reports its fault"
+    );
     let tau_imp = tick(&imp, &mut si, Vector6::zeros());
     assert!(tau.iter().all(|v| v.is_finite()));
     assert!(
@@ -96,6 +100,7 @@ fn a_nan_wrench_disables_the_force_part_for_that_tick() {
     // The next good tick brings the force part back.
     let tau = tick(&ctrl, &mut s, Vector6::zeros());
     assert!((tau - tau_imp).norm() > 1e-3);
+    assert!(s.last_report().fault.is_none());
     let w = Vector6::repeat(f64::INFINITY);
     let tau = tick(&ctrl, &mut s, w);
     assert!(tau.iter().all(|v| v.is_finite()));
@@ -469,9 +474,10 @@ fn the_derivative_work_is_the_derivative_share_of_the_tank_drain() {
         q > 1.0 && inj < 1e-3 * q,
         "dissipated {q} J, injected {inj} J"
     );
+    // (The charge also pays the held damper's injections: the spring's share is e − inj.)
     assert!(
-        e > 0.0 && e < 0.02 * q,
-        "sampling {e} J against dissipation {q} J"
+        e - inj > 1e-2 && e < 0.02 * q,
+        "sampling {e} J (injected {inj} J) against dissipation {q} J"
     );
     // Nothing is booked before the first interval: the first tick has no displacement, so
     // the tank's speed bound (100 rad/s here) is never exceeded.
@@ -611,6 +617,8 @@ fn a_switch_share_around_the_tank_moves_the_derivative_work_into_the_held_dissip
         "{} vs {w0}",
         half.derivative_work()
     );
+    // The tank's drain is the request's share: half of it too.
+    assert!((net_drain(&half) - 0.5 * net_drain(&zero)).abs() < tol);
     assert!(
         ((absorbed(&half) - absorbed(&zero)) + 0.5 * w0).abs() < tol,
         "{} - {} vs {}",
