@@ -657,12 +657,11 @@ mod tests {
         assert_eq!(block.state_label(13), "tank.x");
     }
 
-    #[test]
-    fn the_block_is_a_shareable_description_and_its_workspace_changes_no_value() {
-        fn shareable<T: Clone + Send + Sync>(_: &T) {}
-        let f = flexible();
+    /// The flexible LWR-III's unified controller as a block (motors external), with a state
+    /// `x` (a non-nominal posture, integral 0.2, `x_t = 1.5`) and an input `u`.
+    fn block_at_a_point() -> (ControllerBlock<Const<7>>, Vec<f64>, Vec<f64>) {
         let ctrl = UnifiedController::try_new(
-            ControlledRobot::Flexible(f),
+            ControlledRobot::Flexible(flexible()),
             "lwr3_ee",
             UnifiedParams::default(),
         )
@@ -672,14 +671,20 @@ mod tests {
             Vector6::new(0.0, 0.0, 5.0, 0.0, 0.0, 0.0),
         );
         let block = ControllerBlock::try_new(ctrl, reference, MotorSide::External).unwrap();
-        shareable(&block);
-        let copy = block.clone();
         let theta = [0.1, 0.4, -0.2, -1.4, 0.1, 1.3, 0.2];
         let mut x = vec![0.0; block.state_dim()];
         block.state_into(&theta, &[], &Vector6::repeat(0.2), 1.5, &mut x);
-        let u: Vec<f64> = (0..block.ports().iter().map(|p| p.dim).sum::<usize>())
-            .map(|i| 0.05 * (i as f64 - 9.0))
-            .collect();
+        let nu = block.ports().iter().map(|p| p.dim).sum::<usize>();
+        let u = (0..nu).map(|i| 0.05 * (i as f64 - 9.0)).collect();
+        (block, x, u)
+    }
+
+    #[test]
+    fn the_block_is_a_shareable_description_and_its_workspace_changes_no_value() {
+        fn shareable<T: Clone + Send + Sync>(_: &T) {}
+        let (block, x, u) = block_at_a_point();
+        shareable(&block);
+        let copy = block.clone();
         let (mut y1, mut y2) = (vec![0.0; u.len()], vec![0.0; u.len()]);
         let (mut d1, mut d2) = (vec![0.0; x.len()], vec![0.0; x.len()]);
         let mut scratch = vec![0.0; block.scratch_len()];
@@ -720,22 +725,8 @@ mod tests {
         // Output, derivative and dissipation at one (x, u) share one evaluation; at any other
         // point (one input or one state component moved) the law is evaluated anew: each value
         // against the block evaluated in a fresh temporary workspace (the plain methods).
-        let ctrl = UnifiedController::try_new(
-            ControlledRobot::Flexible(flexible()),
-            "lwr3_ee",
-            UnifiedParams::default(),
-        )
-        .unwrap();
-        let reference = Reference::constant(
-            Isometry3::translation(-0.4, 0.0, 0.5),
-            Vector6::new(0.0, 0.0, 5.0, 0.0, 0.0, 0.0),
-        );
-        let block = ControllerBlock::try_new(ctrl, reference, MotorSide::External).unwrap();
-        let theta = [0.1, 0.4, -0.2, -1.4, 0.1, 1.3, 0.2];
-        let mut x = vec![0.0; block.state_dim()];
-        block.state_into(&theta, &[], &Vector6::repeat(0.2), 1.5, &mut x);
-        let nu = block.ports().iter().map(|p| p.dim).sum::<usize>();
-        let u: Vec<f64> = (0..nu).map(|i| 0.05 * (i as f64 - 9.0)).collect();
+        let (block, x, u) = block_at_a_point();
+        let nu = u.len();
         let mut scratch = vec![0.0; block.scratch_len()];
         let mut ws = block.workspace();
         let close = |a: &[f64], b: &[f64]| {
