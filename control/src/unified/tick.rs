@@ -239,9 +239,11 @@ where
 
         // The derivative's share of what the force part holds: the same transformer, scaled
         // by the tank's grant s_k (1 without a tank).
-        self.transformer
-            .torque_into(&s.context, &derivative_wrench, &mut s.held_derivative);
-        s.held_derivative *= report.tank_scale;
+        if self.wiring.force.is_some() {
+            self.transformer
+                .torque_into(&s.context, &derivative_wrench, &mut s.held_derivative);
+            s.held_derivative *= report.tank_scale;
+        }
 
         // τ_m = g(q̄) + J_θᵀ F_K + J_θᵀ(−D_x ẋ − γ K_d(Ḟ_d − Ḟ_ext)) + τ_f.
         self.transformer
