@@ -240,6 +240,20 @@ pub trait Block: Send + Sync {
         1
     }
 
+    /// Sets `rows[i]` to `true` for each state `i` whose rate the declared linear part gives
+    /// exactly, for every state and input: `ẋ_i = (A x)_i` with row `i` of `B` zero (a
+    /// position whose rate is a velocity of the same block, `q̇ = v`); leaves the other
+    /// entries as they are. The default marks none, which is always correct.
+    ///
+    /// # Math
+    /// In a diagram such a row stays exact (its rate reads no input), so the remainder
+    /// `f_B = f − f₀ − L(x − x₀)` of an IMEX splitting ([`crate::integrators::Imex`]) is zero
+    /// in it identically. The integrator's explicit kick then holds the row instead of
+    /// integrating the round-off of that difference: positions stay the same to the bit over
+    /// the kick's stages, which is what lets a workspace reuse what it computed at them
+    /// (a robot's placements and articulated inertias).
+    fn exact_linear_rows(&self, _rows: &mut [bool]) {}
+
     /// [`Block::derivative`] and [`Block::observe`] at the same `(t, x, u)` in one call, for
     /// integrators that book the ledger at their stages: the same values as the two calls
     /// one after the other (the default), but a composite evaluates its interconnection

@@ -416,3 +416,104 @@ fn a_grown_structure_steps_as_a_fresh_one() {
     // The coupling acts at the second step: the transformer moves the second pair.
     assert!((xa[2] - x1[2]).abs() > 1e-6 || (xa[3] - x1[3]).abs() > 1e-6);
 }
+
+/// A damped pendulum `θ̇ = ω`, `ω̇ = −(g/l) sin θ − cω` that declares its damping as the
+/// stiff linear part (`A = [[0, 1], [0, −c]]`, `Q = diag(0, 1)`) and, when `exact`, its first
+/// row as exact (`θ̇ = ω` is `A`'s row and reads no input). It records the angle of every
+/// derivative evaluation.
+struct Pendulum {
+    exact: bool,
+    seen: std::sync::Mutex<Vec<f64>>,
+}
+
+impl Pendulum {
+    const G_L: f64 = 9.81;
+    const C: f64 = 2.0;
+
+    fn new(exact: bool) -> Self {
+        Self {
+            exact,
+            seen: std::sync::Mutex::new(Vec::new()),
+        }
+    }
+}
+
+impl Block for Pendulum {
+    fn ports(&self) -> &[phorce_core::port::PortSpec] {
+        &[]
+    }
+    fn state_dim(&self) -> usize {
+        2
+    }
+    fn storage(&self, x: &[f64]) -> f64 {
+        0.5 * x[1] * x[1] + Self::G_L * (1.0 - x[0].cos())
+    }
+    fn output(&self, _t: f64, _x: &[f64], _u: &[f64], _y: &mut [f64], _s: &mut [f64]) {}
+    fn derivative(&self, _t: f64, x: &[f64], _u: &[f64], dx: &mut [f64], _s: &mut [f64]) {
+        self.seen.lock().unwrap().push(x[0]);
+        dx[0] = x[1];
+        dx[1] = -Self::G_L * x[0].sin() - Self::C * x[1];
+    }
+    fn dissipation(&self, _t: f64, x: &[f64], _u: &[f64], _s: &mut [f64]) -> f64 {
+        Self::C * x[1] * x[1]
+    }
+    fn has_linear_part(&self) -> bool {
+        true
+    }
+    fn linear_part(
+        &self,
+        _t: f64,
+        _x: &[f64],
+        part: LinearPart<'_>,
+        _s: &mut [f64],
+        _ws: &mut Workspace,
+    ) {
+        part.a[2] = 1.0; // (0, 1), column-major
+        part.a[3] = -Self::C;
+        part.q[3] = 1.0;
+    }
+    fn exact_linear_rows(&self, rows: &mut [bool]) {
+        if self.exact {
+            rows[0] = true;
+        }
+    }
+}
+
+/// A row declared exact is held over the kick: its four stages see one angle, bit for bit,
+/// at every step; and the declaration changes the result by round-off only (`f_B` is zero
+/// there in exact arithmetic): after 200 steps both runs agree to 1e-13 relative, while the
+/// pendulum has moved (its damping is stiff, `c h = 100`).
+#[test]
+fn an_exact_row_is_held_over_the_kick() {
+    let x0 = [0.0, 3.0];
+    let h = 1e-2;
+    let mut held = Simulation::new(Pendulum::new(true), Imex::default(), h, &x0).unwrap();
+    let mut swing = 0.0_f64;
+    for step in 0..200 {
+        held.system().seen.lock().unwrap().clear();
+        held.step().unwrap();
+        let seen = held.system().seen.lock().unwrap().clone();
+        assert!(seen.len() >= 5, "step {step}: {} evaluations", seen.len());
+        // The first is f(x₀); the kick's four stages follow.
+        let kick = &seen[1..5];
+        assert!(
+            kick.iter().all(|t| t.to_bits() == kick[0].to_bits()),
+            "step {step}: kick angles {kick:?}"
+        );
+        swing = swing.max(held.state()[0].abs());
+    }
+    let mut free = Simulation::new(Pendulum::new(false), Imex::default(), h, &x0).unwrap();
+    for _ in 0..200 {
+        free.step().unwrap();
+    }
+    let (a, b) = (held.state(), free.state());
+    assert!(swing > 0.5, "the pendulum swung to {swing} rad");
+    for i in 0..2 {
+        assert!(
+            (a[i] - b[i]).abs() <= 1e-13 * a[i].abs().max(1.0),
+            "x[{i}]: {} vs {}",
+            a[i],
+            b[i]
+        );
+    }
+}

@@ -42,6 +42,8 @@ where
     /// The CRBA's `I^c_k S_k`, each carried into the frame of the body being processed.
     pub(crate) fcrb: Vec<Force>,
     pub(crate) ia: Vec<Matrix6<f64>>,
+    /// ABA's `I^a_i = I^A_i − U_i U_iᵀ/D_i`, carried to the parent (non-root bodies).
+    pub(crate) ia_art: Vec<Matrix6<f64>>,
     pub(crate) pa: Vec<Force>,
     pub(crate) u_vec: Vec<Vector6<f64>>,
     pub(crate) d_inv: Vec<f64>,
@@ -82,6 +84,7 @@ where
             ycrb: vec![OriginInertia::default(); nb],
             fcrb: vec![Force::zero(); nb],
             ia: vec![Matrix6::zeros(); nb],
+            ia_art: vec![Matrix6::zeros(); nb],
             pa: vec![Force::zero(); nb],
             u_vec: vec![Vector6::zeros(); nb],
             d_inv: vec![0.0; nb],

@@ -11,7 +11,7 @@ use phorce_dynamics::blocks::{
     FlexibleJointDiagram, RigidBodyBlock, add_flexible_joint_robot, frame_pose, wire_environment,
 };
 use phorce_dynamics::environment::{
-    EnvironmentBlock, EnvironmentSum, SpringDamper, TangentialFriction, Wall,
+    Environment, EnvironmentBlock, EnvironmentSum, SpringDamper, TangentialFriction, Wall,
 };
 use phorce_dynamics::{FlexibleJointModel, RobotData, RobotModel, urdf};
 use proptest::prelude::*;
@@ -618,4 +618,132 @@ fn rigid_body_evaluates_the_same_with_any_workspace() {
         let r = inverse[i] + armature[i] * qdd[i] - tau[i];
         assert!(r.abs() <= 1e-9 * scale, "joint {i}: residual {r}");
     }
+}
+
+/// The robot's workspace reuses what it computed at a configuration (the articulated
+/// inertias, the placements, the contact Jacobian) when it is evaluated there again, as an
+/// integrator's stages at frozen positions do, and gives what a fresh workspace gives, bit
+/// for bit: derivatives at one `q` with other velocities, the linear part there, after a
+/// storage evaluation at another `q` (which drops the reuse), and at a `q` one ulp away.
+/// Through a diagram with an environment on the frame Jacobian, so the modulation's own
+/// workspace is exercised too. Against an independent value: the links' accelerations of a
+/// reused evaluation satisfy inverse dynamics with the spring's wrench, `RNEA(q, q̇, q̈) =
+/// J(q)ᵀF` up to 1e-9 relative (one ABA against one RNEA, both to round-off).
+#[test]
+fn a_repeated_configuration_reuses_the_workspace_bit_for_bit() {
+    use phorce_core::block::{LinearPart, Workspace};
+    let model = lwr3::<Dyn>();
+    let ee = model.frame_id("lwr3_ee").unwrap();
+    let mut data = RobotData::new(&model);
+    let q = DVector::from_row_slice(&q0());
+    let pose0 = frame_pose(&model, &mut data, &q, ee).unwrap();
+    // A spring pulling the frame 2 cm down: a wrench at every state.
+    let spring = SpringDamper::isotropic(
+        Isometry3::from_parts(
+            (pose0.translation.vector - Vector3::new(0.0, 0.0, 0.02)).into(),
+            pose0.rotation,
+        ),
+        300.0,
+        5.0,
+        5.0,
+        0.2,
+    )
+    .unwrap();
+    let mut b = DiagramBuilder::new();
+    let robot = b.add("robot", RigidBodyBlock::new(model.clone()));
+    let _env = wire_environment(
+        &mut b,
+        "env",
+        EnvironmentBlock::new(spring.clone()),
+        robot,
+        RigidBodyBlock::JOINT,
+        &model,
+        ee,
+    )
+    .unwrap();
+    let diagram = b.build().unwrap();
+    let nx = diagram.state_dim();
+    let state = |qd: [f64; 7], dq: f64| {
+        let mut x = vec![0.0; nx];
+        x[..7].copy_from_slice(&q0());
+        x[1] += dq;
+        x[7..14].copy_from_slice(&qd);
+        EnvironmentBlock::<SpringDamper>::state_from_pose(&pose0, &mut x[14..]);
+        x
+    };
+    let scratch_len = diagram.scratch_len();
+    let derivative = |x: &[f64], ws: &mut Workspace| {
+        let mut dx = vec![0.0; nx];
+        diagram.derivative_in(0.0, x, &[], &mut dx, &mut vec![0.0; scratch_len], ws);
+        dx
+    };
+    let linear = |x: &[f64], ws: &mut Workspace| {
+        let mut part = vec![0.0; LinearPart::len(nx, 0)];
+        let mut scratch = vec![0.0; diagram.linear_scratch_len()];
+        diagram.linear_state_part(
+            0.0,
+            x,
+            LinearPart::split(&mut part, nx, 0),
+            &mut scratch,
+            ws,
+        );
+        part[..2 * nx * nx].to_vec()
+    };
+    let fresh = |x: &[f64]| derivative(x, &mut diagram.workspace());
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let mut ws = diagram.workspace();
+    let a = state([0.1, -0.2, 0.1, 0.3, 0.0, -0.2, 0.1], 0.0);
+    let b = state([-0.4, 0.3, 0.2, -0.1, 0.5, 0.1, -0.3], 0.0);
+    let c = state([0.0, 0.0, 0.7, 0.0, -0.6, 0.0, 0.2], 0.0);
+    assert_eq!(bits(&derivative(&a, &mut ws)), bits(&fresh(&a)));
+    assert_eq!(bits(&derivative(&b, &mut ws)), bits(&fresh(&b)), "same q");
+    assert_eq!(
+        bits(&linear(&b, &mut ws)),
+        bits(&linear(&b, &mut diagram.workspace())),
+        "the linear part at the same q"
+    );
+    assert_eq!(bits(&derivative(&c, &mut ws)), bits(&fresh(&c)), "after it");
+    // Another configuration's storage in between, then the first again.
+    let far = state([0.1; 7], 0.3);
+    let _ = diagram.storage_in(&far, &mut ws);
+    assert_eq!(
+        bits(&derivative(&b, &mut ws)),
+        bits(&fresh(&b)),
+        "after a storage"
+    );
+    let mut near = b.clone();
+    near[3] = f64::from_bits(near[3].to_bits() + 1);
+    assert_eq!(
+        bits(&derivative(&near, &mut ws)),
+        bits(&fresh(&near)),
+        "one ulp"
+    );
+    assert_eq!(bits(&derivative(&b, &mut ws)), bits(&fresh(&b)), "and back");
+    // Inverse dynamics at the reused evaluation: M q̈ + C q̇ + g = Jᵀ F.
+    let dx = derivative(&c, &mut ws);
+    let (qc, qdc) = (
+        DVector::from_row_slice(&c[..7]),
+        DVector::from_row_slice(&c[7..14]),
+    );
+    let qdd = DVector::from_row_slice(&dx[7..14]);
+    let tau = phorce_dynamics::algorithms::rnea(&model, &mut data, &qc, &qdc, &qdd)
+        .unwrap()
+        .clone();
+    let jac = phorce_dynamics::algorithms::frame_jacobian(
+        &model,
+        &mut data,
+        &qc,
+        ee,
+        phorce_dynamics::algorithms::ReferenceFrame::WorldAligned,
+    )
+    .unwrap()
+    .clone();
+    let twist = &jac * &qdc;
+    let pose = EnvironmentBlock::<SpringDamper>::pose_from_state(&c[14..]);
+    let wrench = spring.contact(&pose, &twist).wrench;
+    let residual = (&tau - jac.transpose() * &wrench).amax();
+    assert!(
+        residual <= 1e-9 * tau.amax().max(1.0),
+        "RNEA(q, q̇, q̈) is not J(q)ᵀF: residual {residual}"
+    );
 }

@@ -521,6 +521,16 @@ impl Block for Diagram {
         n
     }
 
+    fn exact_linear_rows(&self, rows: &mut [bool]) {
+        // A part's exact row reads no input, so the interconnection leaves it exact.
+        for p in &self.parts {
+            if p.block.has_linear_part() {
+                p.block
+                    .exact_linear_rows(&mut rows[p.x_off..p.x_off + p.nx]);
+            }
+        }
+    }
+
     fn state_kinds(&self, kinds: &mut [StateKind]) {
         for p in &self.parts {
             p.block.state_kinds(&mut kinds[p.x_off..p.x_off + p.nx]);

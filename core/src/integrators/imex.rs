@@ -38,6 +38,12 @@ const GAMMA: f64 = 1.0 - core::f64::consts::FRAC_1_SQRT_2;
 /// J. Numer. Anal.* 5, 1968; Hairer, Lubich & Wanner, *Geometric Numerical Integration*,
 /// 2006, sec. II.5), and so is the step.
 ///
+/// In the rows that the blocks declare exact ([`Block::exact_linear_rows`]: positions whose
+/// rate is a velocity, `q̇ = v`), `f_B` is zero identically; the kick holds them rather than
+/// integrate the round-off of `f − f₀ − Lδ`, so its four stages see one configuration, bit
+/// for bit, and a workspace keyed on it reuses what it computed at the first stage (a
+/// robot's placements, articulated inertias and contact Jacobian).
+///
 /// A static equilibrium (`f₀ = 0`) is an exact fixed point: every increment is computed
 /// relative to `x₀`, `A`'s right-hand sides vanish and `B`'s stages see `f(x₀) − f₀ = 0`, so
 /// the step returns `x₀` bit for bit. For a linear system whose whole field is declared,
@@ -122,6 +128,9 @@ pub struct Imex {
     q_nz: Vec<(usize, usize)>,
     /// The states with storage (a nonzero row of `Q`).
     stored: Vec<usize>,
+    /// The states whose rate the linear part gives exactly ([`Block::exact_linear_rows`]):
+    /// `f_B` is zero there, and the kick holds them.
+    exact: Vec<bool>,
     q_off: usize,
     /// Whether `part`'s `A` and `Q` may hold values outside the structures (after `prepare`
     /// they are zero).
@@ -241,6 +250,10 @@ impl Integrator for Imex {
         self.l_nz = Vec::with_capacity(n * n);
         self.q_nz = Vec::with_capacity(n * n);
         self.stored = Vec::with_capacity(n);
+        self.exact = vec![false; n];
+        if system.has_linear_part() {
+            system.exact_linear_rows(&mut self.exact);
+        }
         self.lu = SparseLu::with_capacity(n);
         let mut specs = Vec::new();
         system.ledger_rows("", &mut specs);
@@ -363,6 +376,10 @@ impl Integrator for Imex {
             let l = &self.part[..n * n];
             for &(i, j) in &self.l_nz {
                 self.k[i] -= l[j * n + i] * self.delta[j];
+            }
+            // f_B is zero in the exact rows: hold them (not their round-off).
+            for (k, _) in self.k.iter_mut().zip(&self.exact).filter(|(_, e)| **e) {
+                *k = 0.0;
             }
             for (a, k) in self.acc.iter_mut().zip(&self.k) {
                 *a += W[s] * k;

@@ -46,30 +46,75 @@ where
     model.check("v", "nv", v.nrows())?;
     model.check("tau", "nv", tau.nrows())?;
     placements(model, data, q);
-    velocities(model, data, v);
+    articulated_inertias(model, data);
+    aba_from_inertias(model, data, v, tau);
+    Ok(&data.ddq)
+}
+
+/// The part of [`aba`] that depends on the configuration only: from the placements in
+/// `data`, the articulated-body inertias `I^A_i`, `U_i = I^A_i S_i`, `D_i⁻¹` and the
+/// inertias `I^a_i = I^A_i − U_i U_iᵀ/D_i` that pass 2 carries to the parents (Featherstone
+/// 2008, table 7.1: the terms of pass 2 without `p^A` and `u`).
+///
+/// Several velocities and torques at one configuration (an integrator's stages at frozen
+/// positions) then need only [`aba_from_inertias`] each. The operations are those of
+/// [`aba`], in its order, so the pair gives its result bit for bit.
+pub(crate) fn articulated_inertias<D>(model: &RobotModel<D>, data: &mut RobotData<D>)
+where
+    D: Dim,
+    DefaultAllocator: JointAllocator<D>,
+{
     for (i, body) in model.bodies.iter().enumerate() {
-        let vi = data.v[i];
-        let vj = body.joint.motion_subspace() * v[body.joint.idx_v];
-        data.c_bias[i] = vi.cross(&vj);
         data.ia[i] = body.inertia.to_matrix();
-        data.pa[i] = vi.cross_force(&body.inertia.act(&vi));
     }
     for i in (0..model.bodies.len()).rev() {
         let body = &model.bodies[i];
         let s = body.joint.motion_subspace().to_vector();
         let u_vec = data.ia[i] * s;
         let d = s.dot(&u_vec);
-        let d_inv = 1.0 / d;
-        let u = tau[body.joint.idx_v] - s.dot(&data.pa[i].to_vector());
         data.u_vec[i] = u_vec;
-        data.d_inv[i] = d_inv;
-        data.u_scalar[i] = u;
+        data.d_inv[i] = 1.0 / d;
         if let Some(p) = body.parent {
-            let ia = data.ia[i] - u_vec * u_vec.transpose() * d_inv;
-            let pa = data.pa[i].to_vector() + ia * data.c_bias[i].to_vector() + u_vec * (u * d_inv);
+            let ia = data.ia[i] - u_vec * u_vec.transpose() * data.d_inv[i];
             let xf = data.li_m_i[i].force_matrix();
             let ia_parent = xf * ia * xf.transpose();
+            data.ia_art[i] = ia;
             data.ia[p] += ia_parent;
+        }
+    }
+}
+
+/// The velocity- and torque-dependent passes of [`aba`] from the placements and the
+/// articulated inertias in `data` ([`articulated_inertias`] at the same configuration, with
+/// no placement written since): velocities, bias `c_i`, `p^A`, `u`, and pass 3. Writes
+/// [`RobotData::ddq`]; the sizes of `v` and `tau` are the caller's to check.
+pub(crate) fn aba_from_inertias<D, SV, ST>(
+    model: &RobotModel<D>,
+    data: &mut RobotData<D>,
+    v: &Vector<f64, D, SV>,
+    tau: &Vector<f64, D, ST>,
+) where
+    D: Dim,
+    SV: Storage<f64, D>,
+    ST: Storage<f64, D>,
+    DefaultAllocator: JointAllocator<D>,
+{
+    velocities(model, data, v);
+    for (i, body) in model.bodies.iter().enumerate() {
+        let vi = data.v[i];
+        let vj = body.joint.motion_subspace() * v[body.joint.idx_v];
+        data.c_bias[i] = vi.cross(&vj);
+        data.pa[i] = vi.cross_force(&body.inertia.act(&vi));
+    }
+    for i in (0..model.bodies.len()).rev() {
+        let body = &model.bodies[i];
+        let s = body.joint.motion_subspace().to_vector();
+        let u = tau[body.joint.idx_v] - s.dot(&data.pa[i].to_vector());
+        data.u_scalar[i] = u;
+        if let Some(p) = body.parent {
+            let pa = data.pa[i].to_vector()
+                + data.ia_art[i] * data.c_bias[i].to_vector()
+                + data.u_vec[i] * (u * data.d_inv[i]);
             let pa_parent = data.li_m_i[i].act_force(&Force::from_vector(&pa));
             data.pa[p] += pa_parent;
         }
@@ -86,5 +131,60 @@ where
         data.ddq[body.joint.idx_v] = ddq;
         data.a[i] = ai + body.joint.motion_subspace() * ddq;
     }
-    Ok(&data.ddq)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::urdf;
+    use nalgebra::{DVector, Dyn};
+
+    fn fixture(name: &str) -> String {
+        format!("{}/tests/fixtures/urdf/{name}", env!("CARGO_MANIFEST_DIR"))
+    }
+
+    /// Seeded values in `[-2, 2)` (SplitMix64).
+    fn values(seed: u64, n: usize) -> DVector<f64> {
+        let mut s = seed;
+        DVector::from_iterator(
+            n,
+            (0..n).map(|_| {
+                s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
+                let mut z = s;
+                z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+                z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+                z ^= z >> 31;
+                4.0 * (z >> 11) as f64 / (1u64 << 53) as f64 - 2.0
+            }),
+        )
+    }
+
+    /// The split that the robot block's workspace reuses at a repeated configuration: the
+    /// velocity passes from the inertias of one configuration give, for every velocity and
+    /// torque, the accelerations of a fresh `aba` in another data, bit for bit (on a chain
+    /// and on a branching tree, with other velocities evaluated in between).
+    #[test]
+    fn the_velocity_passes_from_stored_inertias_give_aba_bit_for_bit() {
+        for name in [
+            "lwr3.urdf",
+            "branching.urdf",
+            "panda_arm_fingers_fixed.urdf",
+        ] {
+            let model = urdf::load_file::<Dyn>(fixture(name)).unwrap();
+            let n = model.nv();
+            let (mut kept, mut fresh) = (RobotData::new(&model), RobotData::new(&model));
+            for seed in 0..5 {
+                let q = values(100 + seed, n);
+                aba(&model, &mut kept, &q, &values(1, n), &values(2, n)).unwrap();
+                for k in 0..4 {
+                    let (v, tau) = (values(10 * seed + k, n), values(500 + k, n));
+                    aba_from_inertias(&model, &mut kept, &v, &tau);
+                    let want = aba(&model, &mut fresh, &q, &v, &tau).unwrap();
+                    for (i, (a, b)) in kept.ddq.iter().zip(want.iter()).enumerate() {
+                        assert_eq!(a.to_bits(), b.to_bits(), "{name}: q̈[{i}] {a} vs {b}");
+                    }
+                }
+            }
+        }
+    }
 }

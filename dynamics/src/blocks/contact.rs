@@ -1,6 +1,6 @@
 //! Wiring an environment to a robot: the frame Jacobian as a modulated transformer.
 
-use super::rigid_body::{RigidBodyBlock, RobotWork};
+use super::rigid_body::{Memo, RigidBodyBlock, RobotWork};
 use crate::algorithms::{ReferenceFrame, forward_kinematics, frame_jacobian};
 use crate::data::RobotData;
 use crate::dims::JointAllocator;
@@ -53,21 +53,27 @@ where
             let nq = model.nq();
             RobotWork::with(&model, ws, |w| {
                 w.q.as_mut_slice().copy_from_slice(&ctx.state(robot)[..nq]);
-                match frame_jacobian(
-                    &model,
-                    &mut w.data,
-                    &w.q,
-                    frame,
-                    ReferenceFrame::WorldAligned,
-                ) {
-                    // `out` is `6 × nv` (the transformer's shape, checked at build); by
-                    // columns, without a bounds check per entry.
-                    Ok(j) => {
-                        for (mut o, c) in out.column_iter_mut().zip(j.column_iter()) {
-                            o.copy_from(&c);
-                        }
+                // At the configuration of the last evaluation (an integrator's stages at
+                // frozen positions) the Jacobian in the data is the one to return.
+                if !w.holds(Memo::Jacobian(frame)) {
+                    w.forget();
+                    let fresh = frame_jacobian(
+                        &model,
+                        &mut w.data,
+                        &w.q,
+                        frame,
+                        ReferenceFrame::WorldAligned,
+                    );
+                    if fresh.is_err() {
+                        out.fill(f64::NAN);
+                        return;
                     }
-                    Err(_) => out.fill(f64::NAN),
+                    w.remember(Memo::Jacobian(frame));
+                }
+                // `out` is `6 × nv` (the transformer's shape, checked at build); by columns,
+                // without a bounds check per entry.
+                for (mut o, c) in out.column_iter_mut().zip(w.data.jacobian.column_iter()) {
+                    o.copy_from(&c);
                 }
             })
         },

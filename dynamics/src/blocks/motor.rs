@@ -139,6 +139,11 @@ impl<D: Dim> Block for MotorBlock<D> {
         }
     }
 
+    /// The rotor angles: `θ̇ = θ̇` is the declared `A`'s row, and reads no input.
+    fn exact_linear_rows(&self, rows: &mut [bool]) {
+        rows[..self.inertia.len()].fill(true);
+    }
+
     fn state_label(&self, index: usize) -> String {
         let n = self.inertia.len();
         if index < n {

@@ -1,11 +1,13 @@
 //! The rigid robot (links) as a block with effort-in joint ports.
 
-use crate::algorithms::{aba, crba, kinetic_energy, potential_energy, rnea};
+use crate::algorithms::{
+    aba, aba_from_inertias, crba, crba_from_placements, kinetic_energy, potential_energy, rnea,
+};
 use crate::data::RobotData;
 use crate::dims::JointAllocator;
 use crate::error::DynamicsError;
 use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
-use crate::model::RobotModel;
+use crate::model::{FrameId, RobotModel};
 use nalgebra::{DefaultAllocator, Dim, OMatrix, OVector, U1};
 use phorce_core::block::{Block, LinearPart, StateKind, Workspace};
 use phorce_core::port::{Causality, Joint, PortDef, PortSpec};
@@ -29,6 +31,29 @@ where
     pub(crate) mass: OMatrix<f64, D, D>,
     /// A zero joint vector (RNEA's acceleration for the bias `Cq̇ + g`).
     pub(crate) zero: OVector<f64, D>,
+    /// What `data` holds that depends on the configuration only, and at which `q`
+    /// ([`RobotWork::holds`]): the cache of a Drake context or of Pinocchio's `Data`, in the
+    /// caller's workspace, never in a block.
+    memo: Memo,
+    memo_q: OVector<f64, D>,
+}
+
+/// The configuration-only results a [`RobotWork`]'s data holds at its `memo_q`.
+///
+/// An evaluation at the same `q` (bit for bit) reuses them and gives the result of a fresh
+/// computation bit for bit; any algorithm that writes other placements into the data drops
+/// them ([`RobotWork::forget`]). An integrator's stages at frozen positions (the IMEX kick,
+/// [`phorce_core::integrators::Imex`]) evaluate the robot at one `q` with several
+/// velocities.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Memo {
+    /// Nothing.
+    None,
+    /// The placements and the articulated-body inertias of [`aba`]
+    /// (its configuration-only half, `articulated_inertias` in `algorithms/aba.rs`).
+    Articulated,
+    /// The world-aligned Jacobian of a frame in `data.jacobian`, and the placements.
+    Jacobian(FrameId),
 }
 
 impl<D: Dim> RobotWork<D>
@@ -44,7 +69,33 @@ where
             tau: OVector::<f64, D>::zeros_generic(d, U1),
             mass: OMatrix::<f64, D, D>::zeros_generic(d, d),
             zero: OVector::<f64, D>::zeros_generic(d, U1),
+            memo: Memo::None,
+            memo_q: OVector::<f64, D>::zeros_generic(d, U1),
         }
+    }
+
+    /// Whether the data holds `what` at the configuration in `self.q` (compared bit for
+    /// bit: `0.0` and `-0.0` differ, a NaN matches nothing but its own bits).
+    pub(crate) fn holds(&self, what: Memo) -> bool {
+        self.memo == what
+            && what != Memo::None
+            && self
+                .memo_q
+                .iter()
+                .zip(self.q.iter())
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+    }
+
+    /// Records that the data now holds `what` at the configuration in `self.q`.
+    pub(crate) fn remember(&mut self, what: Memo) {
+        self.memo_q.copy_from(&self.q);
+        self.memo = what;
+    }
+
+    /// Drops what [`Self::remember`] recorded (before an algorithm writes placements of
+    /// another configuration into the data).
+    pub(crate) fn forget(&mut self) {
+        self.memo = Memo::None;
     }
 }
 
@@ -239,6 +290,7 @@ where
         let nq = self.model.nq();
         w.q.as_mut_slice().copy_from_slice(&x[..nq]);
         w.v.as_mut_slice().copy_from_slice(&x[nq..]);
+        w.forget();
         // Sizes match by construction; a failure would be a bug, reported as NaN, not a panic.
         let t = kinetic_energy(&self.model, &mut w.data, &w.q, &w.v).unwrap_or(f64::NAN);
         let v = potential_energy(&self.model, &mut w.data, &w.q).unwrap_or(f64::NAN);
@@ -264,12 +316,24 @@ where
         }
         dx[..nq].copy_from_slice(&x[nq..]);
         let Some(a) = &self.armature else {
+            // ABA; its configuration-only half is reused at a configuration seen last
+            // (bit for bit the same result).
+            if w.holds(Memo::Articulated) {
+                aba_from_inertias(&self.model, &mut w.data, &w.v, &w.tau);
+                dx[nq..].copy_from_slice(w.data.ddq.as_slice());
+                return;
+            }
+            w.forget();
             match aba(&self.model, &mut w.data, &w.q, &w.v, &w.tau) {
-                Ok(ddq) => dx[nq..].copy_from_slice(ddq.as_slice()),
+                Ok(ddq) => {
+                    dx[nq..].copy_from_slice(ddq.as_slice());
+                    w.remember(Memo::Articulated);
+                }
                 Err(_) => dx[nq..].fill(f64::NAN),
             }
             return;
         };
+        w.forget();
         // (M(q) + B) q̈ = τ − (Cq̇ + g).
         let ok = match rnea(&self.model, &mut w.data, &w.q, &w.v, &w.zero) {
             Ok(bias) => {
@@ -302,12 +366,21 @@ where
         let (nq, nv) = (self.model.nq(), self.model.nv());
         let (nx, nu) = (nq + nv, nv * self.ports.len());
         w.q.as_mut_slice().copy_from_slice(&x[..nq]);
-        let ok = match crba(&self.model, &mut w.data, &w.q) {
-            Ok(m) => {
-                w.mass.copy_from(m);
-                true
+        // The placements of the last derivative at this `q` serve (bit for bit the same `M`;
+        // the CRBA writes none, so they stay valid); else the CRBA's own pass replaces some.
+        let ok = if w.holds(Memo::Articulated) {
+            w.mass
+                .copy_from(crba_from_placements(&self.model, &mut w.data));
+            true
+        } else {
+            w.forget();
+            match crba(&self.model, &mut w.data, &w.q) {
+                Ok(m) => {
+                    w.mass.copy_from(m);
+                    true
+                }
+                Err(_) => false,
             }
-            Err(_) => false,
         };
         // The drives' reflected rotor inertia belongs to the link inertia (`M(q) + diag(a)`,
         // as the dynamics this block integrates).
@@ -422,6 +495,13 @@ where
         ws: &mut Workspace,
     ) {
         RobotWork::with(&self.model, ws, |w| self.linear_part_with(x, part, w));
+    }
+
+    /// The positions: `q̇ = q̇` is the declared `A`'s row, and reads no input.
+    fn exact_linear_rows(&self, rows: &mut [bool]) {
+        if self.has_linear_part() {
+            rows[..self.model.nq()].fill(true);
+        }
     }
 
     fn state_label(&self, index: usize) -> String {
