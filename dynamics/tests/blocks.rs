@@ -654,7 +654,7 @@ fn a_repeated_configuration_reuses_the_workspace_bit_for_bit() {
     let _env = wire_environment(
         &mut b,
         "env",
-        EnvironmentBlock::new(spring.clone()),
+        EnvironmentBlock::new(spring),
         robot,
         RigidBodyBlock::JOINT,
         &model,
@@ -741,7 +741,7 @@ fn a_repeated_configuration_reuses_the_workspace_bit_for_bit() {
     let twist = &jac * &qdc;
     let pose = EnvironmentBlock::<SpringDamper>::pose_from_state(&c[14..]);
     let wrench = spring.contact(&pose, &twist).wrench;
-    let residual = (&tau - jac.transpose() * &wrench).amax();
+    let residual = (&tau - jac.transpose() * wrench).amax();
     assert!(
         residual <= 1e-9 * tau.amax().max(1.0),
         "RNEA(q, q̇, q̈) is not J(q)ᵀF: residual {residual}"
