@@ -254,6 +254,16 @@ pub trait Block: Send + Sync {
     /// (a robot's placements and articulated inertias).
     fn exact_linear_rows(&self, _rows: &mut [bool]) {}
 
+    /// Whether the declared linear part ([`Block::linear_part`]) is the same at every
+    /// `(t, x)` (a spring, a damper, a rotor); `false` (the default) is always correct.
+    ///
+    /// A diagram keeps, from one composition of its linear part to the next, the unit
+    /// columns whose propagation meets only such parts and unmodulated elements (see
+    /// [`crate::diagram::Diagram`]); the result is the same bit for bit.
+    fn linear_part_is_constant(&self) -> bool {
+        false
+    }
+
     /// [`Block::derivative`] and [`Block::observe`] at the same `(t, x, u)` in one call, for
     /// integrators that book the ledger at their stages: the same values as the two calls
     /// one after the other (the default), but a composite evaluates its interconnection

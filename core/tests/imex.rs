@@ -517,3 +517,266 @@ fn an_exact_row_is_held_over_the_kick() {
         );
     }
 }
+
+/// A spring `ẋ = u` (flow in), `y = k x` (effort out) that declares its linear part
+/// constant ([`Block::linear_part_is_constant`]); or, not `constant`, the stiffening spring
+/// `y = k x (1 + x²)`, whose declared `C = k (1 + 3x²)` changes with `x`.
+struct ConstSpring {
+    k: f64,
+    constant: bool,
+}
+
+impl Block for ConstSpring {
+    fn ports(&self) -> &[phorce_core::port::PortSpec] {
+        static P: std::sync::OnceLock<Vec<phorce_core::port::PortSpec>> =
+            std::sync::OnceLock::new();
+        P.get_or_init(|| {
+            vec![phorce_core::port::PortSpec::of::<Scalar>(
+                "p",
+                1,
+                phorce_core::port::Causality::FlowIn,
+            )]
+        })
+    }
+    fn state_dim(&self) -> usize {
+        1
+    }
+    fn storage(&self, x: &[f64]) -> f64 {
+        let x2 = x[0] * x[0];
+        if self.constant {
+            0.5 * self.k * x2
+        } else {
+            self.k * (0.5 * x2 + 0.25 * x2 * x2)
+        }
+    }
+    fn output(&self, _t: f64, x: &[f64], _u: &[f64], y: &mut [f64], _s: &mut [f64]) {
+        y[0] = if self.constant {
+            self.k * x[0]
+        } else {
+            self.k * x[0] * (1.0 + x[0] * x[0])
+        };
+    }
+    fn derivative(&self, _t: f64, _x: &[f64], u: &[f64], dx: &mut [f64], _s: &mut [f64]) {
+        dx[0] = u[0];
+    }
+    fn dissipation(&self, _t: f64, _x: &[f64], _u: &[f64], _s: &mut [f64]) -> f64 {
+        0.0
+    }
+    fn has_linear_part(&self) -> bool {
+        true
+    }
+    fn linear_part(
+        &self,
+        _t: f64,
+        x: &[f64],
+        p: LinearPart<'_>,
+        _s: &mut [f64],
+        _w: &mut Workspace,
+    ) {
+        let c = if self.constant {
+            self.k
+        } else {
+            self.k * (1.0 + 3.0 * x[0] * x[0])
+        };
+        p.b[0] = 1.0;
+        p.c[0] = c;
+        p.q[0] = c;
+    }
+    fn linear_part_is_constant(&self) -> bool {
+        self.constant
+    }
+}
+
+/// A conductance `y = u / (c (1 + z²))` (effort in, flow out, feedthrough) whose coefficient
+/// is its own state `z` (`ż = 0`), so its declared linear part (`D`) is not constant; with
+/// `constant`, `z` is ignored (`y = u / c`) and the part declares itself constant.
+struct Conductance {
+    c: f64,
+    constant: bool,
+}
+
+impl Conductance {
+    fn gain(&self, z: f64) -> f64 {
+        if self.constant {
+            1.0 / self.c
+        } else {
+            1.0 / (self.c * (1.0 + z * z))
+        }
+    }
+}
+
+impl Block for Conductance {
+    fn ports(&self) -> &[phorce_core::port::PortSpec] {
+        static P: std::sync::OnceLock<Vec<phorce_core::port::PortSpec>> =
+            std::sync::OnceLock::new();
+        P.get_or_init(|| {
+            vec![phorce_core::port::PortSpec::of::<Scalar>(
+                "p",
+                1,
+                phorce_core::port::Causality::EffortIn,
+            )]
+        })
+    }
+    fn state_dim(&self) -> usize {
+        1
+    }
+    fn has_feedthrough(&self) -> bool {
+        true
+    }
+    fn storage(&self, _x: &[f64]) -> f64 {
+        0.0
+    }
+    fn output(&self, _t: f64, x: &[f64], u: &[f64], y: &mut [f64], _s: &mut [f64]) {
+        y[0] = self.gain(x[0]) * u[0];
+    }
+    fn derivative(&self, _t: f64, _x: &[f64], _u: &[f64], dx: &mut [f64], _s: &mut [f64]) {
+        dx[0] = 0.0;
+    }
+    fn dissipation(&self, _t: f64, x: &[f64], u: &[f64], _s: &mut [f64]) -> f64 {
+        self.gain(x[0]) * u[0] * u[0]
+    }
+    fn has_linear_part(&self) -> bool {
+        true
+    }
+    fn linear_part(
+        &self,
+        _t: f64,
+        x: &[f64],
+        p: LinearPart<'_>,
+        _s: &mut [f64],
+        _w: &mut Workspace,
+    ) {
+        p.d[0] = self.gain(x[0]);
+    }
+    fn linear_part_is_constant(&self) -> bool {
+        self.constant
+    }
+}
+
+/// The unit columns a diagram's workspace keeps from one composition of the linear part to
+/// the next give, at every state, the composition of a fresh workspace bit for bit, and the
+/// closed forms: spring 1 on a conductance whose coefficient is a state (`ẋ₁ = −k₁x₁/(c₁(1 +
+/// z²))`: its column meets a part that is not constant, so it is not kept), spring 2 through
+/// a transformer modulated by `z` onto a constant conductance (`ẋ₂ = −m²k₂x₂/c₂`, `m = 1 + z`:
+/// its column meets a modulated element, so it is not kept either), and a stiffening spring 3
+/// on a constant conductance (`ẋ₃ = −k₃(1 + 3x₃²)x₃/c₃` linearised: its own `C` changes); and
+/// spring 4 on a constant conductance (`ẋ₄ = −k₄x₄/c₄`: constant all the way, the kept one).
+#[test]
+fn the_kept_columns_of_the_linear_part_are_those_of_a_fresh_composition() {
+    use phorce_core::diagram::Modulation;
+    use phorce_core::port::PortDef;
+    let (k1, c1, k2, c2) = (3.0, 2.0, 5.0, 4.0);
+    let mut b = DiagramBuilder::new();
+    let spring = |k: f64, constant: bool| ConstSpring { k, constant };
+    let s1 = b.add("spring-1", spring(k1, true));
+    let g1 = b.add(
+        "conductance-1",
+        Conductance {
+            c: c1,
+            constant: false,
+        },
+    );
+    let s2 = b.add("spring-2", spring(k2, true));
+    let (k3, c3) = (7.0, 0.5);
+    let s3 = b.add("spring-3", spring(k3, false));
+    let g3 = b.add(
+        "conductance-3",
+        Conductance {
+            c: c3,
+            constant: true,
+        },
+    );
+    b.feedback(
+        "loop-3",
+        s3.port(PortDef::<_, Scalar>::new(0)),
+        g3.port(PortDef::<_, Scalar>::new(0)),
+    );
+    let (k4, c4) = (2.0, 8.0);
+    let s4 = b.add("spring-4", spring(k4, true));
+    let g4 = b.add(
+        "conductance-4",
+        Conductance {
+            c: c4,
+            constant: true,
+        },
+    );
+    b.feedback(
+        "loop-4",
+        s4.port(PortDef::<_, Scalar>::new(0)),
+        g4.port(PortDef::<_, Scalar>::new(0)),
+    );
+    let g2 = b.add(
+        "conductance-2",
+        Conductance {
+            c: c2,
+            constant: true,
+        },
+    );
+    b.feedback(
+        "loop-1",
+        s1.port(PortDef::<_, Scalar>::new(0)),
+        g1.port(PortDef::<_, Scalar>::new(0)),
+    );
+    b.transformer(
+        "lever",
+        s2.port(PortDef::<_, Scalar>::new(0)),
+        g2.port(PortDef::<_, Scalar>::new(0)),
+        Modulation::modulated(move |ctx, mut out| out[(0, 0)] = 1.0 + ctx.state(g1)[0]),
+    );
+    let d = b.build().unwrap();
+    assert!(
+        !d.workspace().is_none(),
+        "a constant part: the diagram keeps columns"
+    );
+    let nx = d.state_dim();
+    let compose = |x: &[f64], ws: &mut Workspace| {
+        let mut part = vec![0.0; LinearPart::len(nx, 0)];
+        let mut scratch = vec![0.0; d.linear_scratch_len()];
+        d.linear_state_part(
+            0.0,
+            x,
+            LinearPart::split(&mut part, nx, 0),
+            &mut scratch,
+            ws,
+        );
+        part.truncate(nx * nx);
+        part
+    };
+    let mut kept = d.workspace();
+    for z in [0.0, 0.5, -1.5, 2.0] {
+        // State (x₁, z, x₂, x₃, ·, x₄, ·, ·) in the order the parts were added (springs 3 and
+        // 4 and their conductances before conductance 2); the conductances' states are their
+        // coefficients.
+        let x3 = 0.2 * z;
+        let x = [0.3, z, -0.7, x3, 0.0, 0.1 * z, 0.0, 0.0];
+        let a = compose(&x, &mut kept);
+        assert_eq!(
+            a.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            compose(&x, &mut d.workspace())
+                .iter()
+                .map(|v| v.to_bits())
+                .collect::<Vec<_>>(),
+            "z = {z}"
+        );
+        let m = 1.0 + z;
+        let want1 = -k1 / (c1 * (1.0 + z * z));
+        let want2 = -m * m * k2 / c2;
+        assert!(
+            (a[0] - want1).abs() <= 1e-15 * want1.abs(),
+            "z = {z}: {} vs {want1}",
+            a[0]
+        );
+        assert!(
+            (a[2 * nx + 2] - want2).abs() <= 1e-15 * want2.abs().max(1.0),
+            "z = {z}: {} vs {want2}",
+            a[2 * nx + 2]
+        );
+        let want3 = -k3 * (1.0 + 3.0 * x3 * x3) / c3;
+        assert!(
+            (a[3 * nx + 3] - want3).abs() <= 1e-15 * want3.abs(),
+            "z = {z}: {} vs {want3}",
+            a[3 * nx + 3]
+        );
+        assert_eq!(a[5 * nx + 5], -k4 / c4, "z = {z}");
+    }
+}

@@ -747,3 +747,76 @@ fn a_repeated_configuration_reuses_the_workspace_bit_for_bit() {
         "RNEA(q, q̇, q̈) is not J(q)ᵀF: residual {residual}"
     );
 }
+
+/// The composed linear part of the flexible robot on a wall, with a workspace that keeps the
+/// unit columns whose propagation meets only constant parts (the springs' and the rotors':
+/// [`Block::linear_part_is_constant`]) from one composition to the next, is the one a fresh
+/// workspace composes, bit for bit, at states that differ in every coordinate (so the
+/// links' `M(q)⁻¹` and the contact Jacobian, which the kept columns must not carry, change);
+/// with and without the exported input's columns.
+#[test]
+fn the_kept_linear_columns_give_a_fresh_composition_bit_for_bit() {
+    use phorce_core::block::{LinearPart, Workspace};
+    let fjm = flexible();
+    let model = fjm.rigid().clone();
+    let ee = model.frame_id("lwr3_ee").unwrap();
+    let mut data = RobotData::new(&model);
+    let pose0 = frame_pose(&model, &mut data, &DVector::from_row_slice(&q0()), ee).unwrap();
+    let mut b = DiagramBuilder::new();
+    let h = add_flexible_joint_robot(&mut b, "robot/", &fjm, true).unwrap();
+    b.export(
+        "tau_m",
+        h.motor.port(phorce_dynamics::blocks::MotorBlock::DRIVE),
+    );
+    // The wall at the frame's height with damping: the contact's D is in the linear part.
+    let floor = Wall::try_new(pose0.translation.vector, Vector3::z(), 5e3, 20.0).unwrap();
+    wire_environment(
+        &mut b,
+        "floor",
+        EnvironmentBlock::new(floor),
+        h.link,
+        RigidBodyBlock::EXTERNAL,
+        &model,
+        ee,
+    )
+    .unwrap();
+    let d = b.build().unwrap();
+    let (nx, nu) = (d.state_dim(), 7);
+    let state = |s: f64| {
+        let mut x = vec![0.0; nx];
+        for i in 0..7 {
+            x[i] = q0()[i] + s * (0.1 + 0.05 * i as f64);
+            x[7 + i] = QD0[i] * (1.0 + s);
+            x[14 + i] = 1e-3 * s * (i as f64 - 3.0);
+            x[21 + i] = x[i] + x[14 + i];
+            x[28 + i] = -QD0[i] * s;
+        }
+        let q = DVector::from_row_slice(&x[..7]);
+        let pose = frame_pose(&model, &mut RobotData::new(&model), &q, ee).unwrap();
+        EnvironmentBlock::<Wall>::state_from_pose(&pose, &mut x[35..]);
+        x
+    };
+    let compose = |x: &[f64], ws: &mut Workspace, inputs: bool| {
+        let mut part = vec![0.0; LinearPart::len(nx, nu)];
+        let mut scratch = vec![0.0; d.linear_scratch_len()];
+        let lp = LinearPart::split(&mut part, nx, nu);
+        if inputs {
+            d.linear_part(0.0, x, lp, &mut scratch, ws);
+        } else {
+            d.linear_state_part(0.0, x, lp, &mut scratch, ws);
+            part.truncate(nx * nx);
+        }
+        part.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+    };
+    let mut kept = d.workspace();
+    for (k, s) in [0.0, 0.3, -0.5, 0.8].into_iter().enumerate() {
+        let x = state(s);
+        for inputs in [false, true] {
+            assert_eq!(
+                compose(&x, &mut kept, inputs),
+                compose(&x, &mut d.workspace(), inputs),
+                "state {k}, inputs {inputs}"
+            );
+        }
+    }
+}

@@ -101,7 +101,8 @@ pub struct Diagram {
     pub(crate) mod_len: usize,
     child_len: usize,
     offsets: Vec<(usize, usize)>,
-    /// Whether some part declares a workspace.
+    /// Whether some part or modulation declares a workspace, or some part a constant linear
+    /// part (whose propagated columns the workspace keeps).
     needs_workspace: bool,
     /// Per part, the offset of its linear part's matrices in the scratch of
     /// [`Diagram::linear_into`] (`None`: it declares none), and their total length.
@@ -109,6 +110,9 @@ pub struct Diagram {
     pub(crate) linear_mats: usize,
     /// Per part, whether its outputs depend on its inputs (its `D` can be nonzero).
     pub(crate) feedthrough_parts: Vec<bool>,
+    /// Per part, whether its declared linear part is constant
+    /// ([`Block::linear_part_is_constant`]).
+    pub(crate) constant_parts: Vec<bool>,
 }
 
 /// The workspace of a [`Diagram`]: one per part, in the order of the parts, and one per
@@ -117,6 +121,9 @@ pub struct Diagram {
 struct DiagramWorkspace {
     parts: Vec<Workspace>,
     elements: Vec<Workspace>,
+    /// The propagated unit state columns of the linear part that meet no state-dependent
+    /// matrix ([`Block::linear_part_is_constant`]), kept from one composition to the next.
+    pub(crate) columns: super::linear::ColumnCache,
 }
 
 /// The workspace of part (or element) `i`: its own in `list`, or `none` when the diagram
@@ -149,10 +156,22 @@ fn split_workspaces(ws: &mut Workspace) -> (Option<&mut [Workspace]>, Option<&mu
     }
 }
 
-/// The elements' workspaces in a diagram's workspace.
-pub(crate) fn element_workspaces(ws: &mut Workspace) -> Option<&mut [Workspace]> {
-    ws.get_mut::<DiagramWorkspace>()
-        .map(|w| w.elements.as_mut_slice())
+/// The parts' and elements' workspaces and the column cache of a diagram's workspace.
+pub(crate) fn linear_workspaces(
+    ws: &mut Workspace,
+) -> (
+    Option<&mut [Workspace]>,
+    Option<&mut [Workspace]>,
+    Option<&mut super::linear::ColumnCache>,
+) {
+    match ws.get_mut::<DiagramWorkspace>() {
+        Some(w) => (
+            Some(w.parts.as_mut_slice()),
+            Some(w.elements.as_mut_slice()),
+            Some(&mut w.columns),
+        ),
+        None => (None, None, None),
+    }
 }
 
 struct Buffers<'a> {
@@ -187,7 +206,11 @@ impl Diagram {
                         ..
                     })
                 )
-            });
+            })
+            // The kept columns of the linear part live in the workspace.
+            || parts
+                .iter()
+                .any(|p| p.block.has_linear_part() && p.block.linear_part_is_constant());
         let ports = exports.iter().map(|e| e.spec.clone()).collect();
         let mut linear_mats = 0;
         let linear_offsets = parts
@@ -201,6 +224,10 @@ impl Diagram {
             })
             .collect();
         let feedthrough_parts = parts.iter().map(|p| p.block.has_feedthrough()).collect();
+        let constant_parts = parts
+            .iter()
+            .map(|p| p.block.has_linear_part() && p.block.linear_part_is_constant())
+            .collect();
         Self {
             parts,
             elements,
@@ -217,6 +244,7 @@ impl Diagram {
             linear_offsets,
             linear_mats,
             feedthrough_parts,
+            constant_parts,
         }
     }
 
@@ -521,6 +549,17 @@ impl Block for Diagram {
         n
     }
 
+    /// Constant when every declaring part is and no element is modulated.
+    fn linear_part_is_constant(&self) -> bool {
+        self.parts
+            .iter()
+            .all(|p| !p.block.has_linear_part() || p.block.linear_part_is_constant())
+            && self
+                .elements
+                .iter()
+                .all(|el| !matches!(el.kind, ElementKind::TwoPort { .. }))
+    }
+
     fn exact_linear_rows(&self, rows: &mut [bool]) {
         // A part's exact row reads no input, so the interconnection leaves it exact.
         for p in &self.parts {
@@ -632,7 +671,9 @@ impl Block for Diagram {
         self.observe(t, x, u, weight, scratch, rows, first)
     }
 
-    /// One workspace per part when some part declares one ([`Workspace::none`] otherwise).
+    /// One workspace per part and per element, and the kept columns of the linear part, when
+    /// some part or modulation declares a workspace or some part a constant linear part
+    /// ([`Workspace::none`] otherwise).
     fn workspace(&self) -> Workspace {
         if !self.needs_workspace {
             return Workspace::none();
@@ -648,6 +689,7 @@ impl Block for Diagram {
                         .map_or_else(Workspace::none, Modulation::workspace)
                 })
                 .collect(),
+            columns: super::linear::ColumnCache::new(self.nx, self.nv),
         })
     }
 

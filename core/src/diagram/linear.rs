@@ -13,15 +13,21 @@
 //! power-conserving interconnection of parts passive in `½xᵀQ_p x` is passive in `½xᵀQx`
 //! (van der Schaft & Jeltsema 2014, sec. 2.4), which is what the IMEX integrator books in.
 //!
+//! A unit column whose propagation meets only parts that declare their linear part constant
+//! ([`crate::block::Block::linear_part_is_constant`]: springs, dampers, rotors) and no
+//! modulated element gives the same propagated inputs at every `(t, x)`; the diagram's
+//! workspace keeps them from one composition to the next, and only the parts' `A e + B u` is
+//! recomputed for it (a part that is not constant, e.g. the links with `M(q)⁻¹`, may receive
+//! it). The result is that of a fresh composition bit for bit.
+//!
 //! # Allocation
 //! None: the parts' matrices and the propagated vectors live in the caller's scratch of
-//! [`crate::block::Block::linear_scratch_len`] values.
+//! [`crate::block::Block::linear_scratch_len`] values, the kept columns in the diagram's
+//! workspace (allocated with it).
 
 use crate::block::{LinearPart, Workspace, port_values_len};
 
-use super::composite::{
-    Diagram, Element, ElementKind, element_workspaces, part_workspaces, part_ws,
-};
+use super::composite::{Diagram, Element, ElementKind, linear_workspaces, part_ws};
 use super::schedule::Step;
 
 /// `y[..rows] += M[.., col] · s` for the column-major `rows × cols` matrix `m`.
@@ -59,6 +65,48 @@ fn reads_zero(el: &Element, m: usize, y: &[f64]) -> bool {
                 zero(*determining)
             }
         }
+    }
+}
+
+/// The unit state columns of a diagram's linear part whose propagation met only constant
+/// parts ([`crate::block::Block::linear_part_is_constant`]) and unmodulated elements: their
+/// propagated inputs `u` and outputs `y`, the same at every `(t, x)`, kept in the diagram's
+/// workspace from one [`Diagram::linear_into`] to the next. Only the parts' `B u` is then
+/// recomputed for such a column (the `B` of a part that is not constant changes).
+#[derive(Debug)]
+pub(crate) struct ColumnCache {
+    /// The diagram whose columns these are (its parts' address): a workspace used with
+    /// another diagram, a clone among them, starts afresh.
+    owner: usize,
+    nv: usize,
+    kept: Vec<bool>,
+    u: Vec<f64>,
+    y: Vec<f64>,
+}
+
+impl ColumnCache {
+    /// Room for `nx` columns of `nv` values (nothing kept yet).
+    pub(crate) fn new(nx: usize, nv: usize) -> Self {
+        Self {
+            owner: 0,
+            nv,
+            kept: vec![false; nx],
+            u: vec![0.0; nx * nv],
+            y: vec![0.0; nx * nv],
+        }
+    }
+
+    /// The cache for `diagram`: emptied first when it was another's (or has other sizes).
+    fn of(&mut self, diagram: &Diagram) -> Option<&mut Self> {
+        if self.kept.len() != diagram.nx || self.nv != diagram.nv {
+            return None;
+        }
+        let owner = diagram.parts.as_ptr() as usize;
+        if self.owner != owner {
+            self.kept.fill(false);
+            self.owner = owner;
+        }
+        Some(self)
     }
 }
 
@@ -106,12 +154,14 @@ impl Diagram {
         ws: &mut Workspace,
     ) {
         let (mods, rest) = scratch.split_at_mut(self.mod_len);
-        self.modulations(t, x, mods, element_workspaces(ws));
+        let (mut parts_ws, elements_ws, cache) = linear_workspaces(ws);
+        let mut cache = cache.and_then(|c| c.of(self));
+        self.modulations(t, x, mods, elements_ws);
         let (mats, rest) = rest.split_at_mut(self.linear_mats);
         let (u, rest) = rest.split_at_mut(self.nv);
         let (y, child) = rest.split_at_mut(self.nv);
         // Each declaring part's matrices, at its offset in `mats`.
-        let (mut parts_ws, mut none) = (part_workspaces(ws), Workspace::none());
+        let mut none = Workspace::none();
         for (i, (p, off)) in self.parts.iter().zip(&self.linear_offsets).enumerate() {
             if let Some(o) = *off {
                 let len = LinearPart::len(p.nx, p.nv);
@@ -152,7 +202,22 @@ impl Diagram {
                 if a_col.iter().chain(c_col).all(|v| *v == 0.0) {
                     continue;
                 }
-                self.propagate(&mut prop, Some((home, local)), None);
+                match cache.as_deref_mut() {
+                    Some(c) if c.kept[col] => {
+                        let r = col * c.nv..(col + 1) * c.nv;
+                        prop.u.copy_from_slice(&c.u[r.clone()]);
+                        prop.y.copy_from_slice(&c.y[r]);
+                    }
+                    keep => {
+                        let varying = self.propagate(&mut prop, Some((home, local)), None);
+                        if let (Some(c), false) = (keep, varying) {
+                            let r = col * c.nv..(col + 1) * c.nv;
+                            c.u[r.clone()].copy_from_slice(prop.u);
+                            c.y[r].copy_from_slice(prop.y);
+                            c.kept[col] = true;
+                        }
+                    }
+                }
                 self.write_column(
                     &prop,
                     Some((home, local)),
@@ -165,7 +230,7 @@ impl Diagram {
         }
         if inputs {
             for k in 0..ne {
-                self.propagate(&mut prop, None, Some(k));
+                let _ = self.propagate(&mut prop, None, Some(k));
                 self.write_column(&prop, None, &mut out.b[k * nx..(k + 1) * nx]);
                 self.write_exports(&prop, &mut out.d[k * ne..(k + 1) * ne]);
             }
@@ -173,13 +238,17 @@ impl Diagram {
     }
 
     /// Propagates the unit state `state = (part, local index)` or the unit exported input
-    /// `input` through the schedule: the parts' outputs `y` and inputs `u`.
+    /// `input` through the schedule: the parts' outputs `y` and inputs `u`. Returns whether
+    /// the propagation met a matrix that may depend on `(t, x)`: the `C` or `D` of a part
+    /// whose linear part is not constant, read with a nonzero value, or a modulated element
+    /// that resolved nonzero outputs.
     fn propagate(
         &self,
         b: &mut Propagation<'_>,
         state: Option<(usize, usize)>,
         input: Option<usize>,
-    ) {
+    ) -> bool {
+        let mut varying = false;
         let mut k = input.unwrap_or(usize::MAX);
         for e in &self.exports {
             b.u[e.off..e.off + e.spec.dim].fill(0.0);
@@ -197,17 +266,21 @@ impl Diagram {
                     let p = &self.parts[pi];
                     let (nxp, nvp) = (p.nx, p.nv);
                     let yp = &mut b.y[p.v_off..p.v_off + nvp];
+                    let constant = self.constant_parts[pi];
                     match state {
                         Some((home, local)) if home == pi => {
                             let c = &b.mats[o + nxp * nxp + nxp * nvp..][..nvp * nxp];
                             yp.copy_from_slice(&c[local * nvp..(local + 1) * nvp]);
+                            varying |= !constant;
                         }
                         _ => yp.fill(0.0),
                     }
                     // Without feedthrough `D = 0`, and the inputs may not be resolved yet.
                     if self.feedthrough_parts[pi] {
                         let d = &b.mats[o + nxp * nxp + 2 * nxp * nvp..][..nvp * nvp];
-                        add_mul(yp, d, nvp, &b.u[p.v_off..p.v_off + nvp]);
+                        let up = &b.u[p.v_off..p.v_off + nvp];
+                        varying |= !constant && up.iter().any(|v| *v != 0.0);
+                        add_mul(yp, d, nvp, up);
                     }
                 }
                 Step::Resolve { element, member } => {
@@ -219,11 +292,13 @@ impl Diagram {
                             *v = 0.0;
                         }
                     } else {
+                        varying |= matches!(el.kind, ElementKind::TwoPort { .. });
                         super::composite::resolve(el, member, b.y, b.u, b.mods);
                     }
                 }
             }
         }
+        varying
     }
 
     /// `dst = Σ_p (A_p e + B_p u_p)` (the column of `A` or `B`) after [`Self::propagate`];

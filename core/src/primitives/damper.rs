@@ -112,6 +112,9 @@ impl<S: PortSpace> Block for Damper<S> {
         // y = D u: no state, only the feedthrough.
         part.d.copy_from_slice(self.d.as_slice());
     }
+    fn linear_part_is_constant(&self) -> bool {
+        true
+    }
     fn dissipation(&self, _t: f64, _x: &[f64], u: &[f64], _scratch: &mut [f64]) -> f64 {
         let n = self.d.nrows();
         let mut d = 0.0;

@@ -209,6 +209,11 @@ impl<D: Dim> Block for JointSpringBlock<D> {
         }
     }
 
+    /// Constant: the stiffness and damping are parameters.
+    fn linear_part_is_constant(&self) -> bool {
+        true
+    }
+
     fn state_label(&self, index: usize) -> String {
         format!("phi[{index}]")
     }

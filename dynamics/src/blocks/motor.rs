@@ -139,6 +139,11 @@ impl<D: Dim> Block for MotorBlock<D> {
         }
     }
 
+    /// Constant: the rotor inertias are parameters.
+    fn linear_part_is_constant(&self) -> bool {
+        true
+    }
+
     /// The rotor angles: `θ̇ = θ̇` is the declared `A`'s row, and reads no input.
     fn exact_linear_rows(&self, rows: &mut [bool]) {
         rows[..self.inertia.len()].fill(true);
