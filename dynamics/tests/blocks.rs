@@ -311,9 +311,13 @@ fn environment_through_the_jacobian_conserves_power() {
     assert!(dp < 1e-5 && dr < 1e-5, "pose drift {dp:e} m, {dr:e} rad");
 }
 
-/// The flexible-joint robot with an environment on the links' `external` port.
-#[test]
-fn flexible_robot_with_environment_composes() {
+/// The flexible LWR III with a damped wall (5 kN/m, 20 N·s/m) at its frame's height in the
+/// initial configuration, on the links' `external` port; its model and frame.
+fn flexible_on_a_wall() -> (
+    phorce_core::diagram::Diagram,
+    RobotModel<Dyn>,
+    phorce_dynamics::FrameId,
+) {
     let fjm = flexible();
     let model = fjm.rigid().clone();
     let ee = model.frame_id("lwr3_ee").unwrap();
@@ -337,6 +341,20 @@ fn flexible_robot_with_environment_composes() {
     )
     .unwrap();
     let d = b.build().unwrap();
+    (d, model, ee)
+}
+
+/// The flexible-joint robot with an environment on the links' `external` port.
+#[test]
+fn flexible_robot_with_environment_composes() {
+    let (d, model, ee) = flexible_on_a_wall();
+    let pose0 = frame_pose(
+        &model,
+        &mut RobotData::new(&model),
+        &DVector::from_row_slice(&q0()),
+        ee,
+    )
+    .unwrap();
     assert_eq!(d.state_dim(), 35 + 7);
     let mut x = vec![0.0; 42];
     x[..7].copy_from_slice(&q0());
@@ -757,30 +775,7 @@ fn a_repeated_configuration_reuses_the_workspace_bit_for_bit() {
 #[test]
 fn the_kept_linear_columns_give_a_fresh_composition_bit_for_bit() {
     use phorce_core::block::{LinearPart, Workspace};
-    let fjm = flexible();
-    let model = fjm.rigid().clone();
-    let ee = model.frame_id("lwr3_ee").unwrap();
-    let mut data = RobotData::new(&model);
-    let pose0 = frame_pose(&model, &mut data, &DVector::from_row_slice(&q0()), ee).unwrap();
-    let mut b = DiagramBuilder::new();
-    let h = add_flexible_joint_robot(&mut b, "robot/", &fjm, true).unwrap();
-    b.export(
-        "tau_m",
-        h.motor.port(phorce_dynamics::blocks::MotorBlock::DRIVE),
-    );
-    // The wall at the frame's height with damping: the contact's D is in the linear part.
-    let floor = Wall::try_new(pose0.translation.vector, Vector3::z(), 5e3, 20.0).unwrap();
-    wire_environment(
-        &mut b,
-        "floor",
-        EnvironmentBlock::new(floor),
-        h.link,
-        RigidBodyBlock::EXTERNAL,
-        &model,
-        ee,
-    )
-    .unwrap();
-    let d = b.build().unwrap();
+    let (d, model, ee) = flexible_on_a_wall();
     let (nx, nu) = (d.state_dim(), 7);
     let state = |s: f64| {
         let mut x = vec![0.0; nx];

@@ -78,7 +78,11 @@ pub(crate) struct Export {
 /// [`Block::linear_part`] hand each part and each modulating function its own. The plain
 /// methods (without a workspace) give each [`Workspace::none`], for which a part or a
 /// modulation that needs a workspace documents its fallback (the robot blocks allocate a
-/// temporary one per call).
+/// temporary one per call). When some part declares a constant linear part
+/// ([`Block::linear_part_is_constant`]) the workspace also keeps the unit columns of the
+/// composed linear part that meet only such parts (see `diagram/linear.rs`): a workspace
+/// belongs to one diagram (used with another, a clone among them, it starts its kept columns
+/// afresh).
 ///
 /// # Clone
 /// A clone shares the blocks (immutable descriptions) and the modulating functions; its state
