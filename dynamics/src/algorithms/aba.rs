@@ -6,7 +6,7 @@ use crate::dims::JointAllocator;
 use crate::error::DynamicsError;
 use crate::model::RobotModel;
 use crate::spatial::{Force, Motion};
-use nalgebra::{DefaultAllocator, Dim, OVector, Storage, Vector, Vector3};
+use nalgebra::{DefaultAllocator, Dim, Matrix6, OVector, Storage, Vector, Vector3, Vector6};
 
 /// Forward dynamics `q̈ = M(q)⁻¹ (τ − C(q, q̇)q̇ − g(q))` by the articulated-body algorithm
 /// (Featherstone 2008, table 7.1), written into [`RobotData::ddq`] and returned.
@@ -70,14 +70,14 @@ where
     for i in (0..model.bodies.len()).rev() {
         let body = &model.bodies[i];
         let s = body.joint.motion_subspace().to_vector();
-        let u_vec = data.ia[i] * s;
+        let u_vec = mul_vec(&data.ia[i], &s);
         let d = s.dot(&u_vec);
         data.u_vec[i] = u_vec;
         data.d_inv[i] = 1.0 / d;
         if let Some(p) = body.parent {
             let ia = data.ia[i] - u_vec * u_vec.transpose() * data.d_inv[i];
             let xf = data.li_m_i[i].force_matrix();
-            let ia_parent = xf * ia * xf.transpose();
+            let ia_parent = mul(&mul(&xf, &ia), &xf.transpose());
             data.ia_art[i] = ia;
             data.ia[p] += ia_parent;
         }
@@ -113,7 +113,7 @@ pub(crate) fn aba_from_inertias<D, SV, ST>(
         data.u_scalar[i] = u;
         if let Some(p) = body.parent {
             let pa = data.pa[i].to_vector()
-                + data.ia_art[i] * data.c_bias[i].to_vector()
+                + mul_vec(&data.ia_art[i], &data.c_bias[i].to_vector())
                 + data.u_vec[i] * (u * data.d_inv[i]);
             let pa_parent = data.li_m_i[i].act_force(&Force::from_vector(&pa));
             data.pa[p] += pa_parent;
@@ -131,6 +131,40 @@ pub(crate) fn aba_from_inertias<D, SV, ST>(
         data.ddq[body.joint.idx_v] = ddq;
         data.a[i] = ai + body.joint.motion_subspace() * ddq;
     }
+}
+
+/// `A x` for 6 × 6 `A`, with the operations of nalgebra's product in their order (`y =
+/// A[:, 0] x₀`, then `y = A[:, j] x_j + y` for `j = 1..6`: its `gemv` for a static size), so
+/// bit for bit the same value, in straight-line code the compiler keeps in registers.
+#[inline(always)]
+fn mul_vec(a: &Matrix6<f64>, x: &Vector6<f64>) -> Vector6<f64> {
+    let a = a.as_slice();
+    let mut y = [0.0; 6];
+    for (yi, ai) in y.iter_mut().zip(&a[..6]) {
+        *yi = ai * x[0];
+    }
+    for j in 1..6 {
+        let (col, xj) = (&a[6 * j..6 * j + 6], x[j]);
+        for (yi, ai) in y.iter_mut().zip(col) {
+            *yi = ai * xj + *yi;
+        }
+    }
+    Vector6::from(y)
+}
+
+/// `A B` for 6 × 6 matrices, column by column as [`mul_vec`] (nalgebra's `gemm` for a
+/// static size is one `gemv` per column of `B`): bit for bit nalgebra's product.
+#[inline(always)]
+fn mul(a: &Matrix6<f64>, b: &Matrix6<f64>) -> Matrix6<f64> {
+    let mut out = Matrix6::zeros();
+    for j in 0..6 {
+        let y = mul_vec(
+            a,
+            &Vector6::from_column_slice(&b.as_slice()[6 * j..6 * j + 6]),
+        );
+        out.set_column(j, &y);
+    }
+    out
 }
 
 #[cfg(test)]
@@ -185,6 +219,27 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    /// The kernels give nalgebra's products bit for bit (their operations, in their order),
+    /// on seeded values spanning sixteen orders of magnitude and both signs.
+    #[test]
+    fn the_six_by_six_kernels_are_nalgebra_s_products_bit_for_bit() {
+        for seed in 0..200 {
+            let m = |k: u64| {
+                let v = values(1000 * seed + k, 36);
+                Matrix6::from_iterator(
+                    v.iter()
+                        .enumerate()
+                        .map(|(i, x)| x * 10f64.powi(((i as i32 * 7 + seed as i32) % 17) - 8)),
+                )
+            };
+            let (a, b) = (m(1), m(2));
+            let x = Vector6::from_iterator(values(7 + seed, 6).iter().copied());
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(mul_vec(&a, &x).as_slice()), bits((a * x).as_slice()));
+            assert_eq!(bits(mul(&a, &b).as_slice()), bits((a * b).as_slice()));
         }
     }
 }
