@@ -134,7 +134,8 @@ pub(crate) fn aba_from_inertias<D, SV, ST>(
 }
 
 /// `A x` for 6 × 6 `A`, with the operations of nalgebra's product in their order (`y =
-/// A[:, 0] x₀`, then `y = A[:, j] x_j + y` for `j = 1..6`: its `gemv` for a static size), so
+/// A[:, 0] x₀`, then `y = A[:, j] x_j + y` for `j = 1..6`, a sum that commutes bit for bit:
+/// its `gemv` for a static size), so
 /// bit for bit the same value, in straight-line code the compiler keeps in registers.
 #[inline(always)]
 fn mul_vec(a: &Matrix6<f64>, x: &Vector6<f64>) -> Vector6<f64> {
@@ -146,7 +147,7 @@ fn mul_vec(a: &Matrix6<f64>, x: &Vector6<f64>) -> Vector6<f64> {
     for j in 1..6 {
         let (col, xj) = (&a[6 * j..6 * j + 6], x[j]);
         for (yi, ai) in y.iter_mut().zip(col) {
-            *yi = ai * xj + *yi;
+            *yi += ai * xj;
         }
     }
     Vector6::from(y)
