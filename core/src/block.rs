@@ -258,7 +258,8 @@ pub trait Block: Send + Sync {
     /// `(t, x)` (a spring, a damper, a rotor); `false` (the default) is always correct.
     ///
     /// A diagram keeps, from one composition of its linear part to the next, the unit
-    /// columns whose propagation meets only such parts and unmodulated elements (see
+    /// columns whose propagation meets only such parts and no two-port element (a
+    /// transformer or gyrator, whose modulus may depend on the state; see
     /// [`crate::diagram::Diagram`]); the result is the same bit for bit.
     fn linear_part_is_constant(&self) -> bool {
         false

@@ -423,7 +423,7 @@ fn a_grown_structure_steps_as_a_fresh_one() {
 /// derivative evaluation.
 struct Pendulum {
     exact: bool,
-    seen: std::sync::Mutex<Vec<f64>>,
+    seen: std::sync::Arc<std::sync::Mutex<Vec<f64>>>,
 }
 
 impl Pendulum {
@@ -433,7 +433,7 @@ impl Pendulum {
     fn new(exact: bool) -> Self {
         Self {
             exact,
-            seen: std::sync::Mutex::new(Vec::new()),
+            seen: std::sync::Arc::default(),
         }
     }
 }
@@ -658,7 +658,7 @@ impl Block for Conductance {
 /// closed forms: spring 1 on a conductance whose coefficient is a state (`ẋ₁ = −k₁x₁/(c₁(1 +
 /// z²))`: its column meets a part that is not constant, so it is not kept), spring 2 through
 /// a transformer modulated by `z` onto a constant conductance (`ẋ₂ = −m²k₂x₂/c₂`, `m = 1 + z`:
-/// its column meets a modulated element, so it is not kept either), and a stiffening spring 3
+/// its column meets a two-port element, so it is not kept either), and a stiffening spring 3
 /// on a constant conductance (`ẋ₃ = −k₃(1 + 3x₃²)x₃/c₃` linearised: its own `C` changes); and
 /// spring 4 on a constant conductance (`ẋ₄ = −k₄x₄/c₄`: constant all the way, the kept one).
 #[test]
@@ -779,4 +779,79 @@ fn the_kept_columns_of_the_linear_part_are_those_of_a_fresh_composition() {
         );
         assert_eq!(a[5 * nx + 5], -k4 / c4, "z = {z}");
     }
+}
+
+/// The same through a diagram of two such pendulums: the diagram marks each part's exact row
+/// at its offset, and the kick holds both angles, bit for bit.
+#[test]
+fn a_diagram_declares_its_parts_exact_rows() {
+    let (a, b) = (Pendulum::new(true), Pendulum::new(true));
+    let (seen_a, seen_b) = (a.seen.clone(), b.seen.clone());
+    let mut builder = DiagramBuilder::new();
+    builder.add("a", a);
+    builder.add("b", b);
+    let d = builder.build().unwrap();
+    let mut rows = vec![false; 4];
+    d.exact_linear_rows(&mut rows);
+    assert_eq!(rows, [true, false, true, false]);
+    let mut sim = Simulation::new(d, Imex::default(), 1e-2, &[0.0, 3.0, 0.0, -2.0]).unwrap();
+    for step in 0..100 {
+        seen_a.lock().unwrap().clear();
+        seen_b.lock().unwrap().clear();
+        sim.step().unwrap();
+        for seen in [&seen_a, &seen_b] {
+            let seen = seen.lock().unwrap();
+            let kick = &seen[1..5];
+            assert!(
+                kick.iter().all(|t| t.to_bits() == kick[0].to_bits()),
+                "step {step}: kick angles {kick:?}"
+            );
+        }
+    }
+}
+
+/// A diagram's linear part is constant when every declaring part's is and no element is a
+/// two-port (even a constant transformer counts, conservatively): constant springs on constant conductances (with a part that declares none
+/// beside them) are; a stiffening spring, or a transformer, makes it not.
+#[test]
+fn a_diagram_is_constant_when_its_parts_are_and_nothing_is_modulated() {
+    use phorce_core::diagram::Modulation;
+    use phorce_core::port::PortDef;
+    let p = PortDef::<_, Scalar>::new(0);
+    let build = |stiffening: bool, lever: bool| {
+        let mut b = DiagramBuilder::new();
+        let s = b.add(
+            "spring",
+            ConstSpring {
+                k: 2.0,
+                constant: !stiffening,
+            },
+        );
+        let g = b.add(
+            "conductance",
+            Conductance {
+                c: 1.0,
+                constant: true,
+            },
+        );
+        b.add("cubic", Cubic);
+        if lever {
+            b.transformer(
+                "lever",
+                s.port(p),
+                g.port(PortDef::<_, Scalar>::new(0)),
+                Modulation::constant(&nalgebra::DMatrix::from_element(1, 1, 2.0)),
+            );
+        } else {
+            b.feedback("loop", s.port(p), g.port(PortDef::<_, Scalar>::new(0)));
+        }
+        b.build().unwrap()
+    };
+    assert!(build(false, false).linear_part_is_constant());
+    assert!(!build(true, false).linear_part_is_constant());
+    assert!(!build(false, true).linear_part_is_constant());
+    assert!(
+        !Pendulum::new(true).linear_part_is_constant(),
+        "the default"
+    );
 }

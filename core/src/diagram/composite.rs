@@ -553,7 +553,8 @@ impl Block for Diagram {
         n
     }
 
-    /// Constant when every declaring part is and no element is modulated.
+    /// Constant when every declaring part is and no element is a two-port (a transformer or
+    /// gyrator: its modulus may depend on the state; a constant one is counted too).
     fn linear_part_is_constant(&self) -> bool {
         self.parts
             .iter()

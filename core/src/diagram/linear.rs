@@ -15,7 +15,7 @@
 //!
 //! A unit column whose propagation meets only parts that declare their linear part constant
 //! ([`crate::block::Block::linear_part_is_constant`]: springs, dampers, rotors) and no
-//! modulated element gives the same propagated inputs at every `(t, x)`; the diagram's
+//! two-port element (a transformer or gyrator, constant or modulated) gives the same propagated inputs at every `(t, x)`; the diagram's
 //! workspace keeps them from one composition to the next, and only the parts' `A e + B u` is
 //! recomputed for it (a part that is not constant, e.g. the links with `M(q)⁻¹`, may receive
 //! it). The result is that of a fresh composition bit for bit.
@@ -69,7 +69,7 @@ fn reads_zero(el: &Element, m: usize, y: &[f64]) -> bool {
 }
 
 /// The unit state columns of a diagram's linear part whose propagation met only constant
-/// parts ([`crate::block::Block::linear_part_is_constant`]) and unmodulated elements: their
+/// parts ([`crate::block::Block::linear_part_is_constant`]) and no two-port element: their
 /// propagated inputs `u` and outputs `y`, the same at every `(t, x)`, kept in the diagram's
 /// workspace from one [`Diagram::linear_into`] to the next. Only the parts' `B u` is then
 /// recomputed for such a column (the `B` of a part that is not constant changes).
@@ -240,7 +240,7 @@ impl Diagram {
     /// Propagates the unit state `state = (part, local index)` or the unit exported input
     /// `input` through the schedule: the parts' outputs `y` and inputs `u`. Returns whether
     /// the propagation met a matrix that may depend on `(t, x)`: the `C` or `D` of a part
-    /// whose linear part is not constant, read with a nonzero value, or a modulated element
+    /// whose linear part is not constant, read with a nonzero value, or a two-port element
     /// that resolved nonzero outputs.
     fn propagate(
         &self,
