@@ -815,3 +815,30 @@ fn the_kept_linear_columns_give_a_fresh_composition_bit_for_bit() {
         }
     }
 }
+
+/// What the robot blocks declare to the IMEX integrator and the diagram: exact rows are the
+/// positions of the links and the rotor angles (their rates are their velocities, `q̇ = v`,
+/// `θ̇ = w`), nothing else; the joint springs and the rotors have constant linear parts, the
+/// links do not (`M(q)`).
+#[test]
+fn the_robot_blocks_declare_their_exact_rows_and_constant_parts() {
+    let (d, _, _) = flexible_on_a_wall();
+    let nx = d.state_dim();
+    let mut rows = vec![false; nx];
+    d.exact_linear_rows(&mut rows);
+    // (q, q̇) of the links, φ of the springs, (θ, θ̇) of the rotors, then the wall's pose.
+    let want: Vec<bool> = (0..nx).map(|i| i < 7 || (21..28).contains(&i)).collect();
+    assert_eq!(rows, want);
+    let fjm = flexible();
+    let spring =
+        phorce_dynamics::blocks::JointSpringBlock::<Dyn>::try_new(fjm.stiffness().as_slice())
+            .unwrap();
+    let motor = phorce_dynamics::blocks::MotorBlock::<Dyn>::try_new(fjm.motor_inertia().as_slice())
+        .unwrap();
+    assert!(spring.linear_part_is_constant() && motor.linear_part_is_constant());
+    assert!(!RigidBodyBlock::new(fjm.rigid().clone()).linear_part_is_constant());
+    assert!(
+        !d.linear_part_is_constant(),
+        "the links' M(q) and the contact Jacobian"
+    );
+}
