@@ -855,3 +855,46 @@ fn a_diagram_is_constant_when_its_parts_are_and_nothing_is_modulated() {
         "the default"
     );
 }
+
+/// A workspace keeps the columns of the diagram it was used with: used with another diagram of
+/// the same shape (here constant springs of other stiffnesses: every column is kept) it
+/// composes that diagram's linear part, not the first one's.
+#[test]
+fn a_workspace_used_with_another_diagram_keeps_none_of_the_first_one_s_columns() {
+    use phorce_core::port::PortDef;
+    let build = |k: f64| {
+        let mut b = DiagramBuilder::new();
+        let s = b.add("spring", ConstSpring { k, constant: true });
+        let g = b.add(
+            "conductance",
+            Conductance {
+                c: 2.0,
+                constant: true,
+            },
+        );
+        b.feedback(
+            "loop",
+            s.port(PortDef::<_, Scalar>::new(0)),
+            g.port(PortDef::<_, Scalar>::new(0)),
+        );
+        b.build().unwrap()
+    };
+    let compose = |d: &Diagram, ws: &mut Workspace| {
+        let nx = d.state_dim();
+        let mut part = vec![0.0; LinearPart::len(nx, 0)];
+        let mut scratch = vec![0.0; d.linear_scratch_len()];
+        d.linear_state_part(
+            0.0,
+            &[0.1, 0.0],
+            LinearPart::split(&mut part, nx, 0),
+            &mut scratch,
+            ws,
+        );
+        part[0]
+    };
+    let (a, b) = (build(3.0), build(5.0));
+    let mut ws = a.workspace();
+    assert_eq!(compose(&a, &mut ws), -1.5);
+    assert_eq!(compose(&b, &mut ws), -2.5, "b with a's workspace");
+    assert_eq!(compose(&a, &mut ws), -1.5, "and a again");
+}
