@@ -767,6 +767,134 @@ mod tests {
         }
     }
 
+    /// `(S(x + εẋ) − S(x − εẋ)) / 2ε` with `ẋ` the block's derivative: the storage's rate along
+    /// the block by central differences, independent of the law's terms that `dissipation`
+    /// sums.
+    fn storage_rate_by_differences(
+        block: &ControllerBlock<Const<7>>,
+        x: &[f64],
+        dx: &[f64],
+    ) -> f64 {
+        let eps = 1e-6;
+        let at =
+            |sign: f64| -> Vec<f64> { x.iter().zip(dx).map(|(a, b)| a + sign * eps * b).collect() };
+        (block.storage(&at(1.0)) - block.storage(&at(-1.0))) / (2.0 * eps)
+    }
+
+    /// Checks `Ṡ = yᵀu − d` at `(x, u)` (the balance the block's docs state: `d` is defined as
+    /// `yᵀu − Ṡ`), with `Ṡ` by central differences of the block's storage along its
+    /// derivative, and the PID integral's rate `ḣ_i = F_d − F_ext` (eq. (8)) against the
+    /// reference and the input by hand. Returns `(Ṡ, yᵀu, d)`.
+    fn check_balance(block: &ControllerBlock<Const<7>>, x: &[f64], u: &[f64]) -> (f64, f64, f64) {
+        let n = 7;
+        let mut scratch = vec![0.0; block.scratch_len()];
+        let (mut y, mut dx) = (vec![0.0; u.len()], vec![0.0; x.len()]);
+        block.output(0.0, x, u, &mut y, &mut scratch);
+        block.derivative(0.0, x, u, &mut dx, &mut scratch);
+        let d = block.dissipation(0.0, x, u, &mut scratch);
+        // The signal ports return zero flows.
+        assert!(y[n..].iter().all(|&v| v == 0.0), "{y:?}");
+        let power: f64 = y.iter().zip(u).map(|(a, b)| a * b).sum();
+        let s_dot = storage_rate_by_differences(block, x, dx.as_slice());
+        // Central differences with ε = 1e-6 along |ẋ| ~ 1: truncation ε²|∂³S| ≲ 1e-10 W,
+        // round-off ε_mach|S|/ε ≲ 1e-9 W for |S| < 10 J (q̄ is solved to 1e-14); the terms
+        // are ~1-100 W, so 1e-7 of their size is far below any term a mutant changes.
+        let scale = 1.0 + power.abs() + s_dot.abs() + d.abs();
+        assert!(
+            (s_dot - (power - d)).abs() <= 1e-7 * scale,
+            "Ṡ = {s_dot}, yᵀu − d = {} (yᵀu = {power}, d = {d})",
+            power - d
+        );
+        let i = block.integral_offset();
+        for k in 0..6 {
+            assert_eq!(
+                dx[i + k],
+                block.reference().wrench[k] - u[n + k],
+                "ḣ_i[{k}]"
+            );
+        }
+        (s_dot, power, d)
+    }
+
+    #[test]
+    fn the_storage_rate_is_the_port_power_less_the_dissipation_for_either_motor_side() {
+        // Motors external: y = −τ_m on u = θ̇.
+        let (block, x, u) = block_at_a_point();
+        let (s_dot, power, d) = check_balance(&block, &x, &u);
+        assert!(power.abs() > 1e-2 && s_dot.abs() > 1e-2, "{power} {s_dot}");
+        // The tank is charged by the damping: d = (1 − β)(…) = 0 inside the limits (eq. (20)).
+        assert!(d.abs() <= 1e-9 * (1.0 + power.abs()), "{d}");
+        assert!(block.has_feedthrough());
+        assert_eq!(block.motor_side(), MotorSide::External);
+        assert_eq!(block.state_dim(), 7 + 6 + 1);
+        let mut kinds = vec![StateKind::Momentum; block.state_dim()];
+        block.state_kinds(&mut kinds);
+        assert!(
+            kinds.iter().all(|k| *k == StateKind::Displacement),
+            "{kinds:?}"
+        );
+
+        // Motor included: the state carries θ̇ (y = θ̇ on u = −τ_J), θ̈ = B⁻¹(τ_m + u) (eq. (3)).
+        let f = flexible();
+        let b = *f.motor_inertia();
+        let ctrl = block.controller().clone();
+        let included =
+            ControllerBlock::try_new(ctrl, *block.reference(), MotorSide::Included).unwrap();
+        assert!(!included.has_feedthrough());
+        assert_eq!(included.motor_side(), MotorSide::Included);
+        assert_eq!(included.state_dim(), 7 + 7 + 6 + 1);
+        let theta_dot = [0.3, -0.2, 0.25, 0.1, -0.4, 0.2, 0.35];
+        let mut xi = vec![0.0; included.state_dim()];
+        included.state_into(&x[..7], &theta_dot, &Vector6::repeat(0.2), 1.5, &mut xi);
+        assert_eq!(&xi[7..14], &theta_dot);
+        assert_eq!(xi[20], 1.5);
+        let (_, power_i, d_i) = check_balance(&included, &xi, &u);
+        assert!(power_i.abs() > 1e-2, "{power_i}");
+        assert!(d_i.abs() <= 1e-9 * (1.0 + power_i.abs()), "{d_i}");
+        let mut scratch = vec![0.0; included.scratch_len()];
+        let (mut y, mut dx) = (vec![0.0; u.len()], vec![0.0; xi.len()]);
+        included.output(0.0, &xi, &u, &mut y, &mut scratch);
+        assert_eq!(&y[..7], &theta_dot, "the output is the state's θ̇");
+        included.derivative(0.0, &xi, &u, &mut dx, &mut scratch);
+        assert_eq!(&dx[..7], &theta_dot, "θ' = θ̇");
+        // τ_m from the external block at the same θ with u_joint = θ̇: its output is −τ_m.
+        let mut ue = u.clone();
+        ue[..7].copy_from_slice(&theta_dot);
+        let mut ye = vec![0.0; u.len()];
+        block.output(0.0, &x, &ue, &mut ye, &mut scratch);
+        for k in 0..7 {
+            let by_hand = (-ye[k] + u[k]) / b[k];
+            assert!(
+                (dx[7 + k] - by_hand).abs() <= 1e-12 * (1.0 + by_hand.abs()),
+                "θ̈[{k}]: {} vs {by_hand}",
+                dx[7 + k]
+            );
+        }
+        // The kinetic energy ½θ̇ᵀBθ̇ is in the storage: S(θ̇) − S(0) at the same θ.
+        let mut x0 = xi.clone();
+        x0[7..14].fill(0.0);
+        let kinetic: f64 = (0..7)
+            .map(|k| 0.5 * b[k] * theta_dot[k] * theta_dot[k])
+            .sum();
+        let ds = included.storage(&xi) - included.storage(&x0);
+        assert!(
+            (ds - kinetic).abs() <= 1e-12 * (1.0 + included.storage(&xi).abs()),
+            "{ds} vs {kinetic}"
+        );
+        let mut kinds = vec![StateKind::Displacement; included.state_dim()];
+        included.state_kinds(&mut kinds);
+        for (k, kind) in kinds.iter().enumerate() {
+            let momentum = (7..14).contains(&k);
+            assert_eq!(*kind == StateKind::Momentum, momentum, "{k}: {kind:?}");
+        }
+        assert_eq!(included.state_label(0), "theta[0]");
+        assert_eq!(included.state_label(7), "theta_dot[0]");
+        assert_eq!(included.state_label(13), "theta_dot[6]");
+        assert_eq!(included.state_label(14), "pid.integral.x");
+        assert_eq!(included.state_label(19), "pid.integral.rz");
+        assert_eq!(included.state_label(20), "tank.x");
+    }
+
     #[test]
     fn the_motor_can_only_be_included_for_a_flexible_robot() {
         let f = flexible();
