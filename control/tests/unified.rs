@@ -627,3 +627,207 @@ fn a_switch_share_around_the_tank_moves_the_derivative_work_into_the_held_dissip
         -0.5 * w0
     );
 }
+
+/// Eq. (17) with (14), (12), (13), (15), (16) and (23), composed by hand from the laws' public
+/// parts at the state `evaluate_continuous` left in `s` (`J_θ`, `g(q̄)`, `ẋ`, `D_x`): the
+/// torque, the tank's rate and the gates, with α, β and γ from the paper's conditions
+/// (`T ≥ T_l`, `T ≤ T^u`, `ẋᵀK_d(Ḟ_d − Ḟ_ext) ≥ 0`) written out here.
+fn continuous_law_by_hand(
+    ctrl: &UnifiedController<Const<7>>,
+    s: &UnifiedState<Const<7>>,
+    input: &ContinuousInput<'_, Const<7>>,
+) -> (V7, f64, (f64, f64, f64), (f64, f64)) {
+    let c = s.context();
+    let (pose, twist, j, g) = (*c.pose(), *c.twist(), *c.jacobian(), *c.gravity());
+    let r = &input.reference;
+    let p = ctrl.params();
+    let wiring = ctrl.wiring();
+    let mut w = -s.damping() * twist;
+    if wiring.stiffness {
+        w += ctrl.impedance().elastic_checked(&pose, &r.setpoint).0;
+    }
+    let (mut gates, mut rate, mut rho) = ((1.0, 1.0, 0.0), 0.0, (1.0, 1.0));
+    if let Some(route) = wiring.force {
+        let k = &p.force;
+        let e = k.proportional.component_mul(&(r.wrench - input.wrench));
+        let d = k
+            .derivative
+            .component_mul(&(r.wrench_rate - input.wrench_rate));
+        let i = k.integral.component_mul(&input.integral);
+        if let Some(sp) = p.shaping {
+            let sh = phorce_control::ContactShaping::try_new(sp)
+                .unwrap()
+                .shaping(&pose, &r.setpoint, &r.wrench);
+            rho = (sh.translational, sh.rotational);
+        }
+        let rho_v = Vector6::new(rho.0, rho.0, rho.0, rho.1, rho.1, rho.1);
+        match route {
+            phorce_control::ForceRoute::Direct => w -= (e + d + i).component_mul(&rho_v),
+            phorce_control::ForceRoute::ThroughTank => {
+                let x_t = input.tank_state;
+                let energy = 0.5 * x_t * x_t;
+                let alpha = if energy >= p.tank.lower_limit {
+                    1.0
+                } else {
+                    0.0
+                };
+                let beta = if energy <= p.tank.upper_limit {
+                    1.0
+                } else {
+                    0.0
+                };
+                let gamma = if twist.dot(&d) >= 0.0 { 1.0 } else { 0.0 };
+                gates = (alpha, beta, gamma);
+                // ρ ⊙ ω x_t = −α ρ ⊙ (K_p e + (1 − γ) K_d ė + K_i h_i) (eqs. (14), (23)).
+                let force = -(e + d * (1.0 - gamma) + i).component_mul(&rho_v) * alpha;
+                w += force - d * gamma;
+                // Eq. (12): x_t ẋ_t = β (ẋᵀD_xẋ + γ ẋᵀK_dė) − (ρ ⊙ ω x_t)ᵀẋ.
+                let damping = twist.dot(&(s.damping() * twist));
+                rate = (beta * (damping + gamma * twist.dot(&d)) - force.dot(&twist)) / x_t;
+            }
+        }
+    }
+    (g + j.transpose() * w, rate, gates, rho)
+}
+
+#[test]
+fn the_continuous_law_is_eq_17_composed_by_hand() {
+    // A state away from the nominal pose with every PID term non-zero: θ, θ̇, F_ext, Ḟ_ext and
+    // h_i; Ḟ_ext of both signs so that γ takes both values. Tolerance: the same products in
+    // other orders, 1e-12 of the torque (|τ| ~ 10-100 N·m) and of the terms of ẋ_t.
+    let theta = V7::from(Q0) + V7::from_fn(|i, _| 0.04 * (i as f64 - 3.0));
+    let theta_dot = V7::from_fn(|i, _| 0.1 * (1.0 + i as f64).sin());
+    let wrench = Vector6::new(0.3, -0.2, 2.0, 0.05, -0.02, 0.01);
+    let integral = Vector6::new(0.1, -0.3, 0.2, 0.02, 0.01, -0.03);
+    // The set-point near the pose at θ, 2 cm above it along F_d (+z) and turned 0.05 rad
+    // about the desired moment's axis: contact-loss overshoots s_t = 0.02 m of d_max = 0.05 m
+    // and s_r = 0.05 rad of φ_max = 0.25 rad, so both ρ_t and ρ_r are strictly between 0 and
+    // 1 and differ (eqs. (21), (22)).
+    let pose = {
+        let ctrl = controller(Variant::ImpedanceOnly);
+        let mut s = UnifiedState::new(&ctrl);
+        let mut tau = V7::zeros();
+        let input = ContinuousInput {
+            position: &theta,
+            velocity: &theta_dot,
+            wrench,
+            wrench_rate: Vector6::zeros(),
+            integral,
+            tank_state: 1.0,
+            reference: reference(),
+        };
+        ctrl.evaluate_continuous(&mut s, &input, &mut tau);
+        *s.context().pose()
+    };
+    let axis = nalgebra::Vector3::new(0.6, 0.0, 0.8);
+    let r = Reference {
+        setpoint: Isometry3::from_parts(
+            Translation3::from(pose.translation.vector + nalgebra::Vector3::new(0.01, -0.02, 0.02)),
+            UnitQuaternion::from_scaled_axis(axis * 0.05) * pose.rotation,
+        ),
+        wrench: Vector6::new(0.0, 0.0, 5.0, 0.3, 0.0, 0.4),
+        wrench_rate: Vector6::new(0.5, 0.0, -1.0, 0.0, 0.1, 0.0),
+    };
+    let mut seen_gamma = [false; 2];
+    for variant in [
+        Variant::UnifiedWithTank,
+        Variant::UnifiedWithoutTank,
+        Variant::ForceOnly,
+        Variant::ImpedanceOnly,
+    ] {
+        let ctrl = controller(variant);
+        // x_t: inside the limits, below T_l (α = 0), above T^u (β = 0).
+        for x_t in [1.2, 0.01, 7.0] {
+            for sign in [1.0, -1.0] {
+                let wrench_rate = Vector6::new(3.0, -2.0, 5.0, 0.4, 0.3, -0.2) * sign;
+                let input = ContinuousInput {
+                    position: &theta,
+                    velocity: &theta_dot,
+                    wrench,
+                    wrench_rate,
+                    integral,
+                    tank_state: x_t,
+                    reference: r,
+                };
+                let mut s = UnifiedState::new(&ctrl);
+                let mut tau = V7::repeat(1.0);
+                let out = ctrl.evaluate_continuous(&mut s, &input, &mut tau);
+                assert!(out.fault.is_none());
+                let (by_hand, rate, gates, rho) = continuous_law_by_hand(&ctrl, &s, &input);
+                let what = format!("{variant:?}, x_t = {x_t}, sign {sign}");
+                assert!(
+                    (tau - by_hand).norm() <= 1e-12 * by_hand.norm(),
+                    "{what}: {tau} vs {by_hand}"
+                );
+                assert!(
+                    (out.tank_rate - rate).abs() <= 1e-12 * (1.0 + rate.abs()),
+                    "{what}: ẋ_t {} vs {rate}",
+                    out.tank_rate
+                );
+                assert_eq!(out.gates, gates, "{what}");
+                assert_eq!(out.rho, rho, "{what}");
+                if variant == Variant::UnifiedWithTank {
+                    seen_gamma[gates.2 as usize] = true;
+                }
+                if variant.has_force() {
+                    assert!(
+                        0.0 < rho.1 && rho.1 < 1.0 && 0.0 < rho.0 && rho.0 < rho.1,
+                        "{what}: ρ = {rho:?}"
+                    );
+                }
+                let c = s.context();
+                assert_eq!((out.pose, out.twist), (*c.pose(), *c.twist()), "{what}");
+                let dxd = c.twist().dot(&(s.damping() * c.twist()));
+                assert!((out.damping_power - dxd).abs() <= 1e-12 * dxd, "{what}");
+                assert!(dxd > 1e-3, "{what}: the damper works");
+                assert_eq!(out.tank_energy, 0.5 * x_t * x_t, "{what}");
+                let s_i = if variant.has_stiffness() {
+                    ctrl.impedance().storage(c.pose(), &r.setpoint)
+                } else {
+                    0.0
+                };
+                assert_eq!(out.impedance_storage, s_i, "{what}");
+                if variant.has_stiffness() {
+                    assert!(s_i > 1e-3, "{what}: the spring is stretched");
+                }
+            }
+        }
+    }
+    assert_eq!(seen_gamma, [true, true], "γ took both values");
+}
+
+#[test]
+fn an_empty_tank_releases_nothing_and_a_faulted_state_gives_zero_torque() {
+    // x_t = 0 (T = 0 < T_l): α = 0, so the force part is off and the rate is 0 (eq. (12) is
+    // not evaluated at x_t = 0); the torque is then the same as the impedance-only one plus
+    // the derivative's dissipative share γ K_d ė (here Ḟ_ext = 0, so none).
+    let theta = V7::from(Q0);
+    let theta_dot = V7::repeat(0.05);
+    let ctrl = controller(Variant::UnifiedWithTank);
+    let imp = controller(Variant::ImpedanceOnly);
+    let input = |x_t: f64, position| ContinuousInput {
+        position,
+        velocity: &theta_dot,
+        wrench: Vector6::new(0.0, 0.0, 1.0, 0.0, 0.0, 0.0),
+        wrench_rate: Vector6::zeros(),
+        integral: Vector6::repeat(0.1),
+        tank_state: x_t,
+        reference: reference(),
+    };
+    let (mut t1, mut t2) = (V7::zeros(), V7::zeros());
+    let out = ctrl.evaluate_continuous(&mut UnifiedState::new(&ctrl), &input(0.0, &theta), &mut t1);
+    imp.evaluate_continuous(&mut UnifiedState::new(&imp), &input(0.0, &theta), &mut t2);
+    assert_eq!(out.gates.0, 0.0);
+    assert_eq!(out.tank_rate, 0.0);
+    assert!((t1 - t2).norm() <= 1e-12 * t2.norm(), "{t1} vs {t2}");
+    // A NaN position: the fault, zero torque (over whatever tau held), no rate.
+    let bad = V7::repeat(f64::NAN);
+    let mut t = V7::repeat(1.0);
+    let out = ctrl.evaluate_continuous(&mut UnifiedState::new(&ctrl), &input(1.0, &bad), &mut t);
+    assert!(out.fault.is_some());
+    assert_eq!(t, V7::zeros());
+    assert_eq!(
+        (out.tank_rate, out.gates, out.rho),
+        (0.0, (1.0, 1.0, 0.0), (1.0, 1.0))
+    );
+}
