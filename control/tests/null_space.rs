@@ -177,3 +177,50 @@ fn the_null_space_torque_joins_the_force_parts_port_and_restores_the_posture() {
     );
     assert!(diff[2] < 0.0, "{diff:?}");
 }
+
+#[test]
+fn the_torque_is_the_regularised_projector_by_dense_inverses() {
+    // τ_n = (I − Jᵀ (J M⁻¹ Jᵀ + εI)⁻¹ J M⁻¹) τ₀, τ₀ = −K_n(θ − θ₀) − D_n θ̇, with M⁻¹ and the
+    // 6×6 inverse by nalgebra's LU (a second method beside the block's Cholesky solves), at
+    // the default ε = 1e-3 (large enough that a wrong sign or a missing ε shows: it moves τ_n
+    // by ~ε‖Λ‖ of the task component). Tolerance: two well-conditioned solves
+    // (cond(M) ~ 1e3 here), 1e-10 of |τ₀|.
+    let params = NullSpaceParams {
+        stiffness: 30.0,
+        damping: 5.0,
+        regularisation: 1e-3,
+    };
+    let block = NullSpacePosture::try_new(params).unwrap();
+    assert_eq!(block.params(), &params);
+    for robot in [ControlledRobot::Rigid(lwr3()), flexible()] {
+        let theta = V7::from(Q0);
+        let mut c = context(&robot, &theta);
+        let posture = theta + V7::from_fn(|i, _| 0.05 * (i as f64 - 3.0));
+        let velocity = V7::from_fn(|i, _| 0.2 * (i as f64).cos());
+        let mut scratch = NullSpaceScratch::new(Const::<7>);
+        let mut tau = V7::zeros();
+        let fault = block.torque_into(
+            &robot,
+            &mut c,
+            &mut scratch,
+            &posture,
+            &theta,
+            &velocity,
+            &mut tau,
+        );
+        assert_eq!(fault, None);
+        let m_inv = c.inertia(&robot).try_inverse().unwrap();
+        let j = *c.jacobian();
+        let a = j * m_inv * j.transpose() + SMatrix::<f64, 6, 6>::identity() * 1e-3;
+        let tau0 = (posture - theta) * 30.0 - velocity * 5.0;
+        let by_hand = tau0 - j.transpose() * a.try_inverse().unwrap() * j * m_inv * tau0;
+        assert!(
+            (tau - by_hand).amax() <= 1e-10 * tau0.amax(),
+            "{tau:?} vs {by_hand:?}"
+        );
+        // ε = 1e-3 leaves a task component a missing regularisation would remove.
+        let unregularised = tau0
+            - j.transpose() * (j * m_inv * j.transpose()).try_inverse().unwrap() * j * m_inv * tau0;
+        assert!((by_hand - unregularised).amax() > 1e-6 * tau0.amax());
+    }
+}
