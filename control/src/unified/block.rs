@@ -818,12 +818,22 @@ mod tests {
 
     #[test]
     fn the_storage_rate_is_the_port_power_less_the_dissipation_for_either_motor_side() {
-        // Motors external: y = −τ_m on u = θ̇.
-        let (block, x, u) = block_at_a_point();
+        // Motors external: y = −τ_m on u = θ̇. x_t = 1.3 (T = 0.845 J, inside the limits).
+        let (block, mut x, u) = block_at_a_point();
+        x[13] = 1.3;
         let (s_dot, power, d) = check_balance(&block, &x, &u);
         assert!(power.abs() > 1e-2 && s_dot.abs() > 1e-2, "{power} {s_dot}");
         // The tank is charged by the damping: d = (1 − β)(…) = 0 inside the limits (eq. (20)).
         assert!(d.abs() <= 1e-9 * (1.0 + power.abs()), "{d}");
+        // A full tank (x_t = 7, T = 24.5 J > T^u = 20 J, β = 0) refuses what the damper
+        // offers: then d = ẋᵀD_xẋ + γẋᵀK_d(Ḟ_d − Ḟ_ext) > 0 leaves the block.
+        let mut full = x.clone();
+        full[13] = 7.0;
+        let (_, _, d_full) = check_balance(&block, &full, &u);
+        assert!(d_full > 1e-2, "{d_full}");
+        // The tank's share of the storage, ½x_t² (eq. (12)), at the same θ and h_i.
+        let ds = block.storage(&full) - block.storage(&x);
+        assert!((ds - 0.5 * (49.0 - 1.69)).abs() <= 1e-12 * 25.0, "{ds}");
         assert!(block.has_feedthrough());
         assert_eq!(block.motor_side(), MotorSide::External);
         assert_eq!(block.state_dim(), 7 + 6 + 1);
@@ -845,9 +855,9 @@ mod tests {
         assert_eq!(included.state_dim(), 7 + 7 + 6 + 1);
         let theta_dot = [0.3, -0.2, 0.25, 0.1, -0.4, 0.2, 0.35];
         let mut xi = vec![0.0; included.state_dim()];
-        included.state_into(&x[..7], &theta_dot, &Vector6::repeat(0.2), 1.5, &mut xi);
+        included.state_into(&x[..7], &theta_dot, &Vector6::repeat(0.2), 1.3, &mut xi);
         assert_eq!(&xi[7..14], &theta_dot);
-        assert_eq!(xi[20], 1.5);
+        assert_eq!(xi[20], 1.3);
         let (_, power_i, d_i) = check_balance(&included, &xi, &u);
         assert!(power_i.abs() > 1e-2, "{power_i}");
         assert!(d_i.abs() <= 1e-9 * (1.0 + power_i.abs()), "{d_i}");
