@@ -831,3 +831,56 @@ fn an_empty_tank_releases_nothing_and_a_faulted_state_gives_zero_torque() {
         (0.0, (1.0, 1.0, 0.0), (1.0, 1.0))
     );
 }
+
+#[test]
+fn the_tick_reports_the_shaping_and_the_design_status_it_used() {
+    // ρ of the tick's report against the shaping law at the tick's pose (a set-point 2 cm
+    // above the pose along F_d and turned 0.05 rad about the desired moment: 0 < ρ_t < ρ_r <
+    // 1, eqs. (21), (22)); the damping status against the pose: at θ = 0 the LWR-III stands
+    // straight up (q̄ = 0: no gravity torque), a singular configuration where J M⁻¹ Jᵀ has
+    // eigenvalues below the design's floor, so the design reports them regularised.
+    let ctrl = controller(Variant::UnifiedWithTank);
+    let theta = V7::from(Q0);
+    let theta_dot = V7::from_element(0.05);
+    let wrench = Vector6::new(0.0, 0.0, 1.0, 0.0, 0.0, 0.0);
+    let m = Measurement {
+        position: &theta,
+        velocity: &theta_dot,
+        wrench: &wrench,
+    };
+    let mut tau = V7::zeros();
+    let pose = ctrl
+        .tick(&mut UnifiedState::new(&ctrl), &m, &reference(), &mut tau)
+        .pose;
+    let axis = nalgebra::Vector3::new(0.6, 0.0, 0.8);
+    let r = Reference::constant(
+        Isometry3::from_parts(
+            Translation3::from(pose.translation.vector + nalgebra::Vector3::new(0.0, 0.0, 0.02)),
+            UnitQuaternion::from_scaled_axis(axis * 0.05) * pose.rotation,
+        ),
+        Vector6::new(0.0, 0.0, 5.0, 0.3, 0.0, 0.4),
+    );
+    let report = ctrl.tick(&mut UnifiedState::new(&ctrl), &m, &r, &mut tau);
+    let sh = phorce_control::ContactShaping::try_new(ContactShapingParams::default())
+        .unwrap()
+        .shaping(&report.pose, &r.setpoint, &r.wrench);
+    assert_eq!(report.rho, (sh.translational, sh.rotational));
+    assert!(
+        0.0 < report.rho.0 && report.rho.0 < report.rho.1 && report.rho.1 < 1.0,
+        "{:?}",
+        report.rho
+    );
+    assert_eq!(report.damping, phorce_control::DampingStatus::Exact);
+    let upright = V7::zeros();
+    let m = Measurement {
+        position: &upright,
+        velocity: &theta_dot,
+        wrench: &wrench,
+    };
+    let report = ctrl.tick(&mut UnifiedState::new(&ctrl), &m, &reference(), &mut tau);
+    assert!(
+        matches!(report.damping, phorce_control::DampingStatus::Regularised { count, .. } if count >= 1),
+        "{:?}",
+        report.damping
+    );
+}

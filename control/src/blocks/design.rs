@@ -99,7 +99,7 @@ mod tests {
     }
 
     #[test]
-    fn critical_damping_squares_to_four_times_the_stiffness_in_the_task_inertia() {
+    fn the_critical_design_squares_to_four_times_the_stiffness_in_the_task_inertia() {
         // The double diagonalisation Λ = QQᵀ, K = QK₀Qᵀ, D = 2ζQK₀^½Qᵀ gives
         // (Λ⁻¹D)² = 4ζ² Λ⁻¹K, checked with Λ⁻¹ = J M⁻¹ Jᵀ from the context's inertia
         // (`M(q̄) + B` for the flexible robot) by nalgebra's LU inverse, a second method. At
