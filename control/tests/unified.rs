@@ -884,3 +884,26 @@ fn the_tick_reports_the_shaping_and_the_design_status_it_used() {
         report.damping
     );
 }
+
+#[test]
+fn a_block_offered_to_a_wiring_without_its_place_is_refused_by_the_variants_name() {
+    // The short names of `Variant::name` (its docs), and the refusal naming them.
+    let names = [
+        (Variant::ImpedanceOnly, "impedance"),
+        (Variant::ForceOnly, "force"),
+        (Variant::UnifiedWithoutTank, "unified-no-tank"),
+        (Variant::UnifiedWithTank, "unified"),
+    ];
+    for (variant, name) in names {
+        assert_eq!(variant.name(), name);
+    }
+    let e = controller(Variant::ImpedanceOnly)
+        .with_derivative_switch(std::sync::Arc::new(HalfAround))
+        .err()
+        .unwrap();
+    assert_eq!(
+        e.to_string(),
+        "a derivative switch has no place in the wiring of the impedance controller"
+    );
+    assert!(matches!(e, ControlError::NotWired { .. }));
+}
