@@ -189,6 +189,10 @@ fn an_armature_of_the_wrong_length_or_value_is_refused() {
         ),
         "{err}"
     );
+    // Zero is not negative: a joint without a rotor's inertia is accepted.
+    a[3] = 0.0;
+    let r = ControlledRobot::rigid_with_armature(lwr3(), &a).unwrap();
+    assert_eq!(r.added_inertia().unwrap()[3], 0.0);
     // A valid one keeps its values and the links.
     let r = ControlledRobot::rigid_with_armature(lwr3(), &ARMATURE).unwrap();
     assert_eq!(r.added_inertia().unwrap(), &V7::from(ARMATURE));
