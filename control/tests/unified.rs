@@ -907,3 +907,46 @@ fn a_block_offered_to_a_wiring_without_its_place_is_refused_by_the_variants_name
     );
     assert!(matches!(e, ControlError::NotWired { .. }));
 }
+
+#[test]
+fn the_controller_keeps_what_it_was_built_with() {
+    // Every accessor against the values passed in, none of them a default: ForceOnly, a
+    // 2 ms period, tank limits 0.01 / 5 / 2 J and a null-space block.
+    let mut p = UnifiedParams {
+        variant: Variant::ForceOnly,
+        null_space: Some(phorce_control::blocks::NullSpaceParams::default()),
+        ..UnifiedParams::default()
+    };
+    p.force.period = 2e-3;
+    p.tank.lower_limit = 0.01;
+    p.tank.upper_limit = 5.0;
+    p.tank.initial_energy = 2.0;
+    let ctrl = UnifiedController::try_new(flexible(), "lwr3_ee", p).unwrap();
+    assert_eq!(ctrl.params(), &p);
+    assert_eq!(ctrl.variant(), Variant::ForceOnly);
+    assert_eq!(ctrl.wiring(), Variant::ForceOnly.wiring());
+    assert_eq!(ctrl.period(), 2e-3);
+    let t = ctrl.tank_config();
+    assert_eq!(
+        (t.lower_limit(), t.upper_limit(), t.initial_energy()),
+        (0.01, 5.0, 2.0)
+    );
+    assert_eq!(ctrl.frame(), lwr3().frame_id("lwr3_ee").unwrap());
+    assert_eq!(ctrl.block_names(), ("linear", "eq16", None));
+    assert_eq!(
+        controller(Variant::UnifiedWithTank).block_names(),
+        ("linear", "eq16", Some("sampled"))
+    );
+    // The robot: flexible, its rotor inertias added; a rigid one adds nothing.
+    let ControlledRobot::Flexible(fm) = ctrl.robot() else {
+        panic!("the flexible robot")
+    };
+    assert!(ctrl.robot().is_flexible());
+    assert_eq!(ctrl.robot().added_inertia(), Some(fm.motor_inertia()));
+    let rigid = ControlledRobot::Rigid(lwr3());
+    assert!(!rigid.is_flexible() && rigid.added_inertia().is_none());
+    // The null-space block's posture is set on the first good tick.
+    let mut s = UnifiedState::new(&ctrl);
+    tick(&ctrl, &mut s, Vector6::zeros());
+    assert_eq!(s.posture(), Some(&V7::from(Q0)));
+}
