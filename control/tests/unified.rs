@@ -950,3 +950,31 @@ fn the_controller_keeps_what_it_was_built_with() {
     tick(&ctrl, &mut s, Vector6::zeros());
     assert_eq!(s.posture(), Some(&V7::from(Q0)));
 }
+
+#[test]
+fn a_tick_without_a_tank_reports_what_the_report_documents_for_none() {
+    // TickReport's docs: without a tank the energy is NaN, the status None, the scale, α and
+    // β 1; γ 0 (no switch); ρ 1 with shaping off; no null-space storage; a rigid robot's
+    // static equivalent takes no gravity pass (a flexible one's does).
+    let p = UnifiedParams {
+        variant: Variant::UnifiedWithoutTank,
+        shaping: None,
+        ..UnifiedParams::default()
+    };
+    for (robot, flexible_robot) in [(ControlledRobot::Rigid(lwr3()), false), (flexible(), true)] {
+        let ctrl = UnifiedController::try_new(robot, "lwr3_ee", p).unwrap();
+        let mut s = UnifiedState::new(&ctrl);
+        assert!(s.tank().is_none());
+        tick(&ctrl, &mut s, Vector6::new(0.0, 0.0, 1.0, 0.0, 0.0, 0.0));
+        let r = s.last_report();
+        assert!(r.tank_energy.is_nan());
+        assert_eq!(r.tank_status, None);
+        assert_eq!(
+            (r.tank_scale, r.alpha, r.beta, r.gamma),
+            (1.0, 1.0, 1.0, 0.0)
+        );
+        assert_eq!((r.rho, r.null_space_storage), ((1.0, 1.0), 0.0));
+        assert_eq!(r.static_equivalent_iterations > 0, flexible_robot);
+        assert_eq!(s.ticks(), 1);
+    }
+}
