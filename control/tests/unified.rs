@@ -820,6 +820,12 @@ fn an_empty_tank_releases_nothing_and_a_faulted_state_gives_zero_torque() {
     assert_eq!(out.gates.0, 0.0);
     assert_eq!(out.tank_rate, 0.0);
     assert!((t1 - t2).norm() <= 1e-12 * t2.norm(), "{t1} vs {t2}");
+    // A negative x_t (a state past the empty tank, T = ½x_t² = 0.72 J above T_l) releases
+    // nothing either: the force part needs x_t > 0 (eq. (14) divides by x_t).
+    let out =
+        ctrl.evaluate_continuous(&mut UnifiedState::new(&ctrl), &input(-1.2, &theta), &mut t1);
+    assert_eq!((out.gates.0, out.tank_rate), (0.0, 0.0));
+    assert!((t1 - t2).norm() <= 1e-12 * t2.norm(), "{t1} vs {t2}");
     // A NaN position: the fault, zero torque (over whatever tau held), no rate.
     let bad = V7::repeat(f64::NAN);
     let mut t = V7::repeat(1.0);
