@@ -984,3 +984,60 @@ fn a_tick_without_a_tank_reports_what_the_report_documents_for_none() {
         assert_eq!(s.ticks(), 1);
     }
 }
+
+#[test]
+fn the_fault_counts_add_the_controllers_own_to_the_pids() {
+    // `UnifiedState::faults` sums the controller's own counts and its PID's, kind by kind:
+    // each tick below makes one of them count one, the other none. Shaping is off, so F_d is
+    // read by the PID alone.
+    let params = |f: fn(&mut UnifiedParams)| {
+        let mut p = UnifiedParams {
+            shaping: None,
+            ..UnifiedParams::default()
+        };
+        f(&mut p);
+        UnifiedController::try_new(flexible(), "lwr3_ee", p).unwrap()
+    };
+    let theta = V7::from(Q0);
+    let theta_dot = V7::repeat(0.05);
+    let run = |ctrl: &UnifiedController<Const<7>>, wrench: Vector6<f64>, r: Reference| {
+        let mut s = UnifiedState::new(ctrl);
+        let m = Measurement {
+            position: &theta,
+            velocity: &theta_dot,
+            wrench: &wrench,
+        };
+        let mut tau = V7::zeros();
+        ctrl.tick(&mut s, &m, &r, &mut tau);
+        assert!(tau.iter().all(|v| v.is_finite()));
+        s.faults()
+    };
+    let one = |f: phorce_control::Fault| {
+        let mut c = phorce_control::FaultCounters::default();
+        c.record(f);
+        c
+    };
+    let ctrl = params(|_| {});
+    // A NaN F_d: the PID's reference fault.
+    let mut r = reference();
+    r.wrench[2] = f64::NAN;
+    let f = run(&ctrl, Vector6::zeros(), r);
+    assert_eq!(f, one(phorce_control::Fault::NonFiniteReference), "{f:?}");
+    // A NaN set-point: the spring's (the controller's own) reference fault.
+    let mut r = reference();
+    r.setpoint.translation.vector.x = f64::NAN;
+    let f = run(&ctrl, Vector6::zeros(), r);
+    assert_eq!(f, one(phorce_control::Fault::NonFiniteReference), "{f:?}");
+    // A finite wrench whose proportional term overflows (4 · f64::MAX): the PID's output fault.
+    let strong = params(|p| p.force.proportional = Vector6::repeat(4.0));
+    let f = run(&strong, Vector6::repeat(f64::MAX), reference());
+    assert_eq!(f, one(phorce_control::Fault::NonFiniteOutput), "{f:?}");
+    // A static equivalent given one iteration to tolerance 0 fails on the first tick: the
+    // controller's own kinematics fault (its safe path).
+    let starved = params(|p| {
+        p.static_equivalent.max_iterations = 1;
+        p.static_equivalent.tolerance = 0.0;
+    });
+    let f = run(&starved, Vector6::zeros(), reference());
+    assert_eq!(f, one(phorce_control::Fault::NonFiniteKinematics), "{f:?}");
+}
