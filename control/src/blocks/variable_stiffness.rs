@@ -492,6 +492,51 @@ mod tests {
     }
 
     #[test]
+    fn the_reserve_reads_the_tank_energy_and_the_block_keeps_its_bounds() {
+        // T = ½x_t² (eq. (12)) with x_t = 3: 4.5 J, by hand.
+        let (config, mut ts) = tank(4.5);
+        ts.x_t = 3.0;
+        let r = TankReserve {
+            config: &config,
+            state: &mut ts,
+        };
+        assert_eq!(r.energy(), 4.5);
+        // min = max is admissible ("≥ min"): the stiffness is then fixed.
+        let fixed = VariableStiffnessParams {
+            min: Vector6::repeat(250.0),
+            max: Vector6::repeat(250.0),
+        };
+        let vs = VariableStiffness::try_new(fixed).unwrap();
+        assert_eq!(vs.params(), &fixed);
+        assert_eq!(
+            *vs.initial_state(&Vector6::repeat(900.0)).stiffness(),
+            Vector6::repeat(250.0)
+        );
+        // At a zero pose error every change costs ΔS_I = 0, which the type docs class with the
+        // decreases: it goes through and takes nothing even from a tank below T_l (0.05 J
+        // under T_l = 0.1 J), where any withdrawal would be refused.
+        let vs = VariableStiffness::try_new(VariableStiffnessParams::default()).unwrap();
+        let (config, mut ts) = tank(1.0);
+        ts.x_t = state_of_energy(0.05);
+        let t0 = ts.energy();
+        let mut s = vs.initial_state(&Vector6::repeat(300.0));
+        let mut r = TankReserve {
+            config: &config,
+            state: &mut ts,
+        };
+        let id = Isometry3::identity();
+        let u = vs.update(&mut s, &Vector6::repeat(900.0), &id, &id, &mut r);
+        assert!(!u.refused, "{u:?}");
+        assert_eq!((u.cost, u.drained, u.returned), (0.0, 0.0, 0.0));
+        // Clamped into [min, max]: the rotational max is 200 N·m/rad.
+        assert_eq!(
+            *s.stiffness(),
+            Vector6::new(900.0, 900.0, 900.0, 200.0, 200.0, 200.0)
+        );
+        assert_eq!(ts.energy(), t0);
+    }
+
+    #[test]
     fn bad_data_refuses_the_change_and_bad_parameters_are_named() {
         let vs = VariableStiffness::try_new(VariableStiffnessParams::default()).unwrap();
         let (config, mut ts) = tank(5.0);
@@ -505,6 +550,10 @@ mod tests {
         let id = Isometry3::identity();
         let u = vs.update(&mut s, &Vector6::repeat(f64::NAN), &id, &id, &mut r);
         assert!(u.refused);
+        assert_eq!(
+            u.stiffness, k0,
+            "a refused update reports the stiffness in force"
+        );
         let bad = Isometry3::translation(f64::NAN, 0.0, 0.0);
         let u = vs.update(&mut s, &Vector6::repeat(900.0), &bad, &id, &mut r);
         assert!(u.refused);
