@@ -159,3 +159,17 @@ fn the_measured_reserve_holds_the_lower_limit_at_any_speed() {
         })
         .unwrap();
 }
+
+#[test]
+fn the_releases_are_named_as_the_scenario_files_spell_them() {
+    // The names of Release::name's docs, both ways, and an unknown name refused.
+    use phorce_tanks::Release;
+    for (release, name) in [
+        (Release::Graded, "graded"),
+        (Release::HardSwitch, "hard-switch"),
+    ] {
+        assert_eq!(release.name(), name);
+        assert_eq!(Release::from_name(name), Some(release));
+    }
+    assert_eq!(Release::from_name("hard"), None);
+}
