@@ -173,3 +173,28 @@ fn the_releases_are_named_as_the_scenario_files_spell_them() {
     }
     assert_eq!(Release::from_name("hard"), None);
 }
+
+/// A tank keeps the release and the measured reserve it was built with: the default is the
+/// graded release without a measured reserve; `with_release` and `with_measured_reserve`
+/// give back what they were handed (the bound's own values, `a · h²/2` at rest: 0.3 m/s² at
+/// 1 ms gives 1.5e-7 m per axis).
+#[test]
+fn a_tank_reports_the_release_and_the_reserve_it_was_built_with() {
+    let cfg = TankConfig::try_new(0.5, 10.0, 2.0).unwrap();
+    let bound = DisplacementBound::try_new(Vector6::repeat(1e-4)).unwrap();
+    let plain = SampledTank::<U6>::try_new(cfg, bound.clone(), 2.0).unwrap();
+    assert_eq!(plain.release(), Release::Graded);
+    assert!(plain.measured_reserve().is_none());
+    let acceleration = AccelerationBound::try_new(Vector6::repeat(0.3), 1e-3).unwrap();
+    let built = SampledTank::<U6>::try_new(cfg, bound, 2.0)
+        .unwrap()
+        .with_release(Release::HardSwitch)
+        .with_measured_reserve(acceleration)
+        .unwrap();
+    assert_eq!(built.release(), Release::HardSwitch);
+    let reserve = built.measured_reserve().expect("the measured reserve");
+    assert_eq!(reserve.period(), 1e-3);
+    for v in reserve.at_rest().iter() {
+        assert!((v - 0.5 * 0.3 * 1e-6).abs() <= 1e-22, "at rest {v}");
+    }
+}

@@ -81,8 +81,8 @@ pub(crate) struct Export {
 /// temporary one per call). When some part declares a constant linear part
 /// ([`Block::linear_part_is_constant`]) the workspace also keeps the unit columns of the
 /// composed linear part that meet only such parts (see `diagram/linear.rs`): a workspace
-/// belongs to one diagram (used with another, a clone among them, it starts its kept columns
-/// afresh).
+/// belongs to one diagram (used with a clone, or another diagram of the same parts' shapes,
+/// it starts its kept columns afresh).
 ///
 /// # Clone
 /// A clone shares the blocks (immutable descriptions) and the modulating functions; its state

@@ -75,8 +75,8 @@ fn reads_zero(el: &Element, m: usize, y: &[f64]) -> bool {
 /// recomputed for such a column (the `B` of a part that is not constant changes).
 #[derive(Debug)]
 pub(crate) struct ColumnCache {
-    /// The diagram whose columns these are (its parts' address): a workspace used with
-    /// another diagram, a clone among them, starts afresh.
+    /// The diagram whose columns these are (its parts' address): a workspace used with a
+    /// clone or another diagram of the same shapes starts afresh.
     owner: usize,
     nv: usize,
     kept: Vec<bool>,
