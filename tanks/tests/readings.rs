@@ -198,3 +198,18 @@ fn a_tank_reports_the_release_and_the_reserve_it_was_built_with() {
         assert!((v - 0.5 * 0.3 * 1e-6).abs() <= 1e-22, "at rest {v}");
     }
 }
+
+/// A tank started below `T_l` (the detach reading, `T(0) < T_l`) owes nothing for sampling
+/// before its first tick: the sampling debt is `T_l − T` only "while sampling charges keep `T`
+/// below `T_l`" (its docs), and none has been made. (What the debt reads after the first
+/// tick of such a tank, when the floor follows `T` below `T_l` without any charge, is a
+/// question for the tank's owner, so not pinned here.)
+#[test]
+fn a_tank_started_below_its_lower_limit_owes_no_sampling_debt_before_its_first_tick() {
+    let cfg = TankConfig::try_with_detach(0.5, 10.0, 0.2, Detach::PaperFig4).unwrap();
+    let bound = DisplacementBound::try_new(Vector6::repeat(1e-4)).unwrap();
+    let tank = SampledTank::<U6>::try_new(cfg, bound, 2.0).unwrap();
+    let state = tank.initial_state();
+    assert_eq!(state.energy(), 0.2);
+    assert_eq!(state.sampling_debt(), 0.0);
+}
