@@ -81,8 +81,8 @@ pub(crate) struct Export {
 /// temporary one per call). When some part declares a constant linear part
 /// ([`Block::linear_part_is_constant`]) the workspace also keeps the unit columns of the
 /// composed linear part that meet only such parts (see `diagram/linear.rs`): a workspace
-/// belongs to one diagram (used with a clone, or another diagram of the same parts' shapes,
-/// it starts its kept columns afresh).
+/// belongs to one diagram and its clones (used with another diagram of the same parts'
+/// shapes, it starts its kept columns afresh).
 ///
 /// # Clone
 /// A clone shares the blocks (immutable descriptions) and the modulating functions; its state
@@ -108,6 +108,9 @@ pub struct Diagram {
     /// Whether some part or modulation declares a workspace, or some part a constant linear
     /// part (whose propagated columns the workspace keeps).
     needs_workspace: bool,
+    /// Unique per build (shared by clones, whose blocks are the same): the owner of the
+    /// linear part's kept columns in a workspace.
+    pub(crate) id: u64,
     /// Per part, the offset of its linear part's matrices in the scratch of
     /// [`Diagram::linear_into`] (`None`: it declares none), and their total length.
     pub(crate) linear_offsets: Vec<Option<usize>>,
@@ -185,6 +188,9 @@ struct Buffers<'a> {
     child: &'a mut [f64],
 }
 
+/// The next [`Diagram`]'s id (0 is never given: a fresh column cache owns nothing).
+static NEXT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+
 impl Diagram {
     pub(crate) fn assemble(
         parts: Vec<Part>,
@@ -245,6 +251,7 @@ impl Diagram {
             child_len,
             offsets,
             needs_workspace,
+            id: NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
             linear_offsets,
             linear_mats,
             feedthrough_parts,

@@ -75,9 +75,9 @@ fn reads_zero(el: &Element, m: usize, y: &[f64]) -> bool {
 /// recomputed for such a column (the `B` of a part that is not constant changes).
 #[derive(Debug)]
 pub(crate) struct ColumnCache {
-    /// The diagram whose columns these are (its parts' address): a workspace used with a
-    /// clone or another diagram of the same shapes starts afresh.
-    owner: usize,
+    /// The diagram whose columns these are (its build's id, shared by its clones, whose
+    /// blocks are the same): a workspace used with another diagram starts afresh.
+    owner: u64,
     nv: usize,
     kept: Vec<bool>,
     u: Vec<f64>,
@@ -101,10 +101,9 @@ impl ColumnCache {
         if self.kept.len() != diagram.nx || self.nv != diagram.nv {
             return None;
         }
-        let owner = diagram.parts.as_ptr() as usize;
-        if self.owner != owner {
+        if self.owner != diagram.id {
             self.kept.fill(false);
-            self.owner = owner;
+            self.owner = diagram.id;
         }
         Some(self)
     }
