@@ -518,6 +518,19 @@ fn an_exact_row_is_held_over_the_kick() {
     }
 }
 
+/// One scalar port `p` of the causality `c` (the test blocks below).
+fn scalar_port(c: phorce_core::port::Causality) -> &'static [phorce_core::port::PortSpec] {
+    use phorce_core::port::{Causality, PortSpec};
+    use std::sync::OnceLock;
+    static FLOW_IN: OnceLock<Vec<PortSpec>> = OnceLock::new();
+    static EFFORT_IN: OnceLock<Vec<PortSpec>> = OnceLock::new();
+    let cell = match c {
+        Causality::FlowIn => &FLOW_IN,
+        _ => &EFFORT_IN,
+    };
+    cell.get_or_init(|| vec![PortSpec::of::<Scalar>("p", 1, c)])
+}
+
 /// A spring `ẋ = u` (flow in), `y = k x` (effort out) that declares its linear part
 /// constant ([`Block::linear_part_is_constant`]); or, not `constant`, the stiffening spring
 /// `y = k x (1 + x²)`, whose declared `C = k (1 + 3x²)` changes with `x`.
@@ -528,15 +541,7 @@ struct ConstSpring {
 
 impl Block for ConstSpring {
     fn ports(&self) -> &[phorce_core::port::PortSpec] {
-        static P: std::sync::OnceLock<Vec<phorce_core::port::PortSpec>> =
-            std::sync::OnceLock::new();
-        P.get_or_init(|| {
-            vec![phorce_core::port::PortSpec::of::<Scalar>(
-                "p",
-                1,
-                phorce_core::port::Causality::FlowIn,
-            )]
-        })
+        scalar_port(phorce_core::port::Causality::FlowIn)
     }
     fn state_dim(&self) -> usize {
         1
@@ -607,15 +612,7 @@ impl Conductance {
 
 impl Block for Conductance {
     fn ports(&self) -> &[phorce_core::port::PortSpec] {
-        static P: std::sync::OnceLock<Vec<phorce_core::port::PortSpec>> =
-            std::sync::OnceLock::new();
-        P.get_or_init(|| {
-            vec![phorce_core::port::PortSpec::of::<Scalar>(
-                "p",
-                1,
-                phorce_core::port::Causality::EffortIn,
-            )]
-        })
+        scalar_port(phorce_core::port::Causality::EffortIn)
     }
     fn state_dim(&self) -> usize {
         1
