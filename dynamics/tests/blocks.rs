@@ -258,25 +258,12 @@ fn environment_through_the_jacobian_conserves_power() {
         .with(spring)
         .with(TangentialFriction::try_new(floor, 0.3, 1e-3, 0.5).unwrap());
 
-    let mut b = DiagramBuilder::new();
-    let robot = b.add("robot", RigidBodyBlock::new(model.clone()));
-    let envh = wire_environment(
-        &mut b,
-        "env",
-        EnvironmentBlock::new(env),
-        robot,
-        RigidBodyBlock::JOINT,
-        &model,
-        ee,
-    )
-    .unwrap();
-    let diagram = b.build().unwrap();
+    let diagram = rigid_on(env, &model, ee);
     assert_eq!(diagram.ports().len(), 0);
     let mut x = vec![0.0; 21];
     x[..7].copy_from_slice(&q0());
     x[7..14].copy_from_slice(&[0.1, -0.2, 0.1, 0.3, 0.0, -0.2, 0.1]);
     EnvironmentBlock::<Wall>::state_from_pose(&pose0, &mut x[14..]);
-    let _ = envh;
 
     // Instantaneous: Ḣ = −d for the closed system on the initial state.
     check_balance(&diagram, &x, &[]).unwrap();
@@ -309,6 +296,28 @@ fn environment_through_the_jacobian_conserves_power() {
     let dp = (fk.translation.vector - integrated.translation.vector).norm();
     let dr = fk.rotation.angle_to(&integrated.rotation);
     assert!(dp < 1e-5 && dr < 1e-5, "pose drift {dp:e} m, {dr:e} rad");
+}
+
+/// The rigid `model` (block `robot`) with `env` (block `env`) on its joint port through the
+/// frame Jacobian of `ee`.
+fn rigid_on<E: phorce_dynamics::environment::Environment + 'static>(
+    env: E,
+    model: &RobotModel<Dyn>,
+    ee: phorce_dynamics::FrameId,
+) -> phorce_core::diagram::Diagram {
+    let mut b = DiagramBuilder::new();
+    let robot = b.add("robot", RigidBodyBlock::new(model.clone()));
+    wire_environment(
+        &mut b,
+        "env",
+        EnvironmentBlock::new(env),
+        robot,
+        RigidBodyBlock::JOINT,
+        model,
+        ee,
+    )
+    .unwrap();
+    b.build().unwrap()
 }
 
 /// The flexible LWR III with a damped wall (5 kN/m, 20 N·s/m) at its frame's height in the
@@ -667,19 +676,7 @@ fn a_repeated_configuration_reuses_the_workspace_bit_for_bit() {
         0.2,
     )
     .unwrap();
-    let mut b = DiagramBuilder::new();
-    let robot = b.add("robot", RigidBodyBlock::new(model.clone()));
-    let _env = wire_environment(
-        &mut b,
-        "env",
-        EnvironmentBlock::new(spring),
-        robot,
-        RigidBodyBlock::JOINT,
-        &model,
-        ee,
-    )
-    .unwrap();
-    let diagram = b.build().unwrap();
+    let diagram = rigid_on(spring, &model, ee);
     let nx = diagram.state_dim();
     let state = |qd: [f64; 7], dq: f64| {
         let mut x = vec![0.0; nx];
