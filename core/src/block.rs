@@ -258,11 +258,27 @@ pub trait Block: Send + Sync {
     /// `(t, x)` (a spring, a damper, a rotor); `false` (the default) is always correct.
     ///
     /// A diagram keeps, from one composition of its linear part to the next, the unit
-    /// columns whose propagation meets only such parts and no two-port element (a
-    /// transformer or gyrator, whose modulus may depend on the state; see
-    /// [`crate::diagram::Diagram`]); the result is the same bit for bit.
+    /// columns whose propagation meets only parts with constant outputs
+    /// ([`Block::linear_output_is_constant`]) and no two-port element between declaring parts
+    /// (a transformer or gyrator, whose modulus may depend on the state; see
+    /// [`crate::diagram::Diagram`]), and with them the rows of such a column that the parts
+    /// with a constant linear part write; the result is the same bit for bit.
     fn linear_part_is_constant(&self) -> bool {
         false
+    }
+
+    /// Whether the outputs of the declared linear part, its `C` and `D`
+    /// ([`Block::linear_part`]), are the same at every `(t, x)`, while `A`, `B` and `Q` may
+    /// change (a rigid body: `δy = δv` at its ports, `δv̇ = M(q)⁻¹ δτ`). The default is
+    /// [`Block::linear_part_is_constant`], which is always correct.
+    ///
+    /// A unit column's propagation through a diagram reads its parts' `C` and `D` only, so
+    /// a column that meets only parts with constant outputs (and no two-port element
+    /// between declaring parts) propagates to the same inputs at every `(t, x)`: the
+    /// diagram keeps them, and recomputes only the `A e + B u` of the parts whose linear
+    /// part is not constant. The result is the same bit for bit.
+    fn linear_output_is_constant(&self) -> bool {
+        self.linear_part_is_constant()
     }
 
     /// [`Block::derivative`] and [`Block::observe`] at the same `(t, x, u)` in one call, for

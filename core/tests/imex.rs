@@ -592,6 +592,52 @@ impl Block for ConstSpring {
     }
 }
 
+/// A spring whose rate gain is a function of its state, `ẋ = (1 + x²) u`, `y = k x`: its
+/// declared linear part has the constant outputs `C = k` (and `D = 0`) of
+/// [`Block::linear_output_is_constant`] and the changing `B = 1 + x²`.
+struct GainSpring {
+    k: f64,
+}
+
+impl Block for GainSpring {
+    fn ports(&self) -> &[phorce_core::port::PortSpec] {
+        scalar_port(phorce_core::port::Causality::FlowIn)
+    }
+    fn state_dim(&self) -> usize {
+        1
+    }
+    fn storage(&self, x: &[f64]) -> f64 {
+        0.5 * self.k * x[0] * x[0]
+    }
+    fn output(&self, _t: f64, x: &[f64], _u: &[f64], y: &mut [f64], _s: &mut [f64]) {
+        y[0] = self.k * x[0];
+    }
+    fn derivative(&self, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64], _s: &mut [f64]) {
+        dx[0] = (1.0 + x[0] * x[0]) * u[0];
+    }
+    fn dissipation(&self, _t: f64, _x: &[f64], _u: &[f64], _s: &mut [f64]) -> f64 {
+        0.0
+    }
+    fn has_linear_part(&self) -> bool {
+        true
+    }
+    fn linear_part(
+        &self,
+        _t: f64,
+        x: &[f64],
+        p: LinearPart<'_>,
+        _s: &mut [f64],
+        _w: &mut Workspace,
+    ) {
+        p.b[0] = 1.0 + x[0] * x[0];
+        p.c[0] = self.k;
+        p.q[0] = self.k;
+    }
+    fn linear_output_is_constant(&self) -> bool {
+        true
+    }
+}
+
 /// A conductance `y = u / (c (1 + z²))` (effort in, flow out, feedthrough) whose coefficient
 /// is its own state `z` (`ż = 0`), so its declared linear part (`D`) is not constant; with
 /// `constant`, `z` is ignored (`y = u / c`) and the part declares itself constant.
@@ -657,7 +703,10 @@ impl Block for Conductance {
 /// a transformer modulated by `z` onto a constant conductance (`ẋ₂ = −m²k₂x₂/c₂`, `m = 1 + z`:
 /// its column meets a two-port element, so it is not kept either), and a stiffening spring 3
 /// on a constant conductance (`ẋ₃ = −k₃(1 + 3x₃²)x₃/c₃` linearised: its own `C` changes); and
-/// spring 4 on a constant conductance (`ẋ₄ = −k₄x₄/c₄`: constant all the way, the kept one).
+/// spring 4 on a constant conductance (`ẋ₄ = −k₄x₄/c₄`: constant all the way, kept); and
+/// spring 5 with the rate gain `1 + x₅²` on a constant conductance (`ẋ₅ = −(1 + x₅²)k₅x₅/c₅`:
+/// its outputs are constant, so its column is kept, and its own row, `B = 1 + x₅²`, is
+/// recomputed).
 #[test]
 fn the_kept_columns_of_the_linear_part_are_those_of_a_fresh_composition() {
     use phorce_core::diagram::Modulation;
@@ -720,6 +769,20 @@ fn the_kept_columns_of_the_linear_part_are_those_of_a_fresh_composition() {
         g2.port(PortDef::<_, Scalar>::new(0)),
         Modulation::modulated(move |ctx, mut out| out[(0, 0)] = 1.0 + ctx.state(g1)[0]),
     );
+    let (k5, c5) = (3.0, 6.0);
+    let s5 = b.add("spring-5", GainSpring { k: k5 });
+    let g5 = b.add(
+        "conductance-5",
+        Conductance {
+            c: c5,
+            constant: true,
+        },
+    );
+    b.feedback(
+        "loop-5",
+        s5.port(PortDef::<_, Scalar>::new(0)),
+        g5.port(PortDef::<_, Scalar>::new(0)),
+    );
     let d = b.build().unwrap();
     assert!(
         !d.workspace().is_none(),
@@ -745,7 +808,8 @@ fn the_kept_columns_of_the_linear_part_are_those_of_a_fresh_composition() {
         // 4 and their conductances before conductance 2); the conductances' states are their
         // coefficients.
         let x3 = 0.2 * z;
-        let x = [0.3, z, -0.7, x3, 0.0, 0.1 * z, 0.0, 0.0];
+        let x5 = 0.4 * z - 0.1;
+        let x = [0.3, z, -0.7, x3, 0.0, 0.1 * z, 0.0, 0.0, x5, 0.0];
         let a = compose(&x, &mut kept);
         assert_eq!(
             a.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
@@ -775,6 +839,12 @@ fn the_kept_columns_of_the_linear_part_are_those_of_a_fresh_composition() {
             a[3 * nx + 3]
         );
         assert_eq!(a[5 * nx + 5], -k4 / c4, "z = {z}");
+        let want5 = -(1.0 + x5 * x5) * k5 / c5;
+        assert!(
+            (a[8 * nx + 8] - want5).abs() <= 1e-15 * want5.abs(),
+            "z = {z}: {} vs {want5}",
+            a[8 * nx + 8]
+        );
     }
 }
 

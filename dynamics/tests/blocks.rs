@@ -764,11 +764,12 @@ fn a_repeated_configuration_reuses_the_workspace_bit_for_bit() {
 }
 
 /// The composed linear part of the flexible robot on a wall, with a workspace that keeps the
-/// unit columns whose propagation meets only constant parts (the springs' and the rotors':
-/// [`Block::linear_part_is_constant`]) from one composition to the next, is the one a fresh
-/// workspace composes, bit for bit, at states that differ in every coordinate (so the
-/// links' `M(q)⁻¹` and the contact Jacobian, which the kept columns must not carry, change);
-/// with and without the exported input's columns.
+/// unit columns whose propagation meets only parts with constant outputs (the springs', the
+/// rotors' and the links': [`Block::linear_output_is_constant`]; every column here, the
+/// contact Jacobian maps onto the wall, which declares no linear part) from one composition
+/// to the next, is the one a fresh workspace composes, bit for bit, at states that differ in
+/// every coordinate (so the links' `M(q)⁻¹`, whose rows are recomputed from the kept inputs,
+/// and the contact Jacobian change); with and without the exported input's columns.
 #[test]
 fn the_kept_linear_columns_give_a_fresh_composition_bit_for_bit() {
     use phorce_core::block::{LinearPart, Workspace};
@@ -816,7 +817,7 @@ fn the_kept_linear_columns_give_a_fresh_composition_bit_for_bit() {
 /// What the robot blocks declare to the IMEX integrator and the diagram: exact rows are the
 /// positions of the links and the rotor angles (their rates are their velocities, `q̇ = v`,
 /// `θ̇ = w`), nothing else; the joint springs and the rotors have constant linear parts, the
-/// links do not (`M(q)`).
+/// links do not (`M(q)`), but their outputs are constant (`δy = δq̇`).
 #[test]
 fn the_robot_blocks_declare_their_exact_rows_and_constant_parts() {
     let (d, _, _) = flexible_on_a_wall();
@@ -833,7 +834,12 @@ fn the_robot_blocks_declare_their_exact_rows_and_constant_parts() {
     let motor = phorce_dynamics::blocks::MotorBlock::<Dyn>::try_new(fjm.motor_inertia().as_slice())
         .unwrap();
     assert!(spring.linear_part_is_constant() && motor.linear_part_is_constant());
-    assert!(!RigidBodyBlock::new(fjm.rigid().clone()).linear_part_is_constant());
+    let links = RigidBodyBlock::new(fjm.rigid().clone());
+    assert!(!links.linear_part_is_constant(), "M(q)");
+    assert!(
+        links.linear_output_is_constant(),
+        "the links' outputs are their velocities"
+    );
     assert!(
         !d.linear_part_is_constant(),
         "the links' M(q) and the contact Jacobian"

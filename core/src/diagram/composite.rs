@@ -78,9 +78,10 @@ pub(crate) struct Export {
 /// [`Block::linear_part`] hand each part and each modulating function its own. The plain
 /// methods (without a workspace) give each [`Workspace::none`], for which a part or a
 /// modulation that needs a workspace documents its fallback (the robot blocks allocate a
-/// temporary one per call). When some part declares a constant linear part
-/// ([`Block::linear_part_is_constant`]) the workspace also keeps the unit columns of the
-/// composed linear part that meet only such parts (see `diagram/linear.rs`): a workspace
+/// temporary one per call). When some part declares constant linear outputs
+/// ([`Block::linear_output_is_constant`], e.g. a spring or a rigid body) the workspace also
+/// keeps the unit columns of the composed linear part that meet only such parts (see
+/// `diagram/linear.rs`): a workspace
 /// belongs to one diagram and its clones (used with another diagram of the same parts'
 /// shapes, it starts its kept columns afresh).
 ///
@@ -105,8 +106,8 @@ pub struct Diagram {
     pub(crate) mod_len: usize,
     child_len: usize,
     offsets: Vec<(usize, usize)>,
-    /// Whether some part or modulation declares a workspace, or some part a constant linear
-    /// part (whose propagated columns the workspace keeps).
+    /// Whether some part or modulation declares a workspace, or some part constant linear
+    /// outputs (whose propagated columns the workspace keeps).
     needs_workspace: bool,
     /// Unique per build (shared by clones, whose blocks are the same): the owner of the
     /// linear part's kept columns in a workspace.
@@ -120,6 +121,9 @@ pub struct Diagram {
     /// Per part, whether its declared linear part is constant
     /// ([`Block::linear_part_is_constant`]).
     pub(crate) constant_parts: Vec<bool>,
+    /// Per part, whether its declared linear part's outputs are constant
+    /// ([`Block::linear_output_is_constant`]).
+    pub(crate) constant_outputs: Vec<bool>,
 }
 
 /// The workspace of a [`Diagram`]: one per part, in the order of the parts, and one per
@@ -129,7 +133,7 @@ struct DiagramWorkspace {
     parts: Vec<Workspace>,
     elements: Vec<Workspace>,
     /// The propagated unit state columns of the linear part that meet no state-dependent
-    /// matrix ([`Block::linear_part_is_constant`]), kept from one composition to the next.
+    /// output ([`Block::linear_output_is_constant`]), kept from one composition to the next.
     pub(crate) columns: super::linear::ColumnCache,
 }
 
@@ -220,7 +224,11 @@ impl Diagram {
             // The kept columns of the linear part live in the workspace.
             || parts
                 .iter()
-                .any(|p| p.block.has_linear_part() && p.block.linear_part_is_constant());
+                .any(|p| {
+                    p.block.has_linear_part()
+                        && (p.block.linear_part_is_constant()
+                            || p.block.linear_output_is_constant())
+                });
         let ports = exports.iter().map(|e| e.spec.clone()).collect();
         let mut linear_mats = 0;
         let linear_offsets = parts
@@ -237,6 +245,13 @@ impl Diagram {
         let constant_parts = parts
             .iter()
             .map(|p| p.block.has_linear_part() && p.block.linear_part_is_constant())
+            .collect();
+        let constant_outputs = parts
+            .iter()
+            .map(|p| {
+                p.block.has_linear_part()
+                    && (p.block.linear_part_is_constant() || p.block.linear_output_is_constant())
+            })
             .collect();
         Self {
             parts,
@@ -256,6 +271,7 @@ impl Diagram {
             linear_mats,
             feedthrough_parts,
             constant_parts,
+            constant_outputs,
         }
     }
 

@@ -13,12 +13,16 @@
 //! power-conserving interconnection of parts passive in `½xᵀQ_p x` is passive in `½xᵀQx`
 //! (van der Schaft & Jeltsema 2014, sec. 2.4), which is what the IMEX integrator books in.
 //!
-//! A unit column whose propagation meets only parts that declare their linear part constant
-//! ([`crate::block::Block::linear_part_is_constant`]: springs, dampers, rotors) and no
-//! two-port element (a transformer or gyrator, constant or modulated) gives the same propagated inputs at every `(t, x)`; the diagram's
-//! workspace keeps them from one composition to the next, and only the parts' `A e + B u` is
-//! recomputed for it (a part that is not constant, e.g. the links with `M(q)⁻¹`, may receive
-//! it). The result is that of a fresh composition bit for bit.
+//! A unit column whose propagation meets only parts whose declared outputs are constant
+//! ([`crate::block::Block::linear_output_is_constant`]: springs, dampers, rotors, and a rigid
+//! body, whose `δy = δv` holds at every `q` while its `B = M(q)⁻¹` changes) and no two-port
+//! element between declaring parts (a transformer or gyrator, constant or modulated) gives
+//! the same propagated inputs at every `(t, x)`; the diagram's workspace keeps them from one
+//! composition to the next, together with the column's rows of the parts whose whole linear
+//! part is constant ([`crate::block::Block::linear_part_is_constant`]). Only the other
+//! parts' `A e + B u` is recomputed for it (the links with `M(q)⁻¹`), and the diagram's
+//! moduli are not evaluated when no column needs a propagation. The result is that of a
+//! fresh composition bit for bit: each part writes its own rows of a column.
 //!
 //! # Allocation
 //! None: the parts' matrices and the propagated vectors live in the caller's scratch of
@@ -68,11 +72,12 @@ fn reads_zero(el: &Element, m: usize, y: &[f64]) -> bool {
     }
 }
 
-/// The unit state columns of a diagram's linear part whose propagation met only constant
-/// parts ([`crate::block::Block::linear_part_is_constant`]) and no two-port element: their
-/// propagated inputs `u` and outputs `y`, the same at every `(t, x)`, kept in the diagram's
-/// workspace from one [`Diagram::linear_into`] to the next. Only the parts' `B u` is then
-/// recomputed for such a column (the `B` of a part that is not constant changes).
+/// The unit state columns of a diagram's linear part whose propagation met only parts with
+/// constant outputs ([`crate::block::Block::linear_output_is_constant`]) and no two-port
+/// element between declaring parts: their propagated inputs `u` and outputs `y`, the same at
+/// every `(t, x)`, and their rows of the parts whose linear part is constant (`a`, zero in
+/// the other parts' rows), kept in the diagram's workspace from one [`Diagram::linear_into`]
+/// to the next. Only the other parts' `A e + B u` is then recomputed for such a column.
 #[derive(Debug)]
 pub(crate) struct ColumnCache {
     /// The diagram whose columns these are (its build's id, shared by its clones, whose
@@ -82,10 +87,11 @@ pub(crate) struct ColumnCache {
     kept: Vec<bool>,
     u: Vec<f64>,
     y: Vec<f64>,
+    a: Vec<f64>,
 }
 
 impl ColumnCache {
-    /// Room for `nx` columns of `nv` values (nothing kept yet).
+    /// Room for `nx` columns of `nv` port values and `nx` states (nothing kept yet).
     pub(crate) fn new(nx: usize, nv: usize) -> Self {
         Self {
             owner: 0,
@@ -93,6 +99,7 @@ impl ColumnCache {
             kept: vec![false; nx],
             u: vec![0.0; nx * nv],
             y: vec![0.0; nx * nv],
+            a: vec![0.0; nx * nx],
         }
     }
 
@@ -107,6 +114,15 @@ impl ColumnCache {
         }
         Some(self)
     }
+}
+
+/// Which parts' rows [`Diagram::write_column`] writes.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Rows {
+    /// Every declaring part's.
+    All,
+    /// Those of the parts whose linear part is not constant.
+    Varying,
 }
 
 /// The buffers of [`Diagram::linear_into`]: the parts' matrices, the moduli, the propagated
@@ -155,7 +171,6 @@ impl Diagram {
         let (mods, rest) = scratch.split_at_mut(self.mod_len);
         let (mut parts_ws, elements_ws, cache) = linear_workspaces(ws);
         let mut cache = cache.and_then(|c| c.of(self));
-        self.modulations(t, x, mods, elements_ws);
         let (mats, rest) = rest.split_at_mut(self.linear_mats);
         let (u, rest) = rest.split_at_mut(self.nv);
         let (y, child) = rest.split_at_mut(self.nv);
@@ -171,7 +186,7 @@ impl Diagram {
                     .linear_part(t, &x[p.x_off..p.x_off + p.nx], part, child, wp);
             }
         }
-        let (nx, ne) = (self.nx, port_values_len(&self.ports));
+        let (nx, ne, nv) = (self.nx, port_values_len(&self.ports), self.nv);
         // Q = diag(Q_p).
         for (p, off) in self.parts.iter().zip(&self.linear_offsets) {
             if let Some(o) = *off {
@@ -182,58 +197,94 @@ impl Diagram {
                 }
             }
         }
+        // The moduli only when some column is propagated.
+        let propagates = inputs
+            || self.columns().any(|(home, local, col)| {
+                !cache.as_deref().is_some_and(|c| c.kept[col])
+                    && !self.column_is_zero(mats, home, local)
+            });
+        if propagates {
+            self.modulations(t, x, mods, elements_ws);
+        }
         // The outputs of the parts without a linear part stay zero; every member's input is
         // written by its resolution in each column, the exported inputs are set per column.
         u.fill(0.0);
         y.fill(0.0);
         let mut prop = Propagation { mats, mods, u, y };
-        for (home, p) in self.parts.iter().enumerate() {
-            let Some(o) = self.linear_offsets[home] else {
+        for (home, local, col) in self.columns() {
+            // A unit state that its part's `A` and `C` do not see changes nothing (the
+            // exported inputs are zero in a state column): a zero column.
+            if self.column_is_zero(prop.mats, home, local) {
                 continue;
-            };
-            let (nxp, nvp) = (p.nx, p.nv);
-            for local in 0..p.nx {
-                let col = p.x_off + local;
-                // A unit state that its part's `A` and `C` do not see changes nothing (the
-                // exported inputs are zero in a state column): a zero column.
-                let a_col = &prop.mats[o + local * nxp..o + (local + 1) * nxp];
-                let c_col = &prop.mats[o + nxp * nxp + nxp * nvp + local * nvp..][..nvp];
-                if a_col.iter().chain(c_col).all(|v| *v == 0.0) {
-                    continue;
-                }
-                match cache.as_deref_mut() {
-                    Some(c) if c.kept[col] => {
-                        let r = col * c.nv..(col + 1) * c.nv;
-                        prop.u.copy_from_slice(&c.u[r.clone()]);
-                        prop.y.copy_from_slice(&c.y[r]);
+            }
+            let state = Some((home, local));
+            let dst = &mut out.a[col * nx..(col + 1) * nx];
+            match cache.as_deref_mut() {
+                Some(c) if c.kept[col] => {
+                    // The constant parts' rows as kept, the others' from the kept inputs.
+                    let r = col * nv..(col + 1) * nv;
+                    dst.copy_from_slice(&c.a[col * nx..(col + 1) * nx]);
+                    self.write_column(prop.mats, &c.u[r.clone()], state, Rows::Varying, dst);
+                    if inputs {
+                        self.write_exports(&c.y[r], &mut out.c[col * ne..(col + 1) * ne]);
                     }
-                    keep => {
-                        let varying = self.propagate(&mut prop, Some((home, local)), None);
-                        if let (Some(c), false) = (keep, varying) {
-                            let r = col * c.nv..(col + 1) * c.nv;
-                            c.u[r.clone()].copy_from_slice(prop.u);
-                            c.y[r].copy_from_slice(prop.y);
-                            c.kept[col] = true;
+                }
+                keep => {
+                    let varying = self.propagate(&mut prop, state, None);
+                    self.write_column(prop.mats, prop.u, state, Rows::All, dst);
+                    if let (Some(c), false) = (keep, varying) {
+                        let r = col * nv..(col + 1) * nv;
+                        c.u[r.clone()].copy_from_slice(prop.u);
+                        c.y[r].copy_from_slice(prop.y);
+                        let a = &mut c.a[col * nx..(col + 1) * nx];
+                        a.copy_from_slice(dst);
+                        for (p, _) in self
+                            .parts
+                            .iter()
+                            .zip(&self.constant_parts)
+                            .filter(|(_, k)| !**k)
+                        {
+                            a[p.x_off..p.x_off + p.nx].fill(0.0);
                         }
+                        c.kept[col] = true;
                     }
-                }
-                self.write_column(
-                    &prop,
-                    Some((home, local)),
-                    &mut out.a[col * nx..(col + 1) * nx],
-                );
-                if inputs {
-                    self.write_exports(&prop, &mut out.c[col * ne..(col + 1) * ne]);
+                    if inputs {
+                        self.write_exports(prop.y, &mut out.c[col * ne..(col + 1) * ne]);
+                    }
                 }
             }
         }
         if inputs {
             for k in 0..ne {
                 let _ = self.propagate(&mut prop, None, Some(k));
-                self.write_column(&prop, None, &mut out.b[k * nx..(k + 1) * nx]);
-                self.write_exports(&prop, &mut out.d[k * ne..(k + 1) * ne]);
+                self.write_column(
+                    prop.mats,
+                    prop.u,
+                    None,
+                    Rows::All,
+                    &mut out.b[k * nx..(k + 1) * nx],
+                );
+                self.write_exports(prop.y, &mut out.d[k * ne..(k + 1) * ne]);
             }
         }
+    }
+
+    /// The unit state columns of the declaring parts: `(part, local index, column)`.
+    fn columns(&self) -> impl Iterator<Item = (usize, usize, usize)> + '_ {
+        self.parts
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| self.linear_offsets[*i].is_some())
+            .flat_map(|(i, p)| (0..p.nx).map(move |l| (i, l, p.x_off + l)))
+    }
+
+    /// Whether column `local` of part `home`'s `A` and `C` in `mats` is zero.
+    fn column_is_zero(&self, mats: &[f64], home: usize, local: usize) -> bool {
+        let (p, o) = (&self.parts[home], self.linear_offsets[home].unwrap_or(0));
+        let (nxp, nvp) = (p.nx, p.nv);
+        let a_col = &mats[o + local * nxp..o + (local + 1) * nxp];
+        let c_col = &mats[o + nxp * nxp + nxp * nvp + local * nvp..][..nvp];
+        a_col.iter().chain(c_col).all(|v| *v == 0.0)
     }
 
     /// Propagates the unit state `state = (part, local index)` or the unit exported input
@@ -265,7 +316,7 @@ impl Diagram {
                     let p = &self.parts[pi];
                     let (nxp, nvp) = (p.nx, p.nv);
                     let yp = &mut b.y[p.v_off..p.v_off + nvp];
-                    let constant = self.constant_parts[pi];
+                    let constant = self.constant_outputs[pi];
                     match state {
                         Some((home, local)) if home == pi => {
                             let c = &b.mats[o + nxp * nxp + nxp * nvp..][..nvp * nxp];
@@ -291,7 +342,10 @@ impl Diagram {
                             *v = 0.0;
                         }
                     } else {
-                        varying |= matches!(el.kind, ElementKind::TwoPort { .. });
+                        // A two-port's modulus may change; what it resolves into a part
+                        // that declares no linear part is never read.
+                        varying |= matches!(el.kind, ElementKind::TwoPort { .. })
+                            && self.linear_offsets[el.members[member].part].is_some();
                         super::composite::resolve(el, member, b.y, b.u, b.mods);
                     }
                 }
@@ -300,32 +354,44 @@ impl Diagram {
         varying
     }
 
-    /// `dst = Σ_p (A_p e + B_p u_p)` (the column of `A` or `B`) after [`Self::propagate`];
-    /// `dst` is zero on entry.
-    fn write_column(&self, b: &Propagation<'_>, state: Option<(usize, usize)>, dst: &mut [f64]) {
+    /// `dst = Σ_p (A_p e + B_p u_p)` (the column of `A` or `B`) for the unit state `state` and
+    /// the parts' inputs `u` (after [`Self::propagate`]), in the rows of the parts `rows`
+    /// selects; `dst` is zero there on entry.
+    fn write_column(
+        &self,
+        mats: &[f64],
+        u: &[f64],
+        state: Option<(usize, usize)>,
+        rows: Rows,
+        dst: &mut [f64],
+    ) {
         for (pi, (p, off)) in self.parts.iter().zip(&self.linear_offsets).enumerate() {
             let Some(o) = *off else { continue };
+            if rows == Rows::Varying && self.constant_parts[pi] {
+                continue;
+            }
             let (nxp, nvp) = (p.nx, p.nv);
             let d = &mut dst[p.x_off..p.x_off + nxp];
             if let Some((home, local)) = state
                 && home == pi
             {
-                add_column(d, &b.mats[o..o + nxp * nxp], nxp, local, 1.0);
+                add_column(d, &mats[o..o + nxp * nxp], nxp, local, 1.0);
             }
             add_mul(
                 d,
-                &b.mats[o + nxp * nxp..][..nxp * nvp],
+                &mats[o + nxp * nxp..][..nxp * nvp],
                 nxp,
-                &b.u[p.v_off..p.v_off + nvp],
+                &u[p.v_off..p.v_off + nvp],
             );
         }
     }
 
-    /// The exported outputs after [`Self::propagate`] (a column of `C` or `D`).
-    fn write_exports(&self, b: &Propagation<'_>, dst: &mut [f64]) {
+    /// The exported outputs of the parts' outputs `y` (after [`Self::propagate`]: a column
+    /// of `C` or `D`).
+    fn write_exports(&self, y: &[f64], dst: &mut [f64]) {
         let mut k = 0;
         for e in &self.exports {
-            dst[k..k + e.spec.dim].copy_from_slice(&b.y[e.off..e.off + e.spec.dim]);
+            dst[k..k + e.spec.dim].copy_from_slice(&y[e.off..e.off + e.spec.dim]);
             k += e.spec.dim;
         }
     }

@@ -497,6 +497,12 @@ where
         RobotWork::with(&self.model, ws, |w| self.linear_part_with(x, part, w));
     }
 
+    /// Constant outputs: `δy = δq̇` at every port, with no feedthrough, at every `q` (only
+    /// `B = M(q)⁻¹` and `Q = M(q)` change).
+    fn linear_output_is_constant(&self) -> bool {
+        true
+    }
+
     /// The positions: `q̇ = q̇` is the declared `A`'s row, and reads no input.
     fn exact_linear_rows(&self, rows: &mut [bool]) {
         if self.has_linear_part() {
