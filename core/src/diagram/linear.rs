@@ -85,6 +85,8 @@ pub(crate) struct ColumnCache {
     owner: u64,
     nv: usize,
     kept: Vec<bool>,
+    /// The zero columns of parts whose linear part is constant (so they stay zero).
+    zero: Vec<bool>,
     u: Vec<f64>,
     y: Vec<f64>,
     a: Vec<f64>,
@@ -97,6 +99,7 @@ impl ColumnCache {
             owner: 0,
             nv,
             kept: vec![false; nx],
+            zero: vec![false; nx],
             u: vec![0.0; nx * nv],
             y: vec![0.0; nx * nv],
             a: vec![0.0; nx * nx],
@@ -110,6 +113,7 @@ impl ColumnCache {
         }
         if self.owner != diagram.id {
             self.kept.fill(false);
+            self.zero.fill(false);
             self.owner = diagram.id;
         }
         Some(self)
@@ -200,7 +204,7 @@ impl Diagram {
         // The moduli only when some column is propagated.
         let propagates = inputs
             || self.columns().any(|(home, local, col)| {
-                !cache.as_deref().is_some_and(|c| c.kept[col])
+                !cache.as_deref().is_some_and(|c| c.kept[col] || c.zero[col])
                     && !self.column_is_zero(mats, home, local)
             });
         if propagates {
@@ -214,7 +218,15 @@ impl Diagram {
         for (home, local, col) in self.columns() {
             // A unit state that its part's `A` and `C` do not see changes nothing (the
             // exported inputs are zero in a state column): a zero column.
+            if cache.as_deref().is_some_and(|c| c.zero[col]) {
+                continue;
+            }
             if self.column_is_zero(prop.mats, home, local) {
+                if let Some(c) = cache.as_deref_mut()
+                    && self.constant_parts[home]
+                {
+                    c.zero[col] = true;
+                }
                 continue;
             }
             let state = Some((home, local));

@@ -119,15 +119,11 @@ pub struct Imex {
     qc: Vec<f64>,
     part: Vec<f64>,
     lin_scratch: Vec<f64>,
-    /// The structural nonzeros of `L` and of `Q` seen so far (column-major `n × n`): the
-    /// union over the steps, so a value that is zero at one state stays in the structure.
-    l_pattern: Vec<bool>,
-    q_pattern: Vec<bool>,
-    /// The same as `(row, column)` lists.
-    l_nz: Vec<(usize, usize)>,
-    q_nz: Vec<(usize, usize)>,
-    /// The states with storage (a nonzero row of `Q`).
-    stored: Vec<usize>,
+    /// The structural nonzeros of `L` and of `Q` seen so far: the union over the steps, so
+    /// a value that is zero at one state stays in the structure. The rows of `Q`'s are the
+    /// states with storage.
+    l: Structure,
+    q: Structure,
     /// The states whose rate the linear part gives exactly ([`Block::exact_linear_rows`]):
     /// `f_B` is zero there, and the kick holds them.
     exact: Vec<bool>,
@@ -144,54 +140,30 @@ pub struct Imex {
 
 impl Imex {
     /// `½(x₀ + δ)ᵀQ(x₀ + δ)` over `Q`'s structure.
-    fn storage_of(&self, n: usize, delta: &[f64]) -> f64 {
+    fn storage_of(&self, delta: &[f64]) -> f64 {
         let q = &self.part[self.q_off..];
         let mut s = 0.0;
-        for &(i, j) in &self.q_nz {
-            s += (self.x0[i] + delta[i]) * q[j * n + i] * (self.x0[j] + delta[j]);
+        for &(i, j, pos) in &self.q.nz {
+            s += (self.x0[i] + delta[i]) * q[pos] * (self.x0[j] + delta[j]);
         }
         0.5 * s
     }
 
     /// `(x₀ + δ)ᵀ Q c` over the states with storage.
     fn forcing_power(&self, delta: &[f64]) -> f64 {
-        self.stored
+        self.q
+            .rows
             .iter()
-            .map(|&i| (self.x0[i] + delta[i]) * self.qc[i])
+            .map(|&(i, ..)| (self.x0[i] + delta[i]) * self.qc[i])
             .sum()
-    }
-
-    /// Merges the nonzeros of the `n × n` matrix at `m` into `pattern` and rebuilds `nz`
-    /// when it grew; returns whether it did.
-    fn grow(m: &[f64], n: usize, pattern: &mut [bool], nz: &mut Vec<(usize, usize)>) -> bool {
-        // The common case first: no nonzero outside the structure (as many nonzeros in the
-        // whole matrix as at the structure's positions; a count that vectorises).
-        let total = m[..n * n].iter().filter(|v| **v != 0.0).count();
-        let known = nz.iter().filter(|&&(i, j)| m[j * n + i] != 0.0).count();
-        if total == known {
-            return false;
-        }
-        let mut grown = false;
-        for (v, s) in m[..n * n].iter().zip(pattern.iter_mut()) {
-            let nonzero = *v != 0.0;
-            grown |= nonzero & !*s;
-            *s |= nonzero;
-        }
-        if grown {
-            nz.clear();
-            for (pos, _) in pattern.iter().enumerate().filter(|(_, s)| **s) {
-                nz.push((pos % n, pos / n));
-            }
-        }
-        grown
     }
 
     /// Subsystem `A` over `dt` by SDIRK2 on the increment `δ = x − x₀` in `self.delta`;
     /// returns its booked dissipation `W − ΔS` (0 unless `book`).
-    fn half(&mut self, n: usize, dt: f64, book: bool) -> f64 {
+    fn half(&mut self, dt: f64, book: bool) -> f64 {
         let hg = GAMMA * dt;
         let before = if book {
-            self.storage_of(n, &self.delta)
+            self.storage_of(&self.delta)
         } else {
             0.0
         };
@@ -214,7 +186,7 @@ impl Imex {
             let w = dt
                 * ((1.0 - GAMMA) * self.forcing_power(&y1)
                     + GAMMA * self.forcing_power(&self.delta));
-            w - (self.storage_of(n, &self.delta) - before)
+            w - (self.storage_of(&self.delta) - before)
         } else {
             0.0
         };
@@ -245,11 +217,8 @@ impl Integrator for Imex {
         self.dirty = false;
         self.q_off = n * n + 2 * n * nu + nu * nu;
         self.lin_scratch = vec![0.0; system.linear_scratch_len()];
-        self.l_pattern = vec![false; n * n];
-        self.q_pattern = vec![false; n * n];
-        self.l_nz = Vec::with_capacity(n * n);
-        self.q_nz = Vec::with_capacity(n * n);
-        self.stored = Vec::with_capacity(n);
+        self.l = Structure::new(n);
+        self.q = Structure::new(n);
         self.exact = vec![false; n];
         if system.has_linear_part() {
             system.exact_linear_rows(&mut self.exact);
@@ -294,23 +263,15 @@ impl Integrator for Imex {
         // The structures of L and Q (grown by what this state shows), and L's symbolic
         // factorisation when L's changed.
         let q_off = self.q_off;
-        if Self::grow(&self.part, n, &mut self.l_pattern, &mut self.l_nz) || !self.lu.is_analysed()
-        {
-            self.lu.analyse(&self.l_pattern);
+        if self.l.grow(&self.part[..n * n], n) || !self.lu.is_analysed() {
+            self.lu.analyse(&self.l.pattern);
         }
-        if Self::grow(&self.part[q_off..], n, &mut self.q_pattern, &mut self.q_nz) {
-            self.stored.clear();
-            for i in 0..n {
-                if (0..n).any(|j| self.q_pattern[j * n + i]) {
-                    self.stored.push(i);
-                }
-            }
-        }
+        self.q.grow(&self.part[q_off..q_off + n * n], n);
         // One LU of I − (h/2)γL, for both half-steps.
         let (dt, hg) = (0.5 * h, 0.5 * h * GAMMA);
         let part = &self.part;
-        if let Err(pivot) = self.lu.factor_with(|pos| {
-            let id = if pos % (n + 1) == 0 { 1.0 } else { 0.0 };
+        if let Err(pivot) = self.lu.factor_with(|pos, diagonal| {
+            let id = if diagonal { 1.0 } else { 0.0 };
             id - hg * part[pos]
         }) {
             return Err(CoreError::SingularMatrix {
@@ -323,18 +284,11 @@ impl Integrator for Imex {
         if book {
             // Q c with c = f₀ − L x₀.
             self.acc.copy_from_slice(&self.f0);
-            for &(i, j) in &self.l_nz {
-                self.acc[i] -= self.part[j * n + i] * self.x0[j];
-            }
-            for &i in &self.stored {
-                self.qc[i] = 0.0;
-            }
-            for &(i, j) in &self.q_nz {
-                self.qc[i] += self.part[q_off + j * n + i] * self.acc[j];
-            }
+            self.l.sub_mul(&self.part, &self.x0, &mut self.acc);
+            self.q.mul(&self.part[q_off..], &self.acc, &mut self.qc);
         }
         self.delta.fill(0.0);
-        let mut implicit = self.half(n, dt, book);
+        let mut implicit = self.half(dt, book);
         // The kick: RK4 on f_B from the half-step's state.
         const C: [f64; 4] = [0.0, 0.5, 0.5, 1.0];
         const W: [f64; 4] = [1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0];
@@ -373,10 +327,7 @@ impl Integrator for Imex {
             for ((k, fx), f0) in self.k.iter_mut().zip(&self.fx).zip(&self.f0) {
                 *k = fx - f0;
             }
-            let l = &self.part[..n * n];
-            for &(i, j) in &self.l_nz {
-                self.k[i] -= l[j * n + i] * self.delta[j];
-            }
+            self.l.sub_mul(&self.part, &self.delta, &mut self.k);
             // f_B is zero in the exact rows: hold them (not their round-off).
             for (k, _) in self.k.iter_mut().zip(&self.exact).filter(|(_, e)| **e) {
                 *k = 0.0;
@@ -389,7 +340,7 @@ impl Integrator for Imex {
         for ((d, b), a) in self.delta.iter_mut().zip(&self.base).zip(&self.acc) {
             *d = b + h * a;
         }
-        implicit += self.half(n, dt, book);
+        implicit += self.half(dt, book);
         for ((xi, x0), d) in x.iter_mut().zip(&self.x0).zip(&self.delta) {
             *xi = x0 + d;
         }
@@ -399,18 +350,111 @@ impl Integrator for Imex {
         self.kick = kick;
         // Clear what `linear_state_part` wrote into A and Q: every nonzero lies in the
         // structures (B, C, D are its scratch).
-        for &(i, j) in &self.l_nz {
-            self.part[j * n + i] = 0.0;
-        }
-        for &(i, j) in &self.q_nz {
-            self.part[q_off + j * n + i] = 0.0;
-        }
+        self.l.clear(&mut self.part);
+        self.q.clear(&mut self.part[q_off..]);
         self.dirty = false;
         Ok(())
     }
 
     fn name(&self) -> &'static str {
         "imex"
+    }
+}
+
+/// The structural nonzeros of an `n × n` column-major matrix seen so far, in column order
+/// and by rows.
+#[derive(Clone, Debug, Default)]
+struct Structure {
+    /// Column-major `n × n`: whether the position is in the structure.
+    pattern: Vec<bool>,
+    /// `(i, j, j n + i)` by columns, then rows.
+    nz: Vec<(usize, usize, usize)>,
+    /// The rows with entries, `(i, start, end)` into `by_row`, by increasing `i`.
+    rows: Vec<(usize, usize, usize)>,
+    /// `(j, j n + i)` by rows, then columns.
+    by_row: Vec<(usize, usize)>,
+}
+
+impl Structure {
+    fn new(n: usize) -> Self {
+        Self {
+            pattern: vec![false; n * n],
+            nz: Vec::with_capacity(n * n),
+            rows: Vec::with_capacity(n),
+            by_row: Vec::with_capacity(n * n),
+        }
+    }
+
+    /// Merges the nonzeros of `m` (`n × n`) into the structure; returns whether it grew.
+    fn grow(&mut self, m: &[f64], n: usize) -> bool {
+        // The common case first: no nonzero outside the structure (as many nonzeros in the
+        // whole matrix as at the structure's positions; a count that vectorises).
+        let mut total = 0u64;
+        for v in m {
+            total += u64::from(*v != 0.0);
+        }
+        let mut known = 0u64;
+        for &(.., pos) in &self.nz {
+            known += u64::from(m[pos] != 0.0);
+        }
+        if total == known {
+            return false;
+        }
+        let mut grown = false;
+        for (v, s) in m.iter().zip(self.pattern.iter_mut()) {
+            let nonzero = *v != 0.0;
+            grown |= nonzero & !*s;
+            *s |= nonzero;
+        }
+        if grown {
+            self.nz.clear();
+            for (pos, _) in self.pattern.iter().enumerate().filter(|(_, s)| **s) {
+                self.nz.push((pos % n, pos / n, pos));
+            }
+            self.rows.clear();
+            self.by_row.clear();
+            for i in 0..n {
+                let start = self.by_row.len();
+                for j in (0..n).filter(|&j| self.pattern[j * n + i]) {
+                    self.by_row.push((j, j * n + i));
+                }
+                if self.by_row.len() > start {
+                    self.rows.push((i, start, self.by_row.len()));
+                }
+            }
+        }
+        grown
+    }
+
+    /// `y −= M v` over the structure, each row's terms by increasing column: the operations
+    /// of a sweep by columns, in its order for each entry of `y`.
+    fn sub_mul(&self, m: &[f64], v: &[f64], y: &mut [f64]) {
+        for &(i, start, end) in &self.rows {
+            let mut s = y[i];
+            for &(j, pos) in &self.by_row[start..end] {
+                s -= m[pos] * v[j];
+            }
+            y[i] = s;
+        }
+    }
+
+    /// `y = M v` in the rows with entries (the others are not written), each row's terms
+    /// by increasing column from `0.0`.
+    fn mul(&self, m: &[f64], v: &[f64], y: &mut [f64]) {
+        for &(i, start, end) in &self.rows {
+            let mut s = 0.0;
+            for &(j, pos) in &self.by_row[start..end] {
+                s += m[pos] * v[j];
+            }
+            y[i] = s;
+        }
+    }
+
+    /// Zeroes the structure's entries of `m`.
+    fn clear(&self, m: &mut [f64]) {
+        for &(.., pos) in &self.nz {
+            m[pos] = 0.0;
+        }
     }
 }
 

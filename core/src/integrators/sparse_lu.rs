@@ -43,8 +43,9 @@ pub(crate) struct SparseLu {
     analysed: bool,
     /// The structure during analysis, then the filled pattern (column-major `n × n`).
     filled: Vec<bool>,
-    /// The positions (`j n + i`) of the filled pattern, for [`Self::factor_with`].
-    entries: Vec<usize>,
+    /// The positions (`j n + i`) of the filled pattern and whether each is on the diagonal,
+    /// for [`Self::factor_with`].
+    entries: Vec<(usize, bool)>,
     /// The elimination order of the sparse phase (`order[k]`: the `k`-th pivot).
     order: Vec<usize>,
     /// The number of sparse pivots; the rest (`dense`) is factored dense.
@@ -172,29 +173,29 @@ impl SparseLu {
         self.entries.clear();
         for pos in 0..n * n {
             if self.filled[pos] {
-                self.entries.push(pos);
+                self.entries.push((pos, pos % (n + 1) == 0));
             }
         }
         self.analysed = true;
     }
 
     /// Factorises the matrix whose entry at position `pos = j n + i` (column-major) is
-    /// `value(pos)`, read at the filled pattern's positions only (the matrix's nonzeros must
-    /// lie in the analysed pattern). Returns the index of a zero pivot of the dense
-    /// factorisation when the matrix is singular.
-    pub(crate) fn factor_with(&mut self, value: impl Fn(usize) -> f64) -> Result<(), usize> {
+    /// `value(pos, i == j)`, read at the filled pattern's positions only (the matrix's
+    /// nonzeros must lie in the analysed pattern). Returns the index of a zero pivot of the
+    /// dense factorisation when the matrix is singular.
+    pub(crate) fn factor_with(&mut self, value: impl Fn(usize, bool) -> f64) -> Result<(), usize> {
         let n = self.n;
         debug_assert!(self.analysed, "analyse before factor");
-        for &pos in &self.entries {
-            self.a[pos] = value(pos);
+        for &(pos, diagonal) in &self.entries {
+            self.a[pos] = value(pos, diagonal);
         }
         self.fallback = false;
         if !self.eliminate_sparse() {
             // A static pivot failed its test: the dense LU of the whole matrix.
             self.fallback = true;
             self.block.fill(0.0);
-            for &pos in &self.entries {
-                self.block[pos] = value(pos);
+            for &(pos, diagonal) in &self.entries {
+                self.block[pos] = value(pos, diagonal);
             }
             return lu_in_place(&mut self.block[..n * n], n, &mut self.perm[..n]);
         }
@@ -311,7 +312,7 @@ mod tests {
     fn sparse(a: &[f64], n: usize, pattern: &[bool], b: &[f64]) -> Result<Vec<f64>, usize> {
         let mut lu = SparseLu::with_capacity(n);
         lu.analyse(pattern);
-        lu.factor_with(|pos| a[pos])?;
+        lu.factor_with(|pos, _| a[pos])?;
         let mut z = b.to_vec();
         lu.solve(&mut z);
         Ok(z)
@@ -355,7 +356,7 @@ mod tests {
             let b = mul(&a, n, &x);
             let mut lu = SparseLu::with_capacity(n);
             lu.analyse(&pattern);
-            lu.factor_with(|pos| a[pos]).expect("regular");
+            lu.factor_with(|pos, _| a[pos]).expect("regular");
             fallbacks += usize::from(lu.fallback);
             let mut z = b.clone();
             lu.solve(&mut z);
@@ -404,10 +405,10 @@ mod tests {
         // The same factorisation object, refactored with those entries nonzero.
         let mut lu = SparseLu::with_capacity(n);
         lu.analyse(&pattern);
-        lu.factor_with(|pos| a[pos]).unwrap();
+        lu.factor_with(|pos, _| a[pos]).unwrap();
         a[2 * n + 1] = 0.7;
         a[3] = -0.9;
-        lu.factor_with(|pos| a[pos]).unwrap();
+        lu.factor_with(|pos, _| a[pos]).unwrap();
         let b = mul(&a, n, &x);
         let mut z = b.clone();
         lu.solve(&mut z);
@@ -424,7 +425,7 @@ mod tests {
         let mut lu = SparseLu::with_capacity(n);
         lu.analyse(&pattern);
         assert_eq!(lu.order.first(), Some(&0));
-        lu.factor_with(|pos| a[pos]).unwrap();
+        lu.factor_with(|pos, _| a[pos]).unwrap();
         assert!(lu.fallback);
         let x = [0.25, -1.0, 2.0];
         let mut z = mul(&a, n, &x);
