@@ -799,7 +799,10 @@ fn the_kept_columns_of_the_linear_part_are_those_of_a_fresh_composition() {
             &mut scratch,
             ws,
         );
+        // A and Q (B, C and D are its scratch).
+        let q = part.split_off(part.len() - nx * nx);
         part.truncate(nx * nx);
+        part.extend(q);
         part
     };
     let mut kept = d.workspace();

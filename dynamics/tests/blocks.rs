@@ -769,7 +769,8 @@ fn a_repeated_configuration_reuses_the_workspace_bit_for_bit() {
 /// contact Jacobian maps onto the wall, which declares no linear part) from one composition
 /// to the next, is the one a fresh workspace composes, bit for bit, at states that differ in
 /// every coordinate (so the links' `M(q)⁻¹`, whose rows are recomputed from the kept inputs,
-/// and the contact Jacobian change); with and without the exported input's columns.
+/// and the contact Jacobian change); with and without the exported input's columns (`A` and
+/// `Q`, then the whole part).
 #[test]
 fn the_kept_linear_columns_give_a_fresh_composition_bit_for_bit() {
     use phorce_core::block::{LinearPart, Workspace};
@@ -797,7 +798,10 @@ fn the_kept_linear_columns_give_a_fresh_composition_bit_for_bit() {
             d.linear_part(0.0, x, lp, &mut scratch, ws);
         } else {
             d.linear_state_part(0.0, x, lp, &mut scratch, ws);
+            // A and Q (B, C and D are its scratch).
+            let q = part.split_off(part.len() - nx * nx);
             part.truncate(nx * nx);
+            part.extend(q);
         }
         part.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
     };

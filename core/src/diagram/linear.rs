@@ -90,6 +90,10 @@ pub(crate) struct ColumnCache {
     u: Vec<f64>,
     y: Vec<f64>,
     a: Vec<f64>,
+    /// The diagonal blocks of `Q` of the parts whose linear part is constant (`nx × nx`),
+    /// and whether they are kept.
+    q: Vec<f64>,
+    q_kept: bool,
 }
 
 impl ColumnCache {
@@ -103,6 +107,8 @@ impl ColumnCache {
             u: vec![0.0; nx * nv],
             y: vec![0.0; nx * nv],
             a: vec![0.0; nx * nx],
+            q: vec![0.0; nx * nx],
+            q_kept: false,
         }
     }
 
@@ -114,6 +120,7 @@ impl ColumnCache {
         if self.owner != diagram.id {
             self.kept.fill(false);
             self.zero.fill(false);
+            self.q_kept = false;
             self.owner = diagram.id;
         }
         Some(self)
@@ -178,35 +185,86 @@ impl Diagram {
         let (mats, rest) = rest.split_at_mut(self.linear_mats);
         let (u, rest) = rest.split_at_mut(self.nv);
         let (y, child) = rest.split_at_mut(self.nv);
-        // Each declaring part's matrices, at its offset in `mats`.
+        // Each declaring part's matrices, at its offset in `mats`: those of the parts whose
+        // linear part is not constant, then, unless the workspace keeps all that the
+        // constant ones give, theirs.
         let mut none = Workspace::none();
-        for (i, (p, off)) in self.parts.iter().zip(&self.linear_offsets).enumerate() {
-            if let Some(o) = *off {
-                let len = LinearPart::len(p.nx, p.nv);
-                mats[o..o + len].fill(0.0);
-                let part = LinearPart::split(&mut mats[o..o + len], p.nx, p.nv);
-                let wp = part_ws(&mut parts_ws, &mut none, i);
-                p.block
-                    .linear_part(t, &x[p.x_off..p.x_off + p.nx], part, child, wp);
+        let mut fill = |constant: bool, mats: &mut [f64]| {
+            for (i, (p, off)) in self.parts.iter().zip(&self.linear_offsets).enumerate() {
+                if let Some(o) = *off
+                    && self.constant_parts[i] == constant
+                {
+                    let len = LinearPart::len(p.nx, p.nv);
+                    mats[o..o + len].fill(0.0);
+                    let part = LinearPart::split(&mut mats[o..o + len], p.nx, p.nv);
+                    let wp = part_ws(&mut parts_ws, &mut none, i);
+                    p.block
+                        .linear_part(t, &x[p.x_off..p.x_off + p.nx], part, child, wp);
+                }
             }
+        };
+        fill(false, mats);
+        // Whether column `col` (of `home`) is zero: the constant parts' as kept (the
+        // workspace knows each of their columns when `complete`), the others' from `mats`.
+        let zero =
+            |cache: Option<&ColumnCache>, mats: &[f64], home: usize, local: usize| match cache {
+                Some(c) if self.constant_parts[home] && c.zero[self.parts[home].x_off + local] => {
+                    true
+                }
+                Some(c) if self.constant_parts[home] && c.kept[self.parts[home].x_off + local] => {
+                    false
+                }
+                _ => self.column_is_zero(mats, home, local),
+            };
+        let complete = !inputs
+            && cache.as_deref().is_some_and(|c| {
+                c.q_kept
+                    && self.columns().all(|(home, local, col)| {
+                        c.kept[col]
+                            || c.zero[col]
+                            || (!self.constant_parts[home]
+                                && self.column_is_zero(mats, home, local))
+                    })
+            });
+        if !complete {
+            fill(true, mats);
         }
         let (nx, ne, nv) = (self.nx, port_values_len(&self.ports), self.nv);
-        // Q = diag(Q_p).
-        for (p, off) in self.parts.iter().zip(&self.linear_offsets) {
+        // Q = diag(Q_p), the constant parts' blocks as kept when `complete`.
+        for (i, (p, off)) in self.parts.iter().zip(&self.linear_offsets).enumerate() {
             if let Some(o) = *off {
-                let q = &mats[o + p.nx * p.nx + 2 * p.nx * p.nv + p.nv * p.nv..][..p.nx * p.nx];
+                let constant = self.constant_parts[i];
                 for c in 0..p.nx {
                     let dst = (p.x_off + c) * nx + p.x_off;
-                    out.q[dst..dst + p.nx].copy_from_slice(&q[c * p.nx..(c + 1) * p.nx]);
+                    let dst = dst..dst + p.nx;
+                    match cache.as_deref_mut() {
+                        Some(k) if constant && complete => {
+                            out.q[dst.clone()].copy_from_slice(&k.q[dst]);
+                        }
+                        keep => {
+                            let q = &mats[o + p.nx * p.nx + 2 * p.nx * p.nv + p.nv * p.nv..]
+                                [..p.nx * p.nx];
+                            out.q[dst.clone()].copy_from_slice(&q[c * p.nx..(c + 1) * p.nx]);
+                            if let Some(k) = keep
+                                && constant
+                            {
+                                k.q[dst].copy_from_slice(&q[c * p.nx..(c + 1) * p.nx]);
+                            }
+                        }
+                    }
                 }
             }
         }
+        if let Some(c) = cache.as_deref_mut() {
+            c.q_kept = true;
+        }
         // The moduli only when some column is propagated.
-        let propagates = inputs
-            || self.columns().any(|(home, local, col)| {
-                !cache.as_deref().is_some_and(|c| c.kept[col] || c.zero[col])
-                    && !self.column_is_zero(mats, home, local)
-            });
+        let propagates = !complete
+            && (inputs
+                || self.columns().any(|(home, local, col)| {
+                    !cache.as_deref().is_some_and(|c| c.kept[col])
+                        && !zero(cache.as_deref(), mats, home, local)
+                }));
         if propagates {
             self.modulations(t, x, mods, elements_ws);
         }
@@ -218,10 +276,7 @@ impl Diagram {
         for (home, local, col) in self.columns() {
             // A unit state that its part's `A` and `C` do not see changes nothing (the
             // exported inputs are zero in a state column): a zero column.
-            if cache.as_deref().is_some_and(|c| c.zero[col]) {
-                continue;
-            }
-            if self.column_is_zero(prop.mats, home, local) {
+            if zero(cache.as_deref(), prop.mats, home, local) {
                 if let Some(c) = cache.as_deref_mut()
                     && self.constant_parts[home]
                 {

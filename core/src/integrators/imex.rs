@@ -361,12 +361,17 @@ impl Integrator for Imex {
     }
 }
 
+/// The bits of an `f64` but its sign.
+const MAGNITUDE: u64 = !(1 << 63);
+
 /// The structural nonzeros of an `n × n` column-major matrix seen so far, in column order
 /// and by rows.
 #[derive(Clone, Debug, Default)]
 struct Structure {
     /// Column-major `n × n`: whether the position is in the structure.
     pattern: Vec<bool>,
+    /// Per position, the magnitude bits of an `f64` outside the structure, `0` inside.
+    outside: Vec<u64>,
     /// `(i, j, j n + i)` by columns, then rows.
     nz: Vec<(usize, usize, usize)>,
     /// The rows with entries, `(i, start, end)` into `by_row`, by increasing `i`.
@@ -379,6 +384,7 @@ impl Structure {
     fn new(n: usize) -> Self {
         Self {
             pattern: vec![false; n * n],
+            outside: vec![MAGNITUDE; n * n],
             nz: Vec::with_capacity(n * n),
             rows: Vec::with_capacity(n),
             by_row: Vec::with_capacity(n * n),
@@ -387,17 +393,14 @@ impl Structure {
 
     /// Merges the nonzeros of `m` (`n × n`) into the structure; returns whether it grew.
     fn grow(&mut self, m: &[f64], n: usize) -> bool {
-        // The common case first: no nonzero outside the structure (as many nonzeros in the
-        // whole matrix as at the structure's positions; a count that vectorises).
-        let mut total = 0u64;
-        for v in m {
-            total += u64::from(*v != 0.0);
+        // The common case first: no nonzero outside the structure (the magnitude bits of the
+        // entries outside it are all zero: `±0.0`; a NaN is not zero, as for `!= 0.0`), by
+        // an integer sweep that vectorises.
+        let mut outside = 0u64;
+        for (v, mask) in m.iter().zip(&self.outside) {
+            outside |= v.to_bits() & mask;
         }
-        let mut known = 0u64;
-        for &(.., pos) in &self.nz {
-            known += u64::from(m[pos] != 0.0);
-        }
-        if total == known {
+        if outside == 0 {
             return false;
         }
         let mut grown = false;
@@ -407,6 +410,9 @@ impl Structure {
             *s |= nonzero;
         }
         if grown {
+            for (o, s) in self.outside.iter_mut().zip(&self.pattern) {
+                *o = if *s { 0 } else { MAGNITUDE };
+            }
             self.nz.clear();
             for (pos, _) in self.pattern.iter().enumerate().filter(|(_, s)| **s) {
                 self.nz.push((pos % n, pos / n, pos));
