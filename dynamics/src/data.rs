@@ -2,7 +2,7 @@
 
 use crate::dims::JointAllocator;
 use crate::model::{FrameId, RobotModel};
-use crate::spatial::{Force, Motion, OriginInertia, Se3};
+use crate::spatial::{Force, Inertia, Motion, OriginInertia, Se3};
 use nalgebra::{DefaultAllocator, Dim, Matrix6, OMatrix, OVector, U1, U6, Vector3, Vector6};
 
 /// The mutable workspace of the algorithms for one [`RobotModel`]: every intermediate and
@@ -41,14 +41,20 @@ where
     pub(crate) ycrb: Vec<OriginInertia>,
     /// The CRBA's `I^c_k S_k`, each carried into the frame of the body being processed.
     pub(crate) fcrb: Vec<Force>,
+    /// ABA's quantities, all in the world frame: the articulated inertias `I^A_i`.
     pub(crate) ia: Vec<Matrix6<f64>>,
-    /// ABA's `I^a_i = I^A_i − U_i U_iᵀ/D_i`, carried to the parent (non-root bodies).
+    /// ABA's `I^a_i = I^A_i − U_i U_iᵀ/D_i`, added to the parent's (non-root bodies).
     pub(crate) ia_art: Vec<Matrix6<f64>>,
     pub(crate) pa: Vec<Force>,
     pub(crate) u_vec: Vec<Vector6<f64>>,
     pub(crate) d_inv: Vec<f64>,
     pub(crate) u_scalar: Vec<f64>,
     pub(crate) c_bias: Vec<Motion>,
+    /// ABA's joint axes `S_i`, body inertias, velocities and accelerations.
+    pub(crate) aba_s: Vec<Motion>,
+    pub(crate) aba_inertia: Vec<Inertia>,
+    pub(crate) aba_v: Vec<Motion>,
+    pub(crate) aba_a: Vec<Motion>,
     pub(crate) o_s: Vec<Motion>,
     pub(crate) o_ds: Vec<Motion>,
     pub(crate) o_ycrb: Vec<Matrix6<f64>>,
@@ -90,6 +96,10 @@ where
             d_inv: vec![0.0; nb],
             u_scalar: vec![0.0; nb],
             c_bias: vec![Motion::zero(); nb],
+            aba_s: vec![Motion::zero(); nb],
+            aba_inertia: model.bodies.iter().map(|b| b.inertia).collect(),
+            aba_v: vec![Motion::zero(); nb],
+            aba_a: vec![Motion::zero(); nb],
             o_s: vec![Motion::zero(); nb],
             o_ds: vec![Motion::zero(); nb],
             o_ycrb: vec![Matrix6::zeros(); nb],
@@ -166,7 +176,8 @@ where
     }
 
     /// Spatial velocity of body `i` in its own frame after a velocity pass
-    /// ([`crate::algorithms::forward_kinematics_velocity`], RNEA, ABA, energies).
+    /// ([`crate::algorithms::forward_kinematics_velocity`], RNEA, energies; ABA works in
+    /// the world frame and leaves it).
     ///
     /// # Panics
     ///

@@ -1,6 +1,6 @@
 //! Articulated-body algorithm for forward dynamics.
 
-use super::kinematics::{placements, velocities};
+use super::kinematics::placements;
 use crate::data::RobotData;
 use crate::dims::JointAllocator;
 use crate::error::DynamicsError;
@@ -9,14 +9,21 @@ use crate::spatial::{Force, Motion};
 use nalgebra::{DefaultAllocator, Dim, Matrix6, OVector, Storage, Vector, Vector3, Vector6};
 
 /// Forward dynamics `q̈ = M(q)⁻¹ (τ − C(q, q̇)q̇ − g(q))` by the articulated-body algorithm
-/// (Featherstone 2008, table 7.1), written into [`RobotData::ddq`] and returned.
+/// (Featherstone 2008, table 7.1) with every spatial quantity in the world frame, written
+/// into [`RobotData::ddq`] and returned.
 ///
 /// # Math
 ///
-/// Pass 1: velocities, bias `c_i = v_i × S_i q̇_i`, `I^A_i = I_i`, `p^A_i = v_i ×* I_i v_i`.
+/// In one fixed frame the articulated inertias add without a change of coordinates, as in
+/// Pinocchio's ABA (Carpentier & Mansard, "Analytical derivatives of rigid body dynamics
+/// algorithms", RSS 2018, sec. III): with the world placements `X_0i`, the joint axes
+/// `S_i = X_0i S` and the body inertias `I_i = X_0i* I X_0i⁻¹` in the world frame,
+///
+/// Pass 1: velocities `v_i = v_λ + S_i q̇_i`, bias `c_i = v_i × S_i q̇_i` (`Ṡ_i = v_i × S_i`),
+/// `I^A_i = I_i`, `p^A_i = v_i ×* I_i v_i`.
 /// Pass 2 (leaves to root): `U = I^A S`, `D = SᵀU`, `u = τ − Sᵀp^A`,
-/// `I^a = I^A − U Uᵀ/D`, `p^a = p^A + I^a c + U u/D`, accumulated into the parent.
-/// Pass 3: `a_i = X_iλ a_λ + c_i` (with `a_0 = −g`), `q̈_i = (u − Uᵀa_i)/D`, `a_i += S q̈_i`.
+/// `I^a = I^A − U Uᵀ/D`, `p^a = p^A + I^a c + U u/D`, added to the parent's.
+/// Pass 3: `a_i = a_λ + c_i` (with `a_0 = −g`), `q̈_i = (u − Uᵀa_i)/D`, `a_i += S q̈_i`.
 ///
 /// # Errors
 ///
@@ -52,9 +59,10 @@ where
 }
 
 /// The part of [`aba`] that depends on the configuration only: from the placements in
-/// `data`, the articulated-body inertias `I^A_i`, `U_i = I^A_i S_i`, `D_i⁻¹` and the
-/// inertias `I^a_i = I^A_i − U_i U_iᵀ/D_i` that pass 2 carries to the parents (Featherstone
-/// 2008, table 7.1: the terms of pass 2 without `p^A` and `u`).
+/// `data`, the joint axes and body inertias in the world frame, the articulated-body
+/// inertias `I^A_i`, `U_i = I^A_i S_i`, `D_i⁻¹` and the inertias `I^a_i = I^A_i − U_i
+/// U_iᵀ/D_i` that pass 2 adds to the parents (Featherstone 2008, table 7.1: the terms of
+/// pass 2 without `p^A` and `u`).
 ///
 /// Several velocities and torques at one configuration (an integrator's stages at frozen
 /// positions) then need only [`aba_from_inertias`] each. The operations are those of
@@ -65,28 +73,29 @@ where
     DefaultAllocator: JointAllocator<D>,
 {
     for (i, body) in model.bodies.iter().enumerate() {
-        data.ia[i] = body.inertia.to_matrix();
+        let x = &data.o_m_i[i];
+        data.aba_s[i] = x.act_motion(&body.joint.motion_subspace());
+        let inertia = body.inertia.transformed(x);
+        data.aba_inertia[i] = inertia;
+        data.ia[i] = inertia.to_matrix();
     }
     for i in (0..model.bodies.len()).rev() {
-        let body = &model.bodies[i];
-        let s = body.joint.motion_subspace().to_vector();
+        let s = data.aba_s[i].to_vector();
         let u_vec = mul_vec(&data.ia[i], &s);
         let d = s.dot(&u_vec);
         data.u_vec[i] = u_vec;
         data.d_inv[i] = 1.0 / d;
-        if let Some(p) = body.parent {
+        if let Some(p) = model.bodies[i].parent {
             let ia = data.ia[i] - u_vec * u_vec.transpose() * data.d_inv[i];
-            let xf = data.li_m_i[i].force_matrix();
-            let ia_parent = mul(&mul(&xf, &ia), &xf.transpose());
             data.ia_art[i] = ia;
-            data.ia[p] += ia_parent;
+            data.ia[p] += ia;
         }
     }
 }
 
-/// The velocity- and torque-dependent passes of [`aba`] from the placements and the
-/// articulated inertias in `data` ([`articulated_inertias`] at the same configuration, with
-/// no placement written since): velocities, bias `c_i`, `p^A`, `u`, and pass 3. Writes
+/// The velocity- and torque-dependent passes of [`aba`] from the articulated inertias in
+/// `data` ([`articulated_inertias`] at the same configuration, with no placement written
+/// since): world velocities, bias `c_i`, `p^A`, `u`, and pass 3. Writes
 /// [`RobotData::ddq`]; the sizes of `v` and `tau` are the caller's to check.
 pub(crate) fn aba_from_inertias<D, SV, ST>(
     model: &RobotModel<D>,
@@ -99,37 +108,37 @@ pub(crate) fn aba_from_inertias<D, SV, ST>(
     ST: Storage<f64, D>,
     DefaultAllocator: JointAllocator<D>,
 {
-    velocities(model, data, v);
     for (i, body) in model.bodies.iter().enumerate() {
-        let vi = data.v[i];
-        let vj = body.joint.motion_subspace() * v[body.joint.idx_v];
+        let vj = data.aba_s[i] * v[body.joint.idx_v];
+        let vi = match body.parent {
+            Some(p) => data.aba_v[p] + vj,
+            None => vj,
+        };
+        data.aba_v[i] = vi;
         data.c_bias[i] = vi.cross(&vj);
-        data.pa[i] = vi.cross_force(&body.inertia.act(&vi));
+        data.pa[i] = vi.cross_force(&data.aba_inertia[i].act(&vi));
     }
     for i in (0..model.bodies.len()).rev() {
         let body = &model.bodies[i];
-        let s = body.joint.motion_subspace().to_vector();
-        let u = tau[body.joint.idx_v] - s.dot(&data.pa[i].to_vector());
+        let u = tau[body.joint.idx_v] - data.aba_s[i].dot(&data.pa[i]);
         data.u_scalar[i] = u;
         if let Some(p) = body.parent {
             let pa = data.pa[i].to_vector()
                 + mul_vec(&data.ia_art[i], &data.c_bias[i].to_vector())
                 + data.u_vec[i] * (u * data.d_inv[i]);
-            let pa_parent = data.li_m_i[i].act_force(&Force::from_vector(&pa));
-            data.pa[p] += pa_parent;
+            data.pa[p] += Force::from_vector(&pa);
         }
     }
     let a0 = Motion::new(-model.gravity, Vector3::zeros());
     for (i, body) in model.bodies.iter().enumerate() {
-        let x = &data.li_m_i[i];
         let a_parent = match body.parent {
-            Some(p) => x.act_inv_motion(&data.a[p]),
-            None => x.act_inv_motion(&a0),
+            Some(p) => data.aba_a[p],
+            None => a0,
         };
         let ai = a_parent + data.c_bias[i];
         let ddq = (data.u_scalar[i] - data.u_vec[i].dot(&ai.to_vector())) * data.d_inv[i];
         data.ddq[body.joint.idx_v] = ddq;
-        data.a[i] = ai + body.joint.motion_subspace() * ddq;
+        data.aba_a[i] = ai + data.aba_s[i] * ddq;
     }
 }
 
@@ -151,21 +160,6 @@ fn mul_vec(a: &Matrix6<f64>, x: &Vector6<f64>) -> Vector6<f64> {
         }
     }
     Vector6::from(y)
-}
-
-/// `A B` for 6 × 6 matrices, column by column as [`mul_vec`] (nalgebra's `gemm` for a
-/// static size is one `gemv` per column of `B`): bit for bit nalgebra's product.
-#[inline(always)]
-fn mul(a: &Matrix6<f64>, b: &Matrix6<f64>) -> Matrix6<f64> {
-    let mut out = Matrix6::zeros();
-    for j in 0..6 {
-        let y = mul_vec(
-            a,
-            &Vector6::from_column_slice(&b.as_slice()[6 * j..6 * j + 6]),
-        );
-        out.set_column(j, &y);
-    }
-    out
 }
 
 #[cfg(test)]
@@ -223,10 +217,10 @@ mod tests {
         }
     }
 
-    /// The kernels give nalgebra's products bit for bit (their operations, in their order),
-    /// on seeded values spanning sixteen orders of magnitude and both signs.
+    /// The kernel gives nalgebra's product bit for bit (its operations, in its order), on
+    /// seeded values spanning sixteen orders of magnitude and both signs.
     #[test]
-    fn the_six_by_six_kernels_are_nalgebra_s_products_bit_for_bit() {
+    fn the_six_by_six_kernel_is_nalgebra_s_product_bit_for_bit() {
         for seed in 0..200 {
             let m = |k: u64| {
                 let v = values(1000 * seed + k, 36);
@@ -236,11 +230,10 @@ mod tests {
                         .map(|(i, x)| x * 10f64.powi(((i as i32 * 7 + seed as i32) % 17) - 8)),
                 )
             };
-            let (a, b) = (m(1), m(2));
+            let a = m(1);
             let x = Vector6::from_iterator(values(7 + seed, 6).iter().copied());
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(mul_vec(&a, &x).as_slice()), bits((a * x).as_slice()));
-            assert_eq!(bits(mul(&a, &b).as_slice()), bits((a * b).as_slice()));
         }
     }
 }
