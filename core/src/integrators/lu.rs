@@ -31,14 +31,18 @@ pub(crate) fn lu_in_place(a: &mut [f64], n: usize, perm: &mut [usize]) -> Result
             }
         }
         let d = a[k * n + k];
-        for i in k + 1..n {
-            a[k * n + i] /= d;
+        for v in &mut a[k * n + k + 1..(k + 1) * n] {
+            *v /= d;
         }
-        for j in k + 1..n {
-            let f = a[j * n + k];
+        // Columns `j > k` less `a[j][k]` times the multipliers of column `k` (split off so
+        // that the loops run without a bounds check per entry).
+        let (head, tail) = a.split_at_mut((k + 1) * n);
+        let multipliers = &head[k * n + k + 1..];
+        for col in tail.chunks_exact_mut(n).take(n - k - 1) {
+            let f = col[k];
             if f != 0.0 {
-                for i in k + 1..n {
-                    a[j * n + i] -= a[k * n + i] * f;
+                for (v, m) in col[k + 1..].iter_mut().zip(multipliers) {
+                    *v -= m * f;
                 }
             }
         }
@@ -53,16 +57,18 @@ pub(crate) fn lu_solve(a: &[f64], n: usize, perm: &[usize], b: &mut [f64], work:
         work[i] = b[perm[i]];
     }
     for j in 0..n {
-        let z = work[j];
-        for i in j + 1..n {
-            work[i] -= a[j * n + i] * z;
+        let (done, rest) = work[..n].split_at_mut(j + 1);
+        let z = done[j];
+        for (w, l) in rest.iter_mut().zip(&a[j * n + j + 1..(j + 1) * n]) {
+            *w -= l * z;
         }
     }
     for j in (0..n).rev() {
-        work[j] /= a[j * n + j];
-        let z = work[j];
-        for i in 0..j {
-            work[i] -= a[j * n + i] * z;
+        let (rest, done) = work[..n].split_at_mut(j);
+        done[0] /= a[j * n + j];
+        let z = done[0];
+        for (w, u) in rest.iter_mut().zip(&a[j * n..j * n + j]) {
+            *w -= u * z;
         }
     }
     b[..n].copy_from_slice(&work[..n]);

@@ -50,12 +50,13 @@ pub(crate) struct SparseLu {
     order: Vec<usize>,
     /// The number of sparse pivots; the rest (`dense`) is factored dense.
     nsparse: usize,
-    /// For pivot `k`: `col[col_ptr[k]..col_ptr[k + 1]]` the later rows with a nonzero in its
-    /// column, `row[row_ptr[k]..row_ptr[k + 1]]` the later columns with a nonzero in its row.
+    /// For pivot `k` (state `p`): `col[col_ptr[k]..col_ptr[k + 1]]` the later rows `i` with a
+    /// nonzero in its column, with the position `p n + i`; `row[row_ptr[k]..row_ptr[k + 1]]`
+    /// the later columns `j` with a nonzero in its row, with the position `j n + p`.
     col_ptr: Vec<usize>,
-    col: Vec<usize>,
+    col: Vec<(usize, usize)>,
     row_ptr: Vec<usize>,
-    row: Vec<usize>,
+    row: Vec<(usize, usize)>,
     /// The states of the trailing dense block.
     dense: Vec<usize>,
     /// Whether `done` (analysis work flags).
@@ -141,10 +142,10 @@ impl SparseLu {
             self.order.push(p);
             for k in (0..n).filter(|&k| !self.done[k]) {
                 if self.filled[p * n + k] {
-                    self.col.push(k);
+                    self.col.push((k, p * n + k));
                 }
                 if self.filled[k * n + p] {
-                    self.row.push(k);
+                    self.row.push((k, k * n + p));
                 }
             }
             let (c0, r0) = (
@@ -152,8 +153,8 @@ impl SparseLu {
                 self.row_ptr[self.row_ptr.len() - 1],
             );
             // The fill: every later row of the column meets every later column of the row.
-            for &j in &self.row[r0..] {
-                for &i in &self.col[c0..] {
+            for &(j, _) in &self.row[r0..] {
+                for &(i, _) in &self.col[c0..] {
                     self.filled[j * n + i] = true;
                 }
             }
@@ -219,20 +220,21 @@ impl SparseLu {
                 &self.row[self.row_ptr[k]..self.row_ptr[k + 1]],
             );
             let d = a[p * n + p];
-            let col_max = cols.iter().fold(0.0f64, |m, &i| m.max(a[p * n + i].abs()));
-            let row_max = rows.iter().fold(0.0f64, |m, &j| m.max(a[j * n + p].abs()));
+            let col_max = cols.iter().fold(0.0f64, |m, &(_, pos)| m.max(a[pos].abs()));
+            let row_max = rows.iter().fold(0.0f64, |m, &(_, pos)| m.max(a[pos].abs()));
             let ad = d.abs();
             if !(ad.is_finite() && ad > 0.0 && (ad >= TAU * col_max || ad >= TAU * row_max)) {
                 return false;
             }
-            for &i in cols {
-                a[p * n + i] /= d;
+            for &(_, pos) in cols {
+                a[pos] /= d;
             }
-            for &j in rows {
-                let f = a[j * n + p];
+            for &(j, pos) in rows {
+                let f = a[pos];
                 if f != 0.0 {
-                    for &i in cols {
-                        a[j * n + i] -= a[p * n + i] * f;
+                    let jn = j * n;
+                    for &(i, pi) in cols {
+                        a[jn + i] -= a[pi] * f;
                     }
                 }
             }
@@ -254,8 +256,8 @@ impl SparseLu {
             let p = self.order[k];
             let z = b[p];
             if z != 0.0 {
-                for &i in &self.col[self.col_ptr[k]..self.col_ptr[k + 1]] {
-                    b[i] -= a[p * n + i] * z;
+                for &(i, pos) in &self.col[self.col_ptr[k]..self.col_ptr[k + 1]] {
+                    b[i] -= a[pos] * z;
                 }
             }
         }
@@ -281,8 +283,8 @@ impl SparseLu {
         for k in (0..self.nsparse).rev() {
             let p = self.order[k];
             let mut s = b[p];
-            for &j in &self.row[self.row_ptr[k]..self.row_ptr[k + 1]] {
-                s -= a[j * n + p] * b[j];
+            for &(j, pos) in &self.row[self.row_ptr[k]..self.row_ptr[k + 1]] {
+                s -= a[pos] * b[j];
             }
             b[p] = s / a[p * n + p];
         }
