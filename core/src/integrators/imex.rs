@@ -127,6 +127,8 @@ pub struct Imex {
     /// The states whose rate the linear part gives exactly ([`Block::exact_linear_rows`]):
     /// `f_B` is zero there, and the kick holds them.
     exact: Vec<bool>,
+    /// The rows of `L`'s structure that are not exact (where the kick subtracts `L δ`).
+    kick_rows: Vec<(usize, usize, usize)>,
     q_off: usize,
     /// Whether `part`'s `A` and `Q` may hold values outside the structures (after `prepare`
     /// they are zero).
@@ -220,6 +222,7 @@ impl Integrator for Imex {
         self.l = Structure::new(n);
         self.q = Structure::new(n);
         self.exact = vec![false; n];
+        self.kick_rows = Vec::with_capacity(n);
         if system.has_linear_part() {
             system.exact_linear_rows(&mut self.exact);
         }
@@ -265,6 +268,10 @@ impl Integrator for Imex {
         let q_off = self.q_off;
         if self.l.grow(&self.part[..n * n], n) || !self.lu.is_analysed() {
             self.lu.analyse(&self.l.pattern);
+            self.kick_rows.clear();
+            let exact = &self.exact;
+            self.kick_rows
+                .extend(self.l.rows.iter().filter(|(i, ..)| !exact[*i]));
         }
         self.q.grow(&self.part[q_off..q_off + n * n], n);
         // One LU of I − (h/2)γL, for both half-steps.
@@ -327,8 +334,15 @@ impl Integrator for Imex {
             for ((k, fx), f0) in self.k.iter_mut().zip(&self.fx).zip(&self.f0) {
                 *k = fx - f0;
             }
-            self.l.sub_mul(&self.part, &self.delta, &mut self.k);
-            // f_B is zero in the exact rows: hold them (not their round-off).
+            // f_B is zero in the exact rows: hold them (not their round-off); `L δ` is
+            // subtracted in the others.
+            sub_rows(
+                &self.kick_rows,
+                &self.l.by_row,
+                &self.part,
+                &self.delta,
+                &mut self.k,
+            );
             for (k, _) in self.k.iter_mut().zip(&self.exact).filter(|(_, e)| **e) {
                 *k = 0.0;
             }
@@ -435,13 +449,7 @@ impl Structure {
     /// `y −= M v` over the structure, each row's terms by increasing column: the operations
     /// of a sweep by columns, in its order for each entry of `y`.
     fn sub_mul(&self, m: &[f64], v: &[f64], y: &mut [f64]) {
-        for &(i, start, end) in &self.rows {
-            let mut s = y[i];
-            for &(j, pos) in &self.by_row[start..end] {
-                s -= m[pos] * v[j];
-            }
-            y[i] = s;
-        }
+        sub_rows(&self.rows, &self.by_row, m, v, y);
     }
 
     /// `y = M v` in the rows with entries (the others are not written), each row's terms
@@ -461,6 +469,45 @@ impl Structure {
         for &(.., pos) in &self.nz {
             m[pos] = 0.0;
         }
+    }
+}
+
+/// `y_i −= Σ_j m[pos] v_j` for each row `(i, start, end)` of `rows` over its entries
+/// `by_row[start..end]` (`(j, pos)`), each row's terms in their order. Two rows at a time, so
+/// that their two chains of dependent subtractions overlap (each row's result is the same
+/// bit for bit).
+fn sub_rows(
+    rows: &[(usize, usize, usize)],
+    by_row: &[(usize, usize)],
+    m: &[f64],
+    v: &[f64],
+    y: &mut [f64],
+) {
+    let mut pairs = rows.chunks_exact(2);
+    for pair in &mut pairs {
+        let ((ia, sa, ea), (ib, sb, eb)) = (pair[0], pair[1]);
+        let (ra, rb) = (&by_row[sa..ea], &by_row[sb..eb]);
+        let common = ra.len().min(rb.len());
+        let (mut a, mut b) = (y[ia], y[ib]);
+        for (&(ja, pa), &(jb, pb)) in ra[..common].iter().zip(&rb[..common]) {
+            a -= m[pa] * v[ja];
+            b -= m[pb] * v[jb];
+        }
+        for &(j, p) in &ra[common..] {
+            a -= m[p] * v[j];
+        }
+        for &(j, p) in &rb[common..] {
+            b -= m[p] * v[j];
+        }
+        y[ia] = a;
+        y[ib] = b;
+    }
+    for &(i, start, end) in pairs.remainder() {
+        let mut s = y[i];
+        for &(j, pos) in &by_row[start..end] {
+            s -= m[pos] * v[j];
+        }
+        y[i] = s;
     }
 }
 
