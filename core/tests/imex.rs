@@ -968,3 +968,92 @@ fn a_workspace_used_with_another_diagram_keeps_none_of_the_first_one_s_columns()
     assert_eq!(compose(&b, &mut ws), -2.5, "b with a's workspace");
     assert_eq!(compose(&a, &mut ws), -1.5, "and a again");
 }
+
+/// A diagram all of whose columns a workspace keeps (spring 5 with the rate gain `1 + x₅²`
+/// and a constant spring 4, each on a constant conductance): from the second composition on,
+/// the constant parts' rows and `Q` blocks come from the workspace and only spring 5's row is
+/// recomputed. `A` and `Q` are those of a fresh workspace bit for bit and the closed forms
+/// `ẋ₅ = −(1 + x₅²)k₅x₅/c₅`, `ẋ₄ = −k₄x₄/c₄`, `Q = diag(k₅, 0, k₄, 0)`, at states where spring
+/// 5's gain changes.
+#[test]
+fn a_workspace_that_keeps_every_column_composes_the_fresh_linear_part() {
+    use phorce_core::port::PortDef;
+    let (k5, c5, k4, c4) = (3.0, 6.0, 2.0, 8.0);
+    let mut b = DiagramBuilder::new();
+    let s5 = b.add("spring-5", GainSpring { k: k5 });
+    let g5 = b.add(
+        "conductance-5",
+        Conductance {
+            c: c5,
+            constant: true,
+        },
+    );
+    let s4 = b.add(
+        "spring-4",
+        ConstSpring {
+            k: k4,
+            constant: true,
+        },
+    );
+    let g4 = b.add(
+        "conductance-4",
+        Conductance {
+            c: c4,
+            constant: true,
+        },
+    );
+    b.feedback(
+        "loop-5",
+        s5.port(PortDef::<_, Scalar>::new(0)),
+        g5.port(PortDef::<_, Scalar>::new(0)),
+    );
+    b.feedback(
+        "loop-4",
+        s4.port(PortDef::<_, Scalar>::new(0)),
+        g4.port(PortDef::<_, Scalar>::new(0)),
+    );
+    let d = b.build().unwrap();
+    let nx = d.state_dim();
+    let compose = |x: &[f64], ws: &mut Workspace| {
+        let mut part = vec![0.0; LinearPart::len(nx, 0)];
+        let mut scratch = vec![0.0; d.linear_scratch_len()];
+        d.linear_state_part(
+            0.0,
+            x,
+            LinearPart::split(&mut part, nx, 0),
+            &mut scratch,
+            ws,
+        );
+        let q = part.split_off(part.len() - nx * nx);
+        part.truncate(nx * nx);
+        (part, q)
+    };
+    let mut kept = d.workspace();
+    for x5 in [0.0, 0.5, -1.5, 2.0] {
+        let x = [x5, 0.0, 0.3, 0.0];
+        let (a, q) = compose(&x, &mut kept);
+        let fresh = compose(&x, &mut d.workspace());
+        let bits = |v: &[f64]| v.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(
+            (bits(&a), bits(&q)),
+            (bits(&fresh.0), bits(&fresh.1)),
+            "x₅ = {x5}"
+        );
+        let want5 = -(1.0 + x5 * x5) * k5 / c5;
+        assert!(
+            (a[0] - want5).abs() <= 1e-15 * want5.abs(),
+            "x₅ = {x5}: {} vs {want5}",
+            a[0]
+        );
+        assert_eq!(a[2 * nx + 2], -k4 / c4, "x₅ = {x5}");
+        let mut want_q = vec![0.0; nx * nx];
+        want_q[0] = k5;
+        want_q[2 * nx + 2] = k4;
+        assert_eq!(q, want_q, "x₅ = {x5}");
+        assert_eq!(
+            a.iter().filter(|v| **v != 0.0).count(),
+            2,
+            "x₅ = {x5}: only the springs' own rates"
+        );
+    }
+}
