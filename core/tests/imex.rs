@@ -638,6 +638,63 @@ impl Block for GainSpring {
     }
 }
 
+/// A mass on a line whose inertia grows with its position, as a rigid body's `M(q)`: state
+/// `(p, v)`, `ṗ = v`, `v̇ = u / μ(p)` with `μ(p) = m (1 + p²)`, `y = v` (effort in, flow out).
+/// Its declared linear part has constant outputs (`C = [0, 1]`, [`Block::linear_output_is_constant`])
+/// and a zero column for `p` in `A` and `C` (the position moves only with the velocity), the
+/// changing `B = [0; 1/μ(p)]` and `Q = diag(0, μ(p))`.
+struct PositionMass {
+    m: f64,
+}
+
+impl PositionMass {
+    fn mu(&self, p: f64) -> f64 {
+        self.m * (1.0 + p * p)
+    }
+}
+
+impl Block for PositionMass {
+    fn ports(&self) -> &[phorce_core::port::PortSpec] {
+        scalar_port(phorce_core::port::Causality::EffortIn)
+    }
+    fn state_dim(&self) -> usize {
+        2
+    }
+    fn storage(&self, x: &[f64]) -> f64 {
+        0.5 * self.mu(x[0]) * x[1] * x[1]
+    }
+    fn output(&self, _t: f64, x: &[f64], _u: &[f64], y: &mut [f64], _s: &mut [f64]) {
+        y[0] = x[1];
+    }
+    fn derivative(&self, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64], _s: &mut [f64]) {
+        dx[0] = x[1];
+        dx[1] = u[0] / self.mu(x[0]);
+    }
+    fn dissipation(&self, _t: f64, _x: &[f64], _u: &[f64], _s: &mut [f64]) -> f64 {
+        0.0
+    }
+    fn has_linear_part(&self) -> bool {
+        true
+    }
+    fn linear_part(
+        &self,
+        _t: f64,
+        x: &[f64],
+        p: LinearPart<'_>,
+        _s: &mut [f64],
+        _w: &mut Workspace,
+    ) {
+        // Column-major 2 × 2 A, 2 × 1 B, 1 × 2 C, 2 × 2 Q.
+        p.a[2] = 1.0;
+        p.b[1] = 1.0 / self.mu(x[0]);
+        p.c[1] = 1.0;
+        p.q[3] = self.mu(x[0]);
+    }
+    fn linear_output_is_constant(&self) -> bool {
+        true
+    }
+}
+
 /// A conductance `y = u / (c (1 + z²))` (effort in, flow out, feedthrough) whose coefficient
 /// is its own state `z` (`ż = 0`), so its declared linear part (`D`) is not constant; with
 /// `constant`, `z` is ignored (`y = u / c`) and the part declares itself constant.
@@ -970,15 +1027,17 @@ fn a_workspace_used_with_another_diagram_keeps_none_of_the_first_one_s_columns()
 }
 
 /// A diagram all of whose columns a workspace keeps (spring 5 with the rate gain `1 + x₅²`
-/// and a constant spring 4, each on a constant conductance): from the second composition on,
-/// the constant parts' rows and `Q` blocks come from the workspace and only spring 5's row is
-/// recomputed. `A` and `Q` are those of a fresh workspace bit for bit and the closed forms
-/// `ẋ₅ = −(1 + x₅²)k₅x₅/c₅`, `ẋ₄ = −k₄x₄/c₄`, `Q = diag(k₅, 0, k₄, 0)`, at states where spring
-/// 5's gain changes.
+/// and a constant spring 4, each on a constant conductance, and a constant spring 6 on a
+/// mass whose inertia `μ(p) = m(1 + p²)` depends on its position): from the second
+/// composition on, the constant parts' rows and `Q` blocks come from the workspace and only
+/// spring 5's and the mass's rows are recomputed. `A` and `Q` are those of a fresh workspace
+/// bit for bit and the closed forms `ẋ₅ = −(1 + x₅²)k₅x₅/c₅`, `ẋ₄ = −k₄x₄/c₄`, the
+/// oscillator `ṗ = v`, `v̇ = −k₆x₆/μ(p)`, `ẋ₆ = v` (the position's column zero, as a rigid
+/// body's), `Q = diag(k₅, 0, k₄, 0, k₆, 0, μ(p))`, at states where the gain and `p` change.
 #[test]
 fn a_workspace_that_keeps_every_column_composes_the_fresh_linear_part() {
     use phorce_core::port::PortDef;
-    let (k5, c5, k4, c4) = (3.0, 6.0, 2.0, 8.0);
+    let (k5, c5, k4, c4, k6, m) = (3.0, 6.0, 2.0, 8.0, 5.0, 0.5);
     let mut b = DiagramBuilder::new();
     let s5 = b.add("spring-5", GainSpring { k: k5 });
     let g5 = b.add(
@@ -1012,8 +1071,16 @@ fn a_workspace_that_keeps_every_column_composes_the_fresh_linear_part() {
         s4.port(PortDef::<_, Scalar>::new(0)),
         g4.port(PortDef::<_, Scalar>::new(0)),
     );
+    let s6 = b.add("spring-6", ConstSpring { k: k6, constant: true });
+    let mass = b.add("mass", PositionMass { m });
+    b.feedback(
+        "loop-6",
+        s6.port(PortDef::<_, Scalar>::new(0)),
+        mass.port(PortDef::<_, Scalar>::new(0)),
+    );
     let d = b.build().unwrap();
     let nx = d.state_dim();
+    assert_eq!(nx, 7);
     let compose = |x: &[f64], ws: &mut Workspace| {
         let mut part = vec![0.0; LinearPart::len(nx, 0)];
         let mut scratch = vec![0.0; d.linear_scratch_len()];
@@ -1030,7 +1097,9 @@ fn a_workspace_that_keeps_every_column_composes_the_fresh_linear_part() {
     };
     let mut kept = d.workspace();
     for x5 in [0.0, 0.5, -1.5, 2.0] {
-        let x = [x5, 0.0, 0.3, 0.0];
+        // (x₅, ·, x₄, ·, x₆, p, v).
+        let p = 0.7 * x5 - 0.2;
+        let x = [x5, 0.0, 0.3, 0.0, -0.1, p, 0.4];
         let (a, q) = compose(&x, &mut kept);
         let fresh = compose(&x, &mut d.workspace());
         let bits = |v: &[f64]| v.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
@@ -1046,14 +1115,26 @@ fn a_workspace_that_keeps_every_column_composes_the_fresh_linear_part() {
             a[0]
         );
         assert_eq!(a[2 * nx + 2], -k4 / c4, "x₅ = {x5}");
+        let mu = m * (1.0 + p * p);
+        // Column-major: entry (i, j) at j nx + i; x₆ is state 4, p state 5, v state 6.
+        assert_eq!(a[6 * nx + 5], 1.0, "x₅ = {x5}: ṗ = v");
+        assert_eq!(a[6 * nx + 4], 1.0, "x₅ = {x5}: ẋ₆ = v");
+        let want_v = -k6 / mu;
+        assert!(
+            (a[4 * nx + 6] - want_v).abs() <= 1e-15 * want_v.abs(),
+            "x₅ = {x5}: {} vs {want_v}",
+            a[4 * nx + 6]
+        );
         let mut want_q = vec![0.0; nx * nx];
         want_q[0] = k5;
         want_q[2 * nx + 2] = k4;
+        want_q[4 * nx + 4] = k6;
+        want_q[6 * nx + 6] = mu;
         assert_eq!(q, want_q, "x₅ = {x5}");
         assert_eq!(
             a.iter().filter(|v| **v != 0.0).count(),
-            2,
-            "x₅ = {x5}: only the springs' own rates"
+            5,
+            "x₅ = {x5}: the springs' own rates and the oscillator's three entries"
         );
     }
 }

@@ -14,10 +14,11 @@ use nalgebra::{DefaultAllocator, Dim, Matrix6, OVector, Storage, Vector, Vector3
 ///
 /// # Math
 ///
-/// In one fixed frame the articulated inertias add without a change of coordinates, as in
-/// Pinocchio's ABA (Carpentier & Mansard, "Analytical derivatives of rigid body dynamics
-/// algorithms", RSS 2018, sec. III): with the world placements `X_0i`, the joint axes
-/// `S_i = X_0i S` and the body inertias `I_i = X_0i* I X_0i⁻¹` in the world frame,
+/// In one fixed frame the articulated inertias add without a change of coordinates (the
+/// equations of motion hold in any fixed coordinates, Featherstone 2008, sec. 2.9 and 7.3;
+/// Pinocchio's ABA works in the world frame, Carpentier et al., "The Pinocchio C++ library",
+/// IEEE/SICE SII 2019): with the world placements `X_0i`, the joint axes `S_i = X_0i S` and
+/// the body inertias `I_i = X_0i* I X_0i⁻¹` in the world frame,
 ///
 /// Pass 1: velocities `v_i = v_λ + S_i q̇_i`, bias `c_i = v_i × S_i q̇_i` (`Ṡ_i = v_i × S_i`),
 /// `I^A_i = I_i`, `p^A_i = v_i ×* I_i v_i`.
