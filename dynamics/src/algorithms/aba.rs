@@ -15,7 +15,7 @@ use nalgebra::{DefaultAllocator, Dim, Matrix6, OVector, Storage, Vector, Vector3
 /// # Math
 ///
 /// In one fixed frame the articulated inertias add without a change of coordinates (the
-/// equations of motion hold in any fixed coordinates, Featherstone 2008, sec. 2.9 and 7.3;
+/// spatial equations of motion hold in any fixed coordinates, Featherstone 2008, ch. 2 and sec. 7.3;
 /// Pinocchio's ABA works in the world frame, Carpentier et al., "The Pinocchio C++ library",
 /// IEEE/SICE SII 2019): with the world placements `X_0i`, the joint axes `S_i = X_0i S` and
 /// the body inertias `I_i = X_0i* I X_0i⁻¹` in the world frame,
