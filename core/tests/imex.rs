@@ -113,6 +113,42 @@ fn the_implicit_dissipation_is_booked_exactly() {
     }
 }
 
+/// A mass-spring-damper pushed by a constant force `F` (`ω = 10 rad/s`, `ζ = 0.05`, 1 ms
+/// steps, from rest towards the static deflection `F/k`): the force is in the implicit
+/// part's constant forcing `c = f₀ − Lx₀`, whose work the implicit books count (`W` in
+/// [`Imex`]'s `# Books`). The ledger closes to the splitting's quadrature error, which is of
+/// second order (halving the step divides the residual by 3.5-4.5) and of the size
+/// `(ωh)² = 1e-4` of the force's work or less (bound 1e-5; 5e-6 measured); the booked
+/// dissipation is positive. Without the forcing's work in the books the residual is the
+/// force's whole work through the implicit part.
+#[test]
+fn a_constant_force_s_work_is_in_the_implicit_books() {
+    let (m, k, f): (f64, f64, f64) = (1.0, 100.0, 2.0);
+    let c = 2.0 * 0.05 * (k * m).sqrt();
+    let run = |h: f64| {
+        let mut sim = Simulation::new(
+            oscillator(m, Some(k), Some(c), Some(|_| 2.0)),
+            Imex::default(),
+            h,
+            &[0.0, 0.0],
+        )
+        .unwrap();
+        sim.run_for(1.0).unwrap();
+        let work = f * sim.state()[1].abs();
+        assert!(sim.ledger().row("damper").unwrap().dissipated > 0.0);
+        (sim.ledger().residual(), work)
+    };
+    let (r1, work) = run(1e-3);
+    let (r2, _) = run(0.5e-3);
+    assert!(work > 0.5 * f * f / k, "the mass moved: {work}");
+    assert!(r1.abs() < 1e-5 * work, "residual {r1} of {work}");
+    let ratio = r1 / r2;
+    assert!(
+        (3.5..=4.5).contains(&ratio),
+        "residual {r1} then {r2}: ratio {ratio}"
+    );
+}
+
 /// A forced oscillator `m ẍ + k x = F sin(Ωt)` (smooth, not stiff) against its closed form:
 /// the force is not declared (it is in the explicit kick), so the splitting is exercised;
 /// halving the step divides the error at `t = 5 s` by about four (second order: at least
@@ -284,7 +320,8 @@ fn the_state_part_is_the_linear_part_without_the_input_columns() {
     let (n, nu) = (d.state_dim(), 1);
     assert_eq!(n, 3);
     let x = [0.8, 0.3, -0.1];
-    let mut scratch = vec![0.0; d.linear_scratch_len()];
+    // NaN: a composition that read scratch it did not write would show it.
+    let mut scratch = vec![f64::NAN; d.linear_scratch_len()];
     let mut full = vec![0.0; LinearPart::len(n, nu)];
     let ws = &mut Workspace::none();
     d.linear_part(
@@ -848,7 +885,8 @@ fn the_kept_columns_of_the_linear_part_are_those_of_a_fresh_composition() {
     let nx = d.state_dim();
     let compose = |x: &[f64], ws: &mut Workspace| {
         let mut part = vec![0.0; LinearPart::len(nx, 0)];
-        let mut scratch = vec![0.0; d.linear_scratch_len()];
+        // NaN: a composition that read scratch it did not write would show it.
+        let mut scratch = vec![f64::NAN; d.linear_scratch_len()];
         d.linear_state_part(
             0.0,
             x,
@@ -1009,7 +1047,8 @@ fn a_workspace_used_with_another_diagram_keeps_none_of_the_first_one_s_columns()
     let compose = |d: &Diagram, ws: &mut Workspace| {
         let nx = d.state_dim();
         let mut part = vec![0.0; LinearPart::len(nx, 0)];
-        let mut scratch = vec![0.0; d.linear_scratch_len()];
+        // NaN: a composition that read scratch it did not write would show it.
+        let mut scratch = vec![f64::NAN; d.linear_scratch_len()];
         d.linear_state_part(
             0.0,
             &[0.1, 0.0],
@@ -1071,7 +1110,13 @@ fn a_workspace_that_keeps_every_column_composes_the_fresh_linear_part() {
         s4.port(PortDef::<_, Scalar>::new(0)),
         g4.port(PortDef::<_, Scalar>::new(0)),
     );
-    let s6 = b.add("spring-6", ConstSpring { k: k6, constant: true });
+    let s6 = b.add(
+        "spring-6",
+        ConstSpring {
+            k: k6,
+            constant: true,
+        },
+    );
     let mass = b.add("mass", PositionMass { m });
     b.feedback(
         "loop-6",
@@ -1083,7 +1128,8 @@ fn a_workspace_that_keeps_every_column_composes_the_fresh_linear_part() {
     assert_eq!(nx, 7);
     let compose = |x: &[f64], ws: &mut Workspace| {
         let mut part = vec![0.0; LinearPart::len(nx, 0)];
-        let mut scratch = vec![0.0; d.linear_scratch_len()];
+        // NaN: a composition that read scratch it did not write would show it.
+        let mut scratch = vec![f64::NAN; d.linear_scratch_len()];
         d.linear_state_part(
             0.0,
             x,

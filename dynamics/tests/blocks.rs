@@ -529,7 +529,8 @@ fn the_flexible_robot_declares_its_joint_springs_and_inertias() {
     f.state_into(&q0(), &[0.0; 7], &theta, &[0.0; 7], &mut x);
     let (nx, nu) = (5 * n, n);
     let mut buf = vec![0.0; LinearPart::len(nx, nu)];
-    let mut scratch = vec![0.0; d.linear_scratch_len()];
+    // NaN: a composition that read scratch it did not write would show it.
+    let mut scratch = vec![f64::NAN; d.linear_scratch_len()];
     d.linear_part(
         0.0,
         &x,
@@ -792,7 +793,8 @@ fn the_kept_linear_columns_give_a_fresh_composition_bit_for_bit() {
     };
     let compose = |x: &[f64], ws: &mut Workspace, inputs: bool| {
         let mut part = vec![0.0; LinearPart::len(nx, nu)];
-        let mut scratch = vec![0.0; d.linear_scratch_len()];
+        // NaN: a composition that read scratch it did not write would show it.
+        let mut scratch = vec![f64::NAN; d.linear_scratch_len()];
         let lp = LinearPart::split(&mut part, nx, nu);
         if inputs {
             d.linear_part(0.0, x, lp, &mut scratch, ws);

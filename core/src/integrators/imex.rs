@@ -540,3 +540,84 @@ fn merge(kick: &mut [LedgerRow], rows: &mut [LedgerRow], linear: &[bool], implic
         k.dissipated = 0.0;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::SplitMix64;
+
+    /// A random `n × n` matrix with about a third of its entries nonzero, and its structure.
+    fn sparse(rng: &mut SplitMix64, n: usize) -> (Vec<f64>, Structure) {
+        let mut m = vec![0.0; n * n];
+        for v in &mut m {
+            if rng.unit() < 0.35 {
+                *v = rng.uniform(-2.0, 2.0);
+            }
+        }
+        let mut s = Structure::new(n);
+        assert!(s.grow(&m, n) || m.iter().all(|v| *v == 0.0));
+        (m, s)
+    }
+
+    /// `y − M v` and `M v` by rows are the column sweep's `y_i −= m_ij v_j` (and `+=` from
+    /// zero) bit for bit, for odd and even numbers of rows (the two-row loop and its
+    /// remainder), and every row with entries is written.
+    #[test]
+    fn the_row_sums_are_the_column_sweep_s_bit_for_bit() {
+        let mut rng = SplitMix64::new(7);
+        for n in [1, 2, 3, 5, 8, 13] {
+            for _ in 0..20 {
+                let (m, s) = sparse(&mut rng, n);
+                let v: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
+                let y0: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
+                let (mut want_sub, mut want_mul) = (y0.clone(), vec![0.0; n]);
+                for j in 0..n {
+                    for i in 0..n {
+                        if m[j * n + i] != 0.0 {
+                            want_sub[i] -= m[j * n + i] * v[j];
+                            want_mul[i] += m[j * n + i] * v[j];
+                        }
+                    }
+                }
+                let mut got = y0.clone();
+                s.sub_mul(&m, &v, &mut got);
+                let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&got), bits(&want_sub), "n = {n}");
+                let mut got = vec![f64::NAN; n];
+                s.mul(&m, &v, &mut got);
+                for i in 0..n {
+                    if (0..n).any(|j| m[j * n + i] != 0.0) {
+                        assert_eq!(got[i].to_bits(), want_mul[i].to_bits(), "n = {n}, row {i}");
+                    }
+                }
+            }
+        }
+    }
+
+    /// The structure grows with a nonzero outside it (a NaN counts, `−0.0` does not), keeps
+    /// an entry that turns zero, and lists its entries by columns and by rows.
+    #[test]
+    fn the_structure_grows_with_what_a_matrix_shows() {
+        let n = 3;
+        let mut s = Structure::new(n);
+        let mut m = vec![0.0; n * n];
+        assert!(!s.grow(&m, n), "nothing");
+        m[n + 2] = -0.0;
+        assert!(!s.grow(&m, n), "a negative zero");
+        m[n + 2] = 1.5; // (2, 1)
+        m[2 * n] = f64::NAN; // (0, 2)
+        assert!(s.grow(&m, n));
+        assert_eq!(s.nz, vec![(2, 1, n + 2), (0, 2, 2 * n)]);
+        assert_eq!(s.rows, vec![(0, 0, 1), (2, 1, 2)]);
+        assert_eq!(s.by_row, vec![(2, 2 * n), (1, n + 2)]);
+        m[n + 2] = 0.0;
+        assert!(!s.grow(&m, n), "an entry that turns zero stays");
+        assert!(s.pattern[n + 2]);
+        m[0] = 4.0;
+        assert!(s.grow(&m, n));
+        assert_eq!(s.nz.len(), 3);
+        let mut c = m.clone();
+        s.clear(&mut c);
+        assert!(c.iter().all(|v| *v == 0.0), "clear zeroes the structure");
+    }
+}

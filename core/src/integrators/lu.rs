@@ -36,9 +36,9 @@ pub(crate) fn lu_in_place(a: &mut [f64], n: usize, perm: &mut [usize]) -> Result
         }
         // Columns `j > k` less `a[j][k]` times the multipliers of column `k` (split off so
         // that the loops run without a bounds check per entry).
-        let (head, tail) = a.split_at_mut((k + 1) * n);
+        let (head, tail) = a[..n * n].split_at_mut((k + 1) * n);
         let multipliers = &head[k * n + k + 1..];
-        for col in tail.chunks_exact_mut(n).take(n - k - 1) {
+        for col in tail.chunks_exact_mut(n) {
             let f = col[k];
             if f != 0.0 {
                 for (v, m) in col[k + 1..].iter_mut().zip(multipliers) {
