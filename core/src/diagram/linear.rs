@@ -75,8 +75,8 @@ fn reads_zero(el: &Element, m: usize, y: &[f64]) -> bool {
 /// The unit state columns of a diagram's linear part whose propagation met only parts with
 /// constant outputs ([`crate::block::Block::linear_output_is_constant`]) and no two-port
 /// element between declaring parts: their propagated inputs `u` and outputs `y`, the same at
-/// every `(t, x)`, and their rows of the parts whose linear part is constant (`a`, zero in
-/// the other parts' rows), kept in the diagram's workspace from one [`Diagram::linear_into`]
+/// every `(t, x)`, and their rows of the parts whose linear part is constant (their entries
+/// that are not `+0.0`), kept in the diagram's workspace from one [`Diagram::linear_into`]
 /// to the next. Only the other parts' `A e + B u` is then recomputed for such a column.
 #[derive(Debug)]
 pub(crate) struct ColumnCache {
@@ -89,7 +89,11 @@ pub(crate) struct ColumnCache {
     zero: Vec<bool>,
     u: Vec<f64>,
     y: Vec<f64>,
-    a: Vec<f64>,
+    /// Per kept column, the range of `entries` that holds its rows of the parts whose
+    /// linear part is constant: `(row, value)` for each value that is not `+0.0` (the rest
+    /// of the column is `+0.0`, as the caller's zeroed column).
+    ranges: Vec<(usize, usize)>,
+    entries: Vec<(usize, f64)>,
     /// The diagonal blocks of `Q` of the parts whose linear part is constant (`nx × nx`),
     /// and whether they are kept.
     q: Vec<f64>,
@@ -106,7 +110,9 @@ impl ColumnCache {
             zero: vec![false; nx],
             u: vec![0.0; nx * nv],
             y: vec![0.0; nx * nv],
-            a: vec![0.0; nx * nx],
+            ranges: vec![(0, 0); nx],
+            // At most `nx` entries per column, each column kept once: never reallocated.
+            entries: Vec::with_capacity(nx * nx),
             q: vec![0.0; nx * nx],
             q_kept: false,
         }
@@ -120,6 +126,7 @@ impl ColumnCache {
         if self.owner != diagram.id {
             self.kept.fill(false);
             self.zero.fill(false);
+            self.entries.clear();
             self.q_kept = false;
             self.owner = diagram.id;
         }
@@ -290,7 +297,10 @@ impl Diagram {
                 Some(c) if c.kept[col] => {
                     // The constant parts' rows as kept, the others' from the kept inputs.
                     let r = col * nv..(col + 1) * nv;
-                    dst.copy_from_slice(&c.a[col * nx..(col + 1) * nx]);
+                    let (start, end) = c.ranges[col];
+                    for &(row, v) in &c.entries[start..end] {
+                        dst[row] = v;
+                    }
                     self.write_column(prop.mats, &c.u[r.clone()], state, Rows::Varying, dst);
                     if inputs {
                         self.write_exports(&c.y[r], &mut out.c[col * ne..(col + 1) * ne]);
@@ -303,16 +313,20 @@ impl Diagram {
                         let r = col * nv..(col + 1) * nv;
                         c.u[r.clone()].copy_from_slice(prop.u);
                         c.y[r].copy_from_slice(prop.y);
-                        let a = &mut c.a[col * nx..(col + 1) * nx];
-                        a.copy_from_slice(dst);
+                        let start = c.entries.len();
                         for (p, _) in self
                             .parts
                             .iter()
                             .zip(&self.constant_parts)
-                            .filter(|(_, k)| !**k)
+                            .filter(|(_, k)| **k)
                         {
-                            a[p.x_off..p.x_off + p.nx].fill(0.0);
+                            for row in p.x_off..p.x_off + p.nx {
+                                if dst[row].to_bits() != 0 {
+                                    c.entries.push((row, dst[row]));
+                                }
+                            }
                         }
+                        c.ranges[col] = (start, c.entries.len());
                         c.kept[col] = true;
                     }
                     if inputs {
