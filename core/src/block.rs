@@ -40,7 +40,8 @@
 //! inputs). Blocks without one need nothing: the default workspace is [`Workspace::none`]
 //! and every `*_in` method defaults to its plain form. A [`crate::diagram::Diagram`]'s
 //! workspace holds one workspace per part and one per modulation that declares one
-//! ([`crate::diagram::Modulation::modulated_with`]).
+//! ([`crate::diagram::Modulation::modulated_with`]); a modulation may instead share a part's
+//! ([`crate::diagram::Modulation::modulated_in_part`]).
 //!
 //! [`crate::simulation::Simulation`] creates the system's workspace once and passes it to
 //! every evaluation: each integrator step ([`crate::integrators::Integrator::step`] takes

@@ -281,3 +281,65 @@ fn a_simulation_passes_its_workspace_to_every_evaluation() {
     d.derivative(0.0, &[0.2, 0.05], &[], &mut dx, &mut scratch);
     assert_eq!(counts.without.load(Relaxed), 1);
 }
+
+/// A modulation computed in a part's workspace ([`Modulation::modulated_in_part`]) is given
+/// that part's workspace at every evaluation through the diagram's workspace (the closure
+/// finds the spring's `SpringWork`, with its owner, and writes into it), the derivative is the
+/// one of the same ratio without a workspace, and a handle that is not one of the diagram's
+/// blocks is refused at build, naming the element.
+#[test]
+fn a_modulation_in_a_part_s_workspace_shares_it() {
+    use phorce_core::diagram::Modulation;
+    let build = |shared: bool| {
+        let mut b = DiagramBuilder::new();
+        let m = b.add("m", Mass::scalar(0.8));
+        let k = b.add("k", HardeningSpring::new(7, 30.0, 5.0));
+        let ratio = move |x: &[f64]| 2.0 + 0.5 * x[0];
+        let modulus = if shared {
+            Modulation::modulated_in_part(k, move |ctx, ws: &mut Workspace, mut t| {
+                let w = ws.get_mut::<SpringWork>().expect("the spring's workspace");
+                assert_eq!(w.owner, 7);
+                w.uses += 1_000_000;
+                t[(0, 0)] = ratio(ctx.state(k));
+            })
+        } else {
+            Modulation::modulated(move |ctx, mut t| t[(0, 0)] = ratio(ctx.state(k)))
+        };
+        b.transformer(
+            "lever",
+            k.port(HardeningSpring::PORT),
+            m.port(Mass::PORT),
+            modulus,
+        );
+        b.build().expect("a valid diagram")
+    };
+    let (shared, plain) = (build(true), build(false));
+    let x = [0.2, 0.05];
+    let (mut dx, mut want) = ([0.0; 2], [0.0; 2]);
+    let mut scratch = vec![0.0; shared.scratch_len()];
+    let mut ws = shared.workspace();
+    for _ in 0..3 {
+        shared.derivative_in(0.0, &x, &[], &mut dx, &mut scratch, &mut ws);
+    }
+    plain.derivative(0.0, &x, &[], &mut want, &mut scratch);
+    assert_eq!(dx, want);
+    // A handle of another builder (its third block) is not a block of this diagram.
+    let mut other = DiagramBuilder::new();
+    let _ = other.add("a", Mass::scalar(1.0));
+    let _ = other.add("b", Mass::scalar(1.0));
+    let stray = other.add("c", Mass::scalar(1.0));
+    let mut b = DiagramBuilder::new();
+    let m = b.add("m", Mass::scalar(0.8));
+    let k = b.add("k", Spring::scalar(30.0));
+    b.transformer(
+        "lever",
+        k.port(Spring::PORT),
+        m.port(Mass::PORT),
+        Modulation::modulated_in_part(stray, |_ctx, _ws: &mut Workspace, mut t| t[(0, 0)] = 1.0),
+    );
+    let err = match b.build() {
+        Err(e) => e.to_string(),
+        Ok(_) => panic!("a stray handle was accepted"),
+    };
+    assert!(err.contains("lever") && err.contains("2 blocks"), "{err}");
+}

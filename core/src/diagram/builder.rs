@@ -438,8 +438,23 @@ impl DiagramBuilder {
             .collect();
 
         // Move the modulations and the blocks in.
+        let nparts = self.parts.len();
         for (el, pe) in elements.iter_mut().zip(self.elements) {
             if let PendingKind::Transformer(m) | PendingKind::Gyrator(m) = pe.kind {
+                // A modulation computed in a part's workspace names a part of this diagram.
+                if let Modulation::Modulated {
+                    in_part: Some(i), ..
+                } = &m
+                    && *i >= nparts
+                {
+                    return Err(CoreError::InvalidParameter {
+                        name: format!("the modulation of `{}`'s part", el.name),
+                        requirement: format!(
+                            "must be one of this diagram's {nparts} blocks (a handle of its builder)"
+                        ),
+                        value: *i as f64,
+                    });
+                }
                 el.modulation = Some(m);
             }
         }

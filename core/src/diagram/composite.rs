@@ -350,6 +350,7 @@ impl Diagram {
         x: &[f64],
         mods: &mut [f64],
         mut elements: Option<&mut [Workspace]>,
+        mut parts: Option<&mut [Workspace]>,
     ) {
         let ctx = ModulationContext {
             t,
@@ -363,9 +364,12 @@ impl Diagram {
                 let dst = &mut mods[*mod_off..*mod_off + na * nb];
                 match m {
                     Modulation::Constant(v) => dst.copy_from_slice(v),
-                    Modulation::Modulated { f, .. } => f(
+                    Modulation::Modulated { f, in_part, .. } => f(
                         &ctx,
-                        part_ws(&mut elements, &mut none, ei),
+                        match in_part {
+                            Some(pi) => part_ws(&mut parts, &mut none, *pi),
+                            None => part_ws(&mut elements, &mut none, ei),
+                        },
                         nalgebra::DMatrixViewMut::from_slice(dst, *na, *nb),
                     ),
                 }
@@ -382,7 +386,7 @@ impl Diagram {
             ext += n;
         }
         let (mut parts_ws, elements_ws) = split_workspaces(ws);
-        self.modulations(t, x, b.mods, elements_ws);
+        self.modulations(t, x, b.mods, elements_ws, parts_ws.as_deref_mut());
         let mut none = Workspace::none();
         for step in &self.steps {
             match *step {

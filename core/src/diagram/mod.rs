@@ -189,6 +189,9 @@ pub enum Modulation {
         /// Creates the function's workspace (`None`: it needs none). A diagram's workspace
         /// ([`crate::block::Block::workspace`]) holds one per modulation that has this.
         workspace: Option<std::sync::Arc<ModulationWorkspaceFn>>,
+        /// The index of the part whose workspace the function is given instead of one of
+        /// its own ([`Modulation::modulated_in_part`]).
+        in_part: Option<usize>,
     },
 }
 
@@ -206,6 +209,7 @@ impl Modulation {
         Modulation::Modulated {
             f: std::sync::Arc::new(move |ctx, _ws, out| f(ctx, out)),
             workspace: None,
+            in_part: None,
         }
     }
 
@@ -229,6 +233,32 @@ impl Modulation {
         Modulation::Modulated {
             f: std::sync::Arc::new(f),
             workspace: Some(std::sync::Arc::new(workspace)),
+            in_part: None,
+        }
+    }
+
+    /// A modulus computed by `f` from the diagram state in the workspace of the part
+    /// `part` ([`crate::block::Block::workspace`] of that block, in the diagram's
+    /// workspace): what the part computes at a configuration (a robot's placements) then
+    /// serves the modulus, and the modulus's work serves the part, as several systems read
+    /// one cache entry of a Drake context. The diagram evaluates its moduli before its
+    /// parts, so the function has the workspace to itself.
+    ///
+    /// `part` must be a handle of the builder that wires this modulation; `f` must compute
+    /// the modulus with any workspace it is given ([`Workspace::none`] when the diagram is
+    /// evaluated without a workspace, or the part declares none), and its documentation
+    /// says what that costs.
+    pub fn modulated_in_part<B, F>(part: Handle<B>, f: F) -> Self
+    where
+        F: Fn(&ModulationContext<'_>, &mut Workspace, DMatrixViewMut<'_, f64>)
+            + Send
+            + Sync
+            + 'static,
+    {
+        Modulation::Modulated {
+            f: std::sync::Arc::new(f),
+            workspace: None,
+            in_part: Some(part.index),
         }
     }
 

@@ -18,7 +18,7 @@ mod kinematics;
 mod rnea;
 
 pub use aba::aba;
-pub(crate) use aba::aba_from_inertias;
+pub(crate) use aba::{aba_from_inertias, articulated_inertias};
 pub use coriolis::coriolis_matrix;
 pub use crba::{crba, crba_from_placements};
 pub use energy::{kinetic_energy, potential_energy};

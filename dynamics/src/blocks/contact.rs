@@ -29,12 +29,14 @@ use phorce_core::port::{Joint, PortDef};
 /// [`DynamicsError::InvalidFrameId`] when `frame` is not a frame of `model`.
 ///
 /// # Allocation
-/// The closure owns a copy of the model (parameters only); its [`RobotData`] is the
-/// modulation's workspace ([`Modulation::modulated_with`]), which the diagram's workspace
-/// holds, so evaluating it with the diagram's workspace allocates nothing. Evaluated without
-/// one (a diagram's plain methods) it computes `J(q)` in a temporary workspace, which
-/// allocates (a [`RobotData`] and the joint vectors, every call). A failure inside
-/// (impossible after the checks here) writes NaN.
+/// The closure owns a copy of the model (parameters only); it computes `J(q)` in the
+/// workspace of the robot block `robot` ([`Modulation::modulated_in_part`]), which the
+/// diagram's workspace holds: the Jacobian's placements then serve the links' dynamics at the
+/// same configuration (and a Jacobian at an unchanged `q` is returned as it is), and
+/// evaluating it with the diagram's workspace allocates nothing. Evaluated without one (a
+/// diagram's plain methods) it computes `J(q)` in a temporary workspace, which allocates (a
+/// [`RobotData`] and the joint vectors, every call). A failure inside (impossible after the
+/// checks here) writes NaN.
 pub fn frame_jacobian_modulation<D>(
     model: &RobotModel<D>,
     frame: FrameId,
@@ -46,9 +48,8 @@ where
 {
     model.frame(frame)?;
     let model = model.clone();
-    let for_workspace = model.clone();
-    Ok(Modulation::modulated_with(
-        move || Workspace::new(RobotWork::new(&for_workspace)),
+    Ok(Modulation::modulated_in_part(
+        robot,
         move |ctx, ws: &mut Workspace, mut out| {
             let nq = model.nq();
             RobotWork::with(&model, ws, |w| {
@@ -56,7 +57,12 @@ where
                 // At the configuration of the last evaluation (an integrator's stages at
                 // frozen positions) the Jacobian in the data is the one to return.
                 if !w.holds(Memo::Jacobian(frame)) {
-                    w.forget();
+                    // At another configuration nothing the data holds is this one's; at
+                    // this one (the links' dynamics evaluated first) the placements that
+                    // the Jacobian's pass writes again are the same, and so stays the rest.
+                    if !w.holds(Memo::Placements) {
+                        w.forget();
+                    }
                     let fresh = frame_jacobian(
                         &model,
                         &mut w.data,
@@ -65,6 +71,7 @@ where
                         ReferenceFrame::WorldAligned,
                     );
                     if fresh.is_err() {
+                        w.forget();
                         out.fill(f64::NAN);
                         return;
                     }

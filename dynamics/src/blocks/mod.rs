@@ -20,11 +20,11 @@
 //! # Allocation
 //! Blocks are immutable descriptions evaluated through `&self` and hold parameters only.
 //! What the rigid body needs beyond them (a [`crate::RobotData`], joint vectors, `M(q)` and
-//! its factor) is its typed workspace ([`phorce_core::block::Block::workspace`]), and the
-//! frame Jacobian's data is its modulation's workspace
-//! ([`phorce_core::diagram::Modulation::modulated_with`]); the caller (a
+//! its factor) is its typed workspace ([`phorce_core::block::Block::workspace`]), which the
+//! frame Jacobian's modulation shares ([`phorce_core::diagram::Modulation::modulated_in_part`]:
+//! one configuration's placements serve both); the caller (a
 //! [`phorce_core::simulation::Simulation`], an audit) creates the diagram's workspace once,
-//! which holds both, and passes it to every evaluation, so no evaluation allocates. Evaluated
+//! which holds it, and passes it to every evaluation, so no evaluation allocates. Evaluated
 //! without it (a diagram's plain methods) they compute in temporary workspaces, which
 //! allocate on every call.
 

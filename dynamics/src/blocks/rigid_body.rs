@@ -1,7 +1,8 @@
 //! The rigid robot (links) as a block with effort-in joint ports.
 
 use crate::algorithms::{
-    aba, aba_from_inertias, crba, crba_from_placements, kinetic_energy, potential_energy, rnea,
+    aba, aba_from_inertias, articulated_inertias, crba, crba_from_placements, kinetic_energy,
+    potential_energy, rnea,
 };
 use crate::data::RobotData;
 use crate::dims::JointAllocator;
@@ -31,24 +32,28 @@ where
     pub(crate) mass: OMatrix<f64, D, D>,
     /// A zero joint vector (RNEA's acceleration for the bias `Cq̇ + g`).
     pub(crate) zero: OVector<f64, D>,
-    /// What `data` holds that depends on the configuration only, and at which `q`
-    /// ([`RobotWork::holds`]): the cache of a Drake context or of Pinocchio's `Data`, in the
-    /// caller's workspace, never in a block.
-    memo: Memo,
+    /// What `data` holds that depends on the configuration only, at the configuration
+    /// `memo_q` ([`RobotWork::holds`]): the cache of a Drake context or of Pinocchio's
+    /// `Data`, in the caller's workspace, never in a block.
+    placements: bool,
+    articulated: bool,
+    jacobian: Option<FrameId>,
     memo_q: OVector<f64, D>,
 }
 
 /// The configuration-only results a [`RobotWork`]'s data holds at its `memo_q`.
 ///
 /// An evaluation at the same `q` (bit for bit) reuses them and gives the result of a fresh
-/// computation bit for bit; any algorithm that writes other placements into the data drops
-/// them ([`RobotWork::forget`]). An integrator's stages at frozen positions (the IMEX kick,
-/// [`phorce_core::integrators::Imex`]) evaluate the robot at one `q` with several
-/// velocities.
+/// computation bit for bit; any algorithm that writes the placements of another
+/// configuration into the data drops them ([`RobotWork::forget`]). An integrator's stages at
+/// frozen positions (the IMEX kick, [`phorce_core::integrators::Imex`]) evaluate the robot
+/// at one `q` with several velocities, and the contact Jacobian's modulation
+/// ([`super::frame_jacobian_modulation`]) and the links' dynamics share one configuration's
+/// placements.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Memo {
-    /// Nothing.
-    None,
+    /// The placements `X_λi(q)`, `X_0i(q)`.
+    Placements,
     /// The placements and the articulated-body inertias of [`aba`]
     /// (its configuration-only half, `articulated_inertias` in `algorithms/aba.rs`).
     Articulated,
@@ -69,33 +74,54 @@ where
             tau: OVector::<f64, D>::zeros_generic(d, U1),
             mass: OMatrix::<f64, D, D>::zeros_generic(d, d),
             zero: OVector::<f64, D>::zeros_generic(d, U1),
-            memo: Memo::None,
+            placements: false,
+            articulated: false,
+            jacobian: None,
             memo_q: OVector::<f64, D>::zeros_generic(d, U1),
         }
     }
 
-    /// Whether the data holds `what` at the configuration in `self.q` (compared bit for
-    /// bit: `0.0` and `-0.0` differ, a NaN matches nothing but its own bits).
-    pub(crate) fn holds(&self, what: Memo) -> bool {
-        self.memo == what
-            && what != Memo::None
-            && self
-                .memo_q
-                .iter()
-                .zip(self.q.iter())
-                .all(|(a, b)| a.to_bits() == b.to_bits())
+    /// Whether `memo_q` is the configuration in `self.q` bit for bit (`0.0` and `-0.0`
+    /// differ, a NaN matches nothing but its own bits).
+    fn at_memo_q(&self) -> bool {
+        self.memo_q
+            .iter()
+            .zip(self.q.iter())
+            .all(|(a, b)| a.to_bits() == b.to_bits())
     }
 
-    /// Records that the data now holds `what` at the configuration in `self.q`.
+    /// Whether the data holds `what` at the configuration in `self.q`.
+    pub(crate) fn holds(&self, what: Memo) -> bool {
+        let held = match what {
+            Memo::Placements => self.placements,
+            Memo::Articulated => self.articulated,
+            Memo::Jacobian(f) => self.jacobian == Some(f),
+        };
+        held && self.at_memo_q()
+    }
+
+    /// Records that the data now holds `what` (and the placements) at the configuration in
+    /// `self.q`; what it held at that same configuration stays held, what it held at
+    /// another is dropped.
     pub(crate) fn remember(&mut self, what: Memo) {
-        self.memo_q.copy_from(&self.q);
-        self.memo = what;
+        if !self.at_memo_q() {
+            self.forget();
+            self.memo_q.copy_from(&self.q);
+        }
+        self.placements = true;
+        match what {
+            Memo::Placements => {}
+            Memo::Articulated => self.articulated = true,
+            Memo::Jacobian(f) => self.jacobian = Some(f),
+        }
     }
 
     /// Drops what [`Self::remember`] recorded (before an algorithm writes placements of
-    /// another configuration into the data).
+    /// another configuration, or other values into what is remembered).
     pub(crate) fn forget(&mut self) {
-        self.memo = Memo::None;
+        self.placements = false;
+        self.articulated = false;
+        self.jacobian = None;
     }
 }
 
@@ -323,6 +349,15 @@ where
                 dx[nq..].copy_from_slice(w.data.ddq.as_slice());
                 return;
             }
+            // The placements of this configuration (the contact Jacobian's, computed just
+            // before in the same workspace) serve: ABA's own pass would write the same.
+            if w.holds(Memo::Placements) {
+                articulated_inertias(&self.model, &mut w.data);
+                aba_from_inertias(&self.model, &mut w.data, &w.v, &w.tau);
+                dx[nq..].copy_from_slice(w.data.ddq.as_slice());
+                w.remember(Memo::Articulated);
+                return;
+            }
             w.forget();
             match aba(&self.model, &mut w.data, &w.q, &w.v, &w.tau) {
                 Ok(ddq) => {
@@ -368,7 +403,7 @@ where
         w.q.as_mut_slice().copy_from_slice(&x[..nq]);
         // The placements of the last derivative at this `q` serve (bit for bit the same `M`;
         // the CRBA writes none, so they stay valid); else the CRBA's own pass replaces some.
-        let ok = if w.holds(Memo::Articulated) {
+        let ok = if w.holds(Memo::Placements) {
             w.mass
                 .copy_from(crba_from_placements(&self.model, &mut w.data));
             true
