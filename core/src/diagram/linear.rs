@@ -273,7 +273,7 @@ impl Diagram {
                         && !zero(cache.as_deref(), mats, home, local)
                 }));
         if propagates {
-            self.modulations(t, x, mods, elements_ws, parts_ws.as_deref_mut());
+            self.modulations(t, x, mods, elements_ws, parts_ws);
         }
         // The outputs of the parts without a linear part stay zero; every member's input is
         // written by its resolution in each column, the exported inputs are set per column.
