@@ -57,12 +57,10 @@ where
                 // At the configuration of the last evaluation (an integrator's stages at
                 // frozen positions) the Jacobian in the data is the one to return.
                 if !w.holds(Memo::Jacobian(frame)) {
-                    // At another configuration nothing the data holds is this one's; at
-                    // this one (the links' dynamics evaluated first) the placements that
-                    // the Jacobian's pass writes again are the same, and so stays the rest.
-                    if !w.holds(Memo::Placements) {
-                        w.forget();
-                    }
+                    // The Jacobian's pass writes this configuration's placements (the same
+                    // ones if the links' dynamics were evaluated here first, so what the
+                    // data holds at this `q` stays held); `remember` drops what it held at
+                    // another.
                     let fresh = frame_jacobian(
                         &model,
                         &mut w.data,
