@@ -851,3 +851,94 @@ fn the_robot_blocks_declare_their_exact_rows_and_constant_parts() {
         "the links' M(q) and the contact Jacobian"
     );
 }
+
+/// Two contacts on one robot (a wall at the end effector on the links' joint port, another at
+/// the fourth link on their external port), each through a frame Jacobian computed in the
+/// robot's workspace: the second frame's Jacobian does not pass for the first's. The
+/// derivative with the diagram's workspace, repeated at one state (an integrator's stages at
+/// frozen positions), at another and at `q = 0`, is the plain evaluation's (temporary
+/// workspaces, every quantity fresh) bit for bit, and the contacts push (it is not the free
+/// robot's).
+#[test]
+fn two_contact_frames_share_the_robot_s_workspace() {
+    let model: RobotModel<Dyn> = lwr3();
+    let (ee, mid) = (
+        model.frame_id("lwr3_ee").unwrap(),
+        model.frame_id("lwr3_link_4").unwrap(),
+    );
+    let q = DVector::from_row_slice(&q0());
+    let wall_at = |frame| {
+        let p = frame_pose(&model, &mut RobotData::new(&model), &q, frame).unwrap();
+        // 5 mm into the wall along its normal.
+        Wall::try_new(
+            p.translation.vector + Vector3::new(0.0, 0.0, 0.005),
+            Vector3::z(),
+            5e3,
+            20.0,
+        )
+        .unwrap()
+    };
+    let mut b = DiagramBuilder::new();
+    let robot = b.add(
+        "robot",
+        RigidBodyBlock::new(model.clone()).with_external_port(),
+    );
+    for (name, frame, port) in [
+        ("tip", ee, RigidBodyBlock::JOINT),
+        ("elbow", mid, RigidBodyBlock::EXTERNAL),
+    ] {
+        let wall = EnvironmentBlock::new(wall_at(frame));
+        wire_environment(&mut b, name, wall, robot, port, &model, frame).unwrap();
+    }
+    let d = b.build().unwrap();
+    let nx = d.state_dim();
+    let state = |s: f64| {
+        let mut x = vec![0.0; nx];
+        for i in 0..7 {
+            x[i] = q0()[i] + s * 0.01 * (i as f64 - 3.0);
+            x[7 + i] = QD0[i] * (1.0 + s);
+        }
+        for (k, frame) in [ee, mid].into_iter().enumerate() {
+            let qs = DVector::from_row_slice(&x[..7]);
+            let pose = frame_pose(&model, &mut RobotData::new(&model), &qs, frame).unwrap();
+            let off = 14 + 7 * k;
+            EnvironmentBlock::<Wall>::state_from_pose(&pose, &mut x[off..off + 7]);
+        }
+        x
+    };
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let mut ws = d.workspace();
+    let mut scratch = vec![0.0; d.scratch_len()];
+    for s in [0.0, 0.0, 1.0, 1.0, 0.0] {
+        let x = state(s);
+        let (mut with, mut plain) = (vec![0.0; nx], vec![0.0; nx]);
+        d.derivative_in(0.0, &x, &[], &mut with, &mut scratch, &mut ws);
+        d.derivative(0.0, &x, &[], &mut plain, &mut scratch);
+        assert_eq!(bits(&with), bits(&plain), "s = {s}");
+        let mut free = vec![0.0; 14];
+        RigidBodyBlock::new(model.clone()).derivative(0.0, &x[..14], &[0.0; 7], &mut free, &mut []);
+        assert!(
+            (0..7).any(|i| (with[7 + i] - free[7 + i]).abs() > 1e-6),
+            "s = {s}: the walls push"
+        );
+    }
+    // And at `q = 0` (a workspace's initial memo configuration): the frames' twists, which
+    // the walls' states integrate, are those of `J(0)`.
+    let mut x = state(0.0);
+    x[..7].fill(0.0);
+    let (mut with, mut plain) = (vec![0.0; nx], vec![0.0; nx]);
+    d.derivative_in(0.0, &x, &[], &mut with, &mut scratch, &mut ws);
+    d.derivative(0.0, &x, &[], &mut plain, &mut scratch);
+    assert_eq!(bits(&with), bits(&plain), "q = 0");
+    // The links alone (no modulation evaluated before them), from another configuration to
+    // `q = 0`: what the workspace holds is that configuration's, not the initial memo's.
+    let links = RigidBodyBlock::new(model.clone());
+    let mut lw = links.workspace();
+    for q in [q0().to_vec(), vec![0.0; 7]] {
+        let x: Vec<f64> = q.iter().chain(QD0.iter()).copied().collect();
+        let (mut with, mut plain) = (vec![0.0; 14], vec![0.0; 14]);
+        links.derivative_in(0.0, &x, &[0.0; 7], &mut with, &mut [], &mut lw);
+        links.derivative(0.0, &x, &[0.0; 7], &mut plain, &mut []);
+        assert_eq!(bits(&with), bits(&plain), "links alone at {q:?}");
+    }
+}
