@@ -147,7 +147,7 @@ enum Rows {
 /// inputs and outputs.
 struct Propagation<'a> {
     mats: &'a [f64],
-    mods: &'a [f64],
+    mods: &'a mut [f64],
     u: &'a mut [f64],
     y: &'a mut [f64],
 }
@@ -265,16 +265,9 @@ impl Diagram {
         if let Some(c) = cache.as_deref_mut() {
             c.q_kept = true;
         }
-        // The moduli only when some column is propagated.
-        let propagates = !complete
-            && (inputs
-                || self.columns().any(|(home, local, col)| {
-                    !cache.as_deref().is_some_and(|c| c.kept[col])
-                        && !zero(cache.as_deref(), mats, home, local)
-                }));
-        if propagates {
-            self.modulations(t, x, mods, elements_ws, parts_ws);
-        }
+        // The moduli, evaluated before the first propagation (none when every column is kept
+        // or zero).
+        let mut moduli = Some((elements_ws, parts_ws));
         // The outputs of the parts without a linear part stay zero; every member's input is
         // written by its resolution in each column, the exported inputs are set per column.
         u.fill(0.0);
@@ -307,6 +300,9 @@ impl Diagram {
                     }
                 }
                 keep => {
+                    if let Some((e, p)) = moduli.take() {
+                        self.modulations(t, x, prop.mods, e, p);
+                    }
                     let varying = self.propagate(&mut prop, state, None);
                     self.write_column(prop.mats, prop.u, state, Rows::All, dst);
                     if let (Some(c), false) = (keep, varying) {
@@ -336,6 +332,9 @@ impl Diagram {
             }
         }
         if inputs {
+            if let Some((e, p)) = moduli.take() {
+                self.modulations(t, x, prop.mods, e, p);
+            }
             for k in 0..ne {
                 let _ = self.propagate(&mut prop, None, Some(k));
                 self.write_column(
