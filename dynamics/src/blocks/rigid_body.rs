@@ -13,8 +13,8 @@ use nalgebra::{DefaultAllocator, Dim, OMatrix, OVector, U1};
 use phorce_core::block::{Block, LinearPart, StateKind, Workspace};
 use phorce_core::port::{Causality, Joint, PortDef, PortSpec};
 
-/// The workspace of a robot block (and of the frame-Jacobian modulation,
-/// [`super::frame_jacobian_modulation`]): the algorithms' data and the joint vectors the
+/// The workspace of a robot block, which the frame-Jacobian modulation
+/// ([`super::frame_jacobian_modulation`]) shares: the algorithms' data and the joint vectors the
 /// block copies its slices into, preallocated once by [`Block::workspace`] and owned by the
 /// caller (a [`phorce_core::simulation::Simulation`], an audit), who passes it to every
 /// evaluation.
@@ -401,8 +401,9 @@ where
         let (nq, nv) = (self.model.nq(), self.model.nv());
         let (nx, nu) = (nq + nv, nv * self.ports.len());
         w.q.as_mut_slice().copy_from_slice(&x[..nq]);
-        // The placements of the last derivative at this `q` serve (bit for bit the same `M`;
-        // the CRBA writes none, so they stay valid); else the CRBA's own pass replaces some.
+        // The placements of this `q` in the data (the last derivative's or the contact
+        // Jacobian's) serve: bit for bit the same `M`, and the CRBA from them writes no
+        // placement, so what the data holds stays valid; else the CRBA's own pass.
         let ok = if w.holds(Memo::Placements) {
             w.mass
                 .copy_from(crba_from_placements(&self.model, &mut w.data));
