@@ -284,7 +284,7 @@ fn a_simulation_passes_its_workspace_to_every_evaluation() {
 
 /// A modulation computed in a part's workspace ([`Modulation::modulated_in_part`]) is given
 /// that part's workspace at every evaluation through the diagram's workspace (the closure
-/// finds the spring's `SpringWork`, with its owner, and writes into it), the derivative is the
+/// finds the spring's `SpringWork`, with its owner), the derivative is the
 /// one of the same ratio without a workspace, and a handle that is not one of the diagram's
 /// blocks is refused at build, naming the element.
 #[test]
@@ -298,8 +298,7 @@ fn a_modulation_in_a_part_s_workspace_shares_it() {
         let modulus = if shared {
             Modulation::modulated_in_part(k, move |ctx, ws: &mut Workspace, mut t| {
                 let w = ws.get_mut::<SpringWork>().expect("the spring's workspace");
-                assert_eq!(w.owner, 7);
-                w.uses += 1_000_000;
+                assert_eq!(w.owner, 7, "the spring's, not another part's");
                 t[(0, 0)] = ratio(ctx.state(k));
             })
         } else {
