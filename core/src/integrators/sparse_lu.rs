@@ -36,6 +36,10 @@ use super::lu::{lu_in_place, lu_solve};
 const TAU: f64 = 0.1;
 
 /// A sparse LU with a fixed symbolic structure (see the [module docs](self)).
+///
+/// The values live in one compact array: the filled pattern's entries outside the dense
+/// block, then the dense block column-major, so that a factorisation and a solve read a few
+/// kilobytes in order instead of an `n × n` array at scattered positions.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct SparseLu {
     n: usize,
@@ -43,27 +47,34 @@ pub(crate) struct SparseLu {
     analysed: bool,
     /// The structure during analysis, then the filled pattern (column-major `n × n`).
     filled: Vec<bool>,
-    /// The positions (`j n + i`) of the filled pattern and whether each is on the diagonal,
-    /// for [`Self::factor_with`].
-    entries: Vec<(usize, bool)>,
+    /// Per position `j n + i` of the filled pattern, its index in `v` (analysis and the
+    /// sparse phase's updates; `u32::MAX` outside the pattern).
+    slot: Vec<u32>,
+    /// The positions (`j n + i`) of the filled pattern, their index in `v` and whether each
+    /// is on the diagonal, for [`Self::factor_with`].
+    entries: Vec<(usize, u32, bool)>,
     /// The elimination order of the sparse phase (`order[k]`: the `k`-th pivot).
     order: Vec<usize>,
+    /// Per sparse pivot `k`: the index in `v` of its diagonal.
+    diag: Vec<u32>,
     /// The number of sparse pivots; the rest (`dense`) is factored dense.
     nsparse: usize,
     /// For pivot `k` (state `p`): `col[col_ptr[k]..col_ptr[k + 1]]` the later rows `i` with a
-    /// nonzero in its column, with the position `p n + i`; `row[row_ptr[k]..row_ptr[k + 1]]`
-    /// the later columns `j` with a nonzero in its row, with the position `j n + p`.
+    /// nonzero in its column, with the index in `v` of `(i, p)`; `row[row_ptr[k]..row_ptr[k +
+    /// 1]]` the later columns `j` with a nonzero in its row, with the index in `v` of `(p, j)`.
     col_ptr: Vec<usize>,
-    col: Vec<(usize, usize)>,
+    col: Vec<(u32, u32)>,
     row_ptr: Vec<usize>,
-    row: Vec<(usize, usize)>,
+    row: Vec<(u32, u32)>,
     /// The states of the trailing dense block.
     dense: Vec<usize>,
     /// Whether `done` (analysis work flags).
     done: Vec<bool>,
-    /// The values (column-major `n × n`, only the filled pattern is read).
-    a: Vec<f64>,
-    /// The trailing dense block (or the whole matrix when `fallback`) and its permutation.
+    /// The values: the sparse entries, then from `dense_off` the dense block (column-major
+    /// `m × m`, factored in place).
+    v: Vec<f64>,
+    dense_off: usize,
+    /// The whole matrix when `fallback`, and the permutation of the dense factorisation.
     block: Vec<f64>,
     perm: Vec<usize>,
     work: Vec<f64>,
@@ -77,8 +88,10 @@ impl SparseLu {
             n,
             analysed: false,
             filled: vec![false; n * n],
+            slot: vec![u32::MAX; n * n],
             entries: Vec::with_capacity(n * n),
             order: Vec::with_capacity(n),
+            diag: Vec::with_capacity(n),
             nsparse: 0,
             col_ptr: Vec::with_capacity(n + 1),
             col: Vec::with_capacity(n * n),
@@ -86,7 +99,8 @@ impl SparseLu {
             row: Vec::with_capacity(n * n),
             dense: Vec::with_capacity(n),
             done: vec![false; n],
-            a: vec![0.0; n * n],
+            v: vec![0.0; n * n],
+            dense_off: 0,
             block: vec![0.0; n * n],
             perm: vec![0; n],
             work: vec![0.0; 2 * n],
@@ -104,6 +118,10 @@ impl SparseLu {
     pub(crate) fn analyse(&mut self, pattern: &[bool]) {
         let n = self.n;
         debug_assert_eq!(pattern.len(), n * n, "pattern is n × n");
+        assert!(
+            u32::try_from(n * n).is_ok(),
+            "a sparse LU of dimension {n} needs more than 32-bit indices"
+        );
         self.filled.copy_from_slice(&pattern[..n * n]);
         for i in 0..n {
             self.filled[i * n + i] = true;
@@ -117,6 +135,8 @@ impl SparseLu {
         self.dense.clear();
         self.col_ptr.push(0);
         self.row_ptr.push(0);
+        // During the ordering, `col` and `row` hold the other index and the position
+        // `j n + i` (as `u32`); both are turned into indices in `v` below.
         let mut remaining = n;
         while remaining > 0 {
             // The remaining submatrix's nonzeros and the Markowitz-cheapest pivot.
@@ -142,10 +162,10 @@ impl SparseLu {
             self.order.push(p);
             for k in (0..n).filter(|&k| !self.done[k]) {
                 if self.filled[p * n + k] {
-                    self.col.push((k, p * n + k));
+                    self.col.push((k as u32, (p * n + k) as u32));
                 }
                 if self.filled[k * n + p] {
-                    self.row.push((k, k * n + p));
+                    self.row.push((k as u32, (k * n + p) as u32));
                 }
             }
             let (c0, r0) = (
@@ -155,7 +175,7 @@ impl SparseLu {
             // The fill: every later row of the column meets every later column of the row.
             for &(j, _) in &self.row[r0..] {
                 for &(i, _) in &self.col[c0..] {
-                    self.filled[j * n + i] = true;
+                    self.filled[j as usize * n + i as usize] = true;
                 }
             }
             self.col_ptr.push(self.col.len());
@@ -165,17 +185,42 @@ impl SparseLu {
         for p in (0..n).filter(|&p| !self.done[p]) {
             self.dense.push(p);
         }
-        // The dense block is stored full.
+        // The dense block is stored full, column-major after the sparse entries.
         for &j in &self.dense {
             for &i in &self.dense {
                 self.filled[j * n + i] = true;
             }
         }
+        // The sparse entries (a row or column of a sparse pivot) get the first indices in
+        // `v`, the dense block the rest.
+        self.slot.fill(u32::MAX);
+        let m = self.dense.len();
+        let mut next = 0u32;
+        for pos in 0..n * n {
+            let (i, j) = (pos % n, pos / n);
+            if self.filled[pos] && (self.done[i] || self.done[j]) {
+                self.slot[pos] = next;
+                next += 1;
+            }
+        }
+        self.dense_off = next as usize;
+        for (c, &j) in self.dense.iter().enumerate() {
+            for (r, &i) in self.dense.iter().enumerate() {
+                self.slot[j * n + i] = (self.dense_off + c * m + r) as u32;
+            }
+        }
         self.entries.clear();
         for pos in 0..n * n {
             if self.filled[pos] {
-                self.entries.push((pos, pos % (n + 1) == 0));
+                self.entries.push((pos, self.slot[pos], pos % (n + 1) == 0));
             }
+        }
+        for e in self.col.iter_mut().chain(self.row.iter_mut()) {
+            e.1 = self.slot[e.1 as usize];
+        }
+        self.diag.clear();
+        for &p in &self.order {
+            self.diag.push(self.slot[p * n + p]);
         }
         self.analysed = true;
     }
@@ -187,54 +232,54 @@ impl SparseLu {
     pub(crate) fn factor_with(&mut self, value: impl Fn(usize, bool) -> f64) -> Result<(), usize> {
         let n = self.n;
         debug_assert!(self.analysed, "analyse before factor");
-        for &(pos, diagonal) in &self.entries {
-            self.a[pos] = value(pos, diagonal);
+        for &(pos, slot, diagonal) in &self.entries {
+            self.v[slot as usize] = value(pos, diagonal);
         }
         self.fallback = false;
         if !self.eliminate_sparse() {
             // A static pivot failed its test: the dense LU of the whole matrix.
             self.fallback = true;
             self.block.fill(0.0);
-            for &(pos, diagonal) in &self.entries {
+            for &(pos, _, diagonal) in &self.entries {
                 self.block[pos] = value(pos, diagonal);
             }
             return lu_in_place(&mut self.block[..n * n], n, &mut self.perm[..n]);
         }
         let m = self.dense.len();
-        for (c, &j) in self.dense.iter().enumerate() {
-            for (r, &i) in self.dense.iter().enumerate() {
-                self.block[c * m + r] = self.a[j * n + i];
-            }
-        }
-        lu_in_place(&mut self.block[..m * m], m, &mut self.perm[..m])
+        let off = self.dense_off;
+        lu_in_place(&mut self.v[off..off + m * m], m, &mut self.perm[..m])
     }
 
     /// The sparse phase with static pivots; `false` when a pivot fails its test.
     fn eliminate_sparse(&mut self) -> bool {
         let n = self.n;
-        let a = &mut self.a;
+        let v = &mut self.v;
         for k in 0..self.nsparse {
-            let p = self.order[k];
             let (cols, rows) = (
                 &self.col[self.col_ptr[k]..self.col_ptr[k + 1]],
                 &self.row[self.row_ptr[k]..self.row_ptr[k + 1]],
             );
-            let d = a[p * n + p];
-            let col_max = cols.iter().fold(0.0f64, |m, &(_, pos)| m.max(a[pos].abs()));
-            let row_max = rows.iter().fold(0.0f64, |m, &(_, pos)| m.max(a[pos].abs()));
+            let d = v[self.diag[k] as usize];
+            let col_max = cols
+                .iter()
+                .fold(0.0f64, |m, &(_, s)| m.max(v[s as usize].abs()));
+            let row_max = rows
+                .iter()
+                .fold(0.0f64, |m, &(_, s)| m.max(v[s as usize].abs()));
             let ad = d.abs();
             if !(ad.is_finite() && ad > 0.0 && (ad >= TAU * col_max || ad >= TAU * row_max)) {
                 return false;
             }
-            for &(_, pos) in cols {
-                a[pos] /= d;
+            for &(_, s) in cols {
+                v[s as usize] /= d;
             }
-            for &(j, pos) in rows {
-                let f = a[pos];
+            for &(j, s) in rows {
+                let f = v[s as usize];
                 if f != 0.0 {
-                    let jn = j * n;
-                    for &(i, pi) in cols {
-                        a[jn + i] -= a[pi] * f;
+                    let target = &self.slot[j as usize * n..(j as usize + 1) * n];
+                    for &(i, ls) in cols {
+                        let t = target[i as usize] as usize;
+                        v[t] -= v[ls as usize] * f;
                     }
                 }
             }
@@ -250,14 +295,13 @@ impl SparseLu {
             lu_solve(&self.block[..n * n], n, &self.perm[..n], b, w);
             return;
         }
-        let a = &self.a;
+        let v = &self.v;
         // Forward: the sparse pivots' multipliers.
-        for k in 0..self.nsparse {
-            let p = self.order[k];
+        for (k, &p) in self.order.iter().enumerate() {
             let z = b[p];
             if z != 0.0 {
-                for &(i, pos) in &self.col[self.col_ptr[k]..self.col_ptr[k + 1]] {
-                    b[i] -= a[pos] * z;
+                for &(i, s) in &self.col[self.col_ptr[k]..self.col_ptr[k + 1]] {
+                    b[i as usize] -= v[s as usize] * z;
                 }
             }
         }
@@ -268,8 +312,9 @@ impl SparseLu {
             for (r, &i) in self.dense.iter().enumerate() {
                 rhs[r] = b[i];
             }
+            let off = self.dense_off;
             lu_solve(
-                &self.block[..m * m],
+                &v[off..off + m * m],
                 m,
                 &self.perm[..m],
                 rhs,
@@ -283,10 +328,10 @@ impl SparseLu {
         for k in (0..self.nsparse).rev() {
             let p = self.order[k];
             let mut s = b[p];
-            for &(j, pos) in &self.row[self.row_ptr[k]..self.row_ptr[k + 1]] {
-                s -= a[pos] * b[j];
+            for &(j, slot) in &self.row[self.row_ptr[k]..self.row_ptr[k + 1]] {
+                s -= v[slot as usize] * b[j as usize];
             }
-            b[p] = s / a[p * n + p];
+            b[p] = s / v[self.diag[k] as usize];
         }
     }
 }
