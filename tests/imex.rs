@@ -36,9 +36,9 @@ fn max_diff(a: &RunOutput, b: &RunOutput, c: usize) -> f64 {
 /// step-halving error is < 1e-8).
 ///
 /// Tolerances: 10 µm on the end-effector position (the approach is 6 cm, the wall gives 2 cm
-/// per 5 N; measured with core's Imex 1.87 µm at 1 ms, 0.46 µm at 0.5 ms) and 2.5 mN on the
-/// contact force (a fortieth of the 2 % regulation band of 0.1 N; measured 1.03 mN at 1 ms,
-/// 0.26 mN at 0.5 ms). The splitting is second order: halving the step must shrink both by at least 3.
+/// per 5 N; measured with core's Imex, its linear part reused for the scenario's default 10
+/// steps, 1.85 µm at 1 ms, 0.46 µm at 0.5 ms) and 2.5 mN on the contact force (a fortieth of
+/// the 2 % regulation band of 0.1 N; measured 1.02 mN at 1 ms, 0.26 mN at 0.5 ms). The splitting is second order: halving the step must shrink both by at least 3.
 #[test]
 fn imex_at_one_millisecond_tracks_rk4_at_fifty_microseconds_on_paper_sim_a() {
     let reference = paper_sim_a(Integrator::Rk4, 5e-5);
@@ -69,8 +69,8 @@ fn imex_at_one_millisecond_tracks_rk4_at_fifty_microseconds_on_paper_sim_a() {
         assert_eq!(m.regulated, Some(true));
         assert_eq!(m.regulated, reference.metrics.regulated);
         assert!((m.final_force_error_n - reference.metrics.final_force_error_n).abs() < 1e-4);
-        // The books: the residual is the splitting error (measured 2.1e-4 J at 1 ms,
-        // 7e-5 J at 0.5 ms, of a scale of 132 J); the joint dissipation is the physical one.
+        // The books: the residual is the splitting error (measured −1.6e-5 J at 1 ms,
+        // 3.1e-6 J at 0.5 ms, of a scale of 132 J); the joint dissipation is the physical one.
         assert!(
             m.books.plant_residual_j.abs() < 1e-3,
             "{}",
@@ -86,6 +86,38 @@ fn imex_at_one_millisecond_tracks_rk4_at_fifty_microseconds_on_paper_sim_a() {
         }
         last = Some((dx, df));
     }
+}
+
+/// `simulation.imex_reuse` (10 by default; 0 is refused): paper-sim-a at 1 ms with the
+/// linear part formed every 10 steps against forming it at every step. The two runs differ
+/// by a tenth of `imex`'s own distance from RK4 at most (bounds 0.2 µm and 0.1 mN against the
+/// 1.9 µm and 1.0 mN of the test above; measured 0.04 µm and 0.008 mN), with the same verdict,
+/// and the books still close to the splitting's accuracy (the residual, 1.3e-5 J at every
+/// step, 1.6e-5 J reused, of 132 J).
+#[test]
+fn reusing_the_linear_part_for_ten_steps_moves_paper_sim_a_by_a_tenth_of_the_method_s_error() {
+    let s = ScenarioFile::from_toml_str(PAPER_SIM_A, "paper-sim-a.toml").unwrap();
+    assert_eq!(s.simulation.imex_reuse.get(), 10);
+    let zero = PAPER_SIM_A.replace("[simulation]", "[simulation]\nimex_reuse = 0");
+    let err = ScenarioFile::from_toml_str(&zero, "zero.toml").unwrap_err();
+    assert!(err.to_string().contains("nonzero"), "{err}");
+    let reused = paper_sim_a(Integrator::Imex, 1e-3);
+    let fresh = {
+        let mut s = ScenarioFile::from_toml_str(PAPER_SIM_A, "paper-sim-a.toml").unwrap();
+        s.simulation.integrator = Integrator::Imex;
+        s.simulation.physics_step = 1e-3;
+        s.simulation.imex_reuse = core::num::NonZeroUsize::MIN;
+        run(&RunSpec::main(&s), &mut |_| {}).unwrap()
+    };
+    let c = fresh.recording.layout();
+    let dx = max_diff(&reused, &fresh, c.x);
+    let df = max_diff(&reused, &fresh, c.f_ext);
+    println!("reuse 10 against 1: max |Δx| = {dx:.3e} m, max |ΔF| = {df:.3e} N");
+    assert!(dx > 0.0 && dx < 2e-7, "max |Δx| = {dx} m");
+    assert!(df < 1e-4, "max |ΔF| = {df} N");
+    assert_eq!(reused.metrics.regulated, fresh.metrics.regulated);
+    let residual = reused.metrics.books.plant_residual_j;
+    assert!(residual.abs() < 1e-3, "{residual} J");
 }
 
 /// The flexible LWR-III's plant diagram in `environment` from `x0` with step `h`.

@@ -308,4 +308,10 @@ impl<B: Block, I: Integrator> Simulation<B, I> {
     pub fn integrator(&self) -> &I {
         &self.integrator
     }
+
+    /// The integrator, to change its settings between steps (e.g.
+    /// [`crate::integrators::Imex::with_reuse`]); its buffers stay prepared for the system.
+    pub fn integrator_mut(&mut self) -> &mut I {
+        &mut self.integrator
+    }
 }

@@ -35,6 +35,7 @@
 //! # Allocation
 //! Building allocates; [`PlantDiagram::step`] and the reads allocate nothing.
 
+use core::num::NonZeroUsize;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
@@ -506,6 +507,14 @@ where
             qd: x0.qd.clone(),
             rigid,
         })
+    }
+
+    /// Under `imex`, forms the stiff linear part every `steps` plant steps and reuses it in
+    /// between ([`Imex::with_reuse`]); under RK4 nothing changes.
+    pub fn set_imex_reuse(&mut self, steps: NonZeroUsize) {
+        if let PlantIntegrator::Imex(imex) = self.sim.integrator_mut() {
+            imex.set_reuse(steps);
+        }
     }
 
     /// Whether the joints are flexible.

@@ -536,6 +536,7 @@ where
         h,
         integrator,
     )?;
+    plant.set_imex_reuse(s.simulation.imex_reuse);
     let step = metrics::StepCheck {
         requested_s: requested,
         limit_s: limit.as_ref().map(|l| l.h_max),

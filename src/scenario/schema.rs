@@ -4,6 +4,7 @@
 //! Units are SI; angles in degrees only where a key ends in `_deg`. The semantic checks are
 //! in `super::validate`.
 
+use core::num::NonZeroUsize;
 use serde::{Deserialize, Serialize};
 
 /// A whole scenario file.
@@ -346,6 +347,12 @@ pub struct SimulationSpec {
     /// How the plant is integrated: `rk4` (default) or `imex` (see [`Integrator`]).
     #[serde(default)]
     pub integrator: Integrator,
+    /// With `imex`: every how many plant steps the stiff linear part (`L` with `M(q)⁻¹`,
+    /// the storage Hessian) is formed and factored, reused in between (a lagged Jacobian;
+    /// `phorce_core::integrators::Imex::with_reuse`). A positive integer; 1 forms it at every
+    /// step. Ignored by `rk4`.
+    #[serde(default = "default_imex_reuse")]
+    pub imex_reuse: NonZeroUsize,
 }
 
 /// The plant's integrator (`simulation.integrator`).
@@ -362,7 +369,8 @@ pub struct SimulationSpec {
 ///   second order, 1-2 steps per 1 ms controller period (`physics_step = 1e-3` or `5e-4`).
 ///   On `paper-sim-a` at 1 ms it stays within a few µm and mN of RK4 at 50 µs
 ///   (`tests/imex.rs`). The step check then covers the explicit part only (the contact
-///   mode), for rigid and flexible robots.
+///   mode), for rigid and flexible robots. The linear part is formed every
+///   `simulation.imex_reuse` steps (10 by default) and reused in between.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Integrator {
@@ -375,6 +383,13 @@ pub enum Integrator {
 
 fn default_record() -> f64 {
     200.0
+}
+
+/// The default of `simulation.imex_reuse`.
+pub const DEFAULT_IMEX_REUSE: NonZeroUsize = NonZeroUsize::new(10).unwrap();
+
+fn default_imex_reuse() -> NonZeroUsize {
+    DEFAULT_IMEX_REUSE
 }
 
 fn default_step_policy() -> String {

@@ -5,6 +5,8 @@ use crate::block::{Block, LinearPart, Workspace, port_values_len};
 use crate::error::CoreError;
 use crate::ledger::{EnergyLedger, LedgerRow};
 
+use core::num::NonZeroUsize;
+
 use super::sparse_lu::SparseLu;
 use super::{Integrator, Rk4};
 
@@ -64,6 +66,9 @@ const GAMMA: f64 = 1.0 - core::f64::consts::FRAC_1_SQRT_2;
 /// error, not the implicit part's.
 ///
 /// A system that declares no linear part is integrated by [`Rk4`].
+///
+/// By default `L`, `Q` and the factorisation are formed at every step; [`Imex::with_reuse`]
+/// forms them every `k` steps and reuses them in between (the split stays exact, see there).
 ///
 /// # Sparsity
 /// The structure of `L` (and of `Q`) is the union of the nonzeros seen at the steps so far:
@@ -138,9 +143,119 @@ pub struct Imex {
     kick: Option<EnergyLedger>,
     linear_rows: Vec<bool>,
     explicit: Rk4,
+    /// Every how many steps the linear part is formed and factored.
+    reuse: Reuse,
+    /// The steps the current linear part and factorisation have served, and the step they
+    /// were factored for (`None`: none is current, the next step forms one).
+    age: usize,
+    formed_for: Option<f64>,
+}
+
+/// The period of [`Imex::with_reuse`] (1 by default: every step).
+#[derive(Clone, Copy, Debug)]
+struct Reuse(NonZeroUsize);
+
+impl Default for Reuse {
+    fn default() -> Self {
+        Self(NonZeroUsize::MIN)
+    }
 }
 
 impl Imex {
+    /// Forms the linear part (`L`, `Q`) and its factorisation every `steps` steps instead of
+    /// at every step, and reuses them in between (a lagged Jacobian, as the Jacobian reuse
+    /// of implicit integrators: Hairer & Wanner, *Solving ODEs II*, sec. IV.7 on
+    /// W-methods, and Drake's `ImplicitIntegrator::set_reuse`).
+    ///
+    /// # Math
+    /// The split `f = f_A + f_B` is exact for any `L` (the step's `f₀` and `x₀` are always
+    /// fresh), so the method stays second order and a static equilibrium stays an exact
+    /// fixed point; what a lagged `L` changes is the size of `f_B`, which now also holds
+    /// `(L(x₀) − L_lag) δ`, the change of the stiff Jacobian since it was formed. That term
+    /// enters the kick's RK4, whose stability and error it must not dominate: for a
+    /// mechanical diagram `L` changes with the configuration (`M(q)⁻¹`), by a relative
+    /// `O(|q̇| h · steps)` over the reuse. `L` and `Q` are lagged together, so each implicit
+    /// substep is still passive in the storage it books, and the books stay exact to
+    /// round-off. A step of another size forms anew.
+    ///
+    /// # Example
+    /// ```
+    /// use core::num::NonZeroUsize;
+    /// use phorce_core::integrators::Imex;
+    /// let imex = Imex::default().with_reuse(NonZeroUsize::new(4).unwrap());
+    /// assert_eq!(imex.reuse(), 4);
+    /// ```
+    #[must_use]
+    pub fn with_reuse(mut self, steps: NonZeroUsize) -> Self {
+        self.set_reuse(steps);
+        self
+    }
+
+    /// As [`Self::with_reuse`], on a prepared integrator: the current linear part serves
+    /// until it has served `steps` steps.
+    pub fn set_reuse(&mut self, steps: NonZeroUsize) {
+        self.reuse = Reuse(steps);
+    }
+
+    /// Every how many steps the linear part is formed ([`Self::with_reuse`]; 1 by default).
+    pub fn reuse(&self) -> usize {
+        self.reuse.0.get()
+    }
+
+    /// Forms the linear part at `(t, x)` into `part` (`L` and `Q`), grows their structures
+    /// by what it shows and factors `I − hγL` (`hg = hγ`).
+    #[allow(clippy::too_many_arguments)]
+    fn form(
+        &mut self,
+        system: &dyn Block,
+        t: f64,
+        x: &[f64],
+        n: usize,
+        nu: usize,
+        hg: f64,
+        ws: &mut Workspace,
+    ) -> Result<(), CoreError> {
+        let q_off = self.q_off;
+        // The part's buffer is zero but for the structures' entries of the last linear part
+        // (the whole buffer after a formation that did not finish).
+        if self.dirty {
+            self.part.fill(0.0);
+        } else {
+            self.l.clear(&mut self.part);
+            self.q.clear(&mut self.part[q_off..]);
+        }
+        self.dirty = true;
+        self.formed_for = None;
+        {
+            let part = LinearPart::split(&mut self.part, n, nu);
+            system.linear_state_part(t, x, part, &mut self.lin_scratch, ws);
+        }
+        // The structures of L and Q (grown by what this state shows), and L's symbolic
+        // factorisation when L's changed.
+        if self.l.grow(&self.part[..n * n], n) || !self.lu.is_analysed() {
+            self.lu.analyse(&self.l.pattern);
+            self.kick_rows.clear();
+            let exact = &self.exact;
+            self.kick_rows
+                .extend(self.l.rows.iter().filter(|(i, ..)| !exact[*i]));
+        }
+        self.q.grow(&self.part[q_off..q_off + n * n], n);
+        // Every nonzero of A and Q now lies in the structures (B, C, D are scratch).
+        self.dirty = false;
+        // One LU of I − (h/2)γL, for both half-steps.
+        let part = &self.part;
+        self.lu
+            .factor_with(|pos, diagonal| {
+                let id = if diagonal { 1.0 } else { 0.0 };
+                id - hg * part[pos]
+            })
+            .map_err(|pivot| CoreError::SingularMatrix {
+                integrator: "imex",
+                time: t,
+                pivot,
+            })
+    }
+
     /// `½(x₀ + δ)ᵀQ(x₀ + δ)` over `Q`'s structure.
     fn storage_of(&self, delta: &[f64]) -> f64 {
         let q = &self.part[self.q_off..];
@@ -227,6 +342,8 @@ impl Integrator for Imex {
             system.exact_linear_rows(&mut self.exact);
         }
         self.lu = SparseLu::with_capacity(n);
+        self.age = 0;
+        self.formed_for = None;
         let mut specs = Vec::new();
         system.ledger_rows("", &mut specs);
         self.linear_rows = vec![false; specs.len()];
@@ -253,40 +370,14 @@ impl Integrator for Imex {
         let nu = port_values_len(system.ports());
         self.x0.copy_from_slice(x);
         system.derivative_in(t, x, u, &mut self.f0, scratch, ws);
-        // The part's buffer is zero but for the structures' entries of the last step, which
-        // are cleared after use (the whole buffer after a step that returned early).
-        if self.dirty {
-            self.part.fill(0.0);
-        }
-        self.dirty = true;
-        {
-            let part = LinearPart::split(&mut self.part, n, nu);
-            system.linear_state_part(t, x, part, &mut self.lin_scratch, ws);
-        }
-        // The structures of L and Q (grown by what this state shows), and L's symbolic
-        // factorisation when L's changed.
         let q_off = self.q_off;
-        if self.l.grow(&self.part[..n * n], n) || !self.lu.is_analysed() {
-            self.lu.analyse(&self.l.pattern);
-            self.kick_rows.clear();
-            let exact = &self.exact;
-            self.kick_rows
-                .extend(self.l.rows.iter().filter(|(i, ..)| !exact[*i]));
-        }
-        self.q.grow(&self.part[q_off..q_off + n * n], n);
-        // One LU of I − (h/2)γL, for both half-steps.
         let (dt, hg) = (0.5 * h, 0.5 * h * GAMMA);
-        let part = &self.part;
-        if let Err(pivot) = self.lu.factor_with(|pos, diagonal| {
-            let id = if diagonal { 1.0 } else { 0.0 };
-            id - hg * part[pos]
-        }) {
-            return Err(CoreError::SingularMatrix {
-                integrator: "imex",
-                time: t,
-                pivot,
-            });
+        if self.formed_for != Some(h) || self.age >= self.reuse.0.get() {
+            self.form(system, t, x, n, nu, hg, ws)?;
+            self.formed_for = Some(h);
+            self.age = 0;
         }
+        self.age += 1;
         let book = rows.is_some();
         if book {
             // Q c with c = f₀ − L x₀.
@@ -362,11 +453,6 @@ impl Integrator for Imex {
             merge(l.rows_mut(), rows, &self.linear_rows, implicit);
         }
         self.kick = kick;
-        // Clear what `linear_state_part` wrote into A and Q: every nonzero lies in the
-        // structures (B, C, D are its scratch).
-        self.l.clear(&mut self.part);
-        self.q.clear(&mut self.part[q_off..]);
-        self.dirty = false;
         Ok(())
     }
 
