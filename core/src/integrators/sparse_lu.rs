@@ -37,9 +37,10 @@ const TAU: f64 = 0.1;
 
 /// A sparse LU with a fixed symbolic structure (see the [module docs](self)).
 ///
-/// The values live in one compact array: the filled pattern's entries outside the dense
-/// block, then the dense block column-major, so that a factorisation and a solve read a few
-/// kilobytes in order instead of an `n × n` array at scattered positions.
+/// The values live in one compact array: per sparse pivot its diagonal, its column's and its
+/// row's entries, consecutive, then the dense block column-major, so that a factorisation
+/// and a solve run over contiguous ranges (a few kilobytes, in order) instead of an `n × n`
+/// array at scattered positions.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct SparseLu {
     n: usize,
@@ -55,13 +56,18 @@ pub(crate) struct SparseLu {
     entries: Vec<(usize, u32, bool)>,
     /// The elimination order of the sparse phase (`order[k]`: the `k`-th pivot).
     order: Vec<usize>,
-    /// Per sparse pivot `k`: the index in `v` of its diagonal.
-    diag: Vec<u32>,
+    /// Per sparse pivot `k`: its state, and the ranges in `v` of its diagonal, its column's
+    /// later entries and its row's later entries (contiguous, in that order).
+    pivots: Vec<Pivot>,
+    /// Per index in `v` before `dense_off`: the other index of the entry (the row `i` of a
+    /// column entry `(i, p)`, the column `j` of a row entry `(p, j)`, `p` for a diagonal).
+    other: Vec<u32>,
     /// The number of sparse pivots; the rest (`dense`) is factored dense.
     nsparse: usize,
-    /// For pivot `k` (state `p`): `col[col_ptr[k]..col_ptr[k + 1]]` the later rows `i` with a
-    /// nonzero in its column, with the index in `v` of `(i, p)`; `row[row_ptr[k]..row_ptr[k +
-    /// 1]]` the later columns `j` with a nonzero in its row, with the index in `v` of `(p, j)`.
+    /// During the analysis, for pivot `k` (state `p`): `col[col_ptr[k]..col_ptr[k + 1]]` the
+    /// later rows `i` with a nonzero in its column, with the position `p n + i`;
+    /// `row[row_ptr[k]..row_ptr[k + 1]]` the later columns `j` with a nonzero in its row, with
+    /// the position `j n + p`.
     col_ptr: Vec<usize>,
     col: Vec<(u32, u32)>,
     row_ptr: Vec<usize>,
@@ -81,6 +87,24 @@ pub(crate) struct SparseLu {
     fallback: bool,
 }
 
+/// A sparse pivot: its state and its entries' ranges in [`SparseLu`]'s values.
+#[derive(Clone, Copy, Debug, Default)]
+struct Pivot {
+    p: u32,
+    diag: u32,
+    col: (u32, u32),
+    row: (u32, u32),
+}
+
+impl Pivot {
+    fn col(&self) -> core::ops::Range<usize> {
+        self.col.0 as usize..self.col.1 as usize
+    }
+    fn row(&self) -> core::ops::Range<usize> {
+        self.row.0 as usize..self.row.1 as usize
+    }
+}
+
 impl SparseLu {
     /// Buffers for matrices of dimension up to `n`.
     pub(crate) fn with_capacity(n: usize) -> Self {
@@ -91,7 +115,8 @@ impl SparseLu {
             slot: vec![u32::MAX; n * n],
             entries: Vec::with_capacity(n * n),
             order: Vec::with_capacity(n),
-            diag: Vec::with_capacity(n),
+            pivots: Vec::with_capacity(n),
+            other: Vec::with_capacity(n * n),
             nsparse: 0,
             col_ptr: Vec::with_capacity(n + 1),
             col: Vec::with_capacity(n * n),
@@ -191,19 +216,40 @@ impl SparseLu {
                 self.filled[j * n + i] = true;
             }
         }
-        // The sparse entries (a row or column of a sparse pivot) get the first indices in
-        // `v`, the dense block the rest.
+        // Each position outside the dense block is a sparse pivot's diagonal, or an entry of
+        // the column or row of whichever of its two states is eliminated first (fill reaches
+        // only states not yet eliminated): each pivot's entries get consecutive indices in
+        // `v`, its diagonal, its column's, its row's; the dense block the rest.
         self.slot.fill(u32::MAX);
-        let m = self.dense.len();
+        self.other.clear();
+        self.pivots.clear();
         let mut next = 0u32;
-        for pos in 0..n * n {
-            let (i, j) = (pos % n, pos / n);
-            if self.filled[pos] && (self.done[i] || self.done[j]) {
-                self.slot[pos] = next;
+        for (k, &p) in self.order.iter().enumerate() {
+            let diag = next;
+            self.slot[p * n + p] = diag;
+            self.other.push(p as u32);
+            next += 1;
+            let c0 = next;
+            for &(i, pos) in &self.col[self.col_ptr[k]..self.col_ptr[k + 1]] {
+                self.slot[pos as usize] = next;
+                self.other.push(i);
                 next += 1;
             }
+            let r0 = next;
+            for &(j, pos) in &self.row[self.row_ptr[k]..self.row_ptr[k + 1]] {
+                self.slot[pos as usize] = next;
+                self.other.push(j);
+                next += 1;
+            }
+            self.pivots.push(Pivot {
+                p: p as u32,
+                diag,
+                col: (c0, r0),
+                row: (r0, next),
+            });
         }
         self.dense_off = next as usize;
+        let m = self.dense.len();
         for (c, &j) in self.dense.iter().enumerate() {
             for (r, &i) in self.dense.iter().enumerate() {
                 self.slot[j * n + i] = (self.dense_off + c * m + r) as u32;
@@ -212,15 +258,9 @@ impl SparseLu {
         self.entries.clear();
         for pos in 0..n * n {
             if self.filled[pos] {
+                debug_assert!(self.slot[pos] != u32::MAX, "position {pos} has a value");
                 self.entries.push((pos, self.slot[pos], pos % (n + 1) == 0));
             }
-        }
-        for e in self.col.iter_mut().chain(self.row.iter_mut()) {
-            e.1 = self.slot[e.1 as usize];
-        }
-        self.diag.clear();
-        for &p in &self.order {
-            self.diag.push(self.slot[p * n + p]);
         }
         self.analysed = true;
     }
@@ -254,32 +294,26 @@ impl SparseLu {
     fn eliminate_sparse(&mut self) -> bool {
         let n = self.n;
         let v = &mut self.v;
-        for k in 0..self.nsparse {
-            let (cols, rows) = (
-                &self.col[self.col_ptr[k]..self.col_ptr[k + 1]],
-                &self.row[self.row_ptr[k]..self.row_ptr[k + 1]],
-            );
-            let d = v[self.diag[k] as usize];
-            let col_max = cols
-                .iter()
-                .fold(0.0f64, |m, &(_, s)| m.max(v[s as usize].abs()));
-            let row_max = rows
-                .iter()
-                .fold(0.0f64, |m, &(_, s)| m.max(v[s as usize].abs()));
+        for pv in &self.pivots {
+            let (cols, rows) = (pv.col(), pv.row());
+            let d = v[pv.diag as usize];
+            let col_max = v[cols.clone()].iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let row_max = v[rows.clone()].iter().fold(0.0f64, |m, x| m.max(x.abs()));
             let ad = d.abs();
             if !(ad.is_finite() && ad > 0.0 && (ad >= TAU * col_max || ad >= TAU * row_max)) {
                 return false;
             }
-            for &(_, s) in cols {
-                v[s as usize] /= d;
+            for x in &mut v[cols.clone()] {
+                *x /= d;
             }
-            for &(j, s) in rows {
-                let f = v[s as usize];
+            for r in rows {
+                let f = v[r];
                 if f != 0.0 {
-                    let target = &self.slot[j as usize * n..(j as usize + 1) * n];
-                    for &(i, ls) in cols {
-                        let t = target[i as usize] as usize;
-                        v[t] -= v[ls as usize] * f;
+                    let j = self.other[r] as usize;
+                    let target = &self.slot[j * n..(j + 1) * n];
+                    for c in cols.clone() {
+                        let t = target[self.other[c] as usize] as usize;
+                        v[t] -= v[c] * f;
                     }
                 }
             }
@@ -297,11 +331,12 @@ impl SparseLu {
         }
         let v = &self.v;
         // Forward: the sparse pivots' multipliers.
-        for (k, &p) in self.order.iter().enumerate() {
-            let z = b[p];
+        for pv in &self.pivots {
+            let z = b[pv.p as usize];
             if z != 0.0 {
-                for &(i, s) in &self.col[self.col_ptr[k]..self.col_ptr[k + 1]] {
-                    b[i as usize] -= v[s as usize] * z;
+                let cols = pv.col();
+                for (&i, l) in self.other[cols.clone()].iter().zip(&v[cols]) {
+                    b[i as usize] -= l * z;
                 }
             }
         }
@@ -325,13 +360,13 @@ impl SparseLu {
             }
         }
         // Backward over the sparse pivots.
-        for k in (0..self.nsparse).rev() {
-            let p = self.order[k];
-            let mut s = b[p];
-            for &(j, slot) in &self.row[self.row_ptr[k]..self.row_ptr[k + 1]] {
-                s -= v[slot as usize] * b[j as usize];
+        for pv in self.pivots.iter().rev() {
+            let rows = pv.row();
+            let mut s = b[pv.p as usize];
+            for (&j, u) in self.other[rows.clone()].iter().zip(&v[rows]) {
+                s -= u * b[j as usize];
             }
-            b[p] = s / v[self.diag[k] as usize];
+            b[pv.p as usize] = s / v[pv.diag as usize];
         }
     }
 }
