@@ -240,8 +240,11 @@ impl Imex {
                 .extend(self.l.rows.iter().filter(|(i, ..)| !exact[*i]));
         }
         self.q.grow(&self.part[q_off..q_off + n * n], n);
-        // Every nonzero of A and Q now lies in the structures (B, C, D are scratch).
+        // Every nonzero of A and Q now lies in the structures (B, C, D are scratch); their
+        // values serve the products and storages until the next formation.
         self.dirty = false;
+        self.l.gather(&self.part[..n * n]);
+        self.q.gather(&self.part[q_off..q_off + n * n]);
         // One LU of I − (h/2)γL, for both half-steps.
         let part = &self.part;
         self.lu
@@ -258,10 +261,10 @@ impl Imex {
 
     /// `½(x₀ + δ)ᵀQ(x₀ + δ)` over `Q`'s structure.
     fn storage_of(&self, delta: &[f64]) -> f64 {
-        let q = &self.part[self.q_off..];
         let mut s = 0.0;
-        for &(i, j, pos) in &self.q.nz {
-            s += (self.x0[i] + delta[i]) * q[pos] * (self.x0[j] + delta[j]);
+        for (&(i, j), q) in self.q.nz_ij.iter().zip(&self.q.nz_vals) {
+            let (i, j) = (i as usize, j as usize);
+            s += (self.x0[i] + delta[i]) * q * (self.x0[j] + delta[j]);
         }
         0.5 * s
     }
@@ -382,8 +385,8 @@ impl Integrator for Imex {
         if book {
             // Q c with c = f₀ − L x₀.
             self.acc.copy_from_slice(&self.f0);
-            self.l.sub_mul(&self.part, &self.x0, &mut self.acc);
-            self.q.mul(&self.part[q_off..], &self.acc, &mut self.qc);
+            self.l.sub_mul(&self.x0, &mut self.acc);
+            self.q.mul(&self.acc, &mut self.qc);
         }
         self.delta.fill(0.0);
         let mut implicit = self.half(dt, book);
@@ -429,8 +432,8 @@ impl Integrator for Imex {
             // subtracted in the others.
             sub_rows(
                 &self.kick_rows,
-                &self.l.by_row,
-                &self.part,
+                &self.l.row_cols,
+                &self.l.row_vals,
                 &self.delta,
                 &mut self.k,
             );
@@ -478,6 +481,13 @@ struct Structure {
     rows: Vec<(usize, usize, usize)>,
     /// `(j, j n + i)` by rows, then columns.
     by_row: Vec<(usize, usize)>,
+    /// The column `j` of each entry of `by_row`, and its value in the last matrix gathered
+    /// ([`Structure::gather`]).
+    row_cols: Vec<u32>,
+    row_vals: Vec<f64>,
+    /// `(i, j)` of each entry of `nz`, and its value in the last matrix gathered.
+    nz_ij: Vec<(u32, u32)>,
+    nz_vals: Vec<f64>,
 }
 
 impl Structure {
@@ -488,7 +498,21 @@ impl Structure {
             nz: Vec::with_capacity(n * n),
             rows: Vec::with_capacity(n),
             by_row: Vec::with_capacity(n * n),
+            row_cols: Vec::with_capacity(n * n),
+            row_vals: Vec::with_capacity(n * n),
+            nz_ij: Vec::with_capacity(n * n),
+            nz_vals: Vec::with_capacity(n * n),
         }
+    }
+
+    /// Copies the structure's entries of `m` (`n × n`) by rows and by columns, for the
+    /// products and sums over them until the next gather.
+    fn gather(&mut self, m: &[f64]) {
+        self.row_vals.clear();
+        self.row_vals
+            .extend(self.by_row.iter().map(|&(_, pos)| m[pos]));
+        self.nz_vals.clear();
+        self.nz_vals.extend(self.nz.iter().map(|&(.., pos)| m[pos]));
     }
 
     /// Merges the nonzeros of `m` (`n × n`) into the structure; returns whether it grew.
@@ -517,6 +541,9 @@ impl Structure {
             for (pos, _) in self.pattern.iter().enumerate().filter(|(_, s)| **s) {
                 self.nz.push((pos % n, pos / n, pos));
             }
+            self.nz_ij.clear();
+            self.nz_ij
+                .extend(self.nz.iter().map(|&(i, j, _)| (i as u32, j as u32)));
             self.rows.clear();
             self.by_row.clear();
             for i in 0..n {
@@ -528,23 +555,29 @@ impl Structure {
                     self.rows.push((i, start, self.by_row.len()));
                 }
             }
+            self.row_cols.clear();
+            self.row_cols
+                .extend(self.by_row.iter().map(|&(j, _)| j as u32));
         }
         grown
     }
 
-    /// `y −= M v` over the structure, each row's terms by increasing column: the operations
-    /// of a sweep by columns, in its order for each entry of `y`.
-    fn sub_mul(&self, m: &[f64], v: &[f64], y: &mut [f64]) {
-        sub_rows(&self.rows, &self.by_row, m, v, y);
+    /// `y −= M v` over the structure with the gathered `M`, each row's terms by increasing
+    /// column: the operations of a sweep by columns, in its order for each entry of `y`.
+    fn sub_mul(&self, v: &[f64], y: &mut [f64]) {
+        sub_rows(&self.rows, &self.row_cols, &self.row_vals, v, y);
     }
 
-    /// `y = M v` in the rows with entries (the others are not written), each row's terms
-    /// by increasing column from `0.0`.
-    fn mul(&self, m: &[f64], v: &[f64], y: &mut [f64]) {
+    /// `y = M v` with the gathered `M` in the rows with entries (the others are not
+    /// written), each row's terms by increasing column from `0.0`.
+    fn mul(&self, v: &[f64], y: &mut [f64]) {
         for &(i, start, end) in &self.rows {
             let mut s = 0.0;
-            for &(j, pos) in &self.by_row[start..end] {
-                s += m[pos] * v[j];
+            for (&j, m) in self.row_cols[start..end]
+                .iter()
+                .zip(&self.row_vals[start..end])
+            {
+                s += m * v[j as usize];
             }
             y[i] = s;
         }
@@ -558,40 +591,38 @@ impl Structure {
     }
 }
 
-/// `y_i −= Σ_j m[pos] v_j` for each row `(i, start, end)` of `rows` over its entries
-/// `by_row[start..end]` (`(j, pos)`), each row's terms in their order. Two rows at a time, so
-/// that their two chains of dependent subtractions overlap (each row's result is the same
-/// bit for bit).
-fn sub_rows(
-    rows: &[(usize, usize, usize)],
-    by_row: &[(usize, usize)],
-    m: &[f64],
-    v: &[f64],
-    y: &mut [f64],
-) {
+/// `y_i −= Σ_k vals[k] v[cols[k]]` for each row `(i, start, end)` of `rows` over its entries
+/// `start..end`, each row's terms in their order. Two rows at a time, so that their two
+/// chains of dependent subtractions overlap (each row's result is the same bit for bit).
+fn sub_rows(rows: &[(usize, usize, usize)], cols: &[u32], vals: &[f64], v: &[f64], y: &mut [f64]) {
     let mut pairs = rows.chunks_exact(2);
     for pair in &mut pairs {
         let ((ia, sa, ea), (ib, sb, eb)) = (pair[0], pair[1]);
-        let (ra, rb) = (&by_row[sa..ea], &by_row[sb..eb]);
-        let common = ra.len().min(rb.len());
+        let (ca, cb) = (&cols[sa..ea], &cols[sb..eb]);
+        let (ma, mb) = (&vals[sa..ea], &vals[sb..eb]);
+        let common = ca.len().min(cb.len());
         let (mut a, mut b) = (y[ia], y[ib]);
-        for (&(ja, pa), &(jb, pb)) in ra[..common].iter().zip(&rb[..common]) {
-            a -= m[pa] * v[ja];
-            b -= m[pb] * v[jb];
+        for ((&ja, pa), (&jb, pb)) in ca[..common]
+            .iter()
+            .zip(&ma[..common])
+            .zip(cb[..common].iter().zip(&mb[..common]))
+        {
+            a -= pa * v[ja as usize];
+            b -= pb * v[jb as usize];
         }
-        for &(j, p) in &ra[common..] {
-            a -= m[p] * v[j];
+        for (&j, p) in ca[common..].iter().zip(&ma[common..]) {
+            a -= p * v[j as usize];
         }
-        for &(j, p) in &rb[common..] {
-            b -= m[p] * v[j];
+        for (&j, p) in cb[common..].iter().zip(&mb[common..]) {
+            b -= p * v[j as usize];
         }
         y[ia] = a;
         y[ib] = b;
     }
     for &(i, start, end) in pairs.remainder() {
         let mut s = y[i];
-        for &(j, pos) in &by_row[start..end] {
-            s -= m[pos] * v[j];
+        for (&j, p) in cols[start..end].iter().zip(&vals[start..end]) {
+            s -= p * v[j as usize];
         }
         y[i] = s;
     }
@@ -653,7 +684,7 @@ mod tests {
         let mut rng = SplitMix64::new(7);
         for n in [1, 2, 3, 5, 8, 13] {
             for _ in 0..20 {
-                let (m, s) = sparse(&mut rng, n);
+                let (m, mut s) = sparse(&mut rng, n);
                 let v: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
                 let y0: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
                 let (mut want_sub, mut want_mul) = (y0.clone(), vec![0.0; n]);
@@ -666,11 +697,12 @@ mod tests {
                     }
                 }
                 let mut got = y0.clone();
-                s.sub_mul(&m, &v, &mut got);
+                s.gather(&m);
+                s.sub_mul(&v, &mut got);
                 let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
                 assert_eq!(bits(&got), bits(&want_sub), "n = {n}");
                 let mut got = vec![f64::NAN; n];
-                s.mul(&m, &v, &mut got);
+                s.mul(&v, &mut got);
                 for i in 0..n {
                     if (0..n).any(|j| m[j * n + i] != 0.0) {
                         assert_eq!(got[i].to_bits(), want_mul[i].to_bits(), "n = {n}, row {i}");
