@@ -373,7 +373,6 @@ impl Integrator for Imex {
         let nu = port_values_len(system.ports());
         self.x0.copy_from_slice(x);
         system.derivative_in(t, x, u, &mut self.f0, scratch, ws);
-        let q_off = self.q_off;
         let (dt, hg) = (0.5 * h, 0.5 * h * GAMMA);
         if self.formed_for != Some(h) || self.age >= self.reuse.0.get() {
             self.form(system, t, x, n, nu, hg, ws)?;
