@@ -122,6 +122,8 @@ pub struct Imex {
     k: Vec<f64>,
     acc: Vec<f64>,
     qc: Vec<f64>,
+    /// `x₀ + δ` for the storages and the forcing's power.
+    xs: Vec<f64>,
     part: Vec<f64>,
     lin_scratch: Vec<f64>,
     /// The structural nonzeros of `L` and of `Q` seen so far: the union over the steps, so
@@ -259,22 +261,29 @@ impl Imex {
             })
     }
 
-    /// `½(x₀ + δ)ᵀQ(x₀ + δ)` over `Q`'s structure.
-    fn storage_of(&self, delta: &[f64]) -> f64 {
+    /// `x₀ + δ` into `self.xs`.
+    fn state_of(&mut self, delta: &[f64]) {
+        for ((x, x0), d) in self.xs.iter_mut().zip(&self.x0).zip(delta) {
+            *x = x0 + d;
+        }
+    }
+
+    /// `½xᵀQx` over `Q`'s structure for `x` in `self.xs` ([`Self::state_of`]).
+    fn storage(&self) -> f64 {
+        let x = &self.xs;
         let mut s = 0.0;
         for (&(i, j), q) in self.q.nz_ij.iter().zip(&self.q.nz_vals) {
-            let (i, j) = (i as usize, j as usize);
-            s += (self.x0[i] + delta[i]) * q * (self.x0[j] + delta[j]);
+            s += x[i as usize] * q * x[j as usize];
         }
         0.5 * s
     }
 
-    /// `(x₀ + δ)ᵀ Q c` over the states with storage.
-    fn forcing_power(&self, delta: &[f64]) -> f64 {
+    /// `xᵀ Q c` over the states with storage, for `x` in `self.xs`.
+    fn forcing_power(&self) -> f64 {
         self.q
             .rows
             .iter()
-            .map(|&(i, ..)| (self.x0[i] + delta[i]) * self.qc[i])
+            .map(|&(i, ..)| self.xs[i] * self.qc[i])
             .sum()
     }
 
@@ -283,7 +292,10 @@ impl Imex {
     fn half(&mut self, dt: f64, book: bool) -> f64 {
         let hg = GAMMA * dt;
         let before = if book {
-            self.storage_of(&self.delta)
+            let delta = core::mem::take(&mut self.delta);
+            self.state_of(&delta);
+            self.delta = delta;
+            self.storage()
         } else {
             0.0
         };
@@ -301,15 +313,16 @@ impl Imex {
             *y = z + c * (y1 - z) + hg * f0;
         }
         self.lu.solve(&mut y2);
-        self.delta = y2;
         let booked = if book {
-            let w = dt
-                * ((1.0 - GAMMA) * self.forcing_power(&y1)
-                    + GAMMA * self.forcing_power(&self.delta));
-            w - (self.storage_of(&self.delta) - before)
+            self.state_of(&y1);
+            let p1 = self.forcing_power();
+            self.state_of(&y2);
+            let w = dt * ((1.0 - GAMMA) * p1 + GAMMA * self.forcing_power());
+            w - (self.storage() - before)
         } else {
             0.0
         };
+        self.delta = y2;
         self.y1 = y1;
         booked
     }
@@ -330,6 +343,7 @@ impl Integrator for Imex {
             &mut self.k,
             &mut self.acc,
             &mut self.qc,
+            &mut self.xs,
         ] {
             *v = vec![0.0; n];
         }
