@@ -246,3 +246,31 @@ fn a_static_equilibrium_stays_put_under_reuse() {
     assert_eq!(sim.state(), &x0);
     assert_eq!(formed.load(Ordering::Relaxed), 200);
 }
+
+/// A stiff position mass (`k = 10⁸`, `ω h ≈ 10³` at `h = 0.1`, with a damper) reusing its
+/// linear part for 4 steps: the stiff spring stays in the implicit part, so 200 steps stay
+/// bounded by the initial energy and come to rest at the equilibrium (the force `F = 2`
+/// over `k`), where an explicit treatment of the spring (RK4's limit `ω h < 2.8`) diverges
+/// within a few steps.
+#[test]
+fn a_reused_stiff_linear_part_stays_implicit() {
+    let k = 1e8;
+    let (d, _) = nonlinear(k, 50.0, |_| 2.0);
+    let x0 = [0.2, 0.0, 1e-6];
+    let mut sim = Simulation::new(d, Imex::default().with_reuse(reuse(4)), 0.1, &x0).unwrap();
+    for _ in 0..200 {
+        sim.step().unwrap();
+        let [x, v, s] = [sim.state()[0], sim.state()[1], sim.state()[2]];
+        assert!(
+            x.abs() < 1.0 && v.abs() < 1.0 && s.abs() < 1e-5,
+            "t = {}: {x} {v} {s}",
+            sim.time()
+        );
+    }
+    let s = sim.state()[2];
+    assert!(
+        (s - 2.0 / k).abs() < 1e-12,
+        "deflection {s}, want {}",
+        2.0 / k
+    );
+}
