@@ -59,6 +59,13 @@ pub(crate) struct SparseLu {
     /// Per sparse pivot `k`: its state, and the ranges in `v` of its diagonal, its column's
     /// later entries and its row's later entries (contiguous, in that order).
     pivots: Vec<Pivot>,
+    /// The sparse pivots (indices into `pivots`, in order) whose column has later entries:
+    /// the only ones the forward substitution changes anything for.
+    forward: Vec<u32>,
+    /// The sparse pivots whose row has later entries or whose diagonal is not `1.0` (after a
+    /// factorisation): the only ones the backward substitution changes anything for
+    /// (`x / 1.0 = x` exactly).
+    backward: Vec<u32>,
     /// Per index in `v` before `dense_off`: the other index of the entry (the row `i` of a
     /// column entry `(i, p)`, the column `j` of a row entry `(p, j)`, `p` for a diagonal).
     other: Vec<u32>,
@@ -117,6 +124,8 @@ impl SparseLu {
             order: Vec::with_capacity(n),
             pivots: Vec::with_capacity(n),
             other: Vec::with_capacity(n * n),
+            forward: Vec::with_capacity(n),
+            backward: Vec::with_capacity(n),
             nsparse: 0,
             col_ptr: Vec::with_capacity(n + 1),
             col: Vec::with_capacity(n * n),
@@ -249,6 +258,10 @@ impl SparseLu {
             });
         }
         self.dense_off = next as usize;
+        self.forward.clear();
+        self.forward.extend(
+            (0..self.pivots.len() as u32).filter(|&k| !self.pivots[k as usize].col().is_empty()),
+        );
         let m = self.dense.len();
         for (c, &j) in self.dense.iter().enumerate() {
             for (r, &i) in self.dense.iter().enumerate() {
@@ -284,6 +297,12 @@ impl SparseLu {
                 self.block[pos] = value(pos, diagonal);
             }
             return lu_in_place(&mut self.block[..n * n], n, &mut self.perm[..n]);
+        }
+        self.backward.clear();
+        for (k, pv) in self.pivots.iter().enumerate() {
+            if !pv.row().is_empty() || self.v[pv.diag as usize] != 1.0 {
+                self.backward.push(k as u32);
+            }
         }
         let m = self.dense.len();
         let off = self.dense_off;
@@ -330,8 +349,9 @@ impl SparseLu {
             return;
         }
         let v = &self.v;
-        // Forward: the sparse pivots' multipliers.
-        for pv in &self.pivots {
+        // Forward: the sparse pivots' multipliers (of those with any).
+        for &k in &self.forward {
+            let pv = &self.pivots[k as usize];
             let z = b[pv.p as usize];
             if z != 0.0 {
                 let cols = pv.col();
@@ -359,8 +379,10 @@ impl SparseLu {
                 b[i] = rhs[r];
             }
         }
-        // Backward over the sparse pivots.
-        for pv in self.pivots.iter().rev() {
+        // Backward over the sparse pivots (but those whose row and diagonal leave `b` as it
+        // is).
+        for &k in self.backward.iter().rev() {
+            let pv = &self.pivots[k as usize];
             let rows = pv.row();
             let mut s = b[pv.p as usize];
             for (&j, u) in self.other[rows.clone()].iter().zip(&v[rows]) {
