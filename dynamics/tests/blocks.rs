@@ -8,7 +8,8 @@ use phorce_core::diagram::DiagramBuilder;
 use phorce_core::integrators::{ImplicitMidpoint, Integrator, Rk4};
 use phorce_core::simulation::Simulation;
 use phorce_dynamics::blocks::{
-    FlexibleJointDiagram, RigidBodyBlock, add_flexible_joint_robot, frame_pose, wire_environment,
+    FlexibleJointDiagram, RigidBodyBlock, add_flexible_joint_robot, frame_jacobian_in, frame_pose,
+    wire_environment,
 };
 use phorce_dynamics::environment::{
     Environment, EnvironmentBlock, EnvironmentSum, SpringDamper, TangentialFriction, Wall,
@@ -941,4 +942,84 @@ fn two_contact_frames_share_the_robot_s_workspace() {
         links.derivative(0.0, &x, &[0.0; 7], &mut plain, &mut []);
         assert_eq!(bits(&with), bits(&plain), "links alone at {q:?}");
     }
+}
+
+/// `frame_jacobian_in` in the robot's part of a diagram's workspace
+/// (`Diagram::part_workspace`): the pose and Jacobian of `frame_jacobian` bit for bit, before
+/// and after the diagram's own evaluations at that configuration and at another (the memo
+/// reused and dropped); the diagram's derivative after it is the one without any workspace,
+/// bit for bit; a workspace of another diagram is no part's, and a wrong `q` is a typed error.
+#[test]
+fn the_contact_frame_read_in_the_robot_s_workspace_is_the_fresh_one() {
+    let model: RobotModel<Dyn> = lwr3();
+    let ee = model.frame_id("lwr3_ee").unwrap();
+    let mut b = DiagramBuilder::new();
+    let robot = b.add("robot", RigidBodyBlock::new(model.clone()));
+    b.export("tau", robot.port(RigidBodyBlock::JOINT));
+    let d = b.build().unwrap();
+    let nx = d.state_dim();
+    let x_at = |s: f64| {
+        let mut x = vec![0.0; nx];
+        for i in 0..7 {
+            x[i] = q0()[i] + s * 0.02 * (i as f64 - 2.0);
+            x[7 + i] = QD0[i];
+        }
+        x
+    };
+    let fresh = |x: &[f64]| {
+        let mut data = RobotData::new(&model);
+        let q = DVector::from_row_slice(&x[..7]);
+        let j = phorce_dynamics::algorithms::frame_jacobian(
+            &model,
+            &mut data,
+            &q,
+            ee,
+            phorce_dynamics::algorithms::ReferenceFrame::WorldAligned,
+        )
+        .unwrap()
+        .clone();
+        (*data.frame_placement(ee), j)
+    };
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let mut ws = d.workspace();
+    let mut scratch = vec![0.0; d.scratch_len()];
+    let mut jac = nalgebra::OMatrix::<f64, nalgebra::U6, Dyn>::zeros(7);
+    // Before any evaluation, twice at one configuration, after a derivative there, after
+    // one at another configuration.
+    for (s, derive_at) in [(0.0, None), (0.0, Some(0.0)), (0.0, Some(1.0)), (1.0, None)] {
+        let x = x_at(s);
+        if let Some(sd) = derive_at {
+            let mut dx = vec![0.0; nx];
+            d.derivative_in(0.0, &x_at(sd), &[0.0; 7], &mut dx, &mut scratch, &mut ws);
+        }
+        let wp = d
+            .part_workspace(robot, &mut ws)
+            .expect("the robot's workspace");
+        let pose = frame_jacobian_in(&model, &x[..7], ee, wp, &mut jac).unwrap();
+        let (want_pose, want_j) = fresh(&x);
+        assert_eq!(pose, want_pose, "s = {s}, derivative at {derive_at:?}");
+        assert_eq!(bits(jac.as_slice()), bits(want_j.as_slice()), "s = {s}");
+        // The links' dynamics at this configuration, with what the view left in the
+        // workspace, are those of a fresh evaluation.
+        let (mut with, mut plain) = (vec![0.0; nx], vec![0.0; nx]);
+        d.derivative_in(0.0, &x, &[0.0; 7], &mut with, &mut scratch, &mut ws);
+        d.derivative(0.0, &x, &[0.0; 7], &mut plain, &mut scratch);
+        assert_eq!(bits(&with), bits(&plain), "s = {s}");
+    }
+    // A workspace that is not this diagram's has no part for the robot.
+    let mut other = DiagramBuilder::new();
+    for name in ["a", "b"] {
+        let h = other.add(name, RigidBodyBlock::new(model.clone()));
+        other.export(name, h.port(RigidBodyBlock::JOINT));
+    }
+    let other = other.build().unwrap();
+    assert!(d.part_workspace(robot, &mut other.workspace()).is_none());
+    assert!(
+        d.part_workspace(robot, &mut phorce_core::block::Workspace::none())
+            .is_none()
+    );
+    // Bad input: a configuration of the wrong size.
+    let wp = d.part_workspace(robot, &mut ws).unwrap();
+    let err = frame_jacobian_in(&model, &[0.0; 6], ee, wp, &mut jac).unwrap_err();
+    assert!(err.to_string().contains("nq = 7"), "{err}");
 }

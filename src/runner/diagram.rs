@@ -39,7 +39,9 @@ use core::num::NonZeroUsize;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
-use nalgebra::{Const, DefaultAllocator, Dim, Isometry3, OVector, SVector, U1, Vector3, Vector6};
+use nalgebra::{
+    Const, DefaultAllocator, Dim, Isometry3, OMatrix, OVector, SVector, U1, U6, Vector3, Vector6,
+};
 use phorce_core::CoreError;
 use phorce_core::diagram::{Diagram, DiagramBuilder, Handle};
 use phorce_core::integrators::{Imex, Integrator as CoreIntegrator, Rk4};
@@ -47,12 +49,10 @@ use phorce_core::ledger::LedgerRow;
 use phorce_core::port::{Cartesian, PortDef};
 use phorce_core::primitives::EffortSource;
 use phorce_core::simulation::Simulation;
-use phorce_dynamics::algorithms::{
-    ReferenceFrame, frame_jacobian, kinetic_energy, potential_energy,
-};
+use phorce_dynamics::algorithms::{kinetic_energy, potential_energy};
 use phorce_dynamics::blocks::{
-    MotorBlock, RigidBodyBlock, add_flexible_joint_robot_with_externals, frame_jacobian_modulation,
-    frame_pose, wire_environment,
+    MotorBlock, RigidBodyBlock, add_flexible_joint_robot_with_externals, frame_jacobian_in,
+    frame_jacobian_modulation, frame_pose, wire_environment,
 };
 use phorce_dynamics::environment::{Contact, Environment, EnvironmentBlock};
 use phorce_dynamics::{FlexibleJointModel, FrameId, JointAllocator, RobotData, RobotModel};
@@ -270,6 +270,10 @@ where
     rigid: RobotModel<D>,
     data: RobotData<D>,
     frame: FrameId,
+    /// The links' block, whose workspace in the simulation's the contact view shares.
+    link_block: Handle<RigidBodyBlock<D>>,
+    /// The contact frame's Jacobian of the last view.
+    jacobian: OMatrix<f64, U6, D>,
     flexible: bool,
     link: core::ops::Range<usize>,
     motor: Option<core::ops::Range<usize>>,
@@ -492,6 +496,8 @@ where
             sim,
             data,
             frame,
+            link_block: link,
+            jacobian: OMatrix::<f64, U6, D>::zeros_generic(U6, rigid.dim()),
             flexible: flexible.is_some(),
             link: link_range,
             motor: motor_range,
@@ -631,20 +637,29 @@ where
     }
 
     /// The contact frame's position and twist at the link state, and the environment's
-    /// contact at its block's pose (no allocation).
+    /// contact at its block's pose (no allocation). The frame's kinematics are computed in the
+    /// links' workspace of the simulation ([`frame_jacobian_in`]), so the next step's first
+    /// evaluation, at this state, reuses them.
     pub fn view(&mut self) -> ContactView {
         self.load_links();
-        let twist: Vector6<f64> = match frame_jacobian(
-            &self.rigid,
-            &mut self.data,
-            &self.q,
-            self.frame,
-            ReferenceFrame::WorldAligned,
-        ) {
-            Ok(j) => j * &self.qd,
-            Err(_) => Vector6::zeros(),
+        let (diagram, ws) = self.sim.system_with_workspace();
+        // The simulation's workspace is its diagram's, so the links' part is always there;
+        // were it not, a temporary workspace gives the same values (and allocates).
+        let mut none = phorce_core::block::Workspace::none();
+        let wp = match diagram.part_workspace(self.link_block, ws) {
+            Some(wp) => wp,
+            None => &mut none,
         };
-        let position = self.data.frame_placement(self.frame).translation;
+        let (position, twist) = match frame_jacobian_in(
+            &self.rigid,
+            self.q.as_slice(),
+            self.frame,
+            wp,
+            &mut self.jacobian,
+        ) {
+            Ok(x) => (x.translation, &self.jacobian * &self.qd),
+            Err(_) => (Vector3::zeros(), Vector6::zeros()),
+        };
         let contact = self.environment.contact(&self.environment_pose(), &twist);
         ContactView {
             position,

@@ -285,6 +285,22 @@ impl Diagram {
         self.parts[handle.index].block.as_ref()
     }
 
+    /// The workspace of the block behind `handle` within `ws`, this diagram's workspace
+    /// ([`Block::workspace`], e.g. a [`crate::simulation::Simulation`]'s through
+    /// `system_with_workspace`): evaluating the block through its `*_in` methods there shares
+    /// what the diagram's own evaluations keep in it, as Drake's subsystem context (a robot's
+    /// placements and Jacobians at one configuration). `None` when `ws` is not a diagram's
+    /// workspace with this many parts.
+    pub fn part_workspace<'w, B>(
+        &self,
+        handle: Handle<B>,
+        ws: &'w mut Workspace,
+    ) -> Option<&'w mut Workspace> {
+        part_workspaces(ws)
+            .filter(|parts| parts.len() == self.parts.len())
+            .map(|parts| &mut parts[handle.index])
+    }
+
     /// The range of the diagram state that holds the state of the block behind `handle`.
     pub fn state_range<B>(&self, handle: Handle<B>) -> core::ops::Range<usize> {
         let p = &self.parts[handle.index];

@@ -7,8 +7,10 @@ use crate::dims::JointAllocator;
 use crate::environment::{Environment, EnvironmentBlock};
 use crate::error::DynamicsError;
 use crate::model::{FrameId, RobotModel};
+use crate::spatial::Se3;
 use nalgebra::{
-    DefaultAllocator, Dim, Isometry3, Rotation3, Storage, Translation3, UnitQuaternion, Vector,
+    DefaultAllocator, Dim, Isometry3, OMatrix, Rotation3, Storage, Translation3, U6,
+    UnitQuaternion, Vector,
 };
 use phorce_core::block::Workspace;
 use phorce_core::diagram::{DiagramBuilder, Handle, Modulation};
@@ -83,6 +85,56 @@ where
             })
         },
     ))
+}
+
+/// The world placement `X_WF` of `frame` and its world-aligned Jacobian (into `jacobian`) at
+/// `q`, in a
+/// [`RigidBodyBlock`]'s workspace `ws` (the robot's part of a diagram's workspace,
+/// [`phorce_core::diagram::Diagram::part_workspace`]).
+///
+/// The workspace's memo is shared with the block's own evaluations and with
+/// [`frame_jacobian_modulation`]: at the configuration they last saw, bit for bit, nothing is
+/// recomputed; else the Jacobian's pass writes this configuration's placements, which the
+/// links' dynamics at `q` then reuse (a caller that reads the contact frame before a step
+/// saves the step's first kinematics pass). The result is that of
+/// [`crate::algorithms::frame_jacobian`] with [`ReferenceFrame::WorldAligned`] bit for bit.
+///
+/// # Errors
+/// [`DynamicsError::WrongSize`] for `q`, [`DynamicsError::InvalidFrameId`] for `frame`.
+///
+/// # Allocation
+/// None with the robot's workspace; a temporary one otherwise.
+pub fn frame_jacobian_in<D>(
+    model: &RobotModel<D>,
+    q: &[f64],
+    frame: FrameId,
+    ws: &mut Workspace,
+    jacobian: &mut OMatrix<f64, U6, D>,
+) -> Result<Se3, DynamicsError>
+where
+    D: Dim,
+    DefaultAllocator: JointAllocator<D>,
+{
+    model.check("q", "nq", q.len())?;
+    model.frame(frame)?;
+    RobotWork::with(model, ws, |w| {
+        w.q.as_mut_slice().copy_from_slice(q);
+        if !w.holds(Memo::Jacobian(frame)) {
+            if let Err(e) = frame_jacobian(
+                model,
+                &mut w.data,
+                &w.q,
+                frame,
+                ReferenceFrame::WorldAligned,
+            ) {
+                w.forget();
+                return Err(e);
+            }
+            w.remember(Memo::Jacobian(frame));
+        }
+        jacobian.copy_from(&w.data.jacobian);
+        Ok(*w.data.frame_placement(frame))
+    })
 }
 
 /// The pose of `frame` at `q` (world frame), for the initial state of an

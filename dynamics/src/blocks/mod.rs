@@ -94,7 +94,7 @@ mod joint_spring;
 mod motor;
 mod rigid_body;
 
-pub use contact::{frame_jacobian_modulation, frame_pose, wire_environment};
+pub use contact::{frame_jacobian_in, frame_jacobian_modulation, frame_pose, wire_environment};
 pub use flexible_robot::{
     FlexibleJointDiagram, FlexibleJointHandles, add_flexible_joint_robot,
     add_flexible_joint_robot_with_externals,
