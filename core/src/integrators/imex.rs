@@ -136,6 +136,10 @@ pub struct Imex {
     exact: Vec<bool>,
     /// The rows of `L`'s structure that are not exact (where the kick subtracts `L δ`).
     kick_rows: Vec<(usize, usize, usize)>,
+    /// The runs of `kick_rows` with the same columns ([`same_column_runs`]).
+    kick_runs: Vec<(usize, usize)>,
+    /// A run's entries of the vector it multiplies ([`sub_runs`]).
+    gathered: Vec<f64>,
     q_off: usize,
     /// Whether `part`'s `A` and `Q` may hold values outside the structures (after `prepare`
     /// they are zero).
@@ -240,6 +244,7 @@ impl Imex {
             let exact = &self.exact;
             self.kick_rows
                 .extend(self.l.rows.iter().filter(|(i, ..)| !exact[*i]));
+            same_column_runs(&self.kick_rows, &self.l.row_cols, &mut self.kick_runs);
         }
         self.q.grow(&self.part[q_off..q_off + n * n], n);
         // Every nonzero of A and Q now lies in the structures (B, C, D are scratch); their
@@ -355,6 +360,8 @@ impl Integrator for Imex {
         self.q = Structure::new(n);
         self.exact = vec![false; n];
         self.kick_rows = Vec::with_capacity(n);
+        self.kick_runs = Vec::with_capacity(n);
+        self.gathered = vec![0.0; n];
         if system.has_linear_part() {
             system.exact_linear_rows(&mut self.exact);
         }
@@ -398,7 +405,7 @@ impl Integrator for Imex {
         if book {
             // Q c with c = f₀ − L x₀.
             self.acc.copy_from_slice(&self.f0);
-            self.l.sub_mul(&self.x0, &mut self.acc);
+            self.l.sub_mul(&self.x0, &mut self.acc, &mut self.gathered);
             self.q.mul(&self.acc, &mut self.qc);
         }
         self.delta.fill(0.0);
@@ -443,12 +450,14 @@ impl Integrator for Imex {
             }
             // f_B is zero in the exact rows: hold them (not their round-off); `L δ` is
             // subtracted in the others.
-            sub_rows(
+            sub_runs(
                 &self.kick_rows,
+                &self.kick_runs,
                 &self.l.row_cols,
                 &self.l.row_vals,
                 &self.delta,
                 &mut self.k,
+                &mut self.gathered,
             );
             for (k, _) in self.k.iter_mut().zip(&self.exact).filter(|(_, e)| **e) {
                 *k = 0.0;
@@ -498,6 +507,8 @@ struct Structure {
     /// ([`Structure::gather`]).
     row_cols: Vec<u32>,
     row_vals: Vec<f64>,
+    /// The runs of `rows` with the same columns ([`same_column_runs`]).
+    runs: Vec<(usize, usize)>,
     /// `(i, j)` of each entry of `nz`, and its value in the last matrix gathered.
     nz_ij: Vec<(u32, u32)>,
     nz_vals: Vec<f64>,
@@ -512,6 +523,7 @@ impl Structure {
             rows: Vec::with_capacity(n),
             by_row: Vec::with_capacity(n * n),
             row_cols: Vec::with_capacity(n * n),
+            runs: Vec::with_capacity(n),
             row_vals: Vec::with_capacity(n * n),
             nz_ij: Vec::with_capacity(n * n),
             nz_vals: Vec::with_capacity(n * n),
@@ -571,14 +583,23 @@ impl Structure {
             self.row_cols.clear();
             self.row_cols
                 .extend(self.by_row.iter().map(|&(j, _)| j as u32));
+            same_column_runs(&self.rows, &self.row_cols, &mut self.runs);
         }
         grown
     }
 
     /// `y −= M v` over the structure with the gathered `M`, each row's terms by increasing
     /// column: the operations of a sweep by columns, in its order for each entry of `y`.
-    fn sub_mul(&self, v: &[f64], y: &mut [f64]) {
-        sub_rows(&self.rows, &self.row_cols, &self.row_vals, v, y);
+    fn sub_mul(&self, v: &[f64], y: &mut [f64], gathered: &mut [f64]) {
+        sub_runs(
+            &self.rows,
+            &self.runs,
+            &self.row_cols,
+            &self.row_vals,
+            v,
+            y,
+            gathered,
+        );
     }
 
     /// `y = M v` with the gathered `M` in the rows with entries (the others are not
@@ -600,6 +621,86 @@ impl Structure {
     fn clear(&self, m: &mut [f64]) {
         for &(.., pos) in &self.nz {
             m[pos] = 0.0;
+        }
+    }
+}
+
+/// The runs of consecutive rows of `rows` (`(i, start, end)` into `cols`) whose columns are
+/// the same, as ranges of `rows` covering it (a dense block of rows, such as the links'
+/// velocities coupled through `M⁻¹`, is one run); consecutive rows that share their columns
+/// with no neighbour are merged into one range of single rows.
+fn same_column_runs(rows: &[(usize, usize, usize)], cols: &[u32], out: &mut Vec<(usize, usize)>) {
+    out.clear();
+    let mut first = 0;
+    for r in 1..=rows.len() {
+        let same = r < rows.len() && {
+            let ((_, s0, e0), (_, s, e)) = (rows[first], rows[r]);
+            cols[s0..e0] == cols[s..e]
+        };
+        if !same {
+            match out.last_mut() {
+                // A single row after single rows: one range.
+                Some((a, b)) if r - first == 1 && *b == first && !is_run(rows, cols, *a, *b) => {
+                    *b = r;
+                }
+                _ => out.push((first, r)),
+            }
+            first = r;
+        }
+    }
+}
+
+/// Whether rows `a..b` of `rows` are a run of two or more with the same columns.
+fn is_run(rows: &[(usize, usize, usize)], cols: &[u32], a: usize, b: usize) -> bool {
+    b - a >= 2 && {
+        let ((_, s0, e0), (_, s1, e1)) = (rows[a], rows[a + 1]);
+        cols[s0..e0] == cols[s1..e1]
+    }
+}
+
+/// [`sub_rows`] run by run ([`same_column_runs`]; a range of single rows by [`sub_rows`]):
+/// the rows of a run of two or more read the
+/// run's entries of `v` gathered once into `gathered` (at least as long as a row), so their
+/// loops run over contiguous values without an index per entry. Each row's terms are the
+/// same products in the same order, so the result is [`sub_rows`]'s bit for bit.
+fn sub_runs(
+    rows: &[(usize, usize, usize)],
+    runs: &[(usize, usize)],
+    cols: &[u32],
+    vals: &[f64],
+    v: &[f64],
+    y: &mut [f64],
+    gathered: &mut [f64],
+) {
+    for &(r0, r1) in runs {
+        let run = &rows[r0..r1];
+        if !is_run(rows, cols, r0, r1) {
+            sub_rows(run, cols, vals, v, y);
+            continue;
+        }
+        let (_, s0, e0) = run[0];
+        let g = &mut gathered[..e0 - s0];
+        for (gk, &j) in g.iter_mut().zip(&cols[s0..e0]) {
+            *gk = v[j as usize];
+        }
+        let g = &*g;
+        let mut pairs = run.chunks_exact(2);
+        for pair in &mut pairs {
+            let ((ia, sa, ea), (ib, sb, eb)) = (pair[0], pair[1]);
+            let (mut a, mut b) = (y[ia], y[ib]);
+            for ((pa, pb), gk) in vals[sa..ea].iter().zip(&vals[sb..eb]).zip(g) {
+                a -= pa * gk;
+                b -= pb * gk;
+            }
+            y[ia] = a;
+            y[ib] = b;
+        }
+        for &(i, start, end) in pairs.remainder() {
+            let mut a = y[i];
+            for (p, gk) in vals[start..end].iter().zip(g) {
+                a -= p * gk;
+            }
+            y[i] = a;
         }
     }
 }
@@ -711,7 +812,7 @@ mod tests {
                 }
                 let mut got = y0.clone();
                 s.gather(&m);
-                s.sub_mul(&v, &mut got);
+                s.sub_mul(&v, &mut got, &mut vec![0.0; n]);
                 let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
                 assert_eq!(bits(&got), bits(&want_sub), "n = {n}");
                 let mut got = vec![f64::NAN; n];
@@ -721,6 +822,55 @@ mod tests {
                         assert_eq!(got[i].to_bits(), want_mul[i].to_bits(), "n = {n}, row {i}");
                     }
                 }
+            }
+        }
+    }
+
+    /// A dense block of rows with the same columns (as the links' velocities coupled through
+    /// `M⁻¹`) above sparse rows: the block is one run, and `y −= M v` run by run is the
+    /// column sweep's bit for bit.
+    #[test]
+    fn a_run_of_rows_with_the_same_columns_sums_as_the_column_sweep() {
+        let mut rng = SplitMix64::new(11);
+        for n in [2, 3, 6, 9, 14] {
+            for _ in 0..10 {
+                let block = n / 2 + 1;
+                let cols: Vec<usize> = (0..n).filter(|_| rng.unit() < 0.6).collect();
+                let mut m = vec![0.0; n * n];
+                for i in 0..block {
+                    for &j in &cols {
+                        m[j * n + i] = rng.uniform(-2.0, 2.0);
+                    }
+                }
+                for i in block..n {
+                    for j in 0..n {
+                        if rng.unit() < 0.3 {
+                            m[j * n + i] = rng.uniform(-2.0, 2.0);
+                        }
+                    }
+                }
+                let mut s = Structure::new(n);
+                s.grow(&m, n);
+                s.gather(&m);
+                if !cols.is_empty() {
+                    let (first, end) = s.runs[0];
+                    assert!(first == 0 && end >= block, "n = {n}: {:?}", s.runs);
+                }
+                let covered: usize = s.runs.iter().map(|(a, b)| b - a).sum();
+                assert_eq!(covered, s.rows.len(), "the runs cover the rows");
+                let v: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
+                let mut want: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
+                let mut got = want.clone();
+                for j in 0..n {
+                    for i in 0..n {
+                        if m[j * n + i] != 0.0 {
+                            want[i] -= m[j * n + i] * v[j];
+                        }
+                    }
+                }
+                s.sub_mul(&v, &mut got, &mut vec![f64::NAN; n]);
+                let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&got), bits(&want), "n = {n}");
             }
         }
     }
