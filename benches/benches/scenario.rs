@@ -4,7 +4,9 @@
 //! recording at 200 Hz), its force phase cut to 1 s:
 //! `simulation/scenario_second/lwr3/const` (the runner uses `Const<7>`), and the same with
 //! `simulation.integrator = "imex"` at one plant step per 1 ms controller period
-//! (`physics_step = 1e-3`): `simulation/scenario_second_imex/lwr3/const`.
+//! (`physics_step = 1e-3`): `simulation/scenario_second_imex/lwr3/const` (its linear part
+//! formed every `simulation.imex_reuse` = 10 steps, the default), and with it formed at every
+//! step: `simulation/scenario_second_imex_every_step/lwr3/const`.
 //!
 //! The runner allocates its recording and metrics per run (not per tick); this times the
 //! whole run as a user of `phorce run` gets it.
@@ -40,6 +42,11 @@ fn scenario(c: &mut Criterion) {
         out.metrics.diverged_at_s.is_none() && out.metrics.physics_step_s == 1e-3,
         "paper-sim-a with imex at 1 ms diverged or was subdivided"
     );
+    // The same with the linear part formed at every step (`simulation.imex_reuse = 1`).
+    let mut every_file = imex_file.clone();
+    every_file.simulation.imex_reuse = core::num::NonZeroUsize::MIN;
+    let mut every = RunSpec::main(&every_file);
+    every.phases = &phases;
     let mut group = c.benchmark_group("simulation");
     group
         .sample_size(10)
@@ -50,6 +57,9 @@ fn scenario(c: &mut Criterion) {
     });
     group.bench_function("scenario_second_imex/lwr3/const", |b| {
         b.iter(|| black_box(run(black_box(&imex), &mut |_| {}).map(|o| o.final_state)))
+    });
+    group.bench_function("scenario_second_imex_every_step/lwr3/const", |b| {
+        b.iter(|| black_box(run(black_box(&every), &mut |_| {}).map(|o| o.final_state)))
     });
     group.finish();
 }
