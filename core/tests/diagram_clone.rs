@@ -342,3 +342,34 @@ fn a_modulation_in_a_part_s_workspace_shares_it() {
     };
     assert!(err.contains("lever") && err.contains("2 blocks"), "{err}");
 }
+
+/// `Diagram::part_workspace`: the workspace the diagram hands a part (the one its own
+/// evaluations used), for each part by its handle; none in a workspace that is not a
+/// diagram's with as many parts.
+#[test]
+fn a_part_s_workspace_is_the_one_the_diagram_hands_it() {
+    let mut b = DiagramBuilder::new();
+    let m1 = b.add("m1", Mass::scalar(1.5));
+    let m2 = b.add("m2", Mass::scalar(0.7));
+    let s1 = b.add("s1", HardeningSpring::new(1, 40.0, 300.0));
+    let s2 = b.add("s2", HardeningSpring::new(2, 25.0, 150.0));
+    b.feedback("c1", m1.port(Mass::PORT), s1.port(HardeningSpring::PORT));
+    b.feedback("c2", m2.port(Mass::PORT), s2.port(HardeningSpring::PORT));
+    let d = b.build().unwrap();
+    let mut ws = d.workspace();
+    let x = [0.3, -0.1, 0.05, -0.02];
+    let (mut dx, mut scratch) = ([0.0; 4], vec![0.0; d.scratch_len()]);
+    d.derivative_in(0.0, &x, &[], &mut dx, &mut scratch, &mut ws);
+    for (handle, id) in [(s1, 1), (s2, 2)] {
+        let w = d
+            .part_workspace(handle, &mut ws)
+            .and_then(|w| w.get_mut::<SpringWork>())
+            .expect("the spring's workspace");
+        assert_eq!(w.owner, id);
+        assert!(w.uses > 0, "spring {id}: the diagram's evaluation used it");
+    }
+    // A mass declares none: its part's workspace is empty.
+    assert!(d.part_workspace(m1, &mut ws).expect("a part").is_none());
+    assert!(d.part_workspace(s1, &mut Workspace::none()).is_none());
+    assert!(d.part_workspace(s1, &mut diagram().workspace()).is_none());
+}
