@@ -640,7 +640,7 @@ fn same_column_runs(rows: &[(usize, usize, usize)], cols: &[u32], out: &mut Vec<
         if !same {
             match out.last_mut() {
                 // A single row after single rows: one range.
-                Some((a, b)) if r - first == 1 && *b == first && !is_run(rows, cols, *a, *b) => {
+                Some((a, b)) if r - first == 1 && !is_run(rows, cols, *a, *b) => {
                     *b = r;
                 }
                 _ => out.push((first, r)),
