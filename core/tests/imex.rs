@@ -3,6 +3,9 @@
 //! forced oscillator, a static equilibrium as a bit-exact fixed point, and the diagram's
 //! composed linear part against a finite-difference Jacobian.
 
+mod common;
+
+use common::PositionMass;
 use phorce_core::block::{Block, LinearPart, Workspace};
 use phorce_core::diagram::{Diagram, DiagramBuilder};
 use phorce_core::integrators::{Imex, Integrator};
@@ -675,63 +678,6 @@ impl Block for GainSpring {
     }
 }
 
-/// A mass on a line whose inertia grows with its position, as a rigid body's `M(q)`: state
-/// `(p, v)`, `ṗ = v`, `v̇ = u / μ(p)` with `μ(p) = m (1 + p²)`, `y = v` (effort in, flow out).
-/// Its declared linear part has constant outputs (`C = [0, 1]`, [`Block::linear_output_is_constant`])
-/// and a zero column for `p` in `A` and `C` (the position moves only with the velocity), the
-/// changing `B = [0; 1/μ(p)]` and `Q = diag(0, μ(p))`.
-struct PositionMass {
-    m: f64,
-}
-
-impl PositionMass {
-    fn mu(&self, p: f64) -> f64 {
-        self.m * (1.0 + p * p)
-    }
-}
-
-impl Block for PositionMass {
-    fn ports(&self) -> &[phorce_core::port::PortSpec] {
-        scalar_port(phorce_core::port::Causality::EffortIn)
-    }
-    fn state_dim(&self) -> usize {
-        2
-    }
-    fn storage(&self, x: &[f64]) -> f64 {
-        0.5 * self.mu(x[0]) * x[1] * x[1]
-    }
-    fn output(&self, _t: f64, x: &[f64], _u: &[f64], y: &mut [f64], _s: &mut [f64]) {
-        y[0] = x[1];
-    }
-    fn derivative(&self, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64], _s: &mut [f64]) {
-        dx[0] = x[1];
-        dx[1] = u[0] / self.mu(x[0]);
-    }
-    fn dissipation(&self, _t: f64, _x: &[f64], _u: &[f64], _s: &mut [f64]) -> f64 {
-        0.0
-    }
-    fn has_linear_part(&self) -> bool {
-        true
-    }
-    fn linear_part(
-        &self,
-        _t: f64,
-        x: &[f64],
-        p: LinearPart<'_>,
-        _s: &mut [f64],
-        _w: &mut Workspace,
-    ) {
-        // Column-major 2 × 2 A, 2 × 1 B, 1 × 2 C, 2 × 2 Q.
-        p.a[2] = 1.0;
-        p.b[1] = 1.0 / self.mu(x[0]);
-        p.c[1] = 1.0;
-        p.q[3] = self.mu(x[0]);
-    }
-    fn linear_output_is_constant(&self) -> bool {
-        true
-    }
-}
-
 /// A conductance `y = u / (c (1 + z²))` (effort in, flow out, feedthrough) whose coefficient
 /// is its own state `z` (`ż = 0`), so its declared linear part (`D`) is not constant; with
 /// `constant`, `z` is ignored (`y = u / c`) and the part declares itself constant.
@@ -1117,7 +1063,7 @@ fn a_workspace_that_keeps_every_column_composes_the_fresh_linear_part() {
             constant: true,
         },
     );
-    let mass = b.add("mass", PositionMass { m });
+    let mass = b.add("mass", PositionMass::new(m));
     b.feedback(
         "loop-6",
         s6.port(PortDef::<_, Scalar>::new(0)),

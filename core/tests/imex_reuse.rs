@@ -3,14 +3,17 @@
 //! that a lagged state-dependent one keeps the method second order and close to the fresh
 //! one, and that a static equilibrium stays a bit-exact fixed point.
 
+mod common;
+
+use common::PositionMass;
 use core::num::NonZeroUsize;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use phorce_core::block::{Block, LinearPart, Workspace, observe_scratch_len, port_values_len};
+use phorce_core::block::{Block, Workspace, observe_scratch_len, port_values_len};
 use phorce_core::diagram::{Diagram, DiagramBuilder};
 use phorce_core::integrators::{Imex, Integrator, Rk4};
-use phorce_core::port::{Causality, PortDef, PortSpec, Scalar};
+use phorce_core::port::{PortDef, Scalar};
 use phorce_core::primitives::{Damper, EffortSource, Mass, Spring};
 use phorce_core::simulation::Simulation;
 
@@ -18,80 +21,15 @@ fn reuse(k: usize) -> NonZeroUsize {
     NonZeroUsize::new(k).expect("positive")
 }
 
-/// A mass whose inertia grows with its position, `μ(x) = m (1 + x²)`: `ẋ = v`,
-/// `v̇ = u / μ(x)`, effort in, velocity out. Its declared linear part (`B = 1/μ(x)`)
-/// changes with the state, so a reused one is lagged; `formed` counts its evaluations.
-struct PositionMass {
-    m: f64,
-    formed: Arc<AtomicUsize>,
-}
-
-impl PositionMass {
-    fn mu(&self, x: f64) -> f64 {
-        self.m * (1.0 + x * x)
-    }
-}
-
-impl Block for PositionMass {
-    fn ports(&self) -> &[PortSpec] {
-        use std::sync::OnceLock;
-        static PORTS: OnceLock<Vec<PortSpec>> = OnceLock::new();
-        PORTS.get_or_init(|| vec![PortSpec::of::<Scalar>("p", 1, Causality::EffortIn)])
-    }
-    fn state_dim(&self) -> usize {
-        2
-    }
-    fn storage(&self, x: &[f64]) -> f64 {
-        0.5 * self.mu(x[0]) * x[1] * x[1]
-    }
-    fn output(&self, _t: f64, x: &[f64], _u: &[f64], y: &mut [f64], _s: &mut [f64]) {
-        y[0] = x[1];
-    }
-    fn derivative(&self, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64], _s: &mut [f64]) {
-        dx[0] = x[1];
-        dx[1] = u[0] / self.mu(x[0]);
-    }
-    fn dissipation(&self, _t: f64, _x: &[f64], _u: &[f64], _s: &mut [f64]) -> f64 {
-        0.0
-    }
-    fn has_linear_part(&self) -> bool {
-        true
-    }
-    fn linear_part(
-        &self,
-        _t: f64,
-        x: &[f64],
-        p: LinearPart<'_>,
-        _s: &mut [f64],
-        _w: &mut Workspace,
-    ) {
-        self.formed.fetch_add(1, Ordering::Relaxed);
-        // Column-major 2 × 2 A, 2 × 1 B, 1 × 2 C, 2 × 2 Q.
-        p.a[2] = 1.0;
-        p.b[1] = 1.0 / self.mu(x[0]);
-        p.c[1] = 1.0;
-        p.q[3] = self.mu(x[0]);
-    }
-    fn linear_output_is_constant(&self) -> bool {
-        true
-    }
-    fn exact_linear_rows(&self, rows: &mut [bool]) {
-        rows[0] = true;
-    }
-}
-
-/// The position mass on a 1-junction with a spring `k`, a damper `c` and a force `f(t)`;
+/// The position mass (`common::PositionMass`, `μ(x) = 1 + x²`: its declared `B = 1/μ(x)`
+/// changes with the state, so a reused one is lagged) on a 1-junction with a spring `k`, a
+/// damper `c` and a force `f(t)`;
 /// the counter of its linear part's evaluations.
 fn nonlinear(k: f64, c: f64, f: fn(f64) -> f64) -> (Diagram, Arc<AtomicUsize>) {
-    let formed = Arc::new(AtomicUsize::new(0));
+    let mass = PositionMass::new(1.0);
+    let formed = Arc::clone(&mass.formed);
     let mut b = DiagramBuilder::new();
-    let mass = b.add(
-        "mass",
-        PositionMass {
-            m: 1.0,
-            formed: Arc::clone(&formed),
-        },
-    );
+    let mass = b.add("mass", mass);
     let spring = b.add("spring", Spring::scalar(k));
     let damper = b.add("damper", Damper::scalar(c));
     let force = b.add(

@@ -57,3 +57,77 @@ impl PortHamiltonian for LinearPh {
         g.copy_from(&self.g);
     }
 }
+
+/// A mass on a line whose inertia grows with its position, as a rigid body's `M(q)`: state
+/// `(p, v)`, `ṗ = v`, `v̇ = u / μ(p)` with `μ(p) = m (1 + p²)`, `y = v` (effort in, flow out).
+/// Its declared linear part has constant outputs (`C = [0, 1]`,
+/// [`phorce_core::block::Block::linear_output_is_constant`]) and a zero column for `p` in `A`
+/// and `C` (the position moves only with the velocity), the changing `B = [0; 1/μ(p)]` and
+/// `Q = diag(0, μ(p))`; `p` is an exact row (`ṗ = v`). `formed` counts the evaluations of its
+/// linear part.
+pub struct PositionMass {
+    pub m: f64,
+    pub formed: std::sync::Arc<std::sync::atomic::AtomicUsize>,
+}
+
+impl PositionMass {
+    pub fn new(m: f64) -> Self {
+        Self {
+            m,
+            formed: Default::default(),
+        }
+    }
+
+    pub fn mu(&self, p: f64) -> f64 {
+        self.m * (1.0 + p * p)
+    }
+}
+
+impl phorce_core::block::Block for PositionMass {
+    fn ports(&self) -> &[PortSpec] {
+        use std::sync::OnceLock;
+        static PORTS: OnceLock<Vec<PortSpec>> = OnceLock::new();
+        PORTS.get_or_init(|| vec![PortSpec::of::<Scalar>("p", 1, Causality::EffortIn)])
+    }
+    fn state_dim(&self) -> usize {
+        2
+    }
+    fn storage(&self, x: &[f64]) -> f64 {
+        0.5 * self.mu(x[0]) * x[1] * x[1]
+    }
+    fn output(&self, _t: f64, x: &[f64], _u: &[f64], y: &mut [f64], _s: &mut [f64]) {
+        y[0] = x[1];
+    }
+    fn derivative(&self, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64], _s: &mut [f64]) {
+        dx[0] = x[1];
+        dx[1] = u[0] / self.mu(x[0]);
+    }
+    fn dissipation(&self, _t: f64, _x: &[f64], _u: &[f64], _s: &mut [f64]) -> f64 {
+        0.0
+    }
+    fn has_linear_part(&self) -> bool {
+        true
+    }
+    fn linear_part(
+        &self,
+        _t: f64,
+        x: &[f64],
+        p: phorce_core::block::LinearPart<'_>,
+        _s: &mut [f64],
+        _w: &mut phorce_core::block::Workspace,
+    ) {
+        self.formed
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        // Column-major 2 × 2 A, 2 × 1 B, 1 × 2 C, 2 × 2 Q.
+        p.a[2] = 1.0;
+        p.b[1] = 1.0 / self.mu(x[0]);
+        p.c[1] = 1.0;
+        p.q[3] = self.mu(x[0]);
+    }
+    fn linear_output_is_constant(&self) -> bool {
+        true
+    }
+    fn exact_linear_rows(&self, rows: &mut [bool]) {
+        rows[0] = true;
+    }
+}
