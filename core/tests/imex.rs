@@ -1131,53 +1131,11 @@ fn a_workspace_that_keeps_every_column_composes_the_fresh_linear_part() {
     }
 }
 
-/// A conductance without state, `y = u / c` (effort in, flow out), declaring `D = 1/c`.
-struct Resistor {
-    c: f64,
-}
-
-impl Block for Resistor {
-    fn ports(&self) -> &[phorce_core::port::PortSpec] {
-        scalar_port(phorce_core::port::Causality::EffortIn)
-    }
-    fn state_dim(&self) -> usize {
-        0
-    }
-    fn has_feedthrough(&self) -> bool {
-        true
-    }
-    fn storage(&self, _x: &[f64]) -> f64 {
-        0.0
-    }
-    fn output(&self, _t: f64, _x: &[f64], u: &[f64], y: &mut [f64], _s: &mut [f64]) {
-        y[0] = u[0] / self.c;
-    }
-    fn derivative(&self, _t: f64, _x: &[f64], _u: &[f64], _dx: &mut [f64], _s: &mut [f64]) {}
-    fn dissipation(&self, _t: f64, _x: &[f64], u: &[f64], _s: &mut [f64]) -> f64 {
-        u[0] * u[0] / self.c
-    }
-    fn has_linear_part(&self) -> bool {
-        true
-    }
-    fn linear_part(
-        &self,
-        _t: f64,
-        _x: &[f64],
-        p: LinearPart<'_>,
-        _s: &mut [f64],
-        _w: &mut Workspace,
-    ) {
-        p.d[0] = 1.0 / self.c;
-    }
-    fn linear_part_is_constant(&self) -> bool {
-        true
-    }
-}
-
-/// A spring through a lever modulated by the time (`m = 1 + t`) onto a resistor: its one
-/// column is not kept (the two-port joins two declaring parts) and no column is zero, so each
-/// composition evaluates the modulus anew, `ẋ = −m²k x/c` at every `t` with one workspace and
-/// one scratch (the scratch NaN at first: a modulus left unevaluated would show).
+/// A spring through a lever modulated by the time (`m = 1 + t`) onto a constant conductance:
+/// the spring's column is not kept (the two-port joins two declaring parts) and is not zero,
+/// so each composition evaluates the modulus anew, `ẋ = −m²k x/c` at every `t` with one
+/// workspace and one scratch (the scratch NaN at first: a modulus left unevaluated would
+/// show). The conductance's own column is zero (its state is not read when `constant`).
 #[test]
 fn a_column_that_is_not_kept_is_composed_with_this_state_s_modulus() {
     use phorce_core::diagram::Modulation;
@@ -1185,7 +1143,7 @@ fn a_column_that_is_not_kept_is_composed_with_this_state_s_modulus() {
     let (k, c) = (3.0, 2.0);
     let mut b = DiagramBuilder::new();
     let s = b.add("spring", ConstSpring { k, constant: true });
-    let r = b.add("resistor", Resistor { c });
+    let r = b.add("conductance", Conductance { c, constant: true });
     b.transformer(
         "lever",
         s.port(PortDef::<_, Scalar>::new(0)),
@@ -1193,15 +1151,16 @@ fn a_column_that_is_not_kept_is_composed_with_this_state_s_modulus() {
         Modulation::modulated(|ctx, mut out| out[(0, 0)] = 1.0 + ctx.t),
     );
     let d = b.build().unwrap();
-    assert_eq!(d.state_dim(), 1);
+    // The spring's deflection, then the conductance's (unread) state.
+    assert_eq!(d.state_dim(), 2);
     let mut ws = d.workspace();
     let mut scratch = vec![f64::NAN; d.linear_scratch_len()];
     for t in [0.0, 0.5, 2.0, 0.5] {
-        let mut part = vec![0.0; LinearPart::len(1, 0)];
+        let mut part = vec![0.0; LinearPart::len(2, 0)];
         d.linear_state_part(
             t,
-            &[0.3],
-            LinearPart::split(&mut part, 1, 0),
+            &[0.3, 0.7],
+            LinearPart::split(&mut part, 2, 0),
             &mut scratch,
             &mut ws,
         );
@@ -1212,5 +1171,6 @@ fn a_column_that_is_not_kept_is_composed_with_this_state_s_modulus() {
             "t = {t}: {} vs {want}",
             part[0]
         );
+        assert_eq!(&part[1..4], &[0.0; 3], "t = {t}: the rest of A");
     }
 }
