@@ -211,6 +211,13 @@ impl Diagram {
             .max()
             .unwrap_or(0);
         let offsets = parts.iter().map(|p| (p.x_off, p.nx)).collect();
+        let constant_outputs: Vec<bool> = parts
+            .iter()
+            .map(|p| {
+                p.block.has_linear_part()
+                    && (p.block.linear_part_is_constant() || p.block.linear_output_is_constant())
+            })
+            .collect();
         let needs_workspace = parts.iter().any(|p| !p.block.workspace().is_none())
             || elements.iter().any(|el| {
                 matches!(
@@ -222,13 +229,7 @@ impl Diagram {
                 )
             })
             // The kept columns of the linear part live in the workspace.
-            || parts
-                .iter()
-                .any(|p| {
-                    p.block.has_linear_part()
-                        && (p.block.linear_part_is_constant()
-                            || p.block.linear_output_is_constant())
-                });
+            || constant_outputs.iter().any(|c| *c);
         let ports = exports.iter().map(|e| e.spec.clone()).collect();
         let mut linear_mats = 0;
         let linear_offsets = parts
@@ -245,13 +246,6 @@ impl Diagram {
         let constant_parts = parts
             .iter()
             .map(|p| p.block.has_linear_part() && p.block.linear_part_is_constant())
-            .collect();
-        let constant_outputs = parts
-            .iter()
-            .map(|p| {
-                p.block.has_linear_part()
-                    && (p.block.linear_part_is_constant() || p.block.linear_output_is_constant())
-            })
             .collect();
         Self {
             parts,
