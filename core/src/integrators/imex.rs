@@ -141,9 +141,6 @@ pub struct Imex {
     /// A run's entries of the vector it multiplies ([`sub_runs`]).
     gathered: Vec<f64>,
     q_off: usize,
-    /// Whether `part`'s `A` and `Q` may hold values outside the structures (after `prepare`
-    /// they are zero).
-    dirty: bool,
     /// `I − (h/2)γL`, factored over `L`'s structure.
     lu: SparseLu,
     kick: Option<EnergyLedger>,
@@ -222,15 +219,11 @@ impl Imex {
         ws: &mut Workspace,
     ) -> Result<(), CoreError> {
         let q_off = self.q_off;
-        // The part's buffer is zero but for the structures' entries of the last linear part
-        // (the whole buffer after a formation that did not finish).
-        if self.dirty {
-            self.part.fill(0.0);
-        } else {
-            self.l.clear(&mut self.part);
-            self.q.clear(&mut self.part[q_off..]);
-        }
-        self.dirty = true;
+        // The part's `A` and `Q` are zero but for the structures' entries of the last linear
+        // part (all zero after `prepare`): every nonzero a formation writes lies in the
+        // structures once they have grown by it, below.
+        self.l.clear(&mut self.part);
+        self.q.clear(&mut self.part[q_off..]);
         self.formed_for = None;
         {
             let part = LinearPart::split(&mut self.part, n, nu);
@@ -249,7 +242,6 @@ impl Imex {
         self.q.grow(&self.part[q_off..q_off + n * n], n);
         // Every nonzero of A and Q now lies in the structures (B, C, D are scratch); their
         // values serve the products and storages until the next formation.
-        self.dirty = false;
         self.l.gather(&self.part[..n * n]);
         self.q.gather(&self.part[q_off..q_off + n * n]);
         // One LU of I − (h/2)γL, for both half-steps.
@@ -353,7 +345,6 @@ impl Integrator for Imex {
             *v = vec![0.0; n];
         }
         self.part = vec![0.0; LinearPart::len(n, nu)];
-        self.dirty = false;
         self.q_off = n * n + 2 * n * nu + nu * nu;
         self.lin_scratch = vec![0.0; system.linear_scratch_len()];
         self.l = Structure::new(n);
