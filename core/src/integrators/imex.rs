@@ -488,21 +488,20 @@ struct Structure {
     pattern: Vec<bool>,
     /// Per position, the magnitude bits of an `f64` outside the structure, `0` inside.
     outside: Vec<u64>,
-    /// `(i, j, j n + i)` by columns, then rows.
-    nz: Vec<(usize, usize, usize)>,
-    /// The rows with entries, `(i, start, end)` into `by_row`, by increasing `i`.
+    /// The entries by columns, then rows: their `(i, j)`, their positions `j n + i` and
+    /// their values in the last matrix gathered ([`Structure::gather`]).
+    nz_ij: Vec<(u32, u32)>,
+    nz_pos: Vec<usize>,
+    nz_vals: Vec<f64>,
+    /// The rows with entries, `(i, start, end)` into the entries by rows below, by
+    /// increasing `i`.
     rows: Vec<(usize, usize, usize)>,
-    /// `(j, j n + i)` by rows, then columns.
-    by_row: Vec<(usize, usize)>,
-    /// The column `j` of each entry of `by_row`, and its value in the last matrix gathered
-    /// ([`Structure::gather`]).
+    /// The entries by rows, then columns: their columns `j`, positions and gathered values.
     row_cols: Vec<u32>,
+    row_pos: Vec<usize>,
     row_vals: Vec<f64>,
     /// The runs of `rows` with the same columns ([`same_column_runs`]).
     runs: Vec<(usize, usize)>,
-    /// `(i, j)` of each entry of `nz`, and its value in the last matrix gathered.
-    nz_ij: Vec<(u32, u32)>,
-    nz_vals: Vec<f64>,
 }
 
 impl Structure {
@@ -510,14 +509,14 @@ impl Structure {
         Self {
             pattern: vec![false; n * n],
             outside: vec![MAGNITUDE; n * n],
-            nz: Vec::with_capacity(n * n),
-            rows: Vec::with_capacity(n),
-            by_row: Vec::with_capacity(n * n),
-            row_cols: Vec::with_capacity(n * n),
-            runs: Vec::with_capacity(n),
-            row_vals: Vec::with_capacity(n * n),
             nz_ij: Vec::with_capacity(n * n),
+            nz_pos: Vec::with_capacity(n * n),
             nz_vals: Vec::with_capacity(n * n),
+            rows: Vec::with_capacity(n),
+            row_cols: Vec::with_capacity(n * n),
+            row_pos: Vec::with_capacity(n * n),
+            row_vals: Vec::with_capacity(n * n),
+            runs: Vec::with_capacity(n),
         }
     }
 
@@ -525,10 +524,9 @@ impl Structure {
     /// products and sums over them until the next gather.
     fn gather(&mut self, m: &[f64]) {
         self.row_vals.clear();
-        self.row_vals
-            .extend(self.by_row.iter().map(|&(_, pos)| m[pos]));
+        self.row_vals.extend(self.row_pos.iter().map(|&pos| m[pos]));
         self.nz_vals.clear();
-        self.nz_vals.extend(self.nz.iter().map(|&(.., pos)| m[pos]));
+        self.nz_vals.extend(self.nz_pos.iter().map(|&pos| m[pos]));
     }
 
     /// Merges the nonzeros of `m` (`n × n`) into the structure; returns whether it grew.
@@ -553,27 +551,25 @@ impl Structure {
             for (o, s) in self.outside.iter_mut().zip(&self.pattern) {
                 *o = if *s { 0 } else { MAGNITUDE };
             }
-            self.nz.clear();
-            for (pos, _) in self.pattern.iter().enumerate().filter(|(_, s)| **s) {
-                self.nz.push((pos % n, pos / n, pos));
-            }
             self.nz_ij.clear();
-            self.nz_ij
-                .extend(self.nz.iter().map(|&(i, j, _)| (i as u32, j as u32)));
+            self.nz_pos.clear();
+            for (pos, _) in self.pattern.iter().enumerate().filter(|(_, s)| **s) {
+                self.nz_ij.push(((pos % n) as u32, (pos / n) as u32));
+                self.nz_pos.push(pos);
+            }
             self.rows.clear();
-            self.by_row.clear();
+            self.row_cols.clear();
+            self.row_pos.clear();
             for i in 0..n {
-                let start = self.by_row.len();
+                let start = self.row_pos.len();
                 for j in (0..n).filter(|&j| self.pattern[j * n + i]) {
-                    self.by_row.push((j, j * n + i));
+                    self.row_cols.push(j as u32);
+                    self.row_pos.push(j * n + i);
                 }
-                if self.by_row.len() > start {
-                    self.rows.push((i, start, self.by_row.len()));
+                if self.row_pos.len() > start {
+                    self.rows.push((i, start, self.row_pos.len()));
                 }
             }
-            self.row_cols.clear();
-            self.row_cols
-                .extend(self.by_row.iter().map(|&(j, _)| j as u32));
             same_column_runs(&self.rows, &self.row_cols, &mut self.runs);
         }
         grown
@@ -610,7 +606,7 @@ impl Structure {
 
     /// Zeroes the structure's entries of `m`.
     fn clear(&self, m: &mut [f64]) {
-        for &(.., pos) in &self.nz {
+        for &pos in &self.nz_pos {
             m[pos] = 0.0;
         }
     }
@@ -879,15 +875,17 @@ mod tests {
         m[n + 2] = 1.5; // (2, 1)
         m[2 * n] = f64::NAN; // (0, 2)
         assert!(s.grow(&m, n));
-        assert_eq!(s.nz, vec![(2, 1, n + 2), (0, 2, 2 * n)]);
+        assert_eq!(s.nz_ij, vec![(2, 1), (0, 2)]);
+        assert_eq!(s.nz_pos, vec![n + 2, 2 * n]);
         assert_eq!(s.rows, vec![(0, 0, 1), (2, 1, 2)]);
-        assert_eq!(s.by_row, vec![(2, 2 * n), (1, n + 2)]);
+        assert_eq!(s.row_cols, vec![2, 1]);
+        assert_eq!(s.row_pos, vec![2 * n, n + 2]);
         m[n + 2] = 0.0;
         assert!(!s.grow(&m, n), "an entry that turns zero stays");
         assert!(s.pattern[n + 2]);
         m[0] = 4.0;
         assert!(s.grow(&m, n));
-        assert_eq!(s.nz.len(), 3);
+        assert_eq!(s.nz_pos.len(), 3);
         let mut c = m.clone();
         s.clear(&mut c);
         assert!(c.iter().all(|v| *v == 0.0), "clear zeroes the structure");
