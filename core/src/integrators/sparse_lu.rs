@@ -69,8 +69,6 @@ pub(crate) struct SparseLu {
     /// Per index in `v` before `dense_off`: the other index of the entry (the row `i` of a
     /// column entry `(i, p)`, the column `j` of a row entry `(p, j)`, `p` for a diagonal).
     other: Vec<u32>,
-    /// The number of sparse pivots; the rest (`dense`) is factored dense.
-    nsparse: usize,
     /// During the analysis, for pivot `k` (state `p`): `col[col_ptr[k]..col_ptr[k + 1]]` the
     /// later rows `i` with a nonzero in its column, with the position `p n + i`;
     /// `row[row_ptr[k]..row_ptr[k + 1]]` the later columns `j` with a nonzero in its row, with
@@ -126,7 +124,6 @@ impl SparseLu {
             other: Vec::with_capacity(n * n),
             forward: Vec::with_capacity(n),
             backward: Vec::with_capacity(n),
-            nsparse: 0,
             col_ptr: Vec::with_capacity(n + 1),
             col: Vec::with_capacity(n * n),
             row_ptr: Vec::with_capacity(n + 1),
@@ -215,7 +212,6 @@ impl SparseLu {
             self.col_ptr.push(self.col.len());
             self.row_ptr.push(self.row.len());
         }
-        self.nsparse = self.order.len();
         for p in (0..n).filter(|&p| !self.done[p]) {
             self.dense.push(p);
         }
