@@ -56,26 +56,9 @@ where
             let nq = model.nq();
             RobotWork::with(&model, ws, |w| {
                 w.q.as_mut_slice().copy_from_slice(&ctx.state(robot)[..nq]);
-                // At the configuration of the last evaluation (an integrator's stages at
-                // frozen positions) the Jacobian in the data is the one to return.
-                if !w.holds(Memo::Jacobian(frame)) {
-                    // The Jacobian's pass writes this configuration's placements (the same
-                    // ones if the links' dynamics were evaluated here first, so what the
-                    // data holds at this `q` stays held); `remember` drops what it held at
-                    // another.
-                    let fresh = frame_jacobian(
-                        &model,
-                        &mut w.data,
-                        &w.q,
-                        frame,
-                        ReferenceFrame::WorldAligned,
-                    );
-                    if fresh.is_err() {
-                        w.forget();
-                        out.fill(f64::NAN);
-                        return;
-                    }
-                    w.remember(Memo::Jacobian(frame));
+                if hold_frame_jacobian(&model, w, frame).is_err() {
+                    out.fill(f64::NAN);
+                    return;
                 }
                 // `out` is `6 × nv` (the transformer's shape, checked at build); by columns,
                 // without a bounds check per entry.
@@ -119,22 +102,41 @@ where
     model.frame(frame)?;
     RobotWork::with(model, ws, |w| {
         w.q.as_mut_slice().copy_from_slice(q);
-        if !w.holds(Memo::Jacobian(frame)) {
-            if let Err(e) = frame_jacobian(
-                model,
-                &mut w.data,
-                &w.q,
-                frame,
-                ReferenceFrame::WorldAligned,
-            ) {
-                w.forget();
-                return Err(e);
-            }
-            w.remember(Memo::Jacobian(frame));
-        }
+        hold_frame_jacobian(model, w, frame)?;
         jacobian.copy_from(&w.data.jacobian);
         Ok(*w.data.frame_placement(frame))
     })
+}
+
+/// Makes `w.data` hold the world-aligned Jacobian and the placement of `frame` at `w.q`:
+/// at the configuration of the last evaluation (an integrator's stages at frozen positions,
+/// or a read before a step) they are there already; else the Jacobian's pass writes this
+/// configuration's placements (the same ones if the links' dynamics were evaluated here
+/// first, so what the data holds at this `q` stays held), and `remember` drops what it held
+/// at another. On an error the memo is dropped.
+fn hold_frame_jacobian<D>(
+    model: &RobotModel<D>,
+    w: &mut RobotWork<D>,
+    frame: FrameId,
+) -> Result<(), DynamicsError>
+where
+    D: Dim,
+    DefaultAllocator: JointAllocator<D>,
+{
+    if !w.holds(Memo::Jacobian(frame)) {
+        if let Err(e) = frame_jacobian(
+            model,
+            &mut w.data,
+            &w.q,
+            frame,
+            ReferenceFrame::WorldAligned,
+        ) {
+            w.forget();
+            return Err(e);
+        }
+        w.remember(Memo::Jacobian(frame));
+    }
+    Ok(())
 }
 
 /// The pose of `frame` at `q` (world frame), for the initial state of an
