@@ -329,7 +329,10 @@ where
         )
     }
 
-    /// As [`Self::new`], integrated by `integrator` (the same diagram either way).
+    /// As [`Self::new`], integrated by `integrator` (the same diagram either way). Under
+    /// `imex` the linear part is formed at every step (`Imex`'s default) until
+    /// [`Self::set_imex_reuse`] says otherwise, as the runner does with the scenario's
+    /// `simulation.imex_reuse` (10 by default).
     ///
     /// # Errors
     /// As [`Self::new`].
