@@ -37,8 +37,9 @@ fn max_diff(a: &RunOutput, b: &RunOutput, c: usize) -> f64 {
 ///
 /// Tolerances: 10 µm on the end-effector position (the approach is 6 cm, the wall gives 2 cm
 /// per 5 N; measured with core's Imex, its linear part reused for the scenario's default 10
-/// steps, 1.85 µm at 1 ms, 0.46 µm at 0.5 ms) and 2.5 mN on the contact force (a fortieth of
-/// the 2 % regulation band of 0.1 N; measured 1.02 mN at 1 ms, 0.26 mN at 0.5 ms). The splitting is second order: halving the step must shrink both by at least 3.
+/// steps and `f₀` carried from step to step, 1.85 µm at 1 ms, 0.46 µm at 0.5 ms) and 2.5 mN on
+/// the contact force (a fortieth of the 2 % regulation band of 0.1 N; measured 1.02 mN at
+/// 1 ms, 0.26 mN at 0.5 ms). The splitting is second order: halving the step must shrink both by at least 3.
 #[test]
 fn imex_at_one_millisecond_tracks_rk4_at_fifty_microseconds_on_paper_sim_a() {
     let reference = paper_sim_a(Integrator::Rk4, 5e-5);
@@ -69,8 +70,8 @@ fn imex_at_one_millisecond_tracks_rk4_at_fifty_microseconds_on_paper_sim_a() {
         assert_eq!(m.regulated, Some(true));
         assert_eq!(m.regulated, reference.metrics.regulated);
         assert!((m.final_force_error_n - reference.metrics.final_force_error_n).abs() < 1e-4);
-        // The books: the residual is the splitting error (measured −1.6e-5 J at 1 ms,
-        // 3.1e-6 J at 0.5 ms, of a scale of 132 J); the joint dissipation is the physical one.
+        // The books: the residual is the splitting error (measured −1.7e-5 J at 1 ms,
+        // 3.0e-6 J at 0.5 ms, of a scale of 132 J); the joint dissipation is the physical one.
         assert!(
             m.books.plant_residual_j.abs() < 1e-3,
             "{}",
@@ -93,7 +94,7 @@ fn imex_at_one_millisecond_tracks_rk4_at_fifty_microseconds_on_paper_sim_a() {
 /// by a tenth of `imex`'s own distance from RK4 at most (bounds 0.2 µm and 0.1 mN against the
 /// 1.9 µm and 1.0 mN of the test above; measured 0.04 µm and 0.008 mN), with the same verdict,
 /// and the books still close to the splitting's accuracy (the residual, 1.3e-5 J at every
-/// step, 1.6e-5 J reused, of 132 J).
+/// step, 1.7e-5 J reused, of 132 J).
 #[test]
 fn reusing_the_linear_part_for_ten_steps_moves_paper_sim_a_by_a_tenth_of_the_method_s_error() {
     let s = ScenarioFile::from_toml_str(PAPER_SIM_A, "paper-sim-a.toml").unwrap();
@@ -112,7 +113,10 @@ fn reusing_the_linear_part_for_ten_steps_moves_paper_sim_a_by_a_tenth_of_the_met
     let c = fresh.recording.layout();
     let dx = max_diff(&reused, &fresh, c.x);
     let df = max_diff(&reused, &fresh, c.f_ext);
-    println!("reuse 10 against 1: max |Δx| = {dx:.3e} m, max |ΔF| = {df:.3e} N");
+    println!(
+        "reuse 10 against 1: max |Δx| = {dx:.3e} m, max |ΔF| = {df:.3e} N, residuals {:.3e} J, {:.3e} J",
+        reused.metrics.books.plant_residual_j, fresh.metrics.books.plant_residual_j
+    );
     assert!(dx > 0.0 && dx < 2e-7, "max |Δx| = {dx} m");
     assert!(df < 1e-4, "max |ΔF| = {df} N");
     assert_eq!(reused.metrics.regulated, fresh.metrics.regulated);

@@ -533,9 +533,10 @@ fn an_exact_row_is_held_over_the_kick() {
         held.system().seen.lock().unwrap().clear();
         held.step().unwrap();
         let seen = held.system().seen.lock().unwrap().clone();
-        assert!(seen.len() >= 5, "step {step}: {} evaluations", seen.len());
-        // The first is f(x₀); the kick's four stages follow.
-        let kick = &seen[1..5];
+        // The first step evaluates f(x₀), then the kick's four stages; the later ones start
+        // where the last ended and carry f₀ from its kick: four evaluations.
+        assert_eq!(seen.len(), if step == 0 { 5 } else { 4 }, "step {step}");
+        let kick = &seen[seen.len() - 4..];
         assert!(
             kick.iter().all(|t| t.to_bits() == kick[0].to_bits()),
             "step {step}: kick angles {kick:?}"
@@ -912,7 +913,8 @@ fn a_diagram_declares_its_parts_exact_rows() {
         sim.step().unwrap();
         for seen in [&seen_a, &seen_b] {
             let seen = seen.lock().unwrap();
-            let kick = &seen[1..5];
+            assert_eq!(seen.len(), if step == 0 { 5 } else { 4 }, "step {step}");
+            let kick = &seen[seen.len() - 4..];
             assert!(
                 kick.iter().all(|t| t.to_bits() == kick[0].to_bits()),
                 "step {step}: kick angles {kick:?}"

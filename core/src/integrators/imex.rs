@@ -19,15 +19,27 @@ const GAMMA: f64 = 1.0 - core::f64::consts::FRAC_1_SQRT_2;
 /// # Math
 /// At the step's start `x₀` the system's declared linear part gives the closed-loop Jacobian
 /// `L` (for a diagram, its parts' declarations composed through its Dirac structure frozen at
-/// `x₀`, see [`crate::diagram::Diagram`]) and the storage Hessian `Q`; with `f₀ = f(x₀)` the
-/// field is split exactly, `f = f_A + f_B`,
+/// `x₀`, see [`crate::diagram::Diagram`]) and the storage Hessian `Q`; with `f₀ ≈ f(x₀)`
+/// (below) the field is split exactly, `f = f_A + f_B`,
 ///
 /// ```text
 /// f_A(x) = f₀ + L(x − x₀),     f_B(x) = f(x) − f₀ − L(x − x₀),
 /// ```
 ///
-/// both frozen over the step. `A` is affine: the stiff linear dynamics driven by everything
-/// else held at its value at `x₀` (for the flexible-joint robot: joint springs and dampers
+/// both frozen over the step. The split is exact for any `f₀`: `f₀ = f(x₀)` at the first
+/// step (and whenever a step does not start where the last one ended, or has another size);
+/// otherwise it is carried from the last step's kick, whose final stage evaluated the field
+/// at `x_lin` (the step's positions, its velocities after the kick's third stage) with the
+/// inputs `u'` it was given: `f₀ = f(x_lin, u') + L(x₀ − x_lin) + B(u − u')`, the field's
+/// first-order expansion about that point with the linear part's `B` for the new inputs
+/// (exact for inputs that enter linearly, as a motor's torque does), which saves the
+/// step's one evaluation at a new configuration. `f_B` keeps its Jacobian `∂f − L`, so the
+/// kick's stability does not change; its value grows by the expansion's remainder,
+/// `O(|x₀ − x_lin|²)` (paper-sim-a at 1 ms, `tests/imex.rs`: 1.846 µm and 1.016 mN from RK4
+/// against 1.851 µm and 1.018 mN with `f(x₀)` evaluated).
+///
+/// `A` is affine: the stiff linear dynamics driven by everything else held at its value at
+/// `x₀` (`f₀`; for the flexible-joint robot: joint springs and dampers
 /// between rotors and links with `M(q₀)` frozen, driven by the held motor torque and the
 /// links' gravity, Coriolis and contact torques at `x₀`); it is solved by the two-stage,
 /// stiffly accurate, L-stable SDIRK of order 2 (Alexander, "Diagonally implicit Runge–Kutta
@@ -46,9 +58,10 @@ const GAMMA: f64 = 1.0 - core::f64::consts::FRAC_1_SQRT_2;
 /// for bit, and a workspace keyed on it reuses what it computed at the first stage (a
 /// robot's placements, articulated inertias and contact Jacobian).
 ///
-/// A static equilibrium (`f₀ = 0`) is an exact fixed point: every increment is computed
+/// A static equilibrium (`f(x₀) = 0`) is an exact fixed point: every increment is computed
 /// relative to `x₀`, `A`'s right-hand sides vanish and `B`'s stages see `f(x₀) − f₀ = 0`, so
-/// the step returns `x₀` bit for bit. For a linear system whose whole field is declared,
+/// the step returns `x₀` bit for bit (and its last stage is `x₀`, so the carried `f₀` is
+/// `f(x₀)` again). For a linear system whose whole field is declared,
 /// `f_B = 0` and the step is SDIRK2 with steps `h/2`: L-stable (`R(z) → 0` as `z → −∞`).
 ///
 /// # Books
@@ -124,6 +137,15 @@ pub struct Imex {
     qc: Vec<f64>,
     /// `x₀ + δ` for the storages and the forcing's power.
     xs: Vec<f64>,
+    /// The kick's last stage, `x_lin` and `f(x_lin)`, and the state the step returned: the
+    /// next step's `f₀` when it starts from that state (`carried`, see the type's docs).
+    lin_x: Vec<f64>,
+    lin_f: Vec<f64>,
+    x_end: Vec<f64>,
+    u_end: Vec<f64>,
+    carried: bool,
+    /// The nonzeros of the linear part's `B` (`(i, j, B_ij)`), formed with `L`.
+    b_nz: Vec<(u32, u32, f64)>,
     part: Vec<f64>,
     lin_scratch: Vec<f64>,
     /// The structural nonzeros of `L` and of `Q` seen so far: the union over the steps, so
@@ -171,8 +193,7 @@ impl Imex {
     /// W-methods, and Drake's `ImplicitIntegrator::set_reuse`).
     ///
     /// # Math
-    /// The split `f = f_A + f_B` is exact for any `L` (the step's `f₀` and `x₀` are always
-    /// fresh), so the method stays second order and a static equilibrium stays an exact
+    /// The split `f = f_A + f_B` is exact for any `L` (and any `f₀`, see the type's docs), so the method stays second order and a static equilibrium stays an exact
     /// fixed point; what a lagged `L` changes is the size of `f_B`, which now also holds
     /// `(L(x₀) − L_lag) δ`, the change of the stiff Jacobian since it was formed. That term
     /// enters the kick's RK4, whose stability and error it must not dominate: for a
@@ -226,8 +247,18 @@ impl Imex {
         self.q.clear(&mut self.part[q_off..]);
         self.formed_for = None;
         {
+            // The whole part: `B` moves a carried `f₀` to the step's inputs.
             let part = LinearPart::split(&mut self.part, n, nu);
-            system.linear_state_part(t, x, part, &mut self.lin_scratch, ws);
+            part.b.fill(0.0);
+            part.c.fill(0.0);
+            part.d.fill(0.0);
+            system.linear_part(t, x, part, &mut self.lin_scratch, ws);
+        }
+        self.b_nz.clear();
+        for (pos, &v) in self.part[n * n..n * n + n * nu].iter().enumerate() {
+            if v != 0.0 {
+                self.b_nz.push(((pos % n) as u32, (pos / n) as u32, v));
+            }
         }
         // The structures of L and Q (grown by what this state shows), and L's symbolic
         // factorisation when L's changed.
@@ -341,6 +372,9 @@ impl Integrator for Imex {
             &mut self.acc,
             &mut self.qc,
             &mut self.xs,
+            &mut self.lin_x,
+            &mut self.lin_f,
+            &mut self.x_end,
         ] {
             *v = vec![0.0; n];
         }
@@ -359,6 +393,9 @@ impl Integrator for Imex {
         self.lu = SparseLu::with_capacity(n);
         self.age = 0;
         self.formed_for = None;
+        self.carried = false;
+        self.u_end = vec![0.0; nu];
+        self.b_nz = Vec::with_capacity(n * nu);
         let mut specs = Vec::new();
         system.ledger_rows("", &mut specs);
         self.linear_rows = vec![false; specs.len()];
@@ -384,7 +421,14 @@ impl Integrator for Imex {
         let n = x.len();
         let nu = port_values_len(system.ports());
         self.x0.copy_from_slice(x);
-        system.derivative_in(t, x, u, &mut self.f0, scratch, ws);
+        // f₀ carried from the last step's kick when this step starts where that one ended
+        // (the field at its last stage, moved by `L` to `x₀`), else evaluated at `x₀`.
+        let carry = self.carried
+            && self.formed_for == Some(h)
+            && x.iter()
+                .zip(&self.x_end)
+                .all(|(a, b)| a.to_bits() == b.to_bits());
+        self.carried = false;
         let (dt, hg) = (0.5 * h, 0.5 * h * GAMMA);
         if self.formed_for != Some(h) || self.age >= self.reuse.0.get() {
             self.form(system, t, x, n, nu, hg, ws)?;
@@ -392,6 +436,21 @@ impl Integrator for Imex {
             self.age = 0;
         }
         self.age += 1;
+        if carry {
+            // f₀ = f(x_lin) + L(x₀ − x_lin).
+            for ((d, xl), x0) in self.acc.iter_mut().zip(&self.lin_x).zip(&self.x0) {
+                *d = xl - x0;
+            }
+            self.f0.copy_from_slice(&self.lin_f);
+            self.l.sub_mul(&self.acc, &mut self.f0, &mut self.gathered);
+            // + B (u − u_end): the inputs of this step.
+            for &(i, j, b) in &self.b_nz {
+                let j = j as usize;
+                self.f0[i as usize] += b * (u[j] - self.u_end[j]);
+            }
+        } else {
+            system.derivative_in(t, x, u, &mut self.f0, scratch, ws);
+        }
         let book = rows.is_some();
         if book {
             // Q c with c = f₀ − L x₀.
@@ -458,6 +517,8 @@ impl Integrator for Imex {
             }
         }
         self.k.fill(0.0);
+        self.lin_x.copy_from_slice(&self.z);
+        self.lin_f.copy_from_slice(&self.fx);
         for ((d, b), a) in self.delta.iter_mut().zip(&self.base).zip(&self.acc) {
             *d = b + h * a;
         }
@@ -465,6 +526,9 @@ impl Integrator for Imex {
         for ((xi, x0), d) in x.iter_mut().zip(&self.x0).zip(&self.delta) {
             *xi = x0 + d;
         }
+        self.x_end.copy_from_slice(x);
+        self.u_end.copy_from_slice(u);
+        self.carried = true;
         if let (Some(rows), Some(l)) = (rows, kick.as_mut()) {
             merge(l.rows_mut(), rows, &self.linear_rows, implicit);
         }
