@@ -731,7 +731,11 @@ impl Block for Diagram {
                         .map_or_else(Workspace::none, Modulation::workspace)
                 })
                 .collect(),
-            columns: super::linear::ColumnCache::new(self.nx, self.nv),
+            columns: super::linear::ColumnCache::new(
+                self.nx,
+                port_values_len(&self.ports),
+                self.nv,
+            ),
         })
     }
 

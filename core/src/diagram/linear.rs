@@ -98,11 +98,18 @@ pub(crate) struct ColumnCache {
     /// and whether they are kept.
     q: Vec<f64>,
     q_kept: bool,
+    /// The same for the unit exported inputs (the columns of `B` and `D`): whether each is
+    /// kept, its propagated `u` and `y`, and its range of `entries`.
+    in_kept: Vec<bool>,
+    in_u: Vec<f64>,
+    in_y: Vec<f64>,
+    in_ranges: Vec<(usize, usize)>,
 }
 
 impl ColumnCache {
-    /// Room for `nx` columns of `nv` port values and `nx` states (nothing kept yet).
-    pub(crate) fn new(nx: usize, nv: usize) -> Self {
+    /// Room for `nx` state and `ne` exported input columns of `nv` port values and `nx`
+    /// states (nothing kept yet).
+    pub(crate) fn new(nx: usize, ne: usize, nv: usize) -> Self {
         Self {
             owner: 0,
             nv,
@@ -112,25 +119,52 @@ impl ColumnCache {
             y: vec![0.0; nx * nv],
             ranges: vec![(0, 0); nx],
             // At most `nx` entries per column, each column kept once: never reallocated.
-            entries: Vec::with_capacity(nx * nx),
+            entries: Vec::with_capacity((nx + ne) * nx),
             q: vec![0.0; nx * nx],
             q_kept: false,
+            in_kept: vec![false; ne],
+            in_u: vec![0.0; ne * nv],
+            in_y: vec![0.0; ne * nv],
+            in_ranges: vec![(0, 0); ne],
         }
     }
 
     /// The cache for `diagram`: emptied first when it was another's (or has other sizes).
     fn of(&mut self, diagram: &Diagram) -> Option<&mut Self> {
-        if self.kept.len() != diagram.nx || self.nv != diagram.nv {
+        if self.kept.len() != diagram.nx
+            || self.nv != diagram.nv
+            || self.in_kept.len() != port_values_len(&diagram.ports)
+        {
             return None;
         }
         if self.owner != diagram.id {
             self.kept.fill(false);
             self.zero.fill(false);
+            self.in_kept.fill(false);
             self.entries.clear();
             self.q_kept = false;
             self.owner = diagram.id;
         }
         Some(self)
+    }
+
+    /// Appends the rows of the column `dst` of the parts whose linear part is constant that
+    /// are not `+0.0` to `entries`; returns their range.
+    fn keep_entries(&mut self, diagram: &Diagram, dst: &[f64]) -> (usize, usize) {
+        let start = self.entries.len();
+        for (p, _) in diagram
+            .parts
+            .iter()
+            .zip(&diagram.constant_parts)
+            .filter(|(_, k)| **k)
+        {
+            for row in p.x_off..p.x_off + p.nx {
+                if dst[row].to_bits() != 0 {
+                    self.entries.push((row, dst[row]));
+                }
+            }
+        }
+        (start, self.entries.len())
     }
 }
 
@@ -223,16 +257,15 @@ impl Diagram {
                 }
                 _ => self.column_is_zero(mats, home, local),
             };
-        let complete = !inputs
-            && cache.as_deref().is_some_and(|c| {
-                c.q_kept
-                    && self.columns().all(|(home, local, col)| {
-                        c.kept[col]
-                            || c.zero[col]
-                            || (!self.constant_parts[home]
-                                && self.column_is_zero(mats, home, local))
-                    })
-            });
+        let complete = cache.as_deref().is_some_and(|c| {
+            c.q_kept
+                && self.columns().all(|(home, local, col)| {
+                    c.kept[col]
+                        || c.zero[col]
+                        || (!self.constant_parts[home] && self.column_is_zero(mats, home, local))
+                })
+                && (!inputs || c.in_kept.iter().all(|k| *k))
+        });
         if !complete {
             fill(true, mats);
         }
@@ -309,20 +342,7 @@ impl Diagram {
                         let r = col * nv..(col + 1) * nv;
                         c.u[r.clone()].copy_from_slice(prop.u);
                         c.y[r].copy_from_slice(prop.y);
-                        let start = c.entries.len();
-                        for (p, _) in self
-                            .parts
-                            .iter()
-                            .zip(&self.constant_parts)
-                            .filter(|(_, k)| **k)
-                        {
-                            for row in p.x_off..p.x_off + p.nx {
-                                if dst[row].to_bits() != 0 {
-                                    c.entries.push((row, dst[row]));
-                                }
-                            }
-                        }
-                        c.ranges[col] = (start, c.entries.len());
+                        c.ranges[col] = c.keep_entries(self, dst);
                         c.kept[col] = true;
                     }
                     if inputs {
@@ -332,19 +352,36 @@ impl Diagram {
             }
         }
         if inputs {
-            if let Some((e, p)) = moduli.take() {
-                self.modulations(t, x, prop.mods, e, p);
-            }
+            // The unit exported inputs, kept as the state columns are.
             for k in 0..ne {
-                let _ = self.propagate(&mut prop, None, Some(k));
-                self.write_column(
-                    prop.mats,
-                    prop.u,
-                    None,
-                    Rows::All,
-                    &mut out.b[k * nx..(k + 1) * nx],
-                );
-                self.write_exports(prop.y, &mut out.d[k * ne..(k + 1) * ne]);
+                let dst = &mut out.b[k * nx..(k + 1) * nx];
+                let d = &mut out.d[k * ne..(k + 1) * ne];
+                match cache.as_deref_mut() {
+                    Some(c) if c.in_kept[k] => {
+                        let r = k * nv..(k + 1) * nv;
+                        let (start, end) = c.in_ranges[k];
+                        for &(row, v) in &c.entries[start..end] {
+                            dst[row] = v;
+                        }
+                        self.write_column(prop.mats, &c.in_u[r.clone()], None, Rows::Varying, dst);
+                        self.write_exports(&c.in_y[r], d);
+                    }
+                    keep => {
+                        if let Some((e, p)) = moduli.take() {
+                            self.modulations(t, x, prop.mods, e, p);
+                        }
+                        let varying = self.propagate(&mut prop, None, Some(k));
+                        self.write_column(prop.mats, prop.u, None, Rows::All, dst);
+                        self.write_exports(prop.y, d);
+                        if let (Some(c), false) = (keep, varying) {
+                            let r = k * nv..(k + 1) * nv;
+                            c.in_u[r.clone()].copy_from_slice(prop.u);
+                            c.in_y[r].copy_from_slice(prop.y);
+                            c.in_ranges[k] = c.keep_entries(self, dst);
+                            c.in_kept[k] = true;
+                        }
+                    }
+                }
             }
         }
     }
