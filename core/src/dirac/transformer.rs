@@ -65,6 +65,11 @@ pub(crate) fn resolve_two_port(
     // Column by column over the column-major modulus (no index arithmetic, no bounds checks
     // in the inner loops); each sum adds its terms in the same order as the textbook loop.
     let t = &t[..na * nb];
+    if na == 6 {
+        // A Cartesian port (a frame Jacobian's `T`): columns of a length known at compile
+        // time, whose loops unroll; the same operations in the same order.
+        return resolve_columns::<6>(t, nb, member, y_a, y_b, u);
+    }
     if member == 0 {
         let u = &mut u[..na];
         u.fill(0.0);
@@ -79,6 +84,37 @@ pub(crate) fn resolve_two_port(
                 .iter()
                 .zip(&y_a[..na])
                 .fold(0.0, |acc, (tij, ya)| acc + tij * ya);
+        }
+    }
+}
+
+/// [`resolve_two_port`] for `na = N`.
+fn resolve_columns<const N: usize>(
+    t: &[f64],
+    nb: usize,
+    member: usize,
+    y_a: &[f64],
+    y_b: &[f64],
+    u: &mut [f64],
+) {
+    let (cols, _) = t.as_chunks::<N>();
+    if member == 0 {
+        let mut acc = [0.0; N];
+        for (col, yb) in cols.iter().zip(&y_b[..nb]) {
+            for (a, tij) in acc.iter_mut().zip(col) {
+                *a += tij * yb;
+            }
+        }
+        u[..N].copy_from_slice(&acc);
+    } else {
+        let (ya, _) = y_a.as_chunks::<N>();
+        let ya = &ya[0];
+        for (uj, col) in u[..nb].iter_mut().zip(cols) {
+            let mut s = 0.0;
+            for (tij, y) in col.iter().zip(ya) {
+                s += tij * y;
+            }
+            *uj = -s;
         }
     }
 }
