@@ -479,27 +479,39 @@ pub(crate) fn resolve(el: &Element, m: usize, y: &[f64], u: &mut [f64], mods: &[
         ElementKind::Feedback { effort_in } => {
             let other = &el.members[1 - m];
             let sign = if m == *effort_in { -1.0 } else { 1.0 };
-            for k in 0..mem.dim {
-                u[mem.off + k] = sign * y[other.off + k];
+            let n = mem.dim;
+            for (a, yo) in u[mem.off..mem.off + n]
+                .iter_mut()
+                .zip(&y[other.off..other.off + n])
+            {
+                *a = sign * yo;
             }
         }
         ElementKind::Junction { determining, signs } => {
             let d = *determining;
             let md = &el.members[d];
+            let n = mem.dim;
+            let um = &mut u[mem.off..mem.off + n];
             if m == d {
-                for k in 0..mem.dim {
-                    let mut acc = 0.0;
-                    for (i, oi) in el.members.iter().enumerate() {
-                        if i != d {
-                            acc += signs[i] * y[oi.off + k];
+                // Each entry's sum over the other members in their order, from 0.0, then
+                // scaled: member by member over the port's values (loops that vectorise).
+                um.fill(0.0);
+                for (i, oi) in el.members.iter().enumerate() {
+                    if i != d {
+                        let si = signs[i];
+                        for (a, yi) in um.iter_mut().zip(&y[oi.off..oi.off + n]) {
+                            *a += si * yi;
                         }
                     }
-                    u[mem.off + k] = -signs[d] * acc;
+                }
+                let sd = -signs[d];
+                for a in um.iter_mut() {
+                    *a *= sd;
                 }
             } else {
                 let s = signs[m] * signs[d];
-                for k in 0..mem.dim {
-                    u[mem.off + k] = s * y[md.off + k];
+                for (a, yd) in um.iter_mut().zip(&y[md.off..md.off + n]) {
+                    *a = s * yd;
                 }
             }
         }
