@@ -468,13 +468,19 @@ impl Integrator for Imex {
         let mut kick = self.kick.take();
         for s in 0..4 {
             let ch = C[s] * h;
-            for (((d, z), b), (k, x0)) in self
+            // The stage's state; from the second stage on, the last stage's slope enters
+            // the weighted sum (`acc`, in the order of the stages).
+            let prev = s.checked_sub(1).map(|p| W[p]);
+            for (((d, z), b), ((k, x0), a)) in self
                 .delta
                 .iter_mut()
                 .zip(self.z.iter_mut())
                 .zip(&self.base)
-                .zip(self.k.iter().zip(&self.x0))
+                .zip(self.k.iter().zip(&self.x0).zip(self.acc.iter_mut()))
             {
+                if let Some(w) = prev {
+                    *a += w * k;
+                }
                 *d = b + ch * k;
                 *z = x0 + *d;
             }
@@ -495,11 +501,16 @@ impl Integrator for Imex {
                 }
                 _ => system.derivative_in(ts, &self.z, u, &mut self.fx, scratch, ws),
             }
-            for ((k, fx), f0) in self.k.iter_mut().zip(&self.fx).zip(&self.f0) {
-                *k = fx - f0;
-            }
             // f_B is zero in the exact rows: hold them (not their round-off); `L δ` is
             // subtracted in the others.
+            for ((k, fx), (f0, e)) in self
+                .k
+                .iter_mut()
+                .zip(&self.fx)
+                .zip(self.f0.iter().zip(&self.exact))
+            {
+                *k = if *e { 0.0 } else { fx - f0 };
+            }
             sub_runs(
                 &self.kick_rows,
                 &self.kick_runs,
@@ -509,18 +520,20 @@ impl Integrator for Imex {
                 &mut self.k,
                 &mut self.gathered,
             );
-            for (k, _) in self.k.iter_mut().zip(&self.exact).filter(|(_, e)| **e) {
-                *k = 0.0;
-            }
-            for (a, k) in self.acc.iter_mut().zip(&self.k) {
-                *a += W[s] * k;
-            }
         }
-        self.k.fill(0.0);
         self.lin_x.copy_from_slice(&self.z);
         self.lin_f.copy_from_slice(&self.fx);
-        for ((d, b), a) in self.delta.iter_mut().zip(&self.base).zip(&self.acc) {
-            *d = b + h * a;
+        // The last slope, the increment of the kick, and `k` zero for the next step's first
+        // stage.
+        for ((d, b), (a, k)) in self
+            .delta
+            .iter_mut()
+            .zip(&self.base)
+            .zip(self.acc.iter_mut().zip(self.k.iter_mut()))
+        {
+            *a += W[3] * *k;
+            *d = b + h * *a;
+            *k = 0.0;
         }
         implicit += self.half(dt, book);
         for ((xi, x0), d) in x.iter_mut().zip(&self.x0).zip(&self.delta) {
