@@ -37,9 +37,9 @@ fn max_diff(a: &RunOutput, b: &RunOutput, c: usize) -> f64 {
 ///
 /// Tolerances: 10 µm on the end-effector position (the approach is 6 cm, the wall gives 2 cm
 /// per 5 N; measured with core's Imex, its linear part reused for the scenario's default 10
-/// steps and `f₀` carried from step to step, 1.85 µm at 1 ms, 0.46 µm at 0.5 ms) and 2.5 mN on
-/// the contact force (a fortieth of the 2 % regulation band of 0.1 N; measured 1.02 mN at
-/// 1 ms, 0.26 mN at 0.5 ms). The splitting is second order: halving the step must shrink both by at least 3.
+/// steps, `f₀` carried from step to step and Heun's kick, 1.84 µm at 1 ms, 0.46 µm at 0.5 ms)
+/// and 2.5 mN on the contact force (a fortieth of the 2 % regulation band of 0.1 N; measured
+/// 1.01 mN at 1 ms, 0.26 mN at 0.5 ms). The splitting is second order: halving the step must shrink both by at least 3.
 #[test]
 fn imex_at_one_millisecond_tracks_rk4_at_fifty_microseconds_on_paper_sim_a() {
     let reference = paper_sim_a(Integrator::Rk4, 5e-5);
@@ -70,8 +70,8 @@ fn imex_at_one_millisecond_tracks_rk4_at_fifty_microseconds_on_paper_sim_a() {
         assert_eq!(m.regulated, Some(true));
         assert_eq!(m.regulated, reference.metrics.regulated);
         assert!((m.final_force_error_n - reference.metrics.final_force_error_n).abs() < 1e-4);
-        // The books: the residual is the splitting error (measured −1.7e-5 J at 1 ms,
-        // 3.0e-6 J at 0.5 ms, of a scale of 132 J); the joint dissipation is the physical one.
+        // The books: the residual is the splitting error (measured −1.75e-5 J at 1 ms,
+        // 2.9e-6 J at 0.5 ms, of a scale of 132 J); the joint dissipation is the physical one.
         assert!(
             m.books.plant_residual_j.abs() < 1e-3,
             "{}",
@@ -93,8 +93,8 @@ fn imex_at_one_millisecond_tracks_rk4_at_fifty_microseconds_on_paper_sim_a() {
 /// linear part formed every 10 steps against forming it at every step. The two runs differ
 /// by a tenth of `imex`'s own distance from RK4 at most (bounds 0.2 µm and 0.1 mN against the
 /// 1.9 µm and 1.0 mN of the test above; measured 0.04 µm and 0.008 mN), with the same verdict,
-/// and the books still close to the splitting's accuracy (the residual, 1.3e-5 J at every
-/// step, 1.7e-5 J reused, of 132 J).
+/// and the books still close to the splitting's accuracy (the residual, 1.4e-5 J at every
+/// step, 1.75e-5 J reused, of 132 J).
 #[test]
 fn reusing_the_linear_part_for_ten_steps_moves_paper_sim_a_by_a_tenth_of_the_method_s_error() {
     let s = ScenarioFile::from_toml_str(PAPER_SIM_A, "paper-sim-a.toml").unwrap();
@@ -285,8 +285,9 @@ fn the_step_check_covers_only_the_explicit_part_under_imex() {
 /// The explicit part's limit on the coupled plant pressed into a stiff wall (1e7 N/m, the
 /// limit is then about 1 ms): stable below it; the joint springs attach the motors and slow
 /// the contact mode, and the splitting holds the step-start contact force in its implicit
-/// part, so the check is conservative (1.5 times the limit still runs; measured: 3 and 6
-/// times too, peak |q̇| 1.2 and 6.3 rad/s), but not vacuous (12 times diverges).
+/// part, so the check is conservative (1.5 times the limit still runs; measured with Heun's
+/// kick: 3, 6, 12 and 24 times too, peak |q̇| 1.3, 2.2, 3.6 and 8.6 rad/s, 310 rad/s at 32
+/// times; RK4's kick diverged at 12 times), but not vacuous (48 times diverges).
 #[test]
 fn the_imex_step_limit_holds_on_a_stiff_wall() {
     use phorce_dynamics::environment::Wall;
@@ -322,7 +323,7 @@ fn the_imex_step_limit_holds_on_a_stiff_wall() {
         }
         peak
     };
-    let (below, beyond, far) = (peak(0.9 * edge), peak(1.5 * edge), peak(12.0 * edge));
+    let (below, beyond, far) = (peak(0.9 * edge), peak(1.5 * edge), peak(48.0 * edge));
     println!("limit {edge:.3e} s: peak |q̇| {below:.3e}, {beyond:.3e}, {far:.3e} rad/s");
     assert!(below < 2.0, "{below}");
     assert!(beyond < 2.0, "{beyond}");

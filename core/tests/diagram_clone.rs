@@ -270,8 +270,14 @@ fn a_simulation_passes_its_workspace_to_every_evaluation() {
             0,
             "imex {imex}: always passed"
         );
+        // RK4's four stages per step; the kick's stages under imex (its f₀ is carried).
+        let stages = if imex {
+            Imex::default().kick().stages()
+        } else {
+            4
+        };
         assert!(
-            counts.own.load(Relaxed) >= 500 * 4,
+            counts.own.load(Relaxed) >= 500 * stages,
             "imex {imex}: evaluated each stage"
         );
     }

@@ -8,7 +8,7 @@ mod common;
 use common::PositionMass;
 use phorce_core::block::{Block, LinearPart, Workspace};
 use phorce_core::diagram::{Diagram, DiagramBuilder};
-use phorce_core::integrators::{Imex, Integrator};
+use phorce_core::integrators::{Imex, Integrator, Kick};
 use phorce_core::port::Scalar;
 use phorce_core::primitives::{Damper, EffortSource, Mass, Spring};
 use phorce_core::simulation::Simulation;
@@ -519,28 +519,40 @@ impl Block for Pendulum {
     }
 }
 
-/// A row declared exact is held over the kick: its four stages see one angle, bit for bit,
-/// at every step; and the declaration changes the result by round-off only (`f_B` is zero
-/// there in exact arithmetic): after 200 steps both runs agree to 1e-13 relative, while the
-/// pendulum has moved (its damping is stiff, `c h = 100`).
+/// A row declared exact is held over the kick: its stages see one angle, bit for bit, at
+/// every step, with either kick; and the declaration changes the result by round-off only
+/// (`f_B` is zero there in exact arithmetic): after 200 steps both runs agree to 1e-13
+/// relative, while the pendulum has moved (its damping is stiff, `c h = 100`).
 #[test]
 fn an_exact_row_is_held_over_the_kick() {
     let x0 = [0.0, 3.0];
     let h = 1e-2;
+    for kick in [Kick::Heun, Kick::Rk4] {
+        let imex = Imex::default().with_kick(kick);
+        let mut sim = Simulation::new(Pendulum::new(true), imex, h, &x0).unwrap();
+        let n = kick.stages();
+        for step in 0..20 {
+            sim.system().seen.lock().unwrap().clear();
+            sim.step().unwrap();
+            let seen = sim.system().seen.lock().unwrap().clone();
+            // The first step evaluates f(x₀), then the kick's stages; the later ones start
+            // where the last ended and carry f₀ from its kick.
+            assert_eq!(
+                seen.len(),
+                n + usize::from(step == 0),
+                "{kick:?}, step {step}"
+            );
+            let stages = &seen[seen.len() - n..];
+            assert!(
+                stages.iter().all(|t| t.to_bits() == stages[0].to_bits()),
+                "{kick:?}, step {step}: kick angles {stages:?}"
+            );
+        }
+    }
     let mut held = Simulation::new(Pendulum::new(true), Imex::default(), h, &x0).unwrap();
     let mut swing = 0.0_f64;
-    for step in 0..200 {
-        held.system().seen.lock().unwrap().clear();
+    for _ in 0..200 {
         held.step().unwrap();
-        let seen = held.system().seen.lock().unwrap().clone();
-        // The first step evaluates f(x₀), then the kick's four stages; the later ones start
-        // where the last ended and carry f₀ from its kick: four evaluations.
-        assert_eq!(seen.len(), if step == 0 { 5 } else { 4 }, "step {step}");
-        let kick = &seen[seen.len() - 4..];
-        assert!(
-            kick.iter().all(|t| t.to_bits() == kick[0].to_bits()),
-            "step {step}: kick angles {kick:?}"
-        );
         swing = swing.max(held.state()[0].abs());
     }
     let mut free = Simulation::new(Pendulum::new(false), Imex::default(), h, &x0).unwrap();
@@ -913,8 +925,9 @@ fn a_diagram_declares_its_parts_exact_rows() {
         sim.step().unwrap();
         for seen in [&seen_a, &seen_b] {
             let seen = seen.lock().unwrap();
-            assert_eq!(seen.len(), if step == 0 { 5 } else { 4 }, "step {step}");
-            let kick = &seen[seen.len() - 4..];
+            let n = Imex::default().kick().stages();
+            assert_eq!(seen.len(), n + usize::from(step == 0), "step {step}");
+            let kick = &seen[seen.len() - n..];
             assert!(
                 kick.iter().all(|t| t.to_bits() == kick[0].to_bits()),
                 "step {step}: kick angles {kick:?}"

@@ -12,7 +12,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use phorce_core::block::{Block, LinearPart, Workspace, observe_scratch_len};
 use phorce_core::diagram::{Diagram, DiagramBuilder};
-use phorce_core::integrators::{Imex, Integrator, Rk4};
+use phorce_core::integrators::{Imex, Integrator, Kick, Rk4};
 use phorce_core::port::{Causality, PortDef, PortSpec, Scalar};
 use phorce_core::primitives::{Damper, EffortSource, Spring};
 use phorce_core::simulation::Simulation;
@@ -89,10 +89,9 @@ fn oscillator() -> (Oscillator, Arc<AtomicUsize>) {
     (block, evaluated)
 }
 
-/// The first step evaluates `f(x₀)` and the kick's four stages; each later step that starts
-/// where the last ended carries `f₀` (four evaluations), also when its input changed; a
-/// state moved between steps is evaluated afresh, and so is the first step after a new step
-/// size.
+/// The first step evaluates `f(x₀)` and the kick's stages (two, Heun's); each later step
+/// that starts where the last ended carries `f₀` (the kick's evaluations only), also when its
+/// input changed; a state moved between steps is evaluated afresh.
 #[test]
 fn a_step_that_starts_where_the_last_ended_carries_f0() {
     let (block, evaluated) = oscillator();
@@ -102,14 +101,16 @@ fn a_step_that_starts_where_the_last_ended_carries_f0() {
         sim.step().unwrap();
         evaluated.load(Ordering::Relaxed) - before
     };
-    assert_eq!(count(&mut sim), 5, "the first step");
+    let n = Kick::Heun.stages();
+    assert_eq!(n, 2);
+    assert_eq!(count(&mut sim), n + 1, "the first step");
     for s in 0..5 {
         sim.set_input(&[0.3 * s as f64]).unwrap();
-        assert_eq!(count(&mut sim), 4, "step {s}: carried, with a new input");
+        assert_eq!(count(&mut sim), n, "step {s}: carried, with a new input");
     }
     sim.state_mut()[1] += 0.25;
-    assert_eq!(count(&mut sim), 5, "the state was moved");
-    assert_eq!(count(&mut sim), 4, "carried again");
+    assert_eq!(count(&mut sim), n + 1, "the state was moved");
+    assert_eq!(count(&mut sim), n, "carried again");
 }
 
 /// For a linear system (the field is its declared linear part) the carried
@@ -141,8 +142,9 @@ fn the_carried_f0_of_a_linear_system_is_f_of_x0() {
         (x, evaluated.load(Ordering::Relaxed))
     };
     let ((carried, n_carried), (fresh, n_fresh)) = (run(false), run(true));
-    assert_eq!(n_fresh, 5 * 300);
-    assert_eq!(n_carried, 5 + 4 * 299);
+    let n = Kick::Heun.stages();
+    assert_eq!(n_fresh, (n + 1) * 300);
+    assert_eq!(n_carried, n + 1 + n * 299);
     let scale = fresh.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
     assert!(scale > 1e-3, "the oscillator is driven: {fresh:?}");
     let moved = carried

@@ -26,18 +26,21 @@
 //! that part has one mode, `ẍ = −ω²x − c ẋ` with `ω² = k_e J_n M⁻¹J_nᵀ`,
 //! `c = d_e J_n M⁻¹J_nᵀ`. The splitting holds the step-start acceleration
 //! `a₀ = −ω²x₀ − cẋ₀` in `A(h/2)`, which moves the position with the current velocity
-//! (`x += τẋ + τ²a₀/2`, `ẋ += τa₀`, exact for SDIRK2 of order 2), and gives the RK4 kick
+//! (`x += τẋ + τ²a₀/2`, `ẋ += τa₀`, exact for SDIRK2 of order 2), and gives the kick
 //! `B(h)` at frozen position the change `−ω²(x − x₀) − c(ẋ − ẋ₀)`: with `w = ẋ − ẋ₀`,
-//! `w ← R(−ch) w − hφ(−ch) ω²(x − x₀)`, `φ(z) = 1 + z/2 + z²/6 + z³/24` (RK4's weight on a
-//! constant forcing). One step is a linear map `S(h)` of `(x₀, ẋ₀)` (`split_radius`
+//! `w ← R(−ch) w − hφ(−ch) ω²(x − x₀)`, with the kick's stability function `R` and weight
+//! on a constant forcing `φ` (`phorce_core::integrators::Kick::amplification`; the
+//! runner's kick is the default, Heun's method: `R(z) = 1 + z + z²/2`, `φ(z) = 1 + z/2`).
+//! One step is a linear map `S(h)` of `(x₀, ẋ₀)` (`split_radius`
 //! composes it), and the limit is the largest `h` with spectral radius `ρ(S(m h)) ≤ 1`
 //! (undamped: `hω ≤ 2`, the Störmer–Verlet bound; without stiffness: `ch(1 + R(−ch)) ≤ 4`,
-//! `ch ≤ 2.47`). Why the explicit part alone: the joint springs and
+//! `ch ≤ 2` with Heun's kick, 2.47 with RK4's). Why the explicit part alone: the joint springs and
 //! dampers are integrated by an A-stable method, and no mode of the coupled plant sees more
 //! explicit stiffness than this one (with mass-normalised modes `φ_i`,
 //! `Σ_i (J_nφ_i)² = J_n M⁻¹J_nᵀ`); the joint springs attach the heavier motors to the links,
 //! which slows the contact mode, so the bound is conservative. `tests/imex.rs` checks it on
-//! a 1e7 N/m wall: stable below the limit and at 1.5 times it, diverging at 3 times.
+//! a 1e7 N/m wall: stable below the limit and at 1.5 times it (and up to 24 times),
+//! diverging at 48 times.
 //!
 //! The sampled controller adds a second limit that no physics step can lift: its impedance
 //! acts on the state sampled at the controller rate and holds its force over the period, so
@@ -50,6 +53,8 @@
 use nalgebra::{Complex, DMatrix, DVector, DefaultAllocator, Dim, Matrix6, OVector, Vector3};
 use phorce_dynamics::algorithms::{ReferenceFrame, crba, frame_jacobian};
 use phorce_dynamics::{FlexibleJointModel, FrameId, JointAllocator, RobotData, RobotModel};
+
+use phorce_core::integrators::Kick;
 
 use super::diagram::Integrator;
 
@@ -222,11 +227,15 @@ fn largest_stable_step(fastest: Complex<f64>, stable: impl Fn(f64) -> bool) -> S
     StepLimit { h_max: lo, fastest }
 }
 
-/// The spectral radius of the splitting's step map `S(h)` on the contact mode `(ω², c)`.
+/// The spectral radius of the splitting's step map `S(h)` on the contact mode `(ω², c)`,
+/// with the runner's kick (the default [`Kick`]).
 fn split_radius(omega2: f64, c: f64, h: f64) -> f64 {
-    let z = -c * h;
-    let r = 1.0 + z * (1.0 + z * (0.5 + z * (1.0 / 6.0 + z / 24.0)));
-    let phi = 1.0 + z * (0.5 + z * (1.0 / 6.0 + z / 24.0));
+    split_radius_with(Kick::default(), omega2, c, h)
+}
+
+/// [`split_radius`] with the kick `kick`.
+fn split_radius_with(kick: Kick, omega2: f64, c: f64, h: f64) -> f64 {
+    let (r, phi) = kick.amplification(-c * h);
     // One split step of (x₀, ẋ₀), column by column (see the module's documentation).
     let step = |x0: f64, v0: f64| {
         let a0 = -omega2 * x0 - c * v0;
@@ -457,12 +466,17 @@ mod tests {
 
     #[test]
     fn the_split_region_has_its_known_edges() {
-        // Undamped: the Störmer–Verlet bound hω = 2; pure damping: RK4's real edge.
-        assert!(split_radius(1.0, 0.0, 1.99) <= 1.0 + 1e-12);
-        assert!(split_radius(1.0, 0.0, 2.01) > 1.0);
+        // Undamped: the Störmer–Verlet bound hω = 2, whatever the kick (it sees no damping).
+        for kick in [Kick::Heun, Kick::Rk4] {
+            assert!(split_radius_with(kick, 1.0, 0.0, 1.99) <= 1.0 + 1e-12);
+            assert!(split_radius_with(kick, 1.0, 0.0, 2.01) > 1.0);
+        }
         // Without stiffness the velocity's factor is 1 − (z/2)(1 + R(−z)), z = ch, which
-        // reaches −1 at z(1 + R(−z)) = 4: between 2.46 (3.96) and 2.48 (4.04).
-        assert!(split_radius(0.0, 1.0, 2.46) <= 1.0 + 1e-12);
-        assert!(split_radius(0.0, 1.0, 2.48) > 1.0);
+        // reaches −1 at z(1 + R(−z)) = 4: for Heun's R(−z) = 1 − z + z²/2 at z = 2 exactly
+        // (z(1 + R) − 4 = (z − 2)(z²/2 + 2)); for RK4's between 2.46 (3.96) and 2.48 (4.04).
+        assert!(split_radius(0.0, 1.0, 1.99) <= 1.0 + 1e-12);
+        assert!(split_radius(0.0, 1.0, 2.01) > 1.0);
+        assert!(split_radius_with(Kick::Rk4, 0.0, 1.0, 2.46) <= 1.0 + 1e-12);
+        assert!(split_radius_with(Kick::Rk4, 0.0, 1.0, 2.48) > 1.0);
     }
 }

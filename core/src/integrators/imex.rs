@@ -1,5 +1,5 @@
 //! The IMEX Strang splitting: the stiff linear part implicit (L-stable SDIRK2), the rest by an
-//! explicit RK4 kick.
+//! explicit kick ([`Kick`]: Heun's method by default, or RK4).
 
 use crate::block::{Block, LinearPart, Workspace, port_values_len};
 use crate::error::CoreError;
@@ -8,7 +8,7 @@ use crate::ledger::{EnergyLedger, LedgerRow};
 use core::num::NonZeroUsize;
 
 use super::sparse_lu::SparseLu;
-use super::{Integrator, Rk4};
+use super::{Integrator, Kick, Rk4};
 
 /// `γ = 1 − 1/√2` of the two-stage L-stable SDIRK (Alexander 1977).
 const GAMMA: f64 = 1.0 - core::f64::consts::FRAC_1_SQRT_2;
@@ -35,8 +35,8 @@ const GAMMA: f64 = 1.0 - core::f64::consts::FRAC_1_SQRT_2;
 /// (exact for inputs that enter linearly, as a motor's torque does), which saves the
 /// step's one evaluation at a new configuration. `f_B` keeps its Jacobian `∂f − L`, so the
 /// kick's stability does not change; its value grows by the expansion's remainder,
-/// `O(|x₀ − x_lin|²)` (paper-sim-a at 1 ms, `tests/imex.rs`: 1.846 µm and 1.016 mN from RK4
-/// against 1.851 µm and 1.018 mN with `f(x₀)` evaluated).
+/// `O(|x₀ − x_lin|²)` (paper-sim-a at 1 ms with the RK4 kick, `tests/imex.rs`: 1.846 µm and
+/// 1.016 mN from RK4 at 50 µs against 1.851 µm and 1.018 mN with `f(x₀)` evaluated).
 ///
 /// `A` is affine: the stiff linear dynamics driven by everything else held at its value at
 /// `x₀` (`f₀`; for the flexible-joint robot: joint springs and dampers
@@ -47,14 +47,16 @@ const GAMMA: f64 = 1.0 - core::f64::consts::FRAC_1_SQRT_2;
 /// ODEs II*, sec. IV.6), `γ = 1 − 1/√2`, whose two stages share one LU factorisation of
 /// `I − (h/2)γL`, used by both half-steps. `B` is the
 /// remainder, small where `L` is the true stiff Jacobian (the change of the non-stiff forces
-/// over the step); it is integrated by one classical RK4 step ([`Rk4`]). Strang splitting is
+/// over the step); it is integrated by one step of an explicit Runge–Kutta method, the kick
+/// ([`Kick`]: Heun's second-order method by default, two field evaluations; classical RK4,
+/// four, with [`Imex::with_kick`]). Strang splitting is
 /// second order (Strang, "On the construction and comparison of difference schemes", *SIAM
 /// J. Numer. Anal.* 5, 1968; Hairer, Lubich & Wanner, *Geometric Numerical Integration*,
 /// 2006, sec. II.5), and so is the step.
 ///
 /// In the rows that the blocks declare exact ([`Block::exact_linear_rows`]: positions whose
 /// rate is a velocity, `q̇ = v`), `f_B` is zero identically; the kick holds them rather than
-/// integrate the round-off of `f − f₀ − Lδ`, so its four stages see one configuration, bit
+/// integrate the round-off of `f − f₀ − Lδ`, so its stages see one configuration, bit
 /// for bit, and a workspace keyed on it reuses what it computed at the first stage (a
 /// robot's placements, articulated inertias and contact Jacobian).
 ///
@@ -74,8 +76,8 @@ const GAMMA: f64 = 1.0 - core::f64::consts::FRAC_1_SQRT_2;
 /// ledger rows of the blocks that declare a linear part, in proportion to the dissipation
 /// their rows show at the kick's stages (all to the first such row when those are zero).
 /// The ports' supplied powers and the dissipation of the other blocks are booked at the
-/// kick's RK4 stages with RK4's weights (the kick's stages sit at the step's midpoint
-/// positions: a second-order quadrature). The ledger's residual is then the splitting
+/// kick's stages with the kick's weights (the stages sit at the step's midpoint positions:
+/// a quadrature of second order at least). The ledger's residual is then the splitting
 /// error, not the implicit part's.
 ///
 /// A system that declares no linear part is integrated by [`Rk4`].
@@ -168,6 +170,8 @@ pub struct Imex {
     kick: Option<EnergyLedger>,
     linear_rows: Vec<bool>,
     explicit: Rk4,
+    /// The kick's method.
+    kick_method: Kick,
     /// Every how many steps the linear part is formed and factored.
     reuse: Reuse,
     /// The steps the current linear part and factorisation have served, and the step they
@@ -196,7 +200,7 @@ impl Imex {
     /// The split `f = f_A + f_B` is exact for any `L` (and any `f₀`, see the type's docs), so the method stays second order and a static equilibrium stays an exact
     /// fixed point; what a lagged `L` changes is the size of `f_B`, which now also holds
     /// `(L(x₀) − L_lag) δ`, the change of the stiff Jacobian since it was formed. That term
-    /// enters the kick's RK4, whose stability and error it must not dominate: for a
+    /// enters the kick, whose stability and error it must not dominate: for a
     /// mechanical diagram `L` changes with the configuration (`M(q)⁻¹`), by a relative
     /// `O(|q̇| h · steps)` over the reuse. `L` and `Q` are lagged together, so each implicit
     /// substep is still passive in the storage it books, and the books stay exact to
@@ -224,6 +228,25 @@ impl Imex {
     /// Every how many steps the linear part is formed ([`Self::with_reuse`]; 1 by default).
     pub fn reuse(&self) -> usize {
         self.reuse.0.get()
+    }
+
+    /// Integrates the kick `B(h)` by `kick` ([`Kick::Heun`] by default).
+    ///
+    /// # Example
+    /// ```
+    /// use phorce_core::integrators::{Imex, Kick};
+    /// let imex = Imex::default().with_kick(Kick::Rk4);
+    /// assert_eq!(imex.kick(), Kick::Rk4);
+    /// ```
+    #[must_use]
+    pub fn with_kick(mut self, kick: Kick) -> Self {
+        self.kick_method = kick;
+        self
+    }
+
+    /// The kick's method ([`Self::with_kick`]).
+    pub fn kick(&self) -> Kick {
+        self.kick_method
     }
 
     /// Forms the linear part at `(t, x)` into `part` (`L` and `Q`), grows their structures
@@ -460,17 +483,17 @@ impl Integrator for Imex {
         }
         self.delta.fill(0.0);
         let mut implicit = self.half(dt, book);
-        // The kick: RK4 on f_B from the half-step's state.
-        const C: [f64; 4] = [0.0, 0.5, 0.5, 1.0];
-        const W: [f64; 4] = [1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0];
+        // The kick on f_B from the half-step's state: stage s at base + c_s h k_{s−1}.
+        let (c, w) = self.kick_method.tableau();
+        let last = c.len() - 1;
         self.base.copy_from_slice(&self.delta);
         self.acc.fill(0.0);
         let mut kick = self.kick.take();
-        for s in 0..4 {
-            let ch = C[s] * h;
+        for s in 0..=last {
+            let ch = c[s] * h;
             // The stage's state; from the second stage on, the last stage's slope enters
             // the weighted sum (`acc`, in the order of the stages).
-            let prev = s.checked_sub(1).map(|p| W[p]);
+            let prev = s.checked_sub(1).map(|p| w[p]);
             for (((d, z), b), ((k, x0), a)) in self
                 .delta
                 .iter_mut()
@@ -484,7 +507,7 @@ impl Integrator for Imex {
                 *d = b + ch * k;
                 *z = x0 + *d;
             }
-            let ts = t + C[s] * h;
+            let ts = t + c[s] * h;
             match (book, kick.as_mut()) {
                 (true, Some(l)) => {
                     system.derivative_observed_in(
@@ -492,7 +515,7 @@ impl Integrator for Imex {
                         &self.z,
                         u,
                         &mut self.fx,
-                        W[s] * h,
+                        w[s] * h,
                         scratch,
                         l.rows_mut(),
                         0,
@@ -531,7 +554,7 @@ impl Integrator for Imex {
             .zip(&self.base)
             .zip(self.acc.iter_mut().zip(self.k.iter_mut()))
         {
-            *a += W[3] * *k;
+            *a += w[last] * *k;
             *d = b + h * *a;
             *k = 0.0;
         }

@@ -5,7 +5,7 @@
 //! | [`Rk4`] | 4 | drifts at order 4 (`O(h⁴)` per unit time) |
 //! | [`SemiImplicitEuler`] | 1 | symplectic for separable mechanical systems: bounded energy error, no drift |
 //! | [`ImplicitMidpoint`] | 2 | discrete energy balance to round-off for quadratic storage |
-//! | [`Imex`] | 2 | Strang splitting: the declared stiff linear part by L-stable SDIRK2 (its dissipation booked exactly), the rest by RK4 |
+//! | [`Imex`] | 2 | Strang splitting: the declared stiff linear part by L-stable SDIRK2 (its dissipation booked exactly), the rest by an explicit kick ([`Kick`]: Heun by default, or RK4) |
 //!
 //! The input `u` is held constant over a step (zero-order hold). Each integrator books the
 //! supplied and dissipated energies into the ledger rows by calling [`Block::observe_in`] at its
@@ -19,6 +19,7 @@
 //! evaluation; a step allocates nothing.
 
 mod imex;
+mod kick;
 mod lu;
 mod midpoint;
 mod rk4;
@@ -26,6 +27,7 @@ mod sparse_lu;
 mod symplectic;
 
 pub use imex::Imex;
+pub use kick::Kick;
 pub use midpoint::ImplicitMidpoint;
 pub use rk4::Rk4;
 pub use symplectic::SemiImplicitEuler;
