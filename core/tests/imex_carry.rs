@@ -11,13 +11,10 @@ use std::sync::OnceLock;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use phorce_core::block::{Block, LinearPart, Workspace, observe_scratch_len};
-use phorce_core::diagram::{Diagram, DiagramBuilder};
+use phorce_core::diagram::Diagram;
 use phorce_core::integrators::{Imex, Integrator, Kick, Rk4};
-use phorce_core::port::{Causality, PortDef, PortSpec, Scalar};
-use phorce_core::primitives::{Damper, EffortSource, Spring};
+use phorce_core::port::{Causality, PortSpec, Scalar};
 use phorce_core::simulation::Simulation;
-
-use common::PositionMass;
 
 /// A unit mass on a spring `k` and a damper `c`, pushed by the force at its port: state
 /// `(p, v)`, `ṗ = v`, `v̇ = −k p − c v + u`, `y = v`. Its declared linear part is the whole
@@ -165,26 +162,7 @@ fn the_carried_f0_of_a_linear_system_is_f_of_x0() {
 /// (the carry is exercised).
 #[test]
 fn carrying_f0_keeps_second_order_on_a_nonlinear_system() {
-    let nonlinear = || {
-        let mut b = DiagramBuilder::new();
-        let mass = b.add("mass", PositionMass::new(1.0));
-        let spring = b.add("spring", Spring::scalar(9.0));
-        let damper = b.add("damper", Damper::scalar(0.4));
-        let force = b.add(
-            "force",
-            EffortSource::<Scalar, _>::new(1, |t, y: &mut [f64]| y[0] = t.sin()),
-        );
-        b.one_junction(
-            "j",
-            &[
-                mass.port(PortDef::<_, Scalar>::new(0)),
-                spring.port(Spring::PORT),
-                damper.port(Damper::PORT),
-                force.port(PortDef::<_, Scalar>::new(0)),
-            ],
-        );
-        b.build().unwrap()
-    };
+    let nonlinear = || common::position_mass_on_spring(9.0, 0.4, f64::sin).0;
     let x0 = [0.6, 0.0, 0.2];
     let reference = {
         let mut sim = Simulation::new(nonlinear(), Rk4::default(), 0.05 / 64.0, &x0).unwrap();

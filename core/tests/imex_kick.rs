@@ -3,35 +3,16 @@
 
 mod common;
 
-use common::PositionMass;
+use common::position_mass_on_spring;
 
-use phorce_core::diagram::{Diagram, DiagramBuilder};
+use phorce_core::diagram::Diagram;
 use phorce_core::integrators::{Imex, Kick, Rk4};
-use phorce_core::port::{PortDef, Scalar};
-use phorce_core::primitives::{Damper, EffortSource, Spring};
 use phorce_core::simulation::Simulation;
 
 /// The position mass (`μ(p) = 1 + p²`, its declared `B = 1/μ(p)` lagged between formations)
 /// on a spring (`k = 400`, in the implicit part) and a damper, driven by `sin 3t`.
 fn plant() -> Diagram {
-    let mut b = DiagramBuilder::new();
-    let mass = b.add("mass", PositionMass::new(1.0));
-    let spring = b.add("spring", Spring::scalar(400.0));
-    let damper = b.add("damper", Damper::scalar(0.4));
-    let force = b.add(
-        "force",
-        EffortSource::<Scalar, _>::new(1, |t, y: &mut [f64]| y[0] = (3.0 * t).sin()),
-    );
-    b.one_junction(
-        "j",
-        &[
-            mass.port(PortDef::<_, Scalar>::new(0)),
-            spring.port(Spring::PORT),
-            damper.port(Damper::PORT),
-            force.port(PortDef::<_, Scalar>::new(0)),
-        ],
-    );
-    b.build().unwrap()
+    position_mass_on_spring(400.0, 0.4, |t| (3.0 * t).sin()).0
 }
 
 /// At `t = 2 s` from `p = 0.5` against RK4 at `h/64` of the coarsest step (an independent

@@ -5,10 +5,9 @@
 
 mod common;
 
-use common::PositionMass;
+use common::position_mass_on_spring;
 use core::num::NonZeroUsize;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::Ordering;
 
 use phorce_core::block::{Block, Workspace, observe_scratch_len, port_values_len};
 use phorce_core::diagram::{Diagram, DiagramBuilder};
@@ -19,33 +18,6 @@ use phorce_core::simulation::Simulation;
 
 fn reuse(k: usize) -> NonZeroUsize {
     NonZeroUsize::new(k).expect("positive")
-}
-
-/// The position mass (`common::PositionMass`, `μ(x) = 1 + x²`: its declared `B = 1/μ(x)`
-/// changes with the state, so a reused one is lagged) on a 1-junction with a spring `k`, a
-/// damper `c` and a force `f(t)`;
-/// the counter of its linear part's evaluations.
-fn nonlinear(k: f64, c: f64, f: fn(f64) -> f64) -> (Diagram, Arc<AtomicUsize>) {
-    let mass = PositionMass::new(1.0);
-    let formed = Arc::clone(&mass.formed);
-    let mut b = DiagramBuilder::new();
-    let mass = b.add("mass", mass);
-    let spring = b.add("spring", Spring::scalar(k));
-    let damper = b.add("damper", Damper::scalar(c));
-    let force = b.add(
-        "force",
-        EffortSource::<Scalar, _>::new(1, move |t, y: &mut [f64]| y[0] = f(t)),
-    );
-    b.one_junction(
-        "j",
-        &[
-            mass.port(PortDef::<_, Scalar>::new(0)),
-            spring.port(Spring::PORT),
-            damper.port(Damper::PORT),
-            force.port(PortDef::<_, Scalar>::new(0)),
-        ],
-    );
-    (b.build().expect("the diagram builds"), formed)
 }
 
 /// One step of `imex` at `(t, h)` on `d`, outside a simulation (so that `h` can change).
@@ -60,7 +32,7 @@ fn step(imex: &mut Imex, d: &Diagram, t: f64, h: f64, x: &mut [f64], ws: &mut Wo
 /// another size forms it anew, and so does the first step back at the old size.
 #[test]
 fn the_linear_part_is_formed_every_k_steps_and_for_each_new_step_size() {
-    let (d, formed) = nonlinear(4.0, 0.3, |t| t.sin());
+    let (d, formed) = position_mass_on_spring(4.0, 0.3, |t| t.sin());
     let mut imex = Imex::default().with_reuse(reuse(3));
     imex.prepare(&d);
     let mut ws = d.workspace();
@@ -139,13 +111,13 @@ fn a_lagged_linear_part_keeps_second_order_and_the_fresh_accuracy() {
     let (k, c) = (9.0, 0.4);
     let x0 = [0.6, 0.0, 0.2];
     let reference = {
-        let (d, _) = nonlinear(k, c, f64::sin);
+        let (d, _) = position_mass_on_spring(k, c, f64::sin);
         let mut sim = Simulation::new(d, Rk4::default(), 0.05 / 64.0, &x0).unwrap();
         sim.run_for(4.0).unwrap();
         sim.state().to_vec()
     };
     let error = |h: f64, k_reuse: usize| {
-        let (d, _) = nonlinear(k, c, f64::sin);
+        let (d, _) = position_mass_on_spring(k, c, f64::sin);
         let mut sim =
             Simulation::new(d, Imex::default().with_reuse(reuse(k_reuse)), h, &x0).unwrap();
         sim.run_for(4.0).unwrap();
@@ -175,7 +147,7 @@ fn a_lagged_linear_part_keeps_second_order_and_the_fresh_accuracy() {
 /// a thousand stiff steps leave the state bit for bit where it was.
 #[test]
 fn a_static_equilibrium_stays_put_under_reuse() {
-    let (d, formed) = nonlinear(4.0, 0.5, |_| 2.0);
+    let (d, formed) = position_mass_on_spring(4.0, 0.5, |_| 2.0);
     let x0 = [0.3, 0.0, 0.5];
     let mut sim = Simulation::new(d, Imex::default().with_reuse(reuse(5)), 10.0, &x0).unwrap();
     for _ in 0..1000 {
@@ -193,7 +165,7 @@ fn a_static_equilibrium_stays_put_under_reuse() {
 #[test]
 fn a_reused_stiff_linear_part_stays_implicit() {
     let k = 1e8;
-    let (d, _) = nonlinear(k, 50.0, |_| 2.0);
+    let (d, _) = position_mass_on_spring(k, 50.0, |_| 2.0);
     let x0 = [0.2, 0.0, 1e-6];
     let mut sim = Simulation::new(d, Imex::default().with_reuse(reuse(4)), 0.1, &x0).unwrap();
     for _ in 0..200 {

@@ -131,3 +131,40 @@ impl phorce_core::block::Block for PositionMass {
         rows[0] = true;
     }
 }
+
+/// A [`PositionMass`] of `m = 1` (`μ(x) = 1 + x²`: its declared `B = 1/μ(x)` changes with the
+/// state, so a reused one is lagged) on a 1-junction with a spring `k`, a damper `c` and a
+/// force `f(t)`; the counter of its linear part's evaluations. State: the mass's position and
+/// velocity, the spring's deflection.
+pub fn position_mass_on_spring(
+    k: f64,
+    c: f64,
+    f: fn(f64) -> f64,
+) -> (
+    phorce_core::diagram::Diagram,
+    std::sync::Arc<std::sync::atomic::AtomicUsize>,
+) {
+    use phorce_core::diagram::DiagramBuilder;
+    use phorce_core::port::PortDef;
+    use phorce_core::primitives::{Damper, EffortSource, Spring};
+    let mass = PositionMass::new(1.0);
+    let formed = std::sync::Arc::clone(&mass.formed);
+    let mut b = DiagramBuilder::new();
+    let mass = b.add("mass", mass);
+    let spring = b.add("spring", Spring::scalar(k));
+    let damper = b.add("damper", Damper::scalar(c));
+    let force = b.add(
+        "force",
+        EffortSource::<Scalar, _>::new(1, move |t, y: &mut [f64]| y[0] = f(t)),
+    );
+    b.one_junction(
+        "j",
+        &[
+            mass.port(PortDef::<_, Scalar>::new(0)),
+            spring.port(Spring::PORT),
+            damper.port(Damper::PORT),
+            force.port(PortDef::<_, Scalar>::new(0)),
+        ],
+    );
+    (b.build().expect("the diagram builds"), formed)
+}
