@@ -936,6 +936,97 @@ fn a_diagram_declares_its_parts_exact_rows() {
     }
 }
 
+/// When every column of the parts with a constant linear part is kept (or zero), a
+/// composition does not re-evaluate those parts' matrices: a stiffening spring (its own `C`
+/// changes, so its column is not kept) on a constant conductance beside a constant spring on
+/// a constant conductance (kept). Composed again and again with one workspace, each time from
+/// scratch filled with NaN (so that a matrix read without being written shows), the part is
+/// the fresh composition's bit for bit and the closed forms `−k₃(1 + 3x₃²)/c₃` and
+/// `−k₄/c₄`.
+#[test]
+fn a_composition_with_every_constant_column_kept_skips_the_constant_parts() {
+    use phorce_core::port::PortDef;
+    let (k3, c3, k4, c4) = (7.0, 0.5, 2.0, 8.0);
+    let mut b = DiagramBuilder::new();
+    let s3 = b.add(
+        "spring-3",
+        ConstSpring {
+            k: k3,
+            constant: false,
+        },
+    );
+    let g3 = b.add(
+        "conductance-3",
+        Conductance {
+            c: c3,
+            constant: true,
+        },
+    );
+    b.feedback(
+        "loop-3",
+        s3.port(PortDef::<_, Scalar>::new(0)),
+        g3.port(PortDef::<_, Scalar>::new(0)),
+    );
+    let s4 = b.add(
+        "spring-4",
+        ConstSpring {
+            k: k4,
+            constant: true,
+        },
+    );
+    let g4 = b.add(
+        "conductance-4",
+        Conductance {
+            c: c4,
+            constant: true,
+        },
+    );
+    b.feedback(
+        "loop-4",
+        s4.port(PortDef::<_, Scalar>::new(0)),
+        g4.port(PortDef::<_, Scalar>::new(0)),
+    );
+    let d = b.build().unwrap();
+    let nx = d.state_dim();
+    assert_eq!(
+        nx, 4,
+        "the springs' elongations and the conductances' coefficients"
+    );
+    let compose = |x: &[f64], ws: &mut Workspace| {
+        let mut part = vec![0.0; LinearPart::len(nx, 0)];
+        let mut scratch = vec![f64::NAN; d.linear_scratch_len()];
+        d.linear_state_part(
+            0.0,
+            x,
+            LinearPart::split(&mut part, nx, 0),
+            &mut scratch,
+            ws,
+        );
+        let q = part.split_off(part.len() - nx * nx);
+        part.truncate(nx * nx);
+        part.extend(q);
+        part
+    };
+    let mut kept = d.workspace();
+    for x3 in [0.1, -0.4, 0.7, 0.2] {
+        let x = [x3, 0.0, 0.3, 0.0];
+        let a = compose(&x, &mut kept);
+        let bits = |v: &[f64]| v.iter().map(|e| e.to_bits()).collect::<Vec<_>>();
+        assert_eq!(
+            bits(&a),
+            bits(&compose(&x, &mut d.workspace())),
+            "x₃ = {x3}"
+        );
+        let want3 = -k3 * (1.0 + 3.0 * x3 * x3) / c3;
+        assert!(
+            (a[0] - want3).abs() <= 1e-15 * want3.abs(),
+            "x₃ = {x3}: {} vs {want3}",
+            a[0]
+        );
+        assert_eq!(a[2 * nx + 2], -k4 / c4, "x₃ = {x3}");
+    }
+}
+
 /// A diagram's linear part is constant when every declaring part's is and no element is a
 /// two-port (even a constant transformer counts, conservatively): constant springs on constant conductances (with a part that declares none
 /// beside them) are; a stiffening spring, or a transformer, makes it not.

@@ -55,3 +55,11 @@ fn either_kick_keeps_the_splitting_second_order() {
     }
     assert_ne!(run(Kick::Heun, 0.005), run(Kick::Rk4, 0.005));
 }
+
+/// The kick an integrator was given is the one it reports, and the default is Heun's.
+#[test]
+fn the_kick_is_the_one_given() {
+    assert_eq!(Imex::default().kick(), Kick::Heun);
+    assert_eq!(Imex::default().with_kick(Kick::Rk4).kick(), Kick::Rk4);
+    assert_eq!(Imex::default().with_kick(Kick::Heun).kick(), Kick::Heun);
+}

@@ -772,7 +772,8 @@ fn a_repeated_configuration_reuses_the_workspace_bit_for_bit() {
 /// to the next, is the one a fresh workspace composes, bit for bit, at states that differ in
 /// every coordinate (so the links' `M(q)⁻¹`, whose rows are recomputed from the kept inputs,
 /// and the contact Jacobian change); with and without the exported input's columns (`A` and
-/// `Q`, then the whole part).
+/// `Q`, then the whole part, whose input columns are kept too); and the input's columns
+/// (`B`, `C`, `D`) against their closed forms.
 #[test]
 fn the_kept_linear_columns_give_a_fresh_composition_bit_for_bit() {
     use phorce_core::block::{LinearPart, Workspace};
@@ -818,6 +819,30 @@ fn the_kept_linear_columns_give_a_fresh_composition_bit_for_bit() {
                 "state {k}, inputs {inputs}"
             );
         }
+    }
+    // The exported input's columns, from the kept workspace and from a fresh one, against
+    // their closed forms: the motor torque drives only the rotors, `∂θ̈/∂τ_m = B_m⁻¹`
+    // (`B`), the port returns the rotors' velocities (`C`), no feedthrough (`D = 0`).
+    let inertia = flexible().motor_inertia().clone();
+    for ws in [&mut kept, &mut d.workspace()] {
+        let bits = compose(&state(0.3), ws, true);
+        let part: Vec<f64> = bits.iter().map(|b| f64::from_bits(*b)).collect();
+        let (b, rest) = part[nx * nx..].split_at(nx * nu);
+        let (c, rest) = rest.split_at(nu * nx);
+        let dm = &rest[..nu * nu];
+        for j in 0..nu {
+            for i in 0..nx {
+                let want = if i == 28 + j { 1.0 / inertia[j] } else { 0.0 };
+                assert_eq!(b[j * nx + i], want, "B[{i}, {j}]");
+            }
+        }
+        for j in 0..nx {
+            for i in 0..nu {
+                let want = if j == 28 + i { 1.0 } else { 0.0 };
+                assert_eq!(c[j * nu + i], want, "C[{i}, {j}]");
+            }
+        }
+        assert!(dm.iter().all(|v| *v == 0.0), "D = 0");
     }
 }
 

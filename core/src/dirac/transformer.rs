@@ -118,3 +118,42 @@ fn resolve_columns<const N: usize>(
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::SplitMix64;
+    use nalgebra::{DMatrix, DVector};
+
+    /// `u_a = T y_b` and `u_b = −Tᵀ y_a` against nalgebra's products of the same column-major
+    /// `T`, for a Cartesian `a` (`na = 6`, the compile-time columns) and other sizes (the
+    /// general loops), with entries of both signs: the same sums to round-off (1e-15
+    /// relative to the terms' magnitudes).
+    #[test]
+    fn a_two_port_resolves_to_t_y_b_and_minus_t_transpose_y_a() {
+        let mut rng = SplitMix64::new(11);
+        for (na, nb) in [(6, 7), (6, 1), (2, 7), (3, 3), (1, 6)] {
+            let t: Vec<f64> = (0..na * nb).map(|_| rng.uniform(-2.0, 2.0)).collect();
+            let y_a: Vec<f64> = (0..na).map(|_| rng.uniform(-1.0, 1.0)).collect();
+            let y_b: Vec<f64> = (0..nb).map(|_| rng.uniform(-1.0, 1.0)).collect();
+            let tm = DMatrix::from_column_slice(na, nb, &t);
+            let want_a = &tm * DVector::from_column_slice(&y_b);
+            let want_b = -(tm.transpose() * DVector::from_column_slice(&y_a));
+            // NaN: every value of u must be written.
+            let mut u_a = vec![f64::NAN; na];
+            resolve_two_port(&t, na, nb, 0, &y_a, &y_b, &mut u_a);
+            let mut u_b = vec![f64::NAN; nb];
+            resolve_two_port(&t, na, nb, 1, &y_a, &y_b, &mut u_b);
+            for (got, want) in u_a
+                .iter()
+                .zip(want_a.iter())
+                .chain(u_b.iter().zip(want_b.iter()))
+            {
+                assert!(
+                    (got - want).abs() <= 1e-15 * (nb.max(na) as f64) * 2.0,
+                    "na = {na}, nb = {nb}: {got} vs {want}"
+                );
+            }
+        }
+    }
+}
