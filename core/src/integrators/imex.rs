@@ -29,8 +29,8 @@ const GAMMA: f64 = 1.0 - core::f64::consts::FRAC_1_SQRT_2;
 /// both frozen over the step. The split is exact for any `f₀`: `f₀ = f(x₀)` at the first
 /// step (and whenever a step does not start where the last one ended, or has another size);
 /// otherwise it is carried from the last step's kick, whose final stage evaluated the field
-/// at `x_lin` (the step's positions, its velocities after the kick's third stage) with the
-/// inputs `u'` it was given: `f₀ = f(x_lin, u') + L(x₀ − x_lin) + B(u − u')`, the field's
+/// at `x_lin` (that stage's state: the step's positions, the velocities of the kick's
+/// previous slope) with the inputs `u'` it was given: `f₀ = f(x_lin, u') + L(x₀ − x_lin) + B(u − u')`, the field's
 /// first-order expansion about that point with the linear part's `B` for the new inputs
 /// (exact for inputs that enter linearly, as a motor's torque does), which saves the
 /// step's one evaluation at a new configuration. `f_B` keeps its Jacobian `∂f − L`, so the
@@ -197,8 +197,8 @@ impl Imex {
     /// W-methods, and Drake's `ImplicitIntegrator::set_reuse`).
     ///
     /// # Math
-    /// The split `f = f_A + f_B` is exact for any `L` (and any `f₀`, see the type's docs), so the method stays second order and a static equilibrium stays an exact
-    /// fixed point; what a lagged `L` changes is the size of `f_B`, which now also holds
+    /// The split `f = f_A + f_B` is exact for any `L` (and any `f₀`, see the type's docs), so
+    /// the method stays second order and a static equilibrium stays an exact fixed point; what a lagged `L` changes is the size of `f_B`, which now also holds
     /// `(L(x₀) − L_lag) δ`, the change of the stiff Jacobian since it was formed. That term
     /// enters the kick, whose stability and error it must not dominate: for a
     /// mechanical diagram `L` changes with the configuration (`M(q)⁻¹`), by a relative
