@@ -749,6 +749,26 @@ impl Block for Conductance {
     }
 }
 
+/// `A` then `Q` of `d`'s linear part at `x` (its state columns, [`Block::linear_state_part`],
+/// whose `B`, `C` and `D` are scratch), composed with `ws` from scratch filled with NaN: a
+/// composition that read scratch it did not write would show it.
+fn state_part(d: &Diagram, x: &[f64], ws: &mut Workspace) -> Vec<f64> {
+    let nx = d.state_dim();
+    let mut part = vec![0.0; LinearPart::len(nx, 0)];
+    let mut scratch = vec![f64::NAN; d.linear_scratch_len()];
+    d.linear_state_part(
+        0.0,
+        x,
+        LinearPart::split(&mut part, nx, 0),
+        &mut scratch,
+        ws,
+    );
+    let q = part.split_off(part.len() - nx * nx);
+    part.truncate(nx * nx);
+    part.extend(q);
+    part
+}
+
 /// The unit columns a diagram's workspace keeps from one composition of the linear part to
 /// the next give, at every state, the composition of a fresh workspace bit for bit, and the
 /// closed forms: spring 1 on a conductance whose coefficient is a state (`ẋ₁ = −k₁x₁/(c₁(1 +
@@ -842,23 +862,7 @@ fn the_kept_columns_of_the_linear_part_are_those_of_a_fresh_composition() {
         "a constant part: the diagram keeps columns"
     );
     let nx = d.state_dim();
-    let compose = |x: &[f64], ws: &mut Workspace| {
-        let mut part = vec![0.0; LinearPart::len(nx, 0)];
-        // NaN: a composition that read scratch it did not write would show it.
-        let mut scratch = vec![f64::NAN; d.linear_scratch_len()];
-        d.linear_state_part(
-            0.0,
-            x,
-            LinearPart::split(&mut part, nx, 0),
-            &mut scratch,
-            ws,
-        );
-        // A and Q (B, C and D are its scratch).
-        let q = part.split_off(part.len() - nx * nx);
-        part.truncate(nx * nx);
-        part.extend(q);
-        part
-    };
+    let compose = |x: &[f64], ws: &mut Workspace| state_part(&d, x, ws);
     let mut kept = d.workspace();
     for z in [0.0, 0.5, -1.5, 2.0] {
         // State (x₁, z, x₂, x₃, ·, x₄, ·, ·) in the order the parts were added (springs 3 and
@@ -992,21 +996,7 @@ fn a_composition_with_every_constant_column_kept_skips_the_constant_parts() {
         nx, 4,
         "the springs' elongations and the conductances' coefficients"
     );
-    let compose = |x: &[f64], ws: &mut Workspace| {
-        let mut part = vec![0.0; LinearPart::len(nx, 0)];
-        let mut scratch = vec![f64::NAN; d.linear_scratch_len()];
-        d.linear_state_part(
-            0.0,
-            x,
-            LinearPart::split(&mut part, nx, 0),
-            &mut scratch,
-            ws,
-        );
-        let q = part.split_off(part.len() - nx * nx);
-        part.truncate(nx * nx);
-        part.extend(q);
-        part
-    };
+    let compose = |x: &[f64], ws: &mut Workspace| state_part(&d, x, ws);
     let mut kept = d.workspace();
     for x3 in [0.1, -0.4, 0.7, 0.2] {
         let x = [x3, 0.0, 0.3, 0.0];
