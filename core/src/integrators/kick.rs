@@ -4,11 +4,12 @@
 /// of the split field over the step (the kick `B(h)`, at frozen positions).
 ///
 /// Strang splitting is second order when each part is integrated to at least second order
-/// (Hairer, Lubich & Wanner, *Geometric Numerical Integration*, 2006, sec. III.5), so a
-/// second-order kick keeps the step's order; what a higher-order kick buys is a smaller
-/// error of `B` alone, which is `O(h³)` per step either way in the splitting's own error.
-/// Both methods here use only the last stage's slope at each stage (`Y_s = Y₀ + c_s h k_{s−1}`),
-/// which is what [`Kick::tableau`] describes.
+/// (Hairer, Lubich & Wanner, *Geometric Numerical Integration*, 2006, sec. II.5, and
+/// sec. III.5 for the order via the BCH formula), so a second-order kick keeps the step's
+/// order; a higher-order kick only makes the error of `B` alone smaller, while the
+/// splitting's own error stays `O(h³)` per step. Both methods here use only the last
+/// stage's slope at each stage (`Y_s = Y₀ + c_s h k_{s−1}`), which is what
+/// [`Kick::tableau`] describes.
 ///
 /// | kick | stages (field evaluations) | order | real stability edge | imaginary edge |
 /// |---|---|---|---|---|
