@@ -13,33 +13,47 @@ use super::progress::{Job, Progress, duration_text};
 use crate::report;
 use crate::runner::suite;
 use crate::say;
+use crate::scenario::schema::Integrator;
 
-/// Wall seconds per physics step used for the estimate before a run: measured on this
-/// machine, `paper-sim-a` (flexible LWR-III, RK4, 8·10⁴ steps of 50 µs) in 2.9 s on 2 shared
-/// cores, release build.
-pub const SECONDS_PER_STEP: f64 = 3.6e-5;
+/// Wall seconds per physics step used for the estimate before a run, by integrator, measured
+/// on this machine (2 shared cores, release build, the whole job: setup, recording, outputs):
+/// RK4 7.6 µs (`phorce reproduce`: the paper's 29 runs, 3.008e6 steps, mostly of 50 µs, in
+/// 11.4 s on 2 threads), `imex` 14.8 µs (the same with `--set simulation.integrator=imex --set
+/// simulation.physics_step=1e-3`: 1.354e5 steps in 1.0 s on 2 threads, where the runs' setup
+/// weighs more); rounded up.
+pub fn seconds_per_step(integrator: Integrator) -> f64 {
+    match integrator {
+        Integrator::Rk4 => 8e-6,
+        Integrator::Imex => 1.5e-5,
+    }
+}
 /// Runs estimated to take longer than this \[s\] (30 min) start only with `--yes`.
 pub const LONG_RUN_S: f64 = 1800.0;
 /// Runs estimated to take longer than this \[s\] have their estimate printed before they
 /// start.
 pub const ANNOUNCE_S: f64 = 30.0;
 
-/// The physics steps of the whole job, and the estimate of its wall time \[s\] on
-/// `threads` worker threads (no less than its longest run alone).
-pub fn estimate(scenarios: &[Loaded], threads: usize) -> (f64, f64) {
+/// The physics steps of the whole job, the estimate of its wall time \[s\] on `threads`
+/// worker threads (no less than its longest run alone), each run's steps at its integrator's
+/// [`seconds_per_step`], and the mean of those over the job's steps \[s\].
+pub fn estimate(scenarios: &[Loaded], threads: usize) -> (f64, f64, f64) {
     let mut total = 0.0;
+    let mut work = 0.0;
     let mut longest: f64 = 0.0;
     for l in scenarios {
+        let per_step = seconds_per_step(l.file.simulation.integrator);
         for spec in suite::specs(&l.file) {
             let h = spec.physics_step.unwrap_or(l.file.simulation.physics_step);
             let t = spec.duration() + spec.settle_with_impedance.unwrap_or(0.0);
             let steps = t / h;
             total += steps;
-            longest = longest.max(steps);
+            work += steps * per_step;
+            longest = longest.max(steps * per_step);
         }
     }
-    let wall = (total / threads.max(1) as f64).max(longest) * SECONDS_PER_STEP;
-    (total, wall)
+    let wall = (work / threads.max(1) as f64).max(longest);
+    let mean = if total > 0.0 { work / total } else { 0.0 };
+    (total, wall, mean)
 }
 
 /// Runs every run of every scenario in `scenarios` (in parallel on std threads), writes
@@ -62,14 +76,14 @@ pub fn execute(
 ) -> Result<(Vec<(String, Value)>, f64), CliError> {
     report::ensure_writable(out).map_err(CliError::WriteFailed)?;
     let threads = std::thread::available_parallelism().map_or(2, |n| n.get());
-    let (steps, wall) = estimate(scenarios, threads);
+    let (steps, wall, per_step) = estimate(scenarios, threads);
     if wall > LONG_RUN_S && !yes {
         return Err(CliError::BadInput(format!(
             "this job takes {steps:.3e} physics steps, estimated at {} of wall time \
              (~{:.0} µs per step on {threads} thread(s)), more than the {} that starts \
              without asking: pass --yes to start it",
             duration_text(wall),
-            SECONDS_PER_STEP * 1e6,
+            per_step * 1e6,
             duration_text(LONG_RUN_S)
         )));
     }
@@ -78,7 +92,7 @@ pub fn execute(
             std::io::stderr(),
             "estimated wall time {} ({steps:.3e} physics steps, ~{:.0} µs each, {threads} thread(s))",
             duration_text(wall),
-            SECONDS_PER_STEP * 1e6
+            per_step * 1e6
         );
     }
     let start = Instant::now();
@@ -222,4 +236,53 @@ pub fn table(summaries: &[(String, Value)]) -> String {
         }
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::ScenarioFile;
+
+    fn loaded(integrator: Integrator, h: f64) -> Loaded {
+        let mut file = ScenarioFile::from_toml_str(
+            include_str!("../../scenarios/paper-sim-a.toml"),
+            "paper-sim-a.toml",
+        )
+        .unwrap();
+        file.simulation.integrator = integrator;
+        file.simulation.physics_step = h;
+        Loaded {
+            file,
+            source: "paper-sim-a.toml".into(),
+            shown: "paper-sim-a.toml".into(),
+            overrides: Vec::new(),
+        }
+    }
+
+    /// Each run's steps are costed at its own integrator's rate: paper-sim-a's runs under RK4
+    /// at 50 µs and under `imex` at 1 ms, alone and together, on one and on two threads, against
+    /// the steps counted from their durations (the same steps per run as `suite::specs` gives:
+    /// duration / h).
+    #[test]
+    fn the_estimate_weighs_each_run_by_its_integrator() {
+        let rk4 = loaded(Integrator::Rk4, 5e-5);
+        let imex = loaded(Integrator::Imex, 1e-3);
+        let (n_rk4, w_rk4, m_rk4) = estimate(std::slice::from_ref(&rk4), 1);
+        let (n_imex, w_imex, m_imex) = estimate(std::slice::from_ref(&imex), 1);
+        assert!((n_rk4 / n_imex - 20.0).abs() < 1e-9, "{n_rk4} vs {n_imex}");
+        assert!((w_rk4 - n_rk4 * seconds_per_step(Integrator::Rk4)).abs() < 1e-9 * w_rk4);
+        assert!((w_imex - n_imex * seconds_per_step(Integrator::Imex)).abs() < 1e-9 * w_imex);
+        assert_eq!((m_rk4, m_imex), (8e-6, 1.5e-5));
+        let both = [rk4, imex];
+        let (n, w1, m) = estimate(&both, 1);
+        assert!((n - (n_rk4 + n_imex)).abs() < 1e-6);
+        assert!(
+            (w1 - (w_rk4 + w_imex)).abs() < 1e-9 * w1,
+            "one thread: the sum"
+        );
+        assert!((m - w1 / n).abs() < 1e-15, "the mean per step");
+        // Two threads: half the work, but no less than the longest run alone.
+        let (_, w2, _) = estimate(&both, 2);
+        assert!(w2 < w1 && w2 >= 0.5 * w1 - 1e-9, "{w2} of {w1}");
+    }
 }
