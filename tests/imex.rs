@@ -330,6 +330,33 @@ fn the_imex_step_limit_holds_on_a_stiff_wall() {
     assert!(far > 1e3, "{far}");
 }
 
+/// The kick the runner gives `imex` (`stability::imex_kick`): Heun's on paper-sim-a's wall
+/// (no damping in the explicit part), RK4's on the stiff damped wall of
+/// `scenarios/faults/stiff-environment.toml`, where Heun's would damp the contact mode too
+/// little at 1 ms (its impact's peak force came 7 % below RK4 at 50 µs, 13.14 against
+/// 14.16 N). With RK4's kick the peak stays within 1 % of RK4 at 50 µs (measured 0.37 %).
+#[test]
+fn the_kick_is_rk4_s_where_heun_s_would_misjudge_a_damped_contact() {
+    let a = paper_sim_a(Integrator::Imex, 1e-3);
+    assert_eq!(a.metrics.physics_step.imex_kick, Some("heun"));
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios/faults/stiff-environment.toml");
+    let file = ScenarioFile::load(&path).unwrap();
+    let reference = run(&RunSpec::main(&file), &mut |_| {}).unwrap();
+    assert_eq!(reference.metrics.physics_step.imex_kick, None, "RK4");
+    let mut s = file.clone();
+    s.simulation.integrator = Integrator::Imex;
+    s.simulation.physics_step = 1e-3;
+    let o = run(&RunSpec::main(&s), &mut |_| {}).unwrap();
+    assert_eq!(o.metrics.physics_step.imex_kick, Some("rk4"));
+    let (peak, want) = (
+        o.metrics.peak_contact_force_n,
+        reference.metrics.peak_contact_force_n,
+    );
+    println!("peak {peak} N against {want} N");
+    assert!((peak - want).abs() < 0.01 * want, "{peak} vs {want}");
+}
+
 #[test]
 fn the_integrator_is_named_in_kebab_case_and_defaults_to_rk4() {
     let s = ScenarioFile::from_toml_str(PAPER_SIM_A, "paper-sim-a.toml").unwrap();

@@ -187,6 +187,10 @@ impl PushCell {
         }
     }
 
+    fn get(&self) -> Vector3<f64> {
+        Vector3::from_fn(|i, _| f64::from_bits(self.0[i].load(Ordering::Relaxed)))
+    }
+
     fn write(&self, y: &mut [f64]) {
         for (yi, c) in y.iter_mut().zip(&self.0) {
             *yi = f64::from_bits(c.load(Ordering::Relaxed));
@@ -526,6 +530,14 @@ where
         }
     }
 
+    /// Under `imex`, integrates the kick by `kick` ([`Imex::set_kick`]); under RK4 nothing
+    /// changes.
+    pub fn set_imex_kick(&mut self, kick: phorce_core::integrators::Kick) {
+        if let PlantIntegrator::Imex(imex) = self.sim.integrator_mut() {
+            imex.set_kick(kick);
+        }
+    }
+
     /// Whether the joints are flexible.
     pub fn is_flexible(&self) -> bool {
         self.flexible
@@ -614,6 +626,15 @@ where
         let before = self.environment_storage();
         self.active.store(active, Ordering::Relaxed);
         self.external_work += self.environment_storage() - before;
+        self.field_changed();
+    }
+
+    /// Under `imex`, drops the field carried from the last step ([`Imex::field_changed`]):
+    /// the environment or a push changed between steps.
+    fn field_changed(&mut self) {
+        if let PlantIntegrator::Imex(imex) = self.sim.integrator_mut() {
+            imex.field_changed();
+        }
     }
 
     fn environment_pose(&self) -> Isometry3<f64> {
@@ -678,7 +699,10 @@ where
     /// was before the step).
     pub fn step(&mut self, tau_m: &OVector<f64, D>, push: &Vector3<f64>) -> Result<(), CoreError> {
         if let Some(cell) = &self.push {
-            cell.set(push);
+            if cell.get() != *push {
+                cell.set(push);
+                self.field_changed();
+            }
         }
         self.sim.set_input(tau_m.as_slice())?;
         self.sim.step()

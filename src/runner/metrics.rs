@@ -49,6 +49,9 @@ pub(crate) struct Books {
 pub struct StepCheck {
     /// The integrator that ran (`rk4` or `imex`).
     pub integrator: &'static str,
+    /// Under `imex`, the kick's method (`heun` or `rk4`, `runner::stability::imex_kick`);
+    /// `None` under RK4.
+    pub imex_kick: Option<&'static str>,
     /// The step the scenario asked for \[s\].
     pub requested_s: f64,
     /// The largest stable step at `q0`, with the 10 % margin \[s\] (`None` if it could

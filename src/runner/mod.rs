@@ -478,16 +478,20 @@ where
         (env.stiffness, env.damping)
     };
     let integrator = s.simulation.integrator;
-    let limit = stability::step_limit_of_robot(
-        integrator,
-        rigid,
-        flexible,
-        armature,
-        frame,
-        &x.q,
-        contact,
-        Vector3::new(0.0, 0.0, 1.0),
-    );
+    let normal = Vector3::new(0.0, 0.0, 1.0);
+    // Under imex, the kick for the explicit part's contact mode at the requested step, and
+    // the limit with that kick (a subdivided step only makes Heun's error smaller).
+    let mode = match integrator {
+        Integrator::Imex => stability::contact_mode(rigid, armature, frame, &x.q, contact, normal),
+        Integrator::Rk4 => None,
+    };
+    let kick = mode.map(|m| stability::imex_kick(m, requested));
+    let limit = match (mode, kick) {
+        (Some(m), Some(k)) => Some(stability::imex_limit(m, k)),
+        _ => stability::step_limit_of_robot(
+            integrator, rigid, flexible, armature, frame, &x.q, contact, normal,
+        ),
+    };
     let sampled = if has_spring {
         sampled_loop(rigid, flexible, armature, frame, &x.q, gains, period)
     } else {
@@ -537,6 +541,9 @@ where
         integrator,
     )?;
     plant.set_imex_reuse(s.simulation.imex_reuse);
+    if let Some(k) = kick {
+        plant.set_imex_kick(k);
+    }
     let step = metrics::StepCheck {
         requested_s: requested,
         limit_s: limit.as_ref().map(|l| l.h_max),
@@ -546,6 +553,10 @@ where
             Integrator::Rk4 => "rk4",
             Integrator::Imex => "imex",
         },
+        imex_kick: kick.map(|k| match k {
+            phorce_core::integrators::Kick::Rk4 => "rk4",
+            _ => "heun",
+        }),
         sampled_loop_spectral_radius: sampled.as_ref().map(|l| l.spectral_radius),
         sampled_loop_discrete_damping: sampled.as_ref().map(|l| l.discrete_damping),
     };

@@ -29,8 +29,9 @@
 //! (`x += τẋ + τ²a₀/2`, `ẋ += τa₀`, exact for SDIRK2 of order 2), and gives the kick
 //! `B(h)` at frozen position the change `−ω²(x − x₀) − c(ẋ − ẋ₀)`: with `w = ẋ − ẋ₀`,
 //! `w ← R(−ch) w − hφ(−ch) ω²(x − x₀)`, with the kick's stability function `R` and weight
-//! on a constant forcing `φ` (`phorce_core::integrators::Kick::amplification`; the
-//! runner's kick is the default, Heun's method: `R(z) = 1 + z + z²/2`, `φ(z) = 1 + z/2`).
+//! on a constant forcing `φ` (`phorce_core::integrators::Kick::amplification`; Heun's
+//! method, `R(z) = 1 + z + z²/2`, `φ(z) = 1 + z/2`, unless its damping of this mode would be
+//! off by more than [`KICK_DAMPING_TOLERANCE`], then RK4's: [`imex_kick`]).
 //! One step is a linear map `S(h)` of `(x₀, ẋ₀)` (`split_radius`
 //! composes it), and the limit is the largest `h` with spectral radius `ρ(S(m h)) ≤ 1`
 //! (undamped: `hω ≤ 2`, the Störmer–Verlet bound; without stiffness: `ch(1 + R(−ch)) ≤ 4`,
@@ -227,13 +228,8 @@ fn largest_stable_step(fastest: Complex<f64>, stable: impl Fn(f64) -> bool) -> S
     StepLimit { h_max: lo, fastest }
 }
 
-/// The spectral radius of the splitting's step map `S(h)` on the contact mode `(ω², c)`,
-/// with the runner's kick (the default [`Kick`]).
-fn split_radius(omega2: f64, c: f64, h: f64) -> f64 {
-    split_radius_with(Kick::default(), omega2, c, h)
-}
-
-/// [`split_radius`] with the kick `kick`.
+/// The spectral radius of the splitting's step map `S(h)` on the contact mode `(ω², c)`
+/// with the kick `kick`.
 fn split_radius_with(kick: Kick, omega2: f64, c: f64, h: f64) -> f64 {
     let (r, phi) = kick.amplification(-c * h);
     // One split step of (x₀, ẋ₀), column by column (see the module's documentation).
@@ -297,12 +293,55 @@ where
     if integrator == Integrator::Rk4 {
         return rk4_limit(rigid, flexible, armature, frame, q0, contact, normal);
     }
+    let mode = contact_mode(rigid, armature, frame, q0, contact, normal)?;
+    Some(imex_limit(mode, Kick::default()))
+}
+
+/// The explicit part's contact mode under `imex` at `q0`: `(ω², c)` with
+/// `ω² = k_e J_n M⁻¹J_nᵀ`, `c = d_e J_n M⁻¹J_nᵀ` (the module's documentation); `None` for
+/// non-finite data.
+#[allow(clippy::too_many_arguments)]
+pub fn contact_mode<D: Dim>(
+    rigid: &RobotModel<D>,
+    armature: Option<&[f64]>,
+    frame: FrameId,
+    q0: &OVector<f64, D>,
+    contact: (f64, f64),
+    normal: Vector3<f64>,
+) -> Option<(f64, f64)>
+where
+    DefaultAllocator: JointAllocator<D>,
+{
     let (m, jn) = mass_and_normal_jacobian(rigid, armature, frame, q0, normal)?;
     let inv_mass = jn.dot(&m.cholesky()?.solve(&jn));
     let (omega2, c) = (contact.0 * inv_mass, contact.1 * inv_mass);
-    if !(omega2.is_finite() && c.is_finite()) {
-        return None;
+    (omega2.is_finite() && c.is_finite()).then_some((omega2, c))
+}
+
+/// The largest relative error per step of the kick's damping of the contact mode that lets
+/// the runner take Heun's kick: the kick multiplies the contact velocity by `R(−ch)` where
+/// the exact flow gives `e^{−ch}` (the module's documentation).
+pub const KICK_DAMPING_TOLERANCE: f64 = 1e-4;
+
+/// The kick the runner gives `imex` for the contact mode `(ω², c)` at the step `h`: Heun's
+/// (two field evaluations) when its damping factor `R(−ch)` is within
+/// [`KICK_DAMPING_TOLERANCE`] of `e^{−ch}` relative (Heun's error is `(ch)³/6` to leading
+/// order: `ch ≤ 0.084`; an undamped contact, `c = 0`, has none), else RK4's, whose error
+/// there is `(ch)⁵/120` (on a stiff damped wall at 1 ms, Heun's kick put the impact's peak
+/// force 7 % below RK4 at 50 µs, RK4's 0.4 % above: `tests/imex.rs`).
+pub fn imex_kick((_, c): (f64, f64), h: f64) -> Kick {
+    let z = -c * h;
+    let exact = z.exp();
+    let (r, _) = Kick::Heun.amplification(z);
+    if (r - exact).abs() <= KICK_DAMPING_TOLERANCE * exact {
+        Kick::Heun
+    } else {
+        Kick::Rk4
     }
+}
+
+/// The `imex` step limit of the contact mode `(ω², c)` with the kick `kick`.
+pub fn imex_limit((omega2, c): (f64, f64), kick: Kick) -> StepLimit {
     // The roots of λ² + cλ + ω² = 0; the faster one.
     let disc = c * c - 4.0 * omega2;
     let fastest = if disc >= 0.0 {
@@ -310,9 +349,9 @@ where
     } else {
         Complex::new(-0.5 * c, 0.5 * (-disc).sqrt())
     };
-    Some(largest_stable_step(fastest, |h| {
-        split_radius(omega2, c, MARGIN * h) <= 1.0 + 1e-9
-    }))
+    largest_stable_step(fastest, |h| {
+        split_radius_with(kick, omega2, c, MARGIN * h) <= 1.0 + 1e-9
+    })
 }
 
 /// The sampled controller's impedance loop at `q0`: the spectral radius of one controller
@@ -464,6 +503,17 @@ mod tests {
         assert!((l.spectral_radius - 1.0).abs() < 1e-9, "{l:?}");
     }
 
+    /// The runner's kick: Heun's for an undamped contact and for a damping rate whose
+    /// `(ch)³/6` is below the tolerance (`ch = 0.05`: 2.1e-5), RK4's above it (`ch = 0.2`:
+    /// Heun's factor 0.82 against `e^{−0.2}` = 0.8187, 1.6e-3 off).
+    #[test]
+    fn the_kick_is_heun_s_unless_its_contact_damping_would_be_off() {
+        assert_eq!(imex_kick((1e4, 0.0), 1e-3), Kick::Heun);
+        assert_eq!(imex_kick((1e4, 50.0), 1e-3), Kick::Heun);
+        assert_eq!(imex_kick((1e4, 200.0), 1e-3), Kick::Rk4);
+        assert_eq!(imex_kick((0.0, 200.0), 1e-4), Kick::Heun, "a smaller step");
+    }
+
     #[test]
     fn the_split_region_has_its_known_edges() {
         // Undamped: the Störmer–Verlet bound hω = 2, whatever the kick (it sees no damping).
@@ -474,8 +524,8 @@ mod tests {
         // Without stiffness the velocity's factor is 1 − (z/2)(1 + R(−z)), z = ch, which
         // reaches −1 at z(1 + R(−z)) = 4: for Heun's R(−z) = 1 − z + z²/2 at z = 2 exactly
         // (z(1 + R) − 4 = (z − 2)(z²/2 + 2)); for RK4's between 2.46 (3.96) and 2.48 (4.04).
-        assert!(split_radius(0.0, 1.0, 1.99) <= 1.0 + 1e-12);
-        assert!(split_radius(0.0, 1.0, 2.01) > 1.0);
+        assert!(split_radius_with(Kick::Heun, 0.0, 1.0, 1.99) <= 1.0 + 1e-12);
+        assert!(split_radius_with(Kick::Heun, 0.0, 1.0, 2.01) > 1.0);
         assert!(split_radius_with(Kick::Rk4, 0.0, 1.0, 2.46) <= 1.0 + 1e-12);
         assert!(split_radius_with(Kick::Rk4, 0.0, 1.0, 2.48) > 1.0);
     }

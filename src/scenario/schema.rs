@@ -365,8 +365,9 @@ pub struct SimulationSpec {
 ///   dampers, rotors, the links' inertia with the mass matrix frozen), solved implicitly by
 ///   the two-stage L-stable SDIRK of order 2 (Alexander 1977) with everything else held at
 ///   the step's start, and the rest (the change over the step of gravity, Coriolis,
-///   environment and pushes) as an explicit kick at frozen positions (Heun's method,
-///   `phorce_core::integrators::Kick`): `A(h/2) B(h) A(h/2)`,
+///   environment and pushes) as an explicit kick at frozen positions (Heun's method, or RK4
+///   where the contact's damping needs it: `runner::stability::imex_kick`, reported as
+///   `physics_step.imex_kick`): `A(h/2) B(h) A(h/2)`,
 ///   second order, 1-2 steps per 1 ms controller period (`physics_step = 1e-3` or `5e-4`).
 ///   On `paper-sim-a` at 1 ms it stays within a few µm and mN of RK4 at 50 µs
 ///   (`tests/imex.rs`). The step check then covers the explicit part only (the contact

@@ -244,6 +244,20 @@ impl Imex {
         self
     }
 
+    /// As [`Self::with_kick`], on a prepared integrator (the next step's kick).
+    pub fn set_kick(&mut self, kick: Kick) {
+        self.kick_method = kick;
+    }
+
+    /// Tells the integrator that the system's field changed other than through its state
+    /// and inputs (a surface taken away, a force written into a source between steps): the
+    /// next step evaluates `f₀ = f(x₀)` instead of carrying it from the last kick (the split
+    /// stays exact either way; a carried `f₀` would hold the old field in the implicit
+    /// substeps, leaving the kick to correct it).
+    pub fn field_changed(&mut self) {
+        self.carried = false;
+    }
+
     /// The kick's method ([`Self::with_kick`]).
     pub fn kick(&self) -> Kick {
         self.kick_method

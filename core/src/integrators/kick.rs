@@ -18,7 +18,10 @@
 ///
 /// On the paper's simulation at 1 ms (`tests/imex.rs`, against RK4 at 50 µs) the two kicks
 /// give the same accuracy (1.84 and 1.85 µm, 1.01 and 1.02 mN): the splitting's error
-/// dominates, and Heun's kick costs half the evaluations.
+/// dominates, and Heun's kick costs half the evaluations. Where the kick integrates a fast
+/// velocity-dependent force (a stiff damped contact, `ch` of order 0.1 or more) Heun's
+/// `R(z)` departs from `e^z` as `z³/6` and RK4's is the better kick (the scenario runner
+/// chooses so: `phorce::runner::stability::imex_kick`).
 ///
 /// # Example
 /// ```
