@@ -698,11 +698,11 @@ where
     /// [`CoreError::NonFiniteState`] when the state became non-finite (the state is left as it
     /// was before the step).
     pub fn step(&mut self, tau_m: &OVector<f64, D>, push: &Vector3<f64>) -> Result<(), CoreError> {
-        if let Some(cell) = &self.push {
-            if cell.get() != *push {
-                cell.set(push);
-                self.field_changed();
-            }
+        if let Some(cell) = &self.push
+            && cell.get() != *push
+        {
+            cell.set(push);
+            self.field_changed();
         }
         self.sim.set_input(tau_m.as_slice())?;
         self.sim.step()
