@@ -88,7 +88,8 @@ fn oscillator() -> (Oscillator, Arc<AtomicUsize>) {
 
 /// The first step evaluates `f(x₀)` and the kick's stages (two, Heun's); each later step
 /// that starts where the last ended carries `f₀` (the kick's evaluations only), also when its
-/// input changed; a state moved between steps is evaluated afresh.
+/// input changed; a state moved between steps is evaluated afresh, and so is the step after
+/// [`Imex::field_changed`].
 #[test]
 fn a_step_that_starts_where_the_last_ended_carries_f0() {
     let (block, evaluated) = oscillator();
@@ -107,6 +108,9 @@ fn a_step_that_starts_where_the_last_ended_carries_f0() {
     }
     sim.state_mut()[1] += 0.25;
     assert_eq!(count(&mut sim), n + 1, "the state was moved");
+    assert_eq!(count(&mut sim), n, "carried again");
+    sim.integrator_mut().field_changed();
+    assert_eq!(count(&mut sim), n + 1, "the field changed");
     assert_eq!(count(&mut sim), n, "carried again");
 }
 
