@@ -252,7 +252,9 @@ fn split_radius_with(kick: Kick, omega2: f64, c: f64, h: f64) -> f64 {
 
 /// The step limit of the plant integrated by `integrator` (for [`Integrator::Rk4`]:
 /// [`step_limit`]; for [`Integrator::Imex`], rigid or flexible: the explicit part's contact
-/// mode, see the module's documentation; the links' inertia is declared implicit in both).
+/// mode, see the module's documentation, with Heun's kick, the default; the runner takes
+/// [`imex_limit`] with the kick [`imex_kick`] chooses; the links' inertia is declared
+/// implicit in both).
 ///
 /// `None` when the mass matrix or the eigenvalues cannot be computed (non-finite data).
 pub fn step_limit_for<D: Dim>(
