@@ -749,6 +749,23 @@ impl Block for Conductance {
     }
 }
 
+/// Adds `spring` as `spring-{name}` and a constant [`Conductance`] `c` as
+/// `conductance-{name}` (in that order: their states follow each other), closed by the
+/// feedback loop `loop-{name}`.
+fn spring_loop<S: Block + 'static>(b: &mut DiagramBuilder, name: &str, spring: S, c: f64) {
+    use phorce_core::port::PortDef;
+    let s = b.add(format!("spring-{name}"), spring);
+    let g = b.add(
+        format!("conductance-{name}"),
+        Conductance { c, constant: true },
+    );
+    b.feedback(
+        format!("loop-{name}"),
+        s.port(PortDef::<_, Scalar>::new(0)),
+        g.port(PortDef::<_, Scalar>::new(0)),
+    );
+}
+
 /// `A` then `Q` of `d`'s linear part at `x` (its state columns, [`Block::linear_state_part`],
 /// whose `B`, `C` and `D` are scratch), composed with `ws` from scratch filled with NaN: a
 /// composition that read scratch it did not write would show it.
@@ -797,33 +814,9 @@ fn the_kept_columns_of_the_linear_part_are_those_of_a_fresh_composition() {
     );
     let s2 = b.add("spring-2", spring(k2, true));
     let (k3, c3) = (7.0, 0.5);
-    let s3 = b.add("spring-3", spring(k3, false));
-    let g3 = b.add(
-        "conductance-3",
-        Conductance {
-            c: c3,
-            constant: true,
-        },
-    );
-    b.feedback(
-        "loop-3",
-        s3.port(PortDef::<_, Scalar>::new(0)),
-        g3.port(PortDef::<_, Scalar>::new(0)),
-    );
+    spring_loop(&mut b, "3", spring(k3, false), c3);
     let (k4, c4) = (2.0, 8.0);
-    let s4 = b.add("spring-4", spring(k4, true));
-    let g4 = b.add(
-        "conductance-4",
-        Conductance {
-            c: c4,
-            constant: true,
-        },
-    );
-    b.feedback(
-        "loop-4",
-        s4.port(PortDef::<_, Scalar>::new(0)),
-        g4.port(PortDef::<_, Scalar>::new(0)),
-    );
+    spring_loop(&mut b, "4", spring(k4, true), c4);
     let g2 = b.add(
         "conductance-2",
         Conductance {
@@ -843,19 +836,7 @@ fn the_kept_columns_of_the_linear_part_are_those_of_a_fresh_composition() {
         Modulation::modulated(move |ctx, mut out| out[(0, 0)] = 1.0 + ctx.state(g1)[0]),
     );
     let (k5, c5) = (3.0, 6.0);
-    let s5 = b.add("spring-5", GainSpring { k: k5 });
-    let g5 = b.add(
-        "conductance-5",
-        Conductance {
-            c: c5,
-            constant: true,
-        },
-    );
-    b.feedback(
-        "loop-5",
-        s5.port(PortDef::<_, Scalar>::new(0)),
-        g5.port(PortDef::<_, Scalar>::new(0)),
-    );
+    spring_loop(&mut b, "5", GainSpring { k: k5 }, c5);
     let d = b.build().unwrap();
     assert!(
         !d.workspace().is_none(),
@@ -949,46 +930,25 @@ fn a_diagram_declares_its_parts_exact_rows() {
 /// `−k₄/c₄`.
 #[test]
 fn a_composition_with_every_constant_column_kept_skips_the_constant_parts() {
-    use phorce_core::port::PortDef;
     let (k3, c3, k4, c4) = (7.0, 0.5, 2.0, 8.0);
     let mut b = DiagramBuilder::new();
-    let s3 = b.add(
-        "spring-3",
+    spring_loop(
+        &mut b,
+        "3",
         ConstSpring {
             k: k3,
             constant: false,
         },
+        c3,
     );
-    let g3 = b.add(
-        "conductance-3",
-        Conductance {
-            c: c3,
-            constant: true,
-        },
-    );
-    b.feedback(
-        "loop-3",
-        s3.port(PortDef::<_, Scalar>::new(0)),
-        g3.port(PortDef::<_, Scalar>::new(0)),
-    );
-    let s4 = b.add(
-        "spring-4",
+    spring_loop(
+        &mut b,
+        "4",
         ConstSpring {
             k: k4,
             constant: true,
         },
-    );
-    let g4 = b.add(
-        "conductance-4",
-        Conductance {
-            c: c4,
-            constant: true,
-        },
-    );
-    b.feedback(
-        "loop-4",
-        s4.port(PortDef::<_, Scalar>::new(0)),
-        g4.port(PortDef::<_, Scalar>::new(0)),
+        c4,
     );
     let d = b.build().unwrap();
     let nx = d.state_dim();
@@ -1120,37 +1080,15 @@ fn a_workspace_that_keeps_every_column_composes_the_fresh_linear_part() {
     use phorce_core::port::PortDef;
     let (k5, c5, k4, c4, k6, m) = (3.0, 6.0, 2.0, 8.0, 5.0, 0.5);
     let mut b = DiagramBuilder::new();
-    let s5 = b.add("spring-5", GainSpring { k: k5 });
-    let g5 = b.add(
-        "conductance-5",
-        Conductance {
-            c: c5,
-            constant: true,
-        },
-    );
-    let s4 = b.add(
-        "spring-4",
+    spring_loop(&mut b, "5", GainSpring { k: k5 }, c5);
+    spring_loop(
+        &mut b,
+        "4",
         ConstSpring {
             k: k4,
             constant: true,
         },
-    );
-    let g4 = b.add(
-        "conductance-4",
-        Conductance {
-            c: c4,
-            constant: true,
-        },
-    );
-    b.feedback(
-        "loop-5",
-        s5.port(PortDef::<_, Scalar>::new(0)),
-        g5.port(PortDef::<_, Scalar>::new(0)),
-    );
-    b.feedback(
-        "loop-4",
-        s4.port(PortDef::<_, Scalar>::new(0)),
-        g4.port(PortDef::<_, Scalar>::new(0)),
+        c4,
     );
     let s6 = b.add(
         "spring-6",
