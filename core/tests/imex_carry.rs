@@ -148,11 +148,7 @@ fn the_carried_f0_of_a_linear_system_is_f_of_x0() {
     assert_eq!(n_carried, n + 1 + n * 299);
     let scale = fresh.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
     assert!(scale > 1e-3, "the oscillator is driven: {fresh:?}");
-    let moved = carried
-        .iter()
-        .zip(&fresh)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, f64::max);
+    let moved = common::max_abs_diff(&carried, &fresh);
     println!("carried against fresh: {moved:.3e} of {scale:.3e}");
     assert!(moved < 1e-13 * scale, "{carried:?} vs {fresh:?}");
 }
@@ -173,12 +169,7 @@ fn carrying_f0_keeps_second_order_on_a_nonlinear_system() {
         sim.run_for(4.0).unwrap();
         sim.state().to_vec()
     };
-    let error = |x: &[f64]| {
-        x.iter()
-            .zip(&reference)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max)
-    };
+    let error = |x: &[f64]| common::max_abs_diff(x, &reference);
     let run = |h: f64, fresh: bool| {
         let d: Diagram = nonlinear();
         let mut imex = Imex::default();
@@ -213,11 +204,7 @@ fn carrying_f0_keeps_second_order_on_a_nonlinear_system() {
     }
     for (&h, &e) in hs.iter().zip(&carried) {
         let (c, fresh) = (run(h, false), run(h, true));
-        let moved = c
-            .iter()
-            .zip(&fresh)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
+        let moved = common::max_abs_diff(&c, &fresh);
         println!("h = {h}: error {e:.3e}, carried against fresh {moved:.3e}");
         assert!(
             moved > 0.0 && moved < 0.01 * e,

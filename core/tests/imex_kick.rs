@@ -33,12 +33,7 @@ fn either_kick_keeps_the_splitting_second_order() {
         sim.run_for(2.0).unwrap();
         sim.state().to_vec()
     };
-    let error = |x: &[f64]| {
-        x.iter()
-            .zip(&reference)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max)
-    };
+    let error = |x: &[f64]| common::max_abs_diff(x, &reference);
     let hs = [0.01, 0.005, 0.0025];
     let mut errors = Vec::new();
     for kick in [Kick::Heun, Kick::Rk4] {

@@ -121,11 +121,7 @@ fn a_lagged_linear_part_keeps_second_order_and_the_fresh_accuracy() {
         let mut sim =
             Simulation::new(d, Imex::default().with_reuse(reuse(k_reuse)), h, &x0).unwrap();
         sim.run_for(4.0).unwrap();
-        sim.state()
-            .iter()
-            .zip(&reference)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max)
+        common::max_abs_diff(sim.state(), &reference)
     };
     let lagged: Vec<f64> = [0.05, 0.025, 0.0125].iter().map(|&h| error(h, 4)).collect();
     for w in lagged.windows(2) {

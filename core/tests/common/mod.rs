@@ -168,3 +168,11 @@ pub fn position_mass_on_spring(
     );
     (b.build().expect("the diagram builds"), formed)
 }
+
+/// `max_i |a_i − b_i|` over the common length of `a` and `b`.
+pub fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
