@@ -72,24 +72,27 @@ fn reads_zero(el: &Element, m: usize, y: &[f64]) -> bool {
     }
 }
 
-/// The unit state columns of a diagram's linear part whose propagation met only parts with
-/// constant outputs ([`crate::block::Block::linear_output_is_constant`]) and no two-port
-/// element between declaring parts: their propagated inputs `u` and outputs `y`, the same at
-/// every `(t, x)`, and their rows of the parts whose linear part is constant (their entries
-/// that are not `+0.0`), kept in the diagram's workspace from one [`Diagram::linear_into`]
-/// to the next. Only the other parts' `A e + B u` is then recomputed for such a column.
+/// The unit columns of a diagram's linear part (its states' and, for `B` and `D`, its
+/// exported inputs') whose propagation met only parts with constant outputs
+/// ([`crate::block::Block::linear_output_is_constant`]) and no two-port element between
+/// declaring parts: their propagated inputs `u` and outputs `y`, the same at every `(t, x)`,
+/// and their rows of the parts whose linear part is constant (their entries that are not
+/// `+0.0`), kept in the diagram's workspace from one [`Diagram::linear_into`] to the next.
+/// Only the other parts' `A e + B u` is then recomputed for such a column. Slot `j < nx` is
+/// state column `j`, slot `nx + k` exported input `k`.
 #[derive(Debug)]
 pub(crate) struct ColumnCache {
     /// The diagram whose columns these are (its build's id, shared by its clones, whose
     /// blocks are the same): a workspace used with another diagram starts afresh.
     owner: u64,
+    nx: usize,
     nv: usize,
     kept: Vec<bool>,
-    /// The zero columns of parts whose linear part is constant (so they stay zero).
+    /// The zero state columns of parts whose linear part is constant (so they stay zero).
     zero: Vec<bool>,
     u: Vec<f64>,
     y: Vec<f64>,
-    /// Per kept column, the range of `entries` that holds its rows of the parts whose
+    /// Per kept slot, the range of `entries` that holds its rows of the parts whose
     /// linear part is constant: `(row, value)` for each value that is not `+0.0` (the rest
     /// of the column is `+0.0`, as the caller's zeroed column).
     ranges: Vec<(usize, usize)>,
@@ -98,49 +101,40 @@ pub(crate) struct ColumnCache {
     /// and whether they are kept.
     q: Vec<f64>,
     q_kept: bool,
-    /// The same for the unit exported inputs (the columns of `B` and `D`): whether each is
-    /// kept, its propagated `u` and `y`, and its range of `entries`.
-    in_kept: Vec<bool>,
-    in_u: Vec<f64>,
-    in_y: Vec<f64>,
-    in_ranges: Vec<(usize, usize)>,
 }
 
 impl ColumnCache {
     /// Room for `nx` state and `ne` exported input columns of `nv` port values and `nx`
     /// states (nothing kept yet).
     pub(crate) fn new(nx: usize, ne: usize, nv: usize) -> Self {
+        let slots = nx + ne;
         Self {
             owner: 0,
+            nx,
             nv,
-            kept: vec![false; nx],
+            kept: vec![false; slots],
             zero: vec![false; nx],
-            u: vec![0.0; nx * nv],
-            y: vec![0.0; nx * nv],
-            ranges: vec![(0, 0); nx],
+            u: vec![0.0; slots * nv],
+            y: vec![0.0; slots * nv],
+            ranges: vec![(0, 0); slots],
             // At most `nx` entries per column, each column kept once: never reallocated.
-            entries: Vec::with_capacity((nx + ne) * nx),
+            entries: Vec::with_capacity(slots * nx),
             q: vec![0.0; nx * nx],
             q_kept: false,
-            in_kept: vec![false; ne],
-            in_u: vec![0.0; ne * nv],
-            in_y: vec![0.0; ne * nv],
-            in_ranges: vec![(0, 0); ne],
         }
     }
 
     /// The cache for `diagram`: emptied first when it was another's (or has other sizes).
     fn of(&mut self, diagram: &Diagram) -> Option<&mut Self> {
-        if self.kept.len() != diagram.nx
+        if self.nx != diagram.nx
             || self.nv != diagram.nv
-            || self.in_kept.len() != port_values_len(&diagram.ports)
+            || self.kept.len() != diagram.nx + port_values_len(&diagram.ports)
         {
             return None;
         }
         if self.owner != diagram.id {
             self.kept.fill(false);
             self.zero.fill(false);
-            self.in_kept.fill(false);
             self.entries.clear();
             self.q_kept = false;
             self.owner = diagram.id;
@@ -148,9 +142,23 @@ impl ColumnCache {
         Some(self)
     }
 
-    /// Appends the rows of the column `dst` of the parts whose linear part is constant that
-    /// are not `+0.0` to `entries`; returns their range.
-    fn keep_entries(&mut self, diagram: &Diagram, dst: &[f64]) -> (usize, usize) {
+    /// Writes kept slot `slot`'s rows of the constant parts into its column `dst`; returns
+    /// its propagated `(u, y)`.
+    fn replay(&self, slot: usize, dst: &mut [f64]) -> (&[f64], &[f64]) {
+        let (start, end) = self.ranges[slot];
+        for &(row, v) in &self.entries[start..end] {
+            dst[row] = v;
+        }
+        let r = slot * self.nv..(slot + 1) * self.nv;
+        (&self.u[r.clone()], &self.y[r])
+    }
+
+    /// Keeps slot `slot`, propagated as `(u, y)`, with the rows of its column `dst` of the
+    /// parts whose linear part is constant that are not `+0.0`.
+    fn keep(&mut self, diagram: &Diagram, slot: usize, (u, y): (&[f64], &[f64]), dst: &[f64]) {
+        let r = slot * self.nv..(slot + 1) * self.nv;
+        self.u[r.clone()].copy_from_slice(u);
+        self.y[r].copy_from_slice(y);
         let start = self.entries.len();
         for (p, _) in diagram
             .parts
@@ -164,7 +172,8 @@ impl ColumnCache {
                 }
             }
         }
-        (start, self.entries.len())
+        self.ranges[slot] = (start, self.entries.len());
+        self.kept[slot] = true;
     }
 }
 
@@ -264,12 +273,12 @@ impl Diagram {
                         || c.zero[col]
                         || (!self.constant_parts[home] && self.column_is_zero(mats, home, local))
                 })
-                && (!inputs || c.in_kept.iter().all(|k| *k))
+                && (!inputs || c.kept[self.nx..].iter().all(|k| *k))
         });
         if !complete {
             fill(true, mats);
         }
-        let (nx, ne, nv) = (self.nx, port_values_len(&self.ports), self.nv);
+        let (nx, ne) = (self.nx, port_values_len(&self.ports));
         // Q = diag(Q_p), the constant parts' blocks as kept when `complete`.
         for (i, (p, off)) in self.parts.iter().zip(&self.linear_offsets).enumerate() {
             if let Some(o) = *off {
@@ -322,14 +331,10 @@ impl Diagram {
             match cache.as_deref_mut() {
                 Some(c) if c.kept[col] => {
                     // The constant parts' rows as kept, the others' from the kept inputs.
-                    let r = col * nv..(col + 1) * nv;
-                    let (start, end) = c.ranges[col];
-                    for &(row, v) in &c.entries[start..end] {
-                        dst[row] = v;
-                    }
-                    self.write_column(prop.mats, &c.u[r.clone()], state, Rows::Varying, dst);
+                    let (u, y) = c.replay(col, dst);
+                    self.write_column(prop.mats, u, state, Rows::Varying, dst);
                     if inputs {
-                        self.write_exports(&c.y[r], &mut out.c[col * ne..(col + 1) * ne]);
+                        self.write_exports(y, &mut out.c[col * ne..(col + 1) * ne]);
                     }
                 }
                 keep => {
@@ -339,11 +344,7 @@ impl Diagram {
                     let varying = self.propagate(&mut prop, state, None);
                     self.write_column(prop.mats, prop.u, state, Rows::All, dst);
                     if let (Some(c), false) = (keep, varying) {
-                        let r = col * nv..(col + 1) * nv;
-                        c.u[r.clone()].copy_from_slice(prop.u);
-                        c.y[r].copy_from_slice(prop.y);
-                        c.ranges[col] = c.keep_entries(self, dst);
-                        c.kept[col] = true;
+                        c.keep(self, col, (prop.u, prop.y), dst);
                     }
                     if inputs {
                         self.write_exports(prop.y, &mut out.c[col * ne..(col + 1) * ne]);
@@ -352,19 +353,15 @@ impl Diagram {
             }
         }
         if inputs {
-            // The unit exported inputs, kept as the state columns are.
+            // The unit exported inputs (slots `nx + k`), kept as the state columns are.
             for k in 0..ne {
                 let dst = &mut out.b[k * nx..(k + 1) * nx];
                 let d = &mut out.d[k * ne..(k + 1) * ne];
                 match cache.as_deref_mut() {
-                    Some(c) if c.in_kept[k] => {
-                        let r = k * nv..(k + 1) * nv;
-                        let (start, end) = c.in_ranges[k];
-                        for &(row, v) in &c.entries[start..end] {
-                            dst[row] = v;
-                        }
-                        self.write_column(prop.mats, &c.in_u[r.clone()], None, Rows::Varying, dst);
-                        self.write_exports(&c.in_y[r], d);
+                    Some(c) if c.kept[nx + k] => {
+                        let (u, y) = c.replay(nx + k, dst);
+                        self.write_column(prop.mats, u, None, Rows::Varying, dst);
+                        self.write_exports(y, d);
                     }
                     keep => {
                         if let Some((e, p)) = moduli.take() {
@@ -374,11 +371,7 @@ impl Diagram {
                         self.write_column(prop.mats, prop.u, None, Rows::All, dst);
                         self.write_exports(prop.y, d);
                         if let (Some(c), false) = (keep, varying) {
-                            let r = k * nv..(k + 1) * nv;
-                            c.in_u[r.clone()].copy_from_slice(prop.u);
-                            c.in_y[r].copy_from_slice(prop.y);
-                            c.in_ranges[k] = c.keep_entries(self, dst);
-                            c.in_kept[k] = true;
+                            c.keep(self, nx + k, (prop.u, prop.y), dst);
                         }
                     }
                 }
