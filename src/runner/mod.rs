@@ -553,10 +553,7 @@ where
             Integrator::Rk4 => "rk4",
             Integrator::Imex => "imex",
         },
-        imex_kick: kick.map(|k| match k {
-            phorce_core::integrators::Kick::Rk4 => "rk4",
-            _ => "heun",
-        }),
+        imex_kick: kick.map(|k| k.name()),
         sampled_loop_spectral_radius: sampled.as_ref().map(|l| l.spectral_radius),
         sampled_loop_discrete_damping: sampled.as_ref().map(|l| l.discrete_damping),
     };

@@ -64,6 +64,14 @@ impl Kick {
         }
     }
 
+    /// The method's name in reports (`heun`, `rk4`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Heun => "heun",
+            Self::Rk4 => "rk4",
+        }
+    }
+
     /// The number of stages: the field evaluations of one kick.
     pub fn stages(self) -> usize {
         self.tableau().0.len()
@@ -110,6 +118,7 @@ mod tests {
         }
         assert_eq!(Kick::Heun.stages(), 2);
         assert_eq!(Kick::Rk4.stages(), 4);
+        assert_eq!((Kick::Heun.name(), Kick::Rk4.name()), ("heun", "rk4"));
         for kick in [Kick::Heun, Kick::Rk4] {
             let (c, b) = kick.tableau();
             assert_eq!(c.len(), b.len());
