@@ -662,8 +662,9 @@ where
 
     /// The contact frame's position and twist at the link state, and the environment's
     /// contact at its block's pose (no allocation). The frame's kinematics are computed in the
-    /// links' workspace of the simulation ([`frame_jacobian_in`]), so the next step's first
-    /// evaluation, at this state, reuses them.
+    /// links' workspace of the simulation ([`frame_jacobian_in`]), so what the next step
+    /// evaluates at this state reuses them (RK4's first stage; `imex`'s formation of its
+    /// linear part, and its `f(x₀)` when it does not carry it).
     pub fn view(&mut self) -> ContactView {
         self.load_links();
         let (diagram, ws) = self.sim.system_with_workspace();
