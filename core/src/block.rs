@@ -212,8 +212,9 @@ pub trait Block: Send + Sync {
     ) {
     }
 
-    /// [`Block::linear_part`] for a caller that reads only `A` and `Q` (an IMEX integrator,
-    /// [`crate::integrators::Imex`]): writes `A` and `Q` (zeroed by the caller) as
+    /// [`Block::linear_part`] for a caller that reads only `A` and `Q` (a linearisation that
+    /// needs no input columns; [`crate::integrators::Imex`] reads `B` too, and calls
+    /// [`Block::linear_part`]): writes `A` and `Q` (zeroed by the caller) as
     /// [`Block::linear_part`] does, and uses `B`, `C` and `D` as scratch (their values on
     /// entry and on return are unspecified). The default zeroes `B`, `C`, `D` and writes the
     /// whole part; a diagram skips the columns of its exported inputs, which only `B` and `D`

@@ -93,8 +93,8 @@ const GAMMA: f64 = 1.0 - core::f64::consts::FRAC_1_SQRT_2;
 /// LU when one does not); for the flexible-joint robot it eliminates the positions, rotor
 /// angles, spring deflections and rotor velocities without fill and leaves a dense block on
 /// the link velocities. The kick's `L δ`, `c = f₀ − L x₀`, `Q c` and the storages run over
-/// the structures' nonzeros. The field is read through [`Block::linear_state_part`] (no
-/// columns for the exported inputs).
+/// the structures' nonzeros. The field is read through [`Block::linear_part`], whose `B`
+/// moves a carried `f₀` to the step's inputs (`C` and `D` are scratch).
 ///
 /// # Errors
 /// [`CoreError::SingularMatrix`] when `I − (h/2)γL` is singular (a declared part that is not
