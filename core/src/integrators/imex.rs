@@ -8,6 +8,7 @@ use crate::ledger::{EnergyLedger, LedgerRow};
 use core::num::NonZeroUsize;
 
 use super::sparse_lu::SparseLu;
+use super::structure::{RowPlan, Structure};
 use super::{Integrator, Kick, Rk4};
 
 /// `γ = 1 − 1/√2` of the two-stage L-stable SDIRK (Alexander 1977).
@@ -158,11 +159,10 @@ pub struct Imex {
     /// The states whose rate the linear part gives exactly ([`Block::exact_linear_rows`]):
     /// `f_B` is zero there, and the kick holds them.
     exact: Vec<bool>,
-    /// The rows of `L`'s structure that are not exact (where the kick subtracts `L δ`).
-    kick_rows: Vec<(usize, usize, usize)>,
-    /// The runs of `kick_rows` with the same columns ([`same_column_runs`]).
-    kick_runs: Vec<(usize, usize)>,
-    /// A run's entries of the vector it multiplies ([`sub_runs`]).
+    /// `L δ` over the rows of `L`'s structure that are not exact (where the kick subtracts
+    /// it).
+    kick_plan: RowPlan,
+    /// The products' scratch (`2n`).
     gathered: Vec<f64>,
     q_off: usize,
     /// `I − (h/2)γL`, factored over `L`'s structure.
@@ -301,16 +301,14 @@ impl Imex {
         // factorisation when L's changed.
         if self.l.grow(&self.part[..n * n], n) || !self.lu.is_analysed() {
             self.lu.analyse(&self.l.pattern);
-            self.kick_rows.clear();
             let exact = &self.exact;
-            self.kick_rows
-                .extend(self.l.rows.iter().filter(|(i, ..)| !exact[*i]));
-            same_column_runs(&self.kick_rows, &self.l.row_cols, &mut self.kick_runs);
+            self.kick_plan.plan(&self.l, |i| !exact[i]);
         }
         self.q.grow(&self.part[q_off..q_off + n * n], n);
         // Every nonzero of A and Q now lies in the structures (B, C, D are scratch); their
         // values serve the products and storages until the next formation.
         self.l.gather(&self.part[..n * n]);
+        self.kick_plan.gather(&self.part[..n * n]);
         self.q.gather(&self.part[q_off..q_off + n * n]);
         // One LU of I − (h/2)γL, for both half-steps.
         let part = &self.part;
@@ -421,9 +419,8 @@ impl Integrator for Imex {
         self.l = Structure::new(n);
         self.q = Structure::new(n);
         self.exact = vec![false; n];
-        self.kick_rows = Vec::with_capacity(n);
-        self.kick_runs = Vec::with_capacity(n);
-        self.gathered = vec![0.0; n];
+        self.kick_plan = RowPlan::with_capacity(n);
+        self.gathered = vec![0.0; 2 * n];
         if system.has_linear_part() {
             system.exact_linear_rows(&mut self.exact);
         }
@@ -548,15 +545,8 @@ impl Integrator for Imex {
             {
                 *k = if *e { 0.0 } else { fx - f0 };
             }
-            sub_runs(
-                &self.kick_rows,
-                &self.kick_runs,
-                &self.l.row_cols,
-                &self.l.row_vals,
-                &self.delta,
-                &mut self.k,
-                &mut self.gathered,
-            );
+            self.kick_plan
+                .sub_mul(&self.delta, &mut self.k, &mut self.gathered);
         }
         self.lin_x.copy_from_slice(&self.z);
         self.lin_f.copy_from_slice(&self.fx);
@@ -591,258 +581,6 @@ impl Integrator for Imex {
     }
 }
 
-/// The bits of an `f64` but its sign.
-const MAGNITUDE: u64 = !(1 << 63);
-
-/// The structural nonzeros of an `n × n` column-major matrix seen so far, in column order
-/// and by rows.
-#[derive(Clone, Debug, Default)]
-struct Structure {
-    /// Column-major `n × n`: whether the position is in the structure.
-    pattern: Vec<bool>,
-    /// Per position, the magnitude bits of an `f64` outside the structure, `0` inside.
-    outside: Vec<u64>,
-    /// The entries by columns, then rows: their `(i, j)`, their positions `j n + i` and
-    /// their values in the last matrix gathered ([`Structure::gather`]).
-    nz_ij: Vec<(u32, u32)>,
-    nz_pos: Vec<usize>,
-    nz_vals: Vec<f64>,
-    /// The rows with entries, `(i, start, end)` into the entries by rows below, by
-    /// increasing `i`.
-    rows: Vec<(usize, usize, usize)>,
-    /// The entries by rows, then columns: their columns `j`, positions and gathered values.
-    row_cols: Vec<u32>,
-    row_pos: Vec<usize>,
-    row_vals: Vec<f64>,
-    /// The runs of `rows` with the same columns ([`same_column_runs`]).
-    runs: Vec<(usize, usize)>,
-}
-
-impl Structure {
-    fn new(n: usize) -> Self {
-        Self {
-            pattern: vec![false; n * n],
-            outside: vec![MAGNITUDE; n * n],
-            nz_ij: Vec::with_capacity(n * n),
-            nz_pos: Vec::with_capacity(n * n),
-            nz_vals: Vec::with_capacity(n * n),
-            rows: Vec::with_capacity(n),
-            row_cols: Vec::with_capacity(n * n),
-            row_pos: Vec::with_capacity(n * n),
-            row_vals: Vec::with_capacity(n * n),
-            runs: Vec::with_capacity(n),
-        }
-    }
-
-    /// Copies the structure's entries of `m` (`n × n`) by rows and by columns, for the
-    /// products and sums over them until the next gather.
-    fn gather(&mut self, m: &[f64]) {
-        self.row_vals.clear();
-        self.row_vals.extend(self.row_pos.iter().map(|&pos| m[pos]));
-        self.nz_vals.clear();
-        self.nz_vals.extend(self.nz_pos.iter().map(|&pos| m[pos]));
-    }
-
-    /// Merges the nonzeros of `m` (`n × n`) into the structure; returns whether it grew.
-    fn grow(&mut self, m: &[f64], n: usize) -> bool {
-        // The common case first: no nonzero outside the structure (the magnitude bits of the
-        // entries outside it are all zero: `±0.0`; a NaN is not zero, as for `!= 0.0`), by
-        // an integer sweep that vectorises.
-        let mut outside = 0u64;
-        for (v, mask) in m.iter().zip(&self.outside) {
-            outside |= v.to_bits() & mask;
-        }
-        if outside == 0 {
-            return false;
-        }
-        let mut grown = false;
-        for (v, s) in m.iter().zip(self.pattern.iter_mut()) {
-            let nonzero = *v != 0.0;
-            grown |= nonzero & !*s;
-            *s |= nonzero;
-        }
-        if grown {
-            for (o, s) in self.outside.iter_mut().zip(&self.pattern) {
-                *o = if *s { 0 } else { MAGNITUDE };
-            }
-            self.nz_ij.clear();
-            self.nz_pos.clear();
-            for (pos, _) in self.pattern.iter().enumerate().filter(|(_, s)| **s) {
-                self.nz_ij.push(((pos % n) as u32, (pos / n) as u32));
-                self.nz_pos.push(pos);
-            }
-            self.rows.clear();
-            self.row_cols.clear();
-            self.row_pos.clear();
-            for i in 0..n {
-                let start = self.row_pos.len();
-                for j in (0..n).filter(|&j| self.pattern[j * n + i]) {
-                    self.row_cols.push(j as u32);
-                    self.row_pos.push(j * n + i);
-                }
-                if self.row_pos.len() > start {
-                    self.rows.push((i, start, self.row_pos.len()));
-                }
-            }
-            same_column_runs(&self.rows, &self.row_cols, &mut self.runs);
-        }
-        grown
-    }
-
-    /// `y −= M v` over the structure with the gathered `M`, each row's terms by increasing
-    /// column: the operations of a sweep by columns, in its order for each entry of `y`.
-    fn sub_mul(&self, v: &[f64], y: &mut [f64], gathered: &mut [f64]) {
-        sub_runs(
-            &self.rows,
-            &self.runs,
-            &self.row_cols,
-            &self.row_vals,
-            v,
-            y,
-            gathered,
-        );
-    }
-
-    /// `y = M v` with the gathered `M` in the rows with entries (the others are not
-    /// written), each row's terms by increasing column from `0.0`.
-    fn mul(&self, v: &[f64], y: &mut [f64]) {
-        for &(i, start, end) in &self.rows {
-            let mut s = 0.0;
-            for (&j, m) in self.row_cols[start..end]
-                .iter()
-                .zip(&self.row_vals[start..end])
-            {
-                s += m * v[j as usize];
-            }
-            y[i] = s;
-        }
-    }
-
-    /// Zeroes the structure's entries of `m`.
-    fn clear(&self, m: &mut [f64]) {
-        for &pos in &self.nz_pos {
-            m[pos] = 0.0;
-        }
-    }
-}
-
-/// The runs of consecutive rows of `rows` (`(i, start, end)` into `cols`) whose columns are
-/// the same, as ranges of `rows` covering it (a dense block of rows, such as the links'
-/// velocities coupled through `M⁻¹`, is one run); consecutive rows that share their columns
-/// with no neighbour are merged into one range of single rows.
-fn same_column_runs(rows: &[(usize, usize, usize)], cols: &[u32], out: &mut Vec<(usize, usize)>) {
-    out.clear();
-    let mut first = 0;
-    for r in 1..=rows.len() {
-        let same = r < rows.len() && {
-            let ((_, s0, e0), (_, s, e)) = (rows[first], rows[r]);
-            cols[s0..e0] == cols[s..e]
-        };
-        if !same {
-            match out.last_mut() {
-                // A single row after single rows: one range.
-                Some((a, b)) if r - first == 1 && !is_run(rows, cols, *a, *b) => {
-                    *b = r;
-                }
-                _ => out.push((first, r)),
-            }
-            first = r;
-        }
-    }
-}
-
-/// Whether rows `a..b` of `rows` are a run of two or more with the same columns.
-fn is_run(rows: &[(usize, usize, usize)], cols: &[u32], a: usize, b: usize) -> bool {
-    b - a >= 2 && {
-        let ((_, s0, e0), (_, s1, e1)) = (rows[a], rows[a + 1]);
-        cols[s0..e0] == cols[s1..e1]
-    }
-}
-
-/// [`sub_rows`] run by run ([`same_column_runs`]; a range of single rows by [`sub_rows`]):
-/// the rows of a run of two or more read the
-/// run's entries of `v` gathered once into `gathered` (at least as long as a row), so their
-/// loops run over contiguous values without an index per entry. Each row's terms are the
-/// same products in the same order, so the result is [`sub_rows`]'s bit for bit.
-fn sub_runs(
-    rows: &[(usize, usize, usize)],
-    runs: &[(usize, usize)],
-    cols: &[u32],
-    vals: &[f64],
-    v: &[f64],
-    y: &mut [f64],
-    gathered: &mut [f64],
-) {
-    for &(r0, r1) in runs {
-        let run = &rows[r0..r1];
-        if !is_run(rows, cols, r0, r1) {
-            sub_rows(run, cols, vals, v, y);
-            continue;
-        }
-        let (_, s0, e0) = run[0];
-        let g = &mut gathered[..e0 - s0];
-        for (gk, &j) in g.iter_mut().zip(&cols[s0..e0]) {
-            *gk = v[j as usize];
-        }
-        let g = &*g;
-        let mut pairs = run.chunks_exact(2);
-        for pair in &mut pairs {
-            let ((ia, sa, ea), (ib, sb, eb)) = (pair[0], pair[1]);
-            let (mut a, mut b) = (y[ia], y[ib]);
-            for ((pa, pb), gk) in vals[sa..ea].iter().zip(&vals[sb..eb]).zip(g) {
-                a -= pa * gk;
-                b -= pb * gk;
-            }
-            y[ia] = a;
-            y[ib] = b;
-        }
-        for &(i, start, end) in pairs.remainder() {
-            let mut a = y[i];
-            for (p, gk) in vals[start..end].iter().zip(g) {
-                a -= p * gk;
-            }
-            y[i] = a;
-        }
-    }
-}
-
-/// `y_i −= Σ_k vals[k] v[cols[k]]` for each row `(i, start, end)` of `rows` over its entries
-/// `start..end`, each row's terms in their order. Two rows at a time, so that their two
-/// chains of dependent subtractions overlap (each row's result is the same bit for bit).
-fn sub_rows(rows: &[(usize, usize, usize)], cols: &[u32], vals: &[f64], v: &[f64], y: &mut [f64]) {
-    let mut pairs = rows.chunks_exact(2);
-    for pair in &mut pairs {
-        let ((ia, sa, ea), (ib, sb, eb)) = (pair[0], pair[1]);
-        let (ca, cb) = (&cols[sa..ea], &cols[sb..eb]);
-        let (ma, mb) = (&vals[sa..ea], &vals[sb..eb]);
-        let common = ca.len().min(cb.len());
-        let (mut a, mut b) = (y[ia], y[ib]);
-        for ((&ja, pa), (&jb, pb)) in ca[..common]
-            .iter()
-            .zip(&ma[..common])
-            .zip(cb[..common].iter().zip(&mb[..common]))
-        {
-            a -= pa * v[ja as usize];
-            b -= pb * v[jb as usize];
-        }
-        for (&j, p) in ca[common..].iter().zip(&ma[common..]) {
-            a -= p * v[j as usize];
-        }
-        for (&j, p) in cb[common..].iter().zip(&mb[common..]) {
-            b -= p * v[j as usize];
-        }
-        y[ia] = a;
-        y[ib] = b;
-    }
-    for &(i, start, end) in pairs.remainder() {
-        let mut s = y[i];
-        for (&j, p) in cols[start..end].iter().zip(&vals[start..end]) {
-            s -= p * v[j as usize];
-        }
-        y[i] = s;
-    }
-}
-
 /// Adds the kick's quadrature (`kick`) into `rows`, the implicit substeps' dissipation
 /// `implicit` to the rows of the blocks that declare a linear part (`linear`) in proportion
 /// to the dissipation the kick saw in them, and clears `kick`.
@@ -870,138 +608,5 @@ fn merge(kick: &mut [LedgerRow], rows: &mut [LedgerRow], linear: &[bool], implic
             r.dissipated += k.dissipated;
         }
         k.dissipated = 0.0;
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::rng::SplitMix64;
-
-    /// A random `n × n` matrix with about a third of its entries nonzero, and its structure.
-    fn sparse(rng: &mut SplitMix64, n: usize) -> (Vec<f64>, Structure) {
-        let mut m = vec![0.0; n * n];
-        for v in &mut m {
-            if rng.unit() < 0.35 {
-                *v = rng.uniform(-2.0, 2.0);
-            }
-        }
-        let mut s = Structure::new(n);
-        assert!(s.grow(&m, n) || m.iter().all(|v| *v == 0.0));
-        (m, s)
-    }
-
-    /// `y − M v` and `M v` by rows are the column sweep's `y_i −= m_ij v_j` (and `+=` from
-    /// zero) bit for bit, for odd and even numbers of rows (the two-row loop and its
-    /// remainder), and every row with entries is written.
-    #[test]
-    fn the_row_sums_are_the_column_sweep_s_bit_for_bit() {
-        let mut rng = SplitMix64::new(7);
-        for n in [1, 2, 3, 5, 8, 13] {
-            for _ in 0..20 {
-                let (m, mut s) = sparse(&mut rng, n);
-                let v: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
-                let y0: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
-                let (mut want_sub, mut want_mul) = (y0.clone(), vec![0.0; n]);
-                for j in 0..n {
-                    for i in 0..n {
-                        if m[j * n + i] != 0.0 {
-                            want_sub[i] -= m[j * n + i] * v[j];
-                            want_mul[i] += m[j * n + i] * v[j];
-                        }
-                    }
-                }
-                let mut got = y0.clone();
-                s.gather(&m);
-                s.sub_mul(&v, &mut got, &mut vec![0.0; n]);
-                let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
-                assert_eq!(bits(&got), bits(&want_sub), "n = {n}");
-                let mut got = vec![f64::NAN; n];
-                s.mul(&v, &mut got);
-                for i in 0..n {
-                    if (0..n).any(|j| m[j * n + i] != 0.0) {
-                        assert_eq!(got[i].to_bits(), want_mul[i].to_bits(), "n = {n}, row {i}");
-                    }
-                }
-            }
-        }
-    }
-
-    /// A dense block of rows with the same columns (as the links' velocities coupled through
-    /// `M⁻¹`) above sparse rows: the block is one run, and `y −= M v` run by run is the
-    /// column sweep's bit for bit.
-    #[test]
-    fn a_run_of_rows_with_the_same_columns_sums_as_the_column_sweep() {
-        let mut rng = SplitMix64::new(11);
-        for n in [2, 3, 6, 9, 14] {
-            for _ in 0..10 {
-                let block = n / 2 + 1;
-                let cols: Vec<usize> = (0..n).filter(|_| rng.unit() < 0.6).collect();
-                let mut m = vec![0.0; n * n];
-                for i in 0..block {
-                    for &j in &cols {
-                        m[j * n + i] = rng.uniform(-2.0, 2.0);
-                    }
-                }
-                for i in block..n {
-                    for j in 0..n {
-                        if rng.unit() < 0.3 {
-                            m[j * n + i] = rng.uniform(-2.0, 2.0);
-                        }
-                    }
-                }
-                let mut s = Structure::new(n);
-                s.grow(&m, n);
-                s.gather(&m);
-                if !cols.is_empty() {
-                    let (first, end) = s.runs[0];
-                    assert!(first == 0 && end >= block, "n = {n}: {:?}", s.runs);
-                }
-                let covered: usize = s.runs.iter().map(|(a, b)| b - a).sum();
-                assert_eq!(covered, s.rows.len(), "the runs cover the rows");
-                let v: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
-                let mut want: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
-                let mut got = want.clone();
-                for j in 0..n {
-                    for i in 0..n {
-                        if m[j * n + i] != 0.0 {
-                            want[i] -= m[j * n + i] * v[j];
-                        }
-                    }
-                }
-                s.sub_mul(&v, &mut got, &mut vec![f64::NAN; n]);
-                let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
-                assert_eq!(bits(&got), bits(&want), "n = {n}");
-            }
-        }
-    }
-
-    /// The structure grows with a nonzero outside it (a NaN counts, `−0.0` does not), keeps
-    /// an entry that turns zero, and lists its entries by columns and by rows.
-    #[test]
-    fn the_structure_grows_with_what_a_matrix_shows() {
-        let n = 3;
-        let mut s = Structure::new(n);
-        let mut m = vec![0.0; n * n];
-        assert!(!s.grow(&m, n), "nothing");
-        m[n + 2] = -0.0;
-        assert!(!s.grow(&m, n), "a negative zero");
-        m[n + 2] = 1.5; // (2, 1)
-        m[2 * n] = f64::NAN; // (0, 2)
-        assert!(s.grow(&m, n));
-        assert_eq!(s.nz_ij, vec![(2, 1), (0, 2)]);
-        assert_eq!(s.nz_pos, vec![n + 2, 2 * n]);
-        assert_eq!(s.rows, vec![(0, 0, 1), (2, 1, 2)]);
-        assert_eq!(s.row_cols, vec![2, 1]);
-        assert_eq!(s.row_pos, vec![2 * n, n + 2]);
-        m[n + 2] = 0.0;
-        assert!(!s.grow(&m, n), "an entry that turns zero stays");
-        assert!(s.pattern[n + 2]);
-        m[0] = 4.0;
-        assert!(s.grow(&m, n));
-        assert_eq!(s.nz_pos.len(), 3);
-        let mut c = m.clone();
-        s.clear(&mut c);
-        assert!(c.iter().all(|v| *v == 0.0), "clear zeroes the structure");
     }
 }

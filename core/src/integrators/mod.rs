@@ -18,12 +18,14 @@
 //! ([`Block::workspace`]) is the caller's, passed to every step and from there to every
 //! evaluation; a step allocates nothing.
 
+mod gemv;
 mod imex;
 mod kick;
 mod lu;
 mod midpoint;
 mod rk4;
 mod sparse_lu;
+mod structure;
 mod symplectic;
 
 pub use imex::Imex;

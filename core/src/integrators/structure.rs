@@ -1,0 +1,548 @@
+//! The structural nonzeros of the IMEX splitting's linear part (`L`, `Q`), and the plans of
+//! its products `y −= L v` ([`RowPlan`]).
+//!
+//! # Math
+//! A [`Structure`] is the union of the nonzeros that the matrices it has seen showed: an
+//! entry that is zero at one state stays in it, so the symbolic work done for it (a sparse
+//! LU's ordering, a product's plan) does not depend on the values.
+//!
+//! A [`RowPlan`] groups a set of the structure's rows into runs that one kernel takes whole
+//! ([`super::gemv`]): rows with the same columns (the links' velocities, coupled through
+//! `M⁻¹`) are a dense block times the gathered entries of `v`; consecutive rows whose columns
+//! shift with the row (`q̇ᵢ = vᵢ`, a spring's `φ̇ᵢ = θ̇ᵢ − q̇ᵢ`, a rotor's `ω̇ᵢ`) are a few
+//! elementwise products of contiguous slices; the rest are single rows. Every row's terms
+//! are subtracted in the order of its columns, so the product is a sweep by columns' bit for
+//! bit, whatever the grouping.
+//!
+//! # Allocation
+//! The buffers are sized by [`Structure::new`] and [`RowPlan::with_capacity`] for `n × n`;
+//! growing, planning, gathering and the products allocate nothing.
+
+use super::gemv::{sub_elementwise, sub_mat_vec};
+
+/// The bits of an `f64` but its sign.
+const MAGNITUDE: u64 = !(1 << 63);
+
+/// The structural nonzeros of an `n × n` column-major matrix seen so far, in column order
+/// and by rows.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Structure {
+    /// Column-major `n × n`: whether the position is in the structure.
+    pub(crate) pattern: Vec<bool>,
+    /// Per position, the magnitude bits of an `f64` outside the structure, `0` inside.
+    outside: Vec<u64>,
+    /// The entries by columns, then rows: their `(i, j)`, their positions `j n + i` and
+    /// their values in the last matrix gathered ([`Structure::gather`]).
+    pub(crate) nz_ij: Vec<(u32, u32)>,
+    nz_pos: Vec<usize>,
+    pub(crate) nz_vals: Vec<f64>,
+    /// The rows with entries, `(i, start, end)` into the entries by rows below, by
+    /// increasing `i`.
+    pub(crate) rows: Vec<(usize, usize, usize)>,
+    /// The entries by rows, then columns: their columns `j`, positions and gathered values.
+    row_cols: Vec<u32>,
+    row_pos: Vec<usize>,
+    row_vals: Vec<f64>,
+    /// The plan of `y −= M v` over all the rows.
+    all: RowPlan,
+}
+
+impl Structure {
+    pub(crate) fn new(n: usize) -> Self {
+        Self {
+            pattern: vec![false; n * n],
+            outside: vec![MAGNITUDE; n * n],
+            nz_ij: Vec::with_capacity(n * n),
+            nz_pos: Vec::with_capacity(n * n),
+            nz_vals: Vec::with_capacity(n * n),
+            rows: Vec::with_capacity(n),
+            row_cols: Vec::with_capacity(n * n),
+            row_pos: Vec::with_capacity(n * n),
+            row_vals: Vec::with_capacity(n * n),
+            all: RowPlan::with_capacity(n),
+        }
+    }
+
+    /// Copies the structure's entries of `m` (`n × n`) by rows, by columns and into its
+    /// plan, for the products and sums over them until the next gather.
+    pub(crate) fn gather(&mut self, m: &[f64]) {
+        self.row_vals.clear();
+        self.row_vals.extend(self.row_pos.iter().map(|&pos| m[pos]));
+        self.nz_vals.clear();
+        self.nz_vals.extend(self.nz_pos.iter().map(|&pos| m[pos]));
+        self.all.gather(m);
+    }
+
+    /// Merges the nonzeros of `m` (`n × n`) into the structure; returns whether it grew.
+    pub(crate) fn grow(&mut self, m: &[f64], n: usize) -> bool {
+        // The common case first: no nonzero outside the structure (the magnitude bits of the
+        // entries outside it are all zero: `±0.0`; a NaN is not zero, as for `!= 0.0`), by
+        // an integer sweep that vectorises.
+        let mut outside = 0u64;
+        for (v, mask) in m.iter().zip(&self.outside) {
+            outside |= v.to_bits() & mask;
+        }
+        if outside == 0 {
+            return false;
+        }
+        let mut grown = false;
+        for (v, s) in m.iter().zip(self.pattern.iter_mut()) {
+            let nonzero = *v != 0.0;
+            grown |= nonzero & !*s;
+            *s |= nonzero;
+        }
+        if grown {
+            for (o, s) in self.outside.iter_mut().zip(&self.pattern) {
+                *o = if *s { 0 } else { MAGNITUDE };
+            }
+            self.nz_ij.clear();
+            self.nz_pos.clear();
+            for (pos, _) in self.pattern.iter().enumerate().filter(|(_, s)| **s) {
+                self.nz_ij.push(((pos % n) as u32, (pos / n) as u32));
+                self.nz_pos.push(pos);
+            }
+            self.rows.clear();
+            self.row_cols.clear();
+            self.row_pos.clear();
+            for i in 0..n {
+                let start = self.row_pos.len();
+                for j in (0..n).filter(|&j| self.pattern[j * n + i]) {
+                    self.row_cols.push(j as u32);
+                    self.row_pos.push(j * n + i);
+                }
+                if self.row_pos.len() > start {
+                    self.rows.push((i, start, self.row_pos.len()));
+                }
+            }
+            let mut all = core::mem::take(&mut self.all);
+            all.plan(self, |_| true);
+            self.all = all;
+        }
+        grown
+    }
+
+    /// `y −= M v` over the structure with the gathered `M` ([`RowPlan::sub_mul`]);
+    /// `scratch` holds `2n` values.
+    pub(crate) fn sub_mul(&self, v: &[f64], y: &mut [f64], scratch: &mut [f64]) {
+        self.all.sub_mul(v, y, scratch);
+    }
+
+    /// `y = M v` with the gathered `M` in the rows with entries (the others are not
+    /// written), each row's terms by increasing column from `0.0`.
+    pub(crate) fn mul(&self, v: &[f64], y: &mut [f64]) {
+        for &(i, start, end) in &self.rows {
+            let mut s = 0.0;
+            for (&j, m) in self.row_cols[start..end]
+                .iter()
+                .zip(&self.row_vals[start..end])
+            {
+                s += m * v[j as usize];
+            }
+            y[i] = s;
+        }
+    }
+
+    /// Zeroes the structure's entries of `m`.
+    pub(crate) fn clear(&self, m: &mut [f64]) {
+        for &pos in &self.nz_pos {
+            m[pos] = 0.0;
+        }
+    }
+}
+
+/// One run of a [`RowPlan`]; the ranges index its `idx` and its values.
+#[derive(Clone, Copy, Debug)]
+enum Run {
+    /// The rows `idx[rows]`, two or more, with the same columns `idx[cols]`; their values
+    /// column-major (`rows × cols`) from `vals`.
+    Dense {
+        rows: (u32, u32),
+        cols: (u32, u32),
+        vals: u32,
+    },
+    /// The rows `first..first + len`, two or more, row `first + k` with the columns
+    /// `idx[cols] + k`; the values by columns of the first row, each the `len` rows' values.
+    Shifted {
+        first: u32,
+        len: u32,
+        cols: (u32, u32),
+        vals: u32,
+    },
+    /// One row `i` with the columns `idx[cols]`, its values from `vals`.
+    Row { i: u32, cols: (u32, u32), vals: u32 },
+}
+
+/// `y −= M v` over chosen rows of a [`Structure`], planned once per structure (see the
+/// [module docs](self)).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct RowPlan {
+    runs: Vec<Run>,
+    /// The runs' rows and columns.
+    idx: Vec<u32>,
+    /// The positions (`j n + i`) of the values the runs read, in the order they read them.
+    pos: Vec<usize>,
+    /// Those values in the last matrix gathered ([`RowPlan::gather`]).
+    vals: Vec<f64>,
+}
+
+impl RowPlan {
+    /// Buffers for the rows of an `n × n` structure.
+    pub(crate) fn with_capacity(n: usize) -> Self {
+        Self {
+            runs: Vec::with_capacity(n),
+            idx: Vec::with_capacity(n * n + n),
+            pos: Vec::with_capacity(n * n),
+            vals: Vec::with_capacity(n * n),
+        }
+    }
+
+    /// Plans the rows `i` of `s` with `keep(i)` (the values are gathered by
+    /// [`Self::gather`]).
+    pub(crate) fn plan(&mut self, s: &Structure, keep: impl Fn(usize) -> bool) {
+        self.runs.clear();
+        self.idx.clear();
+        self.pos.clear();
+        self.vals.clear();
+        let cols_of = |&(_, a, b): &(usize, usize, usize)| &s.row_cols[a..b];
+        let list = &s.rows[..];
+        let mut r = 0;
+        while r < list.len() {
+            if !keep(list[r].0) {
+                r += 1;
+                continue;
+            }
+            let (i0, s0, _) = list[r];
+            let c0 = cols_of(&list[r]);
+            let vals = self.pos.len() as u32;
+            // Rows with the same columns.
+            let mut d = r + 1;
+            while d < list.len() && keep(list[d].0) && cols_of(&list[d]) == c0 {
+                d += 1;
+            }
+            if d - r >= 2 {
+                let rows = self.push_idx(list[r..d].iter().map(|&(i, ..)| i as u32));
+                let cols = self.push_idx(c0.iter().copied());
+                for t in 0..c0.len() {
+                    for &(_, start, _) in &list[r..d] {
+                        self.pos.push(s.row_pos[start + t]);
+                    }
+                }
+                self.runs.push(Run::Dense { rows, cols, vals });
+                r = d;
+                continue;
+            }
+            // Consecutive rows whose columns shift with the row.
+            let mut g = r + 1;
+            while g < list.len() && keep(list[g].0) && {
+                let k = g - r;
+                let c = cols_of(&list[g]);
+                list[g].0 == i0 + k
+                    && c.len() == c0.len()
+                    && c.iter()
+                        .zip(c0)
+                        .all(|(&c, &c0)| c as usize == c0 as usize + k)
+            } {
+                g += 1;
+            }
+            if g - r >= 2 {
+                let cols = self.push_idx(c0.iter().copied());
+                for t in 0..c0.len() {
+                    for &(_, start, _) in &list[r..g] {
+                        self.pos.push(s.row_pos[start + t]);
+                    }
+                }
+                self.runs.push(Run::Shifted {
+                    first: i0 as u32,
+                    len: (g - r) as u32,
+                    cols,
+                    vals,
+                });
+                r = g;
+                continue;
+            }
+            let cols = self.push_idx(c0.iter().copied());
+            self.pos.extend(&s.row_pos[s0..s0 + c0.len()]);
+            self.runs.push(Run::Row {
+                i: i0 as u32,
+                cols,
+                vals,
+            });
+            r += 1;
+        }
+    }
+
+    fn push_idx(&mut self, it: impl Iterator<Item = u32>) -> (u32, u32) {
+        let a = self.idx.len() as u32;
+        self.idx.extend(it);
+        (a, self.idx.len() as u32)
+    }
+
+    /// Copies the plan's entries of `m` (`n × n`).
+    pub(crate) fn gather(&mut self, m: &[f64]) {
+        self.vals.clear();
+        self.vals.extend(self.pos.iter().map(|&pos| m[pos]));
+    }
+
+    /// `y −= M v` over the planned rows with the gathered `M`, each row's terms in the order
+    /// of its columns (see the [module docs](self)); `scratch` holds `2n` values.
+    pub(crate) fn sub_mul(&self, v: &[f64], y: &mut [f64], scratch: &mut [f64]) {
+        let range = |(a, b): (u32, u32)| &self.idx[a as usize..b as usize];
+        for run in &self.runs {
+            match *run {
+                Run::Dense { rows, cols, vals } => {
+                    let (rows, cols) = (range(rows), range(cols));
+                    let (yr, rest) = scratch.split_at_mut(rows.len());
+                    let g = &mut rest[..cols.len()];
+                    for (gk, &j) in g.iter_mut().zip(cols) {
+                        *gk = v[j as usize];
+                    }
+                    for (yk, &i) in yr.iter_mut().zip(rows) {
+                        *yk = y[i as usize];
+                    }
+                    let a = &self.vals[vals as usize..vals as usize + rows.len() * cols.len()];
+                    sub_mat_vec::<false>(yr, a, g);
+                    for (yk, &i) in yr.iter().zip(rows) {
+                        y[i as usize] = *yk;
+                    }
+                }
+                Run::Shifted {
+                    first,
+                    len,
+                    cols,
+                    vals,
+                } => {
+                    let (first, len) = (first as usize, len as usize);
+                    let y = &mut y[first..first + len];
+                    for (t, &j) in range(cols).iter().enumerate() {
+                        let a = &self.vals[vals as usize + t * len..vals as usize + (t + 1) * len];
+                        sub_elementwise(y, a, &v[j as usize..j as usize + len]);
+                    }
+                }
+                Run::Row { i, cols, vals } => {
+                    let cols = range(cols);
+                    let a = &self.vals[vals as usize..vals as usize + cols.len()];
+                    let mut s = y[i as usize];
+                    for (&j, p) in cols.iter().zip(a) {
+                        s -= p * v[j as usize];
+                    }
+                    y[i as usize] = s;
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::SplitMix64;
+
+    fn bits(x: &[f64]) -> Vec<u64> {
+        x.iter().map(|v| v.to_bits()).collect()
+    }
+
+    /// `y −= M v` by a sweep by columns over the nonzeros of `m`, in the rows `keep`.
+    fn column_sweep(m: &[f64], n: usize, v: &[f64], y: &mut [f64], keep: impl Fn(usize) -> bool) {
+        for j in 0..n {
+            for i in (0..n).filter(|&i| keep(i)) {
+                if m[j * n + i] != 0.0 {
+                    y[i] -= m[j * n + i] * v[j];
+                }
+            }
+        }
+    }
+
+    /// A random `n × n` matrix with about a third of its entries nonzero, and its structure.
+    fn sparse(rng: &mut SplitMix64, n: usize) -> (Vec<f64>, Structure) {
+        let mut m = vec![0.0; n * n];
+        for v in &mut m {
+            if rng.unit() < 0.35 {
+                *v = rng.uniform(-2.0, 2.0);
+            }
+        }
+        let mut s = Structure::new(n);
+        assert!(s.grow(&m, n) || m.iter().all(|v| *v == 0.0));
+        (m, s)
+    }
+
+    /// `y − M v` and `M v` by rows are the column sweep's `y_i −= m_ij v_j` (and `+=` from
+    /// zero) bit for bit, and every row with entries is written.
+    #[test]
+    fn the_row_sums_are_the_column_sweep_s_bit_for_bit() {
+        let mut rng = SplitMix64::new(7);
+        for n in [1, 2, 3, 5, 8, 13] {
+            for _ in 0..20 {
+                let (m, mut s) = sparse(&mut rng, n);
+                let v: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
+                let y0: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
+                let mut want_sub = y0.clone();
+                column_sweep(&m, n, &v, &mut want_sub, |_| true);
+                let mut want_mul = vec![0.0; n];
+                for j in 0..n {
+                    for i in 0..n {
+                        if m[j * n + i] != 0.0 {
+                            want_mul[i] += m[j * n + i] * v[j];
+                        }
+                    }
+                }
+                let mut got = y0.clone();
+                s.gather(&m);
+                s.sub_mul(&v, &mut got, &mut vec![f64::NAN; 2 * n]);
+                assert_eq!(bits(&got), bits(&want_sub), "n = {n}");
+                let mut got = vec![f64::NAN; n];
+                s.mul(&v, &mut got);
+                for i in 0..n {
+                    if (0..n).any(|j| m[j * n + i] != 0.0) {
+                        assert_eq!(got[i].to_bits(), want_mul[i].to_bits(), "n = {n}, row {i}");
+                    }
+                }
+            }
+        }
+    }
+
+    /// The structure of a flexible-joint robot's linear part with `nj` joints (states
+    /// `q, v, φ, θ, ω` of `nj` each): `q̇ = v`, `v̇` coupled through `M⁻¹` to `v, φ, ω`,
+    /// `φ̇ = ω − v`, `θ̇ = ω`, `ω̇` on `v, φ, ω` of its own joint; random values.
+    fn flexible_joint_like(rng: &mut SplitMix64, nj: usize) -> (Vec<f64>, usize) {
+        let n = 5 * nj;
+        let (q, v, phi, th, w) = (0, nj, 2 * nj, 3 * nj, 4 * nj);
+        let mut m = vec![0.0; n * n];
+        let mut set = |i: usize, j: usize, rng: &mut SplitMix64| {
+            m[j * n + i] = rng.uniform(-2.0, 2.0);
+        };
+        for k in 0..nj {
+            set(q + k, v + k, rng);
+            for l in 0..nj {
+                for base in [v, phi, w] {
+                    set(v + k, base + l, rng);
+                }
+            }
+            set(phi + k, v + k, rng);
+            set(phi + k, w + k, rng);
+            set(th + k, w + k, rng);
+            for base in [v, phi, w] {
+                set(w + k, base + k, rng);
+            }
+        }
+        (m, n)
+    }
+
+    /// A robot's structure plans into one dense run (the velocities coupled through `M⁻¹`)
+    /// and shifted runs (the per-joint rows), and its products are the column sweep's bit
+    /// for bit, over all rows and over the rows a caller keeps (the others untouched).
+    #[test]
+    fn a_robot_s_rows_plan_into_dense_and_shifted_runs() {
+        let mut rng = SplitMix64::new(11);
+        for nj in [1, 2, 3, 7] {
+            let (m, n) = flexible_joint_like(&mut rng, nj);
+            let mut s = Structure::new(n);
+            s.grow(&m, n);
+            s.gather(&m);
+            if nj >= 2 {
+                let dense = s
+                    .all
+                    .runs
+                    .iter()
+                    .filter(|r| matches!(r, Run::Dense { .. }))
+                    .count();
+                let shifted = s
+                    .all
+                    .runs
+                    .iter()
+                    .filter(|r| matches!(r, Run::Shifted { .. }))
+                    .count();
+                assert_eq!((dense, shifted), (1, 4), "nj = {nj}: {:?}", s.all.runs);
+            }
+            let v: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
+            let y0: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
+            let mut want = y0.clone();
+            column_sweep(&m, n, &v, &mut want, |_| true);
+            let mut got = y0.clone();
+            s.sub_mul(&v, &mut got, &mut vec![f64::NAN; 2 * n]);
+            assert_eq!(bits(&got), bits(&want), "nj = {nj}");
+            // The rows of the velocities and rotor rates only, as the kick's.
+            let keep = |i: usize| (nj..3 * nj).contains(&i) || i >= 4 * nj;
+            let mut plan = RowPlan::with_capacity(n);
+            plan.plan(&s, keep);
+            plan.gather(&m);
+            let mut want = y0.clone();
+            column_sweep(&m, n, &v, &mut want, keep);
+            let mut got = y0.clone();
+            plan.sub_mul(&v, &mut got, &mut vec![f64::NAN; 2 * n]);
+            assert_eq!(bits(&got), bits(&want), "nj = {nj}, kept rows");
+        }
+    }
+
+    /// A dense block of rows with the same columns above sparse rows: the block is one
+    /// dense run, and `y −= M v` run by run is the column sweep's bit for bit.
+    #[test]
+    fn a_run_of_rows_with_the_same_columns_sums_as_the_column_sweep() {
+        let mut rng = SplitMix64::new(13);
+        for n in [2, 3, 6, 9, 14] {
+            for _ in 0..10 {
+                let block = n / 2 + 1;
+                let cols: Vec<usize> = (0..n).filter(|_| rng.unit() < 0.6).collect();
+                let mut m = vec![0.0; n * n];
+                for i in 0..block {
+                    for &j in &cols {
+                        m[j * n + i] = rng.uniform(-2.0, 2.0);
+                    }
+                }
+                for i in block..n {
+                    for j in 0..n {
+                        if rng.unit() < 0.3 {
+                            m[j * n + i] = rng.uniform(-2.0, 2.0);
+                        }
+                    }
+                }
+                let mut s = Structure::new(n);
+                s.grow(&m, n);
+                s.gather(&m);
+                if !cols.is_empty() {
+                    match s.all.runs[0] {
+                        Run::Dense { rows, .. } => {
+                            assert!(rows.1 - rows.0 >= block as u32, "n = {n}");
+                            assert_eq!(s.all.idx[rows.0 as usize], 0);
+                        }
+                        other => panic!("n = {n}: the block is {other:?}"),
+                    }
+                }
+                let v: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
+                let mut want: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
+                let mut got = want.clone();
+                column_sweep(&m, n, &v, &mut want, |_| true);
+                s.sub_mul(&v, &mut got, &mut vec![f64::NAN; 2 * n]);
+                assert_eq!(bits(&got), bits(&want), "n = {n}");
+            }
+        }
+    }
+
+    /// The structure grows with a nonzero outside it (a NaN counts, `−0.0` does not), keeps
+    /// an entry that turns zero, and lists its entries by columns and by rows.
+    #[test]
+    fn the_structure_grows_with_what_a_matrix_shows() {
+        let n = 3;
+        let mut s = Structure::new(n);
+        let mut m = vec![0.0; n * n];
+        assert!(!s.grow(&m, n), "nothing");
+        m[n + 2] = -0.0;
+        assert!(!s.grow(&m, n), "a negative zero");
+        m[n + 2] = 1.5; // (2, 1)
+        m[2 * n] = f64::NAN; // (0, 2)
+        assert!(s.grow(&m, n));
+        assert_eq!(s.nz_ij, vec![(2, 1), (0, 2)]);
+        assert_eq!(s.nz_pos, vec![n + 2, 2 * n]);
+        assert_eq!(s.rows, vec![(0, 0, 1), (2, 1, 2)]);
+        assert_eq!(s.row_cols, vec![2, 1]);
+        assert_eq!(s.row_pos, vec![2 * n, n + 2]);
+        m[n + 2] = 0.0;
+        assert!(!s.grow(&m, n), "an entry that turns zero stays");
+        assert!(s.pattern[n + 2]);
+        m[0] = 4.0;
+        assert!(s.grow(&m, n));
+        assert_eq!(s.nz_pos.len(), 3);
+        let mut c = m.clone();
+        s.clear(&mut c);
+        assert!(c.iter().all(|v| *v == 0.0), "clear zeroes the structure");
+    }
+}
