@@ -30,6 +30,7 @@
 //! Buffers are sized by [`SparseLu::with_capacity`]; analysis, factorisation and solves
 //! allocate nothing.
 
+use super::gemv::sub_mat_vec;
 use super::lu::{lu_in_place, lu_solve};
 
 /// The threshold `τ` of the static-pivot test.
@@ -62,10 +63,27 @@ pub(crate) struct SparseLu {
     /// The sparse pivots (indices into `pivots`, in order) whose column has later entries:
     /// the only ones the forward substitution changes anything for.
     forward: Vec<u32>,
+    /// The forward pivots, `(state, end)`: pivot `f`'s column entries in rows outside the
+    /// dense block are `fwd_sparse[end of f − 1..end]`, `(row, multiplier)`, copied from
+    /// `v` at each factorisation by `fwd_src` (`(index in v, row)`).
+    fwd_piv: Vec<(u32, u32)>,
+    fwd_src: Vec<(u32, u32)>,
+    fwd_sparse: Vec<(u32, f64)>,
+    /// Their entries in the dense block's rows, as the column-major `m × forward.len()`
+    /// block `fwd_dense` (zero where the pattern has none; column `f`: forward pivot `f`),
+    /// copied from `v` at each factorisation by `fwd_map` (`(index in v, index in the
+    /// block)`): the forward substitution's updates of the dense rows are one product with
+    /// it ([`sub_mat_vec`]).
+    fwd_dense: Vec<f64>,
+    fwd_map: Vec<(u32, u32)>,
+    /// Per state, its index in the dense block (`u32::MAX` for a sparse pivot).
+    dense_pos: Vec<u32>,
     /// The sparse pivots whose row has later entries or whose diagonal is not `1.0` (after a
-    /// factorisation): the only ones the backward substitution changes anything for
-    /// (`x / 1.0 = x` exactly).
-    backward: Vec<u32>,
+    /// factorisation), in the backward substitution's order (the only ones it changes
+    /// anything for, `x / 1.0 = x` exactly): `(state, end, diagonal)`, the row's entries
+    /// `bwd_entries[end of the one before..end]` as `(column, value)`.
+    backward: Vec<(u32, u32, f64)>,
+    bwd_entries: Vec<(u32, f64)>,
     /// Per index in `v` before `dense_off`: the other index of the entry (the row `i` of a
     /// column entry `(i, p)`, the column `j` of a row entry `(p, j)`, `p` for a diagonal).
     other: Vec<u32>,
@@ -123,7 +141,14 @@ impl SparseLu {
             pivots: Vec::with_capacity(n),
             other: Vec::with_capacity(n * n),
             forward: Vec::with_capacity(n),
+            fwd_piv: Vec::with_capacity(n),
+            fwd_src: Vec::with_capacity(n * n),
+            fwd_sparse: Vec::with_capacity(n * n),
+            fwd_dense: Vec::with_capacity(n * n),
+            fwd_map: Vec::with_capacity(n * n),
+            dense_pos: vec![u32::MAX; n],
             backward: Vec::with_capacity(n),
+            bwd_entries: Vec::with_capacity(n * n),
             col_ptr: Vec::with_capacity(n + 1),
             col: Vec::with_capacity(n * n),
             row_ptr: Vec::with_capacity(n + 1),
@@ -134,7 +159,7 @@ impl SparseLu {
             dense_off: 0,
             block: vec![0.0; n * n],
             perm: vec![0; n],
-            work: vec![0.0; 2 * n],
+            work: vec![0.0; 3 * n],
             fallback: false,
         }
     }
@@ -264,6 +289,27 @@ impl SparseLu {
                 self.slot[j * n + i] = (self.dense_off + c * m + r) as u32;
             }
         }
+        // The forward pivots' columns, split into their sparse rows and the dense block's.
+        self.dense_pos.fill(u32::MAX);
+        for (r, &i) in self.dense.iter().enumerate() {
+            self.dense_pos[i] = r as u32;
+        }
+        self.fwd_src.clear();
+        self.fwd_map.clear();
+        self.fwd_piv.clear();
+        for (f, &k) in self.forward.iter().enumerate() {
+            let pv = self.pivots[k as usize];
+            for c in pv.col() {
+                let i = self.other[c];
+                match self.dense_pos[i as usize] {
+                    u32::MAX => self.fwd_src.push((c as u32, i)),
+                    r => self.fwd_map.push((c as u32, (f * m) as u32 + r)),
+                }
+            }
+            self.fwd_piv.push((pv.p, self.fwd_src.len() as u32));
+        }
+        self.fwd_dense.clear();
+        self.fwd_dense.resize(m * self.forward.len(), 0.0);
         self.entries.clear();
         for pos in 0..n * n {
             if self.filled[pos] {
@@ -294,10 +340,26 @@ impl SparseLu {
             }
             return lu_in_place(&mut self.block[..n * n], n, &mut self.perm[..n]);
         }
+        let v = &self.v;
+        for &(c, f) in &self.fwd_map {
+            self.fwd_dense[f as usize] = v[c as usize];
+        }
+        self.fwd_sparse.clear();
+        self.fwd_sparse
+            .extend(self.fwd_src.iter().map(|&(c, i)| (i, v[c as usize])));
         self.backward.clear();
-        for (k, pv) in self.pivots.iter().enumerate() {
-            if !pv.row().is_empty() || self.v[pv.diag as usize] != 1.0 {
-                self.backward.push(k as u32);
+        self.bwd_entries.clear();
+        for pv in self.pivots.iter().rev() {
+            let d = v[pv.diag as usize];
+            if !pv.row().is_empty() || d != 1.0 {
+                let rows = pv.row();
+                self.bwd_entries.extend(
+                    self.other[rows.clone()]
+                        .iter()
+                        .zip(&v[rows])
+                        .map(|(&j, &u)| (j, u)),
+                );
+                self.backward.push((pv.p, self.bwd_entries.len() as u32, d));
             }
         }
         let m = self.dense.len();
@@ -345,24 +407,31 @@ impl SparseLu {
             return;
         }
         let v = &self.v;
-        // Forward: the sparse pivots' multipliers (of those with any).
-        for &k in &self.forward {
-            let pv = &self.pivots[k as usize];
-            let z = b[pv.p as usize];
-            if z != 0.0 {
-                let cols = pv.col();
-                for (&i, l) in self.other[cols.clone()].iter().zip(&v[cols]) {
-                    b[i as usize] -= l * z;
+        // Forward: the sparse pivots' multipliers (of those with any) times their values
+        // `z` (skipped when zero), in the rows outside the dense block pivot by pivot, and
+        // in the dense block's rows after, as one product with the `z`s: each entry gets the
+        // same subtractions in the same order (a pivot's `z` never reads a dense row).
+        let m = self.dense.len();
+        let nf = self.forward.len();
+        let (rhs, rest) = self.work.split_at_mut(m);
+        let (zf, rest) = rest.split_at_mut(nf);
+        let mut start = 0;
+        for (&(p, end), z) in self.fwd_piv.iter().zip(zf.iter_mut()) {
+            let entries = &self.fwd_sparse[start..end as usize];
+            start = end as usize;
+            *z = b[p as usize];
+            if *z != 0.0 {
+                for &(i, l) in entries {
+                    b[i as usize] -= l * *z;
                 }
             }
         }
         // The dense block.
-        let m = self.dense.len();
         if m > 0 {
-            let (rhs, rest) = self.work.split_at_mut(m);
-            for (r, &i) in self.dense.iter().enumerate() {
-                rhs[r] = b[i];
+            for (r, &i) in rhs.iter_mut().zip(&self.dense) {
+                *r = b[i];
             }
+            sub_mat_vec::<true>(rhs, &self.fwd_dense, zf);
             let off = self.dense_off;
             lu_solve(
                 &v[off..off + m * m],
@@ -377,14 +446,14 @@ impl SparseLu {
         }
         // Backward over the sparse pivots (but those whose row and diagonal leave `b` as it
         // is).
-        for &k in self.backward.iter().rev() {
-            let pv = &self.pivots[k as usize];
-            let rows = pv.row();
-            let mut s = b[pv.p as usize];
-            for (&j, u) in self.other[rows.clone()].iter().zip(&v[rows]) {
+        let mut start = 0;
+        for &(p, end, d) in &self.backward {
+            let mut s = b[p as usize];
+            for &(j, u) in &self.bwd_entries[start..end as usize] {
                 s -= u * b[j as usize];
             }
-            b[pv.p as usize] = s / v[pv.diag as usize];
+            start = end as usize;
+            b[p as usize] = if d == 1.0 { s } else { s / d };
         }
     }
 }
