@@ -26,6 +26,7 @@ mod midpoint;
 mod rk4;
 mod sparse_lu;
 mod structure;
+mod sweep;
 mod symplectic;
 
 pub use imex::Imex;

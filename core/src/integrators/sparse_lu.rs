@@ -32,6 +32,7 @@
 
 use super::gemv::sub_mat_vec;
 use super::lu::{lu_in_place, lu_solve};
+use super::sweep::Sweep;
 
 /// The threshold `τ` of the static-pivot test.
 const TAU: f64 = 0.1;
@@ -63,12 +64,20 @@ pub(crate) struct SparseLu {
     /// The sparse pivots (indices into `pivots`, in order) whose column has later entries:
     /// the only ones the forward substitution changes anything for.
     forward: Vec<u32>,
-    /// The forward pivots, `(state, end)`: pivot `f`'s column entries in rows outside the
-    /// dense block are `fwd_sparse[end of f − 1..end]`, `(row, multiplier)`, copied from
-    /// `v` at each factorisation by `fwd_src` (`(index in v, row)`).
-    fwd_piv: Vec<(u32, u32)>,
-    fwd_src: Vec<(u32, u32)>,
-    fwd_sparse: Vec<(u32, f64)>,
+    /// The forward pivots' states, in order.
+    fwd_piv: Vec<u32>,
+    /// The forward substitution in the rows outside the dense block, by rows (`b_i −= Σ_f
+    /// l_if z_f` over the forward pivots `f` in order: the same subtractions in the same
+    /// order as pivot by pivot), planned as [`Sweep`] `fwd_sweep`: the rows that receive
+    /// any, in elimination order, `(row, end)`, their terms' columns (the pivots' states)
+    /// `fwd_cols[end of the one before..end]` and the indices in `v` of their multipliers
+    /// `fwd_src`. `fwd_count` and `fwd_at` are the transposition's counters.
+    fwd_rows: Vec<(u32, u32)>,
+    fwd_cols: Vec<u32>,
+    fwd_src: Vec<u32>,
+    fwd_count: Vec<u32>,
+    fwd_at: Vec<u32>,
+    fwd_sweep: Sweep,
     /// Their entries in the dense block's rows, as the column-major `m × forward.len()`
     /// block `fwd_dense` (zero where the pattern has none; column `f`: forward pivot `f`),
     /// copied from `v` at each factorisation by `fwd_map` (`(index in v, index in the
@@ -78,12 +87,19 @@ pub(crate) struct SparseLu {
     fwd_map: Vec<(u32, u32)>,
     /// Per state, its index in the dense block (`u32::MAX` for a sparse pivot).
     dense_pos: Vec<u32>,
-    /// The sparse pivots whose row has later entries or whose diagonal is not `1.0` (after a
-    /// factorisation), in the backward substitution's order (the only ones it changes
-    /// anything for, `x / 1.0 = x` exactly): `(state, end, diagonal)`, the row's entries
-    /// `bwd_entries[end of the one before..end]` as `(column, value)`.
-    backward: Vec<(u32, u32, f64)>,
-    bwd_entries: Vec<(u32, f64)>,
+    /// The backward substitution over the sparse pivots whose row has later entries,
+    /// planned as [`Sweep`] `bwd_sweep`: in the backward order, `(state, end)`, the rows'
+    /// columns `bwd_cols[end of the one before..end]`, the indices in `v` of their values
+    /// `bwd_src` and of their diagonals `bwd_diag`. The pivots with an empty row only divide
+    /// by their diagonal: `(state, index in v)` in `scale_src`, those whose diagonal is not
+    /// `1.0` (after a factorisation; `x / 1.0 = x` exactly) in `scale` with the diagonal.
+    bwd_rows: Vec<(u32, u32)>,
+    bwd_cols: Vec<u32>,
+    bwd_src: Vec<u32>,
+    bwd_diag: Vec<u32>,
+    bwd_sweep: Sweep,
+    scale_src: Vec<(u32, u32)>,
+    scale: Vec<(u32, f64)>,
     /// Per index in `v` before `dense_off`: the other index of the entry (the row `i` of a
     /// column entry `(i, p)`, the column `j` of a row entry `(p, j)`, `p` for a diagonal).
     other: Vec<u32>,
@@ -142,13 +158,22 @@ impl SparseLu {
             other: Vec::with_capacity(n * n),
             forward: Vec::with_capacity(n),
             fwd_piv: Vec::with_capacity(n),
+            fwd_rows: Vec::with_capacity(n),
+            fwd_cols: Vec::with_capacity(n * n),
             fwd_src: Vec::with_capacity(n * n),
-            fwd_sparse: Vec::with_capacity(n * n),
+            fwd_count: vec![0; n],
+            fwd_at: vec![0; n],
+            fwd_sweep: Sweep::with_capacity(n),
             fwd_dense: Vec::with_capacity(n * n),
             fwd_map: Vec::with_capacity(n * n),
             dense_pos: vec![u32::MAX; n],
-            backward: Vec::with_capacity(n),
-            bwd_entries: Vec::with_capacity(n * n),
+            bwd_rows: Vec::with_capacity(n),
+            bwd_cols: Vec::with_capacity(n * n),
+            bwd_src: Vec::with_capacity(n * n),
+            bwd_diag: Vec::with_capacity(n),
+            bwd_sweep: Sweep::with_capacity(n),
+            scale_src: Vec::with_capacity(n),
+            scale: Vec::with_capacity(n),
             col_ptr: Vec::with_capacity(n + 1),
             col: Vec::with_capacity(n * n),
             row_ptr: Vec::with_capacity(n + 1),
@@ -294,20 +319,67 @@ impl SparseLu {
         for (r, &i) in self.dense.iter().enumerate() {
             self.dense_pos[i] = r as u32;
         }
-        self.fwd_src.clear();
         self.fwd_map.clear();
         self.fwd_piv.clear();
+        self.fwd_count.fill(0);
         for (f, &k) in self.forward.iter().enumerate() {
             let pv = self.pivots[k as usize];
             for c in pv.col() {
                 let i = self.other[c];
                 match self.dense_pos[i as usize] {
-                    u32::MAX => self.fwd_src.push((c as u32, i)),
+                    u32::MAX => self.fwd_count[i as usize] += 1,
                     r => self.fwd_map.push((c as u32, (f * m) as u32 + r)),
                 }
             }
-            self.fwd_piv.push((pv.p, self.fwd_src.len() as u32));
+            self.fwd_piv.push(pv.p);
         }
+        // By rows, in elimination order (a row's terms come from pivots eliminated before
+        // it), each row's terms in the pivots' order.
+        self.fwd_rows.clear();
+        let mut end = 0;
+        for &p in &self.order {
+            let count = self.fwd_count[p];
+            if count > 0 {
+                self.fwd_at[p] = end;
+                end += count;
+                self.fwd_rows.push((p as u32, end));
+            }
+        }
+        self.fwd_cols.clear();
+        self.fwd_cols.resize(end as usize, 0);
+        self.fwd_src.clear();
+        self.fwd_src.resize(end as usize, 0);
+        for &k in &self.forward {
+            let pv = self.pivots[k as usize];
+            for c in pv.col() {
+                let i = self.other[c] as usize;
+                if self.dense_pos[i] == u32::MAX {
+                    let at = self.fwd_at[i] as usize;
+                    (self.fwd_cols[at], self.fwd_src[at]) = (pv.p, c as u32);
+                    self.fwd_at[i] += 1;
+                }
+            }
+        }
+        self.fwd_sweep.plan(&self.fwd_rows, &self.fwd_cols);
+        // The backward substitution, from the last pivot.
+        self.bwd_rows.clear();
+        self.bwd_cols.clear();
+        self.bwd_src.clear();
+        self.bwd_diag.clear();
+        self.scale_src.clear();
+        for pv in self.pivots.iter().rev() {
+            if pv.row().is_empty() {
+                self.scale_src.push((pv.p, pv.diag));
+            } else {
+                for r in pv.row() {
+                    self.bwd_cols.push(self.other[r]);
+                    self.bwd_src.push(r as u32);
+                }
+                self.bwd_rows.push((pv.p, self.bwd_cols.len() as u32));
+                self.bwd_diag.push(pv.diag);
+            }
+        }
+        self.bwd_sweep.plan(&self.bwd_rows, &self.bwd_cols);
         self.fwd_dense.clear();
         self.fwd_dense.resize(m * self.forward.len(), 0.0);
         self.entries.clear();
@@ -344,24 +416,17 @@ impl SparseLu {
         for &(c, f) in &self.fwd_map {
             self.fwd_dense[f as usize] = v[c as usize];
         }
-        self.fwd_sparse.clear();
-        self.fwd_sparse
-            .extend(self.fwd_src.iter().map(|&(c, i)| (i, v[c as usize])));
-        self.backward.clear();
-        self.bwd_entries.clear();
-        for pv in self.pivots.iter().rev() {
-            let d = v[pv.diag as usize];
-            if !pv.row().is_empty() || d != 1.0 {
-                let rows = pv.row();
-                self.bwd_entries.extend(
-                    self.other[rows.clone()]
-                        .iter()
-                        .zip(&v[rows])
-                        .map(|(&j, &u)| (j, u)),
-                );
-                self.backward.push((pv.p, self.bwd_entries.len() as u32, d));
-            }
-        }
+        let (fwd, bwd, diag) = (&self.fwd_src, &self.bwd_src, &self.bwd_diag);
+        self.fwd_sweep.set_values(|e| v[fwd[e] as usize], |_| 1.0);
+        self.bwd_sweep
+            .set_values(|e| v[bwd[e] as usize], |r| v[diag[r] as usize]);
+        self.scale.clear();
+        self.scale.extend(
+            self.scale_src
+                .iter()
+                .map(|&(p, d)| (p, v[d as usize]))
+                .filter(|&(_, d)| d != 1.0),
+        );
         let m = self.dense.len();
         let off = self.dense_off;
         lu_in_place(&mut self.v[off..off + m * m], m, &mut self.perm[..m])
@@ -407,24 +472,19 @@ impl SparseLu {
             return;
         }
         let v = &self.v;
-        // Forward: the sparse pivots' multipliers (of those with any) times their values
-        // `z` (skipped when zero), in the rows outside the dense block pivot by pivot, and
-        // in the dense block's rows after, as one product with the `z`s: each entry gets the
-        // same subtractions in the same order (a pivot's `z` never reads a dense row).
+        // Forward: the sparse pivots' multipliers times their values `z`, in the rows outside
+        // the dense block by the planned sweep (each row's terms in the pivots' order), then
+        // in the dense block's rows as one product with the `z`s (skipped when zero): each
+        // entry gets the subtractions of a sweep pivot by pivot, in its order (a pivot's
+        // `z` never reads a dense row), but that a zero `z`'s terms are taken in the sparse
+        // rows (which changes at most the sign of a zero).
         let m = self.dense.len();
         let nf = self.forward.len();
         let (rhs, rest) = self.work.split_at_mut(m);
         let (zf, rest) = rest.split_at_mut(nf);
-        let mut start = 0;
-        for (&(p, end), z) in self.fwd_piv.iter().zip(zf.iter_mut()) {
-            let entries = &self.fwd_sparse[start..end as usize];
-            start = end as usize;
+        self.fwd_sweep.run(b);
+        for (z, &p) in zf.iter_mut().zip(&self.fwd_piv) {
             *z = b[p as usize];
-            if *z != 0.0 {
-                for &(i, l) in entries {
-                    b[i as usize] -= l * *z;
-                }
-            }
         }
         // The dense block.
         if m > 0 {
@@ -444,17 +504,12 @@ impl SparseLu {
                 b[i] = rhs[r];
             }
         }
-        // Backward over the sparse pivots (but those whose row and diagonal leave `b` as it
-        // is).
-        let mut start = 0;
-        for &(p, end, d) in &self.backward {
-            let mut s = b[p as usize];
-            for &(j, u) in &self.bwd_entries[start..end as usize] {
-                s -= u * b[j as usize];
-            }
-            start = end as usize;
-            b[p as usize] = if d == 1.0 { s } else { s / d };
+        // Backward over the sparse pivots: those with an empty row read nothing (and come
+        // first), the others by the planned sweep.
+        for &(p, d) in &self.scale {
+            b[p as usize] /= d;
         }
+        self.bwd_sweep.run(b);
     }
 }
 
