@@ -207,6 +207,9 @@ mod tests {
     use super::*;
     use crate::rng::SplitMix64;
 
+    /// A sweep's rows `(p, end, d)` and entries `(column, value)`.
+    type Rows = (Vec<(u32, u32, f64)>, Vec<(u32, f64)>);
+
     /// The sequential sweep, row by row.
     fn sequential(rows: &[(u32, u32, f64)], entries: &[(u32, f64)], b: &mut [f64]) {
         let mut start = 0;
@@ -239,7 +242,7 @@ mod tests {
     /// `q, v, φ, θ, ω` of `nj` each, `v` the dense block): `ω_k` reads `v_k`, `φ_k` reads
     /// `v_k` and `ω_k`, `θ_k` reads `ω_k`, `q_k` reads `v_k`, in the order the LU eliminates
     /// them backwards (`ω, φ` alternating by joint, then `θ`, then `q`, from the last joint).
-    fn robot_rows(rng: &mut SplitMix64, nj: usize) -> (Vec<(u32, u32, f64)>, Vec<(u32, f64)>) {
+    fn robot_rows(rng: &mut SplitMix64, nj: usize) -> Rows {
         let (q, v, phi, th, w) = (0, nj, 2 * nj, 3 * nj, 4 * nj);
         let (mut rows, mut entries) = (Vec::new(), Vec::new());
         let mut push = |p: usize, cols: &[usize], d: f64, rng: &mut SplitMix64| {
