@@ -147,6 +147,9 @@ pub struct Imex {
     x_end: Vec<f64>,
     u_end: Vec<f64>,
     carried: bool,
+    /// The storage `½xᵀQx` at the end of the last step that booked (`None` when `Q` has
+    /// been formed since).
+    s_end: Option<f64>,
     /// The nonzeros of the linear part's `B` (`(i, j, B_ij)`), formed with `L`.
     b_nz: Vec<(u32, u32, f64)>,
     part: Vec<f64>,
@@ -333,12 +336,7 @@ impl Imex {
 
     /// `½xᵀQx` over `Q`'s structure for `x` in `self.xs` ([`Self::state_of`]).
     fn storage(&self) -> f64 {
-        let x = &self.xs;
-        let mut s = 0.0;
-        for (&(i, j), q) in self.q.nz_ij.iter().zip(&self.q.nz_vals) {
-            s += x[i as usize] * q * x[j as usize];
-        }
-        0.5 * s
+        0.5 * self.q.quadratic(&self.xs)
     }
 
     /// `xᵀ Q c` over the states with storage, for `x` in `self.xs`.
@@ -351,16 +349,20 @@ impl Imex {
     }
 
     /// Subsystem `A` over `dt` by SDIRK2 on the increment `δ = x − x₀` in `self.delta`;
-    /// returns its booked dissipation `W − ΔS` (0 unless `book`).
-    fn half(&mut self, dt: f64, book: bool) -> f64 {
+    /// returns its booked dissipation `W − ΔS` (0 unless `book`), the storage at its end in
+    /// `self.s_end`. `start` is the storage at its start when known (the last step's
+    /// `s_end`, for a step that starts where it ended with the same `Q`).
+    fn half(&mut self, dt: f64, book: bool, start: Option<f64>) -> f64 {
         let hg = GAMMA * dt;
-        let before = if book {
-            let delta = core::mem::take(&mut self.delta);
-            self.state_of(&delta);
-            self.delta = delta;
-            self.storage()
-        } else {
-            0.0
+        let before = match (book, start) {
+            (false, _) => 0.0,
+            (true, Some(s)) => s,
+            (true, None) => {
+                let delta = core::mem::take(&mut self.delta);
+                self.state_of(&delta);
+                self.delta = delta;
+                self.storage()
+            }
         };
         // Stage 1: (I − hγL)(Y₁ − x₀) = (Z − x₀) + hγ f₀, with Z the substep's start.
         self.z.copy_from_slice(&self.delta);
@@ -381,7 +383,9 @@ impl Imex {
             let p1 = self.forcing_power();
             self.state_of(&y2);
             let w = dt * ((1.0 - GAMMA) * p1 + GAMMA * self.forcing_power());
-            w - (self.storage() - before)
+            let after = self.storage();
+            self.s_end = Some(after);
+            w - (after - before)
         } else {
             0.0
         };
@@ -464,7 +468,13 @@ impl Integrator for Imex {
                 .all(|(a, b)| a.to_bits() == b.to_bits());
         self.carried = false;
         let (dt, hg) = (0.5 * h, 0.5 * h * GAMMA);
-        if self.formed_for != Some(h) || self.age >= self.reuse.0.get() {
+        // The storage at the start is the last step's at its end when this step starts
+        // there with the same `Q` (bit for bit the same sum).
+        let start = if carry { self.s_end.take() } else { None };
+        self.s_end = None;
+        let formed = self.formed_for != Some(h) || self.age >= self.reuse.0.get();
+        let start = if formed { None } else { start };
+        if formed {
             self.form(system, t, x, n, nu, hg, ws)?;
             self.formed_for = Some(h);
             self.age = 0;
@@ -493,7 +503,7 @@ impl Integrator for Imex {
             self.q.mul(&self.acc, &mut self.qc);
         }
         self.delta.fill(0.0);
-        let mut implicit = self.half(dt, book);
+        let mut implicit = self.half(dt, book, start);
         // The kick on f_B from the half-step's state: stage s at base + c_s h k_{s−1}.
         let (c, w) = self.kick_method.tableau();
         let last = c.len() - 1;
@@ -562,7 +572,7 @@ impl Integrator for Imex {
             *d = b + h * *a;
             *k = 0.0;
         }
-        implicit += self.half(dt, book);
+        implicit += self.half(dt, book, None);
         for ((xi, x0), d) in x.iter_mut().zip(&self.x0).zip(&self.delta) {
             *xi = x0 + d;
         }

@@ -33,9 +33,9 @@ pub(crate) struct Structure {
     outside: Vec<u64>,
     /// The entries by columns, then rows: their `(i, j)`, their positions `j n + i` and
     /// their values in the last matrix gathered ([`Structure::gather`]).
-    pub(crate) nz_ij: Vec<(u32, u32)>,
+    nz_ij: Vec<(u32, u32)>,
     nz_pos: Vec<usize>,
-    pub(crate) nz_vals: Vec<f64>,
+    nz_vals: Vec<f64>,
     /// The rows with entries, `(i, start, end)` into the entries by rows below, by
     /// increasing `i`.
     pub(crate) rows: Vec<(usize, usize, usize)>,
@@ -140,6 +140,16 @@ impl Structure {
             }
             y[i] = s;
         }
+    }
+
+    /// `xᵀ M x` with the gathered `M`, summed over the entries by columns, then rows, as
+    /// `x_i m_ij x_j`.
+    pub(crate) fn quadratic(&self, x: &[f64]) -> f64 {
+        let mut s = 0.0;
+        for (&(i, j), m) in self.nz_ij.iter().zip(&self.nz_vals) {
+            s += x[i as usize] * m * x[j as usize];
+        }
+        s
     }
 
     /// Zeroes the structure's entries of `m`.
@@ -425,6 +435,29 @@ mod tests {
             }
         }
         (m, n)
+    }
+
+    /// `xᵀ M x` is the sum over the entries by columns, then rows, of `x_i m_ij x_j`, bit
+    /// for bit.
+    #[test]
+    fn the_quadratic_form_sums_the_entries_by_columns() {
+        let mut rng = SplitMix64::new(19);
+        for n in [1, 2, 5, 9, 14] {
+            for _ in 0..20 {
+                let (m, mut s) = sparse(&mut rng, n);
+                s.gather(&m);
+                let x: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
+                let mut want = 0.0;
+                for j in 0..n {
+                    for i in 0..n {
+                        if m[j * n + i] != 0.0 {
+                            want += x[i] * m[j * n + i] * x[j];
+                        }
+                    }
+                }
+                assert_eq!(s.quadratic(&x).to_bits(), want.to_bits(), "n = {n}");
+            }
+        }
     }
 
     /// A robot's structure plans into one dense run (the velocities coupled through `M⁻¹`)
