@@ -322,11 +322,9 @@ impl RowPlan {
                     vals,
                 } => {
                     let (first, len) = (first as usize, len as usize);
-                    let y = &mut y[first..first + len];
-                    for (t, &j) in range(cols).iter().enumerate() {
-                        let a = &self.vals[vals as usize + t * len..vals as usize + (t + 1) * len];
-                        sub_elementwise(y, a, &v[j as usize..j as usize + len]);
-                    }
+                    let cols = range(cols);
+                    let a = &self.vals[vals as usize..vals as usize + cols.len() * len];
+                    sub_shifted(&mut y[first..first + len], cols, a, v);
                 }
                 Run::Row { i, cols, vals } => {
                     let cols = range(cols);
@@ -337,6 +335,41 @@ impl RowPlan {
                     }
                     y[i as usize] = s;
                 }
+            }
+        }
+    }
+}
+
+/// `y_k −= Σ_t a_t[k] v[c_t + k]` over the terms `t` (columns `cols`, values `a` term-major,
+/// `y.len()` per term), each row's terms in order: one pass over the rows for up to three
+/// terms (the rows of a robot's joints have one to three), a pass per term beyond.
+fn sub_shifted(y: &mut [f64], cols: &[u32], a: &[f64], v: &[f64]) {
+    let len = y.len();
+    let x = |t: usize| &v[cols[t] as usize..cols[t] as usize + len];
+    let a = |t: usize| &a[t * len..(t + 1) * len];
+    match cols.len() {
+        1 => sub_elementwise(y, a(0), x(0)),
+        2 => {
+            for ((y, (a0, a1)), (x0, x1)) in y
+                .iter_mut()
+                .zip(a(0).iter().zip(a(1)))
+                .zip(x(0).iter().zip(x(1)))
+            {
+                *y = (*y - a0 * x0) - a1 * x1;
+            }
+        }
+        3 => {
+            for ((y, (a0, (a1, a2))), (x0, (x1, x2))) in y
+                .iter_mut()
+                .zip(a(0).iter().zip(a(1).iter().zip(a(2))))
+                .zip(x(0).iter().zip(x(1).iter().zip(x(2))))
+            {
+                *y = ((*y - a0 * x0) - a1 * x1) - a2 * x2;
+            }
+        }
+        terms => {
+            for t in 0..terms {
+                sub_elementwise(y, a(t), x(t));
             }
         }
     }
@@ -503,6 +536,36 @@ mod tests {
             let mut got = y0.clone();
             plan.sub_mul(&v, &mut got, &mut vec![f64::NAN; 2 * n]);
             assert_eq!(bits(&got), bits(&want), "nj = {nj}, kept rows");
+        }
+    }
+
+    /// Shifted runs of one to five terms (the passes for up to three, the loop beyond)
+    /// are the column sweep's bit for bit.
+    #[test]
+    fn shifted_runs_of_any_number_of_terms_sum_as_the_column_sweep() {
+        let mut rng = SplitMix64::new(23);
+        for terms in 1..=5 {
+            let (rows, n) = (3, 4 + 2 * 5 + 3);
+            let mut m = vec![0.0; n * n];
+            for k in 0..rows {
+                for t in 0..terms {
+                    m[(4 + 2 * t + k) * n + k] = rng.uniform(-2.0, 2.0);
+                }
+            }
+            let mut s = Structure::new(n);
+            s.grow(&m, n);
+            s.gather(&m);
+            assert!(
+                matches!(s.all.runs[..], [Run::Shifted { len: 3, .. }]),
+                "{terms} terms: {:?}",
+                s.all.runs
+            );
+            let v: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
+            let mut want: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
+            let mut got = want.clone();
+            column_sweep(&m, n, &v, &mut want, |_| true);
+            s.sub_mul(&v, &mut got, &mut vec![f64::NAN; 2 * n]);
+            assert_eq!(bits(&got), bits(&want), "{terms} terms");
         }
     }
 
