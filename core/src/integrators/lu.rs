@@ -74,6 +74,87 @@ pub(crate) fn lu_solve(a: &[f64], n: usize, perm: &[usize], b: &mut [f64], work:
     b[..n].copy_from_slice(&work[..n]);
 }
 
+/// The largest dimension of a [`SmallLu`].
+pub(crate) const SMALL: usize = 8;
+
+/// The factors of [`lu_in_place`] of dimension `n ≤ SMALL`, padded to `SMALL × SMALL` (zeros
+/// off the diagonal, ones on it) so that [`SmallLu::solve`] runs with fixed bounds: its
+/// loops unroll and its values stay in registers.
+///
+/// # Math
+/// The padding adds to each of the real rows only terms `0 · 0`, whose subtraction changes
+/// no value (`x − (+0) = x` for every `x`, a zero's sign included): the solution is
+/// [`lu_solve`]'s bit for bit.
+#[derive(Clone, Debug)]
+pub(crate) struct SmallLu {
+    n: usize,
+    a: [f64; SMALL * SMALL],
+    perm: [usize; SMALL],
+}
+
+impl Default for SmallLu {
+    fn default() -> Self {
+        Self {
+            n: 0,
+            a: [0.0; SMALL * SMALL],
+            perm: [0; SMALL],
+        }
+    }
+}
+
+impl SmallLu {
+    /// The padded copy of the factors `a` (column-major `n × n`) and `perm` of
+    /// [`lu_in_place`]; `None` when `n > SMALL`.
+    pub(crate) fn of(a: &[f64], n: usize, perm: &[usize]) -> Option<Self> {
+        if n > SMALL {
+            return None;
+        }
+        let mut s = Self {
+            n,
+            ..Self::default()
+        };
+        for j in 0..SMALL {
+            for i in 0..SMALL {
+                s.a[j * SMALL + i] = match (i < n && j < n, i == j) {
+                    (true, _) => a[j * n + i],
+                    (false, true) => 1.0,
+                    (false, false) => 0.0,
+                };
+            }
+        }
+        s.perm[..n].copy_from_slice(&perm[..n]);
+        Some(s)
+    }
+
+    /// Solves `A z = b` in place in `b[..n]`, as [`lu_solve`].
+    pub(crate) fn solve(&self, b: &mut [f64]) {
+        let n = self.n;
+        let mut w = [0.0; SMALL];
+        for (w, &p) in w.iter_mut().zip(&self.perm[..n]) {
+            *w = b[p];
+        }
+        for j in 0..SMALL {
+            let z = w[j];
+            for i in j + 1..SMALL {
+                w[i] -= self.a[j * SMALL + i] * z;
+            }
+        }
+        // The padding's rows are zero again (a non-finite value in the real rows would
+        // have made them NaN).
+        for w in &mut w[n..] {
+            *w = 0.0;
+        }
+        for j in (0..SMALL).rev() {
+            w[j] /= self.a[j * SMALL + j];
+            let z = w[j];
+            for i in 0..j {
+                w[i] -= self.a[j * SMALL + i] * z;
+            }
+        }
+        b[..n].copy_from_slice(&w[..n]);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -95,6 +176,27 @@ mod tests {
         for i in 0..3 {
             assert!((b[i] - x[i]).abs() < 1e-14);
         }
+    }
+
+    /// The padded solve is the general one's bit for bit, for every size up to `SMALL`.
+    #[test]
+    fn the_small_solve_is_the_general_one_bit_for_bit() {
+        let mut rng = crate::rng::SplitMix64::new(29);
+        for n in 1..=SMALL {
+            for _ in 0..20 {
+                let mut a: Vec<f64> = (0..n * n).map(|_| rng.uniform(-1.0, 1.0)).collect();
+                let mut perm = vec![0; n];
+                lu_in_place(&mut a, n, &mut perm).expect("regular");
+                let b: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
+                let (mut want, mut w) = (b.clone(), vec![0.0; n]);
+                lu_solve(&a, n, &perm, &mut want, &mut w);
+                let mut got = b;
+                SmallLu::of(&a, n, &perm).unwrap().solve(&mut got);
+                let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&got), bits(&want), "n = {n}");
+            }
+        }
+        assert!(SmallLu::of(&[0.0; 81], 9, &[0; 9]).is_none());
     }
 
     #[test]

@@ -31,7 +31,7 @@
 //! allocate nothing.
 
 use super::gemv::sub_mat_vec;
-use super::lu::{lu_in_place, lu_solve};
+use super::lu::{SmallLu, lu_in_place, lu_solve};
 use super::sweep::Sweep;
 
 /// The threshold `τ` of the static-pivot test.
@@ -124,6 +124,8 @@ pub(crate) struct SparseLu {
     perm: Vec<usize>,
     work: Vec<f64>,
     fallback: bool,
+    /// The dense block's factors padded to a fixed size, when it is small.
+    small: Option<SmallLu>,
 }
 
 /// A sparse pivot: its state and its entries' ranges in [`SparseLu`]'s values.
@@ -186,6 +188,7 @@ impl SparseLu {
             perm: vec![0; n],
             work: vec![0.0; 3 * n],
             fallback: false,
+            small: None,
         }
     }
 
@@ -429,7 +432,9 @@ impl SparseLu {
         );
         let m = self.dense.len();
         let off = self.dense_off;
-        lu_in_place(&mut self.v[off..off + m * m], m, &mut self.perm[..m])
+        lu_in_place(&mut self.v[off..off + m * m], m, &mut self.perm[..m])?;
+        self.small = SmallLu::of(&self.v[off..off + m * m], m, &self.perm[..m]);
+        Ok(())
     }
 
     /// The sparse phase with static pivots; `false` when a pivot fails its test.
@@ -492,14 +497,19 @@ impl SparseLu {
                 *r = b[i];
             }
             sub_mat_vec::<true>(rhs, &self.fwd_dense, zf);
-            let off = self.dense_off;
-            lu_solve(
-                &v[off..off + m * m],
-                m,
-                &self.perm[..m],
-                rhs,
-                &mut rest[..m],
-            );
+            match &self.small {
+                Some(small) => small.solve(rhs),
+                None => {
+                    let off = self.dense_off;
+                    lu_solve(
+                        &v[off..off + m * m],
+                        m,
+                        &self.perm[..m],
+                        rhs,
+                        &mut rest[..m],
+                    );
+                }
+            }
             for (r, &i) in self.dense.iter().enumerate() {
                 b[i] = rhs[r];
             }
