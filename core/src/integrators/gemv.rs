@@ -6,50 +6,59 @@
 //! Each `y_i` becomes `((y_i − a_{i1} x_1) − a_{i2} x_2) − …`, its terms subtracted one at a
 //! time in the order of the columns: the operations of a sweep by columns, and of a row's
 //! dot product taken from `y_i` in column order, bit for bit. What is the kernel's own is
-//! only the grouping of the rows into tiles of four, two and one, whose accumulators stay in
+//! only the grouping of the rows into tiles of four or eight, whose accumulators stay in
 //! registers across the columns (the register blocking of a level-2 BLAS kernel: Goto & van
 //! de Geijn, "Anatomy of high-performance matrix multiplication", *ACM TOMS* 34, 2008), so
 //! that a block of a few rows costs a few instructions per column instead of a load, a
-//! store and an index per entry.
+//! store and an index per entry. The block is stored with its rows padded to whole tiles
+//! (zeros), so that each tile is one fixed-size loop; the padding's rows are computed and
+//! dropped.
 //!
 //! # Allocation
 //! None.
 
-/// `y −= A x` with `A` the column-major `y.len() × x.len()` block `a`, each `y_i`'s terms in
-/// column order (see the [module docs](self)). With `SKIP`, the columns whose `x_j` is zero
-/// are left out: their terms `a_ij · 0` would change at most the sign of a zero `y_i` (or
-/// make a NaN of an infinite `a_ij`), as a substitution that skips a zero right-hand side
-/// does.
+/// The row stride of a block of `rows` rows for [`sub_mat_vec`]: the rows padded to one
+/// tile of four, or to tiles of eight (the padding's entries are zero).
+pub(crate) fn stride(rows: usize) -> usize {
+    if rows <= 4 { 4 } else { rows.div_ceil(8) * 8 }
+}
+
+/// `y −= A x` with `A` the `y.len() × x.len()` block `a` stored by columns with the row
+/// stride [`stride`]`(y.len())` (zero in the padding), each `y_i`'s terms in column order
+/// (see the [module docs](self)). With `SKIP`, the columns whose `x_j` is zero are left
+/// out: their terms `a_ij · 0` would change at most the sign of a zero `y_i` (or make a NaN
+/// of an infinite `a_ij`), as a substitution that skips a zero right-hand side does.
 ///
 /// # Panics
-/// When `a.len() != y.len() * x.len()` (a programmer's error: the caller sizes the block).
+/// When `a.len() != stride(y.len()) * x.len()` (a programmer's error: the caller sizes the
+/// block).
 #[inline]
 pub(crate) fn sub_mat_vec<const SKIP: bool>(y: &mut [f64], a: &[f64], x: &[f64]) {
-    let r = y.len();
-    assert_eq!(a.len(), r * x.len(), "the block is y.len() × x.len()");
-    if r == 0 {
+    let s = stride(y.len());
+    assert_eq!(
+        a.len(),
+        s * x.len(),
+        "the block is stride(y.len()) × x.len()"
+    );
+    if y.is_empty() {
         return;
     }
-    let mut o = 0;
-    while o + 4 <= r {
-        tile::<4, SKIP>(&mut y[o..o + 4], a, x, r, o);
-        o += 4;
+    if s == 4 {
+        tile::<4, SKIP>(y, a, x, s, 0);
+        return;
     }
-    if o + 2 <= r {
-        tile::<2, SKIP>(&mut y[o..o + 2], a, x, r, o);
-        o += 2;
-    }
-    if o < r {
-        tile::<1, SKIP>(&mut y[o..o + 1], a, x, r, o);
+    for (t, y) in y.chunks_mut(8).enumerate() {
+        tile::<8, SKIP>(y, a, x, s, 8 * t);
     }
 }
 
-/// Rows `o..o + T` of [`sub_mat_vec`], their `T` accumulators held across the columns.
+/// The rows `o..o + y.len()` (`y.len() ≤ T`) of [`sub_mat_vec`] in one tile of `T` rows (the
+/// padding's among them), their accumulators held across the columns.
 #[inline(always)]
-fn tile<const T: usize, const SKIP: bool>(y: &mut [f64], a: &[f64], x: &[f64], r: usize, o: usize) {
+fn tile<const T: usize, const SKIP: bool>(y: &mut [f64], a: &[f64], x: &[f64], s: usize, o: usize) {
     let mut acc = [0.0; T];
-    acc.copy_from_slice(y);
-    for (col, &xj) in a.chunks_exact(r).zip(x) {
+    acc[..y.len()].copy_from_slice(y);
+    for (col, &xj) in a.chunks_exact(s).zip(x) {
         if SKIP && xj == 0.0 {
             continue;
         }
@@ -58,7 +67,8 @@ fn tile<const T: usize, const SKIP: bool>(y: &mut [f64], a: &[f64], x: &[f64], r
             *s -= cij * xj;
         }
     }
-    y.copy_from_slice(&acc);
+    let n = y.len();
+    y.copy_from_slice(&acc[..n]);
 }
 
 /// `y_k −= a_k x_k` for each `k` (one term per row: a diagonal of a matrix, or one term of
@@ -86,12 +96,22 @@ mod tests {
         x.iter().map(|v| v.to_bits()).collect()
     }
 
-    /// Every tile size and remainder (0 to 11 rows, 0 to 6 columns) gives the column
-    /// sweep's `y_i −= a_ij x_j` bit for bit.
+    /// The block of `a` (`r × c`, column-major, unpadded) in the padded layout.
+    fn padded(a: &[f64], r: usize, c: usize) -> Vec<f64> {
+        let s = stride(r);
+        let mut p = vec![0.0; s * c];
+        for j in 0..c {
+            p[j * s..j * s + r].copy_from_slice(&a[j * r..(j + 1) * r]);
+        }
+        p
+    }
+
+    /// Every tile and remainder (0 to 19 rows, 0 to 6 columns) gives the column sweep's
+    /// `y_i −= a_ij x_j` bit for bit.
     #[test]
     fn the_tiles_are_the_column_sweep_bit_for_bit() {
         let mut rng = SplitMix64::new(3);
-        for r in 0..12 {
+        for r in 0..20 {
             for c in 0..7 {
                 let a: Vec<f64> = (0..r * c).map(|_| rng.uniform(-2.0, 2.0)).collect();
                 let x: Vec<f64> = (0..c).map(|_| rng.uniform(-1.0, 1.0)).collect();
@@ -102,11 +122,12 @@ mod tests {
                         want[i] -= a[j * r + i] * x[j];
                     }
                 }
+                let p = padded(&a, r, c);
                 let mut got = y0.clone();
-                sub_mat_vec::<false>(&mut got, &a, &x);
+                sub_mat_vec::<false>(&mut got, &p, &x);
                 assert_eq!(bits(&got), bits(&want), "{r} × {c}");
                 let mut got = y0;
-                sub_mat_vec::<true>(&mut got, &a, &x);
+                sub_mat_vec::<true>(&mut got, &p, &x);
                 assert_eq!(bits(&got), bits(&want), "{r} × {c}, skipping zeros");
             }
         }
@@ -116,7 +137,7 @@ mod tests {
     /// skipping, the term is taken.
     #[test]
     fn a_zero_column_is_skipped_only_when_asked() {
-        let a = [f64::INFINITY, 1.0, 2.0, 3.0];
+        let a = padded(&[f64::INFINITY, 1.0, 2.0, 3.0], 2, 2);
         let x = [0.0, 1.0];
         let mut y = [-0.0, 5.0];
         sub_mat_vec::<true>(&mut y, &a, &x);
@@ -135,8 +156,8 @@ mod tests {
     }
 
     #[test]
-    #[should_panic(expected = "the block is y.len() × x.len()")]
+    #[should_panic(expected = "the block is stride(y.len()) × x.len()")]
     fn a_block_of_the_wrong_size_is_refused() {
-        sub_mat_vec::<false>(&mut [0.0; 2], &[1.0; 3], &[1.0; 2]);
+        sub_mat_vec::<false>(&mut [0.0; 2], &[1.0; 4], &[1.0; 2]);
     }
 }

@@ -30,7 +30,7 @@
 //! Buffers are sized by [`SparseLu::with_capacity`]; analysis, factorisation and solves
 //! allocate nothing.
 
-use super::gemv::sub_mat_vec;
+use super::gemv::{stride, sub_mat_vec};
 use super::lu::{SmallLu, lu_in_place, lu_solve};
 use super::sweep::Sweep;
 
@@ -78,8 +78,9 @@ pub(crate) struct SparseLu {
     fwd_count: Vec<u32>,
     fwd_at: Vec<u32>,
     fwd_sweep: Sweep,
-    /// Their entries in the dense block's rows, as the column-major `m × forward.len()`
-    /// block `fwd_dense` (zero where the pattern has none; column `f`: forward pivot `f`),
+    /// Their entries in the dense block's rows, as the `m × forward.len()` block `fwd_dense`
+    /// by columns with the row stride of [`sub_mat_vec`] (zero where the pattern has none
+    /// and in the padding; column `f`: forward pivot `f`),
     /// copied from `v` at each factorisation by `fwd_map` (`(index in v, index in the
     /// block)`): the forward substitution's updates of the dense rows are one product with
     /// it ([`sub_mat_vec`]).
@@ -166,7 +167,7 @@ impl SparseLu {
             fwd_count: vec![0; n],
             fwd_at: vec![0; n],
             fwd_sweep: Sweep::with_capacity(n),
-            fwd_dense: Vec::with_capacity(n * n),
+            fwd_dense: Vec::with_capacity(n * n + 8 * n),
             fwd_map: Vec::with_capacity(n * n),
             dense_pos: vec![u32::MAX; n],
             bwd_rows: Vec::with_capacity(n),
@@ -331,7 +332,7 @@ impl SparseLu {
                 let i = self.other[c];
                 match self.dense_pos[i as usize] {
                     u32::MAX => self.fwd_count[i as usize] += 1,
-                    r => self.fwd_map.push((c as u32, (f * m) as u32 + r)),
+                    r => self.fwd_map.push((c as u32, (f * stride(m)) as u32 + r)),
                 }
             }
             self.fwd_piv.push(pv.p);
@@ -384,7 +385,7 @@ impl SparseLu {
         }
         self.bwd_sweep.plan(&self.bwd_rows, &self.bwd_cols);
         self.fwd_dense.clear();
-        self.fwd_dense.resize(m * self.forward.len(), 0.0);
+        self.fwd_dense.resize(stride(m) * self.forward.len(), 0.0);
         self.entries.clear();
         for pos in 0..n * n {
             if self.filled[pos] {

@@ -15,10 +15,14 @@
 //! bit, whatever the grouping.
 //!
 //! # Allocation
-//! The buffers are sized by [`Structure::new`] and [`RowPlan::with_capacity`] for `n × n`;
+//! The buffers are sized by [`Structure::new`] and [`RowPlan::with_capacity`] for `n × n`
+//! (and the padding of the dense runs);
 //! growing, planning, gathering and the products allocate nothing.
 
-use super::gemv::{sub_elementwise, sub_mat_vec};
+use super::gemv::{stride, sub_elementwise, sub_mat_vec};
+
+/// A position in a plan's values that is a dense run's padding (its value is zero).
+const PADDING: usize = usize::MAX;
 
 /// The bits of an `f64` but its sign.
 const MAGNITUDE: u64 = !(1 << 63);
@@ -164,7 +168,7 @@ impl Structure {
 #[derive(Clone, Copy, Debug)]
 enum Run {
     /// The rows `idx[rows]`, two or more, with the same columns `idx[cols]`; their values
-    /// column-major (`rows × cols`) from `vals`.
+    /// column-major from `vals`, with the row stride [`stride`] (zeros in the padding).
     Dense {
         rows: (u32, u32),
         cols: (u32, u32),
@@ -201,8 +205,9 @@ impl RowPlan {
         Self {
             runs: Vec::with_capacity(n),
             idx: Vec::with_capacity(n * n + n),
-            pos: Vec::with_capacity(n * n),
-            vals: Vec::with_capacity(n * n),
+            // A dense run's padding adds fewer than 8 per column.
+            pos: Vec::with_capacity(n * n + 8 * n),
+            vals: Vec::with_capacity(n * n + 8 * n),
         }
     }
 
@@ -232,10 +237,12 @@ impl RowPlan {
             if d - r >= 2 {
                 let rows = self.push_idx(list[r..d].iter().map(|&(i, ..)| i as u32));
                 let cols = self.push_idx(c0.iter().copied());
+                let pad = stride(d - r) - (d - r);
                 for t in 0..c0.len() {
                     for &(_, start, _) in &list[r..d] {
                         self.pos.push(s.row_pos[start + t]);
                     }
+                    self.pos.extend(core::iter::repeat_n(PADDING, pad));
                 }
                 self.runs.push(Run::Dense { rows, cols, vals });
                 r = d;
@@ -290,7 +297,11 @@ impl RowPlan {
     /// Copies the plan's entries of `m` (`n × n`).
     pub(crate) fn gather(&mut self, m: &[f64]) {
         self.vals.clear();
-        self.vals.extend(self.pos.iter().map(|&pos| m[pos]));
+        self.vals.extend(
+            self.pos
+                .iter()
+                .map(|&pos| if pos == PADDING { 0.0 } else { m[pos] }),
+        );
     }
 
     /// `y −= M v` over the planned rows with the gathered `M`, each row's terms in the order
@@ -309,7 +320,8 @@ impl RowPlan {
                     for (yk, &i) in yr.iter_mut().zip(rows) {
                         *yk = y[i as usize];
                     }
-                    let a = &self.vals[vals as usize..vals as usize + rows.len() * cols.len()];
+                    let a =
+                        &self.vals[vals as usize..vals as usize + stride(rows.len()) * cols.len()];
                     sub_mat_vec::<false>(yr, a, g);
                     for (yk, &i) in yr.iter().zip(rows) {
                         y[i as usize] = *yk;
