@@ -49,10 +49,9 @@ use phorce_core::ledger::LedgerRow;
 use phorce_core::port::{Cartesian, PortDef};
 use phorce_core::primitives::EffortSource;
 use phorce_core::simulation::Simulation;
-use phorce_dynamics::algorithms::{kinetic_energy, potential_energy};
 use phorce_dynamics::blocks::{
     MotorBlock, RigidBodyBlock, add_flexible_joint_robot_with_externals, frame_jacobian_in,
-    frame_jacobian_modulation, frame_pose, wire_environment,
+    frame_jacobian_modulation, frame_pose, link_energies_in, wire_environment,
 };
 use phorce_dynamics::environment::{Contact, Environment, EnvironmentBlock};
 use phorce_dynamics::{FlexibleJointModel, FrameId, JointAllocator, RobotData, RobotModel};
@@ -714,14 +713,21 @@ where
     pub fn energy(&mut self) -> PlantEnergy {
         self.sim.refresh_storages();
         self.load_links();
-        let mut link_kinetic =
-            kinetic_energy(&self.rigid, &mut self.data, &self.q, &self.qd).unwrap_or(f64::NAN);
+        // In the links' workspace, at the configuration the storages just saw.
+        let (diagram, ws) = self.sim.system_with_workspace();
+        let mut none = phorce_core::block::Workspace::none();
+        let wp = match diagram.part_workspace(self.link_block, ws) {
+            Some(wp) => wp,
+            None => &mut none,
+        };
+        let (mut link_kinetic, gravity) =
+            link_energies_in(&self.rigid, self.q.as_slice(), self.qd.as_slice(), wp)
+                .unwrap_or((f64::NAN, f64::NAN));
         if let Some(a) = &self.armature {
             // The rotors' ½q̇ᵀBq̇, which the link block stores with the links'.
             let rotors: f64 = a.iter().zip(self.qd.iter()).map(|(a, v)| a * v * v).sum();
             link_kinetic += 0.5 * rotors;
         }
-        let gravity = potential_energy(&self.rigid, &mut self.data, &self.q).unwrap_or(f64::NAN);
         let rows = self.sim.ledger().rows();
         let storage = |r: Option<usize>| r.map_or(0.0, |i| rows[i].storage);
         PlantEnergy {

@@ -31,13 +31,36 @@ where
     model.check("q", "nq", q.nrows())?;
     model.check("v", "nv", v.nrows())?;
     placements(model, data, q);
+    Ok(kinetic_energy_from_placements(model, data, v))
+}
+
+/// [`kinetic_energy`] with the placements of its `q` already in `data` (a kinematics pass
+/// at `q` just before: [`super::forward_kinematics`], a Jacobian's, a CRBA's): bit for bit
+/// the same value, without the pass. Writes the body velocities.
+///
+/// # Panics
+/// When `v` has not `nv` rows (checked by [`kinetic_energy`]; here a programmer's error).
+///
+/// # Allocation
+///
+/// None.
+pub fn kinetic_energy_from_placements<D, SV>(
+    model: &RobotModel<D>,
+    data: &mut RobotData<D>,
+    v: &Vector<f64, D, SV>,
+) -> f64
+where
+    D: Dim,
+    SV: Storage<f64, D>,
+    DefaultAllocator: JointAllocator<D>,
+{
     velocities(model, data, v);
-    Ok(model
+    model
         .bodies
         .iter()
         .zip(&data.v)
         .map(|(b, v)| b.inertia.kinetic_energy(v))
-        .sum())
+        .sum()
 }
 
 /// Gravitational potential energy `V = −Σ m_i g·c_i` (J), zero when every centre of mass is at
@@ -63,10 +86,24 @@ where
 {
     model.check("q", "nq", q.nrows())?;
     placements(model, data, q);
-    Ok(model
+    Ok(potential_energy_from_placements(model, data))
+}
+
+/// [`potential_energy`] with the placements of its `q` already in `data` (see
+/// [`kinetic_energy_from_placements`]): bit for bit the same value, without the pass.
+///
+/// # Allocation
+///
+/// None.
+pub fn potential_energy_from_placements<D>(model: &RobotModel<D>, data: &RobotData<D>) -> f64
+where
+    D: Dim,
+    DefaultAllocator: JointAllocator<D>,
+{
+    model
         .bodies
         .iter()
         .zip(&data.o_m_i)
         .map(|(b, x)| -b.inertia.mass * model.gravity.dot(&x.transform_point(&b.inertia.com)))
-        .sum())
+        .sum()
 }

@@ -21,11 +21,15 @@ pub use aba::aba;
 pub(crate) use aba::{aba_from_inertias, articulated_inertias};
 pub use coriolis::coriolis_matrix;
 pub use crba::{crba, crba_from_placements};
-pub use energy::{kinetic_energy, potential_energy};
+pub use energy::{
+    kinetic_energy, kinetic_energy_from_placements, potential_energy,
+    potential_energy_from_placements,
+};
 pub use gravity_derivative::gravity_derivative;
 pub use jacobian::{
     ReferenceFrame, frame_jacobian, frame_jacobian_into, frame_jacobian_time_variation,
 };
+pub(crate) use kinematics::placements;
 pub use kinematics::{
     forward_kinematics, forward_kinematics_joints, forward_kinematics_velocity,
     update_frame_placement, update_frame_placements,

@@ -101,4 +101,4 @@ pub use flexible_robot::{
 };
 pub use joint_spring::JointSpringBlock;
 pub use motor::MotorBlock;
-pub use rigid_body::RigidBodyBlock;
+pub use rigid_body::{RigidBodyBlock, link_energies_in};

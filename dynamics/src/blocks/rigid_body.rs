@@ -1,8 +1,8 @@
 //! The rigid robot (links) as a block with effort-in joint ports.
 
 use crate::algorithms::{
-    aba, aba_from_inertias, articulated_inertias, crba, crba_from_placements, kinetic_energy,
-    potential_energy, rnea,
+    aba, aba_from_inertias, articulated_inertias, crba, crba_from_placements,
+    kinetic_energy_from_placements, placements, potential_energy_from_placements, rnea,
 };
 use crate::data::RobotData;
 use crate::dims::JointAllocator;
@@ -307,6 +307,57 @@ where
     }
 }
 
+/// The links' kinetic and gravitational energies `(T, V)` at `w.q`, `w.v`: one placement pass
+/// shared by both, none when the workspace holds this configuration's (bit for bit
+/// [`crate::algorithms::kinetic_energy`] and [`crate::algorithms::potential_energy`]); the
+/// pass's placements are remembered.
+fn link_energies<D>(model: &RobotModel<D>, w: &mut RobotWork<D>) -> (f64, f64)
+where
+    D: Dim,
+    DefaultAllocator: JointAllocator<D>,
+{
+    if !w.holds(Memo::Placements) {
+        placements(model, &mut w.data, &w.q);
+        w.remember(Memo::Placements);
+    }
+    (
+        kinetic_energy_from_placements(model, &mut w.data, &w.v),
+        potential_energy_from_placements(model, &w.data),
+    )
+}
+
+/// The links' kinetic and gravitational energies `(T, V)` \[J\] at `q`, `v` in a
+/// [`RigidBodyBlock`]'s workspace `ws` (the robot's part of a diagram's workspace,
+/// [`phorce_core::diagram::Diagram::part_workspace`]): at the configuration the workspace
+/// last saw (a step's last evaluation, [`crate::blocks::frame_jacobian_in`]) without a
+/// kinematics pass. The values are [`crate::algorithms::kinetic_energy`]'s and
+/// [`crate::algorithms::potential_energy`]'s bit for bit (the rotors of an armature are not
+/// in `T`).
+///
+/// # Errors
+/// [`DynamicsError::WrongSize`] for `q` or `v`.
+///
+/// # Allocation
+/// None with the robot's workspace; a temporary one otherwise.
+pub fn link_energies_in<D>(
+    model: &RobotModel<D>,
+    q: &[f64],
+    v: &[f64],
+    ws: &mut Workspace,
+) -> Result<(f64, f64), DynamicsError>
+where
+    D: Dim,
+    DefaultAllocator: JointAllocator<D>,
+{
+    model.check("q", "nq", q.len())?;
+    model.check("v", "nv", v.len())?;
+    Ok(RobotWork::with(model, ws, |w| {
+        w.q.as_mut_slice().copy_from_slice(q);
+        w.v.as_mut_slice().copy_from_slice(v);
+        link_energies(model, w)
+    }))
+}
+
 impl<D: Dim> RigidBodyBlock<D>
 where
     DefaultAllocator: JointAllocator<D>,
@@ -316,10 +367,7 @@ where
         let nq = self.model.nq();
         w.q.as_mut_slice().copy_from_slice(&x[..nq]);
         w.v.as_mut_slice().copy_from_slice(&x[nq..]);
-        w.forget();
-        // Sizes match by construction; a failure would be a bug, reported as NaN, not a panic.
-        let t = kinetic_energy(&self.model, &mut w.data, &w.q, &w.v).unwrap_or(f64::NAN);
-        let v = potential_energy(&self.model, &mut w.data, &w.q).unwrap_or(f64::NAN);
+        let (t, v) = link_energies(&self.model, w);
         match &self.armature {
             None => t + v,
             Some(a) => {
