@@ -14,7 +14,11 @@ use phorce_dynamics::blocks::{RigidBodyBlock, frame_jacobian_in, link_energies_i
 use phorce_dynamics::{RobotData, RobotModel, urdf};
 
 fn lwr3() -> RobotModel<Dyn> {
-    urdf::load_file(format!("{}/../models/lwr3.urdf", env!("CARGO_MANIFEST_DIR"))).unwrap()
+    urdf::load_file(format!(
+        "{}/../models/lwr3.urdf",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap()
 }
 
 /// A configuration and velocity of the LWR-III, `s` apart.
@@ -32,7 +36,10 @@ fn state(s: f64) -> Vec<f64> {
 /// `(T, V)` by the algorithms, in a fresh data.
 fn fresh(model: &RobotModel<Dyn>, x: &[f64]) -> (f64, f64) {
     let mut data = RobotData::new(model);
-    let (q, v) = (DVector::from_row_slice(&x[..7]), DVector::from_row_slice(&x[7..]));
+    let (q, v) = (
+        DVector::from_row_slice(&x[..7]),
+        DVector::from_row_slice(&x[7..]),
+    );
     (
         kinetic_energy(model, &mut data, &q, &v).unwrap(),
         potential_energy(model, &mut data, &q).unwrap(),
@@ -104,12 +111,18 @@ fn the_energies_from_placements_are_the_algorithms() {
     let mut data = RobotData::new(&model);
     for s in [0.0, 0.7, -1.3] {
         let x = state(s);
-        let (q, v) = (DVector::from_row_slice(&x[..7]), DVector::from_row_slice(&x[7..]));
+        let (q, v) = (
+            DVector::from_row_slice(&x[..7]),
+            DVector::from_row_slice(&x[7..]),
+        );
         forward_kinematics(&model, &mut data, &q).unwrap();
         let t = kinetic_energy_from_placements(&model, &mut data, &v);
         let g = potential_energy_from_placements(&model, &data);
         let want = fresh(&model, &x);
-        assert_eq!((t.to_bits(), g.to_bits()), (want.0.to_bits(), want.1.to_bits()));
+        assert_eq!(
+            (t.to_bits(), g.to_bits()),
+            (want.0.to_bits(), want.1.to_bits())
+        );
     }
 }
 
@@ -120,7 +133,9 @@ fn an_armature_s_rotors_are_in_the_storage() {
     let model = lwr3();
     let ee = model.frame_id("lwr3_ee").unwrap();
     let a = [0.2, 0.2, 0.1, 0.1, 0.05, 0.05, 0.02];
-    let block = RigidBodyBlock::new(model.clone()).with_armature(&a).unwrap();
+    let block = RigidBodyBlock::new(model.clone())
+        .with_armature(&a)
+        .unwrap();
     let mut ws = block.workspace();
     let mut jac = nalgebra::OMatrix::<f64, nalgebra::U6, Dyn>::zeros(7);
     let x = state(0.4);

@@ -5,7 +5,8 @@
 //! included), [`SparseLu::analyse`] chooses once a symmetric elimination order by the
 //! Markowitz criterion restricted to diagonal pivots (at each step the remaining state `p`
 //! with the least `(r_p − 1)(c_p − 1)`, `r_p`, `c_p` the structural nonzeros of its row and
-//! column in the remaining submatrix, ties to the lowest index; Markowitz 1957; Davis,
+//! column in the remaining submatrix, kept as pivots go and fill comes rather than
+//! recounted, ties to the lowest index; Markowitz 1957; Davis,
 //! *Direct Methods for Sparse Linear Systems*, SIAM 2006, sec. 7.1) and records the fill it
 //! causes, until the remaining submatrix is full: that trailing block is
 //! factored dense, with partial pivoting (Golub & Van Loan, Algorithm 3.4.1). For the states
@@ -116,6 +117,10 @@ pub(crate) struct SparseLu {
     dense: Vec<usize>,
     /// Whether `done` (analysis work flags).
     done: Vec<bool>,
+    /// During the analysis, the structural nonzeros of each row and column of the
+    /// remaining submatrix.
+    row_count: Vec<usize>,
+    col_count: Vec<usize>,
     /// The values: the sparse entries, then from `dense_off` the dense block (column-major
     /// `m × m`, factored in place).
     v: Vec<f64>,
@@ -183,6 +188,8 @@ impl SparseLu {
             row: Vec::with_capacity(n * n),
             dense: Vec::with_capacity(n),
             done: vec![false; n],
+            row_count: vec![0; n],
+            col_count: vec![0; n],
             v: vec![0.0; n * n],
             dense_off: 0,
             block: vec![0.0; n * n],
@@ -222,18 +229,19 @@ impl SparseLu {
         self.row_ptr.push(0);
         // During the ordering, `col` and `row` hold the other index and the position
         // `j n + i` (as `u32`); both are turned into indices in `v` below.
+        // The structural nonzeros of each row and column of the remaining submatrix and in
+        // all of it, kept as pivots are eliminated and fill appears.
+        for p in 0..n {
+            self.row_count[p] = (0..n).filter(|&k| self.filled[k * n + p]).count();
+            self.col_count[p] = (0..n).filter(|&k| self.filled[p * n + k]).count();
+        }
+        let mut nnz: usize = self.row_count[..n].iter().sum();
         let mut remaining = n;
         while remaining > 0 {
-            // The remaining submatrix's nonzeros and the Markowitz-cheapest pivot.
-            let (mut nnz, mut best, mut best_cost) = (0, usize::MAX, usize::MAX);
+            // The Markowitz-cheapest pivot.
+            let (mut best, mut best_cost) = (usize::MAX, usize::MAX);
             for p in (0..n).filter(|&p| !self.done[p]) {
-                let (mut r, mut c) = (0, 0);
-                for k in (0..n).filter(|&k| !self.done[k]) {
-                    r += usize::from(self.filled[k * n + p]);
-                    c += usize::from(self.filled[p * n + k]);
-                }
-                nnz += r;
-                let cost = (r - 1) * (c - 1);
+                let cost = (self.row_count[p] - 1) * (self.col_count[p] - 1);
                 if cost < best_cost {
                     (best, best_cost) = (p, cost);
                 }
@@ -245,12 +253,17 @@ impl SparseLu {
             self.done[p] = true;
             remaining -= 1;
             self.order.push(p);
+            nnz -= 1;
             for k in (0..n).filter(|&k| !self.done[k]) {
                 if self.filled[p * n + k] {
                     self.col.push((k as u32, (p * n + k) as u32));
+                    self.row_count[k] -= 1;
+                    nnz -= 1;
                 }
                 if self.filled[k * n + p] {
                     self.row.push((k as u32, (k * n + p) as u32));
+                    self.col_count[k] -= 1;
+                    nnz -= 1;
                 }
             }
             let (c0, r0) = (
@@ -260,7 +273,13 @@ impl SparseLu {
             // The fill: every later row of the column meets every later column of the row.
             for &(j, _) in &self.row[r0..] {
                 for &(i, _) in &self.col[c0..] {
-                    self.filled[j as usize * n + i as usize] = true;
+                    let at = j as usize * n + i as usize;
+                    if !self.filled[at] {
+                        self.filled[at] = true;
+                        self.row_count[i as usize] += 1;
+                        self.col_count[j as usize] += 1;
+                        nnz += 1;
+                    }
                 }
             }
             self.col_ptr.push(self.col.len());
@@ -685,6 +704,59 @@ mod tests {
         lu.analyse(&pattern);
         assert_eq!(lu.order, [0, 1, 2]);
         assert_eq!(lu.dense, [3, 4, 5]);
+    }
+
+    /// The Markowitz order by recounting the remaining submatrix at every step (the
+    /// definition): the pivots and the dense block.
+    fn markowitz_by_recounting(pattern: &[bool], n: usize) -> (Vec<usize>, Vec<usize>) {
+        let mut filled = pattern.to_vec();
+        for i in 0..n {
+            filled[i * n + i] = true;
+        }
+        let (mut done, mut order) = (vec![false; n], Vec::new());
+        let mut remaining = n;
+        while remaining > 0 {
+            let (mut nnz, mut best, mut best_cost) = (0, usize::MAX, usize::MAX);
+            for p in (0..n).filter(|&p| !done[p]) {
+                let live = |k: &usize| !done[*k];
+                let r = (0..n).filter(live).filter(|&k| filled[k * n + p]).count();
+                let c = (0..n).filter(live).filter(|&k| filled[p * n + k]).count();
+                nnz += r;
+                if (r - 1) * (c - 1) < best_cost {
+                    (best, best_cost) = (p, (r - 1) * (c - 1));
+                }
+            }
+            if remaining > 1 && nnz == remaining * remaining {
+                break;
+            }
+            done[best] = true;
+            remaining -= 1;
+            order.push(best);
+            let live = (0..n).filter(|&k| !done[k]);
+            let cols: Vec<usize> = live.clone().filter(|&j| filled[j * n + best]).collect();
+            let rows: Vec<usize> = live.filter(|&i| filled[best * n + i]).collect();
+            for &j in &cols {
+                for &i in &rows {
+                    filled[j * n + i] = true;
+                }
+            }
+        }
+        (order, (0..n).filter(|&p| !done[p]).collect())
+    }
+
+    /// The counts kept through the elimination choose the order of the definition.
+    #[test]
+    fn the_kept_counts_choose_the_recounted_order() {
+        let mut rng = SplitMix64::new(31);
+        for trial in 0..300 {
+            let n = 1 + trial % 16;
+            let density = [0.05, 0.15, 0.3][trial % 3];
+            let (pattern, _) = random(&mut rng, n, density, 1.0);
+            let mut lu = SparseLu::with_capacity(n);
+            lu.analyse(&pattern);
+            let (order, dense) = markowitz_by_recounting(&pattern, n);
+            assert_eq!((&lu.order, &lu.dense), (&order, &dense), "trial {trial}");
+        }
     }
 
     #[test]
