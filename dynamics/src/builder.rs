@@ -58,7 +58,7 @@ pub struct JointSpec {
 ///     .unwrap();
 /// assert_eq!(model.nv(), 1);
 /// ```
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct ModelBuilder {
     name: String,
     links: Vec<(String, Inertia)>,

@@ -342,3 +342,23 @@ fn unsupported_and_malformed_urdf_name_the_element() {
     let e = msg(urdf::load_file::<Dyn>("/no/such/file.urdf"));
     assert!(e.starts_with("cannot read URDF /no/such/file.urdf:"), "{e}");
 }
+
+/// A description parsed once builds the model `parse_str` gives, in each dimension; the
+/// text's errors come at the parse, the dimension's at the build.
+#[test]
+fn a_description_parsed_once_builds_the_parsed_model() {
+    let description = urdf::parse_builder(ARM, "arm").unwrap();
+    let dynamic = description.clone().build::<Dyn>().unwrap();
+    let fixed = description.clone().build::<nalgebra::Const<2>>().unwrap();
+    let want_dyn = urdf::parse_str::<Dyn>(ARM, "arm").unwrap();
+    let want_fixed = urdf::parse_str::<nalgebra::Const<2>>(ARM, "arm").unwrap();
+    assert_eq!(format!("{dynamic:?}"), format!("{want_dyn:?}"));
+    assert_eq!(format!("{fixed:?}"), format!("{want_fixed:?}"));
+    let e = msg(description.build::<nalgebra::Const<3>>());
+    assert_eq!(e, msg(urdf::parse_str::<nalgebra::Const<3>>(ARM, "arm")));
+    let floating = ARM.replace("type=\"continuous\"", "type=\"floating\"");
+    assert_eq!(
+        msg(urdf::parse_builder(&floating, "f")),
+        msg(urdf::parse_str::<Dyn>(&floating, "f"))
+    );
+}

@@ -57,6 +57,9 @@ pub struct ResolvedRobot {
     pub urdf_name: String,
     /// The URDF text.
     pub urdf: String,
+    /// Its description, parsed once ([`urdf::parse_builder`]): each run builds its model
+    /// from it in the run's dimension without parsing the text again.
+    pub description: phorce_dynamics::ModelBuilder,
     /// The number of joints.
     pub joints: usize,
     /// The flexible-joint data (when the scenario gives or implies it).
@@ -69,12 +72,16 @@ impl ResolvedRobot {
     /// The rigid-body model in the dimension `D`.
     ///
     /// # Errors
-    /// The URDF reader's message (checked at load, so only for a `D` of another size).
+    /// The model builder's message (checked at load, so only for a `D` of another size),
+    /// naming the URDF.
     pub fn rigid<D: nalgebra::Dim>(&self) -> Result<RobotModel<D>, String>
     where
         nalgebra::DefaultAllocator: phorce_dynamics::JointAllocator<D>,
     {
-        urdf::parse_str::<D>(&self.urdf, &self.urdf_name).map_err(|e| e.to_string())
+        self.description
+            .clone()
+            .build::<D>()
+            .map_err(|e| format!("{}: {e}", self.urdf_name))
     }
 
     /// The flexible-joint model on `rigid` (`None` without flexible data).
@@ -196,8 +203,12 @@ pub(crate) fn resolve(spec: &RobotSpec) -> Result<ResolvedRobot, Refusal> {
             )
         }
     };
-    let rigid = urdf::parse_str::<Dyn>(&text, &urdf_name)
+    let description = urdf::parse_builder(&text, &urdf_name)
         .map_err(|e| ("robot.urdf".to_owned(), e.to_string()))?;
+    let rigid = description
+        .clone()
+        .build::<Dyn>()
+        .map_err(|e| ("robot.urdf".to_owned(), format!("{urdf_name}: {e}")))?;
     rigid
         .frame_id(&spec.frame)
         .map_err(|e| ("robot.frame".to_owned(), format!("{urdf_name}: {e}")))?;
@@ -260,6 +271,7 @@ pub(crate) fn resolve(spec: &RobotSpec) -> Result<ResolvedRobot, Refusal> {
     let resolved = ResolvedRobot {
         urdf_name,
         urdf: text,
+        description,
         joints: n,
         flexible,
         armature,

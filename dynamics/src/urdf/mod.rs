@@ -84,6 +84,16 @@ pub fn load_file<D: Dim>(path: impl AsRef<Path>) -> Result<RobotModel<D>, Dynami
 /// As [`load_file`]; also [`DynamicsError::Urdf`] for a number that is not finite or an
 /// inertia no rigid body has (see the module docs).
 pub fn parse_str<D: Dim>(xml: &str, source_name: &str) -> Result<RobotModel<D>, DynamicsError> {
+    parse_builder(xml, source_name)?.build()
+}
+
+/// Parses URDF text into the description a model is built from ([`ModelBuilder::build`]),
+/// with every check of [`parse_str`] on the text: parse a file once, then build its model in
+/// each dimension wanted (`Const<N>` and `Dyn`) without parsing it again.
+///
+/// # Errors
+/// As [`parse_str`], but those of [`ModelBuilder::build`], which come with the build.
+pub fn parse_builder(xml: &str, source_name: &str) -> Result<ModelBuilder, DynamicsError> {
     if let Some(why) = diagnose::too_large(xml) {
         return Err(DynamicsError::Urdf {
             source_name: source_name.to_owned(),
@@ -103,7 +113,7 @@ pub fn parse_str<D: Dim>(xml: &str, source_name: &str) -> Result<RobotModel<D>, 
             message: why,
         });
     }
-    builder_from_robot(&robot)?.build()
+    builder_from_robot(&robot)
 }
 
 fn builder_from_robot(robot: &urdf_rs::Robot) -> Result<ModelBuilder, DynamicsError> {
