@@ -288,6 +288,31 @@ mod tests {
         }
     }
 
+    /// A group of four rows with one to four shifted terms (the loops for one and two
+    /// terms and the general one) gives the sequential sweep bit for bit.
+    #[test]
+    fn groups_of_any_number_of_terms_run_as_the_sequential_sweep() {
+        let mut rng = SplitMix64::new(37);
+        let (n, len) = (24, 4);
+        for terms in 1..=4 {
+            let (mut rows, mut entries) = (Vec::new(), Vec::new());
+            for k in 0..len {
+                for t in 0..terms {
+                    entries.push(((5 * (t + 1) + k) as u32, rng.uniform(-2.0, 2.0)));
+                }
+                rows.push((k as u32, entries.len() as u32, rng.uniform(1.0, 2.0)));
+            }
+            let s = planned(n, &rows, &entries);
+            assert_eq!(s.groups.len(), 1, "{terms} terms: {:?}", s.groups);
+            let b0: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
+            let mut want = b0.clone();
+            sequential(&rows, &entries, &mut want);
+            let mut got = b0;
+            s.run(&mut got);
+            assert_eq!(bits(&got), bits(&want), "{terms} terms");
+        }
+    }
+
     /// Random lower-triangular sweeps (each row reads earlier rows or states no row writes):
     /// the levels keep every row after what it reads, the groups compute what the rows do.
     #[test]
