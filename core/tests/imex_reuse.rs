@@ -180,3 +180,53 @@ fn a_reused_stiff_linear_part_stays_implicit() {
         2.0 / k
     );
 }
+
+/// A step that does not start where the last one ended (the state set between steps) books
+/// the implicit part's dissipation from the storage at its own start, not at the last
+/// step's end: with the linear part reused (constant here), its books are those of a fresh
+/// integrator's first step from that state, bit for bit.
+#[test]
+fn a_step_from_elsewhere_books_from_its_own_start() {
+    let mut b = DiagramBuilder::new();
+    let m = b.add("mass", Mass::scalar(2.0));
+    let k = b.add("spring", Spring::scalar(50.0));
+    let c = b.add("damper", Damper::scalar(3.0));
+    b.one_junction(
+        "j",
+        &[
+            m.port(Mass::PORT),
+            k.port(Spring::PORT),
+            c.port(Damper::PORT),
+        ],
+    );
+    let d = b.build().unwrap();
+    let mut specs = Vec::new();
+    d.ledger_rows("", &mut specs);
+    let u = vec![0.0; port_values_len(d.ports())];
+    let mut scratch = vec![0.0; observe_scratch_len(&d)];
+    let h = 1e-2;
+    // One step with books into fresh rows; the rows' dissipations.
+    let mut booked = |imex: &mut Imex, x: &mut [f64], ws: &mut Workspace| {
+        let mut ledger = phorce_core::ledger::EnergyLedger::new(&specs);
+        imex.step(&d, 0.0, h, x, &u, &mut scratch, Some(ledger.rows_mut()), ws)
+            .expect("the step succeeds");
+        ledger
+            .rows()
+            .iter()
+            .map(|r| r.dissipated.to_bits())
+            .collect::<Vec<_>>()
+    };
+    let mut imex = Imex::default().with_reuse(reuse(10));
+    imex.prepare(&d);
+    let mut ws = d.workspace();
+    let mut x = [0.4, 0.0];
+    booked(&mut imex, &mut x, &mut ws);
+    let mut elsewhere = [-0.1, 1.5];
+    let reused = booked(&mut imex, &mut elsewhere, &mut ws);
+    let mut fresh = Imex::default().with_reuse(reuse(10));
+    fresh.prepare(&d);
+    let mut x_fresh = [-0.1, 1.5];
+    let first = booked(&mut fresh, &mut x_fresh, &mut d.workspace());
+    assert_eq!(reused, first);
+    assert_eq!(elsewhere.map(f64::to_bits), x_fresh.map(f64::to_bits));
+}

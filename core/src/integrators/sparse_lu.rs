@@ -706,6 +706,45 @@ mod tests {
         assert_eq!(lu.dense, [3, 4, 5]);
     }
 
+    /// Dense blocks of 2 to 12 states (solved padded to eight up to eight, by the general
+    /// LU beyond) behind sparse pivots: the solution to the round-off of a system of
+    /// condition below ~10 (`12 · 2.2e-16 · 10 · 10` < 1e-12).
+    #[test]
+    fn dense_blocks_of_any_size_solve_as_the_dense_lu() {
+        let mut rng = SplitMix64::new(41);
+        for m in 2..=12 {
+            // Two kinematic states per dense state (`q̇ = v`-like rows) ahead of a full block.
+            let n = 3 * m;
+            let mut pattern = vec![false; n * n];
+            let mut a = vec![0.0; n * n];
+            for j in 0..n {
+                pattern[j * n + j] = true;
+                a[j * n + j] = 1.0;
+            }
+            for k in 0..m {
+                for (i, j) in [(k, 2 * m + k), (m + k, 2 * m + k)] {
+                    pattern[j * n + i] = true;
+                    a[j * n + i] = rng.uniform(-0.5, 0.5);
+                }
+                for l in 0..m {
+                    let (i, j) = (2 * m + k, 2 * m + l);
+                    pattern[j * n + i] = true;
+                    a[j * n + i] += rng.uniform(-0.3, 0.3);
+                }
+            }
+            let mut lu = SparseLu::with_capacity(n);
+            lu.analyse(&pattern);
+            assert_eq!(lu.dense.len(), m, "m = {m}");
+            lu.factor_with(|pos, _| a[pos]).expect("regular");
+            assert!(!lu.fallback);
+            let x: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
+            let b = mul(&a, n, &x);
+            let mut z = b.clone();
+            lu.solve(&mut z);
+            assert!(rel(&z, &x) < 1e-12, "m = {m}: {:e}", rel(&z, &x));
+        }
+    }
+
     /// The Markowitz order by recounting the remaining submatrix at every step (the
     /// definition): the pivots and the dense block.
     fn markowitz_by_recounting(pattern: &[bool], n: usize) -> (Vec<usize>, Vec<usize>) {
