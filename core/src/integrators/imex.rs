@@ -79,7 +79,8 @@ const GAMMA: f64 = 1.0 - core::f64::consts::FRAC_1_SQRT_2;
 /// The ports' supplied powers and the dissipation of the other blocks are booked at the
 /// kick's stages with the kick's weights (the stages sit at the step's midpoint positions:
 /// a quadrature of second order at least). The ledger's residual is then the splitting
-/// error, not the implicit part's.
+/// error, not the implicit part's. A step that starts where the last one ended, with the
+/// same `Q`, takes its starting storage from that step's end (the same sum, bit for bit).
 ///
 /// A system that declares no linear part is integrated by [`Rk4`].
 ///

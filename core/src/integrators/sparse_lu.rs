@@ -27,6 +27,14 @@
 //! zero in a particular matrix are kept as stored zeros: the structure does not depend on
 //! the values.
 //!
+//! [`SparseLu::solve`] substitutes forward and backward in three phases planned with the
+//! analysis: the sparse pivots' rows outside the dense block as a [`Sweep`] (rows in
+//! levels, the rows of a joint-wise structure in groups), the dense block's rows as one
+//! product with the pivots' values ([`sub_mat_vec`]) and its factors' solve ([`SmallLu`]
+//! up to 8 states, padded to fixed bounds), and the sparse pivots backward as another
+//! `Sweep`. Each entry gets the subtractions of a substitution pivot by pivot in the same
+//! order, so the solution is that substitution's bit for bit (but for the sign of a zero).
+//!
 //! # Allocation
 //! Buffers are sized by [`SparseLu::with_capacity`]; analysis, factorisation and solves
 //! allocate nothing.
