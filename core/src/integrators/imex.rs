@@ -469,12 +469,10 @@ impl Integrator for Imex {
                 .all(|(a, b)| a.to_bits() == b.to_bits());
         self.carried = false;
         let (dt, hg) = (0.5 * h, 0.5 * h * GAMMA);
+        let formed = self.formed_for != Some(h) || self.age >= self.reuse.0.get();
         // The storage at the start is the last step's at its end when this step starts
         // there with the same `Q` (bit for bit the same sum).
-        let start = if carry { self.s_end.take() } else { None };
-        self.s_end = None;
-        let formed = self.formed_for != Some(h) || self.age >= self.reuse.0.get();
-        let start = if formed { None } else { start };
+        let start = self.s_end.take().filter(|_| carry && !formed);
         if formed {
             self.form(system, t, x, n, nu, hg, ws)?;
             self.formed_for = Some(h);
