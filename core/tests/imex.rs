@@ -1106,20 +1106,11 @@ fn a_workspace_that_keeps_every_column_composes_the_fresh_linear_part() {
     let d = b.build().unwrap();
     let nx = d.state_dim();
     assert_eq!(nx, 7);
+    // `A` and `Q` apart, from scratch filled with NaN (`state_part`).
     let compose = |x: &[f64], ws: &mut Workspace| {
-        let mut part = vec![0.0; LinearPart::len(nx, 0)];
-        // NaN: a composition that read scratch it did not write would show it.
-        let mut scratch = vec![f64::NAN; d.linear_scratch_len()];
-        d.linear_state_part(
-            0.0,
-            x,
-            LinearPart::split(&mut part, nx, 0),
-            &mut scratch,
-            ws,
-        );
-        let q = part.split_off(part.len() - nx * nx);
-        part.truncate(nx * nx);
-        (part, q)
+        let mut a = state_part(&d, x, ws);
+        let q = a.split_off(nx * nx);
+        (a, q)
     };
     let mut kept = d.workspace();
     for x5 in [0.0, 0.5, -1.5, 2.0] {
