@@ -43,6 +43,7 @@ use nalgebra::{
     Const, DefaultAllocator, Dim, Isometry3, OMatrix, OVector, SVector, U1, U6, Vector3, Vector6,
 };
 use phorce_core::CoreError;
+use phorce_core::block::Workspace;
 use phorce_core::diagram::{Diagram, DiagramBuilder, Handle};
 use phorce_core::integrators::{Imex, Integrator as CoreIntegrator, Rk4};
 use phorce_core::ledger::LedgerRow;
@@ -666,14 +667,8 @@ where
     /// linear part, and its `f(x₀)` when it does not carry it).
     pub fn view(&mut self) -> ContactView {
         self.load_links();
-        let (diagram, ws) = self.sim.system_with_workspace();
-        // The simulation's workspace is its diagram's, so the links' part is always there;
-        // were it not, a temporary workspace gives the same values (and allocates).
-        let mut none = phorce_core::block::Workspace::none();
-        let wp = match diagram.part_workspace(self.link_block, ws) {
-            Some(wp) => wp,
-            None => &mut none,
-        };
+        let mut none = Workspace::none();
+        let wp = links_workspace(&mut self.sim, self.link_block, &mut none);
         let (position, twist) = match frame_jacobian_in(
             &self.rigid,
             self.q.as_slice(),
@@ -714,12 +709,8 @@ where
         self.sim.refresh_storages();
         self.load_links();
         // In the links' workspace, at the configuration the storages just saw.
-        let (diagram, ws) = self.sim.system_with_workspace();
-        let mut none = phorce_core::block::Workspace::none();
-        let wp = match diagram.part_workspace(self.link_block, ws) {
-            Some(wp) => wp,
-            None => &mut none,
-        };
+        let mut none = Workspace::none();
+        let wp = links_workspace(&mut self.sim, self.link_block, &mut none);
         let (mut link_kinetic, gravity) =
             link_energies_in(&self.rigid, self.q.as_slice(), self.qd.as_slice(), wp)
                 .unwrap_or((f64::NAN, f64::NAN));
@@ -766,4 +757,20 @@ where
     pub fn link_row(&self) -> usize {
         self.rows.link
     }
+}
+
+/// The links' part of the simulation's workspace (where [`frame_jacobian_in`] and
+/// [`link_energies_in`] find what the steps computed at this configuration). The simulation's
+/// workspace is its diagram's, so the links' part is always there; were it not, `none` (a
+/// temporary workspace) gives the same values and allocates.
+fn links_workspace<'a, D: Dim + 'static>(
+    sim: &'a mut Simulation<Diagram, PlantIntegrator>,
+    links: Handle<RigidBodyBlock<D>>,
+    none: &'a mut Workspace,
+) -> &'a mut Workspace
+where
+    DefaultAllocator: JointAllocator<D>,
+{
+    let (diagram, ws) = sim.system_with_workspace();
+    diagram.part_workspace(links, ws).unwrap_or(none)
 }
