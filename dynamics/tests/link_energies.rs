@@ -104,7 +104,8 @@ fn the_energies_in_the_workspace_are_the_fresh_ones() {
     assert!(err.to_string().contains("nv = 7"), "{err}");
 }
 
-/// The energies from a kinematics pass are the algorithms' bit for bit.
+/// The energies from a kinematics pass are the algorithms' bit for bit, and `½vᵀMv` and
+/// a potential whose gradient is `g(q)`.
 #[test]
 fn the_energies_from_placements_are_the_algorithms() {
     let model = lwr3();
@@ -123,6 +124,37 @@ fn the_energies_from_placements_are_the_algorithms() {
             (t.to_bits(), g.to_bits()),
             (want.0.to_bits(), want.1.to_bits())
         );
+        // Against independent values: ½ vᵀ M(q) v by the CRBA, and V's gradient by central
+        // differences against the gravity torques (neither algorithm shares code with the
+        // energies; the difference's error, ε² V'''/6 + round-off · V / ε, is a few 1e-9 at
+        // ε = 1e-5 for energies of tens of joules).
+        let m = phorce_dynamics::algorithms::crba(&model, &mut data, &q)
+            .unwrap()
+            .clone();
+        let half_vmv = 0.5 * v.dot(&(&m * &v));
+        assert!(
+            (t - half_vmv).abs() <= 1e-12 * half_vmv.abs(),
+            "{t} vs {half_vmv}"
+        );
+        let grav = phorce_dynamics::algorithms::gravity(&model, &mut data, &q)
+            .unwrap()
+            .clone_owned();
+        let eps = 1e-5;
+        for i in 0..7 {
+            let (mut qp, mut qm) = (q.clone(), q.clone());
+            qp[i] += eps;
+            qm[i] -= eps;
+            forward_kinematics(&model, &mut data, &qp).unwrap();
+            let vp = potential_energy_from_placements(&model, &data);
+            forward_kinematics(&model, &mut data, &qm).unwrap();
+            let vm = potential_energy_from_placements(&model, &data);
+            let d = (vp - vm) / (2.0 * eps);
+            assert!(
+                (d - grav[i]).abs() <= 1e-7 * (1.0 + grav[i].abs()),
+                "{i}: {d} vs {}",
+                grav[i]
+            );
+        }
     }
 }
 
